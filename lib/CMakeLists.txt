@@ -1,0 +1,27 @@
+# lib/: skirt_core (every internal room, static, hidden symbols) and libskirt (the C API only).
+include(${PROJECT_SOURCE_DIR}/cmake/EmbedKernels.cmake)
+# SKIRT_ROOMS (developer option) limits the build to some rooms, e.g. "runtime" while others are mid-edit.
+set(SKIRT_ROOMS "runtime;io;nn;geometry;body;field;model;synth;render" CACHE STRING "lib/ rooms to build")
+set(SKIRT_CORE_SOURCES "")
+foreach(room ${SKIRT_ROOMS})
+  file(GLOB_RECURSE room_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.cpp)
+  list(APPEND SKIRT_CORE_SOURCES ${room_sources})
+endforeach()
+add_library(skirt_core STATIC ${SKIRT_CORE_SOURCES} ${SKIRT_EMBED_OUT})
+target_include_directories(skirt_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${FLANN_INCLUDE_DIR})
+target_compile_definitions(skirt_core PUBLIC CL_TARGET_OPENCL_VERSION=120
+  SKIRT_VERSION_STRING_BUILD="${PROJECT_VERSION}" SKIRT_BUILDING_LIBRARY)
+target_link_libraries(skirt_core PUBLIC OpenCL::OpenCL clblast Eigen3::Eigen ZLIB::ZLIB PNG::PNG
+  nlohmann_json::nlohmann_json Threads::Threads ${LZ4_LIBRARY})
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(skirt_core PUBLIC OpenMP::OpenMP_CXX)
+endif()
+target_compile_options(skirt_core PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-ignored-attributes)
+
+file(GLOB SKIRT_CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/capi/*.cpp)
+add_library(skirt SHARED ${SKIRT_CAPI_SOURCES})
+target_link_libraries(skirt PRIVATE skirt_core)
+target_include_directories(skirt PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/capi>
+  $<INSTALL_INTERFACE:include>)
+target_compile_definitions(skirt PRIVATE SKIRT_BUILDING_LIBRARY)
+set_target_properties(skirt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

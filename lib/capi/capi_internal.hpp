@@ -1,0 +1,62 @@
+// capi_internal.hpp: what every C API translation unit shares: the skirt_context struct behind the
+// opaque handle, and the guard that turns internal exceptions into a skirt_status plus a message.
+#pragma once
+
+#include <memory>
+#include <new>
+#include <string>
+
+#include "runtime/error.hpp"
+#include "runtime/runtime.hpp"
+#include "skirt.h"
+
+struct skirt_context {
+  std::unique_ptr<skirt::Runtime> rt;
+  std::string last_error;
+  std::string scratch;  // backing store for strings returned to the caller
+};
+
+namespace skirt::capi {
+
+// Records a failure on the thread (and on ctx, when given) and returns its status.
+skirt_status record(skirt_context* ctx, skirt_status s, const std::string& message);
+// Clears the thread's and ctx's last error (called on success of a fallible call).
+void clear(skirt_context* ctx);
+
+// Runs f(); maps skirt::Error / std::bad_alloc / anything else to a status with its message.
+template <class F>
+skirt_status guard(skirt_context* ctx, F&& f) noexcept {
+  try {
+    f();
+    return SKIRT_OK;
+  } catch (const skirt::Error& e) {
+    return record(ctx, static_cast<skirt_status>(e.code()), e.what());
+  } catch (const std::bad_alloc&) {
+    return record(ctx, SKIRT_ERROR_OUT_OF_MEMORY, "out of host memory");
+  } catch (const std::exception& e) {
+    return record(ctx, SKIRT_ERROR_INTERNAL, std::string("internal error: ") + e.what());
+  } catch (...) {
+    return record(ctx, SKIRT_ERROR_INTERNAL, "internal error: unknown exception");
+  }
+}
+
+// Throws kInvalidArgument naming `what` when p is NULL.
+inline void need(const void* p, const char* what) {
+  if (!p) skirt::fail(skirt::ErrorCode::kInvalidArgument, std::string(what) + " is NULL");
+}
+
+// Copies s into a fixed char array, truncating and NUL-terminating.
+template <size_t N>
+void copy_str(char (&dst)[N], const std::string& s) {
+  const size_t n = s.size() < N - 1 ? s.size() : N - 1;
+  s.copy(dst, n);
+  dst[n] = '\0';
+}
+
+// Checks an options struct's size field: it must cover at least `min_size` bytes (the first version).
+void check_struct(uint32_t struct_size, size_t min_size, const char* what);
+
+// Fills a caller-owned skirt_device_info (its struct_size checked) from the internal description.
+void fill_device_info(const skirt::DeviceInfo& d, skirt_device_info* info);
+
+}  // namespace skirt::capi

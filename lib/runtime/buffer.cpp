@@ -1,0 +1,83 @@
+// buffer.cpp: Buffer allocation, copies and fills.
+#include "runtime/buffer.hpp"
+
+#include <utility>
+
+#include "runtime/launch.hpp"
+#include "runtime/runtime.hpp"
+
+namespace skirt {
+
+Buffer::Buffer(Runtime& rt, size_t bytes, cl_mem_flags flags) : bytes_(bytes) {
+  if (bytes > rt.info().max_alloc_bytes && rt.info().max_alloc_bytes > 0)
+    fail(ErrorCode::kOutOfMemory, "buffer of " + std::to_string(bytes) + " bytes exceeds the device's largest allocation (" +
+                                      std::to_string(rt.info().max_alloc_bytes) + " bytes)");
+  cl_int err = CL_SUCCESS;
+  mem_ = clCreateBuffer(rt.context(), flags, bytes == 0 ? 4 : bytes, nullptr, &err);
+  if (err != CL_SUCCESS) {
+    mem_ = nullptr;
+    cl_check(err, ("clCreateBuffer(" + std::to_string(bytes) + " bytes)").c_str());
+  }
+}
+
+Buffer Buffer::adopt(cl_mem mem, size_t bytes, bool retain) {
+  Buffer b;
+  if (retain && mem) clRetainMemObject(mem);
+  b.mem_ = mem;
+  b.bytes_ = bytes;
+  return b;
+}
+
+Buffer::~Buffer() {
+  if (mem_) clReleaseMemObject(mem_);
+}
+
+Buffer::Buffer(Buffer&& o) noexcept : mem_(std::exchange(o.mem_, nullptr)), bytes_(std::exchange(o.bytes_, 0)) {}
+
+Buffer& Buffer::operator=(Buffer&& o) noexcept {
+  if (this != &o) {
+    if (mem_) clReleaseMemObject(mem_);
+    mem_ = std::exchange(o.mem_, nullptr);
+    bytes_ = std::exchange(o.bytes_, 0);
+  }
+  return *this;
+}
+
+void Buffer::write(Runtime& rt, const void* src, size_t bytes, size_t offset) {
+  require(offset + bytes <= bytes_, ErrorCode::kInvalidSize, "Buffer::write past the end of the buffer");
+  if (bytes == 0) return;
+  cl_check(clEnqueueWriteBuffer(rt.queue(), mem_, CL_TRUE, offset, bytes, src, 0, nullptr, nullptr),
+           "clEnqueueWriteBuffer");
+}
+
+void Buffer::read(Runtime& rt, void* dst, size_t bytes, size_t offset) const {
+  require(offset + bytes <= bytes_, ErrorCode::kInvalidSize, "Buffer::read past the end of the buffer");
+  if (bytes == 0) return;
+  cl_check(clEnqueueReadBuffer(rt.queue(), mem_, CL_TRUE, offset, bytes, dst, 0, nullptr, nullptr),
+           "clEnqueueReadBuffer");
+}
+
+void Buffer::fill(Runtime& rt, float value, size_t bytes, size_t offset) {
+  if (bytes == 0) bytes = bytes_ - offset;
+  require(offset + bytes <= bytes_ && offset % 4 == 0 && bytes % 4 == 0, ErrorCode::kInvalidSize,
+          "Buffer::fill: range must be inside the buffer and float-aligned");
+  if (bytes == 0) return;
+  cl_kernel k = rt.kernel("util", "skirt_util_fill");
+  const cl_uint n = static_cast<cl_uint>(bytes / 4), off = static_cast<cl_uint>(offset / 4);
+  set_args(k, *this, off, n, value);
+  launch1d(rt, k, n, 256);
+}
+
+Buffer Buffer::from(Runtime& rt, const std::vector<float>& v) {
+  Buffer b(rt, v.size() * sizeof(float));
+  b.write(rt, v.data(), v.size() * sizeof(float));
+  return b;
+}
+
+std::vector<float> Buffer::to_vector(Runtime& rt) const {
+  std::vector<float> v(bytes_ / sizeof(float));
+  read(rt, v.data(), v.size() * sizeof(float));
+  return v;
+}
+
+}  // namespace skirt

@@ -1,0 +1,46 @@
+// buffer.hpp: Buffer, a move-only RAII owner of a cl_mem, with blocking host<->device copies.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "runtime/cl.hpp"
+
+namespace skirt {
+
+class Runtime;
+
+class Buffer {
+ public:
+  Buffer() = default;
+  // Allocates `bytes` (at least 1) on the runtime's context. Throws kOutOfMemory on failure.
+  Buffer(Runtime& rt, size_t bytes, cl_mem_flags flags = CL_MEM_READ_WRITE);
+  // Takes ownership of an existing cl_mem (retain=true adds a reference first).
+  static Buffer adopt(cl_mem mem, size_t bytes, bool retain);
+  ~Buffer();
+  Buffer(Buffer&& o) noexcept;
+  Buffer& operator=(Buffer&& o) noexcept;
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+
+  cl_mem mem() const { return mem_; }
+  size_t bytes() const { return bytes_; }
+  size_t floats() const { return bytes_ / sizeof(float); }
+  explicit operator bool() const { return mem_ != nullptr; }
+
+  // Blocking copies on rt's queue; offsets and sizes in bytes.
+  void write(Runtime& rt, const void* src, size_t bytes, size_t offset = 0);
+  void read(Runtime& rt, void* dst, size_t bytes, size_t offset = 0) const;
+  // Fills `bytes` from `offset` with a float value (a kernel, so it works on every 1.2 device).
+  void fill(Runtime& rt, float value, size_t bytes = 0, size_t offset = 0);
+
+  // Convenience: a buffer initialised from floats, and a full read back to floats.
+  static Buffer from(Runtime& rt, const std::vector<float>& v);
+  std::vector<float> to_vector(Runtime& rt) const;
+
+ private:
+  cl_mem mem_ = nullptr;
+  size_t bytes_ = 0;
+};
+
+}  // namespace skirt

@@ -1,0 +1,40 @@
+// gemm.hpp: the library's one GEMM entry point, column-major like BLAS:
+//   C[b] = alpha * op(A[b]) * op(B[b]) + beta * C[b],   b < batch,
+// op(A) is m x k, op(B) is k x n, C is m x n, all column-major with leading dimensions and element
+// offsets. Routes to CLBlast, except skinny shapes (n <= 16 or k <= 16 with op(A)=A) that go to our
+// own kernel (CLBlast runs those at ~2 GFLOP/s).
+//
+// The fast layout for point MLPs (stack.md, pitfall 2): activations channel-first X[K][M] (A, lda=M,
+// no transpose), weights W[K][N] (B, ldb=N, transposed), output Y[N][M]; M padded to kGemmPointPad,
+// K and N multiples of 16. Then CLBlast runs its Xgemm kernel alone, with no pad/transpose copies.
+#pragma once
+
+#include <cstddef>
+
+#include "runtime/cl.hpp"
+
+namespace skirt {
+
+class Runtime;
+
+enum class Trans { kNo, kYes };
+
+// Point counts of activations should be padded to a multiple of this (Xgemm's MWG).
+constexpr size_t kGemmPointPad = 128;
+
+struct GemmBatch {
+  size_t count = 1;
+  size_t a_stride = 0, b_stride = 0, c_stride = 0;  // in elements
+};
+
+void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float alpha, cl_mem a, size_t a_off,
+          size_t lda, cl_mem b, size_t b_off, size_t ldb, float beta, cl_mem c, size_t c_off, size_t ldc,
+          const GemmBatch& batch = {});
+
+// Which path gemm() takes for a shape ("skinny" or "clblast"); exposed for tests and benchmarks.
+const char* gemm_path(Trans ta, Trans tb, size_t m, size_t n, size_t k);
+
+// Forces CLBlast for every shape (benchmarks compare the two paths).
+void gemm_force_clblast(bool on);
+
+}  // namespace skirt

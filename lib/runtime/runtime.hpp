@@ -1,0 +1,79 @@
+// runtime.hpp: Runtime, one OpenCL device in use: its context and in-order queue, the kernel
+// registry (embedded sources -> programs compiled once per define set, memory + disk caches), the
+// GEMM tuning in force. Not thread-safe: use one Runtime per thread (or serialise access).
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "runtime/cl.hpp"
+#include "runtime/device.hpp"
+
+namespace skirt {
+
+class ProgramCache;
+struct TuningEntry;
+
+struct RuntimeOptions {
+  // Folder of the on-disk program-binary cache and tuning results. "" = SKIRT_CACHE_DIR, else
+  // $XDG_CACHE_HOME/skirt, else ~/.cache/skirt. "off" disables the disk cache.
+  std::string cache_dir;
+  bool profiling = false;  // create the queue with CL_QUEUE_PROFILING_ENABLE
+  bool apply_tuning = true;  // apply the GEMM tuning database to CLBlast on creation
+};
+
+class Runtime {
+ public:
+  // Picks a device with `selector`, creates a context and an in-order queue.
+  static std::unique_ptr<Runtime> create(const DeviceSelector& selector, const RuntimeOptions& options = {});
+  // Uses a host application's context and queue; both are retained here and released on destruction.
+  static std::unique_ptr<Runtime> wrap(cl_context context, cl_command_queue queue,
+                                       const RuntimeOptions& options = {});
+  ~Runtime();
+  Runtime(const Runtime&) = delete;
+  Runtime& operator=(const Runtime&) = delete;
+
+  cl_context context() const { return context_; }
+  cl_device_id device() const { return info_.device; }
+  cl_command_queue queue() const { return queue_; }
+  cl_command_queue* queue_ptr() { return &queue_; }
+  const DeviceInfo& info() const { return info_; }
+  const RuntimeOptions& options() const { return options_; }
+
+  // The kernel `kernel` of program kernels/<program>.cl built with `defines` (e.g. "-DWIDTH=256").
+  // Compiled once per (program, defines) and cached; the returned handle is owned by the Runtime.
+  cl_kernel kernel(const std::string& program, const std::string& kernel, const std::string& defines = "");
+
+  // Builds (or loads from cache) every embedded program with no defines; returns their names.
+  std::vector<std::string> build_all_programs();
+
+  // Blocks until the queue is empty.
+  void finish();
+
+  // Resolved cache folder ("" when the disk cache is off) and the program cache statistics.
+  std::string cache_dir() const;
+  ProgramCache& program_cache() { return *cache_; }
+
+  // The GEMM tuning entry applied to this device (name, source "built-in"/"tuned"/"none", params).
+  const TuningEntry& tuning() const { return *tuning_; }
+  // Re-reads and applies tuning (after `skirt tune` wrote a new file).
+  void reload_tuning();
+
+ private:
+  Runtime() = default;
+  void init_common();
+  cl_program program(const std::string& program, const std::string& defines);
+
+  DeviceInfo info_;
+  RuntimeOptions options_;
+  cl_context context_ = nullptr;
+  cl_command_queue queue_ = nullptr;
+  std::unique_ptr<ProgramCache> cache_;
+  std::unique_ptr<TuningEntry> tuning_;
+  std::map<std::string, cl_program> programs_;  // key: program + '\n' + defines
+  std::map<std::string, cl_kernel> kernels_;    // key: program + '\n' + defines + '\n' + kernel
+};
+
+}  // namespace skirt

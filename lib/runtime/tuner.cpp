@@ -1,0 +1,72 @@
+// tuner.cpp: the `skirt tune` engine over CLBlast's tuning API.
+#include "runtime/tuner.hpp"
+
+#include <clblast.h>
+
+#include "runtime/gemm_selftest.hpp"
+#include "runtime/runtime.hpp"
+
+namespace skirt {
+
+namespace {
+
+void step(const TuneOptions& o, const std::string& stage, double f, const std::string& msg) {
+  if (o.progress && !o.progress(stage, f, msg)) fail(ErrorCode::kCancelled, "tuning cancelled at " + stage);
+}
+
+using Tuner = clblast::StatusCode (*)(cl_command_queue*, size_t, size_t, double,
+                                      std::unordered_map<std::string, size_t>&);
+
+}  // namespace
+
+TuneResult tune_device(Runtime& rt, const TuneOptions& o) {
+  require(o.fraction > 0 && o.fraction <= 1, ErrorCode::kInvalidArgument, "tune: fraction must be in (0, 1]");
+  require(!rt.cache_dir().empty(), ErrorCode::kInvalidArgument,
+          "tune: the cache folder is off (SKIRT_CACHE_DIR=off); tuning results need somewhere to live");
+  TuneResult res;
+  const size_t bench_m = 16384;
+  step(o, "baseline", 0.0, "measuring the GEMM entry in force");
+  res.before_gflops = measure_gemm(rt, bench_m, o.n, o.k, 5).gflops;
+
+  TuningEntry e = rt.tuning();
+  e.name = rt.info().device_name;
+  std::unordered_map<std::string, size_t> p;
+  step(o, "Xgemm", 0.05, "CLBlast Xgemm tuner (the long step)");
+  if (clblast::TuneXgemm<float>(rt.queue_ptr(), o.m, o.n, o.k, o.fraction, p) == clblast::StatusCode::kSuccess)
+    e.kernels["Xgemm"] = TuningParams(p.begin(), p.end());
+  step(o, "XgemmDirect", 0.7, "CLBlast XgemmDirect tuner");
+  p.clear();
+  if (clblast::TuneXgemmDirect<float>(rt.queue_ptr(), 256, 256, 256, 1.0, p) == clblast::StatusCode::kSuccess)
+    e.kernels["XgemmDirect"] = TuningParams(p.begin(), p.end());
+  const std::pair<const char*, Tuner> small[] = {{"Copy", &clblast::TuneCopy<float>},
+                                                 {"Pad", &clblast::TunePad<float>},
+                                                 {"Transpose", &clblast::TuneTranspose<float>},
+                                                 {"Padtranspose", &clblast::TunePadtranspose<float>}};
+  double f = 0.8;
+  for (const auto& [name, fn] : small) {
+    step(o, name, f, std::string("CLBlast ") + name + " tuner");
+    f += 0.04;
+    p.clear();
+    if (fn(rt.queue_ptr(), 1024, 1024, 1.0, p) == clblast::StatusCode::kSuccess)
+      e.kernels[name] = TuningParams(p.begin(), p.end());
+  }
+  step(o, "verify", 0.97, "measuring the tuned parameters");
+  const TuningEntry old = rt.tuning();
+  apply_tuning(rt.info(), e);
+  res.after_gflops = measure_gemm(rt, bench_m, o.n, o.k, 5).gflops;
+  if (res.after_gflops > res.before_gflops) {
+    e.source = "tuned";
+    save_tuning(rt.cache_dir(), rt.info(), e);
+    res.saved_path = tuning_file_path(rt.cache_dir(), rt.info());
+    res.improved = true;
+    rt.reload_tuning();
+    res.entry = rt.tuning();
+  } else {
+    apply_tuning(rt.info(), old);  // keep what was faster
+    res.entry = old;
+  }
+  step(o, "done", 1.0, res.improved ? "saved" : "kept the entry in force");
+  return res;
+}
+
+}  // namespace skirt

@@ -1,0 +1,121 @@
+// tuning.cpp: built-in tuning table, user tuning files (JSON) and their application to CLBlast.
+#include "runtime/tuning.hpp"
+
+#include <clblast.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "runtime/device.hpp"
+#include "runtime/error.hpp"
+#include "runtime/fsutil.hpp"
+#include "runtime/sha256.hpp"
+
+namespace skirt {
+
+namespace {
+
+constexpr const char* kTuningFormat = "skirt-tuning-v1";
+
+struct BuiltinRow {
+  const char* platform;  // substring of the platform name
+  const char* device;    // substring of the device name
+  const char* name;
+  std::map<std::string, TuningParams> kernels;
+};
+
+// PoCL's CPU device ("pthread-<llvm cpu>-<model>"). Xgemm from stack.md (tuned on a 2-vCPU AVX-512
+// machine, cm+padM layout); the others from CLBlast's tuners run on the same kind of machine.
+const std::vector<BuiltinRow>& builtin_rows() {
+  static const std::vector<BuiltinRow> rows = {
+      {"Portable Computing Language",
+       "avx512",
+       "pocl-cpu-avx512",
+       {{"Xgemm",
+         {{"GEMMK", 0}, {"KREG", 1}, {"KWG", 16}, {"KWI", 2}, {"MDIMA", 16}, {"MDIMC", 8}, {"MWG", 128},
+          {"NDIMB", 32}, {"NDIMC", 16}, {"NWG", 128}, {"SA", 0}, {"SB", 0}, {"STRM", 1}, {"STRN", 1}, {"VWM", 8},
+          {"VWN", 4}}},
+        {"GemmRoutine", {{"XGEMM_MIN_INDIRECT_SIZE", 128}}}}},
+      {"Portable Computing Language",
+       "pthread",
+       "pocl-cpu-generic",
+       {{"Xgemm",
+         {{"GEMMK", 0}, {"KREG", 1}, {"KWG", 16}, {"KWI", 2}, {"MDIMA", 16}, {"MDIMC", 8}, {"MWG", 128},
+          {"NDIMB", 32}, {"NDIMC", 16}, {"NWG", 128}, {"SA", 0}, {"SB", 0}, {"STRM", 1}, {"STRN", 1}, {"VWM", 8},
+          {"VWN", 4}}},
+        {"GemmRoutine", {{"XGEMM_MIN_INDIRECT_SIZE", 128}}}}},
+  };
+  return rows;
+}
+
+std::string device_key(const DeviceInfo& d) {
+  return sha256_hex(d.platform_name + "\n" + d.device_name + "\n" + d.driver_version).substr(0, 16);
+}
+
+}  // namespace
+
+TuningEntry builtin_tuning(const DeviceInfo& d) {
+  for (const auto& r : builtin_rows())
+    if (d.platform_name.find(r.platform) != std::string::npos && d.device_name.find(r.device) != std::string::npos)
+      return TuningEntry{r.name, "built-in", r.kernels};
+  return TuningEntry{"clblast-defaults", "none", {}};
+}
+
+std::string tuning_file_path(const std::string& cache_dir, const DeviceInfo& d) {
+  return cache_dir + "/tuning/" + device_key(d) + ".json";
+}
+
+TuningEntry resolve_tuning(const std::string& cache_dir, const DeviceInfo& d) {
+  if (!cache_dir.empty()) {
+    const std::string path = tuning_file_path(cache_dir, d);
+    std::ifstream f(path);
+    if (f) {
+      try {
+        const auto j = nlohmann::json::parse(f);
+        if (j.at("format") == kTuningFormat && j.at("device") == d.device_name) {
+          TuningEntry e{d.device_name, "tuned: " + path, {}};
+          for (const auto& [kname, params] : j.at("kernels").items())
+            for (const auto& [p, v] : params.items()) e.kernels[kname][p] = v.get<size_t>();
+          return e;
+        }
+      } catch (const std::exception&) {
+        // A damaged or foreign file: fall back to the built-in entry (the file is left for inspection).
+      }
+    }
+  }
+  return builtin_tuning(d);
+}
+
+void apply_tuning(const DeviceInfo& d, const TuningEntry& e) {
+  for (const auto& [kname, params] : e.kernels) {
+    std::unordered_map<std::string, size_t> m(params.begin(), params.end());
+    const auto s = clblast::OverrideParameters(d.device, kname, clblast::Precision::kSingle, m);
+    if (s != clblast::StatusCode::kSuccess)
+      fail(ErrorCode::kDevice, "CLBlast rejected the " + kname + " parameters of tuning entry '" + e.name +
+                                   "' (" + e.source + "): status " + std::to_string(static_cast<int>(s)));
+  }
+}
+
+void save_tuning(const std::string& cache_dir, const DeviceInfo& d, const TuningEntry& e) {
+  require(!cache_dir.empty(), ErrorCode::kInvalidArgument, "cannot save tuning: the cache folder is off");
+  nlohmann::json j;
+  j["format"] = kTuningFormat;
+  j["device"] = d.device_name;
+  j["platform"] = d.platform_name;
+  j["driver"] = d.driver_version;
+  j["kernels"] = nlohmann::json::object();
+  for (const auto& [k, params] : e.kernels)
+    for (const auto& [p, v] : params) j["kernels"][k][p] = v;
+  if (!make_dirs(cache_dir + "/tuning")) fail(ErrorCode::kIo, "cannot create " + cache_dir + "/tuning");
+  write_file_atomic(tuning_file_path(cache_dir, d), j.dump(2) + "\n");
+}
+
+TuningParams current_clblast_params(const DeviceInfo& d, const std::string& kernel) {
+  std::unordered_map<std::string, size_t> m;
+  const auto s = clblast::RetrieveParameters(d.device, kernel, clblast::Precision::kSingle, m);
+  if (s != clblast::StatusCode::kSuccess)
+    fail(ErrorCode::kDevice, "CLBlast RetrieveParameters(" + kernel + ") failed: " + std::to_string(static_cast<int>(s)));
+  return TuningParams(m.begin(), m.end());
+}
+
+}  // namespace skirt

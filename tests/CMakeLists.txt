@@ -1,0 +1,29 @@
+# tests/: one GoogleTest executable per tests/test_*.cpp (one ctest entry each, so a process pays the
+# kernel-compile start-up once), plus C tests that compile against the public C header only.
+find_package(GTest REQUIRED)
+file(GLOB SKIRT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+set(SKIRT_TEST_ENV "SKIRT_CACHE_DIR=${PROJECT_BINARY_DIR}/skirt-cache"
+  "SKIRT_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
+set(SKIRT_TEST_FILTER "" CACHE STRING "developer option: regex of test names to build (empty: all)")
+foreach(src ${SKIRT_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  if(SKIRT_TEST_FILTER AND NOT name MATCHES "${SKIRT_TEST_FILTER}")
+    continue()
+  endif()
+  add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(${name} PRIVATE SKIRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(${name} PRIVATE skirt_core GTest::gtest GTest::gtest_main)
+  add_test(NAME ${name} COMMAND ${name} --gtest_brief=1)
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 900)
+endforeach()
+
+# C tests: compiled as C99 against lib/capi/skirt.h and linked with the shared library only.
+file(GLOB SKIRT_C_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ctest_*.c)
+foreach(src ${SKIRT_C_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE skirt)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 600)
+endforeach()

@@ -1,0 +1,57 @@
+// test_support.cpp: implementation of the shared test helpers.
+#include "test_support.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <unistd.h>
+
+#include "runtime/runtime.hpp"
+
+namespace skirt::test {
+
+Runtime& runtime() {
+  static std::unique_ptr<Runtime> rt;
+  static std::once_flag once;
+  std::call_once(once, [] { rt = Runtime::create(DeviceSelector{}); });
+  return *rt;
+}
+
+namespace {
+struct TempRoot {
+  std::filesystem::path path;
+  TempRoot() {
+    path = std::filesystem::temp_directory_path() /
+           ("skirt-test-" + std::to_string(static_cast<long>(::getpid())) + "-" + std::to_string(std::rand()));
+    std::filesystem::create_directories(path);
+  }
+  ~TempRoot() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
+}  // namespace
+
+std::string temp_dir() {
+  static TempRoot root;
+  static int counter = 0;
+  auto p = root.path / std::to_string(counter++);
+  std::filesystem::create_directories(p);
+  return p.string();
+}
+
+std::vector<float> random_floats(size_t n, uint32_t seed, float lo, float hi) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<float> d(lo, hi);
+  std::vector<float> v(n);
+  for (auto& x : v) x = d(gen);
+  return v;
+}
+
+std::string data_dir() {
+  if (const char* d = std::getenv("SKIRT_TEST_DATA")) return d;
+  return std::string(SKIRT_SOURCE_DIR) + "/tests/data";
+}
+
+}  // namespace skirt::test
