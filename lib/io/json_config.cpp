@@ -1,0 +1,88 @@
+// json_config.cpp: JSON loading with line/column errors, and strict recursive override merging.
+#include "io/json_config.hpp"
+
+#include <algorithm>
+
+#include "runtime/error.hpp"
+#include "runtime/fsutil.hpp"
+
+namespace skirt::io {
+namespace {
+
+const char* type_name(const json& v) {
+  if (v.is_number()) return "number";
+  return v.type_name();
+}
+
+bool compatible(const json& base, const json& value) {
+  if (base.is_null()) return true;
+  if (base.is_number()) return value.is_number();
+  return base.type() == value.type();
+}
+
+void merge(json& base, const json& overrides, const std::string& prefix, const std::string& where) {
+  for (auto it = overrides.begin(); it != overrides.end(); ++it) {
+    const std::string key = prefix + it.key();
+    auto found = base.find(it.key());
+    if (found == base.end()) {
+      std::vector<std::string> valid;
+      for (auto b = base.begin(); b != base.end(); ++b) valid.push_back(b.key());
+      std::sort(valid.begin(), valid.end());
+      std::string list;
+      for (const std::string& v : valid) list += (list.empty() ? "" : ", ") + v;
+      fail(ErrorCode::kInvalidArgument,
+           where + ": unknown key '" + key + "' (valid" + (prefix.empty() ? "" : " in '" + prefix.substr(0, prefix.size() - 1) + "'") +
+               ": " + (list.empty() ? "none" : list) + ")");
+    }
+    if (!compatible(*found, it.value())) {
+      fail(ErrorCode::kInvalidArgument, where + ": key '" + key + "' must be a " + type_name(*found) + ", got a " +
+                                            type_name(it.value()) + " (" + it.value().dump() + ")");
+    }
+    if (found->is_object()) {
+      merge(*found, it.value(), key + ".", where);
+    } else {
+      *found = it.value();
+    }
+  }
+}
+
+}  // namespace
+
+json parse_json(const std::string& text, const std::string& where) {
+  try {
+    return json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    // e.byte is the 1-based offset just past the offending character; turn it into line and column.
+    const size_t at = std::min(text.size(), e.byte > 0 ? static_cast<size_t>(e.byte - 1) : size_t(0));
+    size_t line = 1, col = 1;
+    for (size_t i = 0; i < at; ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    std::string what = e.what();
+    // nlohmann prefixes "[json.exception.parse_error.101] parse error at line 1, column 2: "; keep the reason.
+    const size_t colon = what.find(": ");
+    if (colon != std::string::npos) what = what.substr(colon + 2);
+    fail(ErrorCode::kFormat, where + " line " + std::to_string(line) + ", column " + std::to_string(col) + ": " + what);
+  }
+}
+
+json load_json(const std::string& path) {
+  const std::vector<unsigned char> bytes = read_file(path);
+  return parse_json(std::string(bytes.begin(), bytes.end()), path);
+}
+
+void merge_overrides(json& base, const json& overrides, const std::string& where) {
+  if (!base.is_object()) fail(ErrorCode::kInvalidArgument, where + ": defaults are not a JSON object");
+  if (!overrides.is_object()) {
+    fail(ErrorCode::kInvalidArgument,
+         where + ": overrides must be a JSON object, got a " + std::string(type_name(overrides)));
+  }
+  merge(base, overrides, "", where);
+}
+
+}  // namespace skirt::io
