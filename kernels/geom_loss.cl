@@ -1,0 +1,191 @@
+// geom_loss.cl: the SkiRT point losses with their gradients, pass 1 of a two-pass reduction.
+// Each work-group sums its points' values into partial[f*groups + group] (pass 2: geom_reduce.cl).
+// Launch: 2-D, dim 0 over points (local GEOM_WG), dim 1 over frames (local 1).
+// Fields use strides: element (frame f, channel c, point i) is at f*fs + c*cs + i; per-point arrays
+// (nearest indices, weights) are [f*pad + i]. Gradients are accumulated: grad += gs * dTerm/dx, with
+// gs = gscale, or gscale / counts[f] when gs_per_frame (a mean of per-frame means).
+// Optional inputs (weight, grad) come with a has_* flag; unused pointers get a dummy buffer.
+
+#ifndef GEOM_WG
+#define GEOM_WG 128
+#endif
+
+// Sum of v over the work-group, deterministic tree order; every work-item must call it.
+inline float geom_group_sum(__local float* s, float v) {
+  const uint lid = get_local_id(0);
+  s[lid] = v;
+  barrier(CLK_LOCAL_MEM_FENCE);
+  for (uint o = GEOM_WG / 2; o > 0; o >>= 1) {
+    if (lid < o) s[lid] += s[lid + o];
+    barrier(CLK_LOCAL_MEM_FENCE);
+  }
+  return s[0];
+}
+
+inline void geom_write_partial(__global float* partial, __local float* s, float v) {
+  const float total = geom_group_sum(s, v);
+  if (get_local_id(0) == 0) partial[get_group_id(1) * get_num_groups(0) + get_group_id(0)] = total;
+}
+
+// Float atomic add by compare-and-swap (OpenCL 1.2 has only integer atomics).
+inline void geom_atomic_add(volatile __global float* p, float v) {
+  union {
+    unsigned int u;
+    float f;
+  } old, upd;
+  do {
+    old.f = *p;
+    upd.f = old.f + v;
+  } while (atomic_cmpxchg((volatile __global unsigned int*)p, old.u, upd.u) != old.u);
+}
+
+// torch's sign: -1, 0, +1 (the L1 gradient at 0 is 0).
+inline float geom_sign(float x) { return x > 0.f ? 1.f : (x < 0.f ? -1.f : 0.f); }
+
+inline float geom_gs(float gscale, int per_frame, __global const int* counts, uint f) {
+  return per_frame ? gscale / (float)counts[f] : gscale;
+}
+
+// s2m: for scan point j with nearest prediction p = pred[nn[j]]: w_j * |q_j - p|^2.
+// Gradient to predictions (scattered with atomics: several scan points can share a prediction).
+__kernel void skirt_geom_s2m(__global const float* scan, const uint sfs, const uint scs, __global const int* scounts,
+                             const uint spad, __global const float* pred, const uint pfs, const uint pcs,
+                             __global const int* nn, __global const float* weight, const int has_weight,
+                             __global float* grad, const int has_grad, const float gscale, const int gs_per_frame,
+                             __global float* partial, __local float* scratch) {
+  const uint j = get_global_id(0), f = get_global_id(1);
+  float v = 0.f;
+  if (j < (uint)scounts[f]) {
+    const int p = nn[f * spad + j];
+    const float w = has_weight ? weight[f * spad + j] : 1.f;
+    float d[3], s = 0.f;
+    for (int c = 0; c < 3; ++c) {
+      d[c] = pred[f * pfs + c * pcs + p] - scan[f * sfs + c * scs + j];
+      s += d[c] * d[c];
+    }
+    v = w * s;
+    if (has_grad) {
+      const float g = 2.f * w * geom_gs(gscale, gs_per_frame, scounts, f);
+      for (int c = 0; c < 3; ++c) geom_atomic_add(grad + f * pfs + c * pcs + p, g * d[c]);
+    }
+  }
+  geom_write_partial(partial, scratch, v);
+}
+
+// m2s point-to-plane: for prediction i with nearest scan point q (normal n): w_i * ((q - p_i) . n)^2.
+__kernel void skirt_geom_m2s_plane(__global const float* pred, const uint pfs, const uint pcs,
+                                   __global const int* pcounts, const uint ppad, __global const float* scan,
+                                   __global const float* scan_n, const uint sfs, const uint scs, __global const int* nn,
+                                   __global const float* weight, const int has_weight, __global float* grad,
+                                   const int has_grad, const float gscale, const int gs_per_frame,
+                                   __global float* partial, __local float* scratch) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  float v = 0.f;
+  if (i < (uint)pcounts[f]) {
+    const int q = nn[f * ppad + i];
+    const float w = has_weight ? weight[f * ppad + i] : 1.f;
+    float n[3], r = 0.f;
+    for (int c = 0; c < 3; ++c) {
+      n[c] = scan_n[f * sfs + c * scs + q];
+      r += (scan[f * sfs + c * scs + q] - pred[f * pfs + c * pcs + i]) * n[c];
+    }
+    v = w * r * r;
+    if (has_grad) {
+      const float g = -2.f * w * r * geom_gs(gscale, gs_per_frame, pcounts, f);
+      for (int c = 0; c < 3; ++c) grad[f * pfs + c * pcs + i] += g * n[c];
+    }
+  }
+  geom_write_partial(partial, scratch, v);
+}
+
+// Normal L1 matched prediction -> scan: w_i * sum_c |n_pred_ic - n_scan[nn[i]]_c| (divide by 3 in pass 2).
+__kernel void skirt_geom_normal_l1(__global const float* pn, const uint pfs, const uint pcs,
+                                   __global const int* pcounts, const uint ppad, __global const float* scan_n,
+                                   const uint sfs, const uint scs, __global const int* nn, __global const float* weight,
+                                   const int has_weight, __global float* grad, const int has_grad, const float gscale,
+                                   const int gs_per_frame, __global float* partial, __local float* scratch) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  float v = 0.f;
+  if (i < (uint)pcounts[f]) {
+    const int q = nn[f * ppad + i];
+    const float w = has_weight ? weight[f * ppad + i] : 1.f;
+    const float g = w * geom_gs(gscale, gs_per_frame, pcounts, f);
+    for (int c = 0; c < 3; ++c) {
+      const float e = pn[f * pfs + c * pcs + i] - scan_n[f * sfs + c * scs + q];
+      v += fabs(e);
+      if (has_grad) grad[f * pfs + c * pcs + i] += g * geom_sign(e);
+    }
+    v *= w;
+  }
+  geom_write_partial(partial, scratch, v);
+}
+
+// Squares of a C-channel field: w_i * sum_c x_ic^2 (the displacement regulariser, L_reproj).
+__kernel void skirt_geom_sq(__global const float* x, const uint fs, const uint cs, const int channels,
+                            __global const int* counts, const uint pad, __global const float* weight,
+                            const int has_weight, __global float* grad, const int has_grad, const float gscale,
+                            const int gs_per_frame, __global float* partial, __local float* scratch) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  float v = 0.f;
+  if (i < (uint)counts[f]) {
+    const float w = has_weight ? weight[f * pad + i] : 1.f;
+    const float g = 2.f * w * geom_gs(gscale, gs_per_frame, counts, f);
+    for (int c = 0; c < channels; ++c) {
+      const float e = x[f * fs + c * cs + i];
+      v += e * e;
+      if (has_grad) grad[f * fs + c * cs + i] += g * e;
+    }
+    v *= w;
+  }
+  geom_write_partial(partial, scratch, v);
+}
+
+// L1 between two C-channel fields of the same layout: w_i * sum_c |a_ic - b_ic| (L_LBS); gradient to a.
+__kernel void skirt_geom_l1(__global const float* a, __global const float* b, const uint fs, const uint cs,
+                            const int channels, __global const int* counts, const uint pad,
+                            __global const float* weight, const int has_weight, __global float* grad,
+                            const int has_grad, const float gscale, const int gs_per_frame, __global float* partial,
+                            __local float* scratch) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  float v = 0.f;
+  if (i < (uint)counts[f]) {
+    const float w = has_weight ? weight[f * pad + i] : 1.f;
+    const float g = w * geom_gs(gscale, gs_per_frame, counts, f);
+    for (int c = 0; c < channels; ++c) {
+      const float e = a[f * fs + c * cs + i] - b[f * fs + c * cs + i];
+      v += fabs(e);
+      if (has_grad) grad[f * fs + c * cs + i] += g * geom_sign(e);
+    }
+    v *= w;
+  }
+  geom_write_partial(partial, scratch, v);
+}
+
+// Squares of a flat array of n floats (the latent-code L2); 1-D launch, dim 1 of size 1.
+__kernel void skirt_geom_sq_flat(__global const float* x, const uint n, __global float* grad, const int has_grad,
+                                 const float gscale, __global float* partial, __local float* scratch) {
+  const uint i = get_global_id(0);
+  float v = 0.f;
+  if (i < n) {
+    const float e = x[i];
+    v = e * e;
+    if (has_grad) grad[i] += 2.f * gscale * e;
+  }
+  geom_write_partial(partial, scratch, v);
+}
+
+// Moments of a per-point array [f*pad + i]: x, or (x - stats[center_slot])^2 when center_slot >= 0.
+__kernel void skirt_geom_moment(__global const float* x, __global const int* counts, const uint pad,
+                                __global const float* stats, const int center_slot, __global float* partial,
+                                __local float* scratch) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  float v = 0.f;
+  if (i < (uint)counts[f]) {
+    v = x[f * pad + i];
+    if (center_slot >= 0) {
+      const float e = v - stats[center_slot];
+      v = e * e;
+    }
+  }
+  geom_write_partial(partial, scratch, v);
+}

@@ -1,0 +1,296 @@
+// knn_grid.cl: exact nearest neighbours on a uniform grid built on device, batched over frames.
+// Build: per-frame bounding box (two passes) -> grid parameters -> counting sort of points by cell
+// (count, two-pass exclusive scan, scatter). Query: rings of cells around the query's cell, grown until
+// the K-th best distance is below the distance to every unvisited cell (so the result is exact).
+// Point fields use strides: element (frame f, channel c, point i) lives at f*fs + c*cs + i.
+// Grid parameters per frame, 8 floats: origin x,y,z, cell size h, 1/h, nx, ny, nz.
+// Border cells are treated as unbounded outwards, so points outside the box (rounding) stay exact.
+
+#ifndef KNN_K
+#define KNN_K 1
+#endif
+#ifndef KNN_WG
+#define KNN_WG 128
+#endif
+#define KNN_INF 3.0e38f
+
+// Pass 1 of the bounding box: per work-group min/max of one frame -> partial[(f*groups + g)*6 + 0..5].
+__kernel void skirt_knn_bbox_partial(__global const float* xyz, const uint fs, const uint cs,
+                                     __global const int* counts, __global float* partial,
+                                     __local float* scratch /* 6*KNN_WG */) {
+  const uint i = get_global_id(0), f = get_global_id(1), lid = get_local_id(0);
+  const uint groups = get_num_groups(0);
+  const bool valid = i < (uint)counts[f];
+  for (int c = 0; c < 3; ++c) {
+    const float v = valid ? xyz[f * fs + c * cs + i] : 0.f;
+    scratch[c * KNN_WG + lid] = valid ? v : KNN_INF;         // min lanes
+    scratch[(3 + c) * KNN_WG + lid] = valid ? v : -KNN_INF;  // max lanes
+  }
+  barrier(CLK_LOCAL_MEM_FENCE);
+  for (uint o = KNN_WG / 2; o > 0; o >>= 1) {
+    if (lid < o) {
+      for (int c = 0; c < 3; ++c) {
+        scratch[c * KNN_WG + lid] = fmin(scratch[c * KNN_WG + lid], scratch[c * KNN_WG + lid + o]);
+        scratch[(3 + c) * KNN_WG + lid] = fmax(scratch[(3 + c) * KNN_WG + lid], scratch[(3 + c) * KNN_WG + lid + o]);
+      }
+    }
+    barrier(CLK_LOCAL_MEM_FENCE);
+  }
+  if (lid == 0)
+    for (int k = 0; k < 6; ++k) partial[(f * groups + get_group_id(0)) * 6 + k] = scratch[k * KNN_WG];
+}
+
+// Pass 2: one work-group per frame reduces the partial boxes and picks the grid: about
+// cells_per_point * count cells over the box, axes much thinner than a cell get one cell, at most ccap cells.
+__kernel void skirt_knn_grid_params(__global const float* partial, const uint groups, __global const int* counts,
+                                    const uint ccap, const float cells_per_point, __global float* params,
+                                    __local float* scratch /* 6*KNN_WG */) {
+  const uint lid = get_local_id(0), f = get_group_id(1);
+  float acc[6] = {KNN_INF, KNN_INF, KNN_INF, -KNN_INF, -KNN_INF, -KNN_INF};
+  for (uint g = lid; g < groups; g += KNN_WG)
+    for (int k = 0; k < 6; ++k) {
+      const float v = partial[(f * groups + g) * 6 + k];
+      acc[k] = k < 3 ? fmin(acc[k], v) : fmax(acc[k], v);
+    }
+  for (int k = 0; k < 6; ++k) scratch[k * KNN_WG + lid] = acc[k];
+  barrier(CLK_LOCAL_MEM_FENCE);
+  for (uint o = KNN_WG / 2; o > 0; o >>= 1) {
+    if (lid < o)
+      for (int k = 0; k < 6; ++k) {
+        const float a = scratch[k * KNN_WG + lid], b = scratch[k * KNN_WG + lid + o];
+        scratch[k * KNN_WG + lid] = k < 3 ? fmin(a, b) : fmax(a, b);
+      }
+    barrier(CLK_LOCAL_MEM_FENCE);
+  }
+  if (lid != 0) return;
+  float lo[3], ext[3], maxe = 0.f;
+  for (int c = 0; c < 3; ++c) {
+    lo[c] = scratch[c * KNN_WG];
+    ext[c] = scratch[(3 + c) * KNN_WG] - lo[c];
+    maxe = fmax(maxe, ext[c]);
+  }
+  const float target = clamp(cells_per_point * (float)counts[f], 1.f, (float)ccap);
+  float h = 1.f;
+  int n[3] = {1, 1, 1};
+  const bool finite_box = isfinite(lo[0]) && isfinite(lo[1]) && isfinite(lo[2]) && isfinite(maxe);
+  if (finite_box && maxe > 0.f) {
+    // Drop axes thinner than the cell size and re-solve over the rest (planes, lines).
+    bool active[3] = {true, true, true};
+    for (int it = 0; it < 3; ++it) {
+      float prod = 1.f;
+      int k = 0;
+      for (int c = 0; c < 3; ++c)
+        if (active[c]) {
+          prod *= ext[c];
+          ++k;
+        }
+      h = pow(prod / target, 1.f / (float)k);
+      bool changed = false;
+      for (int c = 0; c < 3; ++c)
+        if (active[c] && ext[c] <= h) {
+          active[c] = false;
+          changed = true;
+        }
+      if (!changed) break;
+    }
+    h = fmax(h, maxe * 1e-6f);  // a floor so 1/h stays finite
+    // ceil() can overshoot the capacity: grow h until the product fits.
+    for (int it = 0; it < 200; ++it) {
+      float prod = 1.f;
+      for (int c = 0; c < 3; ++c) {
+        n[c] = (int)clamp(ceil(ext[c] / h), 1.f, 1048576.f);
+        prod *= (float)n[c];
+      }
+      if (prod <= (float)ccap) break;
+      h *= 1.05f;
+    }
+  } else {
+    for (int c = 0; c < 3; ++c) lo[c] = isfinite(lo[c]) ? lo[c] : 0.f;
+  }
+  __global float* p = params + f * 8;
+  p[0] = lo[0];
+  p[1] = lo[1];
+  p[2] = lo[2];
+  p[3] = h;
+  p[4] = 1.f / h;
+  p[5] = (float)n[0];
+  p[6] = (float)n[1];
+  p[7] = (float)n[2];
+}
+
+// Cell coordinate of value v on an axis of n cells (NaN maps to 0, far values clamp to the border).
+inline int knn_cell_axis(float v, float o, float inv_h, int n) {
+  return clamp(convert_int_sat_rtn((v - o) * inv_h), 0, n - 1);
+}
+
+// Counting sort, step 1: each point's cell, and a histogram per frame (cell_count is [frames][ccap], zeroed).
+__kernel void skirt_knn_cell_count(__global const float* xyz, const uint fs, const uint cs, __global const int* counts,
+                                   const uint pad, __global const float* params, const uint ccap, __global int* cell_of,
+                                   volatile __global int* cell_count) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  if (i >= (uint)counts[f]) return;
+  __global const float* p = params + f * 8;
+  const int nx = (int)p[5], ny = (int)p[6], nz = (int)p[7];
+  const int cx = knn_cell_axis(xyz[f * fs + i], p[0], p[4], nx);
+  const int cy = knn_cell_axis(xyz[f * fs + cs + i], p[1], p[4], ny);
+  const int cz = knn_cell_axis(xyz[f * fs + 2 * cs + i], p[2], p[4], nz);
+  const int cell = (cz * ny + cy) * nx + cx;
+  cell_of[f * pad + i] = cell;
+  atomic_inc(&cell_count[f * ccap + cell]);
+}
+
+// Step 2a: sums of KNN_CHUNK consecutive cells -> block_sum[f*nblocks + b].
+#ifndef KNN_CHUNK
+#define KNN_CHUNK 256
+#endif
+__kernel void skirt_knn_scan_blocks(__global const int* cell_count, const uint ccap, const uint nblocks,
+                                    __global int* block_sum) {
+  const uint b = get_global_id(0), f = get_global_id(1);
+  if (b >= nblocks) return;
+  const uint c0 = b * KNN_CHUNK, c1 = min(c0 + KNN_CHUNK, ccap);
+  int s = 0;
+  for (uint c = c0; c < c1; ++c) s += cell_count[f * ccap + c];
+  block_sum[f * nblocks + b] = s;
+}
+
+// Step 2b: exclusive scan inside each block plus the sum of the blocks before it. Writes cell_start
+// ([frames][ccap+1], last entry = count) and turns cell_count into the scatter cursor.
+__kernel void skirt_knn_scan_apply(__global int* cell_count, const uint ccap, const uint nblocks,
+                                   __global const int* block_sum, __global int* cell_start) {
+  const uint b = get_global_id(0), f = get_global_id(1);
+  if (b >= nblocks) return;
+  int run = 0;
+  for (uint k = 0; k < b; ++k) run += block_sum[f * nblocks + k];
+  const uint c0 = b * KNN_CHUNK, c1 = min(c0 + KNN_CHUNK, ccap);
+  for (uint c = c0; c < c1; ++c) {
+    const int n = cell_count[f * ccap + c];
+    cell_start[f * (ccap + 1) + c] = run;
+    cell_count[f * ccap + c] = run;
+    run += n;
+  }
+  if (b == nblocks - 1) cell_start[f * (ccap + 1) + ccap] = run;
+}
+
+// Step 3: scatter into cell order: sorted[f*pad + slot] = (x, y, z, original index as int bits).
+__kernel void skirt_knn_scatter(__global const float* xyz, const uint fs, const uint cs, __global const int* counts,
+                                const uint pad, __global const int* cell_of, volatile __global int* cursor,
+                                const uint ccap, __global float4* sorted) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  if (i >= (uint)counts[f]) return;
+  const int slot = atomic_inc(&cursor[f * ccap + cell_of[f * pad + i]]);
+  sorted[f * pad + slot] = (float4)(xyz[f * fs + i], xyz[f * fs + cs + i], xyz[f * fs + 2 * cs + i], as_float((int)i));
+}
+
+// Distance from v to the cell interval [k, k1] of an axis, border cells unbounded outwards.
+inline float knn_slab(float v, float o, float h, int k, int k1, int n) {
+  const float lo = k > 0 ? o + (float)k * h : -KNN_INF;
+  const float hi = k1 < n - 1 ? o + (float)(k1 + 1) * h : KNN_INF;
+  return fmax(0.f, fmax(lo - v, v - hi));
+}
+
+// Keeps the KNN_K best (distance, index) pairs sorted ascending; ties go to the lower index.
+inline void knn_insert(float* bd, int* bi, float d, int id) {
+  if (d > bd[KNN_K - 1] || (d == bd[KNN_K - 1] && id >= bi[KNN_K - 1])) return;
+  int j = KNN_K - 1;
+  while (j > 0 && (d < bd[j - 1] || (d == bd[j - 1] && id < bi[j - 1]))) {
+    bd[j] = bd[j - 1];
+    bi[j] = bi[j - 1];
+    --j;
+  }
+  bd[j] = d;
+  bi[j] = id;
+}
+
+// The exact K nearest points of frame f's grid to q (squared distances, -1/INF when fewer exist).
+inline void knn_search(float3 q, __global const float* p, __global const int* start, __global const float4* pts,
+                       float* bd, int* bi) {
+  for (int k = 0; k < KNN_K; ++k) {
+    bd[k] = KNN_INF;
+    bi[k] = -1;
+  }
+  const float ox = p[0], oy = p[1], oz = p[2], h = p[3], inv_h = p[4];
+  const int nx = (int)p[5], ny = (int)p[6], nz = (int)p[7];
+  const int cx = knn_cell_axis(q.x, ox, inv_h, nx), cy = knn_cell_axis(q.y, oy, inv_h, ny),
+            cz = knn_cell_axis(q.z, oz, inv_h, nz);
+  // Slack for the rounding between cell assignment and face positions.
+  const float eps = 1e-4f * h + 1e-6f * (fabs(ox) + fabs(oy) + fabs(oz) + (float)(nx + ny + nz) * h);
+  for (int r = 0;; ++r) {
+    const int z0 = max(cz - r, 0), z1 = min(cz + r, nz - 1), y0 = max(cy - r, 0), y1 = min(cy + r, ny - 1);
+    for (int z = z0; z <= z1; ++z) {
+      const float sz = knn_slab(q.z, oz, h, z, z, nz) - eps;
+      const float dz2 = sz > 0.f ? sz * sz : 0.f;
+      if (dz2 > bd[KNN_K - 1]) continue;
+      for (int y = y0; y <= y1; ++y) {
+        const float sy = knn_slab(q.y, oy, h, y, y, ny) - eps;
+        const float dyz2 = dz2 + (sy > 0.f ? sy * sy : 0.f);
+        if (dyz2 > bd[KNN_K - 1]) continue;
+        const bool full = (abs(z - cz) == r) || (abs(y - cy) == r);
+        // A full row of the ring, or only its two end cells; consecutive x cells are contiguous in memory.
+        for (int seg = 0; seg < (full ? 1 : 2); ++seg) {
+          int xa, xb;
+          if (full) {
+            xa = max(cx - r, 0);
+            xb = min(cx + r, nx - 1);
+          } else {
+            xa = xb = seg == 0 ? cx - r : cx + r;
+            if (xa < 0 || xa >= nx) continue;
+          }
+          const float sx = knn_slab(q.x, ox, h, xa, xb, nx) - eps;
+          if (dyz2 + (sx > 0.f ? sx * sx : 0.f) > bd[KNN_K - 1]) continue;
+          const int row = (z * ny + y) * nx;
+          const int s = start[row + xa], e = start[row + xb + 1];
+          for (int k = s; k < e; ++k) {
+            const float4 t = pts[k];
+            const float dx = t.x - q.x, dy = t.y - q.y, dz = t.z - q.z;
+            const float d = dx * dx + dy * dy + dz * dz;
+            if (d <= bd[KNN_K - 1]) knn_insert(bd, bi, d, as_int(t.w));
+          }
+        }
+      }
+    }
+    // Lower bound on the distance to any cell outside the visited box (only interior faces count).
+    float bound = KNN_INF;
+    if (cx - r > 0) bound = fmin(bound, q.x - (ox + (float)(cx - r) * h));
+    if (cx + r < nx - 1) bound = fmin(bound, ox + (float)(cx + r + 1) * h - q.x);
+    if (cy - r > 0) bound = fmin(bound, q.y - (oy + (float)(cy - r) * h));
+    if (cy + r < ny - 1) bound = fmin(bound, oy + (float)(cy + r + 1) * h - q.y);
+    if (cz - r > 0) bound = fmin(bound, q.z - (oz + (float)(cz - r) * h));
+    if (cz + r < nz - 1) bound = fmin(bound, oz + (float)(cz + r + 1) * h - q.z);
+    if (bound >= KNN_INF) break;  // the whole grid has been visited
+    bound = fmax(bound - eps, 0.f);
+    if (bd[KNN_K - 1] < bound * bound) break;
+  }
+}
+
+// Nearest neighbour (K = 1): for query i of frame f, index (within the frame) and squared distance
+// of the closest grid point -> idx/d2[f*out_pad + i].
+__kernel void skirt_knn_query(__global const float* q, const uint qfs, const uint qcs, __global const int* qcounts,
+                              __global const float* params, __global const int* cell_start, const uint ccap,
+                              __global const float4* sorted, const uint tpad, __global int* idx, __global float* d2,
+                              const uint out_pad) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  if (i >= (uint)qcounts[f]) return;
+  const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
+  float bd[KNN_K];
+  int bi[KNN_K];
+  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted + f * tpad, bd, bi);
+  idx[f * out_pad + i] = bi[0];
+  d2[f * out_pad + i] = bd[0];
+}
+
+// kNN radius (compile with KNN_K = 5 for the reference): the mean Euclidean distance to neighbours
+// 1..K-1 of the K nearest including the point itself -> radius[f*out_pad + i].
+__kernel void skirt_knn_radius(__global const float* q, const uint qfs, const uint qcs, __global const int* qcounts,
+                               __global const float* params, __global const int* cell_start, const uint ccap,
+                               __global const float4* sorted, const uint tpad, __global float* radius,
+                               const uint out_pad) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  if (i >= (uint)qcounts[f]) return;
+  const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
+  float bd[KNN_K];
+  int bi[KNN_K];
+  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted + f * tpad, bd, bi);
+  float s = 0.f;
+  for (int k = 1; k < KNN_K; ++k) s += sqrt(bd[k]);
+  radius[f * out_pad + i] = s / (float)(KNN_K - 1);
+}

@@ -1,0 +1,67 @@
+// nn_grid.hpp: exact nearest neighbours on device with a uniform grid per frame, built on device
+// (bounding box, counting sort by cell) and searched in growing rings of cells until the best
+// distance is bounded. Everything is enqueued on the runtime's queue; nothing is read back, so a
+// training step can build, query and feed the losses without a host sync.
+//
+// Results are [frame][queries.pad]: int32 index of the nearest point within the target frame and
+// its float squared distance (what chamferdist returns). The distance is exact; among points at
+// exactly the same distance the lower index wins within the visited cells.
+// The search is O(points per cell) for well-spread sets; sets with most points in one cell (a tight
+// cluster plus a far outlier) degrade towards brute force but stay exact.
+#pragma once
+
+#include "geometry/point_batch.hpp"
+#include "runtime/buffer.hpp"
+
+namespace skirt {
+
+class Runtime;
+
+namespace geometry {
+
+struct GridOptions {
+  // Cells per point over the frame's bounding box (axes thinner than a cell get one cell). About 2-4
+  // is best for surface samples (bench_geometry measures it).
+  float cells_per_point = 3.f;
+};
+
+class PointGrid {
+ public:
+  PointGrid() = default;
+
+  // Builds the grids of every frame of `points` (validated: kInvalidSize for empty frames). Buffers are
+  // reused between builds of same-sized batches. The grid keeps its own sorted copy of the points.
+  void build(Runtime& rt, const PointBatch& points, const GridOptions& options = {});
+
+  // Nearest grid point (same frame) of every query point. idx and d2 are (re)allocated to
+  // frames * queries.pad entries when too small. Throws kInvalidSize if frame counts differ.
+  void nearest(Runtime& rt, const PointBatch& queries, Buffer& idx, Buffer& d2) const;
+
+  // Mean Euclidean distance from each query to its neighbours 1..k-1 among its k nearest grid points
+  // (self included when the queries are the grid's own points: pytorch3d knn_points with K = k).
+  // radius is [frames][queries.pad]. Throws kInvalidSize when a frame has fewer than k points.
+  void knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radius, int k = 5) const;
+
+  int frames() const { return frames_; }
+  int pad() const { return pad_; }
+  unsigned cell_capacity() const { return ccap_; }
+  // Grid parameters per frame (8 floats: origin xyz, h, 1/h, nx, ny, nz), for tests and diagnostics.
+  const Buffer& params() const { return params_; }
+
+ private:
+  void check_queries(const PointBatch& queries, const char* what) const;
+
+  int frames_ = 0, pad_ = 0;
+  std::vector<int> counts_;
+  unsigned ccap_ = 0, nblocks_ = 0, bbox_groups_ = 0;
+  Buffer bbox_partial_, params_, cell_of_, cell_count_, cell_start_, block_sum_, sorted_;
+};
+
+// Brute force on device (SoA float16 loads): same results as PointGrid::nearest, O(M*N).
+void nearest_brute(Runtime& rt, const PointBatch& queries, const PointBatch& targets, Buffer& idx, Buffer& d2);
+
+// Makes sure b holds at least `bytes` bytes (reallocates, contents lost, when smaller).
+void ensure_bytes(Runtime& rt, Buffer& b, size_t bytes);
+
+}  // namespace geometry
+}  // namespace skirt
