@@ -1,0 +1,42 @@
+// adam.hpp: Adam (torch.optim.Adam: betas 0.9/0.999, eps 1e-8, no weight decay) over a
+// ParameterStore, with a learning rate per parameter group (the reference: 3e-4 for network
+// weights, 5e-4 for latent codes). Moments live on the device; one launch per run of consecutive
+// tensors of the same group.
+#pragma once
+
+#include <map>
+#include <vector>
+
+#include "nn/params.hpp"
+
+namespace skirt::nn {
+
+struct AdamOptions {
+  float beta1 = 0.9f, beta2 = 0.999f, eps = 1e-8f;
+  std::map<int, float> lr = {{kGroupNetwork, 3e-4f}, {kGroupCodes, 5e-4f}};
+};
+
+class Adam {
+ public:
+  Adam(Runtime& rt, ParameterStore& store, const AdamOptions& options = {});
+  // One update from the store's gradients (the caller zeroes them between steps).
+  void step(Runtime& rt);
+  long steps() const { return t_; }
+  void set_lr(int group, float lr) { opt_.lr[group] = lr; }
+  // Moment buffers (checkpointing).
+  std::vector<float> get_state(Runtime& rt) const;
+  void set_state(Runtime& rt, const std::vector<float>& mv, long steps);
+
+ private:
+  struct Segment {
+    size_t off, count;
+    int group;
+  };
+  ParameterStore* store_;
+  AdamOptions opt_;
+  std::vector<Segment> segments_;
+  Buffer m_, v_;
+  long t_ = 0;
+};
+
+}  // namespace skirt::nn

@@ -1,0 +1,103 @@
+// batchnorm.cpp: host side of kernels/nn_batchnorm.cl.
+#include "nn/batchnorm.hpp"
+
+#include "runtime/error.hpp"
+#include "runtime/launch.hpp"
+#include "runtime/runtime.hpp"
+
+namespace skirt::nn {
+
+namespace {
+constexpr const char* kProg = "nn_batchnorm";
+constexpr size_t kReduceLocal = 256;
+}  // namespace
+
+BatchNorm::BatchNorm(ParameterStore& store, const std::string& name, size_t channels, bool affine, float momentum,
+                     float eps)
+    : store_(&store), c_(channels), affine_(affine), momentum_(momentum), eps_(eps) {
+  if (affine) {
+    g_off_ = store.add(name + ".weight", channels);
+    b_off_ = store.add(name + ".bias", channels);
+    for (size_t i = 0; i < channels; ++i) store.host(g_off_)[i] = 1.f;
+  }
+  rm_off_ = store.add_state(name + ".running_mean", channels, 0.f);
+  rv_off_ = store.add_state(name + ".running_var", channels, 1.f);
+}
+
+void BatchNorm::forward(Runtime& rt, const PointView& x, const PointView& y, bool training, const Activation& act,
+                        long bias_off) {
+  require(x.c == c_ && y.c == c_ && x.n == y.n, ErrorCode::kInvalidSize, "BatchNorm::forward: channel count");
+  forward_impl(rt, {x.mem, x.off, 0, x.ld}, {y.mem, y.off, 0, y.ld}, x.n, 1, training, act, bias_off);
+}
+
+void BatchNorm::backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView& dx, bool training,
+                         const Activation& act, long bias_off) {
+  require(x.c == c_ && dy.c == c_ && dx.c == c_ && x.n == dy.n && x.n == dx.n, ErrorCode::kInvalidSize,
+          "BatchNorm::backward: shapes");
+  backward_impl(rt, {x.mem, x.off, 0, x.ld}, {dy.mem, dy.off, 0, dy.ld}, {dx.mem, dx.off, 0, dx.ld}, x.n, 1, training,
+                act, bias_off);
+}
+
+void BatchNorm::forward(Runtime& rt, const MapView& x, const MapView& y, bool training, const Activation& act,
+                        long bias_off) {
+  require(x.c == c_ && y.c == c_ && x.b == y.b && x.hw() == y.hw(), ErrorCode::kInvalidSize,
+          "BatchNorm2d::forward: shapes");
+  forward_impl(rt, {x.mem, x.off, x.bs, x.hw()}, {y.mem, y.off, y.bs, y.hw()}, x.hw(), x.b, training, act, bias_off);
+}
+
+void BatchNorm::backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView& dx, bool training,
+                         const Activation& act, long bias_off) {
+  require(x.c == c_ && dy.c == c_ && dx.c == c_ && x.b == dy.b && x.hw() == dy.hw(), ErrorCode::kInvalidSize,
+          "BatchNorm2d::backward: shapes");
+  backward_impl(rt, {x.mem, x.off, x.bs, x.hw()}, {dy.mem, dy.off, dy.bs, dy.hw()}, {dx.mem, dx.off, dx.bs, dx.hw()},
+                x.hw(), x.b, training, act, bias_off);
+}
+
+void BatchNorm::forward_impl(Runtime& rt, const Layout& x, const Layout& y, size_t L, size_t B, bool training,
+                             const Activation& act, long bias_off) {
+  require(!training || L * B > 0, ErrorCode::kInvalidSize, "BatchNorm: no elements to normalise");
+  if (!stats_) stats_ = Buffer(rt, 2 * c_ * sizeof(float));
+  if (!red_) red_ = Buffer(rt, 2 * c_ * sizeof(float));
+  if (L * B == 0) return;
+  const cl_int has_bias = bias_off >= 0;
+  const cl_uint boff = has_bias ? u32(bias_off) : 0;
+  if (training) {
+    cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_stats");
+    set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), u32(L), u32(B), u32(c_), store_->params(), boff, has_bias,
+             stats_, store_->state(), u32(rm_off_), u32(rv_off_), cl_int{1}, momentum_, eps_,
+             LocalMem{2 * kReduceLocal * sizeof(float)});
+    launch1d(rt, k, c_ * kReduceLocal, kReduceLocal);
+  } else {
+    cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_eval_stats");
+    set_args(k, store_->state(), u32(rm_off_), u32(rv_off_), stats_, u32(c_), eps_);
+    launch1d(rt, k, c_, 64);
+  }
+  cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_apply");
+  set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), y.mem, u32(y.off), u32(y.bs), u32(y.cs), u32(L), u32(c_), u32(B),
+           store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_), cl_int{affine_},
+           static_cast<cl_int>(act.kind), act.p0, act.p1);
+  launch3d(rt, k, {L, c_, B}, {std::min<size_t>(128, round_up(L, 8)), 1, 1});
+}
+
+void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, const Layout& dx, size_t L, size_t B,
+                              bool training, const Activation& act, long bias_off) {
+  require(static_cast<bool>(stats_), ErrorCode::kInvalidArgument, "BatchNorm::backward before forward");
+  if (L * B == 0) return;
+  const cl_int has_bias = bias_off >= 0;
+  const cl_uint boff = has_bias ? u32(bias_off) : 0;
+  // The channel sums are needed for the training-mode correction and for gamma/beta gradients.
+  cl_kernel ks = rt.kernel(kProg, "skirt_nn_bn_grad_stats");
+  set_args(ks, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), u32(L), u32(B),
+           u32(c_), store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_),
+           cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, red_, store_->grads(),
+           LocalMem{2 * kReduceLocal * sizeof(float)});
+  launch1d(rt, ks, c_ * kReduceLocal, kReduceLocal);
+  cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_apply_backward");
+  set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), dx.mem, u32(dx.off),
+           u32(dx.bs), u32(dx.cs), u32(L), u32(c_), u32(B), store_->params(), boff, has_bias, stats_, store_->params(),
+           u32(g_off_), u32(b_off_), cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, red_,
+           cl_int{training});
+  launch3d(rt, k, {L, c_, B}, {std::min<size_t>(128, round_up(L, 8)), 1, 1});
+}
+
+}  // namespace skirt::nn

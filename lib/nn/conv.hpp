@@ -1,0 +1,56 @@
+// conv.hpp: the UNet's map layers on NCHW views: Conv2d (square kernel, stride, zero padding,
+// optional bias) and ConvTranspose2d, forward and backward, with PyTorch's weight layouts
+// ([out][in][k][k] and [in][out][k][k]) and default init (U(+-1/sqrt(fan_in)), fan_in from dim 1 as
+// torch computes it); and bilinear x2 upsampling (nn.Upsample(scale_factor=2, mode='bilinear'),
+// align_corners=False). Direct kernels (kernels/nn_conv.cl, nn_sample.cl).
+#pragma once
+
+#include <string>
+
+#include "nn/params.hpp"
+#include "nn/tensor.hpp"
+
+namespace skirt::nn {
+
+class Conv2d {
+ public:
+  Conv2d(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks, int stride, int pad,
+         bool bias);
+  size_t out_size(size_t in) const { return (in + 2 * pad_ - ks_) / stride_ + 1; }
+  void forward(Runtime& rt, const MapView& x, const MapView& y) const;
+  // Weight (and bias) gradients accumulate into the store; dx (+)= when given.
+  void backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx = false) const;
+  size_t flops(size_t batch, size_t ho, size_t wo) const { return 2 * batch * ho * wo * cout_ * cin_ * ks_ * ks_; }
+  size_t weight_offset() const { return w_off_; }
+
+ private:
+  ParameterStore* store_;
+  size_t cin_, cout_;
+  int ks_, stride_, pad_;
+  bool bias_;
+  size_t w_off_ = 0, b_off_ = 0;
+};
+
+class ConvTranspose2d {
+ public:
+  ConvTranspose2d(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks, int stride, int pad,
+                  bool bias);
+  size_t out_size(size_t in) const { return (in - 1) * stride_ - 2 * pad_ + ks_; }
+  void forward(Runtime& rt, const MapView& x, const MapView& y) const;
+  void backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx = false) const;
+  size_t flops(size_t batch, size_t hi, size_t wi) const { return 2 * batch * hi * wi * cout_ * cin_ * ks_ * ks_; }
+  size_t weight_offset() const { return w_off_; }
+
+ private:
+  ParameterStore* store_;
+  size_t cin_, cout_;
+  int ks_, stride_, pad_;
+  bool bias_;
+  size_t w_off_ = 0, b_off_ = 0;
+};
+
+// y (2H x 2W) = bilinear x2 upsampling of x; backward: dx (+)= adjoint of it applied to dy.
+void upsample2_forward(Runtime& rt, const MapView& x, const MapView& y);
+void upsample2_backward(Runtime& rt, const MapView& dy, const MapView& dx, bool accumulate = false);
+
+}  // namespace skirt::nn
