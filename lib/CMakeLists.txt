@@ -25,3 +25,6 @@ target_include_directories(skirt PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE
   $<INSTALL_INTERFACE:include>)
 target_compile_definitions(skirt PRIVATE SKIRT_BUILDING_LIBRARY)
 set_target_properties(skirt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+# Template instantiations from libstdc++ headers carry default visibility; the version script hides them.
+target_link_options(skirt PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/capi/exports.map)
+set_target_properties(skirt PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/capi/exports.map)

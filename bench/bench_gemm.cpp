@@ -1,0 +1,140 @@
+// bench_gemm.cpp: GEMM at the method's layer shapes, in one run: CLBlast with its own built-in
+// parameters and with skirt's tuned entry (both through skirt::gemm, so the skinny kernels count
+// too), OpenBLAS on 1 and 2 threads, and Eigen on 1 and 2 threads. Counter GFLOP/s; JSON with
+// --benchmark_format=json; compare medians with --benchmark_repetitions=5.
+//
+// OpenBLAS reads OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE when it loads; this machine sets them to values
+// that halve its speed (stack.md pitfall 6), so main() re-executes the binary with both unset.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <Eigen/Dense>
+#include <cstdlib>
+#include <memory>
+#include <random>
+
+#ifdef SKIRT_HAVE_OPENBLAS
+#include <cblas.h>
+extern "C" void openblas_set_num_threads(int);
+#endif
+
+#include "runtime/buffer.hpp"
+#include "runtime/gemm.hpp"
+#include "runtime/runtime.hpp"
+#include "runtime/tuning.hpp"
+
+using namespace skirt;
+
+namespace {
+
+struct Shape {
+  int64_t m, k, n;
+};
+// 50,000 points padded to 128, and the layer widths of the decoders (input -> output channels).
+const Shape kShapes[] = {{50048, 256, 256}, {50048, 133, 256}, {50048, 389, 256}, {50048, 90, 256},
+                         {50048, 256, 3},   {50048, 256, 22},  {50000, 256, 256}, {4 * 47911, 256, 256}};
+
+Runtime& rt() {
+  static std::unique_ptr<Runtime> r = [] {
+    RuntimeOptions o;
+    o.apply_tuning = false;  // captured below: CLBlast's defaults first, then ours on demand
+    return Runtime::create(DeviceSelector{}, o);
+  }();
+  return *r;
+}
+
+// CLBlast's own parameters, read before anything overrides them.
+const TuningEntry& clblast_defaults() {
+  static TuningEntry e = [] {
+    TuningEntry t{"clblast-defaults", "CLBlast", {}};
+    for (const char* k : {"Xgemm", "GemmRoutine"}) t.kernels[k] = current_clblast_params(rt().info(), k);
+    return t;
+  }();
+  return e;
+}
+
+std::vector<float> rnd(size_t n, uint32_t seed) {
+  std::mt19937 g(seed);
+  std::uniform_real_distribution<float> d(-1, 1);
+  std::vector<float> v(n);
+  for (auto& x : v) x = d(g);
+  return v;
+}
+
+void set_flops(benchmark::State& st, const Shape& s) {
+  st.counters["GFLOP/s"] = benchmark::Counter(2.0 * s.m * s.n * s.k * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  st.counters["M"] = s.m, st.counters["K"] = s.k, st.counters["N"] = s.n;
+}
+
+void BM_CLBlast(benchmark::State& st, bool tuned) {
+  const Shape s = kShapes[st.range(0)];
+  const TuningEntry& defaults = clblast_defaults();
+  apply_tuning(rt().info(), tuned ? resolve_tuning(rt().cache_dir(), rt().info()) : defaults);
+  Buffer x = Buffer::from(rt(), rnd(s.m * s.k, 1)), w = Buffer::from(rt(), rnd(s.k * s.n, 2)), y(rt(), s.m * s.n * 4);
+  auto call = [&] {
+    gemm(rt(), Trans::kNo, Trans::kYes, s.m, s.n, s.k, 1.f, x.mem(), 0, s.m, w.mem(), 0, s.n, 0.f, y.mem(), 0, s.m);
+    rt().finish();
+  };
+  call();  // compile outside the timing
+  for (auto _ : st) call();
+  set_flops(st, s);
+  st.SetLabel(std::string(gemm_path(Trans::kNo, Trans::kYes, s.m, s.n, s.k)) + (tuned ? " tuned" : " clblast-defaults"));
+}
+
+#ifdef SKIRT_HAVE_OPENBLAS
+void BM_OpenBLAS(benchmark::State& st) {
+  const Shape s = kShapes[st.range(0)];
+  openblas_set_num_threads(static_cast<int>(st.range(1)));
+  auto x = rnd(s.m * s.k, 1), w = rnd(s.k * s.n, 2);
+  std::vector<float> y(s.m * s.n);
+  for (auto _ : st) {
+    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasTrans, s.m, s.n, s.k, 1.f, x.data(), s.m, w.data(), s.n, 0.f,
+                y.data(), s.m);
+    benchmark::DoNotOptimize(y.data());
+  }
+  set_flops(st, s);
+}
+#endif
+
+void BM_Eigen(benchmark::State& st) {
+  const Shape s = kShapes[st.range(0)];
+  Eigen::setNbThreads(static_cast<int>(st.range(1)));
+  auto xv = rnd(s.m * s.k, 1), wv = rnd(s.k * s.n, 2);
+  Eigen::Map<Eigen::MatrixXf> X(xv.data(), s.m, s.k), W(wv.data(), s.n, s.k);
+  Eigen::MatrixXf Y(s.m, s.n);
+  for (auto _ : st) {
+    Y.noalias() = X * W.transpose();
+    benchmark::DoNotOptimize(Y.data());
+  }
+  set_flops(st, s);
+}
+
+void shapes(benchmark::internal::Benchmark* b) {
+  for (int i = 0; i < int(std::size(kShapes)); ++i) b->Args({i});
+}
+void shapes_threads(benchmark::internal::Benchmark* b) {
+  for (int i = 0; i < int(std::size(kShapes)); ++i)
+    for (int t : {1, 2}) b->Args({i, t});
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(BM_CLBlast, defaults, false)->Apply(shapes)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CLBlast, tuned, true)->Apply(shapes)->UseRealTime()->Unit(benchmark::kMillisecond);
+#ifdef SKIRT_HAVE_OPENBLAS
+BENCHMARK(BM_OpenBLAS)->Apply(shapes_threads)->UseRealTime()->Unit(benchmark::kMillisecond);
+#endif
+BENCHMARK(BM_Eigen)->Apply(shapes_threads)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+int main(int argc, char** argv) {
+  if (std::getenv("OPENBLAS_CORETYPE") || std::getenv("OPENBLAS_L2_SIZE")) {
+    unsetenv("OPENBLAS_CORETYPE");
+    unsetenv("OPENBLAS_L2_SIZE");
+    execv("/proc/self/exe", argv);  // reload OpenBLAS with its own CPU detection
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

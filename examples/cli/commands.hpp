@@ -1,0 +1,38 @@
+// commands.hpp: the skirt CLI's subcommands; each registers its options on a CLI11 app and runs
+// through the public C++ wrapper (skirt.hpp) only.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+
+#include "skirt.hpp"
+
+namespace cli {
+
+// Device choice shared by every subcommand (--platform, --device, --cache-dir).
+struct DeviceFlags {
+  int platform = -1;
+  std::string device;  // index or name substring
+  std::string cache_dir;
+  void add(CLI::App& app);
+  skirt::ContextOptions options() const;
+};
+
+// Each returns the process exit code.
+void add_info(CLI::App& root, std::function<int()>& run);
+void add_tune(CLI::App& root, std::function<int()>& run);
+
+// A one-line progress bar with ETA on stderr (redrawn in place on a terminal).
+class ProgressBar {
+ public:
+  explicit ProgressBar(std::string label);
+  void update(double fraction, const std::string& message);
+  void done(const std::string& message);
+
+ private:
+  std::string label_;
+  double start_;
+};
+
+}  // namespace cli
