@@ -82,7 +82,9 @@ void merge_overrides(json& base, const json& overrides, const std::string& where
     fail(ErrorCode::kInvalidArgument,
          where + ": overrides must be a JSON object, got a " + std::string(type_name(overrides)));
   }
-  merge(base, overrides, "", where);
+  json merged = base;  // merge into a copy so a rejected key leaves `base` untouched
+  merge(merged, overrides, "", where);
+  base = std::move(merged);
 }
 
 }  // namespace skirt::io

@@ -2,6 +2,7 @@
 // continuation) and writing.
 #include "io/obj.hpp"
 
+#include <algorithm>
 #include <string_view>
 
 #include "io/text_parse.hpp"
@@ -115,33 +116,20 @@ class ObjParser {
       }
       corners_.push_back(q);
     }
-    // Every corner of every face must agree on carrying texture/normal indices.
-    for (const Corner& q : corners_) {
-      check_pattern(q.t >= 0, has_t_, "texture");
-      check_pattern(q.n >= 0, has_n_, "normal");
-    }
     for (size_t k = 1; k + 1 < corners_.size(); ++k) {
       for (const Corner* q : {&corners_[0], &corners_[k], &corners_[k + 1]}) {
         mesh_.f.push_back(static_cast<int>(q->v));
-        if (q->t >= 0) mesh_.ft.push_back(static_cast<int>(q->t));
-        if (q->n >= 0) mesh_.fn.push_back(static_cast<int>(q->n));
+        mesh_.ft.push_back(static_cast<int>(q->t));
+        mesh_.fn.push_back(static_cast<int>(q->n));
         lines_.push_back(line_);
       }
     }
   }
 
-  void check_pattern(bool has, int& state, const char* what) {
-    if (state < 0) {
-      state = has ? 1 : 0;
-    } else if ((state == 1) != has) {
-      bad(std::string("face corners mix with and without ") + what + " indices (earlier corners " +
-          (state ? "have" : "lack") + " them)");
-    }
-  }
-
+  // -1 marks a corner without this index; -2 or below never comes out of resolve().
   void check_range(const std::vector<int>& idx, size_t count, const char* what) {
     for (size_t i = 0; i < idx.size(); ++i) {
-      if (idx[i] < 0 || static_cast<size_t>(idx[i]) >= count) {
+      if (idx[i] != -1 && (idx[i] < 0 || static_cast<size_t>(idx[i]) >= count)) {
         line_ = lines_[i];
         bad(std::string(what) + " index " + std::to_string(idx[i] + 1) + " out of range (" + std::to_string(count) +
             " defined)");
@@ -150,6 +138,12 @@ class ObjParser {
   }
 
   void finish() {
+    // Index lists no corner uses are dropped, so plain meshes get empty ft/fn.
+    auto all_absent = [](const std::vector<int>& a) {
+      return std::all_of(a.begin(), a.end(), [](int i) { return i == -1; });
+    };
+    if (all_absent(mesh_.ft)) mesh_.ft.clear();
+    if (all_absent(mesh_.fn)) mesh_.fn.clear();
     check_range(mesh_.f, mesh_.v.size() / 3, "vertex");
     check_range(mesh_.ft, mesh_.vt.size() / 2, "texture");
     check_range(mesh_.fn, mesh_.vn.size() / 3, "normal");
@@ -160,7 +154,6 @@ class ObjParser {
   std::vector<Corner> corners_;
   std::vector<int> lines_;  // source line of every emitted triangle corner, for late range errors
   int line_ = 0;
-  int has_t_ = -1, has_n_ = -1;  // -1 unknown until the first face
 };
 
 void append_float(std::string& s, float x) {
@@ -169,9 +162,9 @@ void append_float(std::string& s, float x) {
   s.append(buf, r.ptr);
 }
 
-void check_indices(const std::vector<int>& idx, size_t count, const char* name) {
+void check_indices(const std::vector<int>& idx, size_t count, const char* name, bool allow_absent) {
   for (size_t i = 0; i < idx.size(); ++i) {
-    if (idx[i] < 0 || static_cast<size_t>(idx[i]) >= count) {
+    if ((idx[i] < 0 && !(allow_absent && idx[i] == -1)) || (idx[i] >= 0 && static_cast<size_t>(idx[i]) >= count)) {
       fail(ErrorCode::kInvalidArgument, std::string("write_obj: ") + name + "[" + std::to_string(i) + "] = " +
                                             std::to_string(idx[i]) + " out of range (" + std::to_string(count) + ")");
     }
@@ -194,9 +187,9 @@ void write_obj(const std::string& path, const ObjMesh& m) {
   }
   if (!m.ft.empty() && m.ft.size() != m.f.size()) size_err("ft must be empty or as long as f");
   if (!m.fn.empty() && m.fn.size() != m.f.size()) size_err("fn must be empty or as long as f");
-  check_indices(m.f, m.v.size() / 3, "f");
-  check_indices(m.ft, m.vt.size() / 2, "ft");
-  check_indices(m.fn, m.vn.size() / 3, "fn");
+  check_indices(m.f, m.v.size() / 3, "f", false);
+  check_indices(m.ft, m.vt.size() / 2, "ft", true);
+  check_indices(m.fn, m.vn.size() / 3, "fn", true);
   std::string s = "# written by skirt\n";
   s.reserve(m.v.size() * 12 + m.f.size() * 10);
   auto records = [&](const char* key, const std::vector<float>& a, size_t dim) {
@@ -216,10 +209,11 @@ void write_obj(const std::string& path, const ObjMesh& m) {
     s += 'f';
     for (size_t k = i; k < i + 3; ++k) {
       s += ' ';
+      const int t = m.ft.empty() ? -1 : m.ft[k], n = m.fn.empty() ? -1 : m.fn[k];
       s += std::to_string(m.f[k] + 1);
-      if (!m.ft.empty() || !m.fn.empty()) s += '/';
-      if (!m.ft.empty()) s += std::to_string(m.ft[k] + 1);
-      if (!m.fn.empty()) s += '/' + std::to_string(m.fn[k] + 1);
+      if (t >= 0 || n >= 0) s += '/';
+      if (t >= 0) s += std::to_string(t + 1);
+      if (n >= 0) s += '/' + std::to_string(n + 1);
     }
     s += '\n';
   }
