@@ -180,7 +180,7 @@ class BvhParser {
     while (lines.next(line)) {
       split_blanks(line, tok);
       if (tok.empty()) continue;
-      if (f == clip_.num_frames) bad(lines.number(), "more frame rows than the " + std::to_string(f) + " declared");
+      if (f == clip_.num_frames) break;  // rows past the declared count are ignored (Boxing_Toes.bvh has one)
       if (tok.size() != nc) {
         bad(lines.number(), "frame " + std::to_string(f) + ": expected " + std::to_string(nc) + " values, found " +
                                 std::to_string(tok.size()));

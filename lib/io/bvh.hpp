@@ -32,7 +32,8 @@ struct BvhClip {
   int find_joint(const std::string& name) const;  // -1 if absent
 };
 
-// Throws kIo if unreadable and kFormat naming the line for malformed input.
+// Throws kIo if unreadable and kFormat naming the line for malformed input. Frame rows beyond the declared
+// "Frames:" count are ignored, as other readers do (some exporters write one extra row).
 BvhClip read_bvh(const std::string& path);
 BvhClip parse_bvh(const std::string& text, const std::string& where);
 
