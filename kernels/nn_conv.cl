@@ -71,8 +71,10 @@ __kernel void skirt_nn_conv_backward_weight(__global const float* x, uint x_off,
   if (k >= (uint)(ks * ks) || ci >= ci_n || co >= co_n) return;
   int ky = k / ks, kx = k % ks;
   // Output rows/columns whose tap lands inside the input.
-  int oy0 = max(0, (pd - ky + st - 1) / st), oy1 = min((int)ho, ((int)hi - 1 + pd - ky) / st + 1);
-  int ox0 = max(0, (pd - kx + st - 1) / st), ox1 = min((int)wo, ((int)wi - 1 + pd - kx) / st + 1);
+  // (ceil for the lower bound; the upper numerator may be negative, where C division truncates.)
+  int ny = (int)hi - 1 + pd - ky, nx = (int)wi - 1 + pd - kx;
+  int oy0 = max(0, (pd - ky + st - 1) / st), oy1 = ny < 0 ? 0 : min((int)ho, ny / st + 1);
+  int ox0 = max(0, (pd - kx + st - 1) / st), ox1 = nx < 0 ? 0 : min((int)wo, nx / st + 1);
   float acc = 0.f;
   for (uint b = 0; b < B; ++b) {
     __global const float* xc = x + x_off + (size_t)b * x_bs + (size_t)ci * hi * wi;

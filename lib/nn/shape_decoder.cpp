@@ -78,7 +78,7 @@ void ShapeDecoder::hidden_backward(Runtime& rt, Hidden& l, const PointView& x, c
   l.lin->backward(rt, x, dy, dx, accumulate_dx);
 }
 
-void ShapeDecoder::backward(Runtime& rt, const PointView& d_coord, const PointView& d_normal, bool input_grad) {
+void ShapeDecoder::backward(Runtime& rt, const PointView& d_coord, const PointView& d_normal, bool want_input_grad) {
   require(d_coord.c == cfg_.out_channels && d_normal.c == cfg_.out_channels && d_coord.n == n_ && d_normal.n == n_ &&
               d_coord.ld == cat5_.ld && d_normal.ld == cat5_.ld,
           ErrorCode::kInvalidSize, "ShapeDecoder::backward: output gradients must be [out][ld] for the resized n");
@@ -107,7 +107,7 @@ void ShapeDecoder::backward(Runtime& rt, const PointView& d_coord, const PointVi
   hidden_backward(rt, hid_[2], hid_[1].h.view(), b, b, &a, false, tr);
   hidden_backward(rt, hid_[1], hid_[0].h.view(), a, a, &b, false, tr);
   const PointView din = input_grad();
-  hidden_backward(rt, hid_[0], input(), b, b, input_grad ? &din : nullptr, true, tr);
+  hidden_backward(rt, hid_[0], input(), b, b, want_input_grad ? &din : nullptr, true, tr);
 }
 
 size_t ShapeDecoder::gemm_flops_per_point() const {
