@@ -1,0 +1,334 @@
+// smoother.cpp: the coarse-to-fine Jacobi schedule of smoother.hpp, run by two interchangeable
+// backends: the device (kernels/field_smooth.cl, separable box sums) and plain dense C++ loops.
+#include "field/smoother.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include "field/field_query.hpp"
+#include "field/smoother_device.hpp"
+#include "runtime/buffer.hpp"
+#include "runtime/error.hpp"
+#include "runtime/launch.hpp"
+#include "runtime/runtime.hpp"
+
+namespace skirt::field {
+namespace {
+
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// Trilinear sample of a scalar grid field at every voxel of dst (no renormalisation).
+std::vector<float> resample_scalar(const GridSpec& src, const std::vector<float>& f, const GridSpec& dst) {
+  std::vector<float> out(dst.voxels());
+  auto locate = [&](int axis, float p, int& i0, float& t) {
+    const float u = std::fmin(std::fmax((p - src.lo[axis]) / src.spacing(axis), 0.f), float(src.n[axis] - 1));
+    i0 = std::min(static_cast<int>(std::floor(u)), src.n[axis] - 2);
+    t = u - static_cast<float>(i0);
+  };
+  for (int z = 0; z < dst.n[2]; ++z)
+    for (int y = 0; y < dst.n[1]; ++y)
+      for (int x = 0; x < dst.n[0]; ++x) {
+        int i[3];
+        float t[3];
+        locate(0, dst.coord(0, x), i[0], t[0]);
+        locate(1, dst.coord(1, y), i[1], t[1]);
+        locate(2, dst.coord(2, z), i[2], t[2]);
+        float acc = 0.f;
+        for (int c = 0; c < 8; ++c) {
+          const int dx = c & 1, dy = (c >> 1) & 1, dz = c >> 2;
+          const float wgt = (dx ? t[0] : 1 - t[0]) * (dy ? t[1] : 1 - t[1]) * (dz ? t[2] : 1 - t[2]);
+          acc += wgt * f[src.index(i[0] + dx, i[1] + dy, i[2] + dz)];
+        }
+        out[dst.index(x, y, z)] = acc;
+      }
+  return out;
+}
+
+float resolved_anchor_distance(const GridSpec& fine, const SmootherConfig& cfg) {
+  return cfg.anchor_distance > 0.f ? cfg.anchor_distance : fine.cell_diagonal();
+}
+
+void check_config(const DiffusedField& nn, const SmootherConfig& cfg) {
+  nn.grid.validate("smooth_field");
+  require(nn.num_joints > 0 && nn.weights.size() == nn.grid.voxels() * nn.num_joints &&
+              nn.distance.size() == nn.grid.voxels(),
+          ErrorCode::kInvalidSize, "smooth_field: diffused field arrays do not match its grid and joint count");
+  require(nn.grid.voxels() * nn.num_joints < (size_t(1) << 31), ErrorCode::kInvalidSize,
+          "smooth_field: grid too large (J * voxels must stay below 2^31)");
+  require(cfg.levels >= 1 && cfg.levels <= 8, ErrorCode::kInvalidArgument, "smooth_field: levels must be in [1, 8]");
+  require(cfg.anchor_weight > 0.f && cfg.anchor_weight <= 1.f, ErrorCode::kInvalidArgument,
+          "smooth_field: anchor_weight must be in (0, 1]");
+  require(cfg.tolerance >= 0.f && std::isfinite(cfg.tolerance), ErrorCode::kInvalidArgument,
+          "smooth_field: tolerance must be finite and >= 0");
+  require(cfg.max_passes >= 0 && cfg.energy_every >= 0 && cfg.project_every >= 1 && cfg.check_every >= 1,
+          ErrorCode::kInvalidArgument,
+          "smooth_field: max_passes, energy_every >= 0 and project_every, check_every >= 1 required");
+}
+
+// One level's inputs: anchor = beta * W_nn per joint, keep = 1 - beta per voxel.
+struct LevelInputs {
+  GridSpec grid;
+  std::vector<float> anchor, keep;
+};
+
+LevelInputs level_inputs(const GridSpec& g, int J, const std::vector<float>& wnn, const std::vector<float>& dist,
+                         float anchor_dist, float anchor_weight) {
+  LevelInputs in;
+  in.grid = g;
+  const size_t nvox = g.voxels();
+  in.keep.resize(nvox);
+  in.anchor.resize(nvox * J);
+  for (size_t v = 0; v < nvox; ++v) {
+    const float beta = dist[v] <= anchor_dist ? anchor_weight : 0.f;
+    in.keep[v] = 1.f - beta;
+    for (int j = 0; j < J; ++j) in.anchor[j * nvox + v] = beta * wnn[j * nvox + v];
+  }
+  return in;
+}
+
+// The operations a backend provides for one level.
+struct Backend {
+  std::function<void(const LevelInputs&, const std::vector<float>&)> begin;  // upload inputs and start field
+  std::function<float(bool)> pass;  // one pass; largest change when asked for (else -1)
+  std::function<void()> project;
+  std::function<double()> energy;
+  std::function<std::vector<float>()> result;
+  std::function<std::vector<float>(const GridSpec&, const std::vector<float>&, const GridSpec&)> resample;
+};
+
+std::vector<float> run_schedule(const DiffusedField& nn, const SmootherConfig& cfg, Backend& be,
+                                SmootherReport* report) {
+  check_config(nn, cfg);
+  const double t0 = now_s();
+  const int J = nn.num_joints;
+  const std::vector<GridSpec> grids = smoother_grids(nn.grid, cfg.levels);
+  const float fine_anchor = resolved_anchor_distance(nn.grid, cfg);
+  SmootherReport rep;
+  std::vector<float> w;
+  GridSpec prev;
+  for (size_t l = 0; l < grids.size(); ++l) {
+    const double tl = now_s();
+    const GridSpec& g = grids[l];
+    const bool fine = l + 1 == grids.size();
+    // Coarse levels see the fine W_nn and distances sampled at their voxels, and a band at least half
+    // their cell diagonal wide so that the body stays visible in them.
+    std::vector<float> wnn = fine ? nn.weights : be.resample(nn.grid, nn.weights, g);
+    std::vector<float> dist = fine ? nn.distance : resample_scalar(nn.grid, nn.distance, g);
+    const float band = fine ? fine_anchor : std::max(fine_anchor, 0.5f * g.cell_diagonal());
+    const LevelInputs in = level_inputs(g, J, wnn, dist, band, cfg.anchor_weight);
+    if (fine) {  // the paper's energy of W_nn itself, the figure the smoother is judged against
+      be.begin(in, wnn);
+      rep.energy_before = be.energy();
+    }
+    if (l > 0 || !fine) be.begin(in, l == 0 ? wnn : be.resample(prev, w, g));
+    SmootherLevel lv;
+    lv.grid = g;
+    lv.energy.emplace_back(0, be.energy());
+    int p = 0;
+    float change = 0.f;
+    while (p < cfg.max_passes) {
+      ++p;
+      const bool check = p % cfg.check_every == 0 || p == cfg.max_passes;
+      const float c = be.pass(check);
+      if (check) change = c;
+      if (p % cfg.project_every == 0) be.project();
+      if (cfg.energy_every > 0 && p % cfg.energy_every == 0) lv.energy.emplace_back(p, be.energy());
+      if (check && change < cfg.tolerance) break;
+    }
+    be.project();
+    if (lv.energy.back().first != p) lv.energy.emplace_back(p, be.energy());
+    lv.passes = p;
+    lv.last_change = change;
+    w = be.result();
+    prev = g;
+    lv.seconds = now_s() - tl;
+    rep.levels.push_back(std::move(lv));
+  }
+  rep.energy_after = rep.levels.back().energy.back().second;
+  rep.seconds = now_s() - t0;
+  if (report) *report = std::move(rep);
+  return w;
+}
+
+}  // namespace
+
+std::vector<GridSpec> smoother_grids(const GridSpec& fine, int levels) {
+  std::vector<GridSpec> grids{fine};
+  for (int l = 1; l < levels; ++l) {
+    GridSpec c = grids.back();
+    bool shrunk = false;
+    for (int k = 0; k < 3; ++k) {
+      const int m = std::max((c.n[k] + 1) / 2, 4);
+      shrunk |= m < c.n[k];
+      c.n[k] = std::min(m, c.n[k]);
+    }
+    if (!shrunk) break;
+    grids.push_back(c);
+  }
+  std::reverse(grids.begin(), grids.end());
+  return grids;
+}
+
+std::vector<float> anchor_beta(const DiffusedField& nn, const SmootherConfig& cfg) {
+  const float d = resolved_anchor_distance(nn.grid, cfg);
+  std::vector<float> beta(nn.distance.size());
+  for (size_t v = 0; v < beta.size(); ++v) beta[v] = nn.distance[v] <= d ? cfg.anchor_weight : 0.f;
+  return beta;
+}
+
+// ---- plain C++ reference -------------------------------------------------------------------------
+
+namespace {
+// Dense 125-tap box sum with replicate padding at one voxel of channel `f` (x fastest).
+inline float box_sum_dense(const GridSpec& g, const float* f, int x, int y, int z) {
+  float s = 0.f;
+  for (int c = -2; c <= 2; ++c) {
+    const int zz = std::clamp(z + c, 0, g.n[2] - 1);
+    for (int b = -2; b <= 2; ++b) {
+      const int yy = std::clamp(y + b, 0, g.n[1] - 1);
+      for (int a = -2; a <= 2; ++a) s += f[g.index(std::clamp(x + a, 0, g.n[0] - 1), yy, zz)];
+    }
+  }
+  return s;
+}
+}  // namespace
+
+float relax_pass_host(const GridSpec& g, int J, const std::vector<float>& w, const std::vector<float>& anchor,
+                      const std::vector<float>& keep, std::vector<float>& out) {
+  const size_t nvox = g.voxels();
+  out.resize(w.size());
+  float maxd = 0.f;
+  for (int j = 0; j < J; ++j) {
+    const float* f = w.data() + j * nvox;
+    for (int z = 0; z < g.n[2]; ++z)
+      for (int y = 0; y < g.n[1]; ++y)
+        for (int x = 0; x < g.n[0]; ++x) {
+          const size_t v = g.index(x, y, z);
+          const float nw = keep[v] * ((box_sum_dense(g, f, x, y, z) - f[v]) * (1.f / 124.f)) + anchor[j * nvox + v];
+          out[j * nvox + v] = nw;
+          maxd = std::max(maxd, std::fabs(nw - f[v]));
+        }
+  }
+  return maxd;
+}
+
+void project_host(const GridSpec& g, int J, std::vector<float>& w) {
+  const size_t nvox = g.voxels();
+  for (size_t v = 0; v < nvox; ++v) {
+    float sum = 0.f;
+    for (int j = 0; j < J; ++j) sum += std::clamp(w[j * nvox + v], 0.f, 1.f);
+    for (int j = 0; j < J; ++j) {
+      float& x = w[j * nvox + v];
+      x = sum > 0.f ? std::clamp(x, 0.f, 1.f) / sum : 1.f / static_cast<float>(J);
+    }
+  }
+}
+
+std::vector<float> laplacian_host(const GridSpec& g, int J, const std::vector<float>& w) {
+  const size_t nvox = g.voxels();
+  std::vector<float> lap(w.size());
+  for (int j = 0; j < J; ++j) {
+    const float* f = w.data() + j * nvox;
+    for (int z = 0; z < g.n[2]; ++z)
+      for (int y = 0; y < g.n[1]; ++y)
+        for (int x = 0; x < g.n[0]; ++x) {
+          const size_t v = g.index(x, y, z);
+          lap[j * nvox + v] = f[v] - (box_sum_dense(g, f, x, y, z) - f[v]) * (1.f / 124.f);
+        }
+  }
+  return lap;
+}
+
+double laplacian_energy_host(const GridSpec& g, int J, const std::vector<float>& w) {
+  const std::vector<float> lap = laplacian_host(g, J, w);
+  const size_t nvox = g.voxels();
+  double e = 0.0;
+  for (size_t v = 0; v < nvox; ++v) {
+    double s = 0.0;
+    for (int j = 0; j < J; ++j) s += double(lap[j * nvox + v]) * lap[j * nvox + v];
+    e += std::sqrt(s);
+  }
+  return e / static_cast<double>(nvox);
+}
+
+std::vector<float> smooth_field_host(const DiffusedField& nn, const SmootherConfig& cfg, SmootherReport* report) {
+  const int J = nn.num_joints;
+  LevelInputs cur;
+  std::vector<float> w, tmp;
+  Backend be;
+  be.begin = [&](const LevelInputs& in, const std::vector<float>& start) {
+    cur = in;
+    w = start;
+  };
+  be.pass = [&](bool) {
+    const float d = relax_pass_host(cur.grid, J, w, cur.anchor, cur.keep, tmp);
+    w.swap(tmp);
+    return d;
+  };
+  be.project = [&]() { project_host(cur.grid, J, w); };
+  be.energy = [&]() { return laplacian_energy_host(cur.grid, J, w); };
+  be.result = [&]() { return w; };
+  be.resample = [&](const GridSpec& s, const std::vector<float>& f, const GridSpec& d) {
+    return resample_field_host(s, J, f, d);
+  };
+  return run_schedule(nn, cfg, be, report);
+}
+
+// ---- device ----------------------------------------------------------------------------------------
+
+namespace {
+
+// Samples a field at every voxel centre of dst on the device: the query kernel with n_pad = voxels
+// writes [J][voxels], which is exactly the field layout.
+std::vector<float> resample_device(Runtime& rt, int J, const GridSpec& src, const std::vector<float>& f,
+                                   const GridSpec& dst) {
+  const size_t nvox = dst.voxels();
+  std::vector<float> pts(3 * nvox);
+  for (int z = 0; z < dst.n[2]; ++z)
+    for (int y = 0; y < dst.n[1]; ++y)
+      for (int x = 0; x < dst.n[0]; ++x) {
+        const size_t v = dst.index(x, y, z);
+        pts[v] = dst.coord(0, x);
+        pts[nvox + v] = dst.coord(1, y);
+        pts[2 * nvox + v] = dst.coord(2, z);
+      }
+  Buffer fb = Buffer::from(rt, f), pb = Buffer::from(rt, pts), ob(rt, nvox * J * sizeof(float));
+  query_field_device(rt, src, J, fb.mem(), pb.mem(), static_cast<int>(nvox), static_cast<int>(nvox), ob.mem());
+  return ob.to_vector(rt);
+}
+
+}  // namespace
+
+std::vector<float> smooth_field(Runtime& rt, const DiffusedField& nn, const SmootherConfig& cfg,
+                                SmootherReport* report) {
+  const int J = nn.num_joints;
+  DeviceRelaxer dev(rt, J);
+  Backend be;
+  be.begin = [&](const LevelInputs& in, const std::vector<float>& start) {
+    dev.begin(in.grid, in.anchor, in.keep, start);
+  };
+  be.pass = [&](bool check) {
+    if (check) return dev.pass();
+    dev.relax_async();
+    return -1.f;
+  };
+  be.project = [&]() { dev.project(); };
+  be.energy = [&]() { return dev.energy(); };
+  be.result = [&]() { return dev.result(); };
+  be.resample = [&](const GridSpec& s, const std::vector<float>& f, const GridSpec& d) {
+    return resample_device(rt, J, s, f, d);
+  };
+  return run_schedule(nn, cfg, be, report);
+}
+
+double laplacian_energy_device(Runtime& rt, const GridSpec& g, int J, const std::vector<float>& w) {
+  require(w.size() == g.voxels() * J, ErrorCode::kInvalidSize, "laplacian_energy_device: field size");
+  DeviceRelaxer dev(rt, J);
+  dev.begin(g, {}, {}, w);
+  return dev.energy();
+}
+
+}  // namespace skirt::field

@@ -1,0 +1,86 @@
+// smoother.hpp: lowers the paper's Laplacian energy of a diffused LBS field (method.md §5 step 3).
+//
+// The paper's energy: E(W) = mean over voxels v of || Lap(W)_v ||_2 over joints, with
+// Lap(W)_v = W_v - (mean of the other 124 taps of the 5x5x5 neighbourhood, replicate padding), and
+// W = normalise(clamp(W_nn + Delta, 0, 1)). The reference lowers it by 3,001 Adam steps on Delta and
+// stops there: E alone is minimised by a constant field, so only early stopping keeps the body in it.
+//
+// What we solve instead, exactly: the linear system, for every voxel v and joint j,
+//   (1 - beta_v) Lap(W)_vj + beta_v (W_vj - W_nn,vj) = 0,
+// with beta_v = anchor_weight for voxels within anchor_distance of the surface (beta = 1 pins them to
+// W_nn), else 0. Away from the body the field is discrete-harmonic (Lap(W) = 0, the zero set of the
+// paper's energy); on it, the body's weights. In the interior of the grid (where Lap is symmetric) this
+// is the minimiser of 1/2 sum W.Lap(W) + 1/2 sum g_v ||W_v - W_nn,v||^2, g = beta / (1 - beta); border rows
+// keep the paper's replicate padding. We solve it by Jacobi relaxation,
+//   W_v <- normalise(clamp((1 - beta_v) mean124(W)_v + beta_v W_nn,v)),
+// which is W = normalise(clamp(W_nn + Delta)) with Delta updated by a relaxation step. Each pass is a
+// convex combination of simplex points, so weights stay non-negative and sum to 1. The mean uses a
+// separable 5x5x5 box sum (one fused kernel per pass). Nested iteration (coarse-to-fine) supplies the
+// smooth far field: each coarser grid halves the resolution, is relaxed to the tolerance, and is
+// interpolated trilinearly as the next finer grid's start.
+#pragma once
+
+#include <utility>
+#include <vector>
+
+#include "field/diffusion.hpp"
+#include "field/field_grid.hpp"
+
+namespace skirt {
+class Runtime;
+}
+
+namespace skirt::field {
+
+struct SmootherConfig {
+  int levels = 4;               // grids in the coarse-to-fine chain (1 = the fine grid only)
+  float anchor_distance = 0.f;  // metres; <= 0 means one fine cell diagonal (2.75 cm on the default grid)
+  float anchor_weight = 1.f;    // beta in (0, 1]; 1 pins the voxels near the surface to their diffused weights
+  float tolerance = 2e-4f;      // a level stops when no weight changed by more than this in one (checked) pass
+  int check_every = 4;          // measure the change every this many passes (it costs a reduction)
+  int max_passes = 500;         // per level
+  int energy_every = 0;         // record the paper's energy every this many fine passes (0: first and last)
+  int project_every = 32;       // renormalise (clamp + L1) every this many passes, and after the last
+};
+
+struct SmootherLevel {
+  GridSpec grid;
+  int passes = 0;
+  float last_change = 0.f;                     // largest weight change in the last checked pass
+  std::vector<std::pair<int, double>> energy;  // (pass, paper energy) on this level's grid
+  double seconds = 0.0;
+};
+
+struct SmootherReport {
+  std::vector<SmootherLevel> levels;  // coarsest first; the last is the fine grid
+  double energy_before = 0.0;         // paper energy of W_nn on the fine grid
+  double energy_after = 0.0;          // paper energy of the result
+  double seconds = 0.0;
+};
+
+// Per-voxel beta of the fine grid from the distance field (exposed for tests and the host reference).
+std::vector<float> anchor_beta(const DiffusedField& nn, const SmootherConfig& cfg);
+
+// Device smoother: returns the smoothed field [J][nz][ny][nx].
+std::vector<float> smooth_field(Runtime& rt, const DiffusedField& nn, const SmootherConfig& cfg,
+                                SmootherReport* report = nullptr);
+
+// Plain C++ version of the same schedule (dense 125-tap loops), for tests on small grids.
+std::vector<float> smooth_field_host(const DiffusedField& nn, const SmootherConfig& cfg,
+                                     SmootherReport* report = nullptr);
+
+// Plain C++ building blocks (dense, replicate padding), also used by the tests.
+// One pass W' = keep * mean124(W) + anchor; returns the largest |W' - W|.
+float relax_pass_host(const GridSpec& g, int J, const std::vector<float>& w, const std::vector<float>& anchor,
+                      const std::vector<float>& keep, std::vector<float>& out);
+void project_host(const GridSpec& g, int J, std::vector<float>& w);
+std::vector<float> laplacian_host(const GridSpec& g, int J, const std::vector<float>& w);
+double laplacian_energy_host(const GridSpec& g, int J, const std::vector<float>& w);
+
+// The paper's energy on the device (separable box sums).
+double laplacian_energy_device(Runtime& rt, const GridSpec& g, int J, const std::vector<float>& w);
+
+// The chain of grids the smoother uses, coarsest first (each axis (n + 1) / 2, at least 4).
+std::vector<GridSpec> smoother_grids(const GridSpec& fine, int levels);
+
+}  // namespace skirt::field

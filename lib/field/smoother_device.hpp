@@ -1,0 +1,48 @@
+// smoother_device.hpp: DeviceRelaxer, the device half of the smoother (kernels/field_smooth.cl): one
+// level's fields in the padded-row layout (rows of nx + 4, two replicated voxels each side), relaxation
+// passes, projection and the paper's energy. Used by smooth_field() and the benchmark.
+#pragma once
+
+#include <vector>
+
+#include "field/field_grid.hpp"
+#include "runtime/buffer.hpp"
+
+namespace skirt {
+class Runtime;
+}
+
+namespace skirt::field {
+
+// Host <-> device layout: rows of nx voxels become rows of nx + 4 with 2 replicated voxels each side.
+std::vector<float> pad_rows(const std::vector<float>& f, int nx);
+std::vector<float> unpad_rows(const std::vector<float>& f, int nx);
+
+class DeviceRelaxer {
+ public:
+  DeviceRelaxer(Runtime& rt, int num_joints) : rt_(rt), J_(num_joints) {}
+
+  // Uploads one level: anchor = beta * W_nn [J][voxels], keep = 1 - beta [voxels] (empty: zeros), start [J][voxels].
+  void begin(const GridSpec& g, const std::vector<float>& anchor, const std::vector<float>& keep,
+             const std::vector<float>& start);
+  // Enqueues one relaxation pass (cur -> other, then swap) without reading anything back.
+  void relax_async();
+  // One pass; returns the largest weight change (a reduction kernel, then a read-back).
+  float pass();
+  void project();
+  double energy();              // the paper's energy of the current field
+  std::vector<float> result();  // current field [J][voxels]
+  // Bytes one relaxation pass must move at least: read W, anchor, keep; write W' (a fused ideal).
+  size_t bytes_per_pass() const;
+
+ private:
+  void box(int mode);  // 0: relax cur -> oth and swap; 1: Laplacian of cur -> oth
+  Runtime& rt_;
+  int J_;
+  GridSpec g_;
+  int nvox_ = 0, npad_ = 0, gx_ = 0, gy_ = 0;
+  size_t groups_ = 0, egroups_ = 0;
+  Buffer cur_, oth_, tmp_, anchor_, keep_, gmax_, esum_;  // tmp_: in-plane sums
+};
+
+}  // namespace skirt::field
