@@ -9,9 +9,10 @@
 namespace skirt::io {
 namespace {
 
-const char* type_name(const json& v) {
-  if (v.is_number()) return "number";
-  return v.type_name();
+// "a number", "an object", ...
+std::string type_name(const json& v) {
+  const std::string t = v.is_number() ? "number" : v.type_name();
+  return (t == "object" || t == "array" ? "an " : "a ") + t;
 }
 
 bool compatible(const json& base, const json& value) {
@@ -35,7 +36,7 @@ void merge(json& base, const json& overrides, const std::string& prefix, const s
                ": " + (list.empty() ? "none" : list) + ")");
     }
     if (!compatible(*found, it.value())) {
-      fail(ErrorCode::kInvalidArgument, where + ": key '" + key + "' must be a " + type_name(*found) + ", got a " +
+      fail(ErrorCode::kInvalidArgument, where + ": key '" + key + "' must be " + type_name(*found) + ", got " +
                                             type_name(it.value()) + " (" + it.value().dump() + ")");
     }
     if (found->is_object()) {
@@ -80,7 +81,7 @@ void merge_overrides(json& base, const json& overrides, const std::string& where
   if (!base.is_object()) fail(ErrorCode::kInvalidArgument, where + ": defaults are not a JSON object");
   if (!overrides.is_object()) {
     fail(ErrorCode::kInvalidArgument,
-         where + ": overrides must be a JSON object, got a " + std::string(type_name(overrides)));
+         where + ": overrides must be a JSON object, got " + type_name(overrides));
   }
   json merged = base;  // merge into a copy so a rejected key leaves `base` untouched
   merge(merged, overrides, "", where);
