@@ -1,0 +1,74 @@
+// compose.hpp: the composition step of SkiRT/POP on device (kernels/model_compose.cl): blended joint
+// transforms applied to the base points plus scaled local residuals, normals rotated and normalised,
+// the displacement field for L_rgl and the reprojection residual for L_reproj, with the backward pass
+// to the decoder outputs and the skinning weights. Also the layout bridges between the network side
+// (channel-first [C][ld], point j = f*Q + i) and the geometry side (frame-major [f][C][gpad]).
+#pragma once
+
+#include <vector>
+
+#include "runtime/cl.hpp"
+
+namespace skirt {
+class Runtime;
+}
+
+namespace skirt::model {
+
+// A strided per-point field: element (frame f, channel c, point i) at mem[f*fs + c*cs + i].
+// fs = 0 shares one copy among all frames (fixed per-query data).
+struct Strided {
+  cl_mem mem = nullptr;
+  unsigned fs = 0, cs = 0;
+};
+
+struct ComposeArgs {
+  unsigned Q = 0, frames = 0, J = 0;  // queries per frame, frames, joints
+  float scaling = 0.02f;              // transf_scaling
+  cl_mem A = nullptr;                 // [frames][J][12] row-major 3x4 canonical -> posed
+  Strided w;                          // skinning weights, J channels
+  Strided base;                       // base points xhat (coarse points or canonical body), 3 channels
+  cl_mem r = nullptr, nh = nullptr;   // decoder residuals and normals, network layout [3][ld]
+  unsigned ld = 0;
+  bool reproj = false;                // compute e = T' [bhat; 1] - b
+  Strided bhat, b;                    // canonical and posed body points at the queries
+  unsigned gpad = 0;                  // geometry-layout points per frame slot
+};
+
+// Forward: x, n, disp (and e with reproj) in geometry layout [frames][3][gpad]; with w_geo (not null)
+// also copies the weights there ([frames][J][gpad]) for L_LBS.
+void compose_forward(Runtime& rt, const ComposeArgs& a, cl_mem x, cl_mem n, cl_mem disp, cl_mem e, cl_mem w_geo);
+
+// Backward from geometry-layout gradients dx, dn, ddisp (required), de (with reproj) and dw_geo
+// (optional, the L_LBS gradient) to dr, dnh ([3][ld], overwritten) and, when dw is not null, the
+// weight gradient dw ([J][ld], overwritten).
+void compose_backward(Runtime& rt, const ComposeArgs& a, cl_mem dx, cl_mem dn, cl_mem ddisp, cl_mem de,
+                      cl_mem dw_geo, cl_mem dr, cl_mem dnh, cl_mem dw);
+
+// dst[f][c][gpad] = src(f, c, i) for i < Q (C channels).
+void to_geometry(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned gpad, cl_mem dst);
+// dst[(row0 + c)*ld + f*Q + i] = src(f, c, i): per-query data replicated into network-layout rows.
+void to_network(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned ld, unsigned row0,
+                cl_mem dst);
+
+// CPU reference of compose_forward for tests (host arrays in the same layouts as the device args).
+struct ComposeHost {
+  unsigned Q, frames, J, ld, gpad;
+  float scaling;
+  const float* A;
+  const float* w;
+  unsigned w_fs, w_cs;
+  const float* base;
+  unsigned base_fs, base_cs;
+  const float* r;
+  const float* nh;
+  bool reproj;
+  const float* bhat;
+  unsigned bhat_fs, bhat_cs;
+  const float* b;
+  unsigned b_fs, b_cs;
+};
+void compose_forward_cpu(const ComposeHost& h, std::vector<float>& x, std::vector<float>& n, std::vector<float>& disp,
+                         std::vector<float>& e);
+
+}  // namespace skirt::model

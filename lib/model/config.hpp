@@ -1,0 +1,81 @@
+// config.hpp: ModelConfig, the whole training and model configuration as data (JSON). Two presets:
+// "paper" (the reference's sizes: 256^2 queries, coarse at 128^2, widths, epochs) and "quick" (sized
+// for 2 CPU cores); every field can be overridden from JSON, and an unknown key is rejected with the
+// list of valid ones. The method and the paper's ablations are switches of the same code:
+//   SkiRT:          base_points "coarse", lbs_weights "predicted"
+//   POP:            base_points "body",   lbs_weights "body"
+//   ablation (a):   POP + point-adaptive weights on the displacement regulariser (adaptive_terms ["rgl"])
+//   ablation (b):   POP with the pre-diffused field's weights (lbs_weights "field")
+//   ablation (c):   POP with predicted weights and no coarse stage (base_points "body", lbs_weights "predicted")
+// The released SkiRT code sets the L_LBS weight to 0 (method.md §4); the paper uses the field through
+// L_LBS, which is our default; {"loss": {"lbs": 0}} gives the code's behaviour.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace skirt::model {
+
+enum class BasePoints { kCoarse, kBody };
+enum class LbsWeights { kPredicted, kField, kBody };
+enum class AdaptiveMode { kOff, kBinary, kSmooth };
+
+struct CoarseConfig {
+  int query_res = 128, epochs = 151, code_dim = 256, width = 256, pe_freqs = 6;
+};
+
+struct FineConfig {
+  int query_res = 256, posmap_res = 128, epochs = 251, width = 256;
+  int unet_nf = 32, pose_feat = 64, geom_feat = 64, geom_map_res = 128;
+  int lbs_width = 256, lbs_pe_freqs = 6;
+};
+
+struct LossConfig {
+  float s2m = 1e4f, m2s = 1e4f, normal = 1.f, rgl = 2e3f, lbs = 50.f, reproj = 500.f, latent = 1.f;
+  int normal_start_epoch = 100;   // the normal term is scaled by 1e-6 before this epoch
+  int adaptive_start_epoch = 10;  // point-adaptive weights are used for epochs > this
+};
+
+struct FieldSettings {
+  int res_xy = 128, res_z = 51;
+  float xy_extent = 1.f, z_extent = 0.4f;
+};
+
+struct ModelConfig {
+  std::string preset = "quick";
+  std::string method = "skirt";  // label for reports
+  BasePoints base_points = BasePoints::kCoarse;
+  LbsWeights lbs_weights = LbsWeights::kPredicted;
+  AdaptiveMode adaptive = AdaptiveMode::kBinary;
+  std::vector<std::string> adaptive_terms = {"lbs", "reproj"};  // which terms lambda multiplies
+  int seed = 1;
+  int batch = 4;
+  int scan_points = 40000;  // scan points per frame used in training (deterministic subsample)
+  float transf_scaling = 0.02f;
+  float lr_network = 3e-4f, lr_codes = 5e-4f;
+  int checkpoint_every = 20;  // epochs
+  CoarseConfig coarse;
+  FineConfig fine;
+  LossConfig loss;
+  FieldSettings field;
+
+  bool needs_coarse() const { return base_points == BasePoints::kCoarse; }
+  bool predicts_weights() const { return lbs_weights == LbsWeights::kPredicted; }
+  bool adaptive_on(const std::string& term) const;
+};
+
+// The default JSON document of a preset ("quick" or "paper"), with every key.
+nlohmann::json preset_json(const std::string& preset);
+// Named method/ablation overrides: "skirt", "pop", "ablation_a", "ablation_b", "ablation_c".
+nlohmann::json method_json(const std::string& method);
+std::vector<std::string> method_names();
+
+// preset defaults, then the method's switches, then user overrides (unknown keys rejected).
+ModelConfig make_config(const std::string& preset, const std::string& method = "skirt",
+                        const nlohmann::json& overrides = nlohmann::json::object(), const std::string& where = "config");
+// Parses a complete document (as written by to_json), validating values.
+ModelConfig config_from_json(const nlohmann::json& j, const std::string& where);
+nlohmann::json to_json(const ModelConfig& c);
+
+}  // namespace skirt::model
