@@ -1,6 +1,6 @@
 // knn_grid.cl: exact nearest neighbours on a uniform grid built on device, batched over frames.
 // Build: per-frame bounding box (two passes) -> grid parameters -> counting sort of points by cell
-// (count, two-pass exclusive scan, scatter). Query: rings of cells around the query's cell, grown until
+// (count, two-pass exclusive scan, scatter, per-cell ordering by index). Query: rings of cells around the query's cell, grown until
 // the K-th best distance is below the distance to every unvisited cell (so the result is exact).
 // Point fields use strides: element (frame f, channel c, point i) lives at f*fs + c*cs + i.
 // Grid parameters per frame, 8 floats: origin x,y,z, cell size h, 1/h, nx, ny, nz.
@@ -171,14 +171,42 @@ __kernel void skirt_knn_scan_apply(__global int* cell_count, const uint ccap, co
   if (b == nblocks - 1) cell_start[f * (ccap + 1) + ccap] = run;
 }
 
-// Step 3: scatter into cell order: sorted[f*pad + slot] = (x, y, z, original index as int bits).
-__kernel void skirt_knn_scatter(__global const float* xyz, const uint fs, const uint cs, __global const int* counts,
-                                const uint pad, __global const int* cell_of, volatile __global int* cursor,
-                                const uint ccap, __global float4* sorted) {
+// Step 3: scatter point indices into cell order (slot order within a cell is arbitrary here).
+__kernel void skirt_knn_scatter(__global const int* counts, const uint pad, __global const int* cell_of,
+                                volatile __global int* cursor, const uint ccap, __global int* sorted_id) {
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= (uint)counts[f]) return;
   const int slot = atomic_inc(&cursor[f * ccap + cell_of[f * pad + i]]);
-  sorted[f * pad + slot] = (float4)(xyz[f * fs + i], xyz[f * fs + cs + i], xyz[f * fs + 2 * cs + i], as_float((int)i));
+  sorted_id[f * pad + slot] = (int)i;
+}
+
+// Step 4: per cell, sort the indices ascending (insertion sort: cells hold a few points) so the order,
+// and with it every tie-break, is deterministic; then gather the coordinates as SoA rows
+// sorted_xyz[f*3*pad + c*pad + slot].
+__kernel void skirt_knn_cell_sort(__global const float* xyz, const uint fs, const uint cs, const uint pad,
+                                  __global const float* params, __global const int* cell_start, const uint ccap,
+                                  __global int* sorted_id, __global float* sorted_xyz) {
+  const uint cell = get_global_id(0), f = get_global_id(1);
+  __global const float* p = params + f * 8;
+  if (cell >= (uint)((int)p[5] * (int)p[6] * (int)p[7])) return;
+  const int s = cell_start[f * (ccap + 1) + cell], e = cell_start[f * (ccap + 1) + cell + 1];
+  __global int* ids = sorted_id + f * pad;
+  for (int k = s + 1; k < e; ++k) {
+    const int v = ids[k];
+    int j = k - 1;
+    while (j >= s && ids[j] > v) {
+      ids[j + 1] = ids[j];
+      --j;
+    }
+    ids[j + 1] = v;
+  }
+  __global float* out = sorted_xyz + f * 3 * pad;
+  for (int k = s; k < e; ++k) {
+    const int i = ids[k];
+    out[k] = xyz[f * fs + i];
+    out[pad + k] = xyz[f * fs + cs + i];
+    out[2 * pad + k] = xyz[f * fs + 2 * cs + i];
+  }
 }
 
 // Distance from v to the cell interval [k, k1] of an axis, border cells unbounded outwards.
@@ -188,7 +216,8 @@ inline float knn_slab(float v, float o, float h, int k, int k1, int n) {
   return fmax(0.f, fmax(lo - v, v - hi));
 }
 
-// Keeps the KNN_K best (distance, index) pairs sorted ascending; ties go to the lower index.
+#if KNN_K > 1
+// Keeps the KNN_K best (distance, slot) pairs sorted ascending; ties go to the lower slot.
 inline void knn_insert(float* bd, int* bi, float d, int id) {
   if (d > bd[KNN_K - 1] || (d == bd[KNN_K - 1] && id >= bi[KNN_K - 1])) return;
   int j = KNN_K - 1;
@@ -200,14 +229,28 @@ inline void knn_insert(float* bd, int* bi, float d, int id) {
   bd[j] = d;
   bi[j] = id;
 }
+#endif
 
-// The exact K nearest points of frame f's grid to q (squared distances, -1/INF when fewer exist).
-inline void knn_search(float3 q, __global const float* p, __global const int* start, __global const float4* pts,
-                       float* bd, int* bi) {
+// The exact K nearest points of one frame's grid to q: squared distances bd and sorted slots bi
+// (INF / -1 when the frame has fewer points). Sorted slots order points by (cell, index), so ties
+// resolve deterministically. K = 1 scans candidates 8 at a time (SoA rows, per-lane best).
+inline void knn_search(float3 q, __global const float* p, __global const int* start, __global const float* sx,
+                       const uint pad, float* bd, int* bi) {
+  __global const float* sy = sx + pad;
+  __global const float* sz = sx + 2 * pad;
+#if KNN_K == 1
+  float8 b8 = (float8)(KNN_INF);
+  int8 p8 = (int8)(-1);
+  const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
+  float bs = KNN_INF;
+  int ps = -1;
+#else
   for (int k = 0; k < KNN_K; ++k) {
     bd[k] = KNN_INF;
     bi[k] = -1;
   }
+#endif
+  float worst = KNN_INF;
   const float ox = p[0], oy = p[1], oz = p[2], h = p[3], inv_h = p[4];
   const int nx = (int)p[5], ny = (int)p[6], nz = (int)p[7];
   const int cx = knn_cell_axis(q.x, ox, inv_h, nx), cy = knn_cell_axis(q.y, oy, inv_h, ny),
@@ -217,13 +260,13 @@ inline void knn_search(float3 q, __global const float* p, __global const int* st
   for (int r = 0;; ++r) {
     const int z0 = max(cz - r, 0), z1 = min(cz + r, nz - 1), y0 = max(cy - r, 0), y1 = min(cy + r, ny - 1);
     for (int z = z0; z <= z1; ++z) {
-      const float sz = knn_slab(q.z, oz, h, z, z, nz) - eps;
-      const float dz2 = sz > 0.f ? sz * sz : 0.f;
-      if (dz2 > bd[KNN_K - 1]) continue;
+      const float tz = knn_slab(q.z, oz, h, z, z, nz) - eps;
+      const float dz2 = tz > 0.f ? tz * tz : 0.f;
+      if (dz2 > worst) continue;
       for (int y = y0; y <= y1; ++y) {
-        const float sy = knn_slab(q.y, oy, h, y, y, ny) - eps;
-        const float dyz2 = dz2 + (sy > 0.f ? sy * sy : 0.f);
-        if (dyz2 > bd[KNN_K - 1]) continue;
+        const float ty = knn_slab(q.y, oy, h, y, y, ny) - eps;
+        const float dyz2 = dz2 + (ty > 0.f ? ty * ty : 0.f);
+        if (dyz2 > worst) continue;
         const bool full = (abs(z - cz) == r) || (abs(y - cy) == r);
         // A full row of the ring, or only its two end cells; consecutive x cells are contiguous in memory.
         for (int seg = 0; seg < (full ? 1 : 2); ++seg) {
@@ -235,16 +278,38 @@ inline void knn_search(float3 q, __global const float* p, __global const int* st
             xa = xb = seg == 0 ? cx - r : cx + r;
             if (xa < 0 || xa >= nx) continue;
           }
-          const float sx = knn_slab(q.x, ox, h, xa, xb, nx) - eps;
-          if (dyz2 + (sx > 0.f ? sx * sx : 0.f) > bd[KNN_K - 1]) continue;
+          const float tx = knn_slab(q.x, ox, h, xa, xb, nx) - eps;
+          if (dyz2 + (tx > 0.f ? tx * tx : 0.f) > worst) continue;
           const int row = (z * ny + y) * nx;
           const int s = start[row + xa], e = start[row + xb + 1];
-          for (int k = s; k < e; ++k) {
-            const float4 t = pts[k];
-            const float dx = t.x - q.x, dy = t.y - q.y, dz = t.z - q.z;
-            const float d = dx * dx + dy * dy + dz * dz;
-            if (d <= bd[KNN_K - 1]) knn_insert(bd, bi, d, as_int(t.w));
+          int k = s;
+#if KNN_K == 1
+          for (; k + 8 <= e; k += 8) {
+            const float8 dx = vload8(0, sx + k) - q.x, dy = vload8(0, sy + k) - q.y, dz = vload8(0, sz + k) - q.z;
+            const float8 d = dx * dx + dy * dy + dz * dz;
+            const int8 better = isless(d, b8);
+            b8 = select(b8, d, better);
+            p8 = select(p8, lane + k, better);
           }
+          for (; k < e; ++k) {
+            const float dx = sx[k] - q.x, dy = sy[k] - q.y, dz = sz[k] - q.z;
+            const float d = dx * dx + dy * dy + dz * dz;
+            if (d < bs) {
+              bs = d;
+              ps = k;
+            }
+          }
+          const float4 m4 = fmin(b8.lo, b8.hi);
+          const float2 m2 = fmin(m4.lo, m4.hi);
+          worst = fmin(bs, fmin(m2.x, m2.y));
+#else
+          for (; k < e; ++k) {
+            const float dx = sx[k] - q.x, dy = sy[k] - q.y, dz = sz[k] - q.z;
+            const float d = dx * dx + dy * dy + dz * dz;
+            if (d <= bd[KNN_K - 1]) knn_insert(bd, bi, d, k);
+          }
+          worst = bd[KNN_K - 1];
+#endif
         }
       }
     }
@@ -258,23 +323,35 @@ inline void knn_search(float3 q, __global const float* p, __global const int* st
     if (cz + r < nz - 1) bound = fmin(bound, oz + (float)(cz + r + 1) * h - q.z);
     if (bound >= KNN_INF) break;  // the whole grid has been visited
     bound = fmax(bound - eps, 0.f);
-    if (bd[KNN_K - 1] < bound * bound) break;
+    if (worst < bound * bound) break;
   }
+#if KNN_K == 1
+  // Merge the lanes and the scalar tail: smallest distance, then the lowest slot.
+  const float bl[8] = {b8.s0, b8.s1, b8.s2, b8.s3, b8.s4, b8.s5, b8.s6, b8.s7};
+  const int pl[8] = {p8.s0, p8.s1, p8.s2, p8.s3, p8.s4, p8.s5, p8.s6, p8.s7};
+  for (int l = 0; l < 8; ++l)
+    if (pl[l] >= 0 && (ps < 0 || bl[l] < bs || (bl[l] == bs && pl[l] < ps))) {
+      bs = bl[l];
+      ps = pl[l];
+    }
+  bd[0] = bs;
+  bi[0] = ps;
+#endif
 }
 
 // Nearest neighbour (K = 1): for query i of frame f, index (within the frame) and squared distance
 // of the closest grid point -> idx/d2[f*out_pad + i].
 __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uint qcs, __global const int* qcounts,
                               __global const float* params, __global const int* cell_start, const uint ccap,
-                              __global const float4* sorted, const uint tpad, __global int* idx, __global float* d2,
-                              const uint out_pad) {
+                              __global const float* sorted_xyz, __global const int* sorted_id, const uint tpad,
+                              __global int* idx, __global float* d2, const uint out_pad) {
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= (uint)qcounts[f]) return;
   const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
   float bd[KNN_K];
   int bi[KNN_K];
-  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted + f * tpad, bd, bi);
-  idx[f * out_pad + i] = bi[0];
+  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * tpad, tpad, bd, bi);
+  idx[f * out_pad + i] = bi[0] >= 0 ? sorted_id[f * tpad + bi[0]] : -1;
   d2[f * out_pad + i] = bd[0];
 }
 
@@ -282,14 +359,14 @@ __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uin
 // 1..K-1 of the K nearest including the point itself -> radius[f*out_pad + i].
 __kernel void skirt_knn_radius(__global const float* q, const uint qfs, const uint qcs, __global const int* qcounts,
                                __global const float* params, __global const int* cell_start, const uint ccap,
-                               __global const float4* sorted, const uint tpad, __global float* radius,
+                               __global const float* sorted_xyz, const uint tpad, __global float* radius,
                                const uint out_pad) {
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= (uint)qcounts[f]) return;
   const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
   float bd[KNN_K];
   int bi[KNN_K];
-  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted + f * tpad, bd, bi);
+  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * tpad, tpad, bd, bi);
   float s = 0.f;
   for (int k = 1; k < KNN_K; ++k) s += sqrt(bd[k]);
   radius[f * out_pad + i] = s / (float)(KNN_K - 1);

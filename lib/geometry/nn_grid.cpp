@@ -42,7 +42,8 @@ void PointGrid::build(Runtime& rt, const PointBatch& points, const GridOptions& 
   ensure_bytes(rt, cell_count_, frames * ccap_ * sizeof(int));
   ensure_bytes(rt, cell_start_, frames * (ccap_ + 1) * sizeof(int));
   ensure_bytes(rt, block_sum_, frames * nblocks_ * sizeof(int));
-  ensure_bytes(rt, sorted_, frames * pad * 4 * sizeof(float));
+  ensure_bytes(rt, sorted_xyz_, frames * pad * 3 * sizeof(float));
+  ensure_bytes(rt, sorted_id_, frames * pad * sizeof(int));
 
   const cl_uint fs = points.frame_stride(3), cs = points.channel_stride(3), upad = static_cast<cl_uint>(pad);
   // Bounding boxes and grid parameters.
@@ -65,8 +66,11 @@ void PointGrid::build(Runtime& rt, const PointBatch& points, const GridOptions& 
   set_args(k, cell_count_, static_cast<cl_uint>(ccap_), static_cast<cl_uint>(nblocks_), block_sum_, cell_start_);
   launch2d(rt, k, nblocks_, frames, 16, 1);
   k = rt.kernel("knn_grid", "skirt_knn_scatter", kDefines1);
-  set_args(k, points.xyz, fs, cs, points.counts_dev, upad, cell_of_, cell_count_, static_cast<cl_uint>(ccap_), sorted_);
+  set_args(k, points.counts_dev, upad, cell_of_, cell_count_, static_cast<cl_uint>(ccap_), sorted_id_);
   launch2d(rt, k, pad, frames, kQueryWg, 1);
+  k = rt.kernel("knn_grid", "skirt_knn_cell_sort", kDefines1);
+  set_args(k, points.xyz, fs, cs, upad, params_, cell_start_, static_cast<cl_uint>(ccap_), sorted_id_, sorted_xyz_);
+  launch2d(rt, k, ccap_, frames, kQueryWg, 1);
 }
 
 void PointGrid::check_queries(const PointBatch& queries, const char* what) const {
@@ -84,7 +88,7 @@ void PointGrid::nearest(Runtime& rt, const PointBatch& queries, Buffer& idx, Buf
   ensure_bytes(rt, d2, n * sizeof(float));
   cl_kernel k = rt.kernel("knn_grid", "skirt_knn_query", kDefines1);
   set_args(k, queries.xyz, queries.frame_stride(3), queries.channel_stride(3), queries.counts_dev, params_, cell_start_,
-           static_cast<cl_uint>(ccap_), sorted_, static_cast<cl_uint>(pad_), idx, d2,
+           static_cast<cl_uint>(ccap_), sorted_xyz_, sorted_id_, static_cast<cl_uint>(pad_), idx, d2,
            static_cast<cl_uint>(queries.pad));
   launch2d(rt, k, queries.pad, frames_, kQueryWg, 1);
 }
@@ -100,7 +104,7 @@ void PointGrid::knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radiu
   ensure_bytes(rt, radius, static_cast<size_t>(frames_) * queries.pad * sizeof(float));
   cl_kernel kr = rt.kernel("knn_grid", "skirt_knn_radius", "-DKNN_K=" + std::to_string(k));
   set_args(kr, queries.xyz, queries.frame_stride(3), queries.channel_stride(3), queries.counts_dev, params_,
-           cell_start_, static_cast<cl_uint>(ccap_), sorted_, static_cast<cl_uint>(pad_), radius,
+           cell_start_, static_cast<cl_uint>(ccap_), sorted_xyz_, static_cast<cl_uint>(pad_), radius,
            static_cast<cl_uint>(queries.pad));
   launch2d(rt, kr, queries.pad, frames_, kQueryWg, 1);
 }

@@ -5,7 +5,8 @@
 //
 // Results are [frame][queries.pad]: int32 index of the nearest point within the target frame and
 // its float squared distance (what chamferdist returns). The distance is exact; among points at
-// exactly the same distance the lower index wins within the visited cells.
+// exactly the same distance the first in (cell, index) order wins among the visited cells, so results
+// are deterministic.
 // The search is O(points per cell) for well-spread sets; sets with most points in one cell (a tight
 // cluster plus a far outlier) degrade towards brute force but stay exact.
 #pragma once
@@ -54,7 +55,7 @@ class PointGrid {
   int frames_ = 0, pad_ = 0;
   std::vector<int> counts_;
   unsigned ccap_ = 0, nblocks_ = 0, bbox_groups_ = 0;
-  Buffer bbox_partial_, params_, cell_of_, cell_count_, cell_start_, block_sum_, sorted_;
+  Buffer bbox_partial_, params_, cell_of_, cell_count_, cell_start_, block_sum_, sorted_xyz_, sorted_id_;
 };
 
 // Brute force on device (SoA float16 loads): same results as PointGrid::nearest, O(M*N).
