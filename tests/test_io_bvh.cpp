@@ -126,16 +126,19 @@ void check_rigid(const BvhClip& c, int step) {
           ASSERT_NEAR(dot, a == b ? 1.f : 0.f, 1e-5f) << "frame " << f << " joint " << j;
         }
       }
-      const float det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
-                        m[2] * (m[3] * m[7] - m[4] * m[6]);
+      const float det =
+          m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
       ASSERT_NEAR(det, 1.f, 1e-5f);
-      const bool translates = std::any_of(jt.channels.begin(), jt.channels.end(), [](int ch) { return ch <= kZposition; });
+      const bool translates =
+          std::any_of(jt.channels.begin(), jt.channels.end(), [](int ch) { return ch <= kZposition; });
       if (jt.parent < 0 || translates) continue;
       // Bone length = |OFFSET| in every frame.
       const float* a = &pose.positions[3 * j];
       const float* p = &pose.positions[3 * jt.parent];
-      const float len = std::sqrt((a[0] - p[0]) * (a[0] - p[0]) + (a[1] - p[1]) * (a[1] - p[1]) + (a[2] - p[2]) * (a[2] - p[2]));
-      const float want = std::sqrt(jt.offset[0] * jt.offset[0] + jt.offset[1] * jt.offset[1] + jt.offset[2] * jt.offset[2]);
+      const float len =
+          std::sqrt((a[0] - p[0]) * (a[0] - p[0]) + (a[1] - p[1]) * (a[1] - p[1]) + (a[2] - p[2]) * (a[2] - p[2]));
+      const float want =
+          std::sqrt(jt.offset[0] * jt.offset[0] + jt.offset[1] * jt.offset[1] + jt.offset[2] * jt.offset[2]);
       ASSERT_NEAR(len, want, 1e-4f * (1.f + want)) << "frame " << f << " joint " << jt.name;
     }
   }
@@ -186,7 +189,8 @@ TEST(Bvh, MalformedRejectedWithLine) {
   expect_error([&] { parse(clip_with("Yrotation\n  JOINT", "Wrotation\n  JOINT")); }, F,
                {"bad.bvh line 5", "unknown channel 'Wrotation'"});
   expect_error([&] { parse(clip_with("CHANNELS 3", "CHANNELS 7")); }, F, {"line 9", "CHANNELS count '7'"});
-  expect_error([&] { parse(clip_with("OFFSET 0 0 1", "OFFSET 0 x 1")); }, F, {"line 8", "OFFSET value: 'x' is not a number"});
+  expect_error([&] { parse(clip_with("OFFSET 0 0 1", "OFFSET 0 x 1")); }, F,
+               {"line 8", "OFFSET value: 'x' is not a number"});
   expect_error([&] { parse(clip_with("    OFFSET 0 0 1\n", "")); }, F, {"line 13", "joint 'child' has no OFFSET"});
   expect_error([&] { parse(clip_with("      OFFSET 1 0 0\n", "      OFFSET 1 0 0\n      CHANNELS 1 Xrotation\n")); }, F,
                {"line 13", "End Site cannot have CHANNELS"});
@@ -198,7 +202,8 @@ TEST(Bvh, MalformedRejectedWithLine) {
   expect_error([&] { parse(clip_with("Frame Time: 0.5", "Frame Time: -1")); }, F, {"line 18", "Frame Time"});
   expect_error([&] { parse(clip_with("90 90 0 0 0 90", "90 90 0 0 90")); }, F,
                {"line 20", "frame 1: expected 9 values, found 8"});
-  expect_error([&] { parse(clip_with("10 20 30", "10 2O 30")); }, F, {"line 20", "frame 1, value 1: '2O' is not a number"});
+  expect_error([&] { parse(clip_with("10 20 30", "10 2O 30")); }, F,
+               {"line 20", "frame 1, value 1: '2O' is not a number"});
   expect_error([&] { parse(clip_with("Frames: 2", "Frames: 3")); }, F, {"declares 3 frames, found 2"});
   // Rows past the declared count are ignored, as in Boxing_Toes.bvh (3069 declared, 3070 rows).
   const BvhClip one = parse(clip_with("Frames: 2", "Frames: 1"));

@@ -29,7 +29,8 @@ std::vector<unsigned char> gradient(int w, int h, int c) {
   std::vector<unsigned char> px(static_cast<size_t>(w) * h * c);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
-      for (int k = 0; k < c; ++k) px[(static_cast<size_t>(y) * w + x) * c + k] = static_cast<unsigned char>(x * 7 + y * 13 + k * 50);
+      for (int k = 0; k < c; ++k)
+        px[(static_cast<size_t>(y) * w + x) * c + k] = static_cast<unsigned char>(x * 7 + y * 13 + k * 50);
   return px;
 }
 
@@ -86,7 +87,7 @@ TEST(Json, MergeOverridesStrictly) {
   json cfg = defaults;
   merge_overrides(cfg, json::parse(R"({"optim": {"lr": 5e-4, "betas": [0.5]}, "seed": 7, "verbose": true})"), "cli");
   EXPECT_DOUBLE_EQ(cfg["optim"]["lr"].get<double>(), 5e-4);
-  EXPECT_EQ(cfg["optim"]["steps"].get<int>(), 100);  // untouched sibling kept
+  EXPECT_EQ(cfg["optim"]["steps"].get<int>(), 100);        // untouched sibling kept
   EXPECT_EQ(cfg["optim"]["betas"], json::parse("[0.5]"));  // arrays replaced whole
   EXPECT_EQ(cfg["seed"].get<int>(), 7);
   EXPECT_TRUE(cfg["verbose"].get<bool>());
@@ -95,7 +96,8 @@ TEST(Json, MergeOverridesStrictly) {
 
   json keep = defaults;
   expect_error([&] { merge_overrides(keep, json::parse(R"({"optim": {"lr": 1, "lrr": 2}})"), "train.json"); },
-               ErrorCode::kInvalidArgument, {"train.json: unknown key 'optim.lrr'", "valid in 'optim': betas, lr, steps"});
+               ErrorCode::kInvalidArgument,
+               {"train.json: unknown key 'optim.lrr'", "valid in 'optim': betas, lr, steps"});
   EXPECT_EQ(keep, defaults);  // a rejected merge changes nothing
   expect_error([&] { merge_overrides(keep, json::parse(R"({"nme": "x"})"), "cli"); }, ErrorCode::kInvalidArgument,
                {"unknown key 'nme'", "(valid: name, optim, seed, verbose)"});

@@ -109,7 +109,7 @@ TEST(Obj, PolygonsRelativeIndicesAndCorners) {
   ASSERT_EQ(m.vt.size(), 10u);
   EXPECT_FLOAT_EQ(m.vt[8], 0.5f);
   EXPECT_FLOAT_EQ(m.vt[9], 0.f);
-  EXPECT_EQ(m.f, (std::vector<int>{0, 1, 2, 0, 2, 3,  // quad fan
+  EXPECT_EQ(m.f, (std::vector<int>{0, 1, 2, 0, 2, 3,           // quad fan
                                    0, 1, 2, 0, 2, 3, 0, 3, 4,  // pentagon fan via relative indices
                                    0, 1, 4}));
   EXPECT_EQ(m.ft, m.f);
@@ -139,19 +139,22 @@ TEST(Obj, FacesWithAndWithoutTextureIndices) {
 
 TEST(Obj, MalformedRejectedWithLine) {
   const std::string v3 = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
-  expect_error([&] { parse_obj("v 0 0\n", "m.obj"); }, ErrorCode::kFormat, {"m.obj line 1", "'v' needs 3 numbers, found 2"});
+  expect_error([&] { parse_obj("v 0 0\n", "m.obj"); }, ErrorCode::kFormat,
+               {"m.obj line 1", "'v' needs 3 numbers, found 2"});
   expect_error([&] { parse_obj("# c\nv 1 2 3.1+e2\n", "m.obj"); }, ErrorCode::kFormat,
                {"m.obj line 2", "field 3 of 'v'", "'3.1+e2' is not a number"});
   expect_error([&] { parse_obj(v3 + "f 1 2 4\n", "m.obj"); }, ErrorCode::kFormat,
                {"m.obj line 4", "vertex index 4 out of range (3 defined)"});
   expect_error([&] { parse_obj(v3 + "f 0 1 2\n", "m.obj"); }, ErrorCode::kFormat, {"line 4", "index 0"});
   expect_error([&] { parse_obj(v3 + "f 1 2\n", "m.obj"); }, ErrorCode::kFormat, {"line 4", "at least 3 corners"});
-  expect_error([&] { parse_obj(v3 + "f 1 -4 2\n", "m.obj"); }, ErrorCode::kFormat, {"line 4", "relative vertex index -4"});
+  expect_error([&] { parse_obj(v3 + "f 1 -4 2\n", "m.obj"); }, ErrorCode::kFormat,
+               {"line 4", "relative vertex index -4"});
   expect_error([&] { parse_obj(v3 + "vt 0 0\nf 1/1 2/1 3/2\n", "m.obj"); }, ErrorCode::kFormat,
                {"line 5", "texture index 2 out of range (1 defined)"});
   expect_error([&] { parse_obj(v3 + "vn 0 0 1\n\nf 1//1 2//1 3//1\nf 1//1 2//-2 3//1\n", "m.obj"); },
                ErrorCode::kFormat, {"line 7", "relative normal index -2"});
-  expect_error([&] { parse_obj(v3 + "f 1/x 2 3\n", "m.obj"); }, ErrorCode::kFormat, {"line 4", "bad texture index 'x'"});
+  expect_error([&] { parse_obj(v3 + "f 1/x 2 3\n", "m.obj"); }, ErrorCode::kFormat,
+               {"line 4", "bad texture index 'x'"});
   expect_error([&] { parse_obj(v3 + "f 1//1/ 2 3\n", "m.obj"); }, ErrorCode::kFormat, {"line 4"});
   expect_error([] { read_obj("/nonexistent/skirt/m.obj"); }, ErrorCode::kIo, {"/nonexistent/skirt/m.obj"});
 }
@@ -329,8 +332,11 @@ TEST(Ply, MalformedRejected) {
                {"line 2", "unsupported PLY version"});
   expect_error([&] { read_ply(write_text("f.ply", "ply\nformat ascii 1.0\nproperty float x\nend_header\n")); },
                ErrorCode::kFormat, {"line 3", "property before any element"});
-  expect_error([&] { read_ply(write_text("f.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n0\n")); },
-               ErrorCode::kFormat, {"lacks x, y or z"});
+  expect_error(
+      [&] {
+        read_ply(write_text("f.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n0\n"));
+      },
+      ErrorCode::kFormat, {"lacks x, y or z"});
   expect_error([&] { read_ply(write_text("f.ply", "ply\nelement vertex 0\nend_header\n")); }, ErrorCode::kFormat,
                {"no format line"});
 
@@ -384,7 +390,7 @@ TEST(Ply, AssimpTestModels) {
   // Triangles after fan triangulation, from an awk sum of (count - 2) over the ascii face lines and, for
   // cube_binary.ply, its 12 face records of 3 indices each (xxd). pond.0.ply is cut short: its header ends
   // at byte 276 and declares 70051 vertices of 31 bytes, but only 2171512 bytes (70048.77 vertices) follow.
-  const std::pair<const char*, size_t> tris[] = {{"Wuson.ply", 3732}, {"cube.ply", 12},      {"cube_binary.ply", 12},
+  const std::pair<const char*, size_t> tris[] = {{"Wuson.ply", 3732}, {"cube.ply", 12},       {"cube_binary.ply", 12},
                                                  {"cube_uv.ply", 12}, {"float-color.ply", 1}, {"issue623.ply", 0},
                                                  {"points.ply", 0},   {"pond.0.ply", 0}};
   int files = 0;

@@ -127,19 +127,19 @@ TEST(Npy, MakeNpyChecksSize) {
 }
 
 TEST(Npy, BigEndianHandBuilt) {
-  const NpyArray f8 = parse(npy_bytes("{'descr': '>f8', 'fortran_order': False, 'shape': (3,), }",
-                                      pack<double>({1.0, -0.5, 3e10}, true)));
+  const NpyArray f8 = parse(
+      npy_bytes("{'descr': '>f8', 'fortran_order': False, 'shape': (3,), }", pack<double>({1.0, -0.5, 3e10}, true)));
   EXPECT_EQ(f8.to_double(), (std::vector<double>{1.0, -0.5, 3e10}));
-  const NpyArray f4 = parse(npy_bytes("{'descr': '>f4', 'fortran_order': False, 'shape': (2,), }",
-                                      pack<float>({0.25f, 7.f}, true)));
+  const NpyArray f4 =
+      parse(npy_bytes("{'descr': '>f4', 'fortran_order': False, 'shape': (2,), }", pack<float>({0.25f, 7.f}, true)));
   EXPECT_EQ(f4.to_float(), (std::vector<float>{0.25f, 7.f}));
   // After parsing, data is little-endian, so writing it back gives an '<' file with the same values.
   EXPECT_EQ(f4.descr(), "<f4");
-  const NpyArray i2 = parse(npy_bytes("{'descr': '>i2', 'fortran_order': False, 'shape': (3,), }",
-                                      pack<int16_t>({-2, 300, 5}, true)));
+  const NpyArray i2 =
+      parse(npy_bytes("{'descr': '>i2', 'fortran_order': False, 'shape': (3,), }", pack<int16_t>({-2, 300, 5}, true)));
   EXPECT_EQ(i2.to_int64(), (std::vector<int64_t>{-2, 300, 5}));
-  const NpyArray u4 = parse(npy_bytes("{'descr': '>u4', 'fortran_order': False, 'shape': (1,), }",
-                                      pack<uint32_t>({4000000000u}, true)));
+  const NpyArray u4 = parse(
+      npy_bytes("{'descr': '>u4', 'fortran_order': False, 'shape': (1,), }", pack<uint32_t>({4000000000u}, true)));
   EXPECT_EQ(u4.to_int64(), (std::vector<int64_t>{4000000000LL}));
   const NpyArray b = parse(npy_bytes("{'descr': '|b1', 'fortran_order': False, 'shape': (2,), }", {1, 0}));
   EXPECT_EQ(b.kind, 'b');
@@ -152,8 +152,8 @@ TEST(Npy, BigEndianHandBuilt) {
 
 TEST(Npy, FortranOrderTransposes) {
   // (2, 3) C-order values 0..5 stored column-major: 0 3 1 4 2 5.
-  const NpyArray a = parse(npy_bytes("{'descr': '<f4', 'fortran_order': True, 'shape': (2, 3), }",
-                                     pack<float>({0, 3, 1, 4, 2, 5}, false)));
+  const NpyArray a = parse(
+      npy_bytes("{'descr': '<f4', 'fortran_order': True, 'shape': (2, 3), }", pack<float>({0, 3, 1, 4, 2, 5}, false)));
   EXPECT_TRUE(a.fortran_order);
   EXPECT_EQ(a.to_float(), (std::vector<float>{0, 1, 2, 3, 4, 5}));
   EXPECT_EQ(a.to_int64(), (std::vector<int64_t>{0, 1, 2, 3, 4, 5}));
@@ -192,8 +192,8 @@ TEST(Npy, HeaderVariants) {
 }
 
 TEST(Npy, MalformedRejected) {
-  const Bytes good = npy_bytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 2), }",
-                               pack<float>({1, 2, 3, 4}, false));
+  const Bytes good =
+      npy_bytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 2), }", pack<float>({1, 2, 3, 4}, false));
   Bytes bad_magic = good;
   bad_magic[1] = 'X';
   expect_error([&] { parse(bad_magic); }, ErrorCode::kFormat, {"test.npy", "bad magic"});
@@ -217,18 +217,25 @@ TEST(Npy, MalformedRejected) {
                ErrorCode::kFormat, {"unexpected key 'x'"});
   expect_error([&] { parse(npy_bytes("{'descr': '<c8', 'fortran_order': False, 'shape': (1,), }", Bytes(8))); },
                ErrorCode::kFormat, {"dtype '<c8' is not supported"});
-  expect_error([&] { parse(npy_bytes("{'descr': [('a', '<f4')], 'fortran_order': False, 'shape': (1,), }", Bytes(4))); },
-               ErrorCode::kFormat, {"not supported"});
+  expect_error(
+      [&] { parse(npy_bytes("{'descr': [('a', '<f4')], 'fortran_order': False, 'shape': (1,), }", Bytes(4))); },
+      ErrorCode::kFormat, {"not supported"});
   expect_error([&] { parse(npy_bytes("{'descr': '|O', 'fortran_order': False, 'shape': (1,), }", Bytes(8))); },
                ErrorCode::kFormat, {"object array"});
   expect_error([] { read_npy("/nonexistent/skirt/x.npy"); }, ErrorCode::kIo, {"/nonexistent/skirt/x.npy"});
 }
 
 TEST(Npy, ConversionChecks) {
-  expect_error([] { make_npy(std::vector<float>{1.f, 1.5f}, {2}).to_int64(); }, ErrorCode::kInvalidValue,
-               {"element 1", "not a whole number"});
-  expect_error([] { make_npy(std::vector<int64_t>{1, 1LL << 40}, {2}).to_int32(); }, ErrorCode::kInvalidValue,
-               {"element 1", "int32"});
+  expect_error(
+      [] {
+        make_npy(std::vector<float>{1.f, 1.5f}, {2}).to_int64();
+      },
+      ErrorCode::kInvalidValue, {"element 1", "not a whole number"});
+  expect_error(
+      [] {
+        make_npy(std::vector<int64_t>{1, 1LL << 40}, {2}).to_int32();
+      },
+      ErrorCode::kInvalidValue, {"element 1", "int32"});
   NpyArray bad = make_npy(std::vector<float>{1.f}, {1});
   bad.data.pop_back();
   expect_error([&] { serialize_npy(bad); }, ErrorCode::kInvalidArgument, {"needs 4"});
@@ -333,12 +340,14 @@ TEST(Npz, DamageRejected) {
   Bytes crc = stored;
   crc[data_at + 200] ^= 0x40;  // a byte inside the array payload
   write_bytes(dir + "/crc.npz", crc);
-  expect_error([&] { read_npz(dir + "/crc.npz"); }, ErrorCode::kFormat, {"crc.npz", "entry 'x.npy'", "CRC-32 mismatch"});
+  expect_error([&] { read_npz(dir + "/crc.npz"); }, ErrorCode::kFormat,
+               {"crc.npz", "entry 'x.npy'", "CRC-32 mismatch"});
 
   Bytes corrupt = packed;
   corrupt[data_at] = 0xFF;  // BFINAL=1, BTYPE=11: an invalid deflate block
   write_bytes(dir + "/corrupt.npz", corrupt);
-  expect_error([&] { read_npz(dir + "/corrupt.npz"); }, ErrorCode::kFormat, {"entry 'x.npy'", "deflate data is corrupt"});
+  expect_error([&] { read_npz(dir + "/corrupt.npz"); }, ErrorCode::kFormat,
+               {"entry 'x.npy'", "deflate data is corrupt"});
 
   write_bytes(dir + "/trunc.npz", Bytes(stored.begin(), stored.begin() + stored.size() / 2));
   expect_error([&] { read_npz(dir + "/trunc.npz"); }, ErrorCode::kFormat, {"trunc.npz", "truncated"});

@@ -71,7 +71,9 @@ class BvhParser {
   [[noreturn]] void bad(int line, const std::string& what) const {
     fail(ErrorCode::kFormat, where_ + " line " + std::to_string(line) + ": " + what);
   }
-  int line_here() const { return pos_ < tokens_.size() ? tokens_[pos_].line : (tokens_.empty() ? 1 : tokens_.back().line); }
+  int line_here() const {
+    return pos_ < tokens_.size() ? tokens_[pos_].line : (tokens_.empty() ? 1 : tokens_.back().line);
+  }
   std::string_view next(const char* what) {
     if (pos_ >= tokens_.size()) bad(line_here(), std::string("hierarchy ends before ") + what);
     return tokens_[pos_++].s;
@@ -235,8 +237,8 @@ Mat3 axis_rotation(int axis, double degrees) {
 
 void check_index(const BvhClip& clip, int frame, int joint, const char* fn) {
   if (frame < 0 || frame >= clip.num_frames) {
-    fail(ErrorCode::kInvalidArgument, std::string(fn) + ": frame " + std::to_string(frame) + " outside 0.." +
-                                          std::to_string(clip.num_frames - 1));
+    fail(ErrorCode::kInvalidArgument,
+         std::string(fn) + ": frame " + std::to_string(frame) + " outside 0.." + std::to_string(clip.num_frames - 1));
   }
   if (joint < 0 || joint >= static_cast<int>(clip.joints.size())) {
     fail(ErrorCode::kInvalidArgument, std::string(fn) + ": joint " + std::to_string(joint) + " outside 0.." +
@@ -317,6 +319,8 @@ BvhPose forward_kinematics(const BvhClip& clip, int frame) {
   return out;
 }
 
-std::vector<float> global_positions(const BvhClip& clip, int frame) { return forward_kinematics(clip, frame).positions; }
+std::vector<float> global_positions(const BvhClip& clip, int frame) {
+  return forward_kinematics(clip, frame).positions;
+}
 
 }  // namespace skirt::io

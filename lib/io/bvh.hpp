@@ -13,11 +13,11 @@ namespace skirt::io {
 enum BvhChannel : int { kXposition = 0, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
 
 struct BvhJoint {
-  std::string name;            // End Sites are named "<parent>_End"
-  int parent = -1;             // index into BvhClip::joints (parents come before children); -1 for a root
+  std::string name;  // End Sites are named "<parent>_End"
+  int parent = -1;   // index into BvhClip::joints (parents come before children); -1 for a root
   float offset[3] = {0, 0, 0};
-  std::vector<int> channels;   // BvhChannel values in file order
-  int channel_offset = 0;      // column of the first channel in a motion row
+  std::vector<int> channels;  // BvhChannel values in file order
+  int channel_offset = 0;     // column of the first channel in a motion row
   bool end_site = false;
 };
 

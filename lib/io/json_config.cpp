@@ -32,8 +32,9 @@ void merge(json& base, const json& overrides, const std::string& prefix, const s
       std::string list;
       for (const std::string& v : valid) list += (list.empty() ? "" : ", ") + v;
       fail(ErrorCode::kInvalidArgument,
-           where + ": unknown key '" + key + "' (valid" + (prefix.empty() ? "" : " in '" + prefix.substr(0, prefix.size() - 1) + "'") +
-               ": " + (list.empty() ? "none" : list) + ")");
+           where + ": unknown key '" + key + "' (valid" +
+               (prefix.empty() ? "" : " in '" + prefix.substr(0, prefix.size() - 1) + "'") + ": " +
+               (list.empty() ? "none" : list) + ")");
     }
     if (!compatible(*found, it.value())) {
       fail(ErrorCode::kInvalidArgument, where + ": key '" + key + "' must be " + type_name(*found) + ", got " +
@@ -80,8 +81,7 @@ json load_json(const std::string& path) {
 void merge_overrides(json& base, const json& overrides, const std::string& where) {
   if (!base.is_object()) fail(ErrorCode::kInvalidArgument, where + ": defaults are not a JSON object");
   if (!overrides.is_object()) {
-    fail(ErrorCode::kInvalidArgument,
-         where + ": overrides must be a JSON object, got " + type_name(overrides));
+    fail(ErrorCode::kInvalidArgument, where + ": overrides must be a JSON object, got " + type_name(overrides));
   }
   json merged = base;  // merge into a copy so a rejected key leaves `base` untouched
   merge(merged, overrides, "", where);

@@ -64,8 +64,8 @@ class DictParser {
     while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\n' || s_[pos_] == '\r')) ++pos_;
   }
   [[noreturn]] void bad(const std::string& what) const {
-    fail(ErrorCode::kFormat, where_ + ": bad header: " + what + " at offset " + std::to_string(pos_) + " in \"" +
-                                 s_.substr(0, 120) + "\"");
+    fail(ErrorCode::kFormat,
+         where_ + ": bad header: " + what + " at offset " + std::to_string(pos_) + " in \"" + s_.substr(0, 120) + "\"");
   }
   void expect(char c) {
     if (peek() != c) bad(std::string("expected '") + c + "'");
@@ -263,8 +263,8 @@ void check_layout(const NpyArray& a) {
                   ((a.kind == 'i' || a.kind == 'u') && (sz == 1 || sz == 2 || sz == 4 || sz == 8)) ||
                   (a.kind == 'b' && sz == 1);
   if (!ok) {
-    fail(ErrorCode::kInvalidArgument, std::string("npy array: unsupported kind '") + a.kind + "' with itemsize " +
-                                          std::to_string(sz));
+    fail(ErrorCode::kInvalidArgument,
+         std::string("npy array: unsupported kind '") + a.kind + "' with itemsize " + std::to_string(sz));
   }
   if (a.data.size() != a.size() * static_cast<size_t>(a.itemsize)) {
     fail(ErrorCode::kInvalidArgument, "npy array: data holds " + std::to_string(a.data.size()) + " bytes but shape " +
@@ -323,8 +323,8 @@ std::vector<int64_t> NpyArray::to_int64() const {
     std::vector<int64_t> out(u.size());
     for (size_t i = 0; i < u.size(); ++i) {
       if (u[i] > static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
-        fail(ErrorCode::kInvalidValue, "npy <u8 array: element " + std::to_string(i) + " (" + std::to_string(u[i]) +
-                                           ") exceeds int64 range");
+        fail(ErrorCode::kInvalidValue,
+             "npy <u8 array: element " + std::to_string(i) + " (" + std::to_string(u[i]) + ") exceeds int64 range");
       }
       out[i] = static_cast<int64_t>(u[i]);
     }
@@ -366,8 +366,8 @@ NpyHeader parse_npy_header(const unsigned char* bytes, size_t n, const std::stri
     header_len = load_le<uint32_t>(bytes + 8);
     prefix = 12;
   } else {
-    fail(ErrorCode::kFormat, where + ": unsupported .npy format version " + std::to_string(major) + "." +
-                                 std::to_string(bytes[7]));
+    fail(ErrorCode::kFormat,
+         where + ": unsupported .npy format version " + std::to_string(major) + "." + std::to_string(bytes[7]));
   }
   if (header_len > n - prefix) {
     fail(ErrorCode::kFormat, where + ": truncated .npy header (declares " + std::to_string(header_len) +
@@ -397,7 +397,8 @@ NpyArray parse_npy(const unsigned char* bytes, size_t n, const std::string& wher
   if (count > std::numeric_limits<size_t>::max() / d.itemsize || count * d.itemsize != have) {
     fail(ErrorCode::kFormat, where + ": data holds " + std::to_string(have) + " bytes but shape " +
                                  shape_text(h.shape) + " of '" + h.descr + "' needs " +
-                                 std::to_string(count * d.itemsize) + (have < count * d.itemsize ? " (truncated)" : ""));
+                                 std::to_string(count * d.itemsize) +
+                                 (have < count * d.itemsize ? " (truncated)" : ""));
   }
   a.data.assign(bytes + h.data_offset, bytes + n);
   if (d.big_endian && d.itemsize > 1) {

@@ -13,10 +13,10 @@
 namespace skirt::io {
 
 struct NpyArray {
-  char kind = 'f';             // 'f' float, 'i' signed int, 'u' unsigned int, 'b' bool
-  int itemsize = 4;            // bytes per element: f 2/4/8, i/u 1/2/4/8, b 1
-  std::vector<size_t> shape;   // empty = a scalar (one element)
-  bool fortran_order = false;  // storage order of `data`
+  char kind = 'f';                  // 'f' float, 'i' signed int, 'u' unsigned int, 'b' bool
+  int itemsize = 4;                 // bytes per element: f 2/4/8, i/u 1/2/4/8, b 1
+  std::vector<size_t> shape;        // empty = a scalar (one element)
+  bool fortran_order = false;       // storage order of `data`
   std::vector<unsigned char> data;  // size() * itemsize bytes, little-endian elements
 
   // Number of elements (product of shape; 1 for a scalar).

@@ -12,25 +12,24 @@ namespace skirt::io {
 std::map<std::string, NpyArray> read_npz(const std::string& path, std::vector<std::string>* skipped) {
   const std::vector<unsigned char> bytes = read_file(path);
   std::map<std::string, NpyArray> out;
-  for_each_zip_entry(bytes.data(), bytes.size(), path,
-                     [&](const std::string& name, std::vector<unsigned char>& data) {
-                       const bool is_npy = name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0;
-                       const std::string key = is_npy ? name.substr(0, name.size() - 4) : name;
-                       if (!is_npy) {
-                         if (skipped) skipped->push_back(key);
-                         return;
-                       }
-                       const std::string where = path + ": entry '" + key + "'";
-                       // Object arrays (pickles, e.g. SMPL-X joint2num) are skipped, never unpickled.
-                       if (npy_is_object(parse_npy_header(data.data(), data.size(), where))) {
-                         if (skipped) skipped->push_back(key);
-                         return;
-                       }
-                       NpyArray a = parse_npy(data.data(), data.size(), where);
-                       if (!out.emplace(key, std::move(a)).second) {
-                         fail(ErrorCode::kFormat, where + ": key appears twice");
-                       }
-                     });
+  for_each_zip_entry(bytes.data(), bytes.size(), path, [&](const std::string& name, std::vector<unsigned char>& data) {
+    const bool is_npy = name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0;
+    const std::string key = is_npy ? name.substr(0, name.size() - 4) : name;
+    if (!is_npy) {
+      if (skipped) skipped->push_back(key);
+      return;
+    }
+    const std::string where = path + ": entry '" + key + "'";
+    // Object arrays (pickles, e.g. SMPL-X joint2num) are skipped, never unpickled.
+    if (npy_is_object(parse_npy_header(data.data(), data.size(), where))) {
+      if (skipped) skipped->push_back(key);
+      return;
+    }
+    NpyArray a = parse_npy(data.data(), data.size(), where);
+    if (!out.emplace(key, std::move(a)).second) {
+      fail(ErrorCode::kFormat, where + ": key appears twice");
+    }
+  });
   return out;
 }
 

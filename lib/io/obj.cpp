@@ -29,7 +29,8 @@ class ObjParser {
       line_ = lines.number();
       std::string_view line = raw;
       // A trailing backslash continues the record on the next line.
-      if (!line.empty() && (line.back() == '\\' || (line.size() > 1 && line.back() == '\r' && line[line.size() - 2] == '\\'))) {
+      if (!line.empty() &&
+          (line.back() == '\\' || (line.size() > 1 && line.back() == '\r' && line[line.size() - 2] == '\\'))) {
         joined.clear();
         std::string_view part = raw;
         for (;;) {
@@ -71,13 +72,15 @@ class ObjParser {
 
   void read_floats(const std::vector<std::string_view>& tok, size_t need, std::vector<float>& out, const char* key) {
     if (tok.size() < need + 1) {
-      bad(std::string("'") + key + "' needs " + std::to_string(need) + " numbers, found " + std::to_string(tok.size() - 1));
+      bad(std::string("'") + key + "' needs " + std::to_string(need) + " numbers, found " +
+          std::to_string(tok.size() - 1));
     }
     // Extra fields (w, or vertex colours after v) are checked as numbers, then dropped.
     for (size_t i = 1; i < tok.size(); ++i) {
       float x;
       if (!parse_number(tok[i], x)) {
-        bad(std::string("field ") + std::to_string(i) + " of '" + key + "': '" + std::string(tok[i]) + "' is not a number");
+        bad(std::string("field ") + std::to_string(i) + " of '" + key + "': '" + std::string(tok[i]) +
+            "' is not a number");
       }
       if (i <= need) out.push_back(x);
     }

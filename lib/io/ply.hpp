@@ -10,10 +10,10 @@
 namespace skirt::io {
 
 struct PlyData {
-  std::vector<float> positions;        // N*3 (x y z)
-  std::vector<float> normals;          // N*3 (nx ny nz) or empty
-  std::vector<unsigned char> colors;   // N*3 rgb or empty (red/green/blue, r/g/b or diffuse_*; float 0..1 scaled)
-  std::vector<int> faces;              // F*3, polygons fan-triangulated, 0-based
+  std::vector<float> positions;       // N*3 (x y z)
+  std::vector<float> normals;         // N*3 (nx ny nz) or empty
+  std::vector<unsigned char> colors;  // N*3 rgb or empty (red/green/blue, r/g/b or diffuse_*; float 0..1 scaled)
+  std::vector<int> faces;             // F*3, polygons fan-triangulated, 0-based
 
   size_t num_points() const { return positions.size() / 3; }
 };

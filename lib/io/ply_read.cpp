@@ -42,9 +42,9 @@ bool parse_type(std::string_view s, PType& t) {
     const char* b;
     PType t;
   };
-  static const Name names[] = {{"char", "int8", PType::kI8},     {"uchar", "uint8", PType::kU8},
-                               {"short", "int16", PType::kI16},  {"ushort", "uint16", PType::kU16},
-                               {"int", "int32", PType::kI32},    {"uint", "uint32", PType::kU32},
+  static const Name names[] = {{"char", "int8", PType::kI8},      {"uchar", "uint8", PType::kU8},
+                               {"short", "int16", PType::kI16},   {"ushort", "uint16", PType::kU16},
+                               {"int", "int32", PType::kI32},     {"uint", "uint32", PType::kU32},
                                {"float", "float32", PType::kF32}, {"double", "float64", PType::kF64}};
   for (const Name& n : names) {
     if (s == n.a || s == n.b) {
@@ -60,9 +60,9 @@ enum Slot { kNone = -1, kX, kY, kZ, kNx, kNy, kNz, kR, kG, kB, kNumSlots };
 
 Slot slot_of(std::string_view name) {
   static const std::pair<const char*, Slot> table[] = {
-      {"x", kX},   {"y", kY},     {"z", kZ},       {"nx", kNx},          {"ny", kNy},
-      {"nz", kNz}, {"red", kR},   {"green", kG},   {"blue", kB},         {"r", kR},
-      {"g", kG},   {"b", kB},     {"diffuse_red", kR}, {"diffuse_green", kG}, {"diffuse_blue", kB}};
+      {"x", kX},   {"y", kY},   {"z", kZ},           {"nx", kNx},           {"ny", kNy},
+      {"nz", kNz}, {"red", kR}, {"green", kG},       {"blue", kB},          {"r", kR},
+      {"g", kG},   {"b", kB},   {"diffuse_red", kR}, {"diffuse_green", kG}, {"diffuse_blue", kB}};
   for (const auto& [n, s] : table) {
     if (name == n) return s;
   }
@@ -104,7 +104,8 @@ Header parse_header(const unsigned char* bytes, size_t n, const std::string& whe
   };
   if (!lines.next(line)) fail(ErrorCode::kFormat, where + ": empty file, not a PLY file");
   split_blanks(line, tok);
-  if (tok.size() != 1 || tok[0] != "ply") fail(ErrorCode::kFormat, where + ": not a PLY file (bad magic, expected 'ply')");
+  if (tok.size() != 1 || tok[0] != "ply")
+    fail(ErrorCode::kFormat, where + ": not a PLY file (bad magic, expected 'ply')");
   Header h;
   bool have_format = false;
   for (;;) {
@@ -315,7 +316,8 @@ void read_binary(const unsigned char* bytes, size_t n, const Header& h, int vert
         if (count > (n - pos) / isz) need(SIZE_MAX);
         if (p.indices) {
           poly.resize(count);
-          for (size_t k = 0; k < count; ++k) poly[k] = static_cast<long long>(load_value(bytes + pos + k * isz, p.type, le));
+          for (size_t k = 0; k < count; ++k)
+            poly[k] = static_cast<long long>(load_value(bytes + pos + k * isz, p.type, le));
           add_polygon(out, poly, vertex_limit(h, vertex, ei), where + ": " + e.name + " " + std::to_string(i));
         }
         pos += count * isz;
@@ -356,8 +358,8 @@ void read_ascii(const unsigned char* bytes, size_t n, const Header& h, int verte
         const Prop& p = e.props[pi];
         auto number = [&](PType type, const char* what) -> double {
           if (t >= tok.size()) {
-            fail(ErrorCode::kFormat, at_line() + ": " + e.name + " " + std::to_string(i) + ": line ends before " + what +
-                                         " '" + p.name + "'");
+            fail(ErrorCode::kFormat, at_line() + ": " + e.name + " " + std::to_string(i) + ": line ends before " +
+                                         what + " '" + p.name + "'");
           }
           const std::string_view s = tok[t++];
           double d;
@@ -373,8 +375,7 @@ void read_ascii(const unsigned char* bytes, size_t n, const Header& h, int verte
           continue;
         }
         // A list missing at the end of the line reads as empty (Blender 2.77 wrote such vertex lines).
-        if (t == tok.size() &&
-            std::all_of(e.props.begin() + pi, e.props.end(), [](const Prop& q) { return q.list; })) {
+        if (t == tok.size() && std::all_of(e.props.begin() + pi, e.props.end(), [](const Prop& q) { return q.list; })) {
           break;
         }
         const double cnt = number(p.count_type, "the count of list");
@@ -416,7 +417,8 @@ PlyData parse_ply(const unsigned char* bytes, size_t n, const std::string& where
   for (size_t i = 0; i < out.faces.size(); ++i) {
     if (static_cast<size_t>(out.faces[i]) >= nv) {
       fail(ErrorCode::kFormat, where + ": face " + std::to_string(i / 3) + " (triangulated): vertex index " +
-                                   std::to_string(out.faces[i]) + " out of range (" + std::to_string(nv) + " vertices)");
+                                   std::to_string(out.faces[i]) + " out of range (" + std::to_string(nv) +
+                                   " vertices)");
     }
   }
   return out;

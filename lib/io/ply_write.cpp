@@ -49,7 +49,9 @@ void write_ply(const std::string& path, const PlyData& d, PlyFormat format) {
   const size_t nf = d.faces.size() / 3;
 
   std::string s = "ply\nformat ";
-  s += format == PlyFormat::kAscii ? "ascii" : format == PlyFormat::kBinaryLE ? "binary_little_endian" : "binary_big_endian";
+  s += format == PlyFormat::kAscii      ? "ascii"
+       : format == PlyFormat::kBinaryLE ? "binary_little_endian"
+                                        : "binary_big_endian";
   s += " 1.0\ncomment written by skirt\nelement vertex " + std::to_string(n) +
        "\nproperty float x\nproperty float y\nproperty float z\n";
   if (normals) s += "property float nx\nproperty float ny\nproperty float nz\n";

@@ -9,7 +9,7 @@ namespace skirt::io {
 
 struct PngImage {
   int width = 0, height = 0;
-  int channels = 0;                  // 1 grey, 2 grey+alpha, 3 RGB, 4 RGBA
+  int channels = 0;                   // 1 grey, 2 grey+alpha, 3 RGB, 4 RGBA
   std::vector<unsigned char> pixels;  // height rows of width*channels bytes, top row first
 };
 

@@ -94,8 +94,8 @@ void inflate_raw(const unsigned char* in, size_t in_n, std::vector<unsigned char
   inflateEnd(&zs);
   if (!problem.empty()) fail(ErrorCode::kFormat, what + ": " + problem);
   if (produced != out.size()) {
-    fail(ErrorCode::kFormat, what + ": inflates to " + std::to_string(produced) + " bytes, central directory declares " +
-                                 std::to_string(out.size()));
+    fail(ErrorCode::kFormat, what + ": inflates to " + std::to_string(produced) +
+                                 " bytes, central directory declares " + std::to_string(out.size()));
   }
 }
 
@@ -219,19 +219,20 @@ void for_each_zip_entry(const unsigned char* bytes, size_t n, const std::string&
     if (!name.empty() && name.back() == '/') continue;
     if (flags & 1) fail(ErrorCode::kFormat, what + ": encrypted entries are not supported");
     if (method != 0 && method != 8) {
-      fail(ErrorCode::kFormat, what + ": compression method " + std::to_string(method) +
-                                   " not supported (only stored and deflate)");
+      fail(ErrorCode::kFormat,
+           what + ": compression method " + std::to_string(method) + " not supported (only stored and deflate)");
     }
     c.need(local, 30, "entry '" + name + "' local header");
     if (c.u32(local) != kLocalSig) fail(ErrorCode::kFormat, what + ": bad local header signature");
     const uint64_t data = local + 30 + c.u16(local + 26) + c.u16(local + 28);
     c.need(data, csize, "entry '" + name + "' data");
-    if (usize > (uint64_t(1) << 40)) fail(ErrorCode::kFormat, what + ": declared size " + std::to_string(usize) + " too large");
+    if (usize > (uint64_t(1) << 40))
+      fail(ErrorCode::kFormat, what + ": declared size " + std::to_string(usize) + " too large");
     std::vector<unsigned char> out(static_cast<size_t>(usize));
     if (method == 0) {
       if (csize != usize) {
-        fail(ErrorCode::kFormat, what + ": stored entry has compressed size " + std::to_string(csize) +
-                                     " != size " + std::to_string(usize));
+        fail(ErrorCode::kFormat, what + ": stored entry has compressed size " + std::to_string(csize) + " != size " +
+                                     std::to_string(usize));
       }
       std::copy(c.at(data), c.at(data) + usize, out.begin());
     } else {
@@ -239,8 +240,8 @@ void for_each_zip_entry(const unsigned char* bytes, size_t n, const std::string&
     }
     const uint32_t got = crc32_of(out.data(), out.size());
     if (got != crc) {
-      fail(ErrorCode::kFormat, what + ": CRC-32 mismatch (stored " + hex32(crc) + ", computed " + hex32(got) +
-                                   "): the archive is damaged");
+      fail(ErrorCode::kFormat,
+           what + ": CRC-32 mismatch (stored " + hex32(crc) + ", computed " + hex32(got) + "): the archive is damaged");
     }
     visit(name, out);
   }
