@@ -2,7 +2,9 @@
 // lib/body/posing.cpp). Pose blend shapes, then linear blend skinning of vertices and normals with
 // T' = sum_j w_j A_j; A_j come from host forward kinematics as 3x4 row-major blocks (translation included).
 
-// One work-item per (vertex v = dim 0, frame f = dim 1).
+#define SKIRT_BODY_FPI 4  // frames per work-item: posedirs are read once for up to 4 frames
+
+// One work-item per (vertex v = dim 0, group of SKIRT_BODY_FPI frames = dim 1).
 //   shaped:   V*3 template + shape blend shapes (shared by the batch)
 //   rest_n:   V*3 unit rest normals of the shaped template
 //   posedirs: V*3*P pose blend shapes [v][xyz][p] (unused when P == 0)
@@ -16,44 +18,48 @@ __kernel void skirt_body_pose_skin(const int V, const int J, const int P, const 
                                    __global const float* weights, __global const float* A,
                                    __global float* out_v, __global float* out_n) {
   const int v = get_global_id(0);
-  const int f = get_global_id(1);
-  if (v >= V || f >= F) return;
-  float x = shaped[v * 3 + 0], y = shaped[v * 3 + 1], z = shaped[v * 3 + 2];
+  const int f0 = get_global_id(1) * SKIRT_BODY_FPI;
+  if (v >= V || f0 >= F) return;
+  const int nf = min(SKIRT_BODY_FPI, F - f0);
+  float dx[SKIRT_BODY_FPI], dy[SKIRT_BODY_FPI], dz[SKIRT_BODY_FPI];
+  for (int k = 0; k < SKIRT_BODY_FPI; ++k) dx[k] = dy[k] = dz[k] = 0.f;
   if (P > 0) {
     __global const float* d = posedirs + (size_t)v * 3 * P;
-    __global const float* pf = feat + (size_t)f * P;
-    float dx = 0.f, dy = 0.f, dz = 0.f;
     for (int p = 0; p < P; ++p) {
-      const float q = pf[p];
-      dx += d[p] * q;
-      dy += d[P + p] * q;
-      dz += d[2 * P + p] * q;
+      const float ax = d[p], ay = d[P + p], az = d[2 * P + p];
+      for (int k = 0; k < SKIRT_BODY_FPI; ++k) {
+        const float q = k < nf ? feat[(size_t)(f0 + k) * P + p] : 0.f;
+        dx[k] += ax * q;
+        dy[k] += ay * q;
+        dz[k] += az * q;
+      }
     }
-    x += dx;
-    y += dy;
-    z += dz;
   }
-  // Blend the joint transforms.
-  float T[12];
-  for (int i = 0; i < 12; ++i) T[i] = 0.f;
   __global const float* w = weights + (size_t)v * J;
-  __global const float* Af = A + (size_t)f * J * 12;
-  for (int j = 0; j < J; ++j) {
-    const float wj = w[j];
-    if (wj == 0.f) continue;
-    for (int i = 0; i < 12; ++i) T[i] += wj * Af[j * 12 + i];
-  }
-  const size_t o = ((size_t)f * V + v) * 3;
-  out_v[o + 0] = T[0] * x + T[1] * y + T[2] * z + T[3];
-  out_v[o + 1] = T[4] * x + T[5] * y + T[6] * z + T[7];
-  out_v[o + 2] = T[8] * x + T[9] * y + T[10] * z + T[11];
-  // Normals: 3x3 block only, renormalised (no inverse transpose, as the reference).
   const float nx = rest_n[v * 3 + 0], ny = rest_n[v * 3 + 1], nz = rest_n[v * 3 + 2];
-  float3 n = (float3)(T[0] * nx + T[1] * ny + T[2] * nz, T[4] * nx + T[5] * ny + T[6] * nz,
-                      T[8] * nx + T[9] * ny + T[10] * nz);
-  const float len = length(n);
-  if (len > 0.f) n /= len;
-  out_n[o + 0] = n.x;
-  out_n[o + 1] = n.y;
-  out_n[o + 2] = n.z;
+  for (int k = 0; k < nf; ++k) {
+    const int f = f0 + k;
+    const float x = shaped[v * 3 + 0] + dx[k], y = shaped[v * 3 + 1] + dy[k], z = shaped[v * 3 + 2] + dz[k];
+    // Blend the joint transforms.
+    float T[12];
+    for (int i = 0; i < 12; ++i) T[i] = 0.f;
+    __global const float* Af = A + (size_t)f * J * 12;
+    for (int j = 0; j < J; ++j) {
+      const float wj = w[j];
+      if (wj == 0.f) continue;
+      for (int i = 0; i < 12; ++i) T[i] += wj * Af[j * 12 + i];
+    }
+    const size_t o = ((size_t)f * V + v) * 3;
+    out_v[o + 0] = T[0] * x + T[1] * y + T[2] * z + T[3];
+    out_v[o + 1] = T[4] * x + T[5] * y + T[6] * z + T[7];
+    out_v[o + 2] = T[8] * x + T[9] * y + T[10] * z + T[11];
+    // Normals: 3x3 block only, renormalised (no inverse transpose, as the reference).
+    float3 n = (float3)(T[0] * nx + T[1] * ny + T[2] * nz, T[4] * nx + T[5] * ny + T[6] * nz,
+                        T[8] * nx + T[9] * ny + T[10] * nz);
+    const float len = length(n);
+    if (len > 0.f) n /= len;
+    out_n[o + 0] = n.x;
+    out_n[o + 1] = n.y;
+    out_n[o + 2] = n.z;
+  }
 }

@@ -187,8 +187,8 @@ TEST(BodyPose, NonFinitePoseIsRejectedNamingFrameAndJoint) {
 TEST(BodyPose, DeviceMatchesCpuForABatch) {
   const BodyModel m = test::make_chain_body();
   BodyPoser poser(test::runtime(), m);
-  for (uint32_t seed : {31u, 41u}) {
-    const PoseBatch b = random_batch(m, 4, seed);
+  for (int frames : {4, 5, 1}) {  // 5 and 1: partial groups of the kernel's 4 frames per work-item
+    const PoseBatch b = random_batch(m, frames, 31 + frames);
     const PosedMeshes ref = pose_cpu(m, b);
     const PosedMeshes dev = poser.pose_to_host(b);
     EXPECT_LT(max_abs_diff(dev.vertices, ref.vertices), 2e-6);

@@ -274,7 +274,7 @@ JointTransforms BodyPoser::pose(const PoseBatch& batch, Buffer& vertices, Buffer
   cl_kernel k = rt_.kernel("body_pose", "skirt_body_pose_skin");
   set_args(k, cl_int(V), cl_int(J), cl_int(P), cl_int(F), shaped_, rest_normals_, posedirs_, features_, weights_,
            transforms_, vertices, normals);
-  launch2d(rt_, k, static_cast<size_t>(V), static_cast<size_t>(F), 64, 1);
+  launch2d(rt_, k, static_cast<size_t>(V), (static_cast<size_t>(F) + 3) / 4, 64, 1);  // 4 frames per item
   return jt;
 }
 
