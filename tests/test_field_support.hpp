@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "body/body_model.hpp"
@@ -38,7 +39,11 @@ void add_cylinder(body::BodyModel& b, int axis, const float c[3], float t0, floa
     push(c[0], t0, c[2]), push(c[0], t1, c[2]);
   else
     push(t0, c[1], c[2]), push(t1, c[1], c[2]);
-  auto tri = [&](int i, int j, int k) { b.faces.insert(b.faces.end(), {i, j, k}); };
+  // The vertex order above makes y-axis cylinders wind inward: flip them so every face is outward.
+  auto tri = [&](int i, int j, int k) {
+    if (axis == 1) std::swap(j, k);
+    b.faces.insert(b.faces.end(), {i, j, k});
+  };
   for (int i = 0; i < rings; ++i)
     for (int s = 0; s < seg; ++s) {
       const int a = base + i * seg + s, bb = base + i * seg + (s + 1) % seg;

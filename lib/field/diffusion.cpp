@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "field/inside_mask.hpp"
 #include "field/triangle_bvh.hpp"
 #include "runtime/error.hpp"
 
@@ -75,6 +76,7 @@ DiffusedField diffuse_weights(const body::BodyModel& body, const GridSpec& grid,
       for (int j = 0; j < J; ++j) out.weights[static_cast<size_t>(j) * nvox + v] = wp[j] / sum;
     }
   }
+  out.inside = inside_mask(body.vertices, body.faces, grid);
   return out;
 }
 

@@ -3,6 +3,7 @@
 // face holding its exact closest surface point.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "body/body_model.hpp"
@@ -15,6 +16,7 @@ struct DiffusedField {
   int num_joints = 0;
   std::vector<float> weights;   // [J][nz][ny][nx], every voxel's weights sum to 1
   std::vector<float> distance;  // [nz][ny][nx], unsigned distance to the surface (metres)
+  std::vector<uint8_t> inside;  // [nz][ny][nx], 1 for voxels inside the closed body (winding number > 0)
 };
 
 enum class ClosestSearch { kBvh, kBruteForce };

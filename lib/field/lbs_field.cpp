@@ -40,7 +40,7 @@ std::string resolve_cache_dir(Runtime& rt, const FieldConfig& cfg) {
 
 std::string LbsField::cache_key(const body::BodyModel& body, const FieldConfig& cfg) {
   Sha256 h;
-  h.update(std::string("skirt-lbs-field v1"));  // bump when the algorithm changes the result
+  h.update(std::string("skirt-lbs-field v2"));  // bump when the algorithm changes the result
   hash_pod(h, body.num_vertices);
   hash_pod(h, body.num_joints);
   hash_vec(h, body.vertices);
@@ -52,6 +52,8 @@ std::string LbsField::cache_key(const body::BodyModel& body, const FieldConfig& 
   if (cfg.smooth) {  // energy_every only changes the report, so it is not part of the key
     const SmootherConfig& s = cfg.smoother;
     hash_pod(h, s.levels);
+    const int inside = s.anchor_inside ? 1 : 0;
+    hash_pod(h, inside);
     hash_pod(h, s.anchor_distance);
     hash_pod(h, s.anchor_weight);
     hash_pod(h, s.tolerance);

@@ -47,9 +47,6 @@ std::vector<float> resample_scalar(const GridSpec& src, const std::vector<float>
   return out;
 }
 
-float resolved_anchor_distance(const GridSpec& fine, const SmootherConfig& cfg) {
-  return cfg.anchor_distance > 0.f ? cfg.anchor_distance : fine.cell_diagonal();
-}
 
 void check_config(const DiffusedField& nn, const SmootherConfig& cfg) {
   nn.grid.validate("smooth_field");
@@ -59,6 +56,10 @@ void check_config(const DiffusedField& nn, const SmootherConfig& cfg) {
   require(nn.grid.voxels() * nn.num_joints < (size_t(1) << 31), ErrorCode::kInvalidSize,
           "smooth_field: grid too large (J * voxels must stay below 2^31)");
   require(cfg.levels >= 1 && cfg.levels <= 8, ErrorCode::kInvalidArgument, "smooth_field: levels must be in [1, 8]");
+  require(cfg.anchor_distance >= 0.f && std::isfinite(cfg.anchor_distance), ErrorCode::kInvalidArgument,
+          "smooth_field: anchor_distance must be finite and >= 0");
+  require(!cfg.anchor_inside || nn.inside.size() == nn.grid.voxels(), ErrorCode::kInvalidSize,
+          "smooth_field: anchor_inside needs the diffused field's inside mask");
   require(cfg.anchor_weight > 0.f && cfg.anchor_weight <= 1.f, ErrorCode::kInvalidArgument,
           "smooth_field: anchor_weight must be in (0, 1]");
   require(cfg.tolerance >= 0.f && std::isfinite(cfg.tolerance), ErrorCode::kInvalidArgument,
@@ -74,15 +75,16 @@ struct LevelInputs {
   std::vector<float> anchor, keep;
 };
 
-LevelInputs level_inputs(const GridSpec& g, int J, const std::vector<float>& wnn, const std::vector<float>& dist,
-                         float anchor_dist, float anchor_weight) {
+// pinned[v] = 1 where beta = anchor_weight.
+LevelInputs level_inputs(const GridSpec& g, int J, const std::vector<float>& wnn, const std::vector<uint8_t>& pinned,
+                         float anchor_weight) {
   LevelInputs in;
   in.grid = g;
   const size_t nvox = g.voxels();
   in.keep.resize(nvox);
   in.anchor.resize(nvox * J);
   for (size_t v = 0; v < nvox; ++v) {
-    const float beta = dist[v] <= anchor_dist ? anchor_weight : 0.f;
+    const float beta = pinned[v] ? anchor_weight : 0.f;
     in.keep[v] = 1.f - beta;
     for (int j = 0; j < J; ++j) in.anchor[j * nvox + v] = beta * wnn[j * nvox + v];
   }
@@ -105,7 +107,9 @@ std::vector<float> run_schedule(const DiffusedField& nn, const SmootherConfig& c
   const double t0 = now_s();
   const int J = nn.num_joints;
   const std::vector<GridSpec> grids = smoother_grids(nn.grid, cfg.levels);
-  const float fine_anchor = resolved_anchor_distance(nn.grid, cfg);
+  std::vector<float> inside_f(nn.grid.voxels(), 0.f);
+  if (cfg.anchor_inside)
+    for (size_t v = 0; v < inside_f.size(); ++v) inside_f[v] = nn.inside[v] ? 1.f : 0.f;
   SmootherReport rep;
   std::vector<float> w;
   GridSpec prev;
@@ -113,12 +117,15 @@ std::vector<float> run_schedule(const DiffusedField& nn, const SmootherConfig& c
     const double tl = now_s();
     const GridSpec& g = grids[l];
     const bool fine = l + 1 == grids.size();
-    // Coarse levels see the fine W_nn and distances sampled at their voxels, and a band at least half
-    // their cell diagonal wide so that the body stays visible in them.
+    // Coarse levels see the fine W_nn, distances and inside mask sampled at their voxels, and a band at
+    // least half their cell diagonal wide so that the body stays visible in them.
     std::vector<float> wnn = fine ? nn.weights : be.resample(nn.grid, nn.weights, g);
-    std::vector<float> dist = fine ? nn.distance : resample_scalar(nn.grid, nn.distance, g);
-    const float band = fine ? fine_anchor : std::max(fine_anchor, 0.5f * g.cell_diagonal());
-    const LevelInputs in = level_inputs(g, J, wnn, dist, band, cfg.anchor_weight);
+    const std::vector<float> dist = fine ? nn.distance : resample_scalar(nn.grid, nn.distance, g);
+    const std::vector<float> ins = fine ? inside_f : resample_scalar(nn.grid, inside_f, g);
+    const float band = fine ? cfg.anchor_distance : std::max(cfg.anchor_distance, 0.5f * g.cell_diagonal());
+    std::vector<uint8_t> pinned(g.voxels());
+    for (size_t v = 0; v < pinned.size(); ++v) pinned[v] = dist[v] <= band || ins[v] >= 0.5f;
+    const LevelInputs in = level_inputs(g, J, wnn, pinned, cfg.anchor_weight);
     if (fine) {  // the paper's energy of W_nn itself, the figure the smoother is judged against
       be.begin(in, wnn);
       rep.energy_before = be.energy();
@@ -173,9 +180,11 @@ std::vector<GridSpec> smoother_grids(const GridSpec& fine, int levels) {
 }
 
 std::vector<float> anchor_beta(const DiffusedField& nn, const SmootherConfig& cfg) {
-  const float d = resolved_anchor_distance(nn.grid, cfg);
   std::vector<float> beta(nn.distance.size());
-  for (size_t v = 0; v < beta.size(); ++v) beta[v] = nn.distance[v] <= d ? cfg.anchor_weight : 0.f;
+  for (size_t v = 0; v < beta.size(); ++v) {
+    const bool pin = nn.distance[v] <= cfg.anchor_distance || (cfg.anchor_inside && nn.inside[v]);
+    beta[v] = pin ? cfg.anchor_weight : 0.f;
+  }
   return beta;
 }
 

@@ -7,9 +7,9 @@
 //
 // What we solve instead, exactly: the linear system, for every voxel v and joint j,
 //   (1 - beta_v) Lap(W)_vj + beta_v (W_vj - W_nn,vj) = 0,
-// with beta_v = anchor_weight for voxels within anchor_distance of the surface (beta = 1 pins them to
-// W_nn), else 0. Away from the body the field is discrete-harmonic (Lap(W) = 0, the zero set of the
-// paper's energy); on it, the body's weights. In the interior of the grid (where Lap is symmetric) this
+// with beta_v = anchor_weight for voxels inside the body or within anchor_distance of its surface
+// (beta = 1 pins them to W_nn), else 0. Outside the body the field is discrete-harmonic (Lap(W) = 0, the
+// zero set of the paper's energy), with the body's own (nearest-surface) weights as boundary values. In the interior of the grid (where Lap is symmetric) this
 // is the minimiser of 1/2 sum W.Lap(W) + 1/2 sum g_v ||W_v - W_nn,v||^2, g = beta / (1 - beta); border rows
 // keep the paper's replicate padding. We solve it by Jacobi relaxation,
 //   W_v <- normalise(clamp((1 - beta_v) mean124(W)_v + beta_v W_nn,v)),
@@ -34,8 +34,9 @@ namespace skirt::field {
 
 struct SmootherConfig {
   int levels = 4;               // grids in the coarse-to-fine chain (1 = the fine grid only)
-  float anchor_distance = 0.f;  // metres; <= 0 means one fine cell diagonal (2.75 cm on the default grid)
-  float anchor_weight = 1.f;    // beta in (0, 1]; 1 pins the voxels near the surface to their diffused weights
+  bool anchor_inside = true;    // pin the voxels inside the body (needs a closed mesh)
+  float anchor_distance = 0.f;  // metres (>= 0); also pin outside voxels at most this far from the surface
+  float anchor_weight = 1.f;    // beta in (0, 1]; 1 pins the anchored voxels to their diffused weights
   float tolerance = 2e-4f;      // a level stops when no weight changed by more than this in one (checked) pass
   int check_every = 4;          // measure the change every this many passes (it costs a reduction)
   int max_passes = 500;         // per level

@@ -1,0 +1,139 @@
+// test_field_diffusion.cpp: exact closest points, the BVH against brute force, and the nearest-surface
+// diffusion of skinning weights onto a grid (simplex rows, agreement with brute force, bad input).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "field/closest_point.hpp"
+#include "field/diffusion.hpp"
+#include "field/triangle_bvh.hpp"
+#include "runtime/error.hpp"
+#include "test_field_support.hpp"
+#include "test_support.hpp"
+
+namespace skirt::field {
+namespace {
+
+// Minimum distance over a dense barycentric sampling of the triangle (an upper bound of the truth).
+float sampled_dist2(const float* p, const float* a, const float* b, const float* c, int n) {
+  float best = 1e30f;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; i + j <= n; ++j) {
+      const float u = float(i) / n, v = float(j) / n, w = 1.f - u - v;
+      float d2 = 0.f;
+      for (int k = 0; k < 3; ++k) {
+        const float q = w * a[k] + u * b[k] + v * c[k] - p[k];
+        d2 += q * q;
+      }
+      best = std::min(best, d2);
+    }
+  return best;
+}
+
+TEST(FieldClosestPoint, MatchesDenseSamplingOnRandomTriangles) {
+  const std::vector<float> r = test::random_floats(200 * 12, 7);
+  for (int t = 0; t < 200; ++t) {
+    const float* a = &r[t * 12];
+    const float* b = a + 3;
+    const float* c = a + 6;
+    const float p[3] = {2 * a[9], 2 * a[10], 2 * a[11]};
+    const TriangleHit h = closest_point_on_triangle(p, a, b, c);
+    EXPECT_NEAR(h.bary[0] + h.bary[1] + h.bary[2], 1.f, 1e-5f);
+    for (float x : h.bary) EXPECT_GE(x, 0.f);
+    const float s = sampled_dist2(p, a, b, c, 200);
+    // Exact: never above the sampled minimum, and close to it (the sampling step is 1/200 of an edge).
+    EXPECT_LE(h.dist2, s + 1e-6f);
+    EXPECT_GE(std::sqrt(h.dist2), std::sqrt(s) - 0.03f);
+  }
+}
+
+TEST(FieldClosestPoint, DegenerateTrianglesStayFinite) {
+  const float a[3] = {0, 0, 0}, b[3] = {1, 0, 0}, c[3] = {2, 0, 0};  // collinear
+  const float p[3] = {1.5f, 1.f, 0.f};
+  const TriangleHit h = closest_point_on_triangle(p, a, b, c);
+  EXPECT_NEAR(h.dist2, 1.f, 1e-6f);
+  const float d[3] = {0.5f, 0.5f, 0.5f};  // all three vertices equal
+  const TriangleHit g = closest_point_on_triangle(p, d, d, d);
+  EXPECT_NEAR(g.dist2, 1.f + 0.25f + 0.25f, 1e-6f);
+}
+
+TEST(FieldBvh, EqualsBruteForceAroundTheBody) {
+  const body::BodyModel body = test::two_leg_body();
+  const TriangleBvh bvh(body.vertices, body.faces);
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<float> ux(-0.5f, 0.5f), uy(-1.2f, 0.4f), uz(-0.4f, 0.4f);
+  int hint = -1;
+  for (int i = 0; i < 3000; ++i) {
+    const float p[3] = {ux(gen), uy(gen), uz(gen)};
+    const MeshHit a = bvh.closest(p, i % 2 ? hint : -1), b = bvh.closest_brute_force(p);
+    ASSERT_EQ(a.dist2, b.dist2) << "query " << i;
+    EXPECT_EQ(a.face, b.face) << "query " << i;  // ties resolve to the lowest face index in both
+    hint = (i * 37) % bvh.num_faces();            // an arbitrary, usually bad, hint must not change the answer
+  }
+}
+
+TEST(FieldDiffusion, BvhEqualsBruteForceOnAGrid) {
+  const body::BodyModel body = test::two_leg_body();
+  GridSpec g;
+  g.lo = {-0.4f, -1.f, -0.3f};
+  g.hi = {0.4f, 0.3f, 0.3f};
+  g.n = {20, 24, 12};
+  const DiffusedField a = diffuse_weights(body, g, ClosestSearch::kBvh, 2);
+  const DiffusedField b = diffuse_weights(body, g, ClosestSearch::kBruteForce, 1);
+  ASSERT_EQ(a.weights.size(), b.weights.size());
+  for (size_t v = 0; v < a.distance.size(); ++v) ASSERT_EQ(a.distance[v], b.distance[v]) << "voxel " << v;
+  for (size_t i = 0; i < a.weights.size(); ++i) ASSERT_EQ(a.weights[i], b.weights[i]) << "entry " << i;
+}
+
+TEST(FieldDiffusion, RowsAreOnTheSimplexAndDistancesAreExact) {
+  const body::BodyModel body = test::two_leg_body();
+  GridSpec g;  // the reference grid
+  const DiffusedField f = diffuse_weights(body, g);
+  const size_t nvox = g.voxels();
+  double worst = 0.0;
+  for (size_t v = 0; v < nvox; ++v) {
+    double s = 0.0;
+    for (int j = 0; j < f.num_joints; ++j) {
+      const float w = f.weights[j * nvox + v];
+      ASSERT_GE(w, 0.f);
+      s += w;
+    }
+    worst = std::max(worst, std::fabs(s - 1.0));
+  }
+  EXPECT_LT(worst, 1e-5);
+  // The far corner (1, 1, 0.4) is nearest to the pelvis cylinder's cap edge (0.17, radius 0.12 at y=0):
+  // distance sqrt(0.83^2 + ...) computed exactly for the cap rim vertex direction is bounded below by
+  // the distance to the cylinder's bounding box and above by the distance to its rim vertex at angle 0.
+  const float d = f.distance[g.index(127, 127, 50)];
+  const float box = std::sqrt((1.f - 0.17f) * (1.f - 0.17f) + (1.f - 0.12f) * (1.f - 0.12f) + (0.4f - 0.12f) * (0.4f - 0.12f));
+  EXPECT_GE(d, box - 1e-4f);
+  EXPECT_LE(d, std::sqrt(0.83f * 0.83f + 0.88f * 0.88f + 0.4f * 0.4f));
+}
+
+TEST(FieldDiffusion, RejectsBadBodies) {
+  body::BodyModel b = test::two_leg_body();
+  GridSpec g;
+  g.n = {8, 8, 8};
+  body::BodyModel w = b;
+  w.weights.pop_back();
+  EXPECT_THROW(diffuse_weights(w, g), Error);
+  body::BodyModel f = b;
+  f.faces[5] = b.num_vertices + 3;
+  try {
+    diffuse_weights(f, g);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("face 1"), std::string::npos) << e.what();
+  }
+  body::BodyModel neg = b;
+  neg.weights[4] = -0.5f;
+  EXPECT_THROW(diffuse_weights(neg, g), Error);
+  GridSpec bad = g;
+  bad.n[2] = 1;
+  EXPECT_THROW(diffuse_weights(b, bad), Error);
+}
+
+}  // namespace
+}  // namespace skirt::field
