@@ -5,6 +5,7 @@
 // Data: procedural body-like surfaces (ellipsoids), predictions in parametric (UV-like) order,
 // scan points in random order. Run with --benchmark_format=json --benchmark_repetitions=5.
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <cmath>
@@ -117,6 +118,21 @@ const Data& data() {
   return *d;
 }
 
+// Process CPU seconds (all threads, PoCL's workers included): less sensitive than wall time to other
+// sessions sharing the 2 cores.
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+struct CpuClock {
+  double start = process_cpu_s();
+  void report(benchmark::State& state) const {
+    state.counters["cpu_ms"] = 1e3 * (process_cpu_s() - start) / static_cast<double>(state.iterations());
+  }
+};
+
 void set_counters(benchmark::State& state, double queries) {
   state.counters["queries_per_s"] = benchmark::Counter(queries, benchmark::Counter::kIsIterationInvariantRate);
 }
@@ -128,6 +144,7 @@ void BM_GridBothDirections(benchmark::State& state) {
   const GridOptions opt{static_cast<float>(state.range(0)) / 2.f};
   PointGrid gp, gs;
   Buffer i1, d1, i2, d2;
+  const CpuClock cpu;
   for (auto _ : state) {
     gp.build(rt, d.pred_dev, opt);
     gs.build(rt, d.scan_dev, opt);
@@ -135,6 +152,7 @@ void BM_GridBothDirections(benchmark::State& state) {
     gs.nearest(rt, d.pred_dev, i2, d2);
     rt.finish();
   }
+  cpu.report(state);
   state.counters["cells_per_point"] = opt.cells_per_point;
   set_counters(state, kFrames * (kPred + kScan));
 }
@@ -145,11 +163,13 @@ void BM_GridBuildBoth(benchmark::State& state) {
   Runtime& rt = runtime();
   const Data& d = data();
   PointGrid gp, gs;
+  const CpuClock cpu;
   for (auto _ : state) {
     gp.build(rt, d.pred_dev);
     gs.build(rt, d.scan_dev);
     rt.finish();
   }
+  cpu.report(state);
 }
 BENCHMARK(BM_GridBuildBoth)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -158,11 +178,13 @@ void BM_BruteBothDirections(benchmark::State& state) {
   Runtime& rt = runtime();
   const Data& d = data();
   Buffer i1, d1, i2, d2;
+  const CpuClock cpu;
   for (auto _ : state) {
     nearest_brute(rt, d.scan_dev, d.pred_dev, i1, d1);
     nearest_brute(rt, d.pred_dev, d.scan_dev, i2, d2);
     rt.finish();
   }
+  cpu.report(state);
   set_counters(state, kFrames * (kPred + kScan));
 }
 BENCHMARK(BM_BruteBothDirections)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
@@ -172,6 +194,7 @@ void BM_FlannBothDirections(benchmark::State& state) {
   const Data& d = data();
   std::vector<int> idx;
   std::vector<float> d2;
+  const CpuClock cpu;
   for (auto _ : state) {
     for (int f = 0; f < kFrames; ++f) {
       FlannIndex tp(d.pred[f]), ts(d.scan[f]);
@@ -179,6 +202,7 @@ void BM_FlannBothDirections(benchmark::State& state) {
       ts.knn(d.pred[f], 1, idx, d2, 2);
     }
   }
+  cpu.report(state);
   set_counters(state, kFrames * (kPred + kScan));
 }
 BENCHMARK(BM_FlannBothDirections)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -201,11 +225,13 @@ void BM_Cube50kGridBuildQuery(benchmark::State& state) {
   const PointBatch t = PointBatch::upload(rt, {cube(0)}), q = PointBatch::upload(rt, {cube(1)});
   PointGrid g;
   Buffer idx, d2;
+  const CpuClock cpu;
   for (auto _ : state) {
     g.build(rt, t);
     g.nearest(rt, q, idx, d2);
     rt.finish();
   }
+  cpu.report(state);
   set_counters(state, 50000);
 }
 BENCHMARK(BM_Cube50kGridBuildQuery)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -214,7 +240,9 @@ void BM_Cube50kFlannQuery(benchmark::State& state) {
   FlannIndex index(cube(0));
   std::vector<int> idx;
   std::vector<float> d2;
+  const CpuClock cpu;
   for (auto _ : state) index.knn(cube(1), 1, idx, d2, 2);
+  cpu.report(state);
   set_counters(state, 50000);
 }
 BENCHMARK(BM_Cube50kFlannQuery)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -222,10 +250,12 @@ BENCHMARK(BM_Cube50kFlannQuery)->Unit(benchmark::kMillisecond)->UseRealTime();
 void BM_Cube50kFlannBuildQuery(benchmark::State& state) {
   std::vector<int> idx;
   std::vector<float> d2;
+  const CpuClock cpu;
   for (auto _ : state) {
     FlannIndex index(cube(0));
     index.knn(cube(1), 1, idx, d2, 2);
   }
+  cpu.report(state);
   set_counters(state, 50000);
 }
 BENCHMARK(BM_Cube50kFlannBuildQuery)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -182,10 +182,10 @@ __kernel void skirt_knn_scatter(__global const int* counts, const uint pad, __gl
 
 // Step 4: per cell, sort the indices ascending (insertion sort: cells hold a few points) so the order,
 // and with it every tie-break, is deterministic; then gather the coordinates as SoA rows
-// sorted_xyz[f*3*pad + c*pad + slot].
+// sorted_xyz[f*3*spad + c*spad + slot] (spad >= pad + 8: the K = 1 scan reads 8 at a time).
 __kernel void skirt_knn_cell_sort(__global const float* xyz, const uint fs, const uint cs, const uint pad,
                                   __global const float* params, __global const int* cell_start, const uint ccap,
-                                  __global int* sorted_id, __global float* sorted_xyz) {
+                                  __global int* sorted_id, __global float* sorted_xyz, const uint spad) {
   const uint cell = get_global_id(0), f = get_global_id(1);
   __global const float* p = params + f * 8;
   if (cell >= (uint)((int)p[5] * (int)p[6] * (int)p[7])) return;
@@ -200,12 +200,12 @@ __kernel void skirt_knn_cell_sort(__global const float* xyz, const uint fs, cons
     }
     ids[j + 1] = v;
   }
-  __global float* out = sorted_xyz + f * 3 * pad;
+  __global float* out = sorted_xyz + f * 3 * spad;
   for (int k = s; k < e; ++k) {
     const int i = ids[k];
     out[k] = xyz[f * fs + i];
-    out[pad + k] = xyz[f * fs + cs + i];
-    out[2 * pad + k] = xyz[f * fs + 2 * cs + i];
+    out[spad + k] = xyz[f * fs + cs + i];
+    out[2 * spad + k] = xyz[f * fs + 2 * cs + i];
   }
 }
 
@@ -235,15 +235,13 @@ inline void knn_insert(float* bd, int* bi, float d, int id) {
 // (INF / -1 when the frame has fewer points). Sorted slots order points by (cell, index), so ties
 // resolve deterministically. K = 1 scans candidates 8 at a time (SoA rows, per-lane best).
 inline void knn_search(float3 q, __global const float* p, __global const int* start, __global const float* sx,
-                       const uint pad, float* bd, int* bi) {
-  __global const float* sy = sx + pad;
-  __global const float* sz = sx + 2 * pad;
+                       const uint spad, float* bd, int* bi) {
+  __global const float* sy = sx + spad;
+  __global const float* sz = sx + 2 * spad;
 #if KNN_K == 1
   float8 b8 = (float8)(KNN_INF);
   int8 p8 = (int8)(-1);
   const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
-  float bs = KNN_INF;
-  int ps = -1;
 #else
   for (int k = 0; k < KNN_K; ++k) {
     bd[k] = KNN_INF;
@@ -284,24 +282,18 @@ inline void knn_search(float3 q, __global const float* p, __global const int* st
           const int s = start[row + xa], e = start[row + xb + 1];
           int k = s;
 #if KNN_K == 1
-          for (; k + 8 <= e; k += 8) {
+          // Rows are padded by 8, so the last partial group of a segment is loaded whole and masked.
+          for (; k < e; k += 8) {
             const float8 dx = vload8(0, sx + k) - q.x, dy = vload8(0, sy + k) - q.y, dz = vload8(0, sz + k) - q.z;
             const float8 d = dx * dx + dy * dy + dz * dz;
-            const int8 better = isless(d, b8);
+            const int8 slot = lane + k;
+            const int8 better = isless(d, b8) & (slot < (int8)(e));
             b8 = select(b8, d, better);
-            p8 = select(p8, lane + k, better);
-          }
-          for (; k < e; ++k) {
-            const float dx = sx[k] - q.x, dy = sy[k] - q.y, dz = sz[k] - q.z;
-            const float d = dx * dx + dy * dy + dz * dz;
-            if (d < bs) {
-              bs = d;
-              ps = k;
-            }
+            p8 = select(p8, slot, better);
           }
           const float4 m4 = fmin(b8.lo, b8.hi);
           const float2 m2 = fmin(m4.lo, m4.hi);
-          worst = fmin(bs, fmin(m2.x, m2.y));
+          worst = fmin(m2.x, m2.y);
 #else
           for (; k < e; ++k) {
             const float dx = sx[k] - q.x, dy = sy[k] - q.y, dz = sz[k] - q.z;
@@ -326,9 +318,11 @@ inline void knn_search(float3 q, __global const float* p, __global const int* st
     if (worst < bound * bound) break;
   }
 #if KNN_K == 1
-  // Merge the lanes and the scalar tail: smallest distance, then the lowest slot.
+  // Merge the lanes: smallest distance, then the lowest slot.
   const float bl[8] = {b8.s0, b8.s1, b8.s2, b8.s3, b8.s4, b8.s5, b8.s6, b8.s7};
   const int pl[8] = {p8.s0, p8.s1, p8.s2, p8.s3, p8.s4, p8.s5, p8.s6, p8.s7};
+  float bs = KNN_INF;
+  int ps = -1;
   for (int l = 0; l < 8; ++l)
     if (pl[l] >= 0 && (ps < 0 || bl[l] < bs || (bl[l] == bs && pl[l] < ps))) {
       bs = bl[l];
@@ -343,14 +337,14 @@ inline void knn_search(float3 q, __global const float* p, __global const int* st
 // of the closest grid point -> idx/d2[f*out_pad + i].
 __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uint qcs, __global const int* qcounts,
                               __global const float* params, __global const int* cell_start, const uint ccap,
-                              __global const float* sorted_xyz, __global const int* sorted_id, const uint tpad,
-                              __global int* idx, __global float* d2, const uint out_pad) {
+                              __global const float* sorted_xyz, const uint spad, __global const int* sorted_id,
+                              const uint tpad, __global int* idx, __global float* d2, const uint out_pad) {
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= (uint)qcounts[f]) return;
   const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
   float bd[KNN_K];
   int bi[KNN_K];
-  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * tpad, tpad, bd, bi);
+  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, bd, bi);
   idx[f * out_pad + i] = bi[0] >= 0 ? sorted_id[f * tpad + bi[0]] : -1;
   d2[f * out_pad + i] = bd[0];
 }
@@ -359,14 +353,14 @@ __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uin
 // 1..K-1 of the K nearest including the point itself -> radius[f*out_pad + i].
 __kernel void skirt_knn_radius(__global const float* q, const uint qfs, const uint qcs, __global const int* qcounts,
                                __global const float* params, __global const int* cell_start, const uint ccap,
-                               __global const float* sorted_xyz, const uint tpad, __global float* radius,
+                               __global const float* sorted_xyz, const uint spad, __global float* radius,
                                const uint out_pad) {
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= (uint)qcounts[f]) return;
   const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
   float bd[KNN_K];
   int bi[KNN_K];
-  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * tpad, tpad, bd, bi);
+  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, bd, bi);
   float s = 0.f;
   for (int k = 1; k < KNN_K; ++k) s += sqrt(bd[k]);
   radius[f * out_pad + i] = s / (float)(KNN_K - 1);

@@ -16,6 +16,7 @@ namespace {
 constexpr size_t kWg = 128;     // KNN_WG in knn_grid.cl; pads are multiples of 4, so groups may run over
 constexpr size_t kChunk = 256;  // KNN_CHUNK in knn_grid.cl
 constexpr size_t kQueryWg = 64;
+constexpr size_t kRowSlack = 16;  // sorted rows are read 8 at a time past a segment's end
 const char* kDefines1 = "-DKNN_K=1";
 
 }  // namespace
@@ -42,7 +43,8 @@ void PointGrid::build(Runtime& rt, const PointBatch& points, const GridOptions& 
   ensure_bytes(rt, cell_count_, frames * ccap_ * sizeof(int));
   ensure_bytes(rt, cell_start_, frames * (ccap_ + 1) * sizeof(int));
   ensure_bytes(rt, block_sum_, frames * nblocks_ * sizeof(int));
-  ensure_bytes(rt, sorted_xyz_, frames * pad * 3 * sizeof(float));
+  spad_ = static_cast<unsigned>(pad + kRowSlack);
+  ensure_bytes(rt, sorted_xyz_, frames * spad_ * 3 * sizeof(float));
   ensure_bytes(rt, sorted_id_, frames * pad * sizeof(int));
 
   const cl_uint fs = points.frame_stride(3), cs = points.channel_stride(3), upad = static_cast<cl_uint>(pad);
@@ -69,7 +71,8 @@ void PointGrid::build(Runtime& rt, const PointBatch& points, const GridOptions& 
   set_args(k, points.counts_dev, upad, cell_of_, cell_count_, static_cast<cl_uint>(ccap_), sorted_id_);
   launch2d(rt, k, pad, frames, kQueryWg, 1);
   k = rt.kernel("knn_grid", "skirt_knn_cell_sort", kDefines1);
-  set_args(k, points.xyz, fs, cs, upad, params_, cell_start_, static_cast<cl_uint>(ccap_), sorted_id_, sorted_xyz_);
+  set_args(k, points.xyz, fs, cs, upad, params_, cell_start_, static_cast<cl_uint>(ccap_), sorted_id_, sorted_xyz_,
+           static_cast<cl_uint>(spad_));
   launch2d(rt, k, ccap_, frames, kQueryWg, 1);
 }
 
@@ -88,8 +91,8 @@ void PointGrid::nearest(Runtime& rt, const PointBatch& queries, Buffer& idx, Buf
   ensure_bytes(rt, d2, n * sizeof(float));
   cl_kernel k = rt.kernel("knn_grid", "skirt_knn_query", kDefines1);
   set_args(k, queries.xyz, queries.frame_stride(3), queries.channel_stride(3), queries.counts_dev, params_, cell_start_,
-           static_cast<cl_uint>(ccap_), sorted_xyz_, sorted_id_, static_cast<cl_uint>(pad_), idx, d2,
-           static_cast<cl_uint>(queries.pad));
+           static_cast<cl_uint>(ccap_), sorted_xyz_, static_cast<cl_uint>(spad_), sorted_id_,
+           static_cast<cl_uint>(pad_), idx, d2, static_cast<cl_uint>(queries.pad));
   launch2d(rt, k, queries.pad, frames_, kQueryWg, 1);
 }
 
@@ -104,7 +107,7 @@ void PointGrid::knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radiu
   ensure_bytes(rt, radius, static_cast<size_t>(frames_) * queries.pad * sizeof(float));
   cl_kernel kr = rt.kernel("knn_grid", "skirt_knn_radius", "-DKNN_K=" + std::to_string(k));
   set_args(kr, queries.xyz, queries.frame_stride(3), queries.channel_stride(3), queries.counts_dev, params_,
-           cell_start_, static_cast<cl_uint>(ccap_), sorted_xyz_, static_cast<cl_uint>(pad_), radius,
+           cell_start_, static_cast<cl_uint>(ccap_), sorted_xyz_, static_cast<cl_uint>(spad_), radius,
            static_cast<cl_uint>(queries.pad));
   launch2d(rt, kr, queries.pad, frames_, kQueryWg, 1);
 }

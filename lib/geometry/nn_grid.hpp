@@ -54,7 +54,7 @@ class PointGrid {
 
   int frames_ = 0, pad_ = 0;
   std::vector<int> counts_;
-  unsigned ccap_ = 0, nblocks_ = 0, bbox_groups_ = 0;
+  unsigned ccap_ = 0, nblocks_ = 0, bbox_groups_ = 0, spad_ = 0;
   Buffer bbox_partial_, params_, cell_of_, cell_count_, cell_start_, block_sum_, sorted_xyz_, sorted_id_;
 };
 
