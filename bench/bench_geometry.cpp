@@ -156,6 +156,27 @@ void BM_GridBothDirections(benchmark::State& state) {
   state.counters["cells_per_point"] = opt.cells_per_point;
   set_counters(state, kFrames * (kPred + kScan));
 }
+// The same, queries visited in their own grid's cell order (PointGrid::nearest(grid)).
+void BM_GridBothDirectionsSorted(benchmark::State& state) {
+  Runtime& rt = runtime();
+  const Data& d = data();
+  const GridOptions opt{static_cast<float>(state.range(0)) / 2.f};
+  PointGrid gp, gs;
+  Buffer i1, d1, i2, d2;
+  const CpuClock cpu;
+  for (auto _ : state) {
+    gp.build(rt, d.pred_dev, opt);
+    gs.build(rt, d.scan_dev, opt);
+    gp.nearest(rt, gs, i1, d1);
+    gs.nearest(rt, gp, i2, d2);
+    rt.finish();
+  }
+  cpu.report(state);
+  state.counters["cells_per_point"] = opt.cells_per_point;
+  set_counters(state, kFrames * (kPred + kScan));
+}
+BENCHMARK(BM_GridBothDirectionsSorted)->Arg(2)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 BENCHMARK(BM_GridBothDirections)->Arg(2)->Arg(4)->Arg(6)->Arg(8)->Arg(12)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Device grid, build only (both sets).

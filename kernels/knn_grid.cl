@@ -349,6 +349,26 @@ __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uin
   d2[f * out_pad + i] = bd[0];
 }
 
+// Nearest neighbour of another grid's points, visited in that grid's cell order (coherent memory
+// access): query slot k of frame f is point qid[f*qpad + k]; results go to idx/d2[f*out_pad + qid].
+__kernel void skirt_knn_query_sorted(__global const float* qxyz, const uint qspad, __global const int* qid,
+                                     const uint qpad, __global const int* qcounts, __global const float* params,
+                                     __global const int* cell_start, const uint ccap,
+                                     __global const float* sorted_xyz, const uint spad,
+                                     __global const int* sorted_id, const uint tpad, __global int* idx,
+                                     __global float* d2, const uint out_pad) {
+  const uint k = get_global_id(0), f = get_global_id(1);
+  if (k >= (uint)qcounts[f]) return;
+  __global const float* qx = qxyz + f * 3 * qspad;
+  const float3 v = (float3)(qx[k], qx[qspad + k], qx[2 * qspad + k]);
+  float bd[KNN_K];
+  int bi[KNN_K];
+  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, bd, bi);
+  const int i = qid[f * qpad + k];
+  idx[f * out_pad + i] = bi[0] >= 0 ? sorted_id[f * tpad + bi[0]] : -1;
+  d2[f * out_pad + i] = bd[0];
+}
+
 // kNN radius (compile with KNN_K = 5 for the reference): the mean Euclidean distance to neighbours
 // 1..K-1 of the K nearest including the point itself -> radius[f*out_pad + i].
 __kernel void skirt_knn_radius(__global const float* q, const uint qfs, const uint qcs, __global const int* qcounts,

@@ -47,15 +47,22 @@ double exact_d2(const std::vector<float>& t, int j, const std::vector<float>& q,
   return s;
 }
 
-// Device results (idx, d2 per frame at [f*qpad + i]) must be a nearest point up to fp32 rounding:
-// the returned index's exact distance equals the true minimum, and d2 matches it.
-void expect_nearest(const Frames& targets, const Frames& queries, const std::vector<int>& idx,
-                    const std::vector<float>& d2, int qpad, const char* what) {
-  int bad = 0;
+// CPU brute-force minimum squared distance of every query, per frame.
+std::vector<std::vector<float>> reference_d2(const Frames& targets, const Frames& queries) {
+  std::vector<std::vector<float>> out(targets.size());
   for (size_t f = 0; f < targets.size(); ++f) {
     std::vector<int> ri;
-    std::vector<float> rd;
-    nearest_brute_cpu(targets[f], queries[f], ri, rd);
+    nearest_brute_cpu(targets[f], queries[f], ri, out[f]);
+  }
+  return out;
+}
+
+// Device results (idx, d2 per frame at [f*qpad + i]) must be a nearest point up to fp32 rounding:
+// the returned index's exact distance equals the true minimum, and d2 matches it.
+void expect_nearest(const Frames& targets, const Frames& queries, const std::vector<std::vector<float>>& ref,
+                    const std::vector<int>& idx, const std::vector<float>& d2, int qpad, const char* what) {
+  int bad = 0;
+  for (size_t f = 0; f < targets.size(); ++f) {
     double scale2 = 0;
     for (float v : targets[f]) scale2 = std::max(scale2, static_cast<double>(v) * v);
     for (float v : queries[f]) scale2 = std::max(scale2, static_cast<double>(v) * v);
@@ -64,12 +71,12 @@ void expect_nearest(const Frames& targets, const Frames& queries, const std::vec
       const int j = idx[f * qpad + i];
       const bool in_range = j >= 0 && static_cast<size_t>(j) < targets[f].size() / 3;
       const double dj = in_range ? exact_d2(targets[f], j, queries[f], i) : 1e300;
-      const double dmin = rd[i];
+      const double dmin = ref[f][i];
       const bool ok =
           in_range && dj <= dmin * (1 + 1e-5) + tol_abs && std::fabs(d2[f * qpad + i] - dj) <= 1e-5 * dj + tol_abs;
       if (!ok && bad++ < 5)
         ADD_FAILURE() << what << ": frame " << f << " query " << i << " got " << j << " (d2 " << d2[f * qpad + i]
-                      << ", exact " << dj << ") expected " << ri[i] << " (d2 " << dmin << ")";
+                      << ", exact " << dj << ") expected d2 " << dmin;
     }
   }
   EXPECT_EQ(bad, 0) << what;
@@ -109,15 +116,28 @@ NnRun brute_nearest(const PointBatch& targets, const PointBatch& queries) {
 // Grid (two cell densities) and brute force on device against the CPU brute force, both layouts.
 void check_all(const Frames& targets, const Frames& queries, const char* what) {
   Runtime& rt = test::runtime();
+  const auto ref = reference_d2(targets, queries);
   for (BatchLayout layout : {BatchLayout::kFrameMajor, BatchLayout::kChannelMajor}) {
     const PointBatch t = PointBatch::upload(rt, targets, layout);
     const PointBatch q = PointBatch::upload(rt, queries, layout);
     for (float cpp : {0.5f, 3.f}) {
       const NnRun g = grid_nearest(t, q, cpp);
-      expect_nearest(targets, queries, g.idx, g.d2, q.pad, what);
+      expect_nearest(targets, queries, ref, g.idx, g.d2, q.pad, what);
     }
     const NnRun b = brute_nearest(t, q);
-    expect_nearest(targets, queries, b.idx, b.d2, q.pad, what);
+    expect_nearest(targets, queries, ref, b.idx, b.d2, q.pad, what);
+    // Queries taken in their own grid's cell order give the same results as in point order.
+    PointGrid tg, qg;
+    tg.build(rt, t);
+    qg.build(rt, q);
+    Buffer i1, d1, i2, d2;
+    tg.nearest(rt, q, i1, d1);
+    tg.nearest(rt, qg, i2, d2);
+    std::vector<int> a(static_cast<size_t>(q.frames) * q.pad), c(a.size());
+    i1.read(rt, a.data(), a.size() * sizeof(int));
+    i2.read(rt, c.data(), c.size() * sizeof(int));
+    for (int f = 0; f < q.frames; ++f)
+      for (int i = 0; i < q.counts[f]; ++i) ASSERT_EQ(a[f * q.pad + i], c[f * q.pad + i]) << what << " sorted order";
   }
 }
 
@@ -192,7 +212,7 @@ TEST(GeometryNn, ReusedGridBuffersAcrossBuilds) {
     std::vector<float> d(qb.pad);
     idx.read(rt, i.data(), i.size() * sizeof(int));
     d2.read(rt, d.data(), d.size() * sizeof(float));
-    expect_nearest(t, q, i, d, qb.pad, "rebuild");
+    expect_nearest(t, q, reference_d2(t, q), i, d, qb.pad, "rebuild");
   }
 }
 

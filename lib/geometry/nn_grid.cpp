@@ -32,6 +32,10 @@ void PointGrid::build(Runtime& rt, const PointBatch& points, const GridOptions& 
   frames_ = points.frames;
   pad_ = points.pad;
   counts_ = points.counts;
+  ensure_bytes(rt, counts_dev_, frames_ * sizeof(int));
+  cl_check(clEnqueueCopyBuffer(rt.queue(), points.counts_dev.mem(), counts_dev_.mem(), 0, 0, frames_ * sizeof(int), 0,
+                               nullptr, nullptr),
+           "clEnqueueCopyBuffer(grid counts)");
   const size_t frames = static_cast<size_t>(frames_), pad = static_cast<size_t>(pad_);
   ccap_ = static_cast<unsigned>(round_up(static_cast<size_t>(std::ceil(options.cells_per_point * pad)) + 1, kChunk));
   nblocks_ = static_cast<unsigned>(div_up(ccap_, kChunk));
@@ -76,8 +80,12 @@ void PointGrid::build(Runtime& rt, const PointBatch& points, const GridOptions& 
   launch2d(rt, k, ccap_, frames, kQueryWg, 1);
 }
 
-void PointGrid::check_queries(const PointBatch& queries, const char* what) const {
+void PointGrid::check_built(const char* what) const {
   require(frames_ > 0, ErrorCode::kInvalidArgument, std::string(what) + ": the grid has not been built");
+}
+
+void PointGrid::check_queries(const PointBatch& queries, const char* what) const {
+  check_built(what);
   validate(queries, what);
   require(queries.frames == frames_, ErrorCode::kInvalidSize,
           std::string(what) + ": " + std::to_string(queries.frames) + " query frames against a grid of " +
@@ -94,6 +102,23 @@ void PointGrid::nearest(Runtime& rt, const PointBatch& queries, Buffer& idx, Buf
            static_cast<cl_uint>(ccap_), sorted_xyz_, static_cast<cl_uint>(spad_), sorted_id_,
            static_cast<cl_uint>(pad_), idx, d2, static_cast<cl_uint>(queries.pad));
   launch2d(rt, k, queries.pad, frames_, kQueryWg, 1);
+}
+
+void PointGrid::nearest(Runtime& rt, const PointGrid& queries, Buffer& idx, Buffer& d2) const {
+  check_built("PointGrid::nearest(grid)");
+  queries.check_built("PointGrid::nearest(grid): queries");
+  require(queries.frames_ == frames_, ErrorCode::kInvalidSize,
+          "PointGrid::nearest(grid): " + std::to_string(queries.frames_) + " query frames against a grid of " +
+              std::to_string(frames_));
+  const size_t n = static_cast<size_t>(frames_) * queries.pad_;
+  ensure_bytes(rt, idx, n * sizeof(int));
+  ensure_bytes(rt, d2, n * sizeof(float));
+  cl_kernel k = rt.kernel("knn_grid", "skirt_knn_query_sorted", kDefines1);
+  set_args(k, queries.sorted_xyz_, static_cast<cl_uint>(queries.spad_), queries.sorted_id_,
+           static_cast<cl_uint>(queries.pad_), queries.counts_dev_, params_, cell_start_, static_cast<cl_uint>(ccap_),
+           sorted_xyz_, static_cast<cl_uint>(spad_), sorted_id_, static_cast<cl_uint>(pad_), idx, d2,
+           static_cast<cl_uint>(queries.pad_));
+  launch2d(rt, k, queries.pad_, frames_, kQueryWg, 1);
 }
 
 void PointGrid::knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radius, int k) const {

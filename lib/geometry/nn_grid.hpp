@@ -38,6 +38,11 @@ class PointGrid {
   // frames * queries.pad entries when too small. Throws kInvalidSize if frame counts differ.
   void nearest(Runtime& rt, const PointBatch& queries, Buffer& idx, Buffer& d2) const;
 
+  // The same for the points of another grid built over the queries (e.g. both grids of a Chamfer
+  // step): queries run in that grid's cell order, which keeps memory access coherent. Results are
+  // indexed by the queries' original point order, as nearest() gives them.
+  void nearest(Runtime& rt, const PointGrid& queries, Buffer& idx, Buffer& d2) const;
+
   // Mean Euclidean distance from each query to its neighbours 1..k-1 among its k nearest grid points
   // (self included when the queries are the grid's own points: pytorch3d knn_points with K = k).
   // radius is [frames][queries.pad]. Throws kInvalidSize when a frame has fewer than k points.
@@ -51,9 +56,11 @@ class PointGrid {
 
  private:
   void check_queries(const PointBatch& queries, const char* what) const;
+  void check_built(const char* what) const;
 
   int frames_ = 0, pad_ = 0;
   std::vector<int> counts_;
+  Buffer counts_dev_;  // copy of the built batch's device counts
   unsigned ccap_ = 0, nblocks_ = 0, bbox_groups_ = 0, spad_ = 0;
   Buffer bbox_partial_, params_, cell_of_, cell_count_, cell_start_, block_sum_, sorted_xyz_, sorted_id_;
 };
