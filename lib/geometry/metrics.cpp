@@ -2,6 +2,7 @@
 #include "geometry/metrics.hpp"
 
 #include "geometry/losses.hpp"
+#include "geometry/matching.hpp"
 #include "runtime/runtime.hpp"
 
 namespace skirt::geometry {
@@ -11,12 +12,10 @@ Metrics evaluate_metrics(Runtime& rt, const PointBatch& pred, const Buffer& pred
   validate(pred, "evaluate_metrics: pred");
   validate(scan, "evaluate_metrics: scan");
   require_same_frames(pred, scan, false, "evaluate_metrics");
-  PointGrid pred_grid, scan_grid;
-  pred_grid.build(rt, pred, options);
-  scan_grid.build(rt, scan, options);
-  Buffer s2p_idx, s2p_d2, p2s_idx, p2s_d2;
-  pred_grid.nearest(rt, scan, s2p_idx, s2p_d2);
-  scan_grid.nearest(rt, pred, p2s_idx, p2s_d2);
+  ChamferMatch match;
+  match.update(rt, pred, scan, options);
+  const Buffer& s2p_idx = match.scan_to_pred;
+  const Buffer& p2s_idx = match.pred_to_scan;
 
   const size_t frames = static_cast<size_t>(pred.frames);
   LossWorkspace ws(rt, 3);
