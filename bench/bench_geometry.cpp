@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "geometry/losses.hpp"
+#include "geometry/matching.hpp"
 #include "geometry/nn_grid.hpp"
 #include "geometry/nn_reference.hpp"
 #include "geometry/point_batch.hpp"
@@ -175,9 +176,17 @@ void BM_GridBothDirectionsSorted(benchmark::State& state) {
   state.counters["cells_per_point"] = opt.cells_per_point;
   set_counters(state, kFrames * (kPred + kScan));
 }
-BENCHMARK(BM_GridBothDirectionsSorted)->Arg(2)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GridBothDirectionsSorted)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Arg(4)
+    ->Arg(6)
+    ->MinWarmUpTime(0.2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
-BENCHMARK(BM_GridBothDirections)->Arg(2)->Arg(4)->Arg(6)->Arg(8)->Arg(12)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GridBothDirections)->Arg(2)->Arg(4)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Device grid, build only (both sets).
 void BM_GridBuildBoth(benchmark::State& state) {
@@ -192,7 +201,7 @@ void BM_GridBuildBoth(benchmark::State& state) {
   }
   cpu.report(state);
 }
-BENCHMARK(BM_GridBuildBoth)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GridBuildBoth)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Device brute force (SoA float16), both directions.
 void BM_BruteBothDirections(benchmark::State& state) {
@@ -226,7 +235,66 @@ void BM_FlannBothDirections(benchmark::State& state) {
   cpu.report(state);
   set_counters(state, kFrames * (kPred + kScan));
 }
-BENCHMARK(BM_FlannBothDirections)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FlannBothDirections)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// kNN radii for the adaptive weights: grid over the predictions, K = 5 including self, all 4 frames.
+void BM_KnnRadiusGrid(benchmark::State& state) {
+  Runtime& rt = runtime();
+  const Data& d = data();
+  PointGrid g;
+  Buffer radius;
+  const CpuClock cpu;
+  for (auto _ : state) {
+    g.build(rt, d.pred_dev);
+    g.knn_radius(rt, d.pred_dev, radius, 5);
+    rt.finish();
+  }
+  cpu.report(state);
+  set_counters(state, kFrames * kPred);
+}
+BENCHMARK(BM_KnnRadiusGrid)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_KnnRadiusFlann(benchmark::State& state) {
+  const Data& d = data();
+  std::vector<int> idx;
+  std::vector<float> d2;
+  const CpuClock cpu;
+  for (auto _ : state)
+    for (int f = 0; f < kFrames; ++f) {
+      FlannIndex t(d.pred[f]);
+      t.knn(d.pred[f], 5, idx, d2, 2);
+    }
+  cpu.report(state);
+  set_counters(state, kFrames * kPred);
+}
+BENCHMARK(BM_KnnRadiusFlann)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The Chamfer loss terms of a training step given the matching: s2m, m2s and normal L1 with gradients,
+// two-pass reductions, one read of the scalars.
+void BM_ChamferLossesWithGrad(benchmark::State& state) {
+  Runtime& rt = runtime();
+  const Data& d = data();
+  ChamferMatch m;
+  m.update(rt, d.pred_dev, d.scan_dev);
+  LossWorkspace ws(rt, 4);
+  Buffer gp(rt, d.pred_dev.field_floats(3) * sizeof(float)), gn(rt, d.pred_dev.field_floats(3) * sizeof(float));
+  const Buffer& normals = d.pred_dev.xyz;  // any 3-channel field serves as normals for timing
+  Buffer scan_normals(rt, d.scan_dev.field_floats(3) * sizeof(float));
+  scan_normals.fill(rt, 0.5f);
+  rt.finish();  // the matching is enqueued work: keep it out of the timing
+  const CpuClock cpu;
+  for (auto _ : state) {
+    gp.fill(rt, 0.f);
+    gn.fill(rt, 0.f);
+    loss_s2m(rt, ws, TermOut{0}, d.scan_dev, d.pred_dev, m.scan_to_pred, nullptr, Grad{&gp, 1e4f});
+    loss_m2s_plane(rt, ws, TermOut{1}, d.pred_dev, d.scan_dev, scan_normals, m.pred_to_scan, nullptr, Grad{&gp, 1e4f});
+    loss_normal_l1(rt, ws, TermOut{2}, d.pred_dev, normals, d.scan_dev, scan_normals, m.pred_to_scan, nullptr,
+                   Grad{&gn, 1.f});
+    benchmark::DoNotOptimize(ws.read(rt));
+  }
+  cpu.report(state);
+}
+BENCHMARK(BM_ChamferLossesWithGrad)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // stack.md shape: 50,000 uniform random points queried by 50,000 (one frame, one direction).
 const std::vector<float>& cube(int which) {
@@ -255,7 +323,7 @@ void BM_Cube50kGridBuildQuery(benchmark::State& state) {
   cpu.report(state);
   set_counters(state, 50000);
 }
-BENCHMARK(BM_Cube50kGridBuildQuery)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Cube50kGridBuildQuery)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Cube50kFlannQuery(benchmark::State& state) {
   FlannIndex index(cube(0));
@@ -266,7 +334,7 @@ void BM_Cube50kFlannQuery(benchmark::State& state) {
   cpu.report(state);
   set_counters(state, 50000);
 }
-BENCHMARK(BM_Cube50kFlannQuery)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Cube50kFlannQuery)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Cube50kFlannBuildQuery(benchmark::State& state) {
   std::vector<int> idx;
@@ -279,7 +347,7 @@ void BM_Cube50kFlannBuildQuery(benchmark::State& state) {
   cpu.report(state);
   set_counters(state, 50000);
 }
-BENCHMARK(BM_Cube50kFlannBuildQuery)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Cube50kFlannBuildQuery)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
