@@ -5,9 +5,11 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <iostream>
 
 #include "body/posing.hpp"
 #include "body/posmap.hpp"
+#include "body/procedural_body.hpp"
 #include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "test_body_chain.hpp"
@@ -201,6 +203,51 @@ TEST(BodyQuery, DeviceInterpolationOfPositionsNormalsAndWeightsMatchesCpu) {
       }
       ASSERT_NEAR(s, 1.f, 1e-5);
     }
+  }
+}
+
+// The procedural body (~7k vertices, 24 joints, packed atlas): rasters agree, device posmaps match the
+// CPU, and sampled posmap pixels lie on the posed surface.
+TEST(BodyPosmapProcedural, RasterPosmapAndSurface) {
+  Runtime& rt = test::runtime();
+  const BodyModel m = make_procedural_body();
+  BodyPoser poser(rt, m);
+  PoseBatch b;
+  b.frames = 2;
+  b.poses = test::random_floats(2 * 24 * 3, 77, -0.4f, 0.4f);
+  b.trans = {0, 0, 0, 0.2f, 0.1f, -0.1f};
+  Buffer verts, normals, maps;
+  poser.pose(b, verts, normals);
+  const PosedMeshes ref = pose_cpu(m, b);
+  for (int R : {128, 256}) {
+    const UvRaster cpu = rasterize_uv_cpu(m, R);
+    const UvRaster dev = rasterize_uv_device(rt, m, R);
+    ASSERT_EQ(cpu.face, dev.face) << R;
+    std::cout << "procedural body: " << cpu.covered() << " valid pixels at " << R << "^2 ("
+              << 100.0 * cpu.covered() / (R * R) << "%)\n";
+    EXPECT_GT(cpu.covered(), R * R / 4);
+    BaryInterpolator interp = BaryInterpolator::for_posmap(rt, m, dev);
+    interp.interpolate(verts, 3, 2, static_cast<size_t>(m.num_vertices) * 3, maps);
+    const std::vector<float> got = maps.to_vector(rt);
+    const std::vector<float> want = posmap_cpu(m, cpu, &ref.vertices[m.num_vertices * 3]);
+    for (size_t i = 0; i < want.size(); ++i) ASSERT_NEAR(got[want.size() + i], want[i], 5e-6);
+    // Every 53rd valid pixel of frame 1 against all posed faces.
+    const auto vert = [&](int i) {
+      const float* p = &ref.vertices[(m.num_vertices + i) * 3];
+      return Eigen::Vector3d(p[0], p[1], p[2]);
+    };
+    double worst = 0;
+    int k = 0;
+    for (int p = 0; p < R * R; ++p) {
+      if (cpu.face[p] < 0 || k++ % 53) continue;
+      const Eigen::Vector3d x(want[p * 3], want[p * 3 + 1], want[p * 3 + 2]);
+      double best = 1e30;
+      for (int f = 0; f < m.num_faces() && best > 1e-5; ++f)
+        best = std::min(
+            best, point_triangle_distance(x, vert(m.faces[f * 3]), vert(m.faces[f * 3 + 1]), vert(m.faces[f * 3 + 2])));
+      worst = std::max(worst, best);
+    }
+    EXPECT_LT(worst, 1e-4) << R;
   }
 }
 

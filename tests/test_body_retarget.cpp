@@ -66,27 +66,57 @@ TEST_F(BodyRetarget, EveryProceduralJointMapsAndTheSequenceIsComplete) {
   EXPECT_EQ(f.seq.joints, 24);
 }
 
-TEST_F(BodyRetarget, BonesPointWhereTheBvhBonesPointAndKeepTheirLengths) {
-  const Fixture& f = fixture();
-  const BodyModel& m = f.body;
+// Worst relative bone-length change and worst cosine between single-child model bones and their BVH bones.
+void check_bones(const io::BvhClip& clip, const BodyModel& m, const PoseSequence& seq, const JointTransforms& jt,
+                 int stride, const std::vector<int>& map) {
   const int J = m.num_joints;
   double worst_cos = 1, worst_len = 0;
-  for (int fr = 0; fr < f.seq.frames; ++fr) {
-    const std::vector<float> bp = io::global_positions(f.clip, fr * f.stride);
+  int checked = 0;
+  for (int fr = 0; fr < seq.frames; ++fr) {
+    const std::vector<float> bp = io::global_positions(clip, fr * stride);
     for (int c = 1; c < J; ++c) {
       const int j = m.parents[c];
-      const Eigen::Vector3d dm = at(f.jt.posed_joints, fr * J + c) - at(f.jt.posed_joints, fr * J + j);
+      const Eigen::Vector3d dm = at(jt.posed_joints, fr * J + c) - at(jt.posed_joints, fr * J + j);
       const double rest = (at(m.rest_joints, c) - at(m.rest_joints, j)).norm();
       worst_len = std::max(worst_len, std::fabs(dm.norm() - rest) / rest);
-      const Eigen::Vector3d db = at(bp, f.map[c]) - at(bp, f.map[j]);
+      if (map[c] < 0 || map[j] < 0) continue;
+      const Eigen::Vector3d db = at(bp, map[c]) - at(bp, map[j]);
       // Single-child bones with a non-degenerate BVH counterpart must be parallel.
       int children = 0;
       for (int k = 1; k < J; ++k) children += m.parents[k] == j;
-      if (children == 1 && db.norm() > 1e-3) worst_cos = std::min(worst_cos, dm.normalized().dot(db.normalized()));
+      if (children == 1 && db.norm() > 1e-3) {
+        worst_cos = std::min(worst_cos, dm.normalized().dot(db.normalized()));
+        ++checked;
+      }
     }
   }
   EXPECT_LT(worst_len, 1e-4);
   EXPECT_GT(worst_cos, 0.9999);
+  EXPECT_GT(checked, seq.frames * 10);
+}
+
+TEST_F(BodyRetarget, BonesPointWhereTheBvhBonesPointAndKeepTheirLengths) {
+  const Fixture& f = fixture();
+  check_bones(f.clip, f.body, f.seq, f.jt, f.stride, f.map);
+}
+
+// The other two clips of the package: CMU 01_03 and the MotionBuilder-named Boxing_Toes.
+TEST_F(BodyRetarget, OtherClipsRetargetToo) {
+  const Fixture& f = fixture();
+  for (const char* name : {"01_03.bvh", "Boxing_Toes.bvh"}) {
+    const std::string path = std::string("/usr/share/assimp/models/BVH/") + name;
+    if (!std::filesystem::exists(path)) continue;
+    SCOPED_TRACE(name);
+    const io::BvhClip clip = io::read_bvh(path);
+    RetargetOptions opt;
+    opt.stride = 10;
+    const PoseSequence seq = retarget_bvh(clip, f.body, opt);
+    const std::vector<int> map = map_bvh_joints(clip, f.body);
+    int mapped = 0;
+    for (int b : map) mapped += b >= 0;
+    EXPECT_GE(mapped, 21);
+    check_bones(clip, f.body, seq, forward_kinematics(f.body, seq.batch(0, seq.frames)), opt.stride, map);
+  }
 }
 
 TEST_F(BodyRetarget, MotionIsPlausibleForwardJumps) {
@@ -135,6 +165,29 @@ TEST_F(BodyRetarget, MotionIsPlausibleForwardJumps) {
   float sole = 1e9f;
   for (size_t i = 1; i < f.body.vertices.size(); i += 3) sole = std::min(sole, f.body.vertices[i]);
   EXPECT_NEAR(min_foot, f.body.rest_joints[7 * 3 + 1] - sole, 0.05);
+}
+
+TEST_F(BodyRetarget, ClipDrivesTheBodyOnTheDevice) {
+  const Fixture& f = fixture();
+  BodyPoser poser(test::runtime(), f.body);
+  const PoseBatch b = f.seq.batch(f.seq.frames / 2, 4);
+  const PosedMeshes dev = poser.pose_to_host(b), cpu = pose_cpu(f.body, b);
+  float d = 0;
+  for (size_t i = 0; i < cpu.vertices.size(); ++i) d = std::max(d, std::fabs(dev.vertices[i] - cpu.vertices[i]));
+  EXPECT_LT(d, 1e-5);
+  // The posed body stays a body: its vertical extent is within 0.5-1.2 of the rest height in every frame.
+  float rest_lo = 1e9f, rest_hi = -1e9f;
+  for (size_t i = 1; i < f.body.vertices.size(); i += 3)
+    rest_lo = std::min(rest_lo, f.body.vertices[i]), rest_hi = std::max(rest_hi, f.body.vertices[i]);
+  for (int fr = 0; fr < 4; ++fr) {
+    float lo = 1e9f, hi = -1e9f;
+    for (int v = 0; v < f.body.num_vertices; ++v) {
+      const float y = dev.vertices[(fr * f.body.num_vertices + v) * 3 + 1];
+      lo = std::min(lo, y), hi = std::max(hi, y);
+    }
+    EXPECT_GT(hi - lo, 0.5f * (rest_hi - rest_lo));
+    EXPECT_LT(hi - lo, 1.2f * (rest_hi - rest_lo));
+  }
 }
 
 TEST(BodyPoseSequence, WritesAndReadsBack) {

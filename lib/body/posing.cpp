@@ -236,6 +236,9 @@ BodyPoser::BodyPoser(Runtime& rt, const BodyModel& model) : rt_(rt), model_(mode
           ErrorCode::kInvalidSize, "BodyPoser: model '" + model.name + "': posedirs must be V*3*9(J-1)");
   weights_ = Buffer::from(rt, model.weights);
   posedirs_ = P > 0 ? Buffer::from(rt, model.posedirs) : Buffer(rt, sizeof(float));
+  // Host copy for FK and shape blend shapes; the pose blend shapes live on the device only.
+  model_.posedirs.clear();
+  model_.posedirs.shrink_to_fit();
   shaped_ = Buffer(rt, static_cast<size_t>(V) * 3 * sizeof(float));
   rest_normals_ = Buffer(rt, static_cast<size_t>(V) * 3 * sizeof(float));
 }

@@ -75,6 +75,7 @@ JointTransforms forward_kinematics(const BodyModel& model, const PoseBatch& batc
 PosedMeshes pose_cpu(const BodyModel& model, const PoseBatch& batch);
 
 // Device posing of one body model: uploads the model once, skins batches of frames on the device.
+// Keeps its own host copy of the model (without posedirs, which stay on the device).
 class BodyPoser {
  public:
   BodyPoser(Runtime& rt, const BodyModel& model);
@@ -85,13 +86,13 @@ class BodyPoser {
   // Convenience: the same, read back to host memory.
   PosedMeshes pose_to_host(const PoseBatch& batch);
 
-  const BodyModel& model() const { return model_; }
+  const BodyModel& model() const { return model_; }  // posedirs empty (num_pose_basis kept)
 
  private:
   void update_shape(const std::vector<float>& betas);
 
   Runtime& rt_;
-  const BodyModel& model_;
+  BodyModel model_;
   Buffer shaped_, rest_normals_, posedirs_, weights_;
   Buffer transforms_, features_;
   std::vector<float> betas_;  // shape currently in shaped_ / rest_normals_

@@ -8,7 +8,10 @@
 //   right_collar<-RightShoulder  head<-Head  left_shoulder<-LeftArm  right_shoulder<-RightArm
 //   left_elbow<-LeftForeArm  right_elbow<-RightForeArm  left_wrist<-LeftHand  right_wrist<-RightHand
 //   left_hand<-LeftFingerBase  right_hand<-RightFingerBase
-// (see cmu_joint_map() for the alternates; a "prefix:" such as "mixamorig:" is ignored). CMU's extra
+// (see cmu_joint_map() for the alternates, e.g. MotionBuilder's Ab/Chest/LeftCollar/LeftShoulder(= upper
+// arm)/LeftElbow/LeftWrist/LeftHip/LeftKnee/LeftAnkle/LeftToes as in Boxing_Toes.bvh: a collar prefers
+// "LeftCollar" and takes CMU's "LeftShoulder" only when there is none; each BVH joint maps at most once;
+// a "prefix:" such as "mixamorig:" is ignored). CMU's extra
 // joints (LHipJoint, RHipJoint, Neck1, thumbs) need no entry: their rotations are part of the world
 // rotations of the mapped joints below them.
 //
