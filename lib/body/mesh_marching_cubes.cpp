@@ -15,6 +15,7 @@ namespace {
 struct CaseTable {
   int edge_corner[12][2];                    // corners (bit0 = x, bit1 = y, bit2 = z) joined by each cube edge
   int edge_axis[12];                         // 0, 1, 2
+  int edge_faces[12];                        // bit mask of the two cube faces (0..5) holding each edge
   std::vector<std::vector<int>> loops[256];  // closed loops of cube edge indices per sign pattern
 };
 
@@ -43,6 +44,14 @@ CaseTable build_table() {
         faces[fi][k] = (s << a) | (ub[kk] << b) | (uc[kk] << c);
       }
     }
+  for (int e = 0; e < 12; ++e) {
+    t.edge_faces[e] = 0;
+    for (int fi = 0; fi < 6; ++fi)
+      for (int k = 0; k < 4; ++k)
+        if ((faces[fi][k] == t.edge_corner[e][0] && faces[fi][(k + 1) % 4] == t.edge_corner[e][1]) ||
+            (faces[fi][k] == t.edge_corner[e][1] && faces[fi][(k + 1) % 4] == t.edge_corner[e][0]))
+          t.edge_faces[e] |= 1 << fi;
+  }
   bool reverse = false;
   for (int config = 0; config < 256; ++config) {
     int next[12];
@@ -141,14 +150,37 @@ TriMesh marching_cubes(const ScalarGrid& g) {
           int ids[12];
           const int n = static_cast<int>(loop.size());
           for (int q = 0; q < n; ++q) ids[q] = vertex(cell, loop[q]);
-          int start = 0;
-          // A quad is split along its shorter diagonal; longer loops are fanned from their first vertex.
-          if (n == 4 && dist2(&m.v[3 * ids[1]], &m.v[3 * ids[3]]) < dist2(&m.v[3 * ids[0]], &m.v[3 * ids[2]]))
-            start = 1;
-          for (int q = 1; q + 1 < n; ++q) {
-            m.f.push_back(ids[start]);
-            m.f.push_back(ids[(start + q) % n]);
-            m.f.push_back(ids[(start + q + 1) % n]);
+          // Fan from an apex none of whose diagonals joins two edges of one cube face: such a diagonal
+          // lies in this cube only, so it cannot meet another cube's triangles. Among valid apexes take
+          // the one with the shortest diagonals; if there is none, fan from a new vertex at the centroid.
+          int apex = -1;
+          float best = 0;
+          for (int s = 0; s < n; ++s) {
+            bool ok = true;
+            float len = 0;
+            for (int q = 2; q + 1 < n && ok; ++q) {
+              ok = !(t.edge_faces[loop[s]] & t.edge_faces[loop[(s + q) % n]]);
+              len += dist2(&m.v[3 * ids[s]], &m.v[3 * ids[(s + q) % n]]);
+            }
+            if (ok && (apex < 0 || len < best)) apex = s, best = len;
+          }
+          if (apex >= 0) {
+            for (int q = 1; q + 1 < n; ++q) {
+              m.f.push_back(ids[apex]);
+              m.f.push_back(ids[(apex + q) % n]);
+              m.f.push_back(ids[(apex + q + 1) % n]);
+            }
+          } else {
+            float c[3] = {0, 0, 0};
+            for (int q = 0; q < n; ++q)
+              for (int k = 0; k < 3; ++k) c[k] += m.v[3 * ids[q] + k] / n;
+            const int centre = m.num_vertices();
+            m.v.insert(m.v.end(), c, c + 3);
+            for (int q = 0; q < n; ++q) {
+              m.f.push_back(centre);
+              m.f.push_back(ids[q]);
+              m.f.push_back(ids[(q + 1) % n]);
+            }
           }
         }
       }

@@ -25,11 +25,19 @@ float segment_distance(const ShapeBone& b, const float* p) {
   return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
-// 1 if joint j may influence a vertex at x (leg joints stay on their own side of x = 0).
-bool allowed(int j, float x) {
-  const bool left_leg = j == 1 || j == 4 || j == 7 || j == 10;
-  const bool right_leg = j == 2 || j == 5 || j == 8 || j == 11;
-  return !((left_leg && x <= 0) || (right_leg && x >= 0));
+bool is_left_leg(int j) { return j == 1 || j == 4 || j == 7 || j == 10; }
+bool is_right_leg(int j) { return j == 2 || j == 5 || j == 8 || j == 11; }
+
+// Whether joint j may influence a vertex at x (leg joints stay on their own side of x = 0).
+bool allowed(int j, float x) { return !((is_left_leg(j) && x <= 0) || (is_right_leg(j) && x >= 0)); }
+
+// Leg joints fade out towards the mid-plane (zero at x = 0, full beyond `width`), so the crotch is
+// carried by the pelvis instead of switching from one hip to the other between neighbouring vertices.
+double leg_fade(int j, float x, float width) {
+  if (!is_left_leg(j) && !is_right_leg(j)) return 1.0;
+  if (!allowed(j, x)) return 0.0;
+  const double t = std::min(1.0, std::fabs(x) / double(width));
+  return t * t * (3 - 2 * t);
 }
 
 void normalise_rows(std::vector<double>& w, int nv) {
@@ -60,20 +68,21 @@ std::vector<float> procedural_skinning_weights(const ProceduralShape& shape, con
   // Diffusion: each pass averages a vertex with the mean of its neighbours.
   const auto nbrs = vertex_neighbors(m.f, nv);
   std::vector<double> next(w.size());
-  for (int pass = 0; pass < 12; ++pass) {
+  const float fade = 0.05f * shape.scale;
+  for (int pass = 0; pass < 24; ++pass) {
     for (int i = 0; i < nv; ++i) {
       for (int j = 0; j < kJ; ++j) {
         double s = 0;
         for (int n : nbrs[i]) s += w[size_t(n) * kJ + j];
         const double v = 0.5 * w[size_t(i) * kJ + j] + 0.5 * s / nbrs[i].size();
-        next[size_t(i) * kJ + j] = allowed(j, m.v[3 * i]) ? v : 0.0;
+        next[size_t(i) * kJ + j] = v * leg_fade(j, m.v[3 * i], fade);
       }
     }
     w.swap(next);
     normalise_rows(w, nv);
   }
   for (double& x : w)
-    if (x < 0.01) x = 0;
+    if (x < 0.03) x = 0;
   normalise_rows(w, nv);
   return std::vector<float>(w.begin(), w.end());
 }

@@ -8,8 +8,8 @@
 
 namespace skirt::body {
 
-// V*24 weights: a softmax over distances to each joint's bones, diffused over the mesh, pruned below
-// 1 %, rows summing to 1. Joints of one leg never reach vertices on the other side of the mid-plane.
+// V*24 weights: a softmax over distances to each joint's bones, diffused over the mesh, pruned below 3 %,
+// rows summing to 1. Joints of one leg never reach vertices on the other side of the mid-plane.
 std::vector<float> procedural_skinning_weights(const ProceduralShape& shape, const TriMesh& mesh);
 
 // J*V regressor: each joint is an affine combination of the vertices in a shell around it (smooth
