@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <functional>
 
 #include "body/posing.hpp"
 #include "body/smpl_loader.hpp"
 #include "io/npy.hpp"
 #include "io/obj.hpp"
+#include "io/zip.hpp"
 #include "runtime/error.hpp"
 #include "test_body_chain.hpp"
 #include "test_support.hpp"
@@ -209,6 +211,32 @@ TEST(BodySmpl, SmplxStyleFileMergesTo22Joints) {
   SmplLoadOptions all;
   all.keep_joints = 0;
   EXPECT_EQ(load_smpl_npz(write(a, "smplx_all.npz"), all).num_joints, 55);
+}
+
+// A raw .npy blob of a 0-d string array (descr e.g. '<U3' or '|S3'), as numpy writes str values.
+std::vector<unsigned char> string_npy(const std::string& descr, const std::string& payload) {
+  std::string hdr = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': (), }";
+  while ((10 + hdr.size() + 1) % 64) hdr += ' ';
+  hdr += '\n';
+  std::string blob = "\x93NUMPY";
+  blob += '\x01';
+  blob += '\0';
+  blob += static_cast<char>(hdr.size() & 255);
+  blob += static_cast<char>(hdr.size() >> 8);
+  blob += hdr + payload;
+  return std::vector<unsigned char>(blob.begin(), blob.end());
+}
+
+TEST(BodySmpl, StringEntriesAreSkipped) {
+  const BodyModel m = test::make_chain_body();
+  std::vector<io::ZipEntry> entries;
+  for (const auto& kv : chain_arrays(m)) entries.push_back({kv.first + ".npy", io::serialize_npy(kv.second)});
+  entries.push_back({"bs_style.npy", string_npy("<U3", std::string("l\0\0\0b\0\0\0s\0\0\0", 12))});
+  entries.push_back({"J_regressor_format.npy", string_npy("|S3", "csr")});
+  const std::string path = test::temp_dir() + "/strings.npz";
+  const std::vector<unsigned char> zip = io::write_zip(entries, true);
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(zip.data()), zip.size());
+  expect_same_model(load_smpl_npz(path), m);
 }
 
 struct Broken {

@@ -3,12 +3,15 @@
 #include "body/smpl_loader.hpp"
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "io/npy.hpp"
 #include "io/obj.hpp"
+#include "io/zip.hpp"
 #include "runtime/error.hpp"
 
 namespace skirt::body {
@@ -155,6 +158,27 @@ std::vector<float> truncate_dirs(const std::vector<float>& d, size_t rows, size_
   return out;
 }
 
+// Like io::read_npz, but also skips string arrays ('<U3' bs_style from a pickled SMPL dict saved with
+// np.savez, '|S3' format from scipy's save_npz) and any other non-numeric entry: they carry nothing we use.
+Arrays read_numeric_npz(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(ErrorCode::kIo, path + ": cannot open");
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) fail(ErrorCode::kIo, path + ": read error");
+  Arrays out;
+  io::for_each_zip_entry(bytes.data(), bytes.size(), path, [&](const std::string& name, std::vector<unsigned char>& d) {
+    if (name.size() < 4 || name.compare(name.size() - 4, 4, ".npy") != 0) return;
+    const std::string key = name.substr(0, name.size() - 4), where = path + ": entry '" + key + "'";
+    const io::NpyHeader h = io::parse_npy_header(d.data(), d.size(), where);
+    const std::string& t = h.descr;
+    if (t.size() < 2 || std::string("<>|=").find(t[0]) == std::string::npos ||
+        std::string("fiub").find(t[1]) == std::string::npos)
+      return;
+    out[key] = io::parse_npy(d.data(), d.size(), where);
+  });
+  return out;
+}
+
 }  // namespace
 
 std::vector<std::string> smpl_family_joint_names(int J) {
@@ -219,7 +243,7 @@ void merge_joints(BodyModel& m, int keep) {
 }
 
 BodyModel load_smpl_npz(const std::string& path, const SmplLoadOptions& opt) {
-  const Arrays arrays = io::read_npz(path);
+  const Arrays arrays = read_numeric_npz(path);
   const Reader r{path, arrays};
   BodyModel m;
 

@@ -2,7 +2,8 @@
 // with the same keys). We never ship these files or anything derived from them; users convert their
 // .pkl once (e.g. smplx's tools/clean_ch.py + np.savez, or body-models' convert-smpl-pkl).
 //
-// Entries read (float32/float64, any int type, C or Fortran order; object arrays are skipped):
+// Entries read (float32/float64, any int type, C or Fortran order; object, string ('<U', '|S') and other
+// non-numeric entries such as SMPL's bs_style or scipy's format are skipped; unknown keys are ignored):
 //   v_template     (V, 3)                     required
 //   f              (F, 3)                     required, vertex indices
 //   weights        (V, J)                     required; rows are renormalised to sum to 1 (|sum − 1| > 1e-3
