@@ -11,9 +11,8 @@
 //     i.e. the global translation t is folded into every A_j, so posed = Σ_j w_j A_j · [v; 1].
 //   - pose feature = flattened row-major (R_j − I) for j = 1..J−1 (P = 9(J−1)), as SMPL's 'lrotmin'.
 //   - vertices: v = template + shapedirs·β + posedirs·feature, then LBS with T' = Σ w_j A_j.
-//   - normals: rest normals (compute_vertex_normals) of the shaped template (no pose blend shapes), n = normalize(R'·n̂)
-//   with
-//     R' the 3×3 block of T' (no inverse transpose, as the reference).
+//   - normals: rest normals (compute_vertex_normals) of the shaped template (no pose blend shapes),
+//     n = normalize(R'·n̂) with R' the 3×3 block of T' (no inverse transpose, as the reference).
 #pragma once
 
 #include <array>

@@ -94,7 +94,8 @@ class BaryInterpolator {
   // attributes: frames × V × C floats (attr_frame_stride = V*C) or one shared V × C set (stride 0).
   // Writes out[f*out_frame_stride + n*point_stride + c*channel_stride]; the defaults give [f][N][C]
   // (a posmap [R][R][3] per frame when built for_posmap). Channel-first [f][C][N] is
-  // point_stride = 1, channel_stride = N. `out` is reallocated when too small.
+  // point_stride = 1, channel_stride = N (for_posmap: the UNet's [f][3][R][R] input with
+  // out_frame_stride = 3·R², point_stride = 1, channel_stride = R²). `out` is reallocated when too small.
   void interpolate(const Buffer& attributes, int channels, int frames, size_t attr_frame_stride, Buffer& out,
                    bool normalize = false, size_t out_frame_stride = 0, size_t point_stride = 0,
                    size_t channel_stride = 1);

@@ -11,9 +11,8 @@
 // (see cmu_joint_map() for the alternates, e.g. MotionBuilder's Ab/Chest/LeftCollar/LeftShoulder(= upper
 // arm)/LeftElbow/LeftWrist/LeftHip/LeftKnee/LeftAnkle/LeftToes as in Boxing_Toes.bvh: a collar prefers
 // "LeftCollar" and takes CMU's "LeftShoulder" only when there is none; each BVH joint maps at most once;
-// a "prefix:" such as "mixamorig:" is ignored). CMU's extra
-// joints (LHipJoint, RHipJoint, Neck1, thumbs) need no entry: their rotations are part of the world
-// rotations of the mapped joints below them.
+// a "prefix:" such as "mixamorig:" is ignored). CMU's extra joints (LHipJoint, RHipJoint, Neck1,
+// thumbs) need no entry: their rotations are part of the world rotations of the mapped joints below them.
 //
 // Method. In each skeleton's rest pose, joint j's bones point to its children: model d_m(j→c) =
 // J_c − J_j, BVH d_b = P(b(c)) − P(b(j)) (a zero-length BVH bone, e.g. Hips→LowerBack, is extended to
@@ -24,8 +23,8 @@
 // BVH bone points; local poses are W_parent^T · W_j as axis-angle (joint 0: W_0). The root moves with
 // the BVH's Hips: pelvis(f) = s · (P_hips(f) − P_hips(first frame) on x/z) with s = model height /
 // BVH height (y-extents of the mapped joints in the rest poses); with `ground` y is then shifted so the
-// soles touch y = 0 at the clip's lowest moment. The BVH's world frame is kept (CMU: y up, facing +z
-// at the start of 01_01). An intermediate BVH joint (CMU's Neck1) bends the BVH chord of a model bone;
+// soles touch y = 0 at the clip's lowest moment. The BVH's world frame is kept (y up is
+// assumed, as CMU's). An intermediate BVH joint (CMU's Neck1) bends the BVH chord of a model bone;
 // a per-frame correction rotation (minimal, or Kabsch for several children) re-aims W_j at the chords,
 // keeping the BVH twist.
 #pragma once
