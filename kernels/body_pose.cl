@@ -7,9 +7,10 @@
 // One work-item per (vertex v = dim 0, group of SKIRT_BODY_FPI frames = dim 1).
 //   shaped:   V*3 template + shape blend shapes (shared by the batch)
 //   rest_n:   V*3 unit rest normals of the shaped template
-//   posedirs: V*3*P pose blend shapes [v][xyz][p] (unused when P == 0)
+//   posedirs: P*3*V pose blend shapes, transposed to [p][xyz][v] so neighbouring work-items read
+//             neighbouring floats (unused when P == 0)
 //   feat:     F*P pose features, flattened (R_j - I) for j >= 1
-//   weights:  V*J skinning weights
+//   weights:  J*V skinning weights, transposed to [j][v] for the same reason
 //   A:        F*J*12 joint transforms (3x4, row-major)
 //   out_v, out_n: F*V*3 posed vertices and unit normals
 __kernel void skirt_body_pose_skin(const int V, const int J, const int P, const int F,
@@ -24,9 +25,9 @@ __kernel void skirt_body_pose_skin(const int V, const int J, const int P, const 
   float dx[SKIRT_BODY_FPI], dy[SKIRT_BODY_FPI], dz[SKIRT_BODY_FPI];
   for (int k = 0; k < SKIRT_BODY_FPI; ++k) dx[k] = dy[k] = dz[k] = 0.f;
   if (P > 0) {
-    __global const float* d = posedirs + (size_t)v * 3 * P;
     for (int p = 0; p < P; ++p) {
-      const float ax = d[p], ay = d[P + p], az = d[2 * P + p];
+      __global const float* d = posedirs + (size_t)p * 3 * V + v;
+      const float ax = d[0], ay = d[V], az = d[2 * V];
       for (int k = 0; k < SKIRT_BODY_FPI; ++k) {
         const float q = k < nf ? feat[(size_t)(f0 + k) * P + p] : 0.f;
         dx[k] += ax * q;
@@ -35,7 +36,6 @@ __kernel void skirt_body_pose_skin(const int V, const int J, const int P, const 
       }
     }
   }
-  __global const float* w = weights + (size_t)v * J;
   const float nx = rest_n[v * 3 + 0], ny = rest_n[v * 3 + 1], nz = rest_n[v * 3 + 2];
   for (int k = 0; k < nf; ++k) {
     const int f = f0 + k;
@@ -45,7 +45,7 @@ __kernel void skirt_body_pose_skin(const int V, const int J, const int P, const 
     for (int i = 0; i < 12; ++i) T[i] = 0.f;
     __global const float* Af = A + (size_t)f * J * 12;
     for (int j = 0; j < J; ++j) {
-      const float wj = w[j];
+      const float wj = weights[(size_t)j * V + v];
       if (wj == 0.f) continue;
       for (int i = 0; i < 12; ++i) T[i] += wj * Af[j * 12 + i];
     }

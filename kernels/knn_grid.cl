@@ -120,7 +120,8 @@ __kernel void skirt_knn_grid_params(__global const float* partial, const uint gr
 
 // Cell coordinate of value v on an axis of n cells (NaN maps to 0, far values clamp to the border).
 inline int knn_cell_axis(float v, float o, float inv_h, int n) {
-  return clamp(convert_int_sat_rtn((v - o) * inv_h), 0, n - 1);
+  const float t = (v - o) * inv_h;
+  return t >= 0.f ? min((int)fmin(t, 16777216.f), n - 1) : 0;
 }
 
 // Counting sort, step 1: each point's cell, and a histogram per frame (cell_count is [frames][ccap], zeroed).
@@ -217,36 +218,31 @@ inline float knn_slab(float v, float o, float h, int k, int k1, int n) {
 }
 
 #if KNN_K > 1
-// Keeps the KNN_K best (distance, slot) pairs sorted ascending; ties go to the lower slot.
-inline void knn_insert(float* bd, int* bi, float d, int id) {
-  if (d > bd[KNN_K - 1] || (d == bd[KNN_K - 1] && id >= bi[KNN_K - 1])) return;
-  int j = KNN_K - 1;
-  while (j > 0 && (d < bd[j - 1] || (d == bd[j - 1] && id < bi[j - 1]))) {
-    bd[j] = bd[j - 1];
-    bi[j] = bi[j - 1];
-    --j;
-  }
-  bd[j] = d;
-  bi[j] = id;
+// Inserts d into the ascending vector b (lanes 0..7; only lanes < KNN_K matter), branch-free:
+// lanes with b <= d keep their value, the next lane takes d, later lanes shift up by one.
+inline float8 knn_insert8(float8 b, float d) {
+  const int8 keep = b <= (float8)(d);
+  const int8 here = (int8)(-1, keep.s0, keep.s1, keep.s2, keep.s3, keep.s4, keep.s5, keep.s6);
+  const float8 shifted = (float8)(b.s0, b.s0, b.s1, b.s2, b.s3, b.s4, b.s5, b.s6);
+  return select(select(shifted, (float8)(d), here), b, keep);
 }
 #endif
 
-// The exact K nearest points of one frame's grid to q: squared distances bd and sorted slots bi
-// (INF / -1 when the frame has fewer points). Sorted slots order points by (cell, index), so ties
-// resolve deterministically. K = 1 scans candidates 8 at a time (SoA rows, per-lane best).
-inline void knn_search(float3 q, __global const float* p, __global const int* start, __global const float* sx,
-                       const uint spad, float* bd, int* bi) {
+// The exact K nearest points of one frame's grid to q. Returns the ascending squared distances in
+// lanes 0..K-1 (INF when the frame has fewer points); for K = 1 also the sorted slot of the nearest
+// (-1 if none). Sorted slots order points by (cell, index), so ties resolve deterministically.
+// Candidates are scanned 8 at a time from SoA rows (per-lane best for K = 1, a sorted vector for K > 1).
+inline float8 knn_search(float3 q, __global const float* p, __global const int* start, __global const float* sx,
+                         const uint spad, int* slot_out) {
   __global const float* sy = sx + spad;
   __global const float* sz = sx + 2 * spad;
+  const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
 #if KNN_K == 1
   float8 b8 = (float8)(KNN_INF);
   int8 p8 = (int8)(-1);
-  const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
 #else
-  for (int k = 0; k < KNN_K; ++k) {
-    bd[k] = KNN_INF;
-    bi[k] = -1;
-  }
+  float8 best = (float8)(KNN_INF);
+  const int8 in_k = lane < (int8)(KNN_K);
 #endif
   float worst = KNN_INF;
   const float ox = p[0], oy = p[1], oz = p[2], h = p[3], inv_h = p[4];
@@ -295,12 +291,26 @@ inline void knn_search(float3 q, __global const float* p, __global const int* st
           const float2 m2 = fmin(m4.lo, m4.hi);
           worst = fmin(m2.x, m2.y);
 #else
-          for (; k < e; ++k) {
-            const float dx = sx[k] - q.x, dy = sy[k] - q.y, dz = sz[k] - q.z;
-            const float d = dx * dx + dy * dy + dz * dz;
-            if (d <= bd[KNN_K - 1]) knn_insert(bd, bi, d, k);
+          for (; k < e; k += 8) {
+            const float8 dx = vload8(0, sx + k) - q.x, dy = vload8(0, sy + k) - q.y, dz = vload8(0, sz + k) - q.z;
+            const float8 d = dx * dx + dy * dy + dz * dz;
+            const int8 take = isless(d, (float8)(worst)) & ((lane + k) < (int8)(e));
+            if (any(take)) {
+              // Inserting a value beyond lane K-1 only touches lanes that do not matter.
+              if (take.s0) best = knn_insert8(best, d.s0);
+              if (take.s1) best = knn_insert8(best, d.s1);
+              if (take.s2) best = knn_insert8(best, d.s2);
+              if (take.s3) best = knn_insert8(best, d.s3);
+              if (take.s4) best = knn_insert8(best, d.s4);
+              if (take.s5) best = knn_insert8(best, d.s5);
+              if (take.s6) best = knn_insert8(best, d.s6);
+              if (take.s7) best = knn_insert8(best, d.s7);
+              const float8 w8 = select((float8)(-KNN_INF), best, in_k);  // worst kept = max of lanes < K
+              const float4 w4 = fmax(w8.lo, w8.hi);
+              const float2 w2 = fmax(w4.lo, w4.hi);
+              worst = fmax(w2.x, w2.y);
+            }
           }
-          worst = bd[KNN_K - 1];
 #endif
         }
       }
@@ -319,17 +329,18 @@ inline void knn_search(float3 q, __global const float* p, __global const int* st
   }
 #if KNN_K == 1
   // Merge the lanes: smallest distance, then the lowest slot.
-  const float bl[8] = {b8.s0, b8.s1, b8.s2, b8.s3, b8.s4, b8.s5, b8.s6, b8.s7};
-  const int pl[8] = {p8.s0, p8.s1, p8.s2, p8.s3, p8.s4, p8.s5, p8.s6, p8.s7};
-  float bs = KNN_INF;
-  int ps = -1;
-  for (int l = 0; l < 8; ++l)
-    if (pl[l] >= 0 && (ps < 0 || bl[l] < bs || (bl[l] == bs && pl[l] < ps))) {
-      bs = bl[l];
-      ps = pl[l];
-    }
-  bd[0] = bs;
-  bi[0] = ps;
+  const float4 m4 = fmin(b8.lo, b8.hi);
+  const float2 m2 = fmin(m4.lo, m4.hi);
+  const float bs = fmin(m2.x, m2.y);
+  const int8 cand = select((int8)(0x7fffffff), p8, (b8 == (float8)(bs)) & (p8 >= (int8)(0)));
+  const int4 c4 = min(cand.lo, cand.hi);
+  const int2 c2 = min(c4.lo, c4.hi);
+  const int pm = min(c2.x, c2.y);
+  *slot_out = pm == 0x7fffffff ? -1 : pm;
+  return (float8)(bs);
+#else
+  *slot_out = -1;
+  return best;
 #endif
 }
 
@@ -342,11 +353,10 @@ __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uin
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= (uint)qcounts[f]) return;
   const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
-  float bd[KNN_K];
-  int bi[KNN_K];
-  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, bd, bi);
-  idx[f * out_pad + i] = bi[0] >= 0 ? sorted_id[f * tpad + bi[0]] : -1;
-  d2[f * out_pad + i] = bd[0];
+  int slot;
+  const float8 best = knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
+  idx[f * out_pad + i] = slot >= 0 ? sorted_id[f * tpad + slot] : -1;
+  d2[f * out_pad + i] = best.s0;
 }
 
 // Nearest neighbour of another grid's points, visited in that grid's cell order (coherent memory
@@ -361,16 +371,15 @@ __kernel void skirt_knn_query_sorted(__global const float* qxyz, const uint qspa
   if (k >= (uint)qcounts[f]) return;
   __global const float* qx = qxyz + f * 3 * qspad;
   const float3 v = (float3)(qx[k], qx[qspad + k], qx[2 * qspad + k]);
-  float bd[KNN_K];
-  int bi[KNN_K];
-  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, bd, bi);
+  int slot;
+  const float8 best = knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
   const int i = qid[f * qpad + k];
-  idx[f * out_pad + i] = bi[0] >= 0 ? sorted_id[f * tpad + bi[0]] : -1;
-  d2[f * out_pad + i] = bd[0];
+  idx[f * out_pad + i] = slot >= 0 ? sorted_id[f * tpad + slot] : -1;
+  d2[f * out_pad + i] = best.s0;
 }
 
-// kNN radius (compile with KNN_K = 5 for the reference): the mean Euclidean distance to neighbours
-// 1..K-1 of the K nearest including the point itself -> radius[f*out_pad + i].
+// kNN radius (compile with KNN_K = 5 for the reference; 2 <= KNN_K <= 8): the mean Euclidean distance
+// to neighbours 1..K-1 of the K nearest including the point itself -> radius[f*out_pad + i].
 __kernel void skirt_knn_radius(__global const float* q, const uint qfs, const uint qcs, __global const int* qcounts,
                                __global const float* params, __global const int* cell_start, const uint ccap,
                                __global const float* sorted_xyz, const uint spad, __global float* radius,
@@ -378,10 +387,31 @@ __kernel void skirt_knn_radius(__global const float* q, const uint qfs, const ui
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= (uint)qcounts[f]) return;
   const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
-  float bd[KNN_K];
-  int bi[KNN_K];
-  knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, bd, bi);
-  float s = 0.f;
-  for (int k = 1; k < KNN_K; ++k) s += sqrt(bd[k]);
-  radius[f * out_pad + i] = s / (float)(KNN_K - 1);
+  int slot;
+  const float8 best = knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
+  const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
+  const float8 r = select((float8)(0.f), sqrt(best), (lane >= (int8)(1)) & (lane < (int8)(KNN_K)));
+  const float4 r4 = r.lo + r.hi;
+  const float2 r2 = r4.lo + r4.hi;
+  radius[f * out_pad + i] = (r2.x + r2.y) / (float)(KNN_K - 1);
+}
+
+// kNN radius of the grid's own points, visited in cell order (coherent memory access); results go to
+// radius[f*out_pad + original index].
+__kernel void skirt_knn_radius_self(__global const int* counts, __global const float* params,
+                                    __global const int* cell_start, const uint ccap,
+                                    __global const float* sorted_xyz, const uint spad,
+                                    __global const int* sorted_id, const uint tpad, __global float* radius,
+                                    const uint out_pad) {
+  const uint k = get_global_id(0), f = get_global_id(1);
+  if (k >= (uint)counts[f]) return;
+  __global const float* sx = sorted_xyz + f * 3 * spad;
+  const float3 v = (float3)(sx[k], sx[spad + k], sx[2 * spad + k]);
+  int slot;
+  const float8 best = knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sx, spad, &slot);
+  const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
+  const float8 r = select((float8)(0.f), sqrt(best), (lane >= (int8)(1)) & (lane < (int8)(KNN_K)));
+  const float4 r4 = r.lo + r.hi;
+  const float2 r2 = r4.lo + r4.hi;
+  radius[f * out_pad + sorted_id[f * tpad + k]] = (r2.x + r2.y) / (float)(KNN_K - 1);
 }

@@ -147,3 +147,20 @@ __kernel void skirt_model_to_network(const uint Q, const uint frames, const uint
   if (i >= Q || f >= frames) return;
   for (uint c = 0; c < C; ++c) dst[(row0 + c) * ld + f * Q + i] = src[IDX(src_fs, src_cs, f, c, i)];
 }
+
+// grads[off + i] += scale * params[off + i] for i < n: the gradient of scale/2 * sum z^2 (latent L2).
+__kernel void skirt_model_l2_grad(__global const float* params, __global float* grads, const uint off, const uint n,
+                                  const float scale) {
+  const uint i = get_global_id(0);
+  SKIRT_GUARD(i, n);
+  grads[off + i] = mad(scale, params[off + i], grads[off + i]);
+}
+
+// dw[k][j] = scale * (w[k][j] - t[k][j]) for j < n, k < J ([J][ld] network layout): the gradient of
+// scale/2 * sum (w - t)^2, used by the LBS network's warm-up towards the pre-diffused field.
+__kernel void skirt_model_mse_grad(__global const float* w, __global const float* t, __global float* dw, const uint n,
+                                   const uint ld, const uint J, const float scale) {
+  const uint j = get_global_id(0);
+  SKIRT_GUARD(j, n);
+  for (uint k = 0; k < J; ++k) dw[k * ld + j] = scale * (w[k * ld + j] - t[k * ld + j]);
+}

@@ -69,7 +69,7 @@ TEST(FieldBvh, EqualsBruteForceAroundTheBody) {
     const MeshHit a = bvh.closest(p, i % 2 ? hint : -1), b = bvh.closest_brute_force(p);
     ASSERT_EQ(a.dist2, b.dist2) << "query " << i;
     EXPECT_EQ(a.face, b.face) << "query " << i;  // ties resolve to the lowest face index in both
-    hint = (i * 37) % bvh.num_faces();            // an arbitrary, usually bad, hint must not change the answer
+    hint = (i * 37) % bvh.num_faces();           // an arbitrary, usually bad, hint must not change the answer
   }
 }
 
@@ -106,7 +106,8 @@ TEST(FieldDiffusion, RowsAreOnTheSimplexAndDistancesAreExact) {
   // distance sqrt(0.83^2 + ...) computed exactly for the cap rim vertex direction is bounded below by
   // the distance to the cylinder's bounding box and above by the distance to its rim vertex at angle 0.
   const float d = f.distance[g.index(127, 127, 50)];
-  const float box = std::sqrt((1.f - 0.17f) * (1.f - 0.17f) + (1.f - 0.12f) * (1.f - 0.12f) + (0.4f - 0.12f) * (0.4f - 0.12f));
+  const float box =
+      std::sqrt((1.f - 0.17f) * (1.f - 0.17f) + (1.f - 0.12f) * (1.f - 0.12f) + (0.4f - 0.12f) * (0.4f - 0.12f));
   EXPECT_GE(d, box - 1e-4f);
   EXPECT_LE(d, std::sqrt(0.83f * 0.83f + 0.88f * 0.88f + 0.4f * 0.4f));
 }

@@ -44,8 +44,8 @@ TEST(FieldQuery, ReproducesAffineFieldsInPhysicalCoordinates) {
   const std::vector<float> r = test::random_floats(3 * n_pad, 11);
   std::vector<float> p(3 * n_pad);
   for (int i = 0; i < n_pad; ++i) {
-    p[i] = r[i];                       // x in [-1, 1]
-    p[n_pad + i] = r[n_pad + i];       // y in [-1, 1]
+    p[i] = r[i];                                 // x in [-1, 1]
+    p[n_pad + i] = r[n_pad + i];                 // y in [-1, 1]
     p[2 * n_pad + i] = 0.4f * r[2 * n_pad + i];  // z in [-0.4, 0.4]: the grid's physical extent
   }
   std::vector<float> out(2 * n_pad, -7.f);
@@ -63,9 +63,9 @@ TEST(FieldQuery, ClampsToTheBorderAndRenormalises) {
   for (float& x : f) x *= 3.f;  // rows summing to 3: queries must come back summing to 1
   const int n = 4;
   // Far outside in x, y and z, a NaN coordinate, and the upper corner itself.
-  const std::vector<float> pts = {5.f, -3.f, NAN, 1.f,   // x
-                                  0.2f, -9.f, 0.f, 1.f,  // y
-                                  0.1f, 2.f, -0.4f, 0.4f};
+  const std::vector<float> pts = {5.f,  -3.f, NAN,   1.f,  // x
+                                  0.2f, -9.f, 0.f,   1.f,  // y
+                                  0.1f, 2.f,  -0.4f, 0.4f};
   std::vector<float> out(2 * n);
   query_field_host(g, 2, f.data(), pts.data(), n, n, out.data());
   EXPECT_NEAR(out[0], affine(1.f, 0.2f, 0.1f), 2e-6f);

@@ -22,8 +22,7 @@ inline int edge_side(const float* u, const float* v, float py, float pz) {
 
 }  // namespace
 
-std::vector<uint8_t> inside_mask(const std::vector<float>& vertices, const std::vector<int>& faces,
-                                 const GridSpec& g) {
+std::vector<uint8_t> inside_mask(const std::vector<float>& vertices, const std::vector<int>& faces, const GridSpec& g) {
   const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
   std::vector<std::vector<std::pair<float, int>>> rows(static_cast<size_t>(ny) * nz);  // (x, +-1)
   const float hy = g.spacing(1), hz = g.spacing(2);
@@ -32,7 +31,8 @@ std::vector<uint8_t> inside_mask(const std::vector<float>& vertices, const std::
     const int id[3] = {faces[f * 3], faces[f * 3 + 1], faces[f * 3 + 2]};
     const float* P[3] = {&vertices[id[0] * 3], &vertices[id[1] * 3], &vertices[id[2] * 3]};
     // Orientation of the yz projection: the x component of the face normal.
-    const double nxf = double(P[1][1] - P[0][1]) * (P[2][2] - P[0][2]) - double(P[1][2] - P[0][2]) * (P[2][1] - P[0][1]);
+    const double nxf =
+        double(P[1][1] - P[0][1]) * (P[2][2] - P[0][2]) - double(P[1][2] - P[0][2]) * (P[2][1] - P[0][1]);
     if (nxf == 0) continue;  // parallel to the lines: never crossed (its neighbours carry the crossing)
     const int sigma = nxf > 0 ? 1 : -1;
     float ylo = std::min({P[0][1], P[1][1], P[2][1]}), yhi = std::max({P[0][1], P[1][1], P[2][1]});
@@ -56,7 +56,8 @@ std::vector<uint8_t> inside_mask(const std::vector<float>& vertices, const std::
         // x of the crossing: solve the plane equation n.(p - P0) = 0 for x.
         const double ex[3] = {P[1][0] - P[0][0], P[1][1] - P[0][1], P[1][2] - P[0][2]};
         const double fx[3] = {P[2][0] - P[0][0], P[2][1] - P[0][1], P[2][2] - P[0][2]};
-        const double n[3] = {ex[1] * fx[2] - ex[2] * fx[1], ex[2] * fx[0] - ex[0] * fx[2], ex[0] * fx[1] - ex[1] * fx[0]};
+        const double n[3] = {ex[1] * fx[2] - ex[2] * fx[1], ex[2] * fx[0] - ex[0] * fx[2],
+                             ex[0] * fx[1] - ex[1] * fx[0]};
         const double xc = P[0][0] - (n[1] * (py - P[0][1]) + n[2] * (pz - P[0][2])) / n[0];
         // Entering the solid along +x crosses a face whose outward normal points to -x.
         rows[static_cast<size_t>(z) * ny + y].emplace_back(static_cast<float>(xc), n[0] < 0 ? 1 : -1);

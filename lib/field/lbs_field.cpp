@@ -55,7 +55,7 @@ std::string LbsField::cache_key(const body::BodyModel& body, const FieldConfig& 
     const int inside = s.anchor_inside ? 1 : 0;
     hash_pod(h, inside);
     hash_pod(h, s.anchor_distance);
-    hash_pod(h, s.anchor_weight);
+    hash_pod(h, s.fidelity);
     hash_pod(h, s.tolerance);
     hash_pod(h, s.max_passes);
     hash_pod(h, s.project_every);

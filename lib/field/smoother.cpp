@@ -47,7 +47,6 @@ std::vector<float> resample_scalar(const GridSpec& src, const std::vector<float>
   return out;
 }
 
-
 void check_config(const DiffusedField& nn, const SmootherConfig& cfg) {
   nn.grid.validate("smooth_field");
   require(nn.num_joints > 0 && nn.weights.size() == nn.grid.voxels() * nn.num_joints &&
@@ -60,8 +59,8 @@ void check_config(const DiffusedField& nn, const SmootherConfig& cfg) {
           "smooth_field: anchor_distance must be finite and >= 0");
   require(!cfg.anchor_inside || nn.inside.size() == nn.grid.voxels(), ErrorCode::kInvalidSize,
           "smooth_field: anchor_inside needs the diffused field's inside mask");
-  require(cfg.anchor_weight > 0.f && cfg.anchor_weight <= 1.f, ErrorCode::kInvalidArgument,
-          "smooth_field: anchor_weight must be in (0, 1]");
+  require(cfg.fidelity >= 0.f && cfg.fidelity < 1.f, ErrorCode::kInvalidArgument,
+          "smooth_field: fidelity must be in [0, 1)");
   require(cfg.tolerance >= 0.f && std::isfinite(cfg.tolerance), ErrorCode::kInvalidArgument,
           "smooth_field: tolerance must be finite and >= 0");
   require(cfg.max_passes >= 0 && cfg.energy_every >= 0 && cfg.project_every >= 1 && cfg.check_every >= 1,
@@ -75,16 +74,16 @@ struct LevelInputs {
   std::vector<float> anchor, keep;
 };
 
-// pinned[v] = 1 where beta = anchor_weight.
+// beta = 1 where pinned[v], else `free_beta`.
 LevelInputs level_inputs(const GridSpec& g, int J, const std::vector<float>& wnn, const std::vector<uint8_t>& pinned,
-                         float anchor_weight) {
+                         float free_beta) {
   LevelInputs in;
   in.grid = g;
   const size_t nvox = g.voxels();
   in.keep.resize(nvox);
   in.anchor.resize(nvox * J);
   for (size_t v = 0; v < nvox; ++v) {
-    const float beta = pinned[v] ? anchor_weight : 0.f;
+    const float beta = pinned[v] ? 1.f : free_beta;
     in.keep[v] = 1.f - beta;
     for (int j = 0; j < J; ++j) in.anchor[j * nvox + v] = beta * wnn[j * nvox + v];
   }
@@ -125,7 +124,10 @@ std::vector<float> run_schedule(const DiffusedField& nn, const SmootherConfig& c
     const float band = fine ? cfg.anchor_distance : std::max(cfg.anchor_distance, 0.5f * g.cell_diagonal());
     std::vector<uint8_t> pinned(g.voxels());
     for (size_t v = 0; v < pinned.size(); ++v) pinned[v] = dist[v] <= band || ins[v] >= 0.5f;
-    const LevelInputs in = level_inputs(g, J, wnn, pinned, cfg.anchor_weight);
+    // Lap scales with h^2, so g = beta / (1 - beta) grows by 4 per coarser level for the same length.
+    const double gfine = cfg.fidelity / (1.0 - cfg.fidelity);
+    const double gl = gfine * std::pow(4.0, static_cast<double>(grids.size() - 1 - l));
+    const LevelInputs in = level_inputs(g, J, wnn, pinned, static_cast<float>(gl / (1.0 + gl)));
     if (fine) {  // the paper's energy of W_nn itself, the figure the smoother is judged against
       be.begin(in, wnn);
       rep.energy_before = be.energy();
@@ -183,7 +185,7 @@ std::vector<float> anchor_beta(const DiffusedField& nn, const SmootherConfig& cf
   std::vector<float> beta(nn.distance.size());
   for (size_t v = 0; v < beta.size(); ++v) {
     const bool pin = nn.distance[v] <= cfg.anchor_distance || (cfg.anchor_inside && nn.inside[v]);
-    beta[v] = pin ? cfg.anchor_weight : 0.f;
+    beta[v] = pin ? 1.f : cfg.fidelity;
   }
   return beta;
 }

@@ -7,17 +7,21 @@
 //
 // What we solve instead, exactly: the linear system, for every voxel v and joint j,
 //   (1 - beta_v) Lap(W)_vj + beta_v (W_vj - W_nn,vj) = 0,
-// with beta_v = anchor_weight for voxels inside the body or within anchor_distance of its surface
-// (beta = 1 pins them to W_nn), else 0. Outside the body the field is discrete-harmonic (Lap(W) = 0, the
-// zero set of the paper's energy), with the body's own (nearest-surface) weights as boundary values. In the interior of the grid (where Lap is symmetric) this
-// is the minimiser of 1/2 sum W.Lap(W) + 1/2 sum g_v ||W_v - W_nn,v||^2, g = beta / (1 - beta); border rows
-// keep the paper's replicate padding. We solve it by Jacobi relaxation,
+// with beta_v = 1 for voxels inside the body (and, optionally, within anchor_distance of its surface),
+// which pins them to W_nn, and beta_v = fidelity elsewhere. In the interior of the grid (where Lap is
+// symmetric) this minimises 1/2 sum W.Lap(W) + 1/2 sum g_v ||W_v - W_nn,v||^2 with g = beta / (1 - beta):
+// a screened-Poisson smoothing of the nearest-surface field. Where W_nn is already smooth the field keeps
+// it; across its jumps (between the legs, under the arms) it blends over a length of about
+// h * sqrt(1.008 (1 - beta) / beta) (h the spacing; 4.8 cm for beta = 0.1 on the reference grid; 1.008 h^2
+// is half the per-axis variance of the 124 taps). Border rows keep the paper's replicate padding.
+// We solve it by Jacobi relaxation,
 //   W_v <- normalise(clamp((1 - beta_v) mean124(W)_v + beta_v W_nn,v)),
 // which is W = normalise(clamp(W_nn + Delta)) with Delta updated by a relaxation step. Each pass is a
 // convex combination of simplex points, so weights stay non-negative and sum to 1. The mean uses a
 // separable 5x5x5 box sum (one fused kernel per pass). Nested iteration (coarse-to-fine) supplies the
-// smooth far field: each coarser grid halves the resolution, is relaxed to the tolerance, and is
-// interpolated trilinearly as the next finer grid's start.
+// smooth part of the solution: each coarser grid halves the resolution (with g scaled by 4 per level,
+// so the blending length stays the same in metres), is relaxed to the tolerance, and is interpolated
+// trilinearly as the next finer grid's start.
 #pragma once
 
 #include <utility>
@@ -33,11 +37,11 @@ class Runtime;
 namespace skirt::field {
 
 struct SmootherConfig {
-  int levels = 4;               // grids in the coarse-to-fine chain (1 = the fine grid only)
+  int levels = 3;               // grids in the coarse-to-fine chain (1 = the fine grid only)
   bool anchor_inside = true;    // pin the voxels inside the body (needs a closed mesh)
   float anchor_distance = 0.f;  // metres (>= 0); also pin outside voxels at most this far from the surface
-  float anchor_weight = 1.f;    // beta in (0, 1]; 1 pins the anchored voxels to their diffused weights
-  float tolerance = 2e-4f;      // a level stops when no weight changed by more than this in one (checked) pass
+  float fidelity = 0.1f;        // beta of the other voxels, in [0, 1): smaller blends over longer distances
+  float tolerance = 1e-4f;      // a level stops when no weight changed by more than this in one (checked) pass
   int check_every = 4;          // measure the change every this many passes (it costs a reduction)
   int max_passes = 500;         // per level
   int energy_every = 0;         // record the paper's energy every this many fine passes (0: first and last)
