@@ -142,7 +142,7 @@ void set_counters(benchmark::State& state, double queries) {
 void BM_GridBothDirections(benchmark::State& state) {
   Runtime& rt = runtime();
   const Data& d = data();
-  const GridOptions opt{static_cast<float>(state.range(0)) / 2.f};
+  const GridOptions opt{static_cast<float>(state.range(0)) / 4.f};
   PointGrid gp, gs;
   Buffer i1, d1, i2, d2;
   const CpuClock cpu;
@@ -161,7 +161,7 @@ void BM_GridBothDirections(benchmark::State& state) {
 void BM_GridBothDirectionsSorted(benchmark::State& state) {
   Runtime& rt = runtime();
   const Data& d = data();
-  const GridOptions opt{static_cast<float>(state.range(0)) / 2.f};
+  const GridOptions opt{static_cast<float>(state.range(0)) / 4.f};
   PointGrid gp, gs;
   Buffer i1, d1, i2, d2;
   const CpuClock cpu;
@@ -192,16 +192,54 @@ BENCHMARK(BM_GridBothDirections)->Arg(2)->Arg(4)->MinWarmUpTime(0.2)->Unit(bench
 void BM_GridBuildBoth(benchmark::State& state) {
   Runtime& rt = runtime();
   const Data& d = data();
+  const GridOptions opt{static_cast<float>(state.range(0)) / 4.f};
   PointGrid gp, gs;
   const CpuClock cpu;
   for (auto _ : state) {
-    gp.build(rt, d.pred_dev);
-    gs.build(rt, d.scan_dev);
+    gp.build(rt, d.pred_dev, opt);
+    gs.build(rt, d.scan_dev, opt);
     rt.finish();
   }
   cpu.report(state);
+  state.counters["cells_per_point"] = opt.cells_per_point;
 }
-BENCHMARK(BM_GridBuildBoth)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GridBuildBoth)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(4)
+    ->Arg(12)
+    ->MinWarmUpTime(0.2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// Device grid, queries only (both directions, grids prebuilt, cell order).
+void BM_GridQueryBothSorted(benchmark::State& state) {
+  Runtime& rt = runtime();
+  const Data& d = data();
+  const GridOptions opt{static_cast<float>(state.range(0)) / 4.f};
+  PointGrid gp, gs;
+  gp.build(rt, d.pred_dev, opt);
+  gs.build(rt, d.scan_dev, opt);
+  Buffer i1, d1, i2, d2;
+  rt.finish();
+  const CpuClock cpu;
+  for (auto _ : state) {
+    gp.nearest(rt, gs, i1, d1);
+    gs.nearest(rt, gp, i2, d2);
+    rt.finish();
+  }
+  cpu.report(state);
+  state.counters["cells_per_point"] = opt.cells_per_point;
+  set_counters(state, kFrames * (kPred + kScan));
+}
+BENCHMARK(BM_GridQueryBothSorted)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(4)
+    ->Arg(12)
+    ->MinWarmUpTime(0.2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Device brute force (SoA float16), both directions.
 void BM_BruteBothDirections(benchmark::State& state) {
@@ -241,18 +279,26 @@ BENCHMARK(BM_FlannBothDirections)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisec
 void BM_KnnRadiusGrid(benchmark::State& state) {
   Runtime& rt = runtime();
   const Data& d = data();
+  const GridOptions opt{static_cast<float>(state.range(0)) / 4.f};
   PointGrid g;
   Buffer radius;
   const CpuClock cpu;
   for (auto _ : state) {
-    g.build(rt, d.pred_dev);
-    g.knn_radius(rt, d.pred_dev, radius, 5);
+    g.build(rt, d.pred_dev, opt);
+    g.knn_radius_self(rt, radius, 5);
     rt.finish();
   }
   cpu.report(state);
   set_counters(state, kFrames * kPred);
 }
-BENCHMARK(BM_KnnRadiusGrid)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_KnnRadiusGrid)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(4)
+    ->Arg(12)
+    ->MinWarmUpTime(0.2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_KnnRadiusFlann(benchmark::State& state) {
   const Data& d = data();
@@ -312,18 +358,25 @@ const std::vector<float>& cube(int which) {
 void BM_Cube50kGridBuildQuery(benchmark::State& state) {
   Runtime& rt = runtime();
   const PointBatch t = PointBatch::upload(rt, {cube(0)}), q = PointBatch::upload(rt, {cube(1)});
+  const GridOptions opt{static_cast<float>(state.range(0)) / 4.f};
   PointGrid g;
   Buffer idx, d2;
   const CpuClock cpu;
   for (auto _ : state) {
-    g.build(rt, t);
+    g.build(rt, t, opt);
     g.nearest(rt, q, idx, d2);
     rt.finish();
   }
   cpu.report(state);
   set_counters(state, 50000);
 }
-BENCHMARK(BM_Cube50kGridBuildQuery)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Cube50kGridBuildQuery)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(6)
+    ->MinWarmUpTime(0.2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_Cube50kFlannQuery(benchmark::State& state) {
   FlannIndex index(cube(0));

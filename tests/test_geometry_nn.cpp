@@ -232,6 +232,18 @@ TEST(GeometryNn, KnnRadiusMatchesCpu) {
     for (size_t i = 0; i < ref.size(); ++i)
       ASSERT_NEAR(got[f * b.pad + i], ref[i], 1e-5f * ref[i] + 1e-6f) << "frame " << f << " point " << i;
   }
+  // The grid's own points in cell order give the same radii.
+  Buffer self;
+  grid.knn_radius_self(rt, self, 5);
+  const std::vector<float> got_self = self.to_vector(rt);
+  for (size_t f = 0; f < frames.size(); ++f)
+    for (int i = 0; i < b.counts[f]; ++i) ASSERT_EQ(got_self[f * b.pad + i], got[f * b.pad + i]) << f << " " << i;
+  for (int k : {2, 8}) {
+    grid.knn_radius(rt, b, radius, k);
+    const std::vector<float> gk = radius.to_vector(rt);
+    const std::vector<float> ref = knn_radius_cpu(frames[1], k);
+    for (size_t i = 0; i < ref.size(); ++i) ASSERT_NEAR(gk[b.pad + i], ref[i], 1e-5f * ref[i] + 1e-6f) << "k " << k;
+  }
   // FLANN with k = 5 agrees (sqrt of its squared distances 1..4).
   FlannIndex index(frames[0]);
   std::vector<int> fi;
@@ -264,8 +276,14 @@ TEST(GeometryNn, EmptyFramesAndMismatchesAreErrors) {
   EXPECT_EQ(code_of([&] { grid.nearest(rt, q, b.xyz, b.xyz); }), ErrorCode::kInvalidArgument);  // not built
   grid.build(rt, b);
   Buffer idx, d2;
-  EXPECT_EQ(code_of([&] { grid.nearest(rt, q, idx, d2); }), ErrorCode::kInvalidSize);  // 1 frame vs 2
-  EXPECT_EQ(code_of([&] { grid.knn_radius(rt, b, idx, 13); }), ErrorCode::kInvalidSize);
+  EXPECT_EQ(code_of([&] { grid.nearest(rt, q, idx, d2); }), ErrorCode::kInvalidSize);        // 1 frame vs 2
+  EXPECT_EQ(code_of([&] { grid.knn_radius(rt, b, idx, 9); }), ErrorCode::kInvalidArgument);  // k > 8
+  {
+    PointBatch tiny = PointBatch::upload(rt, {uniform_cloud(3, 5)});
+    PointGrid tg;
+    tg.build(rt, tiny);
+    EXPECT_EQ(code_of([&] { tg.knn_radius(rt, tiny, idx, 5); }), ErrorCode::kInvalidSize);  // 3 points < k
+  }
   b.counts[1] = 0;
   EXPECT_EQ(code_of([&] { grid.build(rt, b); }), ErrorCode::kInvalidSize);
   EXPECT_EQ(code_of([&] { nearest_brute(rt, q, b, idx, d2); }), ErrorCode::kInvalidSize);

@@ -35,7 +35,7 @@ void adaptive_weights_from_radii(Runtime& rt, LossWorkspace& ws, const PointBatc
 void point_adaptive_weights(Runtime& rt, LossWorkspace& ws, PointGrid& grid, const PointBatch& pred, AdaptiveMode mode,
                             Buffer& radius, Buffer& weights, int mean_slot, int var_slot, const GridOptions& options) {
   grid.build(rt, pred, options);
-  grid.knn_radius(rt, pred, radius, 5);
+  grid.knn_radius_self(rt, radius, 5);
   adaptive_weights_from_radii(rt, ws, pred, radius, mode, weights, mean_slot, var_slot);
 }
 

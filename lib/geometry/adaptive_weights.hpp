@@ -25,7 +25,7 @@ void adaptive_weights_from_radii(Runtime& rt, LossWorkspace& ws, const PointBatc
 // The whole step: grid over pred (rebuilt in `grid`), K = 5 radii into `radius`, then the weights.
 void point_adaptive_weights(Runtime& rt, LossWorkspace& ws, PointGrid& grid, const PointBatch& pred, AdaptiveMode mode,
                             Buffer& radius, Buffer& weights, int mean_slot, int var_slot,
-                            const GridOptions& options = {});
+                            const GridOptions& options = GridOptions{2.f});
 
 }  // namespace geometry
 }  // namespace skirt

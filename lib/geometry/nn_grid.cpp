@@ -121,20 +121,34 @@ void PointGrid::nearest(Runtime& rt, const PointGrid& queries, Buffer& idx, Buff
   launch2d(rt, k, queries.pad_, frames_, kQueryWg, 1);
 }
 
-void PointGrid::knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radius, int k) const {
-  check_queries(queries, "PointGrid::knn_radius");
-  require(k >= 2 && k <= 32, ErrorCode::kInvalidArgument,
-          "PointGrid::knn_radius: k must be in 2..32, got " + std::to_string(k));
+void PointGrid::check_k(int k, const char* what) const {
+  require(k >= 2 && k <= 8, ErrorCode::kInvalidArgument,
+          std::string(what) + ": k must be in 2..8, got " + std::to_string(k));
   for (int f = 0; f < frames_; ++f)
     require(counts_[f] >= k, ErrorCode::kInvalidSize,
-            "PointGrid::knn_radius: frame " + std::to_string(f) + " has " + std::to_string(counts_[f]) +
+            std::string(what) + ": frame " + std::to_string(f) + " has " + std::to_string(counts_[f]) +
                 " points, fewer than k = " + std::to_string(k));
+}
+
+void PointGrid::knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radius, int k) const {
+  check_queries(queries, "PointGrid::knn_radius");
+  check_k(k, "PointGrid::knn_radius");
   ensure_bytes(rt, radius, static_cast<size_t>(frames_) * queries.pad * sizeof(float));
   cl_kernel kr = rt.kernel("knn_grid", "skirt_knn_radius", "-DKNN_K=" + std::to_string(k));
   set_args(kr, queries.xyz, queries.frame_stride(3), queries.channel_stride(3), queries.counts_dev, params_,
            cell_start_, static_cast<cl_uint>(ccap_), sorted_xyz_, static_cast<cl_uint>(spad_), radius,
            static_cast<cl_uint>(queries.pad));
   launch2d(rt, kr, queries.pad, frames_, kQueryWg, 1);
+}
+
+void PointGrid::knn_radius_self(Runtime& rt, Buffer& radius, int k) const {
+  check_built("PointGrid::knn_radius_self");
+  check_k(k, "PointGrid::knn_radius_self");
+  ensure_bytes(rt, radius, static_cast<size_t>(frames_) * pad_ * sizeof(float));
+  cl_kernel kr = rt.kernel("knn_grid", "skirt_knn_radius_self", "-DKNN_K=" + std::to_string(k));
+  set_args(kr, counts_dev_, params_, cell_start_, static_cast<cl_uint>(ccap_), sorted_xyz_, static_cast<cl_uint>(spad_),
+           sorted_id_, static_cast<cl_uint>(pad_), radius, static_cast<cl_uint>(pad_));
+  launch2d(rt, kr, pad_, frames_, kQueryWg, 1);
 }
 
 void nearest_brute(Runtime& rt, const PointBatch& queries, const PointBatch& targets, Buffer& idx, Buffer& d2) {

@@ -21,9 +21,10 @@ class Runtime;
 namespace geometry {
 
 struct GridOptions {
-  // Cells per point over the frame's bounding box (axes thinner than a cell get one cell). About 2-4
-  // is best for surface samples (bench_geometry measures it).
-  float cells_per_point = 3.f;
+  // Cells per point over the frame's bounding box (axes thinner than a cell get one cell). Measured on
+  // PoCL (bench_geometry, body-like surfaces): K = 1 is fastest at 0.25-0.5 (the 8-wide scan makes
+  // candidates cheap, cells and rings dear), K = 5 radii at 1-3.
+  float cells_per_point = 0.5f;
 };
 
 class PointGrid {
@@ -45,8 +46,12 @@ class PointGrid {
 
   // Mean Euclidean distance from each query to its neighbours 1..k-1 among its k nearest grid points
   // (self included when the queries are the grid's own points: pytorch3d knn_points with K = k).
-  // radius is [frames][queries.pad]. Throws kInvalidSize when a frame has fewer than k points.
+  // radius is [frames][queries.pad]; 2 <= k <= 8. Throws kInvalidSize when a frame has fewer than k points.
   void knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radius, int k = 5) const;
+
+  // knn_radius of the grid's own points (the adaptive weights' case), visited in cell order;
+  // radius is [frames][pad] in the built batch's point order.
+  void knn_radius_self(Runtime& rt, Buffer& radius, int k = 5) const;
 
   int frames() const { return frames_; }
   int pad() const { return pad_; }
@@ -57,6 +62,7 @@ class PointGrid {
  private:
   void check_queries(const PointBatch& queries, const char* what) const;
   void check_built(const char* what) const;
+  void check_k(int k, const char* what) const;
 
   int frames_ = 0, pad_ = 0;
   std::vector<int> counts_;
