@@ -214,5 +214,25 @@ TEST(Bvh, MalformedRejectedWithLine) {
   EXPECT_NO_THROW(parse(clip_with("ROOT root\n{", "ROOT root{\n\n")));
 }
 
+// Every prefix and many single-character corruptions either parse or throw skirt::Error.
+TEST(Bvh, DamagedTextNeverCrashes) {
+  const std::string text = kClip;
+  for (size_t i = 0; i < text.size(); ++i) {
+    for (char v : {'\0', '{', '}', ' ', '\n', '7', 'x'}) {
+      std::string t = text;
+      t[i] = v;
+      try {
+        const BvhClip c = parse_bvh(t, "d.bvh");
+        if (c.num_frames > 0) global_positions(c, c.num_frames - 1);
+      } catch (const Error&) {
+      }
+    }
+    try {
+      parse_bvh(text.substr(0, i), "d.bvh");
+    } catch (const Error&) {
+    }
+  }
+}
+
 }  // namespace
 }  // namespace skirt::io

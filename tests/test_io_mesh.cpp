@@ -370,6 +370,61 @@ TEST(Ply, MalformedRejected) {
   expect_error([] { read_ply("/nonexistent/skirt/f.ply"); }, ErrorCode::kIo, {"/nonexistent/skirt/f.ply"});
 }
 
+// Every prefix and many single-byte corruptions of each format either read or throw skirt::Error.
+TEST(Ply, DamagedBytesNeverCrash) {
+  for (PlyFormat fmt : {PlyFormat::kAscii, PlyFormat::kBinaryLE, PlyFormat::kBinaryBE}) {
+    const std::string path = test::temp_dir() + "/d.ply";
+    write_ply(path, sample_ply(true, true, true), fmt);
+    const std::vector<unsigned char> bytes = read_file(path);
+    int errors = 0;
+    auto attempt = [&](const std::vector<unsigned char>& b) {
+      try {
+        parse_ply(b.data(), b.size(), "d.ply");
+      } catch (const Error&) {
+        ++errors;
+      }
+    };
+    for (size_t n = 0; n < bytes.size(); ++n) attempt(std::vector<unsigned char>(bytes.begin(), bytes.begin() + n));
+    // Every strict prefix misses data, except the ascii file without its final '\n'.
+    EXPECT_EQ(errors, static_cast<int>(bytes.size()) - (fmt == PlyFormat::kAscii ? 1 : 0)) << static_cast<int>(fmt);
+    for (size_t i = 0; i < bytes.size(); ++i) {
+      for (unsigned char v : {'\0', '\xff', ' ', '\n', '9', '-'}) {
+        std::vector<unsigned char> b = bytes;
+        b[i] = v;
+        attempt(b);
+      }
+    }
+  }
+}
+
+TEST(Obj, DamagedTextNeverCrashes) {
+  ObjMesh m;
+  m.v = test::random_floats(15, 4);
+  m.vt = test::random_floats(10, 5);
+  m.vn = test::random_floats(15, 6);
+  m.f = {0, 1, 2, 2, 3, 4};
+  m.ft = m.f;
+  m.fn = m.f;
+  const std::string path = test::temp_dir() + "/d.obj";
+  write_obj(path, m);
+  const std::vector<unsigned char> b = read_file(path);
+  const std::string text(b.begin(), b.end());
+  for (size_t i = 0; i < text.size(); ++i) {
+    for (char v : {'\0', '/', '-', ' ', '\n', 'f', '0'}) {
+      std::string t = text;
+      t[i] = v;
+      try {
+        parse_obj(t, "d.obj");
+      } catch (const Error&) {
+      }
+      try {
+        parse_obj(text.substr(0, i), "d.obj");
+      } catch (const Error&) {
+      }
+    }
+  }
+}
+
 // Independent header scan: the declared count of an element, or 0.
 size_t declared(const std::string& path, const std::string& element) {
   const std::vector<unsigned char> b = read_file(path);

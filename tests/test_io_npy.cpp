@@ -189,6 +189,12 @@ TEST(Npy, HeaderVariants) {
   EXPECT_EQ(parse(npy_bytes("{\"descr\": \"<f4\", \"fortran_order\": False, \"shape\": (2,)}", data, 3)).size(), 2u);
   const NpyArray l = parse(npy_bytes("{'descr': '<f4', 'fortran_order': False, 'shape': (1L, 2L), }", data));
   EXPECT_EQ(l.shape, (std::vector<size_t>{1, 2}));
+  // A header over 65535 bytes makes the writer switch to format 2.0 (4-byte length).
+  const Bytes big = serialize_npy(make_npy(std::vector<float>{1.5f}, std::vector<size_t>(25000, 1)));
+  EXPECT_EQ(big[6], 2);
+  const NpyArray b = parse(big);
+  EXPECT_EQ(b.shape.size(), 25000u);
+  EXPECT_EQ(b.to_float(), std::vector<float>{1.5f});
 }
 
 TEST(Npy, MalformedRejected) {
@@ -373,6 +379,35 @@ TEST(Npz, DamageRejected) {
   expect_error([&] { read_npz(dir + "/short.npz"); }, ErrorCode::kFormat, {"short.npz: entry 'x'", "truncated"});
 
   expect_error([] { read_npz("/nonexistent/skirt/x.npz"); }, ErrorCode::kIo, {"/nonexistent/skirt/x.npz"});
+}
+
+// Every prefix and many single-byte corruptions of an archive either read or throw skirt::Error.
+TEST(Npz, DamagedBytesNeverCrash) {
+  std::vector<ZipEntry> entries;
+  for (const auto& [k, v] : sample_arrays()) entries.push_back({k + ".npy", serialize_npy(v)});
+  for (bool compress : {false, true}) {
+    const Bytes z = write_zip(entries, compress, /*force_zip64=*/compress);
+    int errors = 0;
+    auto attempt = [&](const Bytes& b) {
+      try {
+        for_each_zip_entry(b.data(), b.size(), "f.npz", [](const std::string& name, Bytes& data) {
+          if (name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0)
+            parse_npy(data.data(), data.size(), name);
+        });
+      } catch (const Error&) {
+        ++errors;
+      }
+    };
+    for (size_t n = 0; n < z.size(); ++n) attempt(Bytes(z.begin(), z.begin() + n));
+    EXPECT_EQ(errors, static_cast<int>(z.size()));  // no strict prefix is a whole archive
+    for (size_t i = 0; i < z.size(); ++i) {
+      for (int v : {0x00, 0xFF, z[i] ^ 0x01}) {
+        Bytes b = z;
+        b[i] = static_cast<unsigned char>(v);
+        attempt(b);
+      }
+    }
+  }
 }
 
 TEST(Npz, WritesAtomicallyOverExisting) {

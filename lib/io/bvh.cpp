@@ -177,7 +177,10 @@ class BvhParser {
       bad(lines.number(), "expected 'Frame Time: <seconds>' with a positive value");
     }
     const size_t nc = static_cast<size_t>(clip_.num_channels);
-    if (static_cast<size_t>(clip_.num_frames) <= text_.size() / 2) clip_.motion.reserve(clip_.num_frames * nc);
+    // Each value takes at least two characters, so a damaged count cannot reserve more than the text holds.
+    if (nc > 0 && static_cast<size_t>(clip_.num_frames) <= text_.size() / (2 * nc)) {
+      clip_.motion.reserve(clip_.num_frames * nc);
+    }
     int f = 0;
     while (lines.next(line)) {
       split_blanks(line, tok);

@@ -226,14 +226,18 @@ void for_each_zip_entry(const unsigned char* bytes, size_t n, const std::string&
     if (c.u32(local) != kLocalSig) fail(ErrorCode::kFormat, what + ": bad local header signature");
     const uint64_t data = local + 30 + c.u16(local + 26) + c.u16(local + 28);
     c.need(data, csize, "entry '" + name + "' data");
-    if (usize > (uint64_t(1) << 40))
-      fail(ErrorCode::kFormat, what + ": declared size " + std::to_string(usize) + " too large");
+    // Check sizes before allocating, so a damaged header cannot ask for terabytes: inflating never yields
+    // more than 1032 bytes per deflated byte.
+    if (method == 0 && csize != usize) {
+      fail(ErrorCode::kFormat,
+           what + ": stored entry has compressed size " + std::to_string(csize) + " != size " + std::to_string(usize));
+    }
+    if (method == 8 && usize > csize * 1032 + 64) {
+      fail(ErrorCode::kFormat, what + ": declared size " + std::to_string(usize) + " is impossible for " +
+                                   std::to_string(csize) + " deflated bytes");
+    }
     std::vector<unsigned char> out(static_cast<size_t>(usize));
     if (method == 0) {
-      if (csize != usize) {
-        fail(ErrorCode::kFormat, what + ": stored entry has compressed size " + std::to_string(csize) + " != size " +
-                                     std::to_string(usize));
-      }
       std::copy(c.at(data), c.at(data) + usize, out.begin());
     } else {
       inflate_raw(c.at(data), static_cast<size_t>(csize), out, what);
