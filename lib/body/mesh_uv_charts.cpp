@@ -2,7 +2,9 @@
 // boundary loop, mean-value Tutte solve (Eigen SparseLU, deterministic), and shelf packing.
 #include "body/mesh_uv_charts.hpp"
 
+#include <Eigen/Dense>
 #include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
 #include <Eigen/SparseLU>
 #include <algorithm>
 #include <cmath>
@@ -245,22 +247,189 @@ void embed_chart(Chart& ch, const std::vector<float>& v, const std::vector<int>&
     if (unknown[i] >= 0) ch.uv[2 * i] = su[unknown[i]], ch.uv[2 * i + 1] = sv[unknown[i]];
 }
 
-// Shelf packing of w x h boxes (tallest first) at a scale; returns false if they do not fit.
-bool shelf_pack(const std::vector<Chart>& charts, const std::vector<int>& order, double scale, double margin,
-                std::vector<double>& ox, std::vector<double>& oy) {
-  double x = margin, y = margin, row = 0;
-  for (int c : order) {
-    const double w = charts[c].w * scale, h = charts[c].h * scale;
-    if (x + w + margin > 1.0 && x > margin) {
-      y += row + margin;
-      x = margin, row = 0;
-    }
-    if (x + w + margin > 1.0) return false;
-    ox[c] = x, oy[c] = y;
-    x += w + margin;
-    row = std::max(row, h);
+// True if every chart triangle keeps a positive UV area and the boundary loop does not cross itself;
+// for a disk that makes the map one-to-one.
+bool injective(const Chart& ch, const std::vector<double>& uv) {
+  for (size_t t = 0; t < ch.faces.size(); ++t) {
+    const double* a = &uv[2 * ch.local[3 * t]];
+    const double* b = &uv[2 * ch.local[3 * t + 1]];
+    const double* c = &uv[2 * ch.local[3 * t + 2]];
+    if (!((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) > 0)) return false;
   }
-  return y + row + margin <= 1.0;
+  const int n = int(ch.loop.size());
+  auto orient = [](const double* p, const double* q, const double* r) {
+    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
+  };
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 2; j < n; ++j) {
+      if (i == 0 && j == n - 1) continue;  // neighbours through the loop's end
+      const double *p = &uv[2 * ch.loop[i]], *q = &uv[2 * ch.loop[(i + 1) % n]];
+      const double *r = &uv[2 * ch.loop[j]], *s = &uv[2 * ch.loop[(j + 1) % n]];
+      if (std::max(p[0], q[0]) < std::min(r[0], s[0]) || std::max(r[0], s[0]) < std::min(p[0], q[0]) ||
+          std::max(p[1], q[1]) < std::min(r[1], s[1]) || std::max(r[1], s[1]) < std::min(p[1], q[1]))
+        continue;
+      const double d1 = orient(p, q, r), d2 = orient(p, q, s), d3 = orient(r, s, p), d4 = orient(r, s, q);
+      if (((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0))) return false;
+      if (d1 == 0 || d2 == 0 || d3 == 0 || d4 == 0) return false;  // touching counts as a failure
+    }
+  return true;
+}
+
+// As-rigid-as-possible relaxation with a free boundary (local/global iterations of Liu et al. 2008)
+// from the Tutte embedding; the last injective iterate is kept, so a chart never ends up worse than
+// bijective. It unrolls near-developable charts almost isometrically.
+void arap_relax(Chart& ch, const std::vector<float>& v, int iterations) {
+  const int nv = int(ch.vert.size()), nt = int(ch.faces.size());
+  // Per triangle: flattened corners x (isometric), cotangent weight of the edge opposite each corner.
+  std::vector<double> x(6 * nt), cot(3 * nt);
+  for (int t = 0; t < nt; ++t) {
+    const float* p[3];
+    for (int k = 0; k < 3; ++k) p[k] = &v[3 * ch.vert[ch.local[3 * t + k]]];
+    double e1[3], e2[3];
+    for (int q = 0; q < 3; ++q) e1[q] = double(p[1][q]) - p[0][q], e2[q] = double(p[2][q]) - p[0][q];
+    const double l1 = std::sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+    const double dx = (e2[0] * e1[0] + e2[1] * e1[1] + e2[2] * e1[2]) / l1;
+    const double l2sq = e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2];
+    const double dy = std::sqrt(std::max(l2sq - dx * dx, 0.0));
+    const double c[3][2] = {{0, 0}, {l1, 0}, {dx, dy}};
+    for (int k = 0; k < 3; ++k) x[6 * t + 2 * k] = c[k][0], x[6 * t + 2 * k + 1] = c[k][1];
+    for (int k = 0; k < 3; ++k) {
+      const double* o = c[k];
+      const double* a = c[(k + 1) % 3];
+      const double* b = c[(k + 2) % 3];
+      const double ax = a[0] - o[0], ay = a[1] - o[1], bx = b[0] - o[0], by = b[1] - o[1];
+      const double cross = std::fabs(ax * by - ay * bx);
+      // Clamped so needle triangles cannot dominate (or make the system indefinite).
+      cot[3 * t + k] = std::clamp((ax * bx + ay * by) / std::max(cross, 1e-20), -5.0, 5.0) * 0.5;
+    }
+  }
+  // Cotangent Laplacian with local vertex 0 pinned (removes the translation null space).
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int i = ch.local[3 * t + (k + 1) % 3], j = ch.local[3 * t + (k + 2) % 3];
+      const double w = cot[3 * t + k];
+      for (const auto& [r, c, val] : {std::tuple<int, int, double>{i, i, w}, {j, j, w}, {i, j, -w}, {j, i, -w}})
+        if (r != 0 && c != 0) trip.emplace_back(r - 1, c - 1, val);
+    }
+  if (nv < 3) return;
+  Eigen::SparseMatrix<double> L(nv - 1, nv - 1);
+  L.setFromTriplets(trip.begin(), trip.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(L);
+  if (solver.info() != Eigen::Success) return;
+  std::vector<double> uv = ch.uv;
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::VectorXd bu = Eigen::VectorXd::Zero(nv - 1), bv = Eigen::VectorXd::Zero(nv - 1);
+    for (int t = 0; t < nt; ++t) {
+      // Best rotation mapping the flattened triangle onto its current UV image.
+      Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+      for (int k = 0; k < 3; ++k) {
+        const int a = (k + 1) % 3, b = (k + 2) % 3;
+        const int ia = ch.local[3 * t + a], ib = ch.local[3 * t + b];
+        const Eigen::Vector2d du(uv[2 * ia] - uv[2 * ib], uv[2 * ia + 1] - uv[2 * ib + 1]);
+        const Eigen::Vector2d dx(x[6 * t + 2 * a] - x[6 * t + 2 * b], x[6 * t + 2 * a + 1] - x[6 * t + 2 * b + 1]);
+        S += cot[3 * t + k] * du * dx.transpose();
+      }
+      Eigen::JacobiSVD<Eigen::Matrix2d> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix2d U = svd.matrixU();
+      Eigen::Matrix2d R = U * svd.matrixV().transpose();
+      if (R.determinant() < 0) {
+        U.col(1) *= -1;
+        R = U * svd.matrixV().transpose();
+      }
+      for (int k = 0; k < 3; ++k) {
+        const int a = (k + 1) % 3, b = (k + 2) % 3;
+        const int ia = ch.local[3 * t + a], ib = ch.local[3 * t + b];
+        const Eigen::Vector2d dx(x[6 * t + 2 * a] - x[6 * t + 2 * b], x[6 * t + 2 * a + 1] - x[6 * t + 2 * b + 1]);
+        const Eigen::Vector2d r = cot[3 * t + k] * (R * dx);
+        if (ia != 0) bu[ia - 1] += r[0], bv[ia - 1] += r[1];
+        if (ib != 0) bu[ib - 1] -= r[0], bv[ib - 1] -= r[1];
+      }
+    }
+    // The pinned vertex stays where it is: move its column to the right-hand side.
+    for (int t = 0; t < nt; ++t)
+      for (int k = 0; k < 3; ++k) {
+        const int i = ch.local[3 * t + (k + 1) % 3], j = ch.local[3 * t + (k + 2) % 3];
+        if ((i == 0) == (j == 0)) continue;
+        const int other = i == 0 ? j : i;
+        bu[other - 1] += cot[3 * t + k] * uv[0], bv[other - 1] += cot[3 * t + k] * uv[1];
+      }
+    const Eigen::VectorXd su = solver.solve(bu), sv = solver.solve(bv);
+    for (int i = 1; i < nv; ++i) uv[2 * i] = su[i - 1], uv[2 * i + 1] = sv[i - 1];
+    if (injective(ch, uv)) ch.uv = uv;
+  }
+}
+
+// Turns the chart to the angle (3 degree steps) of least bounding-box area, landscape, at the origin.
+void fit_box(Chart& ch) {
+  double best_area = 1e300, best_angle = 0;
+  for (int step = 0; step < 30; ++step) {
+    const double a = step * kPi / 60, c = std::cos(a), s = std::sin(a);
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    for (int l : ch.loop) {
+      const double u = c * ch.uv[2 * l] - s * ch.uv[2 * l + 1], w = s * ch.uv[2 * l] + c * ch.uv[2 * l + 1];
+      lo[0] = std::min(lo[0], u), hi[0] = std::max(hi[0], u), lo[1] = std::min(lo[1], w), hi[1] = std::max(hi[1], w);
+    }
+    const double area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
+    if (area < best_area * (1 - 1e-9)) best_area = area, best_angle = a;
+  }
+  const double c = std::cos(best_angle), s = std::sin(best_angle);
+  for (size_t i = 0; i < ch.vert.size(); ++i) {
+    const double u = ch.uv[2 * i], w = ch.uv[2 * i + 1];
+    ch.uv[2 * i] = c * u - s * w, ch.uv[2 * i + 1] = s * u + c * w;
+  }
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (size_t i = 0; i < ch.vert.size(); ++i)
+    for (int k = 0; k < 2; ++k) lo[k] = std::min(lo[k], ch.uv[2 * i + k]), hi[k] = std::max(hi[k], ch.uv[2 * i + k]);
+  for (size_t i = 0; i < ch.vert.size(); ++i)
+    for (int k = 0; k < 2; ++k) ch.uv[2 * i + k] -= lo[k];
+  ch.w = hi[0] - lo[0], ch.h = hi[1] - lo[1];
+  if (ch.h > ch.w) {  // landscape: rotate by +90 degrees (keeps orientation)
+    for (size_t i = 0; i < ch.vert.size(); ++i) {
+      const double u = ch.uv[2 * i], w = ch.uv[2 * i + 1];
+      ch.uv[2 * i] = ch.h - w, ch.uv[2 * i + 1] = u;
+    }
+    std::swap(ch.w, ch.h);
+  }
+}
+
+// Skyline bottom-left packing of the chart boxes (largest first), each tried upright and turned by 90
+// degrees, at a given scale; returns false if they do not fit in the unit square.
+bool skyline_pack(const std::vector<Chart>& charts, const std::vector<int>& order, double scale, double margin,
+                  std::vector<double>& ox, std::vector<double>& oy, std::vector<char>& turned) {
+  // Skyline: segments (x start, height) covering [margin, 1 - margin], sorted by x.
+  std::vector<std::pair<double, double>> sky = {{margin, margin}};
+  const double right = 1.0 - margin;
+  for (int c : order) {
+    double best_top = 1e300, best_x = 0, best_y = 0;
+    int best_turn = -1;
+    for (int turn = 0; turn < 2; ++turn) {
+      const double w = (turn ? charts[c].h : charts[c].w) * scale, h = (turn ? charts[c].w : charts[c].h) * scale;
+      for (size_t i = 0; i < sky.size(); ++i) {
+        const double x = sky[i].first;
+        if (x + w > right) break;
+        double y = 0;
+        for (size_t k = i; k < sky.size() && sky[k].first < x + w; ++k) y = std::max(y, sky[k].second);
+        if (y + h > right) continue;
+        if (y + h < best_top - 1e-12 || (y + h < best_top + 1e-12 && x < best_x)) {
+          best_top = y + h, best_x = x, best_y = y, best_turn = turn;
+        }
+      }
+    }
+    if (best_turn < 0) return false;
+    ox[c] = best_x, oy[c] = best_y, turned[c] = char(best_turn);
+    // Raise the skyline over [x, x + w + margin) to top + margin.
+    const double x0 = best_x, x1 = std::min(right, best_x + (best_turn ? charts[c].h : charts[c].w) * scale + margin);
+    std::vector<std::pair<double, double>> next;
+    for (size_t k = 0; k < sky.size() && sky[k].first < x0; ++k) next.push_back(sky[k]);
+    next.emplace_back(x0, best_top + margin);
+    for (size_t k = 0; k < sky.size(); ++k) {
+      const double s1 = k + 1 < sky.size() ? sky[k + 1].first : right;
+      if (s1 > x1) next.emplace_back(std::max(sky[k].first, x1), sky[k].second);
+    }
+    sky.swap(next);
+  }
+  return true;
 }
 
 }  // namespace
@@ -298,26 +467,23 @@ UvAtlas build_uv_atlas(const std::vector<float>& v, const std::vector<int>& f, c
       fail(ErrorCode::kInternal, "build_uv_atlas: chart " + std::to_string(c) + " is not a disk (" +
                                      std::to_string(loops) + " boundary loops, Euler " + std::to_string(euler) + ")");
     embed_chart(ch, v, f, frames[c]);
-    if (ch.h > ch.w) {  // landscape: rotate by +90 degrees (keeps orientation)
-      for (size_t i = 0; i < ch.vert.size(); ++i) {
-        const double u = ch.uv[2 * i], w = ch.uv[2 * i + 1];
-        ch.uv[2 * i] = ch.h - w, ch.uv[2 * i + 1] = u;
-      }
-      std::swap(ch.w, ch.h);
-    }
+    arap_relax(ch, v, 20);
+    fit_box(ch);
   }
   std::vector<int> order;
   for (int c = 0; c < nc; ++c)
     if (!charts[c].faces.empty()) order.push_back(c);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return charts[a].h > charts[b].h; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return charts[a].w * charts[a].h > charts[b].w * charts[b].h; });
   std::vector<double> ox(nc, 0), oy(nc, 0);
+  std::vector<char> turned(nc, 0);
   double lo = 0, hi = 1;
-  while (shelf_pack(charts, order, hi, margin, ox, oy)) hi *= 2;
+  while (skyline_pack(charts, order, hi, margin, ox, oy, turned)) hi *= 2;
   for (int it = 0; it < 50; ++it) {
     const double mid = 0.5 * (lo + hi);
-    (shelf_pack(charts, order, mid, margin, ox, oy) ? lo : hi) = mid;
+    (skyline_pack(charts, order, mid, margin, ox, oy, turned) ? lo : hi) = mid;
   }
-  shelf_pack(charts, order, lo, margin, ox, oy);
+  skyline_pack(charts, order, lo, margin, ox, oy, turned);
   UvAtlas atlas;
   atlas.num_charts = int(order.size());
   atlas.face_chart = face_chart;
@@ -326,8 +492,11 @@ UvAtlas build_uv_atlas(const std::vector<float>& v, const std::vector<int>& f, c
     const Chart& ch = charts[c];
     const int base = int(atlas.uvs.size() / 2);
     for (size_t i = 0; i < ch.vert.size(); ++i) {
-      atlas.uvs.push_back(float(ox[c] + lo * ch.uv[2 * i]));
-      atlas.uvs.push_back(float(oy[c] + lo * ch.uv[2 * i + 1]));
+      // A turned chart is rotated by +90 degrees (orientation kept) within its box.
+      const double u = turned[c] ? ch.h - ch.uv[2 * i + 1] : ch.uv[2 * i];
+      const double w = turned[c] ? ch.uv[2 * i] : ch.uv[2 * i + 1];
+      atlas.uvs.push_back(float(ox[c] + lo * u));
+      atlas.uvs.push_back(float(oy[c] + lo * w));
     }
     for (size_t t = 0; t < ch.faces.size(); ++t)
       for (int k = 0; k < 3; ++k) atlas.uv_faces[3 * size_t(ch.faces[t]) + k] = base + ch.local[3 * t + k];
