@@ -1,7 +1,9 @@
 // knn_grid.cl: exact nearest neighbours on a uniform grid built on device, batched over frames.
 // Build: per-frame bounding box (two passes) -> grid parameters -> counting sort of points by cell
-// (count, two-pass exclusive scan, scatter, per-cell ordering by index). Query: rings of cells around the query's cell, grown until
-// the K-th best distance is below the distance to every unvisited cell (so the result is exact).
+// (count, two-pass exclusive scan, scatter, per-cell ordering by index) into SoA rows.
+// Query: rings of cells around the query's cell, grown until the K-th best distance is below the
+// distance to every unvisited cell (so the result is exact); rows of cells whose box is farther than
+// the current K-th best are skipped.
 // Point fields use strides: element (frame f, channel c, point i) lives at f*fs + c*cs + i.
 // Grid parameters per frame, 8 floats: origin x,y,z, cell size h, 1/h, nx, ny, nz.
 // Border cells are treated as unbounded outwards, so points outside the box (rounding) stay exact.
@@ -354,7 +356,8 @@ __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uin
   if (i >= (uint)qcounts[f]) return;
   const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
   int slot;
-  const float8 best = knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
+  const float8 best =
+      knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
   idx[f * out_pad + i] = slot >= 0 ? sorted_id[f * tpad + slot] : -1;
   d2[f * out_pad + i] = best.s0;
 }
@@ -363,16 +366,16 @@ __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uin
 // access): query slot k of frame f is point qid[f*qpad + k]; results go to idx/d2[f*out_pad + qid].
 __kernel void skirt_knn_query_sorted(__global const float* qxyz, const uint qspad, __global const int* qid,
                                      const uint qpad, __global const int* qcounts, __global const float* params,
-                                     __global const int* cell_start, const uint ccap,
-                                     __global const float* sorted_xyz, const uint spad,
-                                     __global const int* sorted_id, const uint tpad, __global int* idx,
+                                     __global const int* cell_start, const uint ccap, __global const float* sorted_xyz,
+                                     const uint spad, __global const int* sorted_id, const uint tpad, __global int* idx,
                                      __global float* d2, const uint out_pad) {
   const uint k = get_global_id(0), f = get_global_id(1);
   if (k >= (uint)qcounts[f]) return;
   __global const float* qx = qxyz + f * 3 * qspad;
   const float3 v = (float3)(qx[k], qx[qspad + k], qx[2 * qspad + k]);
   int slot;
-  const float8 best = knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
+  const float8 best =
+      knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
   const int i = qid[f * qpad + k];
   idx[f * out_pad + i] = slot >= 0 ? sorted_id[f * tpad + slot] : -1;
   d2[f * out_pad + i] = best.s0;
@@ -388,7 +391,8 @@ __kernel void skirt_knn_radius(__global const float* q, const uint qfs, const ui
   if (i >= (uint)qcounts[f]) return;
   const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
   int slot;
-  const float8 best = knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
+  const float8 best =
+      knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
   const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
   const float8 r = select((float8)(0.f), sqrt(best), (lane >= (int8)(1)) & (lane < (int8)(KNN_K)));
   const float4 r4 = r.lo + r.hi;
@@ -399,10 +403,9 @@ __kernel void skirt_knn_radius(__global const float* q, const uint qfs, const ui
 // kNN radius of the grid's own points, visited in cell order (coherent memory access); results go to
 // radius[f*out_pad + original index].
 __kernel void skirt_knn_radius_self(__global const int* counts, __global const float* params,
-                                    __global const int* cell_start, const uint ccap,
-                                    __global const float* sorted_xyz, const uint spad,
-                                    __global const int* sorted_id, const uint tpad, __global float* radius,
-                                    const uint out_pad) {
+                                    __global const int* cell_start, const uint ccap, __global const float* sorted_xyz,
+                                    const uint spad, __global const int* sorted_id, const uint tpad,
+                                    __global float* radius, const uint out_pad) {
   const uint k = get_global_id(0), f = get_global_id(1);
   if (k >= (uint)counts[f]) return;
   __global const float* sx = sorted_xyz + f * 3 * spad;
