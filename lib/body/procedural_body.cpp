@@ -13,7 +13,8 @@
 namespace skirt::body {
 namespace {
 
-void check_range(const char* name, double value, double lo, double hi) {
+template <typename T>
+void check_range(const char* name, T value, T lo, T hi) {
   if (!(value >= lo && value <= hi))
     fail(ErrorCode::kInvalidArgument, std::string("make_procedural_body: ProceduralBodyParams.") + name + " = " +
                                           std::to_string(value) + " is outside [" + std::to_string(lo) + ", " +
@@ -23,9 +24,9 @@ void check_range(const char* name, double value, double lo, double hi) {
 }  // namespace
 
 BodyModel make_procedural_body(const ProceduralBodyParams& params) {
-  check_range("height", params.height, 1.2, 2.1);
-  check_range("girth", params.girth, 0.7, 1.5);
-  check_range("hips", params.hips, 0.7, 1.5);
+  check_range("height", params.height, 1.2f, 2.1f);
+  check_range("girth", params.girth, 0.7f, 1.5f);
+  check_range("hips", params.hips, 0.7f, 1.5f);
   check_range("target_vertices", params.target_vertices, 2000, 40000);
   const ProceduralShape shape = make_procedural_shape(params);
   const TriMesh mesh = make_procedural_mesh(shape, params.target_vertices);
