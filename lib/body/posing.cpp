@@ -234,8 +234,21 @@ BodyPoser::BodyPoser(Runtime& rt, const BodyModel& model) : rt_(rt), model_(mode
           "BodyPoser: model '" + model.name + "' has no V*J skinning weights");
   require(P == 0 || (P == 9 * (J - 1) && model.posedirs.size() == static_cast<size_t>(V) * 3 * P),
           ErrorCode::kInvalidSize, "BodyPoser: model '" + model.name + "': posedirs must be V*3*9(J-1)");
-  weights_ = Buffer::from(rt, model.weights);
-  posedirs_ = P > 0 ? Buffer::from(rt, model.posedirs) : Buffer(rt, sizeof(float));
+  // Device layouts are vertex-minor ([j][v], [p][xyz][v]) so neighbouring work-items read neighbouring floats.
+  std::vector<float> wt(static_cast<size_t>(V) * J);
+  for (int v = 0; v < V; ++v)
+    for (int j = 0; j < J; ++j) wt[static_cast<size_t>(j) * V + v] = model.weights[static_cast<size_t>(v) * J + j];
+  weights_ = Buffer::from(rt, wt);
+  if (P > 0) {
+    std::vector<float> pt(static_cast<size_t>(V) * 3 * P);
+    for (int v = 0; v < V; ++v)
+      for (int k = 0; k < 3; ++k)
+        for (int p = 0; p < P; ++p)
+          pt[(static_cast<size_t>(p) * 3 + k) * V + v] = model.posedirs[(static_cast<size_t>(v) * 3 + k) * P + p];
+    posedirs_ = Buffer::from(rt, pt);
+  } else {
+    posedirs_ = Buffer(rt, sizeof(float));
+  }
   // Host copy for FK and shape blend shapes; the pose blend shapes live on the device only.
   model_.posedirs.clear();
   model_.posedirs.shrink_to_fit();
