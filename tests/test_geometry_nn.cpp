@@ -165,6 +165,29 @@ TEST(GeometryNn, SurfaceSamplesBothDirections) {
   check_all(b, a, "surface b->a");
 }
 
+// Training-sized frame with the default grid: 48k noisy surface queries against 40k surface points,
+// both directions, distances equal to FLANN's exact kd-tree.
+TEST(GeometryNn, TrainingSizedFrameMatchesFlann) {
+  Runtime& rt = test::runtime();
+  std::vector<float> pred = sphere_cloud(47911, 40), scan = sphere_cloud(40000, 41, 0.51f);
+  const std::vector<float> noise = test::random_floats(pred.size(), 42, -0.004f, 0.004f);
+  for (size_t i = 0; i < pred.size(); ++i) pred[i] += noise[i];
+  const PointBatch pb = PointBatch::upload(rt, {pred}), sb = PointBatch::upload(rt, {scan});
+  PointGrid pg, sg;
+  pg.build(rt, pb);
+  sg.build(rt, sb);
+  Buffer i1, d1, i2, d2;
+  sg.nearest(rt, pg, i1, d1);
+  pg.nearest(rt, sg, i2, d2);
+  const std::vector<float> p2s = d1.to_vector(rt), s2p = d2.to_vector(rt);
+  std::vector<int> fi;
+  std::vector<float> fd;
+  FlannIndex(scan).knn(pred, 1, fi, fd, 2);
+  for (size_t i = 0; i < fd.size(); ++i) ASSERT_NEAR(p2s[i], fd[i], 1e-6f * fd[i] + 1e-12f) << i;
+  FlannIndex(pred).knn(scan, 1, fi, fd, 2);
+  for (size_t i = 0; i < fd.size(); ++i) ASSERT_NEAR(s2p[i], fd[i], 1e-6f * fd[i] + 1e-12f) << i;
+}
+
 TEST(GeometryNn, DuplicatesAndQueriesOnPoints) {
   std::vector<float> base = uniform_cloud(300, 11);
   std::vector<float> dup;
