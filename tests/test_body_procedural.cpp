@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -26,16 +27,19 @@
 namespace skirt::body {
 namespace {
 
-// The default body, generated once per process (and timed).
-const BodyModel& default_body(double* seconds = nullptr) {
-  static double secs = 0;
+// The default body, generated once per process (timed in wall-clock and process CPU seconds).
+const BodyModel& default_body(double* wall_seconds = nullptr, double* cpu_seconds = nullptr) {
+  static double wall = 0, cpu = 0;
   static const BodyModel b = [] {
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     BodyModel m = make_procedural_body();
-    secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
+    wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return m;
   }();
-  if (seconds) *seconds = secs;
+  if (wall_seconds) *wall_seconds = wall;
+  if (cpu_seconds) *cpu_seconds = cpu;
   return b;
 }
 
@@ -181,11 +185,11 @@ void dump_body(const BodyModel& b, const std::string& dir) {
 }
 
 TEST(ProceduralBody, GeneratesQuicklyAndDumpsOnRequest) {
-  double secs = 0;
-  const BodyModel& b = default_body(&secs);
-  std::printf("procedural body: %d vertices, %d faces, %zu uvs, generated in %.3f s\n", b.num_vertices, b.num_faces(),
-              b.uvs.size() / 2, secs);
-  EXPECT_LT(secs, 2.0);
+  double wall = 0, cpu = 0;
+  const BodyModel& b = default_body(&wall, &cpu);
+  std::printf("procedural body: %d vertices, %d faces, %zu uvs, generated in %.3f s (%.3f s CPU)\n", b.num_vertices,
+              b.num_faces(), b.uvs.size() / 2, wall, cpu);
+  EXPECT_LT(cpu, 2.0);  // CPU time: wall time depends on what else the machine runs
   const char* dump = std::getenv("SKIRT_DUMP");
   if (dump && *dump) dump_body(b, dump);
 }

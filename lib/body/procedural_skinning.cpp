@@ -102,8 +102,8 @@ std::vector<float> procedural_joint_regressor(const ProceduralShape& shape, cons
       d[i] = std::sqrt(s);
       dmin = std::min(dmin, d[i]);
     }
-    // Shell: vertices up to 1.6x the nearest distance (plus 1 cm), falling off quadratically.
-    const double band = 1.6 * dmin + 0.01 * shape.scale;
+    // Shell: vertices up to 1.6x the nearest distance plus 1 cm (at least 5 cm), falling off quadratically.
+    const double band = std::max(1.6 * dmin + 0.01 * shape.scale, 0.05 * shape.scale);
     std::vector<int> idx;
     std::vector<double> w;
     for (int i = 0; i < nv; ++i)
