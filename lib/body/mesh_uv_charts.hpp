@@ -1,6 +1,8 @@
-// mesh_uv_charts.hpp: a UV atlas from a face segmentation into disk-shaped charts: each chart is mapped
-// by Floater's mean-value (Tutte) embedding with its boundary on an ellipse, which is bijective with no
-// flipped triangles, then the charts are scaled to a common texel density and shelf-packed in [0,1]^2.
+// mesh_uv_charts.hpp: a UV atlas from a face segmentation into disk-shaped charts: each chart is first
+// mapped by Floater's mean-value (Tutte) embedding with its boundary on an ellipse (bijective, no flipped
+// triangles), then relaxed by free-boundary ARAP while it stays one-to-one, so charts keep their true
+// size (a common texel density); the charts are turned to their tightest boxes and skyline-packed in
+// [0,1]^2.
 #pragma once
 
 #include <vector>
@@ -9,7 +11,7 @@ namespace skirt::body {
 
 // Where a chart lies: its vertices are unrolled around the line origin + t*axis, starting from ref (a
 // unit vector orthogonal to axis). This only picks the ellipse's aspect and how the boundary's extreme
-// points map onto it; the embedding itself does not depend on it.
+// points map onto it for the initial embedding.
 struct ChartFrame {
   float origin[3] = {0, 0, 0};
   float axis[3] = {0, 1, 0};

@@ -1,6 +1,7 @@
 // procedural_uv.hpp: the procedural body's UV atlas: faces are cut into body parts by planes placed
 // from the skeleton (head, torso, arms, hands, legs, feet), each part is halved through its axis
-// (front/back, or top/bottom for the hands, inner/outer for the feet) so every chart is a disk.
+// (front/back, or top/bottom for the hands, inner/outer for the feet; the torso also at the waist) so
+// every chart is a disk: 22 charts.
 #pragma once
 
 #include "body/mesh_marching_cubes.hpp"
