@@ -2,6 +2,7 @@
 #include "render/frame_buffers.hpp"
 
 #include <algorithm>
+#include <limits>
 
 namespace skirt::render {
 
@@ -20,11 +21,21 @@ void fill_holes(FrameBuffers& fb, int reach_px, float depth_gap) {
   const int W = fb.width, H = fb.height;
   const bool with_normals = !fb.normal.empty();
   const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+  // A hole lies inside the bounding box of the covered pixels (outside it at most one direction has any).
+  int x0 = W, x1 = -1, y0 = H, y1 = -1;
+  for (int y = 0; y < H; ++y) {
+    const float* row = &fb.depth[static_cast<size_t>(y) * W];
+    int first = 0, last = W - 1;
+    while (first < W && !(row[first] < std::numeric_limits<float>::infinity())) ++first;
+    if (first == W) continue;
+    while (!(row[last] < std::numeric_limits<float>::infinity())) --last;
+    x0 = std::min(x0, first), x1 = std::max(x1, last), y0 = std::min(y0, y), y1 = y;
+  }
   // Find every hole first (reading only), then write: the result cannot depend on the visiting order.
   std::vector<std::vector<Fill>> fills(H);
 #pragma omp parallel for schedule(static)
-  for (int y = 0; y < H; ++y) {
-    for (int x = 0; x < W; ++x) {
+  for (int y = y0; y <= y1; ++y) {
+    for (int x = x0; x <= x1; ++x) {
       const size_t p = static_cast<size_t>(y) * W + x;
       const float zp = fb.depth[p];
       int found = 0;

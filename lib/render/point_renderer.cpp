@@ -1,5 +1,5 @@
-// point_renderer.cpp: splat projection, row-band binning, z-buffer visibility, fixed-point normal
-// blending and shading for render_points (see the header for the method).
+// point_renderer.cpp: splat projection, tile binning, z-buffer visibility, fixed-point normal blending,
+// hole filling and shading for render_points (see the header for the method).
 #include "render/point_renderer.hpp"
 
 #include <algorithm>
@@ -16,7 +16,7 @@ namespace skirt::render {
 
 namespace {
 
-constexpr int kBandRows = 16;          // rows per band: the unit of work one thread owns
+constexpr int kTile = 16;              // tiles of kTile x kTile pixels: the unit of work one thread owns
 constexpr float kMinRadiusPx = 0.75f;  // > sqrt(0.5): a splat always covers the pixel it falls in
 constexpr float kMaxRadiusFraction = 0.125f;
 constexpr float kMinFacing = 0.05f;  // floor on |n . view| for the tangent-plane depth slope
@@ -29,6 +29,7 @@ struct Splat {
   float r_px;    // radius in pixels
   float gx, gy;  // depth change per pixel along x and y (tangent plane), 0 without a normal
   Vec3 normal;   // unit world normal, or zero
+  int x0, x1;    // first and last column covered
   int y0, y1;    // first and last row covered
 };
 
@@ -39,7 +40,8 @@ struct Shade {
   float ambient;
 };
 
-unsigned char to_byte(float c) { return static_cast<unsigned char>(std::lround(std::clamp(c, 0.f, 1.f) * 255.f)); }
+// Rounds half up, like io::normal_colors' std::round on these non-negative values.
+unsigned char to_byte(float c) { return static_cast<unsigned char>(std::clamp(c, 0.f, 1.f) * 255.f + 0.5f); }
 
 void check_options(const RenderOptions& o, const ViewTransform& view) {
   require((o.width == 0 && o.height == 0) || (o.width == view.width && o.height == view.height),
@@ -78,9 +80,11 @@ Splat make_splat(const ViewTransform& v, const float* p, const float* n, float r
     s.r_px = 0.f;
     return s;
   }
+  s.x0 = std::max(0, static_cast<int>(std::ceil(s.sx - s.r_px - 0.5f)));
+  s.x1 = std::min(v.width - 1, static_cast<int>(std::floor(s.sx + s.r_px - 0.5f)));
   s.y0 = std::max(0, static_cast<int>(std::ceil(s.sy - s.r_px - 0.5f)));
   s.y1 = std::min(v.height - 1, static_cast<int>(std::floor(s.sy + s.r_px - 0.5f)));
-  if (s.y0 > s.y1) {
+  if (s.x0 > s.x1 || s.y0 > s.y1) {
     s.r_px = 0.f;
     return s;
   }
@@ -98,21 +102,38 @@ Splat make_splat(const ViewTransform& v, const float* p, const float* n, float r
   return s;
 }
 
-// Calls f(x, y, d2_over_r2, depth) for every pixel of rows [row0, row1] that the splat covers.
+// Floor and ceiling to int without libm calls (arguments are pixel coordinates, far inside int range).
+int floor_int(float v) {
+  const int i = static_cast<int>(v);
+  return i - (v < static_cast<float>(i));
+}
+int ceil_int(float v) {
+  const int i = static_cast<int>(v);
+  return i + (v > static_cast<float>(i));
+}
+
+// Rounds to the nearest integer, halves away from zero (no libm call, no dependence on rounding mode).
+int64_t round_fixed(double v) { return static_cast<int64_t>(v + (v >= 0.0 ? 0.5 : -0.5)); }
+
+struct Rect {
+  int x0, x1, y0, y1;  // inclusive
+};
+
+// Calls f(x, y, d2_over_r2, depth) for every pixel of `tile` that the splat covers.
 template <typename F>
-void for_each_pixel(const Splat& s, int row0, int row1, int width, float max_dz, F&& f) {
-  const float r2 = s.r_px * s.r_px;
-  for (int y = std::max(row0, s.y0); y <= std::min(row1, s.y1); ++y) {
+void for_each_pixel(const Splat& s, const Rect& tile, float max_dz, F&& f) {
+  const float r2 = s.r_px * s.r_px, inv_r2 = 1.f / r2;
+  for (int y = std::max(tile.y0, s.y0); y <= std::min(tile.y1, s.y1); ++y) {
     const float dy = static_cast<float>(y) + 0.5f - s.sy;
     const float half = std::sqrt(std::max(0.f, r2 - dy * dy));
-    const int x0 = std::max(0, static_cast<int>(std::ceil(s.sx - half - 0.5f)));
-    const int x1 = std::min(width - 1, static_cast<int>(std::floor(s.sx + half - 0.5f)));
+    const int x0 = std::max(tile.x0, ceil_int(s.sx - half - 0.5f));
+    const int x1 = std::min(tile.x1, floor_int(s.sx + half - 0.5f));
     for (int x = x0; x <= x1; ++x) {
       const float dx = static_cast<float>(x) + 0.5f - s.sx;
       const float d2 = dx * dx + dy * dy;
       if (!(d2 < r2)) continue;
       const float dz = std::clamp(s.gx * dx + s.gy * dy, -max_dz, max_dz);
-      f(x, y, d2 / r2, s.depth + dz);
+      f(x, y, d2 * inv_r2, s.depth + dz);
     }
   }
 }
@@ -149,44 +170,51 @@ Image render_points(const float* xyz, const float* normals, size_t n, const Came
   const float radius = spacing * options.radius_scale;
   const float max_dz = radius, blend = options.blend_depth * radius;
 
-  // 1. Project every point (independent per point), then keep the visible splats in index order.
-  std::vector<Splat> all(n);
+  // 1. Project every point (independent per point); r_px = 0 marks the ones skipped.
+  std::vector<Splat> projected(n);
   const long ln = static_cast<long>(n);
 #pragma omp parallel for schedule(static)
-  for (long i = 0; i < ln; ++i) all[i] = make_splat(view, xyz + 3 * i, normals ? normals + 3 * i : nullptr, radius);
-  std::vector<Splat> splats;
-  splats.reserve(n);
-  for (const Splat& s : all) {
-    if (s.r_px > 0.f) splats.push_back(s);
+  for (long i = 0; i < ln; ++i) {
+    projected[i] = make_splat(view, xyz + 3 * i, normals ? normals + 3 * i : nullptr, radius);
   }
-  all.clear();
-  all.shrink_to_fit();
 
-  // Bin splats into the row bands they touch (counting sort, so each band lists them in index order).
-  const int bands = (H + kBandRows - 1) / kBandRows;
-  std::vector<uint32_t> band_start(bands + 1, 0);
-  for (const Splat& s : splats) {
-    for (int b = s.y0 / kBandRows; b <= s.y1 / kBandRows; ++b) ++band_start[b + 1];
+  // Bin copies of the splats by the tiles they touch (counting sort), so that each tile reads its
+  // splats from contiguous memory. The order within a tile does not matter: every step below is
+  // order-independent.
+  const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile, tiles = tiles_x * tiles_y;
+  auto for_each_tile = [&](const Splat& s, auto&& f) {
+    for (int ty = s.y0 / kTile; ty <= s.y1 / kTile; ++ty) {
+      for (int tx = s.x0 / kTile; tx <= s.x1 / kTile; ++tx) f(ty * tiles_x + tx);
+    }
+  };
+  std::vector<size_t> tile_start(tiles + 1, 0);
+  std::vector<float> radii;  // for the hole-filling reach
+  radii.reserve(n);
+  for (const Splat& s : projected) {
+    if (s.r_px == 0.f) continue;
+    radii.push_back(s.r_px);
+    for_each_tile(s, [&](int t) { ++tile_start[t + 1]; });
   }
-  for (int b = 0; b < bands; ++b) band_start[b + 1] += band_start[b];
-  std::vector<uint32_t> band_list(band_start[bands]);
+  for (int t = 0; t < tiles; ++t) tile_start[t + 1] += tile_start[t];
+  std::vector<Splat> binned(tile_start[tiles]);
   {
-    std::vector<uint32_t> fill(band_start.begin(), band_start.end() - 1);
-    for (size_t i = 0; i < splats.size(); ++i) {
-      const Splat& s = splats[i];
-      for (int b = s.y0 / kBandRows; b <= s.y1 / kBandRows; ++b) band_list[fill[b]++] = static_cast<uint32_t>(i);
+    std::vector<size_t> fill(tile_start.begin(), tile_start.end() - 1);
+    for (const Splat& s : projected) {
+      if (s.r_px > 0.f) for_each_tile(s, [&](int t) { binned[fill[t]++] = s; });
     }
   }
+  projected = std::vector<Splat>();
 
   FrameBuffers fb(W, H, normals != nullptr);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int b = 0; b < bands; ++b) {
-    const int row0 = b * kBandRows, row1 = std::min(H, row0 + kBandRows) - 1;
-    const uint32_t* list = band_list.data() + band_start[b];
-    const size_t count = band_start[b + 1] - band_start[b];
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int t = 0; t < tiles; ++t) {
+    const int tx = t % tiles_x, ty = t / tiles_x;
+    const Rect tile{tx * kTile, std::min(W, (tx + 1) * kTile) - 1, ty * kTile, std::min(H, (ty + 1) * kTile) - 1};
+    const Splat* list = binned.data() + tile_start[t];
+    const size_t count = tile_start[t + 1] - tile_start[t];
     // 2. Visibility: nearest depth per pixel (a minimum, so the order of the splats is irrelevant).
     for (size_t k = 0; k < count; ++k) {
-      for_each_pixel(splats[list[k]], row0, row1, W, max_dz, [&](int x, int y, float, float z) {
+      for_each_pixel(list[k], tile, max_dz, [&](int x, int y, float, float z) {
         float& zb = fb.depth[static_cast<size_t>(y) * W + x];
         zb = std::min(zb, z);
       });
@@ -194,13 +222,13 @@ Image render_points(const float* xyz, const float* normals, size_t n, const Came
     // 3. Blend the normals of the splats near the front depth (integer sums: order-independent).
     if (normals) {
       for (size_t k = 0; k < count; ++k) {
-        const Splat& s = splats[list[k]];
-        for_each_pixel(s, row0, row1, W, max_dz, [&](int x, int y, float q, float z) {
+        const Splat& s = list[k];
+        for_each_pixel(s, tile, max_dz, [&](int x, int y, float q, float z) {
           const size_t p = static_cast<size_t>(y) * W + x;
           if (z > fb.depth[p] + blend) return;
           const double w = 1.0 - q;
           int64_t* a = &fb.normal[3 * p];
-          for (int c = 0; c < 3; ++c) a[c] += std::llrint(w * s.normal[c] * kFixed);
+          for (int c = 0; c < 3; ++c) a[c] += round_fixed(w * s.normal[c] * kFixed);
         });
       }
     }
@@ -208,11 +236,9 @@ Image render_points(const float* xyz, const float* normals, size_t n, const Came
 
   // 4. Close the gaps between splats (random samples leave some at any radius that keeps detail). The
   // reach is twice the median splat radius: a median, unlike a sum, does not depend on the points' order.
-  if (options.fill_holes && !splats.empty()) {
-    std::vector<float> r(splats.size());
-    for (size_t i = 0; i < splats.size(); ++i) r[i] = splats[i].r_px;
-    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-    const int reach = std::min(kMaxHoleReach, 2 * static_cast<int>(std::ceil(r[r.size() / 2])));
+  if (options.fill_holes && !radii.empty()) {
+    std::nth_element(radii.begin(), radii.begin() + radii.size() / 2, radii.end());
+    const int reach = std::min(kMaxHoleReach, 2 * ceil_int(radii[radii.size() / 2]));
     fill_holes(fb, reach, 2.f * std::max(radius, blend));
   }
 

@@ -1,4 +1,4 @@
-// point_renderer.hpp: a deterministic software point renderer (host C++, OpenMP over row bands) for
+// point_renderer.hpp: a deterministic software point renderer (host C++, OpenMP over image tiles) for
 // previews and report pages: every point is a screen-space disk whose world radius comes from the
 // point spacing, depth-tested in a z-buffer, shaded by normal colour or Lambert.
 //
@@ -14,7 +14,7 @@
 //  4. Hole filling: a pixel that sees a farther surface (or the background) while nearer pixels enclose
 //     it on 3 of 4 sides within twice the median splat radius takes their depth and normals.
 //  5. Shading per pixel.
-// Each row band is owned by one thread, so there are no races, and every step is independent of the
+// Each 16x16 tile is owned by one thread, so there are no races, and every step is independent of the
 // order of the points: the same set in any order, on any number of threads, gives the same bytes.
 #pragma once
 
