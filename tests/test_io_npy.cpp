@@ -315,11 +315,13 @@ TEST(Npz, PythonZipfileInterop) {
   EXPECT_EQ(m.at("b").to_int64(), (std::vector<int64_t>{10, 11, 12, 13, 14, 15}));
 }
 
-TEST(Npz, ObjectArraysAndForeignEntriesSkipped) {
+TEST(Npz, ObjectStringAndForeignEntriesSkipped) {
   // A pickled object array (as SMPL-X's joint2num) next to a real one, plus a non-.npy file.
   const Bytes object = npy_bytes("{'descr': '|O', 'fortran_order': False, 'shape': (), }",
                                  {0x80, 0x02, 'c', 'n', 'u', 'm', 'p', 'y', '.', 0x2e});
+  const Bytes text = npy_bytes("{'descr': '<U3', 'fortran_order': False, 'shape': (), }", Bytes(12, 0));
   std::vector<ZipEntry> entries = {{"joint2num.npy", object},
+                                   {"bs_style.npy", text},
                                    {"f.npy", serialize_npy(make_npy(std::vector<int32_t>{0, 1, 2}, {1, 3}))},
                                    {"notes.txt", {'h', 'i'}}};
   const std::string path = test::temp_dir() + "/obj.npz";
@@ -328,8 +330,12 @@ TEST(Npz, ObjectArraysAndForeignEntriesSkipped) {
   const auto m = read_npz(path, &skipped);
   ASSERT_EQ(m.size(), 1u);
   EXPECT_EQ(m.at("f").to_int32(), (std::vector<int32_t>{0, 1, 2}));
-  EXPECT_EQ(skipped, (std::vector<std::string>{"joint2num", "notes.txt"}));
+  EXPECT_EQ(skipped, (std::vector<std::string>{"joint2num", "bs_style", "notes.txt"}));
   EXPECT_NO_THROW(read_npz(path));  // the out-param is optional
+  // A numeric kind with an impossible size is damage, not something to skip.
+  const Bytes f3 = npy_bytes("{'descr': '<f3', 'fortran_order': False, 'shape': (1,), }", Bytes(3, 0));
+  write_bytes(path, write_zip({{"x.npy", f3}}, false));
+  expect_error([&] { read_npz(path); }, ErrorCode::kFormat, {"entry 'x'", "dtype '<f3' is not supported"});
 }
 
 // Offsets of the first local header's fields in an archive written by write_zip.

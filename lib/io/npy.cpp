@@ -381,6 +381,12 @@ NpyHeader parse_npy_header(const unsigned char* bytes, size_t n, const std::stri
 
 bool npy_is_object(const NpyHeader& header) { return header.descr.size() >= 2 && header.descr[1] == 'O'; }
 
+bool npy_is_numeric(const NpyHeader& header) {
+  const std::string& d = header.descr;
+  return d.size() >= 2 && std::string("<>|=").find(d[0]) != std::string::npos &&
+         std::string("fiub?").find(d[1]) != std::string::npos;
+}
+
 NpyArray parse_npy(const unsigned char* bytes, size_t n, const std::string& where) {
   const NpyHeader h = parse_npy_header(bytes, n, where);
   if (npy_is_object(h)) {

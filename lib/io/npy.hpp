@@ -50,6 +50,9 @@ NpyHeader parse_npy_header(const unsigned char* bytes, size_t n, const std::stri
 
 // True for object dtypes ('O': pickled Python objects), which this library never loads.
 bool npy_is_object(const NpyHeader& header);
+// True for bool/int/uint/float dtypes, the kinds NpyArray holds; false for objects, strings ('<U3', '|S3'),
+// complex, datetime, void and structured dtypes.
+bool npy_is_numeric(const NpyHeader& header);
 
 // Parses a whole .npy blob; `where` names it in errors ("model.npz: entry 'f'"). Throws kFormat.
 NpyArray parse_npy(const unsigned char* bytes, size_t n, const std::string& where);
@@ -60,7 +63,8 @@ NpyArray read_npy(const std::string& path);
 void write_npy(const std::string& path, const NpyArray& array);  // atomic (temp + rename)
 
 // Reads every array of a .npz (a zip of .npy entries, stored or deflated). Keys drop the ".npy" suffix.
-// Object arrays and entries that are not .npy files are skipped; their names go to *skipped if given.
+// Non-numeric arrays (objects/pickles such as SMPL-X's joint2num, strings such as bs_style) and entries that
+// are not .npy files are skipped; their names go to *skipped if given.
 std::map<std::string, NpyArray> read_npz(const std::string& path, std::vector<std::string>* skipped = nullptr);
 // Writes arrays as `<key>.npy` entries, deflated when `compress` (np.savez_compressed) else stored
 // (np.savez). Atomic.

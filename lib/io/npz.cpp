@@ -20,8 +20,8 @@ std::map<std::string, NpyArray> read_npz(const std::string& path, std::vector<st
       return;
     }
     const std::string where = path + ": entry '" + key + "'";
-    // Object arrays (pickles, e.g. SMPL-X joint2num) are skipped, never unpickled.
-    if (npy_is_object(parse_npy_header(data.data(), data.size(), where))) {
+    // Object arrays (pickles, e.g. SMPL-X joint2num) are never unpickled; strings carry no geometry.
+    if (!npy_is_numeric(parse_npy_header(data.data(), data.size(), where))) {
       if (skipped) skipped->push_back(key);
       return;
     }
