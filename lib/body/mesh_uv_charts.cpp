@@ -108,9 +108,9 @@ int boundary_loops(Chart& ch, int* num_edges) {
   return loops;
 }
 
-// Boundary positions on the ellipse (a, b): four anchors nearest the corners of the unrolled chart's
+// Boundary angles on the chart's ellipse: four anchors nearest the corners of the unrolled chart's
 // bounding box go to the diagonals, the vertices between them are spread by boundary arc length.
-void place_boundary(const Chart& ch, const std::vector<double>& p, const std::vector<float>& v, double a, double b,
+void place_boundary(const Chart& ch, const std::vector<double>& p, const std::vector<float>& v,
                     std::vector<double>& angle) {
   const int n = int(ch.loop.size());
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
@@ -150,7 +150,6 @@ void place_boundary(const Chart& ch, const std::vector<double>& p, const std::ve
       angle[i] = a0 + span * (total > 0 ? arc(i) / total : double(q) / count);
     }
   }
-  (void)a, (void)b;
 }
 
 void embed_chart(Chart& ch, const std::vector<float>& v, const std::vector<int>& f, const ChartFrame& fr) {
@@ -195,7 +194,7 @@ void embed_chart(Chart& ch, const std::vector<float>& v, const std::vector<int>&
   const double scale = std::sqrt(area3 / (kPi * 0.25 * w0 * h0));
   const double ea = 0.5 * w0 * scale, eb = 0.5 * h0 * scale;
   std::vector<double> angle;
-  place_boundary(ch, p, v, ea, eb, angle);
+  place_boundary(ch, p, v, angle);
   ch.uv.assign(2 * nv, 0.0);
   std::vector<int> bidx(nv, -1), unknown(nv, -1);
   for (int i = 0; i < n; ++i) {
