@@ -563,6 +563,7 @@ TEST(RenderErrors, BadArgumentsNameTheProblem) {
   const float nan3[3] = {std::nanf(""), 0.f, 0.f};
   expect_invalid([&] { frame_points(nan3, 1, 0.f, 16, 16); }, "no finite point");
   expect_invalid([&] { frame_points(p, 1, 0.f, 0, 16); }, "image size");
+  expect_invalid([&] { frame_points(p, 1, 0.f, 100000, 100000); }, "image size");
   expect_invalid([&] { frame_points(p, 1, 0.f, 16, 16, {0.5f, 30.f}); }, "margin");
   expect_invalid([&] { turntable_cameras(p, 1, 0, 16, 16); }, "frames");
 }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 
@@ -16,9 +17,11 @@ namespace {
 constexpr float kPi = 3.14159265358979f;
 
 void check_size(const char* who, int width, int height) {
-  require(width > 0 && height > 0 && width <= 32768 && height <= 32768, ErrorCode::kInvalidArgument,
-          std::string(who) + ": image size must be 1..32768 pixels each way (got " + std::to_string(width) + "x" +
-              std::to_string(height) + ")");
+  // 2^26 pixels (8192 x 8192) keeps the renderer's buffers (28 bytes a pixel) under 2 GB.
+  require(width > 0 && height > 0 && static_cast<int64_t>(width) * height <= (int64_t{1} << 26),
+          ErrorCode::kInvalidArgument,
+          std::string(who) + ": image size must be positive and at most 2^26 pixels (got " + std::to_string(width) +
+              "x" + std::to_string(height) + ")");
 }
 
 void check_fov(const char* who, float fov) {

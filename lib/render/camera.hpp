@@ -17,10 +17,10 @@ namespace skirt::render {
 
 struct Camera {
   Vec3 position{0.f, 0.f, 1.f};
-  Vec3 target{0.f, 0.f, 0.f};  // the look-at point, projected to the image centre
-  Vec3 up{0.f, 1.f, 0.f};      // any vector not parallel to the view direction
-  float fov_y_degrees = 30.f;  // vertical field of view, in (0, 180)
-  int width = 512, height = 512;
+  Vec3 target{0.f, 0.f, 0.f};     // the look-at point, projected to the image centre
+  Vec3 up{0.f, 1.f, 0.f};         // any vector not parallel to the view direction
+  float fov_y_degrees = 30.f;     // vertical field of view, in (0, 180)
+  int width = 512, height = 512;  // pixels, at most 2^26 in all
 };
 
 // A validated camera reduced to what projection needs: an orthonormal basis (right, up, forward into

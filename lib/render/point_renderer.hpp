@@ -8,14 +8,15 @@
 //     flood it). With normals a splat's depth follows its tangent plane (clamped to +-radius), so
 //     neighbouring splats of one surface meet at about the surface depth.
 //  2. Visibility: the nearest splat depth per pixel.
-//  3. With normals: the normals of all splats within `blend_depth * radius` of that depth are
-//     averaged per pixel with weights (1 - d^2 / r^2) in fixed point (integer sums are
-//     order-independent), then shaded per pixel. Without normals a covered pixel gets the albedo.
+//  3. With normals: the normals of all splats within `blend_depth * radius` of that depth are summed
+//     per pixel with weights (1 - d^2 / r^2), in fixed point (integer sums are order-independent);
+//     the sum's direction is the pixel's normal.
 //  4. Hole filling: a pixel that sees a farther surface (or the background) while nearer pixels enclose
 //     it on 3 of 4 sides within twice the median splat radius takes their depth and normals.
-//  5. Shading per pixel.
-// Each 16x16 tile is owned by one thread, so there are no races, and every step is independent of the
-// order of the points: the same set in any order, on any number of threads, gives the same bytes.
+//  5. Shading per pixel; without normals a covered pixel gets the flat albedo.
+// Splats are rasterised per 16x16 tile, each tile owned by one thread, and the later passes write each
+// pixel from one thread, so there are no races; every step is independent of the order of the points:
+// the same set in any order, on any number of threads, gives the same bytes.
 #pragma once
 
 #include <array>
