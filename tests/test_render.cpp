@@ -551,6 +551,13 @@ TEST(RenderErrors, BadArgumentsNameTheProblem) {
   o.light_dir = {0.f, 0.f, 0.f};
   expect_invalid([&] { render_points(p, nullptr, 1, cam, o); }, "light_dir");
   expect_invalid([&] { render_points(nullptr, nullptr, 1, cam); }, "xyz is null");
+  try {
+    render_points(std::vector<float>{0.f, 0.f, 0.f}, std::vector<float>{0.f, 0.f}, cam);
+    ADD_FAILURE() << "normals of the wrong size accepted";
+  } catch (const skirt::Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidSize) << e.what();
+  }
+  EXPECT_EQ(render_points(std::vector<float>{0.f, 0.f, 0.f}, {}, cam).rgba, render_points(p, nullptr, 1, cam).rgba);
   Camera bad = cam;
   bad.up = {0.f, 0.f, 1.f};
   expect_invalid([&] { render_points(p, nullptr, 1, bad); }, "parallel");

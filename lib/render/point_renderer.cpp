@@ -261,4 +261,14 @@ Image render_points(const float* xyz, const float* normals, size_t n, const Came
   return image;
 }
 
+Image render_points(const std::vector<float>& xyz, const std::vector<float>& normals, const Camera& camera,
+                    const RenderOptions& options) {
+  require(xyz.size() % 3 == 0, ErrorCode::kInvalidSize,
+          "render_points: xyz has " + std::to_string(xyz.size()) + " floats, not a multiple of 3");
+  require(normals.empty() || normals.size() == xyz.size(), ErrorCode::kInvalidSize,
+          "render_points: " + std::to_string(normals.size()) + " normal floats for " + std::to_string(xyz.size()) +
+              " xyz floats");
+  return render_points(xyz.data(), normals.empty() ? nullptr : normals.data(), xyz.size() / 3, camera, options);
+}
+
 }  // namespace skirt::render

@@ -62,5 +62,9 @@ struct RenderOptions {
 // options out of range.
 Image render_points(const float* xyz, const float* normals, size_t n, const Camera& camera,
                     const RenderOptions& options = {});
+// The same for vectors; `normals` may be empty. Throws kInvalidSize unless xyz.size() is a multiple of 3
+// and normals is empty or as long as xyz.
+Image render_points(const std::vector<float>& xyz, const std::vector<float>& normals, const Camera& camera,
+                    const RenderOptions& options = {});
 
 }  // namespace skirt::render
