@@ -392,26 +392,32 @@ void fit_box(Chart& ch) {
   }
 }
 
-// Skyline bottom-left packing of the chart boxes (largest first), each tried upright and turned by 90
-// degrees, at a given scale; returns false if they do not fit in the unit square.
+// Skyline packing of the chart boxes in the given order, each tried upright and turned by 90 degrees, at
+// the position of lowest top (or least area wasted beneath); returns false if they do not fit.
 bool skyline_pack(const std::vector<Chart>& charts, const std::vector<int>& order, double scale, double margin,
-                  std::vector<double>& ox, std::vector<double>& oy, std::vector<char>& turned) {
+                  bool min_waste, std::vector<double>& ox, std::vector<double>& oy, std::vector<char>& turned) {
   // Skyline: segments (x start, height) covering [margin, 1 - margin], sorted by x.
   std::vector<std::pair<double, double>> sky = {{margin, margin}};
   const double right = 1.0 - margin;
   for (int c : order) {
-    double best_top = 1e300, best_x = 0, best_y = 0;
+    double best_score = 1e300, best_top = 0, best_x = 0, best_y = 0;
     int best_turn = -1;
     for (int turn = 0; turn < 2; ++turn) {
       const double w = (turn ? charts[c].h : charts[c].w) * scale, h = (turn ? charts[c].w : charts[c].h) * scale;
       for (size_t i = 0; i < sky.size(); ++i) {
         const double x = sky[i].first;
         if (x + w > right) break;
-        double y = 0;
+        double y = 0, waste = 0;
         for (size_t k = i; k < sky.size() && sky[k].first < x + w; ++k) y = std::max(y, sky[k].second);
         if (y + h > right) continue;
-        if (y + h < best_top - 1e-12 || (y + h < best_top + 1e-12 && x < best_x)) {
-          best_top = y + h, best_x = x, best_y = y, best_turn = turn;
+        // Area left unusable under the box (between it and the skyline).
+        for (size_t k = i; k < sky.size() && sky[k].first < x + w; ++k) {
+          const double s1 = std::min(x + w, k + 1 < sky.size() ? sky[k + 1].first : right);
+          waste += (y - sky[k].second) * (s1 - sky[k].first);
+        }
+        const double score = min_waste ? waste + 1e-3 * (y + h) : y + h;
+        if (score < best_score - 1e-12 || (score < best_score + 1e-12 && x < best_x)) {
+          best_score = score, best_top = y + h, best_x = x, best_y = y, best_turn = turn;
         }
       }
     }
@@ -472,17 +478,31 @@ UvAtlas build_uv_atlas(const std::vector<float>& v, const std::vector<int>& f, c
   std::vector<int> order;
   for (int c = 0; c < nc; ++c)
     if (!charts[c].faces.empty()) order.push_back(c);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return charts[a].w * charts[a].h > charts[b].w * charts[b].h; });
+  // Largest scale at which the boxes fit, over a few orderings (by area, longer side, height, width) and
+  // two placement rules (lowest top, least waste).
   std::vector<double> ox(nc, 0), oy(nc, 0);
   std::vector<char> turned(nc, 0);
-  double lo = 0, hi = 1;
-  while (skyline_pack(charts, order, hi, margin, ox, oy, turned)) hi *= 2;
-  for (int it = 0; it < 50; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (skyline_pack(charts, order, mid, margin, ox, oy, turned) ? lo : hi) = mid;
+  double lo = 0;
+  std::vector<int> best_order = order;
+  bool best_waste = false;
+  for (int key = 0; key < 8; ++key) {
+    const bool waste = key >= 4;
+    auto size = [&](int c) {
+      const Chart& ch = charts[c];
+      const int k = key % 4;
+      return k == 0 ? ch.w * ch.h : k == 1 ? std::max(ch.w, ch.h) : k == 2 ? ch.h : ch.w;
+    };
+    std::vector<int> o = order;
+    std::stable_sort(o.begin(), o.end(), [&](int a, int b) { return size(a) > size(b); });
+    double l = 0, h = 1;
+    while (skyline_pack(charts, o, h, margin, waste, ox, oy, turned)) h *= 2;
+    for (int it = 0; it < 40; ++it) {
+      const double mid = 0.5 * (l + h);
+      (skyline_pack(charts, o, mid, margin, waste, ox, oy, turned) ? l : h) = mid;
+    }
+    if (l > lo) lo = l, best_order = o, best_waste = waste;
   }
-  skyline_pack(charts, order, lo, margin, ox, oy, turned);
+  skyline_pack(charts, best_order, lo, margin, best_waste, ox, oy, turned);
   UvAtlas atlas;
   atlas.num_charts = int(order.size());
   atlas.face_chart = face_chart;
