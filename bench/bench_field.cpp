@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <memory>
 #include <vector>
 
@@ -35,9 +36,10 @@ const DiffusedField& diffused() {
   static const DiffusedField d = diffuse_weights(body_model(), GridSpec{});
   return d;
 }
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+// Process CPU seconds over all threads (PoCL's and OpenMP's included): on a shared machine the wall
+// clock depends on other load, CPU time much less.
+double cpu_s() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 // Device STREAM triad over 3 x 64 MiB, median of 5 (GB/s counting 12 bytes per element).
 double triad_gbs() {
@@ -64,7 +66,9 @@ double triad_gbs() {
 }
 
 void BM_Diffusion(benchmark::State& s) {
+  const double c0 = cpu_s();
   for (auto _ : s) benchmark::DoNotOptimize(diffuse_weights(body_model(), GridSpec{}, ClosestSearch::kBvh, 2));
+  s.counters["cpu_s"] = (cpu_s() - c0) / s.iterations();
   s.counters["voxels"] = static_cast<double>(GridSpec{}.voxels());
   s.counters["faces"] = body_model().num_faces();
 }
@@ -81,7 +85,9 @@ void BM_DiffusionCoarse(benchmark::State& s) {
 void BM_Smoothing(benchmark::State& s) {
   const DiffusedField& nn = diffused();
   SmootherReport rep;
+  const double c0 = cpu_s();
   for (auto _ : s) benchmark::DoNotOptimize(smooth_field(rt(), nn, SmootherConfig{}, &rep));
+  s.counters["cpu_s"] = (cpu_s() - c0) / s.iterations();
   s.counters["fine_passes"] = rep.levels.back().passes;
   int coarse = 0;
   for (size_t l = 0; l + 1 < rep.levels.size(); ++l) coarse += rep.levels[l].passes;
@@ -95,7 +101,9 @@ void BM_BuildField(benchmark::State& s) {
   FieldConfig cfg;
   cfg.cache_dir = "off";
   FieldBuildReport rep;
+  const double c0 = cpu_s();
   for (auto _ : s) benchmark::DoNotOptimize(LbsField::build(rt(), body_model(), cfg, &rep));
+  s.counters["cpu_s"] = (cpu_s() - c0) / s.iterations();
   s.counters["diffusion_s"] = rep.diffusion_seconds;
   s.counters["smoothing_s"] = rep.smoothing_seconds;
 }
@@ -110,10 +118,12 @@ void BM_RelaxPass(benchmark::State& s) {
   dev.begin(nn.grid, anchor, keep, nn.weights);
   dev.relax_async();
   rt().finish();
+  const double c0 = cpu_s();
   for (auto _ : s) {
     dev.relax_async();
     rt().finish();
   }
+  s.counters["cpu_ms"] = (cpu_s() - c0) / s.iterations() * 1e3;
   const double field_bytes = static_cast<double>(nn.weights.size()) * 4.0;
   const double ideal = static_cast<double>(dev.bytes_per_pass());  // read W, anchor, keep; write W'
   const double ours = 6.0 * field_bytes;  // + write/read the in-plane sums T, re-read W in the z kernel

@@ -2,11 +2,14 @@
 // diffusion of skinning weights onto a grid (simplex rows, agreement with brute force, bad input).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
+#include "body/procedural_body.hpp"
 #include "field/closest_point.hpp"
 #include "field/diffusion.hpp"
+#include "field/inside_mask.hpp"
 #include "field/triangle_bvh.hpp"
 #include "runtime/error.hpp"
 #include "test_field_support.hpp"
@@ -110,6 +113,62 @@ TEST(FieldDiffusion, RowsAreOnTheSimplexAndDistancesAreExact) {
       std::sqrt((1.f - 0.17f) * (1.f - 0.17f) + (1.f - 0.12f) * (1.f - 0.12f) + (0.4f - 0.12f) * (0.4f - 0.12f));
   EXPECT_GE(d, box - 1e-4f);
   EXPECT_LE(d, std::sqrt(0.83f * 0.83f + 0.88f * 0.88f + 0.4f * 0.4f));
+}
+
+// Inside/outside by scanline winding numbers against the analytic solids of the two-leg body (voxels
+// within 5 mm of a surface are skipped: the mesh is a 24-gon approximation of the cylinders).
+TEST(FieldInsideMask, MatchesTheAnalyticSolids) {
+  const body::BodyModel body = test::two_leg_body();
+  GridSpec g;
+  g.lo = {-0.3f, -1.f, -0.2f};
+  g.hi = {0.3f, 0.2f, 0.2f};
+  g.n = {61, 97, 41};
+  const std::vector<uint8_t> m = inside_mask(body.vertices, body.faces, g);
+  const float apothem = 0.06f * std::cos(3.14159265f / 24), apothem_p = 0.12f * std::cos(3.14159265f / 24);
+  int checked = 0, inside = 0;
+  for (int z = 0; z < g.n[2]; ++z)
+    for (int y = 0; y < g.n[1]; ++y)
+      for (int x = 0; x < g.n[0]; ++x) {
+        const float px = g.coord(0, x), py = g.coord(1, y), pz = g.coord(2, z);
+        // Signed distance-like margins to each solid (negative inside).
+        auto leg = [&](float cx) {
+          const float r = std::hypot(px - cx, pz);
+          return std::max({r - apothem, -0.9f - py, py + 0.05f});
+        };
+        const float pel = std::max(std::hypot(py, pz) - apothem_p, std::fabs(px) - 0.17f);
+        const float sd = std::min({leg(0.1f), leg(-0.1f), pel});
+        const float r_out = std::min({std::max({std::hypot(px - 0.1f, pz) - 0.06f, -0.9f - py, py + 0.05f}),
+                                      std::max({std::hypot(px + 0.1f, pz) - 0.06f, -0.9f - py, py + 0.05f}),
+                                      std::max(std::hypot(py, pz) - 0.12f, std::fabs(px) - 0.17f)});
+        if (sd > -0.005f && r_out < 0.005f) continue;  // between the inscribed and circumscribed solids
+        ++checked;
+        const bool expect = sd < 0.f;
+        inside += expect;
+        ASSERT_EQ(m[g.index(x, y, z)], expect ? 1 : 0) << "voxel (" << px << ", " << py << ", " << pz << ")";
+      }
+  EXPECT_GT(checked, 200000);
+  EXPECT_GT(inside, 5000);
+}
+
+// The procedural body: the inside voxels' volume matches the mesh's signed volume.
+TEST(FieldInsideMask, ProceduralBodyVolume) {
+  const body::BodyModel b = body::make_procedural_body();
+  double vol = 0.0;
+  for (int f = 0; f < b.num_faces(); ++f) {
+    const float* p = &b.vertices[b.faces[f * 3] * 3];
+    const float* q = &b.vertices[b.faces[f * 3 + 1] * 3];
+    const float* r = &b.vertices[b.faces[f * 3 + 2] * 3];
+    vol +=
+        (p[0] * (q[1] * r[2] - q[2] * r[1]) - p[1] * (q[0] * r[2] - q[2] * r[0]) + p[2] * (q[0] * r[1] - q[1] * r[0])) /
+        6.0;
+  }
+  GridSpec g;  // the reference grid
+  const std::vector<uint8_t> m = inside_mask(b.vertices, b.faces, g);
+  size_t n = 0;
+  for (uint8_t x : m) n += x;
+  const double voxel = double(g.spacing(0)) * g.spacing(1) * g.spacing(2);
+  EXPECT_GT(vol, 0.03);  // outward faces give a positive volume (about 60 litres)
+  EXPECT_NEAR(n * voxel, vol, 0.05 * vol);
 }
 
 TEST(FieldDiffusion, RejectsBadBodies) {

@@ -17,8 +17,9 @@
 // We solve it by Jacobi relaxation,
 //   W_v <- normalise(clamp((1 - beta_v) mean124(W)_v + beta_v W_nn,v)),
 // which is W = normalise(clamp(W_nn + Delta)) with Delta updated by a relaxation step. Each pass is a
-// convex combination of simplex points, so weights stay non-negative and sum to 1. The mean uses a
-// separable 5x5x5 box sum (one fused kernel per pass). Nested iteration (coarse-to-fine) supplies the
+// convex combination of simplex points, so weights stay non-negative and sum to 1. The mean uses the
+// separable 5x5x5 box sum (kernels/field_smooth.cl: in-plane 5x5 sums, then 5-plane sums fused with the
+// update), so a pass costs 30 taps per voxel instead of 125. Nested iteration (coarse-to-fine) supplies the
 // smooth part of the solution: each coarser grid halves the resolution (with g scaled by 4 per level,
 // so the blending length stays the same in metres), is relaxed to the tolerance, and is interpolated
 // trilinearly as the next finer grid's start.
@@ -44,7 +45,7 @@ struct SmootherConfig {
   float tolerance = 1e-4f;      // a level stops when no weight changed by more than this in one (checked) pass
   int check_every = 4;          // measure the change every this many passes (it costs a reduction)
   int max_passes = 500;         // per level
-  int energy_every = 0;         // record the paper's energy every this many fine passes (0: first and last)
+  int energy_every = 0;         // record the paper's energy every this many passes (0: first and last per level)
   int project_every = 32;       // renormalise (clamp + L1) every this many passes, and after the last
 };
 
