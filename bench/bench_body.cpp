@@ -49,7 +49,7 @@ PoseBatch batch4() {
 }
 
 void BM_PoseCpu(benchmark::State& s) {
-  const PoseBatch b = batch4();
+  const PoseBatch b = batch4();  // (batch4 builds the body first)
   for (auto _ : s) benchmark::DoNotOptimize(pose_cpu(model(), b));
   s.counters["vertices"] = model().num_vertices;
 }
@@ -67,6 +67,7 @@ void BM_PoseDevice(benchmark::State& s) {
 }
 
 void BM_RasterCpu(benchmark::State& s) {
+  model();  // build the body outside the timing
   for (auto _ : s) benchmark::DoNotOptimize(rasterize_uv_cpu(model(), static_cast<int>(s.range(0))));
 }
 

@@ -2,14 +2,13 @@
 // lib/body/posing.cpp). Pose blend shapes, then linear blend skinning of vertices and normals with
 // T' = sum_j w_j A_j; A_j come from host forward kinematics as 3x4 row-major blocks (translation included).
 
-#define SKIRT_BODY_FPI 4  // frames per work-item: posedirs are read once for up to 4 frames
-
-// One work-item per (vertex v = dim 0, group of SKIRT_BODY_FPI frames = dim 1).
+// One work-item per (vertex v = dim 0, group g of 4 frames = dim 1); the pose blend shapes of the 4
+// frames are accumulated as float4 so posedirs are read once per group.
 //   shaped:   V*3 template + shape blend shapes (shared by the batch)
 //   rest_n:   V*3 unit rest normals of the shaped template
 //   posedirs: P*3*V pose blend shapes, transposed to [p][xyz][v] so neighbouring work-items read
 //             neighbouring floats (unused when P == 0)
-//   feat:     F*P pose features, flattened (R_j - I) for j >= 1
+//   feat:     ceil(F/4)*P*4 pose features [g][p][frame in group] (flattened (R_j - I), j >= 1; 0-padded)
 //   weights:  J*V skinning weights, transposed to [j][v] for the same reason
 //   A:        F*J*12 joint transforms (3x4, row-major)
 //   out_v, out_n: F*V*3 posed vertices and unit normals
@@ -19,27 +18,23 @@ __kernel void skirt_body_pose_skin(const int V, const int J, const int P, const 
                                    __global const float* weights, __global const float* A,
                                    __global float* out_v, __global float* out_n) {
   const int v = get_global_id(0);
-  const int f0 = get_global_id(1) * SKIRT_BODY_FPI;
-  if (v >= V || f0 >= F) return;
-  const int nf = min(SKIRT_BODY_FPI, F - f0);
-  float dx[SKIRT_BODY_FPI], dy[SKIRT_BODY_FPI], dz[SKIRT_BODY_FPI];
-  for (int k = 0; k < SKIRT_BODY_FPI; ++k) dx[k] = dy[k] = dz[k] = 0.f;
-  if (P > 0) {
-    for (int p = 0; p < P; ++p) {
-      __global const float* d = posedirs + (size_t)p * 3 * V + v;
-      const float ax = d[0], ay = d[V], az = d[2 * V];
-      for (int k = 0; k < SKIRT_BODY_FPI; ++k) {
-        const float q = k < nf ? feat[(size_t)(f0 + k) * P + p] : 0.f;
-        dx[k] += ax * q;
-        dy[k] += ay * q;
-        dz[k] += az * q;
-      }
-    }
+  const int g = get_global_id(1);
+  if (v >= V || g * 4 >= F) return;
+  float4 dx = (float4)(0.f), dy = (float4)(0.f), dz = (float4)(0.f);
+  __global const float* fg = feat + (size_t)g * P * 4;
+  for (int p = 0; p < P; ++p) {
+    __global const float* d = posedirs + (size_t)p * 3 * V + v;
+    const float4 q = vload4(p, fg);
+    dx += d[0] * q;
+    dy += d[V] * q;
+    dz += d[2 * V] * q;
   }
+  const float ddx[4] = {dx.x, dx.y, dx.z, dx.w}, ddy[4] = {dy.x, dy.y, dy.z, dy.w}, ddz[4] = {dz.x, dz.y, dz.z, dz.w};
   const float nx = rest_n[v * 3 + 0], ny = rest_n[v * 3 + 1], nz = rest_n[v * 3 + 2];
+  const int nf = min(4, F - g * 4);
   for (int k = 0; k < nf; ++k) {
-    const int f = f0 + k;
-    const float x = shaped[v * 3 + 0] + dx[k], y = shaped[v * 3 + 1] + dy[k], z = shaped[v * 3 + 2] + dz[k];
+    const int f = g * 4 + k;
+    const float x = shaped[v * 3 + 0] + ddx[k], y = shaped[v * 3 + 1] + ddy[k], z = shaped[v * 3 + 2] + ddz[k];
     // Blend the joint transforms.
     float T[12];
     for (int i = 0; i < 12; ++i) T[i] = 0.f;

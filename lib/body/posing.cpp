@@ -280,17 +280,22 @@ JointTransforms BodyPoser::pose(const PoseBatch& batch, Buffer& vertices, Buffer
   for (size_t i = 0; i < static_cast<size_t>(F) * J; ++i) std::copy_n(&jt.A[i * 16], 12, &a34[i * 12]);
   if (transforms_.bytes() < a34.size() * sizeof(float)) transforms_ = Buffer(rt_, a34.size() * sizeof(float));
   transforms_.write(rt_, a34.data(), a34.size() * sizeof(float));
+  // Pose features regrouped as [group of 4 frames][p][frame in group], zero-padded (float4 loads).
+  const int G = (F + 3) / 4;
   if (P > 0) {
-    if (features_.bytes() < jt.pose_feature.size() * sizeof(float))
-      features_ = Buffer(rt_, jt.pose_feature.size() * sizeof(float));
-    features_.write(rt_, jt.pose_feature.data(), jt.pose_feature.size() * sizeof(float));
+    std::vector<float> fg(static_cast<size_t>(G) * P * 4, 0.f);
+    for (int f = 0; f < F; ++f)
+      for (int p = 0; p < P; ++p)
+        fg[(static_cast<size_t>(f / 4) * P + p) * 4 + f % 4] = jt.pose_feature[static_cast<size_t>(f) * P + p];
+    if (features_.bytes() < fg.size() * sizeof(float)) features_ = Buffer(rt_, fg.size() * sizeof(float));
+    features_.write(rt_, fg.data(), fg.size() * sizeof(float));
   } else if (!features_) {
     features_ = Buffer(rt_, sizeof(float));
   }
   cl_kernel k = rt_.kernel("body_pose", "skirt_body_pose_skin");
   set_args(k, cl_int(V), cl_int(J), cl_int(P), cl_int(F), shaped_, rest_normals_, posedirs_, features_, weights_,
            transforms_, vertices, normals);
-  launch2d(rt_, k, static_cast<size_t>(V), (static_cast<size_t>(F) + 3) / 4, 64, 1);  // 4 frames per item
+  launch2d(rt_, k, static_cast<size_t>(V), static_cast<size_t>(G), 64, 1);
   return jt;
 }
 

@@ -26,10 +26,12 @@ void check_atlas(const BodyModel& m, const char* who) {
   require(m.uv_faces.size() == static_cast<size_t>(F) * 3, ErrorCode::kInvalidSize,
           std::string(who) + ": model '" + m.name + "': uv_faces has " + std::to_string(m.uv_faces.size()) +
               " indices, expected 3 per face (" + std::to_string(F * 3) + ")");
+  // (if + fail, not require: the message must not be built for every index)
   for (size_t i = 0; i < m.uv_faces.size(); ++i)
-    require(m.uv_faces[i] >= 0 && static_cast<size_t>(m.uv_faces[i]) < T, ErrorCode::kInvalidValue,
-            std::string(who) + ": model '" + m.name + "': uv_faces[" + std::to_string(i) +
-                "] = " + std::to_string(m.uv_faces[i]) + " is outside [0, " + std::to_string(T) + ")");
+    if (m.uv_faces[i] < 0 || static_cast<size_t>(m.uv_faces[i]) >= T)
+      fail(ErrorCode::kInvalidValue, std::string(who) + ": model '" + m.name + "': uv_faces[" + std::to_string(i) +
+                                         "] = " + std::to_string(m.uv_faces[i]) + " is outside [0, " +
+                                         std::to_string(T) + ")");
 }
 
 int64_t floor_div(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
@@ -52,8 +54,9 @@ std::vector<int> uv_fixed_point(const BodyModel& m, int R) {
   std::vector<int> out(m.uvs.size());
   for (size_t t = 0; t + 1 < m.uvs.size(); t += 2) {
     const double u = m.uvs[t], v = m.uvs[t + 1];
-    require(std::isfinite(u) && std::isfinite(v) && std::fabs(u) < 16 && std::fabs(v) < 16, ErrorCode::kInvalidValue,
-            "uv raster: model '" + m.name + "': uv " + std::to_string(t / 2) + " is not finite or far outside [0,1]");
+    if (!(std::isfinite(u) && std::isfinite(v) && std::fabs(u) < 16 && std::fabs(v) < 16))
+      fail(ErrorCode::kInvalidValue,
+           "uv raster: model '" + m.name + "': uv " + std::to_string(t / 2) + " is not finite or far outside [0,1]");
     out[t] = static_cast<int>(std::lround(u * R * kSub));
     out[t + 1] = static_cast<int>(std::lround((1.0 - v) * R * kSub));
   }
@@ -192,9 +195,10 @@ BaryInterpolator::BaryInterpolator(Runtime& rt, const BodyModel& m, const std::v
     : rt_(rt), num_vertices_(m.num_vertices), num_points_(static_cast<int>(pf.size())) {
   require(pb.size() == pf.size() * 3, ErrorCode::kInvalidSize, "BaryInterpolator: bary must hold 3 floats per point");
   for (size_t i = 0; i < pf.size(); ++i)
-    require(pf[i] < m.num_faces(), ErrorCode::kInvalidValue,
-            "BaryInterpolator: point " + std::to_string(i) + " has face " + std::to_string(pf[i]) + " but the model '" +
-                m.name + "' has " + std::to_string(m.num_faces()) + " faces");
+    if (pf[i] >= m.num_faces())
+      fail(ErrorCode::kInvalidValue, "BaryInterpolator: point " + std::to_string(i) + " has face " +
+                                         std::to_string(pf[i]) + " but the model '" + m.name + "' has " +
+                                         std::to_string(m.num_faces()) + " faces");
   faces_ = Buffer(rt, m.faces.size() * sizeof(int) + 4);
   if (!m.faces.empty()) faces_.write(rt, m.faces.data(), m.faces.size() * sizeof(int));
   point_face_ = Buffer(rt, pf.size() * sizeof(int) + 4);
