@@ -11,6 +11,9 @@
 // cluster plus a far outlier) degrade towards brute force but stay exact.
 #pragma once
 
+#include <cstddef>
+#include <vector>
+
 #include "geometry/point_batch.hpp"
 #include "runtime/buffer.hpp"
 
