@@ -63,7 +63,7 @@ json to_json(const ModelConfig& c) {
   j["fine"] = {{"query_res", f.query_res},     {"posmap_res", f.posmap_res}, {"epochs", f.epochs},
                {"width", f.width},             {"unet_nf", f.unet_nf},       {"pose_feat", f.pose_feat},
                {"geom_feat", f.geom_feat},     {"geom_map_res", f.geom_map_res}, {"lbs_width", f.lbs_width},
-               {"lbs_pe_freqs", f.lbs_pe_freqs}};
+               {"lbs_pe_freqs", f.lbs_pe_freqs}, {"lbs_warmup_steps", f.lbs_warmup_steps}};
   const auto& l = c.loss;
   j["loss"] = {{"s2m", l.s2m},       {"m2s", l.m2s},       {"normal", l.normal},
                {"rgl", l.rgl},       {"lbs", l.lbs},       {"reproj", l.reproj},
@@ -114,6 +114,7 @@ ModelConfig config_from_json(const json& j, const std::string& where) {
     c.fine.geom_map_res = jf.at("geom_map_res").get<int>();
     c.fine.lbs_width = jf.at("lbs_width").get<int>();
     c.fine.lbs_pe_freqs = jf.at("lbs_pe_freqs").get<int>();
+    c.fine.lbs_warmup_steps = jf.at("lbs_warmup_steps").get<int>();
     const auto& jl = j.at("loss");
     c.loss.s2m = jl.at("s2m").get<float>();
     c.loss.m2s = jl.at("m2s").get<float>();
@@ -139,6 +140,7 @@ ModelConfig config_from_json(const json& j, const std::string& where) {
     check_range(c.fine.unet_nf >= 1 && c.fine.pose_feat >= 1 && c.fine.geom_feat >= 1, where,
                 "unet_nf, pose_feat and geom_feat must be >= 1");
     check_range(c.fine.geom_map_res >= 4, where, "fine.geom_map_res must be >= 4");
+    check_range(c.fine.lbs_warmup_steps >= 0, where, "fine.lbs_warmup_steps must be >= 0");
     check_range(c.checkpoint_every >= 1, where, "checkpoint_every must be >= 1");
     check_range(c.field.res_xy >= 4 && c.field.res_z >= 4, where, "field resolutions must be >= 4");
     check_range(c.lr_network > 0 && c.lr_codes > 0, where, "learning rates must be > 0");
@@ -170,6 +172,7 @@ json preset_json(const std::string& preset) {
   c.fine.geom_feat = 32;
   c.fine.geom_map_res = 32;
   c.fine.lbs_width = 128;
+  c.fine.lbs_warmup_steps = 300;
   c.loss.normal_start_epoch = 24;
   c.loss.adaptive_start_epoch = 4;
   c.lr_network = 1e-3f;  // fewer epochs: a larger step (the reference's 3e-4 needs 251 epochs)

@@ -29,6 +29,9 @@ struct FineConfig {
   int query_res = 256, posmap_res = 128, epochs = 251, width = 256;
   int unet_nf = 32, pose_feat = 64, geom_feat = 64, geom_map_res = 128;
   int lbs_width = 256, lbs_pe_freqs = 6;
+  // Adam steps that fit the LBS network to the pre-diffused field before the fine stage (0 = none,
+  // as the released code; the SkiRT README calls the field an initialisation, which this realises).
+  int lbs_warmup_steps = 0;
 };
 
 struct LossConfig {

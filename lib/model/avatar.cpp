@@ -1,0 +1,206 @@
+// avatar.cpp: the avatar file, body specs, and the Animator (inference and evaluation).
+#include "model/avatar.hpp"
+
+#include <algorithm>
+
+#include "body/procedural_body.hpp"
+#include "body/smpl_loader.hpp"
+#include "model/binfile.hpp"
+#include "model/networks.hpp"
+#include "model/stage.hpp"
+#include "model/subject.hpp"
+#include "runtime/fsutil.hpp"
+#include "runtime/runtime.hpp"
+#include "runtime/sha256.hpp"
+
+namespace skirt::model {
+
+namespace {
+constexpr char kAvatarMagic[8] = {'S', 'K', 'I', 'R', 'T', 'A', 'V', 'T'};
+}
+
+void Avatar::save(const std::string& path) const {
+  BinWriter w;
+  w.add("config", to_json(config).dump());
+  w.add("body", body_spec.dump());
+  w.add("params", params);
+  w.add("state", state);
+  w.add("coarse_points", coarse_points);
+  w.add("w_field", w_field);
+  w.add("query_face", query_face);
+  w.add("query_bary", query_bary);
+  w.add("meta", meta.dump());
+  w.save(path, kAvatarMagic, kAvatarVersion);
+}
+
+Avatar Avatar::load(const std::string& path) {
+  BinReader r(path, kAvatarMagic, kAvatarVersion, "avatar");
+  Avatar a;
+  try {
+    a.config = config_from_json(nlohmann::json::parse(r.text("config")), path + ": config");
+    a.body_spec = nlohmann::json::parse(r.text("body"));
+    a.meta = nlohmann::json::parse(r.text("meta"));
+  } catch (const nlohmann::json::exception& e) {
+    fail(ErrorCode::kFormat, path + ": damaged JSON section: " + e.what());
+  }
+  a.params = r.floats("params");
+  a.state = r.floats("state");
+  a.coarse_points = r.floats("coarse_points");
+  a.w_field = r.floats("w_field");
+  a.query_face = r.ints("query_face");
+  a.query_bary = r.floats("query_bary");
+  const size_t Q = a.query_face.size();
+  if (Q == 0 || a.query_bary.size() != 3 * Q || (!a.coarse_points.empty() && a.coarse_points.size() != 3 * Q))
+    fail(ErrorCode::kFormat, path + ": inconsistent section sizes: the file is damaged");
+  return a;
+}
+
+body::BodyModel body_from_spec(const nlohmann::json& spec) {
+  const std::string kind = spec.value("kind", "");
+  if (kind == "procedural") {
+    body::ProceduralBodyParams p;
+    p.height = spec.value("height", p.height);
+    p.girth = spec.value("girth", p.girth);
+    p.hips = spec.value("hips", p.hips);
+    p.target_vertices = spec.value("target_vertices", p.target_vertices);
+    return body::make_procedural_body(p);
+  }
+  if (kind == "npz") {
+    const std::string path = spec.value("path", "");
+    const auto bytes = read_file(path);
+    Sha256 h;
+    h.update(bytes.data(), bytes.size());
+    if (spec.contains("sha256") && h.hex() != spec.at("sha256").get<std::string>())
+      fail(ErrorCode::kInvalidArgument,
+           path + ": this body model file differs from the one the avatar was trained with (SHA-256 mismatch)");
+    return body::load_smpl_npz(path);
+  }
+  fail(ErrorCode::kInvalidArgument, "unknown body spec kind '" + kind + "' (valid: procedural, npz)");
+}
+
+struct AnimatorBuffers {
+  Buffer base, w_fixed;
+};
+
+Animator::Animator(Runtime& rt, const Avatar& av, const body::BodyModel& body, int batch)
+    : rt_(rt), avatar_(av), batch_(batch), bufs_(std::make_unique<AnimatorBuffers>()) {
+  require(batch >= 1 && batch <= 64, ErrorCode::kInvalidArgument, "Animator: batch must be in [1, 64]");
+  const ModelConfig& cfg = av.config;
+  std::vector<float> betas;
+  if (av.body_spec.contains("betas")) betas = av.body_spec.at("betas").get<std::vector<float>>();
+  subject_ = std::make_unique<Subject>(rt, body, betas, cfg);
+  const QueryData& q = subject_->fine();
+  require(q.set.face == av.query_face, ErrorCode::kInvalidArgument,
+          "the body model does not match the avatar (its UV query set differs): pass the body it was trained on");
+  net_ = std::make_unique<FineNet>(cfg, body.num_joints);
+  net_->allocate(rt);
+  require(av.params.size() == net_->store().n_params() && av.state.size() == net_->store().n_state(),
+          ErrorCode::kFormat, "the avatar's network sizes do not match its config: the file is damaged");
+  net_->store().set(rt, av.params);
+  net_->store().set_state(rt, av.state);
+  net_->bind(rt, q, batch, /*cache_geometry=*/true);  // z_fine features and LBS weights, once
+  bufs_->base = av.coarse_points.empty() ? Buffer::from(rt, q.bhat) : Buffer::from(rt, av.coarse_points);
+  if (cfg.lbs_weights == LbsWeights::kField) {
+    require(!av.w_field.empty(), ErrorCode::kFormat, "the avatar lacks its field weights: the file is damaged");
+    bufs_->w_fixed = Buffer::from(rt, av.w_field);
+  } else if (cfg.lbs_weights == LbsWeights::kBody) {
+    bufs_->w_fixed = Buffer::from(rt, q.w_body);
+  }
+  StageNet sn;
+  FineNet* net = net_.get();
+  sn.forward = [net, &rt](bool training) { net->forward(rt, training); };
+  sn.backward = [](const nn::PointView&, const nn::PointView&, const nn::PointView*) {
+    fail(ErrorCode::kInternal, "Animator has no backward pass");
+  };
+  sn.coord = [net] { return net->coord(); };
+  sn.normal = [net] { return net->normal(); };
+  if (net->has_lbs()) sn.weights = [net] { return net->weights(); };
+  sn.unet_input = [net] { return net->unet_input(); };
+  sn.ld = net->ld();
+  stage_ = std::make_unique<Stage>(rt, cfg, *subject_, q, batch, sn, bufs_->base,
+                                   bufs_->w_fixed ? &bufs_->w_fixed : nullptr, nullptr, false);
+}
+
+Animator::~Animator() = default;
+
+int Animator::num_points() const { return subject_->fine().Q; }
+
+void Animator::run_batch(const PosedFrames& posed, int first, int count) {
+  stage_->load_poses(rt_, posed, first, count);
+  stage_->forward(rt_, false);
+}
+
+namespace {
+// Geometry layout [f][3][gpad] -> per-frame interleaved [Q][3].
+void unpack(const std::vector<float>& g, int f, int Q, int gpad, float* out) {
+  for (int i = 0; i < Q; ++i)
+    for (int c = 0; c < 3; ++c) out[static_cast<size_t>(i) * 3 + c] = g[(static_cast<size_t>(f) * 3 + c) * gpad + i];
+}
+}  // namespace
+
+void Animator::animate(const std::vector<float>& poses, const std::vector<float>& trans, int frames,
+                       std::vector<float>& points, std::vector<float>& normals) {
+  require(frames >= 1, ErrorCode::kInvalidSize, "animate: no frames");
+  const PosedFrames posed = pose_frames(rt_, *subject_, poses, trans, frames, false);  // validates NaN/sizes
+  const int Q = num_points(), gpad = stage_->pred().pad;
+  points.assign(static_cast<size_t>(frames) * Q * 3, 0.f);
+  normals.assign(points.size(), 0.f);
+  for (int first = 0; first < frames; first += batch_) {
+    const int count = std::min(batch_, frames - first);
+    run_batch(posed, first, count);
+    const auto x = stage_->pred().xyz.to_vector(rt_), n = stage_->pred_normals().to_vector(rt_);
+    for (int f = 0; f < count; ++f) {
+      unpack(x, f, Q, gpad, points.data() + static_cast<size_t>(first + f) * Q * 3);
+      unpack(n, f, Q, gpad, normals.data() + static_cast<size_t>(first + f) * Q * 3);
+    }
+  }
+}
+
+geometry::Metrics Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
+                                     std::vector<std::vector<float>>* points,
+                                     std::vector<std::vector<float>>* normals) {
+  require(!frames.empty(), ErrorCode::kInvalidSize, "evaluate: no frames");
+  const FrameStore st = make_frame_store(rt_, *subject_, frames, scan_points, 0, false);
+  const int F = st.frames(), Q = num_points(), gpad = stage_->pred().pad;
+  geometry::Metrics total;
+  if (points) points->assign(F, {});
+  if (normals) normals->assign(F, {});
+  for (int first = 0; first < F; first += batch_) {
+    const int count = std::min(batch_, F - first);
+    std::vector<int> idx(batch_);
+    for (int f = 0; f < batch_; ++f) idx[f] = first + std::min(f, count - 1);  // pad with the last frame
+    stage_->load(rt_, st, idx);
+    stage_->forward(rt_, false);
+    const auto m = geometry::evaluate_metrics(rt_, stage_->pred(), stage_->pred_normals(), stage_->scan(),
+                                              stage_->scan_normals());
+    for (int f = 0; f < count; ++f) {
+      total.cd_frames.push_back(m.cd_frames[f]);
+      total.s2m_frames.push_back(m.s2m_frames[f]);
+      total.m2s_frames.push_back(m.m2s_frames[f]);
+      total.nml_frames.push_back(m.nml_frames[f]);
+    }
+    if (points || normals) {
+      const auto x = stage_->pred().xyz.to_vector(rt_), n = stage_->pred_normals().to_vector(rt_);
+      for (int f = 0; f < count; ++f) {
+        if (points) {
+          (*points)[first + f].resize(static_cast<size_t>(Q) * 3);
+          unpack(x, f, Q, gpad, (*points)[first + f].data());
+        }
+        if (normals) {
+          (*normals)[first + f].resize(static_cast<size_t>(Q) * 3);
+          unpack(n, f, Q, gpad, (*normals)[first + f].data());
+        }
+      }
+    }
+  }
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return v.empty() ? 0.0 : s / v.size();
+  };
+  total.cd = mean(total.cd_frames), total.s2m = mean(total.s2m_frames);
+  total.m2s = mean(total.m2s_frames), total.nml = mean(total.nml_frames);
+  return total;
+}
+
+}  // namespace skirt::model

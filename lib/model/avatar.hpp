@@ -1,0 +1,79 @@
+// avatar.hpp: a trained avatar and what animates it.
+// Avatar: one versioned binary file (binfile.hpp, magic "SKIRTAVT") holding the config, how to rebuild
+// the body (a procedural spec, or a user model file named by path and SHA-256: licence-gated models
+// are never copied in), the fine network's weights, codes and BN running statistics, the canonical
+// coarse points, the field's weights at the queries (the L_LBS targets) and the query set.
+// Animator: everything pose-independent (coarse points, skinning weights, geometry features) is
+// computed once per avatar; each batch of poses then runs posing, posmap, UNet, decoder, composition.
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "body/body_model.hpp"
+#include "geometry/metrics.hpp"
+#include "model/capture.hpp"
+#include "model/config.hpp"
+
+namespace skirt {
+class Runtime;
+}
+
+namespace skirt::model {
+
+constexpr uint32_t kAvatarVersion = 1;
+
+struct Avatar {
+  ModelConfig config;
+  nlohmann::json body_spec;          // {"kind": "procedural", ...} or {"kind": "npz", "path", "sha256"}
+  std::vector<float> params, state;  // fine network store: parameters and BN running statistics
+  std::vector<float> coarse_points;  // [3][Q] canonical coarse points (empty when base_points = body)
+  std::vector<float> w_field;        // [J][Q] field weights at the queries (empty when unused)
+  std::vector<int> query_face;       // [Q]
+  std::vector<float> query_bary;     // [Q*3]
+  nlohmann::json meta;               // training summary (epochs, final losses, timings)
+
+  void save(const std::string& path) const;
+  // Throws kIo, kFormat (damaged) or kVersion (newer file).
+  static Avatar load(const std::string& path);
+  int num_points() const { return static_cast<int>(query_face.size()); }
+};
+
+// Rebuilds the body an avatar or dataset names (procedural, or a user .npz whose SHA-256 must match).
+body::BodyModel body_from_spec(const nlohmann::json& spec);
+
+class Stage;
+class FineNet;
+class Subject;
+struct PosedFrames;
+
+class Animator {
+ public:
+  // body must be the avatar's body (its query set is checked). batch: frames per network pass.
+  Animator(Runtime& rt, const Avatar& avatar, const body::BodyModel& body, int batch = 4);
+  ~Animator();
+  int num_points() const;
+  int batch() const { return batch_; }
+  // poses F*J*3 (axis-angle), trans F*3 or empty. Outputs [F][Q][3] points and unit normals.
+  void animate(const std::vector<float>& poses, const std::vector<float>& trans, int frames, std::vector<float>& points,
+               std::vector<float>& normals);
+  // Metrics (CD, NML) of the avatar on captured frames (scans and poses), one batch at a time; the
+  // predictions are also returned per frame when `points` is not null.
+  geometry::Metrics evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
+                             std::vector<std::vector<float>>* points = nullptr,
+                             std::vector<std::vector<float>>* normals = nullptr);
+
+ private:
+  void run_batch(const PosedFrames& posed, int first, int count);
+  Runtime& rt_;
+  const Avatar& avatar_;
+  int batch_;
+  std::unique_ptr<Subject> subject_;
+  std::unique_ptr<FineNet> net_;
+  std::unique_ptr<Stage> stage_;
+  std::unique_ptr<struct AnimatorBuffers> bufs_;
+};
+
+}  // namespace skirt::model

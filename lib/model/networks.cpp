@@ -1,0 +1,202 @@
+// networks.cpp: CoarseNet and FineNet: input assembly, forward and backward through the nn room.
+#include "model/networks.hpp"
+
+#include <cmath>
+
+#include "model/compose.hpp"
+#include "nn/adam.hpp"
+#include "nn/ops.hpp"
+#include "runtime/launch.hpp"
+#include "runtime/runtime.hpp"
+
+namespace skirt::model {
+
+using nn::PointView;
+
+void latent_l2_grad(Runtime& rt, nn::ParameterStore& store, size_t off, size_t n, float scale) {
+  cl_kernel k = rt.kernel("model_compose", "skirt_model_l2_grad");
+  set_args(k, store.params(), store.grads(), nn::u32(off), nn::u32(n), scale);
+  launch1d(rt, k, n, 256);
+}
+
+double latent_l2_value(Runtime& rt, const nn::ParameterStore& store, size_t off, size_t n) {
+  std::vector<float> z(n);
+  clEnqueueReadBuffer(rt.queue(), store.params(), CL_TRUE, off * 4, n * 4, z.data(), 0, nullptr, nullptr);
+  double s = 0;
+  for (float v : z) s += double(v) * v;
+  return n ? s / double(n) : 0.0;
+}
+
+void zero_rows(Runtime& rt, const PointView& v) {
+  cl_kernel k = rt.kernel("util", "skirt_util_fill");
+  const size_t count = v.c * v.ld;
+  set_args(k, v.mem, nn::u32(v.off), nn::u32(count), 0.f);
+  launch1d(rt, k, count, 256);
+}
+
+// ---- CoarseNet ---------------------------------------------------------------------------------
+
+CoarseNet::CoarseNet(const ModelConfig& cfg)
+    : store_(static_cast<uint32_t>(cfg.seed) * 31u + 1u),
+      code_dim_(cfg.coarse.code_dim),
+      pe_freqs_(cfg.coarse.pe_freqs),
+      pe_rows_(nn::pe_channels(3, cfg.coarse.pe_freqs)) {
+  nn::ShapeDecoderConfig dc;
+  dc.in_channels = pe_rows_ + 3 + code_dim_;
+  dc.width = cfg.coarse.width;
+  dec_ = std::make_unique<nn::ShapeDecoder>(store_, dc, "coarse_decoder");
+  code_off_ = store_.add("z_coarse", code_dim_, nn::kGroupCodes);
+  store_.init_normal(code_off_, code_dim_, 0.01f);
+}
+
+void CoarseNet::bind(Runtime& rt, const QueryData& q, int frames) {
+  const size_t n = static_cast<size_t>(q.Q) * frames;
+  dec_->resize(rt, n);
+  const PointView in = dec_->input();
+  tmp_ = nn::PointTensor(rt, 3, n);
+  to_network(rt, q.Q, frames, 3, {q.d_tpos.mem(), 0, static_cast<unsigned>(q.Q)}, nn::u32(tmp_.ld), 0, tmp_.buf.mem());
+  nn::pe_forward(rt, tmp_.view(), in.rows(0, pe_rows_), pe_freqs_, true);
+  to_network(rt, q.Q, frames, 3, {q.d_tnrm.mem(), 0, static_cast<unsigned>(q.Q)}, nn::u32(in.ld),
+             nn::u32(in.off / in.ld + pe_rows_), in.mem);
+}
+
+void CoarseNet::forward(Runtime& rt, bool training) {
+  const PointView code = dec_->input().rows(pe_rows_ + 3, code_dim_);
+  zero_rows(rt, code);
+  nn::bias_add(rt, code, store_.params(), code_off_);  // broadcast z_coarse to every point
+  dec_->forward(rt, training);
+}
+
+void CoarseNet::backward(Runtime& rt, const PointView& dr, const PointView& dn) {
+  dec_->backward(rt, dr, dn, true);
+  nn::bias_grad(rt, dec_->input_grad().rows(pe_rows_ + 3, code_dim_), store_.grads(), code_off_);
+}
+
+// ---- FineNet -----------------------------------------------------------------------------------
+
+FineNet::FineNet(const ModelConfig& cfg, int joints)
+    : cfg_(cfg),
+      store_(static_cast<uint32_t>(cfg.seed) * 31u + 2u),
+      pf_(cfg.fine.pose_feat),
+      gf_(cfg.fine.geom_feat),
+      G_(cfg.fine.geom_map_res) {
+  nn::UNetConfig uc;
+  uc.in_channels = 3;
+  uc.out_channels = pf_;
+  uc.nf = cfg.fine.unet_nf;
+  uc.size = cfg.fine.posmap_res;
+  unet_ = std::make_unique<nn::UNet>(store_, uc, "unet");
+  nn::ShapeDecoderConfig dc;
+  dc.in_channels = pf_ + gf_ + 2 + 3;
+  dc.width = cfg.fine.width;
+  dec_ = std::make_unique<nn::ShapeDecoder>(store_, dc, "fine_decoder");
+  if (cfg.predicts_weights()) {
+    nn::LbsNetConfig lc;
+    lc.code_channels = gf_;
+    lc.width = cfg.fine.lbs_width;
+    lc.joints = joints;
+    lc.pe_freqs = cfg.fine.lbs_pe_freqs;
+    lbs_ = std::make_unique<nn::LbsNet>(store_, lc, "lbs_net");
+  }
+  z_count_ = gf_ * G_ * G_;
+  z_off_ = store_.add("z_fine", z_count_, nn::kGroupCodes);
+  store_.init_normal(z_off_, z_count_, 0.01f);
+}
+
+nn::MapView FineNet::z_map(cl_mem base) const { return {base, z_off_, 1, gf_, G_, G_, gf_ * G_ * G_}; }
+
+void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry) {
+  frames_ = frames;
+  Q_ = q.Q;
+  cache_ = cache_geometry;
+  const size_t n = static_cast<size_t>(q.Q) * frames;
+  unet_->resize(rt, frames);
+  dec_->resize(rt, n);
+  const PointView in = dec_->input();
+  const unsigned row0 = nn::u32(in.off / in.ld);
+  const unsigned Qu = static_cast<unsigned>(q.Q);
+  to_network(rt, Qu, frames, 2, {q.d_uv.mem(), 0, Qu}, nn::u32(in.ld), row0 + nn::u32(pf_ + gf_), in.mem);
+  to_network(rt, Qu, frames, 3, {q.d_tnrm.mem(), 0, Qu}, nn::u32(in.ld), row0 + nn::u32(pf_ + gf_ + 2), in.mem);
+  std::vector<int> per_frame(frames), shared(frames, 0);
+  for (int f = 0; f < frames; ++f) per_frame[f] = f;
+  pose_sampler_ = std::make_unique<nn::GridSampler>(rt, per_frame, q.Q);
+  geom_sampler_ = std::make_unique<nn::GridSampler>(rt, shared, q.Q);
+  d_unet_ = nn::MapTensor(rt, frames, pf_, cfg_.fine.posmap_res, cfg_.fine.posmap_res);
+  if (lbs_) {
+    lbs_->resize(rt, n);
+    to_network(rt, Qu, frames, 2, {q.d_uv.mem(), 0, Qu}, nn::u32(lbs_->uv().ld), 0, lbs_->uv().mem);
+  }
+  if (cache_) {
+    sample_geometry(rt);
+    if (lbs_) {
+      lbs_->forward(rt);
+      w_cache_ = nn::PointTensor(rt, lbs_->weights().c, n);
+      nn::copy_rows(rt, lbs_->weights(), w_cache_.view());
+    }
+  }
+}
+
+void FineNet::sample_geometry(Runtime& rt) {
+  const PointView in = dec_->input();
+  const PointView uv = in.rows(pf_ + gf_, 2);
+  geom_sampler_->forward(rt, z_map(store_.params()), uv, in.rows(pf_, gf_));
+  if (lbs_) nn::copy_rows(rt, in.rows(pf_, gf_), lbs_->code());
+}
+
+void FineNet::forward(Runtime& rt, bool training) {
+  const PointView in = dec_->input();
+  const PointView uv = in.rows(pf_ + gf_, 2);
+  unet_->forward(rt, training);
+  pose_sampler_->forward(rt, unet_->output(), uv, in.rows(0, pf_));
+  if (!cache_) {
+    sample_geometry(rt);
+    if (lbs_) lbs_->forward(rt);
+  }
+  dec_->forward(rt, training);
+}
+
+void FineNet::backward(Runtime& rt, const PointView& dr, const PointView& dn, const PointView* dw) {
+  require(!cache_, ErrorCode::kInvalidArgument, "FineNet::backward after an inference bind (cache_geometry)");
+  const PointView uv = dec_->input().rows(pf_ + gf_, 2);
+  const nn::MapView dz = z_map(store_.grads());
+  if (lbs_ && dw) {
+    lbs_->backward(rt, *dw);
+    geom_sampler_->backward(rt, dz, uv, lbs_->code_grad());
+  }
+  dec_->backward(rt, dr, dn, true);
+  const PointView gin = dec_->input_grad();
+  geom_sampler_->backward(rt, dz, uv, gin.rows(pf_, gf_));
+  d_unet_.buf.fill(rt, 0.f);
+  pose_sampler_->backward(rt, d_unet_.view(), uv, gin.rows(0, pf_));
+  unet_->backward(rt, d_unet_.view());
+}
+
+double FineNet::warmup_lbs(Runtime& rt, const Buffer& target, int steps, float lr) {
+  require(lbs_ && !cache_, ErrorCode::kInvalidArgument, "warmup_lbs needs a training bind with an LBS network");
+  const size_t n = static_cast<size_t>(Q_) * frames_;
+  const size_t J = lbs_->weights().c;
+  nn::PointTensor t(rt, J, n), dw(rt, J, n);
+  to_network(rt, Q_, frames_, nn::u32(J), {target.mem(), 0, static_cast<unsigned>(Q_)}, nn::u32(t.ld), 0,
+             t.buf.mem());
+  nn::AdamOptions ao;
+  ao.lr = {{nn::kGroupNetwork, lr}, {nn::kGroupCodes, 0.f}};
+  nn::Adam adam(rt, store_, ao);
+  cl_kernel k = rt.kernel("model_compose", "skirt_model_mse_grad");
+  sample_geometry(rt);
+  for (int s = 0; s < steps; ++s) {
+    lbs_->forward(rt);
+    set_args(k, lbs_->weights().mem, t.buf.mem(), dw.buf.mem(), nn::u32(n), nn::u32(t.ld), nn::u32(J),
+             2.f / float(n * J));
+    launch1d(rt, k, n, 64);
+    lbs_->backward(rt, dw.view());
+    adam.step(rt);
+    store_.zero_grad(rt);
+  }
+  lbs_->forward(rt);
+  const auto w = nn::download(rt, lbs_->weights()), tv = nn::download(rt, t.view());
+  double se = 0;
+  for (size_t i = 0; i < w.size(); ++i) se += double(w[i] - tv[i]) * (w[i] - tv[i]);
+  return std::sqrt(se / double(w.size()));
+}
+
+}  // namespace skirt::model

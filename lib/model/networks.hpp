@@ -1,0 +1,96 @@
+// networks.hpp: the two SkiRT stages as networks over bound query sets.
+//   CoarseNet: decoder input = NeRF-PE(template xyz, with pi) | template normal | the outfit's global
+//              code z_coarse (broadcast) -> residual r and normal (method.md §2, "SkiRT_Coarse").
+//   FineNet:   UNet pose encoder over the posed body's UV posmap, the auto-decoded UV feature map
+//              z_fine, both sampled bilinearly at the query UVs; decoder input = pose feature |
+//              geometry feature | query UV | template normal -> residual and normal; the LBS
+//              network (PE(UV) | geometry feature -> softmax over joints) when weights are predicted.
+// Both keep their parameters, gradients and BN statistics in one ParameterStore each (codes in the
+// kGroupCodes Adam group). bind() fixes the query set and the number of frames of the next passes.
+#pragma once
+
+#include <memory>
+
+#include "model/config.hpp"
+#include "model/subject.hpp"
+#include "nn/grid_sample.hpp"
+#include "nn/lbs_net.hpp"
+#include "nn/params.hpp"
+#include "nn/shape_decoder.hpp"
+#include "nn/tensor.hpp"
+#include "nn/unet.hpp"
+
+namespace skirt::model {
+
+// Adds scale * z to the gradient of the code range [off, off + n) of a store (latent L2 of weight
+// w: scale = 2 w / n for w * mean(z^2)).
+void latent_l2_grad(Runtime& rt, nn::ParameterStore& store, size_t off, size_t n, float scale);
+// mean(z^2) of a parameter range, read back (for reports; not inside a step).
+double latent_l2_value(Runtime& rt, const nn::ParameterStore& store, size_t off, size_t n);
+// Zero-fills rows of a network-layout view (all ld columns).
+void zero_rows(Runtime& rt, const nn::PointView& v);
+
+class CoarseNet {
+ public:
+  explicit CoarseNet(const ModelConfig& cfg);
+  void allocate(Runtime& rt) { store_.allocate(rt); }
+  void bind(Runtime& rt, const QueryData& q, int frames);
+  void forward(Runtime& rt, bool training);
+  nn::PointView coord() const { return dec_->coord(); }
+  nn::PointView normal() const { return dec_->normal(); }
+  void backward(Runtime& rt, const nn::PointView& dr, const nn::PointView& dn);
+  nn::ParameterStore& store() { return store_; }
+  const nn::ParameterStore& store() const { return store_; }
+  size_t code_offset() const { return code_off_; }
+  size_t code_size() const { return code_dim_; }
+  size_t ld() const { return dec_->coord().ld; }
+
+ private:
+  nn::ParameterStore store_;
+  std::unique_ptr<nn::ShapeDecoder> dec_;
+  size_t code_dim_, code_off_, pe_freqs_, pe_rows_;
+  nn::PointTensor tmp_;
+};
+
+class FineNet {
+ public:
+  FineNet(const ModelConfig& cfg, int joints);
+  void allocate(Runtime& rt) { store_.allocate(rt); }
+  // Binds the query set for `frames` frames per pass. cache_geometry: sample z_fine (and run the LBS
+  // network) once here, for inference, instead of in every forward.
+  void bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry = false);
+  nn::MapView unet_input() const { return unet_->input(); }
+  void forward(Runtime& rt, bool training);
+  nn::PointView coord() const { return dec_->coord(); }
+  nn::PointView normal() const { return dec_->normal(); }
+  bool has_lbs() const { return static_cast<bool>(lbs_); }
+  nn::PointView weights() const { return cache_ ? w_cache_.view() : lbs_->weights(); }  // [J][ld]
+  // dw may be null (weights not predicted or not trained).
+  void backward(Runtime& rt, const nn::PointView& dr, const nn::PointView& dn, const nn::PointView* dw);
+  // Warm-up of the LBS network towards target weights [J][Q] (the pre-diffused field at the base
+  // points): `steps` Adam steps on the mean squared error, LBS layers only. Returns the final RMSE.
+  double warmup_lbs(Runtime& rt, const Buffer& target, int steps, float lr);
+  nn::ParameterStore& store() { return store_; }
+  const nn::ParameterStore& store() const { return store_; }
+  size_t code_offset() const { return z_off_; }
+  size_t code_size() const { return z_count_; }
+  size_t ld() const { return dec_->coord().ld; }
+  int frames() const { return frames_; }
+
+ private:
+  nn::MapView z_map(cl_mem base) const;
+  void sample_geometry(Runtime& rt);
+  const ModelConfig cfg_;
+  nn::ParameterStore store_;
+  std::unique_ptr<nn::UNet> unet_;
+  std::unique_ptr<nn::ShapeDecoder> dec_;
+  std::unique_ptr<nn::LbsNet> lbs_;
+  std::unique_ptr<nn::GridSampler> pose_sampler_, geom_sampler_;
+  size_t pf_, gf_, G_, z_off_, z_count_;
+  int frames_ = 0, Q_ = 0;
+  bool cache_ = false;
+  nn::MapTensor d_unet_;
+  nn::PointTensor w_cache_;
+};
+
+}  // namespace skirt::model

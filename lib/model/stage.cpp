@@ -1,0 +1,167 @@
+// stage.cpp: batch loading, forward/compose, the loss terms with their weights and schedules, and
+// the backward chain of a Stage.
+#include "model/stage.hpp"
+
+#include <cmath>
+
+#include "geometry/adaptive_weights.hpp"
+#include "runtime/runtime.hpp"
+
+namespace skirt::model {
+
+namespace {
+Buffer zeros(Runtime& rt, size_t floats) {
+  Buffer b(rt, std::max<size_t>(floats, 1) * sizeof(float));
+  b.fill(rt, 0.f);
+  return b;
+}
+}  // namespace
+
+Stage::Stage(Runtime& rt, const ModelConfig& cfg, const Subject& s, const QueryData& q, int frames, StageNet net,
+             const Buffer& base, const Buffer* w_fixed, const Buffer* w_target, bool is_coarse)
+    : cfg_(cfg),
+      s_(s),
+      q_(q),
+      frames_(frames),
+      net_(std::move(net)),
+      base_(base),
+      w_fixed_(w_fixed),
+      w_target_(w_target),
+      coarse_(is_coarse),
+      J_(s.joints()) {
+  const bool predicted = static_cast<bool>(net_.weights);
+  require(predicted || w_fixed_, ErrorCode::kInvalidArgument, "Stage: fixed weights missing");
+  reproj_ = predicted && cfg.loss.reproj > 0;
+  lbs_loss_ = predicted && w_target_ && cfg.loss.lbs > 0;
+  const int Q = q.Q;
+  const int gpad = static_cast<int>(round_up(static_cast<size_t>(Q), geometry::kPointPad));
+  A_ = zeros(rt, static_cast<size_t>(frames) * J_ * 12);
+  b_ = zeros(rt, static_cast<size_t>(frames) * 3 * Q);
+  pred_ = geometry::PointBatch::allocate(rt, std::vector<int>(frames, Q), geometry::BatchLayout::kFrameMajor, gpad);
+  const size_t g3 = pred_.field_floats(3), gJ = pred_.field_floats(J_);
+  n_ = zeros(rt, g3), disp_ = zeros(rt, g3), e_ = zeros(rt, g3), w_geo_ = zeros(rt, gJ);
+  dx_ = zeros(rt, g3), dn_ = zeros(rt, g3), ddisp_ = zeros(rt, g3), de_ = zeros(rt, g3), dw_geo_ = zeros(rt, gJ);
+  const size_t n = static_cast<size_t>(Q) * frames;
+  dr_ = nn::PointTensor(rt, 3, n), dnh_ = nn::PointTensor(rt, 3, n);
+  if (predicted) dw_ = nn::PointTensor(rt, J_, n);
+  if (lbs_loss_) {
+    w_target_geo_ = zeros(rt, gJ);
+    to_geometry(rt, Q, frames, J_, {w_target_->mem(), 0, static_cast<unsigned>(Q)}, gpad, w_target_geo_.mem());
+  }
+  ws_ = std::make_unique<geometry::LossWorkspace>(rt, kNumSlots);
+}
+
+void Stage::load(Runtime& rt, const FrameStore& st, const std::vector<int>& idx) {
+  require(static_cast<int>(idx.size()) == frames_, ErrorCode::kInvalidSize, "Stage::load: wrong batch size");
+  const size_t Q = q_.Q, RR = static_cast<size_t>(s_.posmap_res()) * s_.posmap_res();
+  const Buffer& b_all = coarse_ ? st.posed.b_coarse : st.posed.b_fine;
+  if (!scan_.frames || scan_.pad != st.spad) {
+    std::vector<int> counts(frames_, st.spad);
+    scan_ = geometry::PointBatch::allocate(rt, counts, geometry::BatchLayout::kFrameMajor, st.spad);
+    scan_n_ = zeros(rt, scan_.field_floats(3));
+  }
+  for (int f = 0; f < frames_; ++f) {
+    const size_t s = static_cast<size_t>(idx[f]);
+    copy_device(rt, st.posed.A.mem(), s * J_ * 48, A_.mem(), f * J_ * 48, J_ * 48);
+    copy_device(rt, b_all.mem(), s * 3 * Q * 4, b_.mem(), f * 3 * Q * 4, 3 * Q * 4);
+    const size_t sb = 3 * static_cast<size_t>(st.spad) * 4;
+    copy_device(rt, st.scans.mem(), s * sb, scan_.xyz.mem(), f * sb, sb);
+    copy_device(rt, st.scan_normals.mem(), s * sb, scan_n_.mem(), f * sb, sb);
+    if (net_.unet_input) {
+      const nn::MapView in = net_.unet_input();
+      copy_device(rt, st.posed.posmaps.mem(), s * 3 * RR * 4, in.mem, (in.off + f * in.bs) * 4, 3 * RR * 4);
+    }
+    scan_.counts[f] = st.counts[s];
+  }
+  scan_.counts_dev.write(rt, scan_.counts.data(), scan_.counts.size() * sizeof(int));
+}
+
+void Stage::load_poses(Runtime& rt, const PosedFrames& posed, int first, int count) {
+  require(count >= 1 && count <= frames_, ErrorCode::kInvalidSize, "Stage::load_poses: wrong batch size");
+  const size_t RR = static_cast<size_t>(s_.posmap_res()) * s_.posmap_res();
+  copy_device(rt, posed.A.mem(), static_cast<size_t>(first) * J_ * 48, A_.mem(), 0, static_cast<size_t>(count) * J_ * 48);
+  if (net_.unet_input) {
+    const nn::MapView in = net_.unet_input();
+    for (int f = 0; f < count; ++f)
+      copy_device(rt, posed.posmaps.mem(), (first + f) * 3 * RR * 4, in.mem, (in.off + f * in.bs) * 4, 3 * RR * 4);
+  }
+}
+
+ComposeArgs Stage::compose_args() const {
+  ComposeArgs a;
+  a.Q = static_cast<unsigned>(q_.Q);
+  a.frames = static_cast<unsigned>(frames_);
+  a.J = static_cast<unsigned>(J_);
+  a.scaling = cfg_.transf_scaling;
+  a.A = A_.mem();
+  const nn::PointView r = net_.coord(), nh = net_.normal();
+  a.r = r.mem, a.nh = nh.mem;
+  a.ld = nn::u32(r.ld);
+  if (net_.weights) {
+    const nn::PointView w = net_.weights();
+    a.w = {w.mem, a.Q, nn::u32(w.ld)};
+  } else {
+    a.w = {w_fixed_->mem(), 0, a.Q};
+  }
+  a.base = {base_.mem(), 0, a.Q};
+  a.reproj = reproj_;
+  a.bhat = {q_.d_bhat.mem(), 0, a.Q};
+  a.b = {b_.mem(), 3 * a.Q, a.Q};
+  a.gpad = static_cast<unsigned>(pred_.pad);
+  return a;
+}
+
+void Stage::forward(Runtime& rt, bool training) {
+  net_.forward(training);
+  compose_forward(rt, compose_args(), pred_.xyz.mem(), n_.mem(), disp_.mem(), e_.mem(),
+                  lbs_loss_ ? w_geo_.mem() : nullptr);
+}
+
+StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
+  using namespace geometry;
+  const auto& L = cfg_.loss;
+  for (Buffer* g : {&dx_, &dn_, &ddisp_, &de_, &dw_geo_}) g->fill(rt, 0.f);
+  grid_scan_.build(rt, scan_);
+  grid_pred_.build(rt, pred_);
+  grid_pred_.nearest(rt, scan_, idx_s2p_, d2_s2p_);
+  grid_scan_.nearest(rt, pred_, idx_p2s_, d2_p2s_);
+
+  // Point-adaptive weights (binary or smooth) from the kNN radii of the predictions, after a warm-up.
+  const bool adapt = cfg_.adaptive != AdaptiveMode::kOff && epoch > L.adaptive_start_epoch;
+  if (adapt)
+    point_adaptive_weights(rt, *ws_, grid_adapt_, pred_,
+                           cfg_.adaptive == AdaptiveMode::kBinary ? geometry::AdaptiveMode::kBinary
+                                                                  : geometry::AdaptiveMode::kSmooth,
+                           radius_, lambda_, kAdaptMean, kAdaptVar);
+  auto lam = [&](const char* term) -> const Buffer* { return adapt && cfg_.adaptive_on(term) ? &lambda_ : nullptr; };
+
+  // The normal term is off (x1e-6) before normal_start_epoch, as the reference's schedule.
+  const float w_normal = epoch < L.normal_start_epoch ? L.normal * 1e-6f : L.normal;
+  loss_s2m(rt, *ws_, {kS2m}, scan_, pred_, idx_s2p_, nullptr, {&dx_, L.s2m});
+  loss_m2s_plane(rt, *ws_, {kM2s}, pred_, scan_, scan_n_, idx_p2s_, nullptr, {&dx_, L.m2s});
+  loss_normal_l1(rt, *ws_, {kNormal}, pred_, n_, scan_, scan_n_, idx_p2s_, nullptr, {&dn_, w_normal});
+  loss_mean_square(rt, *ws_, {kRgl}, pred_, disp_, 3, true, lam("rgl"), {&ddisp_, L.rgl});
+  if (lbs_loss_) loss_mean_abs(rt, *ws_, {kLbs}, pred_, w_geo_, w_target_geo_, J_, lam("lbs"), {&dw_geo_, L.lbs});
+  if (reproj_) loss_mean_square(rt, *ws_, {kReproj}, pred_, e_, 3, false, lam("reproj"), {&de_, L.reproj});
+
+  const bool want_dw = static_cast<bool>(net_.weights);
+  compose_backward(rt, compose_args(), dx_.mem(), dn_.mem(), ddisp_.mem(), reproj_ ? de_.mem() : nullptr,
+                   lbs_loss_ ? dw_geo_.mem() : nullptr, dr_.buf.mem(), dnh_.buf.mem(),
+                   want_dw ? dw_.buf.mem() : nullptr);
+  const nn::PointView dwv = want_dw ? dw_.view() : nn::PointView{};
+  net_.backward(dr_.view(), dnh_.view(), want_dw ? &dwv : nullptr);
+
+  const auto v = ws_->read(rt);  // the step's one host sync
+  StepLosses out;
+  out.terms["s2m"] = v[kS2m];
+  out.terms["m2s"] = v[kM2s];
+  out.terms["normal"] = v[kNormal];
+  out.terms["rgl"] = v[kRgl];
+  if (lbs_loss_) out.terms["lbs"] = v[kLbs];
+  if (reproj_) out.terms["reproj"] = v[kReproj];
+  out.total = L.s2m * v[kS2m] + L.m2s * v[kM2s] + w_normal * v[kNormal] + L.rgl * v[kRgl] +
+              (lbs_loss_ ? L.lbs * v[kLbs] : 0.0) + (reproj_ ? L.reproj * v[kReproj] : 0.0);
+  return out;
+}
+
+}  // namespace skirt::model

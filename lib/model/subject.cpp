@@ -1,0 +1,148 @@
+// subject.cpp: query-set constants of a body and the device frame store.
+#include "model/subject.hpp"
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+
+#include "body/mesh_normals.hpp"
+#include "body/posing.hpp"
+#include "runtime/launch.hpp"
+#include "runtime/runtime.hpp"
+
+namespace skirt::model {
+
+namespace {
+
+// Interleaved [Q][C] -> channel-first [C][Q].
+std::vector<float> channel_first(const std::vector<float>& v, int Q, int C) {
+  std::vector<float> out(static_cast<size_t>(Q) * C);
+  for (int i = 0; i < Q; ++i)
+    for (int c = 0; c < C; ++c) out[static_cast<size_t>(c) * Q + i] = v[static_cast<size_t>(i) * C + c];
+  return out;
+}
+
+}  // namespace
+
+void copy_device(Runtime& rt, cl_mem src, size_t src_off, cl_mem dst, size_t dst_off, size_t bytes) {
+  if (bytes == 0) return;
+  cl_check(clEnqueueCopyBuffer(rt.queue(), src, dst, src_off, dst_off, bytes, 0, nullptr, nullptr),
+           "clEnqueueCopyBuffer");
+}
+
+Subject::Subject(Runtime& rt, const body::BodyModel& body, const std::vector<float>& betas, const ModelConfig& cfg)
+    : body_(body), betas_(betas) {
+  require(!body_.uvs.empty() && !body_.uv_faces.empty(), ErrorCode::kInvalidArgument,
+          "the body model has no UV atlas (vt/ft): SkiRT's queries and posmaps need one");
+  build_queries(rt, cfg.coarse.query_res, coarse_);
+  if (cfg.fine.query_res == cfg.coarse.query_res) {
+    fine_.set = coarse_.set;
+    fine_.Q = coarse_.Q;
+    fine_.tpos = coarse_.tpos, fine_.tnrm = coarse_.tnrm, fine_.bhat = coarse_.bhat;
+    fine_.w_body = coarse_.w_body, fine_.uv = coarse_.uv;
+    fine_.d_tpos = Buffer::from(rt, fine_.tpos), fine_.d_tnrm = Buffer::from(rt, fine_.tnrm);
+    fine_.d_bhat = Buffer::from(rt, fine_.bhat), fine_.d_w_body = Buffer::from(rt, fine_.w_body);
+    fine_.d_uv = Buffer::from(rt, fine_.uv);
+  } else {
+    build_queries(rt, cfg.fine.query_res, fine_);
+  }
+  posmap_raster_ = body::rasterize_uv_device(rt, body_, cfg.fine.posmap_res);
+}
+
+void Subject::build_queries(Runtime& rt, int res, QueryData& q) {
+  q.set = body::make_query_set(body::rasterize_uv_device(rt, body_, res));
+  q.Q = q.set.size();
+  require(q.Q >= 16, ErrorCode::kInvalidArgument,
+          "the body's UV atlas covers only " + std::to_string(q.Q) + " pixels at " + std::to_string(res) + "^2");
+  const int V = body_.num_vertices, J = body_.num_joints;
+  std::vector<float> tn;
+  body::compute_vertex_normals(body_.vertices, body_.faces, tn);
+  const auto shaped = body::shaped_vertices(body_, betas_);
+  q.tpos = channel_first(body::interpolate_cpu(body_.faces, body_.vertices.data(), V, 3, 1, q.set.face, q.set.bary, false),
+                         q.Q, 3);
+  q.tnrm = channel_first(body::interpolate_cpu(body_.faces, tn.data(), V, 3, 1, q.set.face, q.set.bary, true), q.Q, 3);
+  q.bhat = channel_first(body::interpolate_cpu(body_.faces, shaped.data(), V, 3, 1, q.set.face, q.set.bary, false), q.Q, 3);
+  q.w_body = channel_first(body::interpolate_cpu(body_.faces, body_.weights.data(), V, J, 1, q.set.face, q.set.bary, false),
+                           q.Q, J);
+  q.uv = channel_first(q.set.uv_grid, q.Q, 2);
+  q.d_tpos = Buffer::from(rt, q.tpos), q.d_tnrm = Buffer::from(rt, q.tnrm), q.d_bhat = Buffer::from(rt, q.bhat);
+  q.d_w_body = Buffer::from(rt, q.w_body), q.d_uv = Buffer::from(rt, q.uv);
+}
+
+PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>& poses, const std::vector<float>& trans,
+                        int F, bool with_coarse) {
+  const auto& body = s.body();
+  const int J = body.num_joints, V = body.num_vertices;
+  body::PoseBatch batch;
+  batch.frames = F;
+  batch.poses = poses;
+  batch.trans = trans;
+  batch.betas = s.betas();
+  body::BodyPoser poser(rt, body);
+  Buffer verts, normals;
+  const auto jt = poser.pose(batch, verts, normals);  // validates sizes and NaN/Inf
+  PosedFrames out;
+  out.frames = F;
+  std::vector<float> a34(static_cast<size_t>(F) * J * 12);
+  for (size_t i = 0; i < static_cast<size_t>(F) * J; ++i) std::copy_n(&jt.A[i * 16], 12, &a34[i * 12]);
+  out.A = Buffer::from(rt, a34);
+  const size_t vstride = static_cast<size_t>(V) * 3;
+  auto at_queries = [&](const QueryData& q, Buffer& dst) {
+    body::BaryInterpolator interp = body::BaryInterpolator::for_queries(rt, body, q.set);
+    interp.interpolate(verts, 3, F, vstride, dst, false, 3 * static_cast<size_t>(q.Q), 1, q.Q);
+  };
+  at_queries(s.fine(), out.b_fine);
+  if (with_coarse) at_queries(s.coarse(), out.b_coarse);
+  const size_t RR = static_cast<size_t>(s.posmap_res()) * s.posmap_res();
+  body::BaryInterpolator pm = body::BaryInterpolator::for_posmap(rt, body, s.posmap_raster());
+  pm.interpolate(verts, 3, F, vstride, out.posmaps, false, 3 * RR, 1, RR);
+  return out;
+}
+
+FrameStore make_frame_store(Runtime& rt, const Subject& s, const std::vector<CaptureFrame>& frames, int scan_points,
+                            uint32_t seed, bool with_coarse) {
+  const int F = static_cast<int>(frames.size());
+  require(F > 0, ErrorCode::kInvalidSize, "no frames to prepare");
+  const int J = s.joints();
+  std::vector<float> poses, trans;
+  poses.reserve(static_cast<size_t>(F) * J * 3);
+  for (const auto& f : frames) {
+    poses.insert(poses.end(), f.pose.begin(), f.pose.end());
+    if (f.trans.empty())
+      trans.insert(trans.end(), {0.f, 0.f, 0.f});
+    else
+      trans.insert(trans.end(), f.trans.begin(), f.trans.end());
+  }
+  FrameStore st;
+  st.posed = pose_frames(rt, s, poses, trans, F, with_coarse);
+  int maxn = 0;
+  for (const auto& f : frames) maxn = std::max(maxn, std::min(scan_points, static_cast<int>(f.scan_points.size() / 3)));
+  st.spad = static_cast<int>(round_up(static_cast<size_t>(maxn), 128));
+  std::vector<float> sp(static_cast<size_t>(F) * 3 * st.spad, 0.f), sn(sp.size(), 0.f);
+  for (int fi = 0; fi < F; ++fi) {
+    const auto& f = frames[fi];
+    const int n = static_cast<int>(f.scan_points.size() / 3);
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    if (n > scan_points) {  // deterministic subsample: a seeded shuffle, first scan_points kept
+      std::mt19937 g(seed * 7919u + static_cast<uint32_t>(fi));
+      std::shuffle(order.begin(), order.end(), g);
+      order.resize(scan_points);
+      std::sort(order.begin(), order.end());
+    }
+    const int m = static_cast<int>(order.size());
+    st.counts.push_back(m);
+    st.names.push_back(f.name);
+    for (int i = 0; i < m; ++i)
+      for (int c = 0; c < 3; ++c) {
+        const size_t o = (static_cast<size_t>(fi) * 3 + c) * st.spad + i;
+        sp[o] = f.scan_points[static_cast<size_t>(order[i]) * 3 + c];
+        sn[o] = f.scan_normals[static_cast<size_t>(order[i]) * 3 + c];
+      }
+  }
+  st.scans = Buffer::from(rt, sp);
+  st.scan_normals = Buffer::from(rt, sn);
+  return st;
+}
+
+}  // namespace skirt::model

@@ -1,0 +1,75 @@
+// subject.hpp: everything pose-independent that training and animation need for one body: the query
+// sets at the coarse and fine resolutions (face, barycentric, UV), the template and canonical body
+// at the queries, the body's own skinning weights there, and the posmap raster. Plus FrameStore,
+// every frame of a capture prepared on the device once (joint transforms, posed body at the queries,
+// UNet posmaps, subsampled scans), so a training step only copies device blocks.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "body/body_model.hpp"
+#include "body/posmap.hpp"
+#include "model/capture.hpp"
+#include "model/config.hpp"
+#include "runtime/buffer.hpp"
+
+namespace skirt::model {
+
+// Per-query constants, channel-first [C][Q] on device (host copies kept for saving and tests).
+struct QueryData {
+  body::QuerySet set;
+  int Q = 0;
+  std::vector<float> tpos, tnrm, bhat, w_body, uv;  // [3][Q], [3][Q], [3][Q], [J][Q], [2][Q]
+  Buffer d_tpos, d_tnrm, d_bhat, d_w_body, d_uv;
+};
+
+class Subject {
+ public:
+  Subject(Runtime& rt, const body::BodyModel& body, const std::vector<float>& betas, const ModelConfig& cfg);
+  const body::BodyModel& body() const { return body_; }
+  const std::vector<float>& betas() const { return betas_; }
+  int joints() const { return body_.num_joints; }
+  const QueryData& coarse() const { return coarse_; }
+  const QueryData& fine() const { return fine_; }
+  const body::UvRaster& posmap_raster() const { return posmap_raster_; }
+  int posmap_res() const { return posmap_raster_.resolution; }
+
+ private:
+  void build_queries(Runtime& rt, int res, QueryData& q);
+  body::BodyModel body_;
+  std::vector<float> betas_;
+  QueryData coarse_, fine_;
+  body::UvRaster posmap_raster_;
+};
+
+// Posed-body data of frames on device, laid out per frame.
+struct PosedFrames {
+  int frames = 0;
+  Buffer A;          // [F][J][12] row-major 3x4 canonical -> posed
+  Buffer b_coarse;   // [F][3][Qc] posed body at the coarse queries
+  Buffer b_fine;     // [F][3][Qf]
+  Buffer posmaps;    // [F][3][R][R] UNet input (posed body in UV space, background 0)
+};
+
+// Poses `poses` (F*J*3) with translations (F*3 or empty) and fills PosedFrames on device.
+PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>& poses, const std::vector<float>& trans,
+                        int frames, bool with_coarse);
+
+// All frames of a capture split on device: posed data plus scans subsampled to a fixed count.
+struct FrameStore {
+  PosedFrames posed;
+  int spad = 0;             // scan points per frame slot (multiple of 128)
+  std::vector<int> counts;  // scan points per frame
+  Buffer scans, scan_normals;  // [F][3][spad]
+  std::vector<std::string> names;
+  int frames() const { return posed.frames; }
+};
+
+FrameStore make_frame_store(Runtime& rt, const Subject& s, const std::vector<CaptureFrame>& frames, int scan_points,
+                            uint32_t seed, bool with_coarse);
+
+// Copies `bytes` from src+src_off to dst+dst_off on the device queue (no host round trip).
+void copy_device(Runtime& rt, cl_mem src, size_t src_off, cl_mem dst, size_t dst_off, size_t bytes);
+
+}  // namespace skirt::model

@@ -1,0 +1,304 @@
+// trainer.cpp: the two-stage training loop with checkpoints, resumption and progress.
+#include "model/trainer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "field/lbs_field.hpp"
+#include "model/binfile.hpp"
+#include "model/networks.hpp"
+#include "model/stage.hpp"
+#include "model/subject.hpp"
+#include "nn/adam.hpp"
+#include "runtime/fsutil.hpp"
+#include "runtime/runtime.hpp"
+#include "runtime/sha256.hpp"
+
+namespace skirt::model {
+
+namespace {
+
+constexpr char kCkptMagic[8] = {'S', 'K', 'I', 'R', 'T', 'C', 'K', 'P'};
+constexpr uint32_t kCkptVersion = 1;
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// The frame order of an epoch: a pure function of (seed, stage, epoch), so resumed runs see the same.
+std::vector<int> epoch_order(int frames, int seed, const std::string& stage, int epoch) {
+  std::vector<int> o(frames);
+  std::iota(o.begin(), o.end(), 0);
+  std::seed_seq seq{seed, epoch, static_cast<int>(stage.size()), static_cast<int>(stage[0])};
+  std::mt19937 g(seq);
+  std::shuffle(o.begin(), o.end(), g);
+  return o;
+}
+
+struct Checkpoint {
+  int epochs_done = 0;
+  std::vector<float> params, state, adam;
+  long adam_steps = 0;
+  nlohmann::json history;
+};
+
+std::string ckpt_path(const TrainOptions& o, const std::string& stage) {
+  return o.checkpoint_dir.empty() ? "" : o.checkpoint_dir + "/" + stage + ".ckpt";
+}
+
+void save_ckpt(const std::string& path, const std::string& config_hash, const Checkpoint& c) {
+  BinWriter w;
+  w.add("config_hash", config_hash);
+  const std::vector<int> meta = {c.epochs_done, static_cast<int>(c.adam_steps)};
+  w.add("meta", meta);
+  w.add("params", c.params);
+  w.add("state", c.state);
+  w.add("adam", c.adam);
+  w.add("history", c.history.dump());
+  w.save(path, kCkptMagic, kCkptVersion);
+}
+
+// Loads a checkpoint written for the same config; returns false when absent.
+bool load_ckpt(const std::string& path, const std::string& config_hash, Checkpoint& c) {
+  if (path.empty()) return false;
+  FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return false;
+  std::fclose(f);
+  BinReader r(path, kCkptMagic, kCkptVersion, "checkpoint");
+  if (r.text("config_hash") != config_hash)
+    fail(ErrorCode::kInvalidArgument, path + ": this checkpoint belongs to another config or dataset; "
+                                             "remove it or pick another checkpoint folder");
+  const auto meta = r.ints("meta");
+  if (meta.size() != 2) fail(ErrorCode::kFormat, path + ": damaged meta section");
+  c.epochs_done = meta[0];
+  c.adam_steps = meta[1];
+  c.params = r.floats("params");
+  c.state = r.floats("state");
+  c.adam = r.floats("adam");
+  c.history = nlohmann::json::parse(r.text("history"), nullptr, false);
+  return true;
+}
+
+// Everything a stage's epochs need.
+struct StageRun {
+  std::string name;
+  int epochs = 0;
+  Stage* stage = nullptr;
+  nn::ParameterStore* store = nullptr;
+  size_t code_off = 0, code_n = 0;
+};
+
+class Loop {
+ public:
+  Loop(Runtime& rt, const ModelConfig& cfg, const FrameStore& st, const TrainOptions& opt, std::string hash,
+       int total_epochs)
+      : rt_(rt), cfg_(cfg), st_(st), opt_(opt), hash_(std::move(hash)), total_epochs_(total_epochs) {}
+
+  // Runs (or resumes) a stage; returns false when stopped by stop_after_epochs.
+  bool run(const StageRun& s, nlohmann::json& history) {
+    nn::AdamOptions ao;
+    ao.lr = {{nn::kGroupNetwork, cfg_.lr_network}, {nn::kGroupCodes, cfg_.lr_codes}};
+    nn::Adam adam(rt_, *s.store, ao);
+    const std::string path = ckpt_path(opt_, s.name);
+    Checkpoint ck;
+    int start = 0;
+    if (opt_.resume && load_ckpt(path, hash_, ck)) {
+      s.store->set(rt_, ck.params);
+      s.store->set_state(rt_, ck.state);
+      adam.set_state(rt_, ck.adam, ck.adam_steps);
+      start = ck.epochs_done;
+      if (ck.history.is_object()) history = ck.history;
+    }
+    const int F = st_.frames(), B = s.stage->frames();
+    const int nb = (F + B - 1) / B;
+    for (int epoch = start; epoch < s.epochs; ++epoch) {
+      if (opt_.stop_after_epochs >= 0 && epochs_run_ >= opt_.stop_after_epochs) return false;
+      const auto order = epoch_order(F, cfg_.seed, s.name, epoch);
+      std::map<std::string, double> sums;
+      double total = 0;
+      for (int b = 0; b < nb; ++b) {
+        const double t0 = now();
+        std::vector<int> idx(B);
+        for (int k = 0; k < B; ++k) idx[k] = order[(b * B + k) % F];  // the last batch wraps around
+        s.stage->load(rt_, st_, idx);
+        s.stage->forward(rt_, true);
+        const StepLosses l = s.stage->losses_and_backward(rt_, epoch);
+        if (s.code_n) latent_l2_grad(rt_, *s.store, s.code_off, s.code_n, 2.f * cfg_.loss.latent / s.code_n);
+        adam.step(rt_);
+        s.store->zero_grad(rt_);
+        if (!std::isfinite(l.total))
+          fail(ErrorCode::kInvalidValue, s.name + " stage, epoch " + std::to_string(epoch) +
+                                             ": the loss became NaN/Inf (learning rate too high for this data?)");
+        total += l.total;
+        for (const auto& [k, v] : l.terms) sums[k] += v;
+        step_time_ = step_time_ == 0 ? now() - t0 : 0.9 * step_time_ + 0.1 * (now() - t0);
+        ++steps_done_;
+        if (opt_.progress) {
+          TrainProgress p;
+          p.stage = s.name, p.epoch = epoch, p.epochs = s.epochs, p.step = b, p.steps = nb;
+          p.loss = l.total, p.terms = l.terms;
+          p.elapsed_seconds = now() - start_time_;
+          const double left = double(total_epochs_) * nb - double(steps_done_ + skipped_steps(s, start, nb));
+          p.eta_seconds = std::max(0.0, left) * step_time_;
+          if (!opt_.progress(p)) {
+            if (!path.empty() && epoch > start) save(path, s, adam, epoch, history);
+            fail(ErrorCode::kCancelled, "training cancelled in the " + s.name + " stage, epoch " + std::to_string(epoch));
+          }
+        }
+      }
+      nlohmann::json e = {{"epoch", epoch}, {"loss", total / nb}};
+      for (const auto& [k, v] : sums) e[k] = v / nb;
+      history[s.name].push_back(e);
+      ++epochs_run_;
+      const bool last = epoch + 1 == s.epochs;
+      if (!path.empty() && (last || (epoch + 1) % cfg_.checkpoint_every == 0)) save(path, s, adam, epoch + 1, history);
+    }
+    done_epochs_ += s.epochs;
+    return true;
+  }
+
+ private:
+  long skipped_steps(const StageRun& s, int start, int nb) const { return static_cast<long>(done_epochs_ + start) * nb; }
+  void save(const std::string& path, const StageRun& s, nn::Adam& adam, int epochs_done,
+            const nlohmann::json& history) {
+    Checkpoint c;
+    c.epochs_done = epochs_done;
+    c.params = s.store->get(rt_);
+    c.state = s.store->get_state(rt_);
+    c.adam = adam.get_state(rt_);
+    c.adam_steps = adam.steps();
+    c.history = history;
+    save_ckpt(path, hash_, c);
+  }
+  Runtime& rt_;
+  const ModelConfig& cfg_;
+  const FrameStore& st_;
+  const TrainOptions& opt_;
+  std::string hash_;
+  int total_epochs_;
+  int epochs_run_ = 0, done_epochs_ = 0;
+  long steps_done_ = 0;
+  double step_time_ = 0, start_time_ = now();
+};
+
+// A hash of everything training depends on: the config, the body and the frames.
+std::string training_hash(const ModelConfig& cfg, const Capture& cap) {
+  Sha256 h;
+  h.update(to_json(cfg).dump());
+  h.update(cap.body.vertices.data(), cap.body.vertices.size() * 4);
+  h.update(cap.body.weights.data(), cap.body.weights.size() * 4);
+  for (const auto& f : cap.frames) {
+    h.update(f.pose.data(), f.pose.size() * 4);
+    h.update(f.scan_points.data(), f.scan_points.size() * 4);
+  }
+  return h.hex();
+}
+
+StageNet coarse_stage_net(Runtime& rt, CoarseNet& n) {
+  StageNet s;
+  s.forward = [&rt, &n](bool training) { n.forward(rt, training); };
+  s.backward = [&rt, &n](const nn::PointView& dr, const nn::PointView& dn, const nn::PointView*) {
+    n.backward(rt, dr, dn);
+  };
+  s.coord = [&n] { return n.coord(); };
+  s.normal = [&n] { return n.normal(); };
+  s.ld = n.ld();
+  return s;
+}
+
+StageNet fine_stage_net(Runtime& rt, FineNet& n) {
+  StageNet s;
+  s.forward = [&rt, &n](bool training) { n.forward(rt, training); };
+  s.backward = [&rt, &n](const nn::PointView& dr, const nn::PointView& dn, const nn::PointView* dw) {
+    n.backward(rt, dr, dn, dw);
+  };
+  s.coord = [&n] { return n.coord(); };
+  s.normal = [&n] { return n.normal(); };
+  if (n.has_lbs()) s.weights = [&n] { return n.weights(); };
+  s.unet_input = [&n] { return n.unet_input(); };
+  s.ld = n.ld();
+  return s;
+}
+
+}  // namespace
+
+TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const nlohmann::json& body_spec,
+                  const TrainOptions& opt) {
+  validate_capture(cap, "training data");
+  if (!opt.checkpoint_dir.empty() && !make_dirs(opt.checkpoint_dir))
+    fail(ErrorCode::kIo, "cannot create the checkpoint folder " + opt.checkpoint_dir);
+  const Subject subject(rt, cap.body, cap.betas, cfg);
+  const QueryData& qc = subject.coarse();
+  const QueryData& qf = subject.fine();
+  const int J = subject.joints(), B = cfg.batch;
+  const FrameStore st = make_frame_store(rt, subject, cap.frames, cfg.scan_points, cfg.seed, cfg.needs_coarse());
+  const std::string hash = training_hash(cfg, cap);
+  TrainResult result;
+  Loop loop(rt, cfg, st, opt, hash, (cfg.needs_coarse() ? cfg.coarse.epochs : 0) + cfg.fine.epochs);
+
+  // Coarse stage: x = b + s R_body r over the coarse queries, then canonical points at the fine queries.
+  std::vector<float> coarse_points;
+  if (cfg.needs_coarse()) {
+    CoarseNet cn(cfg);
+    cn.allocate(rt);
+    cn.bind(rt, qc, B);
+    Stage stage(rt, cfg, subject, qc, B, coarse_stage_net(rt, cn), qc.d_bhat, &qc.d_w_body, nullptr, true);
+    if (!loop.run({"coarse", cfg.coarse.epochs, &stage, &cn.store(), cn.code_offset(), cn.code_size()},
+                  result.history))
+      return result;
+    cn.bind(rt, qf, 1);
+    cn.forward(rt, false);
+    const auto r = nn::download(rt, cn.coord());  // [3][Qf]
+    coarse_points.resize(3 * static_cast<size_t>(qf.Q));
+    for (size_t i = 0; i < coarse_points.size(); ++i) coarse_points[i] = qf.bhat[i] + cfg.transf_scaling * r[i];
+  }
+  Buffer base = coarse_points.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, coarse_points);
+
+  // The pre-diffused field: fixed weights (ablation b) or the L_LBS target at the base points.
+  const bool need_field = cfg.lbs_weights == LbsWeights::kField || (cfg.predicts_weights() && cfg.loss.lbs > 0);
+  Buffer w_field;
+  std::vector<float> w_field_host;
+  if (need_field) {
+    field::FieldConfig fc;
+    fc.grid.lo = {-cfg.field.xy_extent, -cfg.field.xy_extent, -cfg.field.z_extent};
+    fc.grid.hi = {cfg.field.xy_extent, cfg.field.xy_extent, cfg.field.z_extent};
+    fc.grid.n = {cfg.field.res_xy, cfg.field.res_xy, cfg.field.res_z};
+    const field::LbsField fld = field::LbsField::build(rt, cap.body, fc);
+    w_field = Buffer(rt, static_cast<size_t>(J) * qf.Q * 4);
+    fld.query(rt, base.mem(), qf.Q, qf.Q, w_field.mem());
+    w_field_host = w_field.to_vector(rt);
+  }
+
+  // Fine stage.
+  FineNet fn(cfg, J);
+  fn.allocate(rt);
+  fn.bind(rt, qf, B);
+  const Buffer* w_fixed = cfg.lbs_weights == LbsWeights::kBody ? &qf.d_w_body
+                          : cfg.lbs_weights == LbsWeights::kField ? &w_field
+                                                                  : nullptr;
+  if (cfg.predicts_weights() && need_field && cfg.fine.lbs_warmup_steps > 0) {
+    const double rmse = fn.warmup_lbs(rt, w_field, cfg.fine.lbs_warmup_steps, 1e-3f);
+    result.history["lbs_warmup_rmse"] = rmse;
+  }
+  Stage stage(rt, cfg, subject, qf, B, fine_stage_net(rt, fn), base, w_fixed, need_field ? &w_field : nullptr, false);
+  if (!loop.run({"fine", cfg.fine.epochs, &stage, &fn.store(), fn.code_offset(), fn.code_size()}, result.history))
+    return result;
+
+  Avatar& a = result.avatar;
+  a.config = cfg;
+  a.body_spec = body_spec;
+  if (!cap.betas.empty()) a.body_spec["betas"] = cap.betas;
+  a.params = fn.store().get(rt);
+  a.state = fn.store().get_state(rt);
+  a.coarse_points = coarse_points;
+  a.w_field = w_field_host;
+  a.query_face = qf.set.face;
+  a.query_bary = qf.set.bary;
+  a.meta = {{"history", result.history}, {"train_frames", cap.frames.size()}, {"queries", qf.Q},
+            {"coarse_queries", qc.Q}};
+  result.finished = true;
+  return result;
+}
+
+}  // namespace skirt::model

@@ -1,0 +1,50 @@
+// trainer.hpp: SkiRT training end to end (method.md §6): the coarse stage (when the config uses
+// coarse base points), the canonical coarse points at the fine queries, then the fine stage with the
+// learned (or fixed) skinning weights; Adam with separate rates for networks and codes; checkpoints
+// written atomically every N epochs and at the end of each stage, from which an interrupted run
+// resumes and ends where an uninterrupted one would; a progress callback that can cancel.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "model/avatar.hpp"
+#include "model/capture.hpp"
+#include "model/config.hpp"
+
+namespace skirt {
+class Runtime;
+}
+
+namespace skirt::model {
+
+struct TrainProgress {
+  std::string stage;  // "coarse" or "fine"
+  int epoch = 0, epochs = 0, step = 0, steps = 0;
+  double loss = 0;                      // weighted total of the last step
+  std::map<std::string, double> terms;  // unweighted terms of the last step
+  double elapsed_seconds = 0, eta_seconds = 0;
+};
+
+struct TrainOptions {
+  std::string checkpoint_dir;  // "" = no checkpoints (and no resume)
+  bool resume = true;          // continue from checkpoints found in checkpoint_dir
+  // Called after every step; return false to cancel (train() then throws Error(kCancelled) after
+  // writing a checkpoint of the last finished epoch).
+  std::function<bool(const TrainProgress&)> progress;
+  int stop_after_epochs = -1;  // for tests: stop (as if interrupted) after this many epochs in this call
+};
+
+struct TrainResult {
+  Avatar avatar;
+  bool finished = false;   // false when stopped by stop_after_epochs
+  nlohmann::json history;  // per stage: epoch -> mean losses
+};
+
+// body_spec says how to rebuild the body later ({"kind": "procedural", ...}); it goes into the avatar.
+TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& capture, const nlohmann::json& body_spec,
+                  const TrainOptions& options = {});
+
+}  // namespace skirt::model

@@ -1,0 +1,273 @@
+// test_model_train.cpp: end-to-end training on a tiny synthetic capture (the procedural body in a
+// tight "garment" 1.5 cm off its skin): both stages run, the loss falls, the avatar round-trips
+// through its file bit-exactly, resumed training ends where an uninterrupted one does, and damaged
+// or newer files are refused.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include "body/posing.hpp"
+#include "body/procedural_body.hpp"
+#include "model/avatar.hpp"
+#include "model/trainer.hpp"
+#include "runtime/runtime.hpp"
+#include "test_support.hpp"
+
+using namespace skirt;
+using namespace skirt::model;
+
+namespace {
+
+const body::BodyModel& test_body() {
+  static const body::BodyModel b = body::make_procedural_body();
+  return b;
+}
+
+// Poses: a small walk-like swing of hips and knees, and arms down a little.
+std::vector<float> pose_of(int i, int J) {
+  std::vector<float> p(J * 3, 0.f);
+  const float t = 0.7f * i;
+  p[1 * 3 + 0] = 0.35f * std::sin(t);    // left hip
+  p[2 * 3 + 0] = -0.35f * std::sin(t);   // right hip
+  p[4 * 3 + 0] = 0.3f * (1 + std::sin(t + 1));
+  p[5 * 3 + 0] = 0.3f * (1 - std::sin(t + 1));
+  p[16 * 3 + 2] = -0.5f, p[17 * 3 + 2] = 0.5f;  // shoulders
+  return p;
+}
+
+// A scan of the posed body pushed 1.5 cm outwards: area-uniform samples with face normals.
+CaptureFrame make_frame(int i, int n) {
+  const auto& body = test_body();
+  body::PoseBatch pb;
+  pb.frames = 1;
+  pb.poses = pose_of(i, body.num_joints);
+  const auto posed = body::pose_cpu(body, pb);
+  const auto& v = posed.vertices;
+  const auto& f = body.faces;
+  const int F = body.num_faces();
+  std::vector<double> cdf(F);
+  double acc = 0;
+  for (int k = 0; k < F; ++k) {
+    const float* a = &v[f[3 * k] * 3];
+    const float* b = &v[f[3 * k + 1] * 3];
+    const float* c = &v[f[3 * k + 2] * 3];
+    const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const double cr[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    acc += 0.5 * std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+    cdf[k] = acc;
+  }
+  std::mt19937 g(100 + i);
+  std::uniform_real_distribution<double> u(0, 1);
+  CaptureFrame fr;
+  fr.name = "frame_" + std::to_string(i);
+  fr.pose = pb.poses;
+  for (int s = 0; s < n; ++s) {
+    const int k = int(std::lower_bound(cdf.begin(), cdf.end(), u(g) * acc) - cdf.begin());
+    double r1 = u(g), r2 = u(g);
+    if (r1 + r2 > 1) r1 = 1 - r1, r2 = 1 - r2;
+    const float* a = &v[f[3 * k] * 3];
+    const float* b = &v[f[3 * k + 1] * 3];
+    const float* c = &v[f[3 * k + 2] * 3];
+    double nrm[3] = {(b[1] - a[1]) * (c[2] - a[2]) - (b[2] - a[2]) * (c[1] - a[1]),
+                     (b[2] - a[2]) * (c[0] - a[0]) - (b[0] - a[0]) * (c[2] - a[2]),
+                     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])};
+    const double l = std::sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]) + 1e-12;
+    for (int d = 0; d < 3; ++d) {
+      nrm[d] /= l;
+      const double p = a[d] + r1 * (b[d] - a[d]) + r2 * (c[d] - a[d]);
+      fr.scan_points.push_back(float(p + 0.015 * nrm[d]));
+      fr.scan_normals.push_back(float(nrm[d]));
+    }
+  }
+  return fr;
+}
+
+ModelConfig tiny_config(const std::string& method, int fine_epochs) {
+  nlohmann::json o = {{"batch", 2},
+                      {"scan_points", 1500},
+                      {"checkpoint_every", 1},
+                      {"coarse", {{"query_res", 32}, {"epochs", 3}, {"code_dim", 16}, {"width", 32}}},
+                      {"fine",
+                       {{"query_res", 32}, {"epochs", fine_epochs}, {"width", 32}, {"unet_nf", 4}, {"pose_feat", 8},
+                        {"geom_feat", 8}, {"geom_map_res", 16}, {"lbs_width", 32}}},
+                      {"loss", {{"normal_start_epoch", 2}, {"adaptive_start_epoch", 1}}},
+                      {"field", {{"res_xy", 24}, {"res_z", 10}}}};
+  return make_config("quick", method, o, "test");
+}
+
+Capture tiny_capture(int frames) {
+  Capture c;
+  c.body = test_body();
+  for (int i = 0; i < frames; ++i) c.frames.push_back(make_frame(i, 3000));
+  return c;
+}
+
+const nlohmann::json kSpec = {{"kind", "procedural"}};
+
+}  // namespace
+
+TEST(ModelConfig, PresetsOverridesAndUnknownKeys) {
+  const auto q = make_config("quick");
+  const auto p = make_config("paper");
+  EXPECT_EQ(p.fine.query_res, 256);
+  EXPECT_EQ(p.coarse.query_res, 128);
+  EXPECT_EQ(p.fine.width, 256);
+  EXPECT_LT(q.fine.query_res, p.fine.query_res);
+  const auto pop = make_config("quick", "pop");
+  EXPECT_EQ(pop.base_points, BasePoints::kBody);
+  EXPECT_EQ(pop.lbs_weights, LbsWeights::kBody);
+  const auto o = make_config("quick", "skirt", {{"fine", {{"epochs", 7}}}});
+  EXPECT_EQ(o.fine.epochs, 7);
+  try {
+    make_config("quick", "skirt", {{"fine", {{"epochz", 7}}}}, "my.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("epochs"), std::string::npos) << e.what();  // lists valid keys
+  }
+  EXPECT_THROW(make_config("huge"), Error);
+  EXPECT_THROW(make_config("quick", "nonsense"), Error);
+  EXPECT_THROW(make_config("quick", "skirt", {{"fine", {{"posmap_res", 100}}}}), Error);
+  const auto rt = config_from_json(to_json(o), "roundtrip");
+  EXPECT_EQ(to_json(rt), to_json(o));
+}
+
+TEST(ModelTrain, TrainsSavesLoadsAnimates) {
+  Runtime& rt = test::runtime();
+  const Capture cap = tiny_capture(4);
+  const ModelConfig cfg = tiny_config("skirt", 4);
+  std::vector<double> losses;
+  TrainOptions opt;
+  opt.progress = [&](const TrainProgress& p) {
+    if (p.stage == "fine") losses.push_back(p.loss);
+    return true;
+  };
+  const TrainResult r = train(rt, cfg, cap, kSpec, opt);
+  ASSERT_TRUE(r.finished);
+  ASSERT_EQ(r.history["fine"].size(), 4u);
+  if (std::getenv("SKIRT_TEST_VERBOSE")) std::printf("%s\n", r.history.dump(1).c_str());
+  // The fine loss falls from its first epoch to its last.
+  EXPECT_LT(r.history["fine"][3]["s2m"].get<double>(), r.history["fine"][0]["s2m"].get<double>());
+  EXPECT_FALSE(r.avatar.coarse_points.empty());
+  EXPECT_FALSE(r.avatar.w_field.empty());
+
+  const std::string path = test::temp_dir() + "/a.skirt";
+  r.avatar.save(path);
+  const Avatar back = Avatar::load(path);
+  EXPECT_EQ(back.params, r.avatar.params);
+  EXPECT_EQ(back.state, r.avatar.state);
+
+  std::vector<float> pa, na, pb, nb;
+  const std::vector<float> poses = pose_of(7, test_body().num_joints);
+  Animator a1(rt, r.avatar, test_body(), 2), a2(rt, back, test_body(), 2);
+  a1.animate(poses, {}, 1, pa, na);
+  a2.animate(poses, {}, 1, pb, nb);
+  EXPECT_EQ(pa, pb);  // save -> load gives identical outputs
+  ASSERT_EQ(pa.size(), size_t(a1.num_points()) * 3);
+  for (size_t i = 0; i < na.size(); i += 3)
+    ASSERT_NEAR(std::sqrt(na[i] * na[i] + na[i + 1] * na[i + 1] + na[i + 2] * na[i + 2]), 1.0, 1e-4);
+  const auto m = a1.evaluate({make_frame(7, 3000)}, 3000);
+  if (std::getenv("SKIRT_TEST_VERBOSE")) {
+    const auto mt = a1.evaluate({cap.frames[0]}, 3000);
+    std::printf("test cd %g s2m %g m2s %g nml %g | train-frame cd %g s2m %g m2s %g\n", m.cd, m.s2m, m.m2s, m.nml, mt.cd, mt.s2m, mt.m2s);
+  }
+  EXPECT_GT(m.cd, 0);
+  EXPECT_LT(m.cd, 2e-2);  // a 4-epoch toy: within ~14 cm RMS of the scan
+
+  // NaN poses are refused with a clear status.
+  std::vector<float> bad = poses;
+  bad[5] = std::nanf("");
+  try {
+    a1.animate(bad, {}, 1, pa, na);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidValue);
+  }
+}
+
+TEST(ModelTrain, ResumedEqualsUninterrupted) {
+  Runtime& rt = test::runtime();
+  const Capture cap = tiny_capture(4);
+  const ModelConfig cfg = tiny_config("skirt", 3);
+  TrainOptions full;
+  const TrainResult u = train(rt, cfg, cap, kSpec, full);
+  TrainOptions part;
+  part.checkpoint_dir = test::temp_dir();
+  part.stop_after_epochs = 4;  // 3 coarse epochs + 1 fine epoch, then "interrupted"
+  EXPECT_FALSE(train(rt, cfg, cap, kSpec, part).finished);
+  part.stop_after_epochs = -1;
+  const TrainResult r = train(rt, cfg, cap, kSpec, part);
+  ASSERT_TRUE(r.finished);
+  ASSERT_EQ(r.avatar.params.size(), u.avatar.params.size());
+  // Float atomics in the s2m gradient scatter make the last bits order-dependent, so two uninterrupted
+  // runs already differ slightly: the resumed run must be as close to the uninterrupted one as that.
+  const TrainResult u2 = train(rt, cfg, cap, kSpec, full);
+  auto max_diff = [](const std::vector<float>& a, const std::vector<float>& b) {
+    double w = 0;
+    for (size_t i = 0; i < a.size(); ++i) w = std::max(w, double(std::abs(a[i] - b[i])));
+    return w;
+  };
+  const double noise = max_diff(u.avatar.params, u2.avatar.params);
+  const double resumed = max_diff(u.avatar.params, r.avatar.params);
+  RecordProperty("noise", std::to_string(noise));
+  RecordProperty("resumed", std::to_string(resumed));
+  EXPECT_LE(resumed, std::max(1e-4, 3 * noise)) << "noise floor " << noise;
+  EXPECT_EQ(r.history["fine"].size(), 3u);
+}
+
+TEST(ModelTrain, PopAndAblationsRun) {
+  Runtime& rt = test::runtime();
+  const Capture cap = tiny_capture(2);
+  for (const std::string m : {"pop", "ablation_a", "ablation_b", "ablation_c"}) {
+    const TrainResult r = train(rt, tiny_config(m, 1), cap, kSpec);
+    EXPECT_TRUE(r.finished) << m;
+    EXPECT_TRUE(r.avatar.coarse_points.empty()) << m;
+    std::vector<float> p, n;
+    Animator a(rt, r.avatar, test_body(), 1);
+    a.animate(pose_of(3, test_body().num_joints), {}, 1, p, n);
+    for (float v : p) ASSERT_TRUE(std::isfinite(v)) << m;
+  }
+}
+
+TEST(AvatarFile, DamagedAndNewerFilesAreRefused) {
+  Avatar a;
+  a.config = make_config("quick");
+  a.body_spec = kSpec;
+  a.params = {1, 2, 3};
+  a.query_face = {0, 1};
+  a.query_bary = {1, 0, 0, 0, 1, 0};
+  const std::string dir = test::temp_dir();
+  a.save(dir + "/ok.skirt");
+  EXPECT_NO_THROW(Avatar::load(dir + "/ok.skirt"));
+  std::vector<char> bytes;
+  {
+    std::ifstream f(dir + "/ok.skirt", std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(f), {});
+  }
+  auto write = [&](const std::string& name, const std::vector<char>& b) {
+    std::ofstream(dir + "/" + name, std::ios::binary).write(b.data(), b.size());
+    return dir + "/" + name;
+  };
+  auto flipped = bytes;
+  flipped[flipped.size() - 20] ^= 0x5a;
+  try {
+    Avatar::load(write("flip.skirt", flipped));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kFormat);
+    EXPECT_NE(std::string(e.what()).find("damaged"), std::string::npos) << e.what();
+  }
+  auto truncated = bytes;
+  truncated.resize(truncated.size() / 2);
+  EXPECT_THROW(Avatar::load(write("trunc.skirt", truncated)), Error);
+  auto newer = bytes;
+  newer[8] = 99;  // the format version field
+  try {
+    Avatar::load(write("new.skirt", newer));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kVersion);
+    EXPECT_NE(std::string(e.what()).find("newer"), std::string::npos) << e.what();
+  }
+}
