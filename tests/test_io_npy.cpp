@@ -305,6 +305,18 @@ TEST(Npz, Zip64RecordsRead) {
     write_bytes(path, z);
     expect_same(arrays, read_npz(path));
   }
+  // 70000 entries overflow the 16-bit count of the classic end record, so the zip64 one is written and used.
+  std::vector<ZipEntry> many(70000);
+  for (size_t i = 0; i < many.size(); ++i) many[i] = {"e" + std::to_string(i), {static_cast<unsigned char>(i)}};
+  const Bytes z = write_zip(many, false);
+  size_t count = 0;
+  bool in_order = true;
+  for_each_zip_entry(z.data(), z.size(), "many.zip", [&](const std::string& name, Bytes& data) {
+    in_order = in_order && name == "e" + std::to_string(count) && data.size() == 1 && data[0] == (count & 0xff);
+    ++count;
+  });
+  EXPECT_EQ(count, many.size());
+  EXPECT_TRUE(in_order);
 }
 
 TEST(Npz, PythonZipfileInterop) {

@@ -18,7 +18,7 @@ struct Corner {
 
 class ObjParser {
  public:
-  ObjParser(const std::string& where) : where_(where) {}
+  explicit ObjParser(const std::string& where) : where_(where) {}
 
   ObjMesh run(std::string_view text) {
     LineReader lines(text);
