@@ -207,6 +207,32 @@ TEST(BodySmpl, SmplxStyleFileMergesTo22Joints) {
   }
   EXPECT_EQ(m.joint_regressor.size(), 22 * V);
   EXPECT_EQ(m.joint_regressor[21 * V + 7], reg[21 * V + 7]);
+  // An SMPL+H-shaped file (52 joints: fingers 22-51 under the wrists) merges to 22 as well.
+  {
+    std::vector<int64_t> ph(parents.begin(), parents.begin() + 22);
+    for (int side = 0; side < 2; ++side)
+      for (int finger = 0; finger < 5; ++finger)
+        for (int k = 0; k < 3; ++k) ph.push_back(k == 0 ? 20 + side : static_cast<int64_t>(ph.size()) - 1);
+    const size_t JH = ph.size();
+    ASSERT_EQ(JH, 52u);
+    Arrays h = chain_arrays(chain);
+    std::vector<int64_t> kth(2 * JH);
+    for (size_t j = 0; j < JH; ++j) kth[j] = ph[j], kth[JH + j] = static_cast<int64_t>(j);
+    h["kintree_table"] = make_npy(kth, {2, JH});
+    std::vector<float> wh(V * JH, 0.f);
+    for (size_t v = 0; v < V; ++v) wh[v * JH + 3] = 0.5f, wh[v * JH + 22 + v % 30] = 0.5f;
+    h["weights"] = make_npy(wh, {V, JH});
+    h["J_regressor"] = make_npy(std::vector<float>(JH * V, 1.f / V), {JH, V});
+    h["posedirs"] = make_npy(std::vector<float>(V * 3 * 459, 0.f), {V, 3, 459});
+    const BodyModel mh = load_smpl_npz(write(h, "smplh_like.npz"));
+    EXPECT_EQ(mh.name, "smplh");
+    ASSERT_EQ(mh.num_joints, 22);
+    EXPECT_EQ(mh.num_pose_basis, 189);
+    for (size_t v = 0; v < V; ++v) {
+      EXPECT_FLOAT_EQ(mh.weights[v * 22 + 3], 0.5f);
+      EXPECT_FLOAT_EQ(mh.weights[v * 22 + (v % 30 < 15 ? 20 : 21)], 0.5f);
+    }
+  }
   // keep_joints = 0 keeps all 55.
   SmplLoadOptions all;
   all.keep_joints = 0;

@@ -346,8 +346,8 @@ BodyModel load_smpl_npz(const std::string& path, const SmplLoadOptions& opt) {
     m.uv_faces = obj.ft;
   }
 
-  // SMPL-X (or a requested merge): keep the body joints.
-  const int keep = opt.keep_joints < 0 ? (m.name == "smplx" ? 22 : 0) : opt.keep_joints;
+  // SMPL-X / SMPL+H (or a requested merge): keep the body joints.
+  const int keep = opt.keep_joints < 0 ? (m.name == "smplx" || m.name == "smplh" ? 22 : 0) : opt.keep_joints;
   if (keep > 0 && keep < m.num_joints) {
     merge_joints(m, keep);
   } else if (keep > m.num_joints) {

@@ -19,10 +19,11 @@
 //   posedirs       (V, 3, P) or (V*3, P) or (P, V*3) optional; P must be 9(J_file − 1)
 //   vt (T, 2), ft (F, 3)                      optional UV atlas; else SmplLoadOptions::uv_obj
 // Model kinds by joint count: 24 "smpl", 52 "smplh", 55 "smplx", other "lbs" (any tree works).
-// SMPL-X is merged to 22 joints as SkiRT's get_body_lbsw: the weights of jaw (22), eyes (23, 24) and
-// fingers (25-54) are added to their nearest ancestor ≤ 21 (head for jaw/eyes, the wrists for fingers);
+// SMPL-X and SMPL+H are merged to 22 joints as SkiRT's get_body_lbsw (lib/utils_model.py: every model
+// but 'smpl' keeps joints 0-21): the weights of jaw (22), eyes (23, 24) and fingers (SMPL-X 25-54,
+// SMPL+H 22-51) are added to their nearest ancestor ≤ 21 (head for jaw/eyes, the wrists for fingers);
 // regressor rows 0-21 are kept; posedirs keep the first 9·21 columns (the body joints' features), which
-// is exact when the dropped joints have zero pose.
+// is exact when the dropped joints have zero pose. SMPL keeps its 24 joints.
 #pragma once
 
 #include <string>
@@ -34,7 +35,7 @@ namespace skirt::body {
 struct SmplLoadOptions {
   std::string uv_obj;    // .obj whose vt/ft give the UV atlas when the .npz has none ("" = none)
   int keep_joints = -1;  // merge to the first N joints (weights to the nearest ancestor < N); −1 = 22 for
-                         // SMPL-X, all joints otherwise; 0 = keep all
+                         // SMPL-X and SMPL+H, all joints otherwise; 0 = keep all
   int max_betas = -1;    // keep at most this many shape directions (−1 = all shape directions)
 };
 
