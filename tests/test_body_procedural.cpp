@@ -97,6 +97,19 @@ void extent(const BodyModel& b, int axis, float* lo, float* hi) {
     *lo = std::min(*lo, b.vertices[3 * i + axis]), *hi = std::max(*hi, b.vertices[3 * i + axis]);
 }
 
+// Edge-connected pieces of the faces lying entirely below height y.
+int pieces_below(const BodyModel& b, float y) {
+  std::vector<int> lower;
+  for (int t = 0; t < b.num_faces(); ++t) {
+    bool below = true;
+    for (int k = 0; k < 3; ++k) below = below && b.vertices[3 * b.faces[3 * t + k] + 1] < y;
+    if (below) lower.insert(lower.end(), b.faces.begin() + 3 * t, b.faces.begin() + 3 * t + 3);
+  }
+  int pieces = 0;
+  face_components(lower, b.num_vertices, &pieces);
+  return pieces;
+}
+
 // Closest point on the nearest bone of the shape.
 void nearest_bone_point(const ProceduralShape& s, const float* p, float* out) {
   float best = 1e30f;
@@ -298,34 +311,27 @@ TEST(ProceduralBody, InsideTheLbsFieldGrid) {
 
 TEST(ProceduralBody, LegsAreSeparateBelowTheCrotch) {
   const BodyModel& b = default_body();
-  // Lowest vertex near the mid-plane = the crotch.
-  float crotch = 0;
-  for (int i = 0; i < b.num_vertices; ++i)
-    if (std::fabs(b.vertices[3 * i]) < 0.02f) crotch = std::min(crotch, b.vertices[3 * i + 1]);
-  std::printf("crotch at y = %.3f\n", crotch);
+  // The field's crotch (1 cm lower for the mesh's smoothing); the mesh must agree: faces crossing the
+  // mid-plane exist within 2 cm above that line and none below it.
+  const float crotch = make_procedural_shape({}).crotch_height() - 0.01f;
+  std::printf("crotch at y = %.3f\n", crotch + 0.01f);
   EXPECT_LT(crotch, -0.1f);
   EXPECT_GT(crotch, -0.3f);
-  int spanning = 0;
+  int spanning = 0, spanning_above = 0;
   for (int t = 0; t < b.num_faces(); ++t) {
-    bool below = true, pos = false, neg = false;
+    bool below = true, near = true, pos = false, neg = false;
     for (int k = 0; k < 3; ++k) {
       const float* v = &b.vertices[3 * b.faces[3 * t + k]];
-      below = below && v[1] < crotch - 0.005f;
+      below = below && v[1] < crotch;
+      near = near && v[1] >= crotch && v[1] < crotch + 0.02f;
       (v[0] > 0 ? pos : neg) = true;
     }
     spanning += below && pos && neg;
+    spanning_above += near && pos && neg;
   }
   EXPECT_EQ(spanning, 0);
-  // The faces below the crotch form exactly two pieces, one per side.
-  std::vector<int> lower;
-  for (int t = 0; t < b.num_faces(); ++t) {
-    bool below = true;
-    for (int k = 0; k < 3; ++k) below = below && b.vertices[3 * b.faces[3 * t + k] + 1] < crotch - 0.005f;
-    if (below) lower.insert(lower.end(), b.faces.begin() + 3 * t, b.faces.begin() + 3 * t + 3);
-  }
-  int pieces = 0;
-  face_components(lower, b.num_vertices, &pieces);
-  EXPECT_EQ(pieces, 2);
+  EXPECT_GT(spanning_above, 0);
+  EXPECT_EQ(pieces_below(b, crotch), 2);
 }
 
 TEST(ProceduralBody, SkinningWeights) {
@@ -477,6 +483,8 @@ TEST(ProceduralBody, ShapeParameters) {
   const BodyModel wide = make_procedural_body(hp);
   EXPECT_GT(hip_width(wide), hip_width(base) + 0.02f);
   for (const BodyModel* b : {&thick, &wide}) {
+    const float crotch = make_procedural_shape(b == &thick ? g : hp).crotch_height() - 0.01f;
+    EXPECT_EQ(pieces_below(*b, crotch), 2);  // legs still apart
     const MeshTopology t = analyse_topology(b->faces, b->num_vertices);
     EXPECT_TRUE(t.closed_manifold());
     EXPECT_EQ(t.euler, 2);

@@ -98,6 +98,17 @@ float ProceduralShape::sdf(float x, float y, float z) const {
   return std::min(l, r);
 }
 
+float ProceduralShape::crotch_height() const {
+  // March down the mid-plane in 1 mm steps; at each height scan z across the body's depth.
+  const float step = 0.001f * scale;
+  for (float y = joints[0].y; y > lo.y; y -= step) {
+    bool inside = false;
+    for (float z = lo.z; z <= hi.z && !inside; z += 2 * step) inside = sdf(0.f, y, z) < 0;
+    if (!inside) return y;
+  }
+  return lo.y;
+}
+
 ProceduralShape make_procedural_shape(const ProceduralBodyParams& params) {
   ProceduralShape s;
   const float sc = params.height / (kDesignCrown - kDesignSole);
@@ -151,7 +162,9 @@ ProceduralShape make_procedural_shape(const ProceduralBodyParams& params) {
   for (const auto& p : arm) t.push_back(mirrored(p));
   // Legs: thigh, calf, shin, foot, heel.
   std::vector<ShapePrimitive> leg;
-  leg.push_back(capsule({0.095f * hp, -0.09f, 0.f}, 0.082f * g * std::sqrt(hp), j[4], 0.05f * g, 0));
+  // Thigh tops keep a gap at the mid-plane: heavier legs stand further apart rather than fuse.
+  const float thigh_r = 0.082f * g * std::sqrt(hp), thigh_x = std::max(0.095f * hp, thigh_r + 0.013f);
+  leg.push_back(capsule({thigh_x, -0.09f, 0.f}, thigh_r, j[4], 0.05f * g, 0));
   leg.push_back(ellipsoid({0.093f, -0.61f, -0.025f}, {0.05f * g, 0.12f, 0.052f * g}, 0.05f));
   leg.push_back(capsule(j[4], 0.05f * g, j[7], 0.033f * g, 0.03f));
   leg.push_back(ellipsoid({0.1f, -0.905f, 0.035f}, {0.045f, 0.03f, 0.125f}, 0.03f));

@@ -43,6 +43,9 @@ struct ProceduralShape {
   // Signed distance estimate (negative inside). The legs are joined to the torso separately and then
   // united with a hard min, so they never blend into each other.
   float sdf(float x, float y, float z) const;
+
+  // Height of the crotch: the highest y below the pelvis where the mid-plane x = 0 leaves the body.
+  float crotch_height() const;
 };
 
 ProceduralShape make_procedural_shape(const ProceduralBodyParams& params);

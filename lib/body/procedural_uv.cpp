@@ -46,11 +46,7 @@ std::vector<int> segment_procedural_charts(const ProceduralShape& shape, const T
                                            std::vector<ChartFrame>& frames) {
   const auto& J = shape.joints;
   const float s = shape.scale;
-  // The crotch: the lowest vertex near the mid-plane (the legs are apart below it).
-  float crotch = 0;
-  for (int i = 0; i < m.num_vertices(); ++i)
-    if (std::fabs(m.v[3 * i]) < 0.02f * s && m.v[3 * i + 1] < 0) crotch = std::min(crotch, m.v[3 * i + 1]);
-  const float y_leg = crotch - 0.015f * s, y_foot = J[7].y + 0.045f * s, y_neck = J[12].y + 0.01f * s;
+  const float y_leg = shape.crotch_height() - 0.015f * s, y_foot = J[7].y + 0.045f * s, y_neck = J[12].y + 0.01f * s;
   const float x_arm = J[16].x + 0.04f * s, x_hand = J[20].x + 0.01f * s, y_arm = J[16].y - 0.15f * s;
   // Frames: origin on the part's axis; the half a face belongs to is the sign of (centroid - origin).ref.
   // The torso is also split at the waist so its two halves stay short enough to unroll well.
