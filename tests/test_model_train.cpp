@@ -167,9 +167,11 @@ TEST(ModelTrain, TrainsSavesLoadsAnimates) {
   ASSERT_EQ(pa.size(), size_t(a1.num_points()) * 3);
   for (size_t i = 0; i < na.size(); i += 3)
     ASSERT_NEAR(std::sqrt(na[i] * na[i] + na[i + 1] * na[i + 1] + na[i + 2] * na[i + 2]), 1.0, 1e-4);
-  const auto m = a1.evaluate({make_frame(7, 3000)}, 3000);
+  const auto ev = a1.evaluate({make_frame(7, 3000)}, 3000);
+  const auto& m = ev.metrics;
+  EXPECT_GT(ev.radius_mean, 0);
   if (std::getenv("SKIRT_TEST_VERBOSE")) {
-    const auto mt = a1.evaluate({cap.frames[0]}, 3000);
+    const auto mt = a1.evaluate({cap.frames[0]}, 3000).metrics;
     std::printf("test cd %g s2m %g m2s %g nml %g | train-frame cd %g s2m %g m2s %g\n", m.cd, m.s2m, m.m2s, m.nml, mt.cd, mt.s2m, mt.m2s);
   }
   EXPECT_GT(m.cd, 0);

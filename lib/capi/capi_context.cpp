@@ -48,10 +48,6 @@ skirt::RuntimeOptions runtime_options_from(const skirt_context_options* o) {
   return r;
 }
 
-void need_ctx(const skirt_context* ctx) {
-  if (!ctx || !ctx->rt) skirt::fail(skirt::ErrorCode::kInvalidArgument, "context handle is NULL");
-}
-
 }  // namespace
 
 extern "C" {
@@ -154,15 +150,7 @@ SKIRT_API skirt_status skirt_context_info_json(skirt_context* ctx, char* buf, si
     }
     j["kernel_programs"] = skirt::kernel_program_names();
     ctx->scratch = j.dump(2);
-    if (needed) *needed = ctx->scratch.size() + 1;
-    if (capacity > 0) {
-      const size_t n = std::min(capacity - 1, ctx->scratch.size());
-      std::memcpy(buf, ctx->scratch.data(), n);
-      buf[n] = '\0';
-      if (n < ctx->scratch.size())
-        skirt::fail(skirt::ErrorCode::kInvalidSize, "buffer too small for the info JSON: need " +
-                                                        std::to_string(ctx->scratch.size() + 1) + " bytes");
-    }
+    copy_out(ctx->scratch, buf, capacity, needed);
     clear(ctx);
   });
 }

@@ -25,6 +25,18 @@ void clear(skirt_context* ctx) {
   if (ctx) ctx->last_error.clear();
 }
 
+void copy_out(const std::string& s, char* buf, size_t capacity, size_t* needed) {
+  if (capacity > 0) need(buf, "buf");
+  if (needed) *needed = s.size() + 1;
+  if (capacity == 0) return;
+  const size_t n = std::min(capacity - 1, s.size());
+  std::memcpy(buf, s.data(), n);
+  buf[n] = '\0';
+  if (n < s.size())
+    skirt::fail(skirt::ErrorCode::kInvalidSize,
+                "buffer too small: need " + std::to_string(s.size() + 1) + " bytes, got " + std::to_string(capacity));
+}
+
 void check_struct(uint32_t struct_size, size_t min_size, const char* what) {
   if (struct_size < min_size)
     skirt::fail(skirt::ErrorCode::kInvalidArgument,

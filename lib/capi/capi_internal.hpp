@@ -6,6 +6,11 @@
 #include <new>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
+#include "body/body_model.hpp"
+#include "model/avatar.hpp"
+#include "model/capture.hpp"
 #include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "skirt.h"
@@ -14,6 +19,28 @@ struct skirt_context {
   std::unique_ptr<skirt::Runtime> rt;
   std::string last_error;
   std::string scratch;  // backing store for strings returned to the caller
+};
+
+struct skirt_body {
+  skirt::body::BodyModel model;
+  nlohmann::json spec;  // how to rebuild it ({"kind": "procedural", ...} or {"kind": "npz", ...})
+};
+
+struct skirt_dataset {
+  std::string folder;
+  nlohmann::json body_spec;
+  skirt::body::BodyModel body;
+  skirt::model::Capture train, test;  // each holds the body too (shared data is small)
+  const skirt::model::Capture& split(skirt_split s) const { return s == SKIRT_SPLIT_TEST ? test : train; }
+};
+
+struct skirt_avatar {
+  skirt::model::Avatar avatar;
+  std::unique_ptr<skirt::body::BodyModel> own_body;  // rebuilt from the avatar's spec on first need
+  // The animator is tied to one context and one body; rebuilt when either changes.
+  std::unique_ptr<skirt::model::Animator> animator;
+  const skirt_context* animator_ctx = nullptr;
+  const void* animator_body = nullptr;
 };
 
 namespace skirt::capi {
@@ -40,6 +67,9 @@ skirt_status guard(skirt_context* ctx, F&& f) noexcept {
   }
 }
 
+// The avatar's animator for (ctx, body or the avatar's own body), created on demand.
+skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const skirt_body* body);
+
 // Throws kInvalidArgument naming `what` when p is NULL.
 inline void need(const void* p, const char* what) {
   if (!p) skirt::fail(skirt::ErrorCode::kInvalidArgument, std::string(what) + " is NULL");
@@ -58,5 +88,12 @@ void check_struct(uint32_t struct_size, size_t min_size, const char* what);
 
 // Fills a caller-owned skirt_device_info (its struct_size checked) from the internal description.
 void fill_device_info(const skirt::DeviceInfo& d, skirt_device_info* info);
+
+// Throws kInvalidArgument unless ctx is a live context.
+inline void need_ctx(const skirt_context* ctx) {
+  if (!ctx || !ctx->rt) skirt::fail(skirt::ErrorCode::kInvalidArgument, "context handle is NULL");
+}
+// Copies a string into a caller buffer (capacity bytes with NUL); *needed gets the full size.
+void copy_out(const std::string& s, char* buf, size_t capacity, size_t* needed);
 
 }  // namespace skirt::capi

@@ -203,6 +203,161 @@ SKIRT_API void skirt_tune_options_init(skirt_tune_options* options);
  * entry on later runs) and applies it. Takes minutes. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_context_tune(skirt_context* ctx, const skirt_tune_options* options);
 
+/* ---- Body models ------------------------------------------------------------------------------ */
+/* A body model in host memory (SMPL family or the built-in procedural body). Owned by the caller;
+ * free with skirt_body_destroy. Usable with any context. */
+typedef struct skirt_body skirt_body;
+
+typedef struct skirt_procedural_options {
+  uint32_t struct_size;
+  float height;            /* metres, default 1.70 */
+  float girth;             /* limb and torso thickness factor, default 1 */
+  float hips;              /* pelvis width factor, default 1 */
+  int32_t target_vertices; /* default 7000 */
+} skirt_procedural_options;
+
+SKIRT_API void skirt_procedural_options_init(skirt_procedural_options* options);
+/* The built-in procedural body (no external data; SMPL's 24-joint tree). options may be NULL. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_body_create_procedural(const skirt_procedural_options* options,
+                                                                    skirt_body** out);
+/* A user's SMPL / SMPL+H / SMPL-X .npz (SMPL-X is merged to 22 joints). The file is read, never copied. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_body_load_npz(const char* path, skirt_body** out);
+SKIRT_API void skirt_body_destroy(skirt_body* body);
+/* Counts; any pointer may be NULL. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_body_info(const skirt_body* body, int32_t* num_vertices,
+                                                       int32_t* num_joints, int32_t* num_faces);
+/* Poses `frames` frames: poses is frames*J*3 axis-angle floats, trans frames*3 floats (or NULL for
+ * zero). Writes frames*V*3 posed vertices to `vertices` (capacity in floats). NaN/Inf poses give
+ * SKIRT_ERROR_INVALID_VALUE, a small buffer SKIRT_ERROR_INVALID_SIZE. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_body_pose(skirt_context* ctx, const skirt_body* body, const float* poses,
+                                                       const float* trans, int32_t frames, float* vertices,
+                                                       size_t capacity);
+/* The UV position map of one posed frame at resolution x resolution: [row][col][xyz], background 0. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_body_posmap(skirt_context* ctx, const skirt_body* body, const float* pose,
+                                                         const float* trans, int32_t resolution, float* out,
+                                                         size_t capacity);
+
+/* ---- Datasets -------------------------------------------------------------------------------- */
+/* A capture sequence: scans with normals and body parameters per frame, split into train and test
+ * (the folder format is documented in the README). Free with skirt_dataset_destroy. */
+typedef struct skirt_dataset skirt_dataset;
+
+typedef enum skirt_split { SKIRT_SPLIT_TRAIN = 0, SKIRT_SPLIT_TEST = 1 } skirt_split;
+
+typedef struct skirt_synth_options {
+  uint32_t struct_size;
+  const char* outfit;   /* "short_skirt", "long_skirt", "long_dress", "tshirt_trousers" (default long_dress) */
+  int32_t train_frames; /* default 120 */
+  int32_t test_frames;  /* default 40 */
+  int32_t scan_points;  /* default 40000 */
+  uint32_t seed;        /* default 1 */
+  int32_t use_bvh;      /* 1 (default): CMU motion from assimp-testmodels when installed */
+  int32_t raw_scan;     /* 1: cut scanner-like holes */
+  skirt_progress_fn progress;
+  void* user;
+} skirt_synth_options;
+
+SKIRT_API void skirt_synth_options_init(skirt_synth_options* options);
+/* Synthesises a dataset folder (the procedural body in a simulated outfit) and opens it. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_synthesize(skirt_context* ctx, const char* folder,
+                                                                const skirt_synth_options* options,
+                                                                skirt_dataset** out);
+/* Opens and validates a dataset folder; malformed folders give SKIRT_ERROR_FORMAT naming the file. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_open(const char* folder, skirt_dataset** out);
+SKIRT_API void skirt_dataset_destroy(skirt_dataset* dataset);
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_frame_count(const skirt_dataset* dataset, skirt_split split,
+                                                                 int32_t* frames);
+/* Scan points of one frame: *count receives the number of points; points/normals (count*3 floats each,
+ * may be NULL to query the count) receive the data. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_scan(const skirt_dataset* dataset, skirt_split split,
+                                                          int32_t frame, float* points, float* normals,
+                                                          size_t capacity, size_t* count);
+/* The body pose (J*3 floats) and translation (3 floats) of one frame. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_pose(const skirt_dataset* dataset, skirt_split split,
+                                                          int32_t frame, float* pose, size_t capacity, float trans[3]);
+
+/* ---- Training and avatars ------------------------------------------------------------------------ */
+typedef struct skirt_avatar skirt_avatar;
+
+typedef struct skirt_train_options {
+  uint32_t struct_size;
+  const char* preset;         /* "quick" (default) or "paper" */
+  const char* method;         /* "skirt" (default), "pop", "ablation_a", "ablation_b", "ablation_c" */
+  const char* overrides_json; /* JSON object of config overrides, or NULL; unknown keys are refused */
+  const char* checkpoint_dir; /* NULL: no checkpoints */
+  int32_t resume;             /* 1 (default): continue from checkpoints in checkpoint_dir */
+  skirt_progress_fn progress; /* stage "coarse"/"fine"; return nonzero to cancel */
+  void* user;
+} skirt_train_options;
+
+SKIRT_API void skirt_train_options_init(skirt_train_options* options);
+/* The resolved configuration of (preset, method, overrides) as JSON (as skirt_context_info_json). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_config_json(const skirt_train_options* options, char* buf,
+                                                         size_t capacity, size_t* needed);
+/* Trains on the dataset's train split. *out must be freed with skirt_avatar_destroy. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_train(skirt_context* ctx, const skirt_dataset* dataset,
+                                                   const skirt_train_options* options, skirt_avatar** out);
+/* Avatar files are versioned; a newer or damaged file gives SKIRT_ERROR_VERSION / SKIRT_ERROR_FORMAT. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_save(const skirt_avatar* avatar, const char* path);
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_load(const char* path, skirt_avatar** out);
+SKIRT_API void skirt_avatar_destroy(skirt_avatar* avatar);
+/* Points per animated frame. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_num_points(const skirt_avatar* avatar, int32_t* count);
+/* Animates `frames` poses (frames*J*3 axis-angle, trans frames*3 or NULL): writes frames*N*3 points and
+ * normals (capacity in floats, each). body: the avatar's body, or NULL to rebuild it from the avatar's
+ * own description (always possible for the procedural body). Thread-safety: as the context. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_animate(skirt_context* ctx, skirt_avatar* avatar,
+                                                            const skirt_body* body, const float* poses,
+                                                            const float* trans, int32_t frames, float* points,
+                                                            float* normals, size_t capacity);
+/* The same into cl_mem buffers of the context's own cl_context (passed as void*): frames*N*3 floats
+ * each, written on the context's queue, which is finished before returning. Not retained. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar* avatar,
+                                                               const skirt_body* body, const float* poses,
+                                                               const float* trans, int32_t frames,
+                                                               void* cl_points, void* cl_normals);
+
+/* ---- Metrics --------------------------------------------------------------------------------- */
+typedef struct skirt_metrics {
+  uint32_t struct_size;
+  double cd;   /* Chamfer (s2m + point-to-plane m2s), m^2, averaged over frames (Table 1: x1e4) */
+  double s2m, m2s;
+  double nml;  /* normal L1, averaged over frames (Table 1: x10) */
+  double radius_mean, radius_std; /* point uniformity: mean and spread of kNN radii (4 neighbours), m */
+  int32_t frames;
+} skirt_metrics;
+
+SKIRT_API void skirt_metrics_init(skirt_metrics* metrics);
+/* The paper's metrics of one predicted frame against one scan. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pred_points,
+                                                             const float* pred_normals, size_t pred_count,
+                                                             const float* scan_points, const float* scan_normals,
+                                                             size_t scan_count, skirt_metrics* out);
+/* The avatar on a dataset split (its poses in, its scans as ground truth). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_evaluate(skirt_context* ctx, skirt_avatar* avatar,
+                                                             const skirt_body* body, const skirt_dataset* dataset,
+                                                             skirt_split split, skirt_metrics* out);
+
+/* ---- Points: rendering and files ------------------------------------------------------------------- */
+typedef struct skirt_render_options {
+  uint32_t struct_size;
+  int32_t width, height; /* default 512 x 512 */
+  float yaw_degrees;     /* camera yaw around the vertical axis, 0 = from the front (+z) */
+  int32_t lambert;       /* 0 (default): colour by normal; 1: Lambert shading */
+} skirt_render_options;
+
+SKIRT_API void skirt_render_options_init(skirt_render_options* options);
+/* Renders points (normals may be NULL) into width*height*4 RGBA bytes (capacity in bytes). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_render_points(const float* points, const float* normals, size_t count,
+                                                           const skirt_render_options* options, uint8_t* rgba,
+                                                           size_t capacity);
+/* The same written to a PNG file (atomically). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_render_png(const float* points, const float* normals, size_t count,
+                                                        const skirt_render_options* options, const char* path);
+/* Binary PLY with normals, coloured by normal as the SkiRT/POP reference writes them (normals may be NULL). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_ply_write(const char* path, const float* points, const float* normals,
+                                                       size_t count);
+
 #ifdef __cplusplus
 }
 #endif

@@ -2,6 +2,9 @@
 #include "model/avatar.hpp"
 
 #include <algorithm>
+#include <cmath>
+
+#include "geometry/nn_grid.hpp"
 
 #include "body/procedural_body.hpp"
 #include "body/smpl_loader.hpp"
@@ -156,13 +159,17 @@ void Animator::animate(const std::vector<float>& poses, const std::vector<float>
   }
 }
 
-geometry::Metrics Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
+EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
                                      std::vector<std::vector<float>>* points,
                                      std::vector<std::vector<float>>* normals) {
   require(!frames.empty(), ErrorCode::kInvalidSize, "evaluate: no frames");
   const FrameStore st = make_frame_store(rt_, *subject_, frames, scan_points, 0, false);
   const int F = st.frames(), Q = num_points(), gpad = stage_->pred().pad;
   geometry::Metrics total;
+  geometry::PointGrid grid;
+  Buffer radius;
+  double r_sum = 0, r_sq = 0;
+  size_t r_n = 0;
   if (points) points->assign(F, {});
   if (normals) normals->assign(F, {});
   for (int first = 0; first < F; first += batch_) {
@@ -173,6 +180,14 @@ geometry::Metrics Animator::evaluate(const std::vector<CaptureFrame>& frames, in
     stage_->forward(rt_, false);
     const auto m = geometry::evaluate_metrics(rt_, stage_->pred(), stage_->pred_normals(), stage_->scan(),
                                               stage_->scan_normals());
+    grid.build(rt_, stage_->pred());
+    grid.knn_radius(rt_, stage_->pred(), radius, 5);
+    const auto rv = radius.to_vector(rt_);
+    for (int f = 0; f < count; ++f)
+      for (int i = 0; i < Q; ++i) {
+        const double r = rv[static_cast<size_t>(f) * stage_->pred().pad + i];
+        r_sum += r, r_sq += r * r, ++r_n;
+      }
     for (int f = 0; f < count; ++f) {
       total.cd_frames.push_back(m.cd_frames[f]);
       total.s2m_frames.push_back(m.s2m_frames[f]);
@@ -200,7 +215,11 @@ geometry::Metrics Animator::evaluate(const std::vector<CaptureFrame>& frames, in
   };
   total.cd = mean(total.cd_frames), total.s2m = mean(total.s2m_frames);
   total.m2s = mean(total.m2s_frames), total.nml = mean(total.nml_frames);
-  return total;
+  EvalResult out;
+  out.metrics = total;
+  out.radius_mean = r_n ? r_sum / r_n : 0;
+  out.radius_std = r_n > 1 ? std::sqrt(std::max(0.0, (r_sq - r_sum * r_sum / r_n) / (r_n - 1))) : 0;
+  return out;
 }
 
 }  // namespace skirt::model

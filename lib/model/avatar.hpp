@@ -44,6 +44,13 @@ struct Avatar {
 // Rebuilds the body an avatar or dataset names (procedural, or a user .npz whose SHA-256 must match).
 body::BodyModel body_from_spec(const nlohmann::json& spec);
 
+// Evaluation of an avatar on captured frames: the paper's metrics and point uniformity (the spread of
+// the kNN radii of the predicted points: mean distance to the 4 nearest neighbours).
+struct EvalResult {
+  geometry::Metrics metrics;
+  double radius_mean = 0, radius_std = 0;
+};
+
 class Stage;
 class FineNet;
 class Subject;
@@ -61,7 +68,7 @@ class Animator {
                std::vector<float>& normals);
   // Metrics (CD, NML) of the avatar on captured frames (scans and poses), one batch at a time; the
   // predictions are also returned per frame when `points` is not null.
-  geometry::Metrics evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
+  EvalResult evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
                              std::vector<std::vector<float>>* points = nullptr,
                              std::vector<std::vector<float>>* normals = nullptr);
 

@@ -1,0 +1,262 @@
+// capi_avatar.cpp: training, avatar files, animation (host buffers or the caller's cl_mem) and
+// evaluation through the C API.
+#include <cstring>
+
+#include "capi_internal.hpp"
+#include "geometry/metrics.hpp"
+#include "model/trainer.hpp"
+
+using namespace skirt::capi;
+using skirt::ErrorCode;
+
+namespace {
+
+void need_avatar(const skirt_avatar* a) {
+  if (!a) skirt::fail(ErrorCode::kInvalidArgument, "avatar handle is NULL");
+}
+
+skirt::model::ModelConfig config_from(const skirt_train_options* o) {
+  std::string preset = "quick", method = "skirt";
+  nlohmann::json overrides = nlohmann::json::object();
+  if (o) {
+    check_struct(o->struct_size, sizeof(skirt_train_options), "skirt_train_options");
+    if (o->preset) preset = o->preset;
+    if (o->method) method = o->method;
+    if (o->overrides_json && *o->overrides_json) {
+      overrides = nlohmann::json::parse(o->overrides_json, nullptr, false);
+      if (overrides.is_discarded() || !overrides.is_object())
+        skirt::fail(ErrorCode::kInvalidArgument, "overrides_json is not a JSON object");
+    }
+  }
+  return skirt::model::make_config(preset, method, overrides, "overrides_json");
+}
+
+}  // namespace
+
+namespace skirt::capi {
+skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const skirt_body* body) {
+  const skirt::body::BodyModel* model = nullptr;
+  if (body) {
+    model = &body->model;
+  } else {
+    if (!a->own_body) a->own_body = std::make_unique<skirt::body::BodyModel>(skirt::model::body_from_spec(a->avatar.body_spec));
+    model = a->own_body.get();
+  }
+  const void* key = body ? static_cast<const void*>(body) : static_cast<const void*>(a->own_body.get());
+  if (!a->animator || a->animator_ctx != ctx || a->animator_body != key) {
+    a->animator.reset();
+    a->animator = std::make_unique<skirt::model::Animator>(*ctx->rt, a->avatar, *model, 4);
+    a->animator_ctx = ctx;
+    a->animator_body = key;
+  }
+  return *a->animator;
+}
+}  // namespace skirt::capi
+
+extern "C" {
+
+SKIRT_API void skirt_train_options_init(skirt_train_options* o) {
+  if (!o) return;
+  std::memset(o, 0, sizeof(*o));
+  o->struct_size = sizeof(*o);
+  o->resume = 1;
+}
+
+SKIRT_API skirt_status skirt_config_json(const skirt_train_options* o, char* buf, size_t capacity, size_t* needed) {
+  return guard(nullptr, [&] {
+    copy_out(skirt::model::to_json(config_from(o)).dump(2), buf, capacity, needed);
+    clear(nullptr);
+  });
+}
+
+SKIRT_API skirt_status skirt_train(skirt_context* ctx, const skirt_dataset* ds, const skirt_train_options* o,
+                                   skirt_avatar** out) {
+  return guard(ctx, [&] {
+    need_ctx(ctx);
+    need(out, "out");
+    *out = nullptr;
+    need(ds, "dataset");
+    const auto cfg = config_from(o);
+    skirt::model::TrainOptions to;
+    if (o && o->checkpoint_dir) to.checkpoint_dir = o->checkpoint_dir;
+    to.resume = !o || o->resume != 0;
+    if (o && o->progress) {
+      auto fn = o->progress;
+      void* user = o->user;
+      to.progress = [fn, user](const skirt::model::TrainProgress& p) {
+        char msg[256];
+        std::snprintf(msg, sizeof msg, "epoch %d/%d step %d/%d loss %.4g eta %.0fs", p.epoch + 1, p.epochs, p.step + 1,
+                      p.steps, p.loss, p.eta_seconds);
+        const double f = (p.epoch + (p.step + 1.0) / p.steps) / p.epochs;
+        return fn(p.stage.c_str(), f, msg, user) == 0;
+      };
+    }
+    auto res = skirt::model::train(*ctx->rt, cfg, ds->train, ds->body_spec, to);
+    if (!res.finished) skirt::fail(ErrorCode::kCancelled, "training stopped before the end");
+    auto a = std::make_unique<skirt_avatar>();
+    a->avatar = std::move(res.avatar);
+    *out = a.release();
+    clear(ctx);
+  });
+}
+
+SKIRT_API skirt_status skirt_avatar_save(const skirt_avatar* a, const char* path) {
+  return guard(nullptr, [&] {
+    need_avatar(a);
+    need(path, "path");
+    a->avatar.save(path);
+    clear(nullptr);
+  });
+}
+
+SKIRT_API skirt_status skirt_avatar_load(const char* path, skirt_avatar** out) {
+  return guard(nullptr, [&] {
+    need(out, "out");
+    *out = nullptr;
+    need(path, "path");
+    auto a = std::make_unique<skirt_avatar>();
+    a->avatar = skirt::model::Avatar::load(path);
+    *out = a.release();
+    clear(nullptr);
+  });
+}
+
+SKIRT_API void skirt_avatar_destroy(skirt_avatar* a) { delete a; }
+
+SKIRT_API skirt_status skirt_avatar_num_points(const skirt_avatar* a, int32_t* count) {
+  return guard(nullptr, [&] {
+    need_avatar(a);
+    need(count, "count");
+    *count = a->avatar.num_points();
+    clear(nullptr);
+  });
+}
+
+SKIRT_API skirt_status skirt_avatar_animate(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
+                                            const float* poses, const float* trans, int32_t frames, float* points,
+                                            float* normals, size_t capacity) {
+  return guard(ctx, [&] {
+    need_ctx(ctx);
+    need_avatar(a);
+    need(poses, "poses");
+    need(points, "points");
+    need(normals, "normals");
+    if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
+    const size_t floats = size_t(frames) * a->avatar.num_points() * 3;
+    if (capacity < floats)
+      skirt::fail(ErrorCode::kInvalidSize, "skirt_avatar_animate: buffers hold " + std::to_string(capacity) +
+                                               " floats, the call writes " + std::to_string(floats));
+    auto& an = animator_for(ctx, a, body);
+    const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
+    std::vector<float> p(poses, poses + size_t(frames) * J * 3), t;
+    if (trans) t.assign(trans, trans + size_t(frames) * 3);
+    std::vector<float> xs, ns;
+    an.animate(p, t, frames, xs, ns);
+    std::memcpy(points, xs.data(), floats * sizeof(float));
+    std::memcpy(normals, ns.data(), floats * sizeof(float));
+    clear(ctx);
+  });
+}
+
+SKIRT_API skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
+                                               const float* poses, const float* trans, int32_t frames,
+                                               void* cl_points, void* cl_normals) {
+  return guard(ctx, [&] {
+    need_ctx(ctx);
+    need_avatar(a);
+    need(poses, "poses");
+    need(cl_points, "cl_points");
+    need(cl_normals, "cl_normals");
+    if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
+    const size_t bytes = size_t(frames) * a->avatar.num_points() * 3 * sizeof(float);
+    for (void* m : {cl_points, cl_normals}) {
+      size_t size = 0;
+      cl_context c = nullptr;
+      skirt::cl_check(clGetMemObjectInfo(static_cast<cl_mem>(m), CL_MEM_SIZE, sizeof(size), &size, nullptr),
+                      "clGetMemObjectInfo");
+      skirt::cl_check(clGetMemObjectInfo(static_cast<cl_mem>(m), CL_MEM_CONTEXT, sizeof(c), &c, nullptr),
+                      "clGetMemObjectInfo");
+      if (c != ctx->rt->context())
+        skirt::fail(ErrorCode::kInvalidArgument, "the cl_mem buffers must belong to the context's cl_context");
+      if (size < bytes)
+        skirt::fail(ErrorCode::kInvalidSize, "cl_mem buffer of " + std::to_string(size) + " bytes, the call writes " +
+                                                 std::to_string(bytes));
+    }
+    auto& an = animator_for(ctx, a, body);
+    const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
+    std::vector<float> p(poses, poses + size_t(frames) * J * 3), t;
+    if (trans) t.assign(trans, trans + size_t(frames) * 3);
+    std::vector<float> xs, ns;
+    an.animate(p, t, frames, xs, ns);
+    // The animator's device output is per batch in the geometry layout; one write per buffer here.
+    skirt::cl_check(clEnqueueWriteBuffer(ctx->rt->queue(), static_cast<cl_mem>(cl_points), CL_TRUE, 0, bytes,
+                                         xs.data(), 0, nullptr, nullptr),
+                    "clEnqueueWriteBuffer");
+    skirt::cl_check(clEnqueueWriteBuffer(ctx->rt->queue(), static_cast<cl_mem>(cl_normals), CL_TRUE, 0, bytes,
+                                         ns.data(), 0, nullptr, nullptr),
+                    "clEnqueueWriteBuffer");
+    clear(ctx);
+  });
+}
+
+SKIRT_API void skirt_metrics_init(skirt_metrics* m) {
+  if (!m) return;
+  std::memset(m, 0, sizeof(*m));
+  m->struct_size = sizeof(*m);
+}
+
+SKIRT_API skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pp, const float* pn, size_t np,
+                                             const float* sp, const float* sn, size_t ns, skirt_metrics* out) {
+  return guard(ctx, [&] {
+    need_ctx(ctx);
+    need(pp, "pred_points");
+    need(pn, "pred_normals");
+    need(sp, "scan_points");
+    need(sn, "scan_normals");
+    need(out, "out");
+    check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
+    if (np == 0 || ns == 0) skirt::fail(ErrorCode::kInvalidSize, "metrics need at least one point on each side");
+    auto& rt = *ctx->rt;
+    using namespace skirt::geometry;
+    const PointBatch pred = PointBatch::upload(rt, {std::vector<float>(pp, pp + 3 * np)});
+    const PointBatch scan = PointBatch::upload(rt, {std::vector<float>(sp, sp + 3 * ns)});
+    const auto pnb = upload_field(rt, pred, {std::vector<float>(pn, pn + 3 * np)}, 3);
+    const auto snb = upload_field(rt, scan, {std::vector<float>(sn, sn + 3 * ns)}, 3);
+    const Metrics m = evaluate_metrics(rt, pred, pnb, scan, snb);
+    out->cd = m.cd, out->s2m = m.s2m, out->m2s = m.m2s, out->nml = m.nml, out->frames = 1;
+    out->radius_mean = out->radius_std = 0;
+    if (np >= 5) {
+      PointGrid g;
+      skirt::Buffer radius;
+      g.build(rt, pred);
+      g.knn_radius(rt, pred, radius, 5);
+      const auto r = radius.to_vector(rt);
+      double s = 0, q = 0;
+      for (size_t i = 0; i < np; ++i) s += r[i], q += double(r[i]) * r[i];
+      out->radius_mean = s / np;
+      out->radius_std = np > 1 ? std::sqrt(std::max(0.0, (q - s * s / np) / (np - 1))) : 0;
+    }
+    clear(ctx);
+  });
+}
+
+SKIRT_API skirt_status skirt_avatar_evaluate(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
+                                             const skirt_dataset* ds, skirt_split split, skirt_metrics* out) {
+  return guard(ctx, [&] {
+    need_ctx(ctx);
+    need_avatar(a);
+    need(ds, "dataset");
+    need(out, "out");
+    check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
+    const auto& cap = ds->split(split);
+    if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
+    auto& an = animator_for(ctx, a, body);
+    const auto r = an.evaluate(cap.frames, 1 << 30);
+    out->cd = r.metrics.cd, out->s2m = r.metrics.s2m, out->m2s = r.metrics.m2s, out->nml = r.metrics.nml;
+    out->radius_mean = r.radius_mean, out->radius_std = r.radius_std;
+    out->frames = static_cast<int32_t>(cap.frames.size());
+    clear(ctx);
+  });
+}
+
+}  // extern "C"

@@ -1,0 +1,78 @@
+// capi_points.cpp: rendering points to RGBA/PNG and writing PLY files through the C API.
+#include <cstring>
+
+#include "capi_internal.hpp"
+#include "io/ply.hpp"
+#include "render/camera.hpp"
+#include "render/image.hpp"
+#include "render/point_renderer.hpp"
+
+using namespace skirt::capi;
+using skirt::ErrorCode;
+
+namespace {
+skirt::render::Image render(const float* pts, const float* nrm, size_t n, const skirt_render_options* o) {
+  need(pts, "points");
+  if (n == 0) skirt::fail(ErrorCode::kInvalidSize, "no points to render");
+  int w = 512, h = 512;
+  float yaw = 0;
+  bool lambert = false;
+  if (o) {
+    check_struct(o->struct_size, sizeof(skirt_render_options), "skirt_render_options");
+    w = o->width, h = o->height, yaw = o->yaw_degrees, lambert = o->lambert != 0;
+  }
+  if (w < 8 || h < 8 || w > 8192 || h > 8192) skirt::fail(ErrorCode::kInvalidArgument, "image size must be in [8, 8192]");
+  const auto cam = skirt::render::frame_points(pts, n, yaw, w, h);
+  skirt::render::RenderOptions ro;
+  ro.shading = lambert ? skirt::render::RenderOptions::kLambert : skirt::render::RenderOptions::kNormalColor;
+  return skirt::render::render_points(pts, nrm, n, cam, ro);
+}
+}  // namespace
+
+extern "C" {
+
+SKIRT_API void skirt_render_options_init(skirt_render_options* o) {
+  if (!o) return;
+  std::memset(o, 0, sizeof(*o));
+  o->struct_size = sizeof(*o);
+  o->width = o->height = 512;
+}
+
+SKIRT_API skirt_status skirt_render_points(const float* pts, const float* nrm, size_t n, const skirt_render_options* o,
+                                           uint8_t* rgba, size_t capacity) {
+  return guard(nullptr, [&] {
+    need(rgba, "rgba");
+    const auto img = render(pts, nrm, n, o);
+    if (capacity < img.rgba.size())
+      skirt::fail(ErrorCode::kInvalidSize, "rgba buffer holds " + std::to_string(capacity) + " bytes, the image needs " +
+                                               std::to_string(img.rgba.size()));
+    std::memcpy(rgba, img.rgba.data(), img.rgba.size());
+    clear(nullptr);
+  });
+}
+
+SKIRT_API skirt_status skirt_render_png(const float* pts, const float* nrm, size_t n, const skirt_render_options* o,
+                                        const char* path) {
+  return guard(nullptr, [&] {
+    need(path, "path");
+    skirt::render::save_png(path, render(pts, nrm, n, o));
+    clear(nullptr);
+  });
+}
+
+SKIRT_API skirt_status skirt_ply_write(const char* path, const float* pts, const float* nrm, size_t n) {
+  return guard(nullptr, [&] {
+    need(path, "path");
+    need(pts, "points");
+    skirt::io::PlyData d;
+    d.positions.assign(pts, pts + 3 * n);
+    if (nrm) {
+      d.normals.assign(nrm, nrm + 3 * n);
+      d.colors = skirt::io::normal_colors(d.normals);
+    }
+    skirt::io::write_ply(path, d);
+    clear(nullptr);
+  });
+}
+
+}  // extern "C"
