@@ -151,6 +151,7 @@ ProceduralShape make_procedural_shape(const ProceduralBodyParams& params) {
   t.push_back(capsule({0.f, 0.44f, -0.025f}, 0.06f * g, {0.f, 0.6f, -0.005f}, 0.05f * g, 0.04f));
   t.push_back(ellipsoid({0.f, 0.665f, 0.015f}, {0.077f, 0.1f, 0.095f}, 0.04f));
   t.push_back(ellipsoid({0.f, 0.615f, 0.045f}, {0.055f, 0.05f, 0.06f}, 0.03f));
+  t.push_back(ellipsoid({0.f, 0.655f, 0.1f}, {0.014f, 0.024f, 0.022f}, 0.015f));  // nose
   // Arms and hands (T-pose, palms down), left then mirrored.
   std::vector<ShapePrimitive> arm;
   arm.push_back(ellipsoid({0.19f, 0.45f, -0.02f}, {0.07f * g, 0.06f * g, 0.06f * g}, 0.04f));
