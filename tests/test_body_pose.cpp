@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "body/posing.hpp"
+#include "body/procedural_body.hpp"
 #include "runtime/error.hpp"
 #include "test_body_chain.hpp"
 #include "test_support.hpp"
@@ -182,6 +183,41 @@ TEST(BodyPose, NonFinitePoseIsRejectedNamingFrameAndJoint) {
   b = random_batch(m, 3, 5);
   b.poses.pop_back();
   EXPECT_THROW(forward_kinematics(m, b), Error);
+}
+
+// The same identities on the procedural body's 24-joint SMPL tree: weights sum to 1, zero pose gives the
+// template, bending the left knee moves exactly the vertices weighted to its subtree (knee, ankle, foot).
+TEST(BodyPose, ProceduralBodySubtreeAndZeroPose) {
+  const BodyModel m = make_procedural_body();
+  const int J = m.num_joints, V = m.num_vertices;
+  ASSERT_EQ(J, 24);
+  for (int v = 0; v < V; ++v) {
+    float s = 0;
+    for (int j = 0; j < J; ++j) s += m.weights[v * J + j];
+    ASSERT_NEAR(s, 1.f, 1e-5) << v;
+  }
+  PoseBatch b;
+  b.frames = 2;
+  b.poses.assign(2 * J * 3, 0.f);
+  b.poses[(J + 4) * 3 + 0] = 1.2f;  // frame 1: left_knee (4) about x
+  ASSERT_EQ(m.joint_names[4], "left_knee");
+  const PosedMeshes p = pose_cpu(m, b);
+  std::vector<bool> sub(J, false);
+  for (int j = 0; j < J; ++j)
+    for (int a = j; a >= 0 && !sub[j]; a = m.parents[a]) sub[j] = a == 4;
+  int moved = 0;
+  for (int v = 0; v < V; ++v) {
+    float w = 0, d0 = 0, d1 = 0;
+    for (int j = 0; j < J; ++j) w += sub[j] ? m.weights[v * J + j] : 0.f;
+    for (int k = 0; k < 3; ++k) {
+      d0 = std::max(d0, std::fabs(p.vertices[v * 3 + k] - m.vertices[v * 3 + k]));
+      d1 = std::max(d1, std::fabs(p.vertices[(V + v) * 3 + k] - m.vertices[v * 3 + k]));
+    }
+    ASSERT_LT(d0, 1e-6) << "zero pose moved vertex " << v;
+    if (w == 0.f) ASSERT_LT(d1, 1e-6) << "vertex " << v << " outside the knee's subtree moved";
+    if (w > 0.99f) moved += d1 > 1e-2f;
+  }
+  EXPECT_GT(moved, 100);
 }
 
 TEST(BodyPose, DeviceMatchesCpuForABatch) {
