@@ -1,0 +1,32 @@
+// rng.hpp: a small deterministic random generator (PCG32) with float helpers whose results do not
+// depend on the standard library's distribution implementations (same seed -> same numbers everywhere).
+#pragma once
+
+#include <cstdint>
+
+namespace skirt::synth {
+
+class Rng {
+ public:
+  explicit Rng(uint64_t seed) : state_(0), inc_((seed << 1u) | 1u) {
+    next();
+    state_ += seed ^ 0x853c49e6748fea9bULL;
+    next();
+  }
+  uint32_t next() {
+    const uint64_t old = state_;
+    state_ = old * 6364136223846793005ULL + inc_;
+    const uint32_t xorshifted = static_cast<uint32_t>(((old >> 18u) ^ old) >> 27u);
+    const uint32_t rot = static_cast<uint32_t>(old >> 59u);
+    return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
+  }
+  // Uniform in [0, 1) with 24 random bits.
+  float uniform() { return static_cast<float>(next() >> 8) * (1.f / 16777216.f); }
+  // Uniform integer in [0, n) (n > 0), by multiply-shift.
+  uint32_t below(uint32_t n) { return static_cast<uint32_t>((static_cast<uint64_t>(next()) * n) >> 32); }
+
+ private:
+  uint64_t state_, inc_;
+};
+
+}  // namespace skirt::synth
