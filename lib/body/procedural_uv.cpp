@@ -152,7 +152,8 @@ std::vector<int> segment_procedural_charts(const ProceduralShape& shape, const T
 UvAtlas make_procedural_uv_atlas(const ProceduralShape& shape, const TriMesh& mesh) {
   std::vector<ChartFrame> frames;
   const auto label = segment_procedural_charts(shape, mesh, frames);
-  return build_uv_atlas(mesh.v, mesh.f, label, frames, 1.5f / 256.f);
+  // 2/256: charts stay two pixels apart at 256^2 and one at 128^2, so bilinear lookups do not mix charts.
+  return build_uv_atlas(mesh.v, mesh.f, label, frames, 2.f / 256.f);
 }
 
 }  // namespace skirt::body
