@@ -190,6 +190,30 @@ TEST_F(BodyRetarget, ClipDrivesTheBodyOnTheDevice) {
   }
 }
 
+TEST_F(BodyRetarget, UnmappableModelsAndBrokenMotionAreRejected) {
+  const Fixture& f = fixture();
+  BodyModel renamed = f.body;
+  for (std::string& n : renamed.joint_names) n = "bone_" + n;
+  try {
+    retarget_bvh(f.clip, renamed);
+    ADD_FAILURE() << "a model without SMPL joint names was retargeted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("unmapped: bone_pelvis"), std::string::npos) << e.what();
+  }
+  io::BvhClip clip = f.clip;
+  clip.motion[static_cast<size_t>(5) * clip.num_channels + 7] = std::nanf("");
+  RetargetOptions opt;
+  opt.num_frames = 10;
+  try {
+    retarget_bvh(clip, f.body, opt);
+    ADD_FAILURE() << "NaN motion accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidValue);
+    EXPECT_NE(std::string(e.what()).find("frame 5, channel 7"), std::string::npos) << e.what();
+  }
+}
+
 TEST(BodyPoseSequence, WritesAndReadsBack) {
   PoseSequence q;
   q.frames = 3;
