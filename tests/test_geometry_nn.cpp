@@ -228,7 +228,9 @@ TEST(GeometryNn, ReusedGridBuffersAcrossBuilds) {
   Buffer idx, d2;
   for (uint32_t seed = 30; seed < 33; ++seed) {
     const Frames t = {uniform_cloud(1200, seed)}, q = {uniform_cloud(900, seed + 100)};
-    const PointBatch tb = PointBatch::upload(rt, t), qb = PointBatch::upload(rt, q);
+    // Paddings that are not multiples of the work-group sizes (only multiples of 4 are required).
+    const PointBatch tb = PointBatch::upload(rt, t, BatchLayout::kFrameMajor, 1204);
+    const PointBatch qb = PointBatch::upload(rt, q, BatchLayout::kChannelMajor, 900);
     grid.build(rt, tb);
     grid.nearest(rt, qb, idx, d2);
     std::vector<int> i(qb.pad);
