@@ -110,7 +110,10 @@ TEST(GeometryLoss, TermsMatchCpuReference) {
       for (bool weighted : {false, true}) {
         SCOPED_TRACE(::testing::Message() << "layout " << static_cast<int>(layout) << " reduction "
                                           << static_cast<int>(red) << " weighted " << weighted);
-        const PointBatch pred = PointBatch::upload(rt, s.pred, layout), scan = PointBatch::upload(rt, s.scan, layout);
+        // Channel-major batches also get paddings that are not multiples of the work-group size.
+        const bool odd = layout == BatchLayout::kChannelMajor;
+        const PointBatch pred = PointBatch::upload(rt, s.pred, layout, odd ? 308 : 0);
+        const PointBatch scan = PointBatch::upload(rt, s.scan, layout, odd ? 324 : 0);
         const Buffer pn = upload_field(rt, pred, s.pred_n, 3), sn = upload_field(rt, scan, s.scan_n, 3);
         const Buffer p2s = upload_index(rt, pred, s.p2s), s2p = upload_index(rt, scan, s.s2p);
         const Buffer pw = upload_scalars(rt, pred, s.pw), sw = upload_scalars(rt, scan, s.sw);
