@@ -437,6 +437,60 @@ bool skyline_pack(const std::vector<Chart>& charts, const std::vector<int>& orde
   return true;
 }
 
+// MaxRects packing (best short side fit): free space is kept as maximal empty rectangles; each box, in
+// the given order, upright or turned, goes where it leaves the smallest leftover side.
+bool maxrects_pack(const std::vector<Chart>& charts, const std::vector<int>& order, double scale, double margin,
+                   std::vector<double>& ox, std::vector<double>& oy, std::vector<char>& turned) {
+  struct Rect {
+    double x, y, w, h;
+  };
+  // Boxes are grown by the margin on their right and top; the bin starts at the margin.
+  std::vector<Rect> free = {{margin, margin, 1.0 - margin, 1.0 - margin}};
+  for (int c : order) {
+    double best_short = 1e300, best_long = 1e300;
+    Rect best{0, 0, 0, 0};
+    int best_turn = -1;
+    for (int turn = 0; turn < 2; ++turn) {
+      const double w = (turn ? charts[c].h : charts[c].w) * scale + margin;
+      const double h = (turn ? charts[c].w : charts[c].h) * scale + margin;
+      for (const Rect& f : free) {
+        if (w > f.w || h > f.h) continue;
+        const double s = std::min(f.w - w, f.h - h), l = std::max(f.w - w, f.h - h);
+        if (s < best_short - 1e-12 || (s < best_short + 1e-12 && l < best_long - 1e-12))
+          best_short = s, best_long = l, best = {f.x, f.y, w, h}, best_turn = turn;
+      }
+    }
+    if (best_turn < 0) return false;
+    ox[c] = best.x, oy[c] = best.y, turned[c] = char(best_turn);
+    // Split every free rectangle the new box overlaps into its (up to four) maximal remainders.
+    std::vector<Rect> next;
+    for (const Rect& f : free) {
+      if (best.x >= f.x + f.w || best.x + best.w <= f.x || best.y >= f.y + f.h || best.y + best.h <= f.y) {
+        next.push_back(f);
+        continue;
+      }
+      if (best.x > f.x) next.push_back({f.x, f.y, best.x - f.x, f.h});
+      if (best.x + best.w < f.x + f.w) next.push_back({best.x + best.w, f.y, f.x + f.w - best.x - best.w, f.h});
+      if (best.y > f.y) next.push_back({f.x, f.y, f.w, best.y - f.y});
+      if (best.y + best.h < f.y + f.h) next.push_back({f.x, best.y + best.h, f.w, f.y + f.h - best.y - best.h});
+    }
+    // Drop rectangles contained in another (keep the first of equal ones).
+    free.clear();
+    for (size_t i = 0; i < next.size(); ++i) {
+      bool contained = false;
+      for (size_t j = 0; j < next.size() && !contained; ++j) {
+        if (i == j) continue;
+        const Rect &a = next[i], &b = next[j];
+        const bool inside = a.x >= b.x && a.y >= b.y && a.x + a.w <= b.x + b.w && a.y + a.h <= b.y + b.h;
+        const bool same = a.x == b.x && a.y == b.y && a.w == b.w && a.h == b.h;
+        contained = inside && (!same || j < i);
+      }
+      if (!contained) free.push_back(next[i]);
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 UvAtlas build_uv_atlas(const std::vector<float>& v, const std::vector<int>& f, const std::vector<int>& face_chart,
@@ -479,14 +533,18 @@ UvAtlas build_uv_atlas(const std::vector<float>& v, const std::vector<int>& f, c
   for (int c = 0; c < nc; ++c)
     if (!charts[c].faces.empty()) order.push_back(c);
   // Largest scale at which the boxes fit, over a few orderings (by area, longer side, height, width) and
-  // two placement rules (lowest top, least waste).
+  // three placement rules (skyline lowest top, skyline least waste, MaxRects).
   std::vector<double> ox(nc, 0), oy(nc, 0);
   std::vector<char> turned(nc, 0);
+  auto pack = [&](const std::vector<int>& o, int rule, double scale) {
+    return rule == 2 ? maxrects_pack(charts, o, scale, margin, ox, oy, turned)
+                     : skyline_pack(charts, o, scale, margin, rule == 1, ox, oy, turned);
+  };
   double lo = 0;
   std::vector<int> best_order = order;
-  bool best_waste = false;
-  for (int key = 0; key < 8; ++key) {
-    const bool waste = key >= 4;
+  int best_rule = 0;
+  for (int key = 0; key < 12; ++key) {
+    const int rule = key / 4;
     auto size = [&](int c) {
       const Chart& ch = charts[c];
       const int k = key % 4;
@@ -495,14 +553,14 @@ UvAtlas build_uv_atlas(const std::vector<float>& v, const std::vector<int>& f, c
     std::vector<int> o = order;
     std::stable_sort(o.begin(), o.end(), [&](int a, int b) { return size(a) > size(b); });
     double l = 0, h = 1;
-    while (skyline_pack(charts, o, h, margin, waste, ox, oy, turned)) h *= 2;
+    while (pack(o, rule, h)) h *= 2;
     for (int it = 0; it < 40; ++it) {
       const double mid = 0.5 * (l + h);
-      (skyline_pack(charts, o, mid, margin, waste, ox, oy, turned) ? l : h) = mid;
+      (pack(o, rule, mid) ? l : h) = mid;
     }
-    if (l > lo) lo = l, best_order = o, best_waste = waste;
+    if (l > lo) lo = l, best_order = o, best_rule = rule;
   }
-  skyline_pack(charts, best_order, lo, margin, best_waste, ox, oy, turned);
+  pack(best_order, best_rule, lo);
   UvAtlas atlas;
   atlas.num_charts = int(order.size());
   atlas.face_chart = face_chart;
