@@ -86,6 +86,7 @@ __kernel void skirt_knn_grid_params(__global const float* partial, const uint gr
           prod *= ext[c];
           ++k;
         }
+      if (k == 0) break;  // every axis is thinner than a cell: keep the last size
       h = pow(prod / target, 1.f / (float)k);
       bool changed = false;
       for (int c = 0; c < 3; ++c)
@@ -105,6 +106,11 @@ __kernel void skirt_knn_grid_params(__global const float* partial, const uint gr
       }
       if (prod <= (float)ccap) break;
       h *= 1.05f;
+    }
+    // Never index past the cell capacity: fall back to a single cell.
+    if ((float)n[0] * (float)n[1] * (float)n[2] > (float)ccap) {
+      h = maxe;
+      n[0] = n[1] = n[2] = 1;
     }
   } else {
     for (int c = 0; c < 3; ++c) lo[c] = isfinite(lo[c]) ? lo[c] : 0.f;

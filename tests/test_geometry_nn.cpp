@@ -217,6 +217,8 @@ TEST(GeometryNn, DegenerateShapesPlaneLineAndSinglePoint) {
   std::vector<float> line = uniform_cloud(700, 17);
   for (size_t i = 0; i < 700; ++i) line[3 * i + 1] = line[3 * i + 2] = -0.2f;
   const std::vector<float> single = {0.1f, 0.2f, 0.3f};
+  // Two points spanning a cube: with one target cell every axis is "thin", the sizing must still fit.
+  check_all({{0.f, 0.f, 0.f, 1.f, 1.f, 1.f}}, {uniform_cloud(64, 21, -0.5f, 1.5f)}, "two-point cube");
   const Frames targets = {plane, line, single};
   const Frames queries = {uniform_cloud(600, 18), uniform_cloud(500, 19), uniform_cloud(50, 20)};
   check_all(targets, queries, "plane/line/single");
