@@ -203,8 +203,18 @@ TEST(NnOps, SoftmaxOverChannels) {
 // Linear y = W^T x + b with W[in_rows][out]; pad rows of the input get zero weights.
 TEST(NnLayers, LinearForwardBackward) {
   Runtime& rt = runtime();
-  for (size_t out : {16, 3, 40}) {
-    const size_t in = 20, in_pad = 32, n = 300;
+  struct Case {
+    size_t in, in_pad, out;
+    WeightGradMode mode;
+  };
+  // Narrow (out <= 16) kernel, transposed fast-form GEMM (with and without row padding), plain gemm().
+  for (Case cs :
+       {Case{20, 32, 16, WeightGradMode::kBlocked}, Case{20, 32, 3, WeightGradMode::kBlocked},
+        Case{20, 32, 40, WeightGradMode::kBlocked}, Case{20, 32, 128, WeightGradMode::kBlocked},
+        Case{20, 32, 128, WeightGradMode::kTransposeGemm}, Case{128, 128, 128, WeightGradMode::kTransposeGemm},
+        Case{20, 32, 40, WeightGradMode::kTransposeGemm}, Case{20, 32, 128, WeightGradMode::kGemm}}) {
+    const size_t in = cs.in, in_pad = cs.in_pad, out = cs.out, n = 300;
+    set_weight_grad_mode(cs.mode);
     ParameterStore store(1);
     Linear lin(store, "fc", in_pad, out, LinearInit::pytorch_default(), {{in, in_pad}});
     store.allocate(rt);
@@ -243,6 +253,7 @@ TEST(NnLayers, LinearForwardBackward) {
     check_fd([&](const Vec& xx) { return fwd(xx, pd); }, xd, to_d(rv), dx.download(rt), 1e-3);
     check_fd([&](const Vec& pp) { return fwd(xd, pp); }, pd, to_d(rv), store.get_grads(rt), 1e-3);
   }
+  set_weight_grad_mode(WeightGradMode::kBlocked);
 }
 
 namespace {

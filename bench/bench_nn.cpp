@@ -1,0 +1,227 @@
+// bench_nn.cpp: throughput of the nn room on the default OpenCL device.
+// - Decoder/Forward, Decoder/ForwardBackward: SkiRT's shape decoder (133 -> 8 x 256, two heads) at
+//   4 x 47,911 points in training mode, in points/s and GFLOP/s (GEMM FLOPs; backward = 2x forward).
+//   Each iteration also times the same sequence of GEMM calls alone ("GEMM-only bound"), so
+//   ratio = full pass / GEMM-only comes from the same run and conditions.
+// - GemmForms: the three GEMM forms a 256 -> 256 layer uses (forward, dX, dW) at the same size.
+// - UNet/Forward, UNet/ForwardBackward: UnetNoCond7DS (nf 32, 3 -> 64) at batch 4 x 128^2, in pixels/s
+//   and GFLOP/s.
+// Times are wall clock around rt.finish() (manual time), medians over repetitions.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <memory>
+#include <vector>
+
+#include "nn/linear.hpp"
+#include "nn/shape_decoder.hpp"
+#include "nn/unet.hpp"
+#include "runtime/gemm.hpp"
+#include "runtime/launch.hpp"
+#include "runtime/runtime.hpp"
+
+using namespace skirt;
+using namespace skirt::nn;
+
+namespace {
+
+Runtime& rt() {
+  static std::unique_ptr<Runtime> r = Runtime::create(DeviceSelector{});
+  return *r;
+}
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+size_t bench_points() {
+  const char* e = std::getenv("SKIRT_BENCH_NN_POINTS");  // override for quick runs
+  return e ? std::strtoul(e, nullptr, 10) : 4 * 47911;
+}
+
+// The decoder and a GEMM-only replica of its calls (same shapes, same call forms as Linear).
+struct DecoderBench {
+  ParameterStore store{1};
+  ShapeDecoder dec;
+  size_t n;
+  PointTensor dc, dn;
+  // GEMM-only buffers: one input/output pair big enough for every layer.
+  PointTensor gx, gy, gdx;
+  struct Shape {
+    size_t in, out;
+  };
+  std::vector<Shape> shapes;
+  explicit DecoderBench(size_t points) : dec(store, ShapeDecoderConfig{}, "dec"), n(points) {
+    store.allocate(rt());
+    dec.resize(rt(), n);
+    std::vector<float> x(dec.input_rows() * n);
+    for (size_t i = 0; i < 133 * n; ++i) x[i] = float((i * 2654435761u) % 1000) / 500.f - 1.f;
+    upload(rt(), dec.input(), x);
+    dc = PointTensor(rt(), 3, n);
+    dn = PointTensor(rt(), 3, n);
+    std::vector<float> g(3 * n, 1e-3f);
+    dc.upload(rt(), g);
+    dn.upload(rt(), g);
+    const size_t ip = dec.input_rows(), w = 256;
+    shapes = {{ip, w}, {w, w}, {w, w}, {w, w}, {ip + w, w}, {w, w}, {w, w}, {w, 3}, {w, w}, {w, w}, {w, 3}};
+    gx = PointTensor(rt(), ip + w, n);
+    gy = PointTensor(rt(), w, n);
+    gdx = PointTensor(rt(), ip + w, n);
+  }
+  void gemm_only(bool backward) {
+    const size_t m = gx.ld;
+    for (const auto& s : shapes) {
+      gemm(rt(), Trans::kNo, Trans::kYes, m, s.out, s.in, 1.f, gx.buf.mem(), 0, m, store.params(), 0, s.out, 0.f,
+           gy.buf.mem(), 0, m);
+      if (backward) {
+        gemm(rt(), Trans::kYes, Trans::kNo, s.out, s.in, m, 1.f, gy.buf.mem(), 0, m, gx.buf.mem(), 0, m, 1.f,
+             store.grads(), 0, s.out);
+        gemm(rt(), Trans::kNo, Trans::kNo, m, s.in, s.out, 1.f, gy.buf.mem(), 0, m, store.params(), 0, s.out, 0.f,
+             gdx.buf.mem(), 0, m);
+      }
+    }
+  }
+};
+
+void run_decoder(benchmark::State& state, bool backward) {
+  DecoderBench b(bench_points());
+  const double flops = double(b.dec.gemm_flops_per_point()) * double(b.n) * (backward ? 3.0 : 1.0);
+  // Warm-up compiles every kernel and CLBlast program.
+  b.dec.forward(rt(), true);
+  if (backward) b.dec.backward(rt(), b.dc.view(), b.dn.view(), true);
+  b.gemm_only(backward);
+  rt().finish();
+  double full = 0, gemm_only = 0;
+  for (auto _ : state) {
+    auto t0 = Clock::now();
+    b.dec.forward(rt(), true);
+    if (backward) {
+      b.store.zero_grad(rt());
+      b.dec.backward(rt(), b.dc.view(), b.dn.view(), true);
+    }
+    rt().finish();
+    const double t = seconds_since(t0);
+    state.SetIterationTime(t);
+    full += t;
+    auto t1 = Clock::now();
+    b.gemm_only(backward);
+    rt().finish();
+    gemm_only += seconds_since(t1);
+  }
+  const double it = double(state.iterations());
+  state.counters["points_per_s"] = double(b.n) * it / full;
+  state.counters["GFLOP_per_s"] = flops * it / full * 1e-9;
+  state.counters["gemm_only_ms"] = gemm_only / it * 1e3;
+  state.counters["gemm_GFLOP_per_s"] = flops * it / gemm_only * 1e-9;
+  state.counters["ratio_full_to_gemm"] = full / gemm_only;
+}
+
+void BM_DecoderForward(benchmark::State& s) { run_decoder(s, false); }
+void BM_DecoderForwardBackward(benchmark::State& s) { run_decoder(s, true); }
+
+// The GEMM forms of a 256 -> 256 layer: 0 forward (NoYes), 1 dX (NoNo), 2 dW as gemm(YesNo) (CLBlast's
+// own transposes), 3 dW as Linear computes it (our transposes + fast-form GEMM).
+void BM_GemmForms(benchmark::State& state) {
+  const size_t n = bench_points(), k = 256, o = 256;
+  PointTensor x(rt(), k, n), y(rt(), o, n);
+  ParameterStore store;
+  Linear lin(store, "l", k, o);
+  store.allocate(rt());
+  Buffer w(rt(), k * o * sizeof(float));
+  w.fill(rt(), 0.01f);
+  const size_t m = x.ld;
+  auto call = [&] {
+    switch (state.range(0)) {
+      case 0:
+        gemm(rt(), Trans::kNo, Trans::kYes, m, o, k, 1.f, x.buf.mem(), 0, m, w.mem(), 0, o, 0.f, y.buf.mem(), 0, m);
+        break;
+      case 1:
+        gemm(rt(), Trans::kNo, Trans::kNo, m, k, o, 1.f, y.buf.mem(), 0, m, w.mem(), 0, o, 0.f, x.buf.mem(), 0, m);
+        break;
+      case 2:
+        gemm(rt(), Trans::kYes, Trans::kNo, o, k, m, 1.f, y.buf.mem(), 0, m, x.buf.mem(), 0, m, 1.f, w.mem(), 0, o);
+        break;
+      case 3:  // Linear's default path (blocked kernel)
+        set_weight_grad_mode(WeightGradMode::kBlocked);
+        lin.backward(rt(), x.view(), y.view(), nullptr, false, false);
+        break;
+      case 6:  // Linear with our transposes + fast-form GEMM
+        set_weight_grad_mode(WeightGradMode::kTransposeGemm);
+        lin.backward(rt(), x.view(), y.view(), nullptr, false, false);
+        set_weight_grad_mode(WeightGradMode::kBlocked);
+        break;
+      case 5: {  // diagnostics: one transpose of a [256][m] operand
+        cl_kernel kt = rt().kernel("nn_wgrad", "skirt_nn_transpose");
+        set_args(kt, x.buf.mem(), cl_uint(0), cl_uint(m), cl_uint(k), cl_uint(m), y.buf.mem(), cl_uint(k), cl_uint(m));
+        launch2d(rt(), kt, m, k, 16, 16);
+        break;
+      }
+      case 4:  // diagnostics: the fast-form GEMM alone, on [m][256] operands
+        gemm(rt(), Trans::kNo, Trans::kYes, o, k, m, 1.f, y.buf.mem(), 0, o, x.buf.mem(), 0, k, 1.f, w.mem(), 0, o);
+        break;
+    }
+  };
+  call();
+  rt().finish();
+  for (auto _ : state) {
+    auto t0 = Clock::now();
+    call();
+    rt().finish();
+    state.SetIterationTime(seconds_since(t0));
+  }
+  state.counters["GFLOP_per_s"] =
+      benchmark::Counter(2e-9 * double(m) * k * o, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void run_unet(benchmark::State& state, bool backward) {
+  ParameterStore store(2);
+  UNet unet(store, UNetConfig{}, "unet");
+  store.allocate(rt());
+  const size_t B = 4;
+  unet.resize(rt(), B);
+  std::vector<float> x(B * 3 * 128 * 128);
+  for (size_t i = 0; i < x.size(); ++i) x[i] = float((i * 2654435761u) % 1000) / 1000.f;
+  upload(rt(), unet.input(), x);
+  MapTensor dy(rt(), B, 64, 128, 128);
+  dy.buf.fill(rt(), 1e-3f);
+  auto pass = [&] {
+    unet.forward(rt(), true);
+    if (backward) {
+      store.zero_grad(rt());
+      unet.backward(rt(), dy.view());
+    }
+    rt().finish();
+  };
+  pass();
+  for (auto _ : state) {
+    auto t0 = Clock::now();
+    pass();
+    state.SetIterationTime(seconds_since(t0));
+  }
+  const double flops = double(unet.flops()) * (backward ? 3.0 : 1.0);
+  state.counters["pixels_per_s"] =
+      benchmark::Counter(double(B * 128 * 128), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GFLOP_per_s"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_UNetForward(benchmark::State& s) { run_unet(s, false); }
+void BM_UNetForwardBackward(benchmark::State& s) { run_unet(s, true); }
+
+}  // namespace
+
+BENCHMARK(BM_GemmForms)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Arg(4)
+    ->Arg(5)
+    ->Arg(6)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK(BM_DecoderForward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_DecoderForwardBackward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_UNetForward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_UNetForwardBackward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK_MAIN();
