@@ -93,6 +93,7 @@ LevelInputs level_inputs(const GridSpec& g, int J, const std::vector<float>& wnn
 // The operations a backend provides for one level.
 struct Backend {
   std::function<void(const LevelInputs&, const std::vector<float>&)> begin;  // upload inputs and start field
+  std::function<void(const std::vector<float>&)> restart;                    // replace the field only
   std::function<float(bool)> pass;  // one pass; largest change when asked for (else -1)
   std::function<void()> project;
   std::function<double()> energy;
@@ -128,11 +129,11 @@ std::vector<float> run_schedule(const DiffusedField& nn, const SmootherConfig& c
     const double gfine = cfg.fidelity / (1.0 - cfg.fidelity);
     const double gl = gfine * std::pow(4.0, static_cast<double>(grids.size() - 1 - l));
     const LevelInputs in = level_inputs(g, J, wnn, pinned, static_cast<float>(gl / (1.0 + gl)));
+    be.begin(in, fine || l == 0 ? wnn : be.resample(prev, w, g));
     if (fine) {  // the paper's energy of W_nn itself, the figure the smoother is judged against
-      be.begin(in, wnn);
       rep.energy_before = be.energy();
+      if (l > 0) be.restart(be.resample(prev, w, g));
     }
-    if (l > 0 || !fine) be.begin(in, l == 0 ? wnn : be.resample(prev, w, g));
     SmootherLevel lv;
     lv.grid = g;
     lv.energy.emplace_back(0, be.energy());
@@ -274,6 +275,7 @@ std::vector<float> smooth_field_host(const DiffusedField& nn, const SmootherConf
     cur = in;
     w = start;
   };
+  be.restart = [&](const std::vector<float>& start) { w = start; };
   be.pass = [&](bool) {
     const float d = relax_pass_host(cur.grid, J, w, cur.anchor, cur.keep, tmp);
     w.swap(tmp);
@@ -321,6 +323,7 @@ std::vector<float> smooth_field(Runtime& rt, const DiffusedField& nn, const Smoo
   be.begin = [&](const LevelInputs& in, const std::vector<float>& start) {
     dev.begin(in.grid, in.anchor, in.keep, start);
   };
+  be.restart = [&](const std::vector<float>& start) { dev.restart(start); };
   be.pass = [&](bool check) {
     if (check) return dev.pass();
     dev.relax_async();

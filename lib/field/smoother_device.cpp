@@ -61,6 +61,11 @@ void DeviceRelaxer::begin(const GridSpec& g, const std::vector<float>& anchor, c
   esum_ = Buffer(rt_, egroups_ * sizeof(float));
 }
 
+void DeviceRelaxer::restart(const std::vector<float>& start) {
+  const std::vector<float> padded = pad_rows(start, g_.n[0]);
+  cur_.write(rt_, padded.data(), padded.size() * sizeof(float));
+}
+
 void DeviceRelaxer::box(int mode) {
   const int nx = g_.n[0], ny = g_.n[1], nz = g_.n[2];
   const size_t zj = static_cast<size_t>(nz) * J_;

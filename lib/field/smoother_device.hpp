@@ -25,6 +25,8 @@ class DeviceRelaxer {
   // Uploads one level: anchor = beta * W_nn [J][voxels], keep = 1 - beta [voxels] (empty: zeros), start [J][voxels].
   void begin(const GridSpec& g, const std::vector<float>& anchor, const std::vector<float>& keep,
              const std::vector<float>& start);
+  // Replaces the current field (same grid and inputs).
+  void restart(const std::vector<float>& start);
   // Enqueues one relaxation pass (cur -> other, then swap) without reading anything back.
   void relax_async();
   // One pass; returns the largest weight change (a reduction kernel, then a read-back).
