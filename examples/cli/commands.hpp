@@ -19,9 +19,20 @@ struct DeviceFlags {
   skirt::ContextOptions options() const;
 };
 
-// Each returns the process exit code.
+// Each registers a subcommand whose callback sets `run` (returning the process exit code).
 void add_info(CLI::App& root, std::function<int()>& run);
 void add_tune(CLI::App& root, std::function<int()>& run);
+void add_synth(CLI::App& root, std::function<int()>& run);
+void add_train(CLI::App& root, std::function<int()>& run);
+void add_animate(CLI::App& root, std::function<int()>& run);
+void add_eval(CLI::App& root, std::function<int()>& run);
+void add_render(CLI::App& root, std::function<int()>& run);
+void add_demo(CLI::App& root, std::function<int()>& run);
+
+// Progress callback for the C API that drives a ProgressBar passed as `user`.
+int progress_to_bar(const char* stage, double fraction, const char* message, void* user);
+// Creates a folder (and parents); throws std::runtime_error with the path when it cannot.
+void make_folder(const std::string& path);
 
 // A one-line progress bar with ETA on stderr (redrawn in place on a terminal).
 class ProgressBar {

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
 
 #include "commands.hpp"
 
@@ -40,6 +42,12 @@ ProgressBar::ProgressBar(std::string label) : label_(std::move(label)), start_(n
 
 void ProgressBar::update(double f, const std::string& message) {
   const double el = now() - start_;
+  // Not a terminal (CI logs): one line every 5 % at most.
+  static thread_local double last_logged = -1;
+  if (!isatty(2)) {
+    if (f < 1.0 && f - last_logged < 0.05 && last_logged >= 0) return;
+    last_logged = f;
+  }
   const int width = 30, fill = static_cast<int>(f * width + 0.5);
   std::string bar(fill, '#');
   bar.resize(width, '.');
@@ -54,6 +62,17 @@ void ProgressBar::update(double f, const std::string& message) {
 void ProgressBar::done(const std::string& message) {
   std::fprintf(stderr, "%s%-10s done in %.1fs  %s\n", isatty(2) ? "\r\033[K" : "", label_.c_str(), now() - start_,
                message.c_str());
+}
+
+int progress_to_bar(const char* stage, double fraction, const char* message, void* user) {
+  static_cast<ProgressBar*>(user)->update(fraction, std::string(stage) + " " + message);
+  return 0;
+}
+
+void make_folder(const std::string& path) {
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (!std::filesystem::is_directory(path)) throw std::runtime_error("cannot create the folder " + path);
 }
 
 }  // namespace cli

@@ -11,6 +11,12 @@ int main(int argc, char** argv) {
   std::function<int()> run;
   cli::add_info(app, run);
   cli::add_tune(app, run);
+  cli::add_synth(app, run);
+  cli::add_train(app, run);
+  cli::add_animate(app, run);
+  cli::add_eval(app, run);
+  cli::add_render(app, run);
+  cli::add_demo(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

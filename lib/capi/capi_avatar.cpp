@@ -123,6 +123,19 @@ SKIRT_API skirt_status skirt_avatar_load(const char* path, skirt_avatar** out) {
 
 SKIRT_API void skirt_avatar_destroy(skirt_avatar* a) { delete a; }
 
+SKIRT_API skirt_status skirt_avatar_body(const skirt_avatar* a, skirt_body** out) {
+  return guard(nullptr, [&] {
+    need_avatar(a);
+    need(out, "out");
+    *out = nullptr;
+    auto b = std::make_unique<skirt_body>();
+    b->model = skirt::model::body_from_spec(a->avatar.body_spec);
+    b->spec = a->avatar.body_spec;
+    *out = b.release();
+    clear(nullptr);
+  });
+}
+
 SKIRT_API skirt_status skirt_avatar_num_points(const skirt_avatar* a, int32_t* count) {
   return guard(nullptr, [&] {
     need_avatar(a);

@@ -60,6 +60,30 @@ SKIRT_API skirt_status skirt_render_png(const float* pts, const float* nrm, size
   });
 }
 
+SKIRT_API skirt_status skirt_ply_read(const char* path, float* pts, float* nrm, size_t capacity, size_t* count,
+                                      int32_t* has_normals) {
+  return guard(nullptr, [&] {
+    need(path, "path");
+    need(count, "count");
+    const auto d = skirt::io::read_ply(path);
+    *count = d.num_points();
+    if (has_normals) *has_normals = d.normals.empty() ? 0 : 1;
+    if (pts || nrm) {
+      if (capacity < d.positions.size())
+        skirt::fail(ErrorCode::kInvalidSize, "skirt_ply_read: buffers hold " + std::to_string(capacity) +
+                                                 " floats, the file has " + std::to_string(d.positions.size()));
+      if (pts) std::memcpy(pts, d.positions.data(), d.positions.size() * sizeof(float));
+      if (nrm) {
+        if (d.normals.empty())
+          std::memset(nrm, 0, d.positions.size() * sizeof(float));
+        else
+          std::memcpy(nrm, d.normals.data(), d.normals.size() * sizeof(float));
+      }
+    }
+    clear(nullptr);
+  });
+}
+
 SKIRT_API skirt_status skirt_ply_write(const char* path, const float* pts, const float* nrm, size_t n) {
   return guard(nullptr, [&] {
     need(path, "path");

@@ -301,6 +301,9 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_train(skirt_context* ctx, const ski
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_save(const skirt_avatar* avatar, const char* path);
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_load(const char* path, skirt_avatar** out);
 SKIRT_API void skirt_avatar_destroy(skirt_avatar* avatar);
+/* The body the avatar was trained on, rebuilt from its description (the procedural body's parameters,
+ * or the user's .npz, which must still be at its path with the same SHA-256). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_body(const skirt_avatar* avatar, skirt_body** out);
 /* Points per animated frame. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_num_points(const skirt_avatar* avatar, int32_t* count);
 /* Animates `frames` poses (frames*J*3 axis-angle, trans frames*3 or NULL): writes frames*N*3 points and
@@ -354,9 +357,23 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_render_points(const float* points, 
 /* The same written to a PNG file (atomically). */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_render_png(const float* points, const float* normals, size_t count,
                                                         const skirt_render_options* options, const char* path);
+/* Reads a PLY point cloud or mesh (ascii or binary): *count gets the vertex count and *has_normals 1
+ * when the file has normals (else normals are zero-filled). NULL buffers query the count; malformed
+ * files give SKIRT_ERROR_FORMAT with the line and field in the message. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_ply_read(const char* path, float* points, float* normals, size_t capacity,
+                                                      size_t* count, int32_t* has_normals);
 /* Binary PLY with normals, coloured by normal as the SkiRT/POP reference writes them (normals may be NULL). */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_ply_write(const char* path, const float* points, const float* normals,
                                                        size_t count);
+
+/* ---- Motion ------------------------------------------------------------------------------------ */
+/* A pose sequence for a body: read from a BVH clip (e.g. CMU motion capture, retargeted to the body's
+ * joints) or a pose-sequence .npz (keys poses [F, J*3], trans [F, 3], frame_time). stride keeps every
+ * stride-th frame; max_frames <= 0 keeps all. poses (capacity floats) receives frames*J*3 values and
+ * trans frames*3; pass NULL buffers to query *frames first. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_motion_load(const skirt_body* body, const char* path, int32_t stride,
+                                                         int32_t max_frames, float* poses, float* trans,
+                                                         size_t capacity, int32_t* frames);
 
 #ifdef __cplusplus
 }

@@ -111,4 +111,201 @@ class Context {
   skirt_context* ctx_ = nullptr;
 };
 
+// Options structs with their defaults set.
+struct ProceduralOptions : skirt_procedural_options {
+  ProceduralOptions() { skirt_procedural_options_init(this); }
+};
+struct SynthOptions : skirt_synth_options {
+  SynthOptions() { skirt_synth_options_init(this); }
+};
+struct TrainOptions : skirt_train_options {
+  TrainOptions() { skirt_train_options_init(this); }
+};
+struct RenderOptions : skirt_render_options {
+  RenderOptions() { skirt_render_options_init(this); }
+};
+struct Metrics : skirt_metrics {
+  Metrics() { skirt_metrics_init(this); }
+};
+
+namespace detail {
+// A move-only owner of a C handle with its destroy function.
+template <class T, void (*Destroy)(T*)>
+class Handle {
+ public:
+  Handle() = default;
+  explicit Handle(T* p) : p_(p) {}
+  ~Handle() { Destroy(p_); }
+  Handle(Handle&& o) noexcept : p_(std::exchange(o.p_, nullptr)) {}
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) {
+      Destroy(p_);
+      p_ = std::exchange(o.p_, nullptr);
+    }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  T* get() const { return p_; }
+
+ protected:
+  T* p_ = nullptr;
+};
+}  // namespace detail
+
+class Body : public detail::Handle<skirt_body, skirt_body_destroy> {
+ public:
+  // Takes ownership of a handle from the C API.
+  static Body adopt(skirt_body* b) { return Body(b); }
+  static Body procedural(const ProceduralOptions& o = ProceduralOptions()) {
+    skirt_body* b = nullptr;
+    detail::check(skirt_body_create_procedural(&o, &b));
+    return Body(b);
+  }
+  static Body load_npz(const std::string& path) {
+    skirt_body* b = nullptr;
+    detail::check(skirt_body_load_npz(path.c_str(), &b));
+    return Body(b);
+  }
+  int num_vertices() const { return info(0); }
+  int num_joints() const { return info(1); }
+  int num_faces() const { return info(2); }
+  // frames*V*3 posed vertices.
+  std::vector<float> pose(Context& ctx, const std::vector<float>& poses, const std::vector<float>& trans = {}) const {
+    const int frames = static_cast<int>(poses.size() / (3 * num_joints()));
+    std::vector<float> v(static_cast<size_t>(frames) * num_vertices() * 3);
+    ctx.check(skirt_body_pose(ctx.get(), p_, poses.data(), trans.empty() ? nullptr : trans.data(), frames, v.data(),
+                              v.size()));
+    return v;
+  }
+
+ private:
+  explicit Body(skirt_body* b) : Handle(b) {}
+  int info(int which) const {
+    int32_t v[3] = {0, 0, 0};
+    detail::check(skirt_body_info(p_, &v[0], &v[1], &v[2]));
+    return v[which];
+  }
+};
+
+class Dataset : public detail::Handle<skirt_dataset, skirt_dataset_destroy> {
+ public:
+  static Dataset open(const std::string& folder) {
+    skirt_dataset* d = nullptr;
+    detail::check(skirt_dataset_open(folder.c_str(), &d));
+    return Dataset(d);
+  }
+  static Dataset synthesize(Context& ctx, const std::string& folder, const SynthOptions& o = SynthOptions()) {
+    skirt_dataset* d = nullptr;
+    ctx.check(skirt_dataset_synthesize(ctx.get(), folder.c_str(), &o, &d));
+    return Dataset(d);
+  }
+  int frames(skirt_split split) const {
+    int32_t n = 0;
+    detail::check(skirt_dataset_frame_count(p_, split, &n));
+    return n;
+  }
+  // Scan points and normals of one frame (n*3 floats each).
+  void scan(skirt_split split, int frame, std::vector<float>& points, std::vector<float>& normals) const {
+    size_t n = 0;
+    detail::check(skirt_dataset_scan(p_, split, frame, nullptr, nullptr, 0, &n));
+    points.resize(n * 3);
+    normals.resize(n * 3);
+    detail::check(skirt_dataset_scan(p_, split, frame, points.data(), normals.data(), points.size(), &n));
+  }
+  // Pose (J*3) and translation (3) of one frame.
+  void pose(skirt_split split, int frame, int joints, std::vector<float>& pose, std::vector<float>& trans) const {
+    pose.resize(static_cast<size_t>(joints) * 3);
+    trans.resize(3);
+    detail::check(skirt_dataset_pose(p_, split, frame, pose.data(), pose.size(), trans.data()));
+  }
+
+ private:
+  explicit Dataset(skirt_dataset* d) : Handle(d) {}
+};
+
+class Avatar : public detail::Handle<skirt_avatar, skirt_avatar_destroy> {
+ public:
+  static Avatar train(Context& ctx, const Dataset& data, const TrainOptions& o = TrainOptions()) {
+    skirt_avatar* a = nullptr;
+    ctx.check(skirt_train(ctx.get(), data.get(), &o, &a));
+    return Avatar(a);
+  }
+  static Avatar load(const std::string& path) {
+    skirt_avatar* a = nullptr;
+    detail::check(skirt_avatar_load(path.c_str(), &a));
+    return Avatar(a);
+  }
+  void save(const std::string& path) const { detail::check(skirt_avatar_save(p_, path.c_str())); }
+  // The body it was trained on (rebuilt from the avatar's description).
+  Body body() const {
+    skirt_body* b = nullptr;
+    detail::check(skirt_avatar_body(p_, &b));
+    return Body::adopt(b);
+  }
+  int num_points() const {
+    int32_t n = 0;
+    detail::check(skirt_avatar_num_points(p_, &n));
+    return n;
+  }
+  // Animates frames = poses.size() / (3 * joints); points and normals get frames*N*3 floats.
+  void animate(Context& ctx, const std::vector<float>& poses, const std::vector<float>& trans, int frames,
+               std::vector<float>& points, std::vector<float>& normals, const Body* body = nullptr) {
+    points.resize(static_cast<size_t>(frames) * num_points() * 3);
+    normals.resize(points.size());
+    ctx.check(skirt_avatar_animate(ctx.get(), p_, body ? body->get() : nullptr, poses.data(),
+                                   trans.empty() ? nullptr : trans.data(), frames, points.data(), normals.data(),
+                                   points.size()));
+  }
+  Metrics evaluate(Context& ctx, const Dataset& data, skirt_split split, const Body* body = nullptr) {
+    Metrics m;
+    ctx.check(skirt_avatar_evaluate(ctx.get(), p_, body ? body->get() : nullptr, data.get(), split, &m));
+    return m;
+  }
+
+ private:
+  explicit Avatar(skirt_avatar* a) : Handle(a) {}
+};
+
+// A pose sequence (BVH retargeted to the body, or a pose-sequence .npz): frames*J*3 poses, frames*3 trans.
+inline int load_motion(const Body& body, const std::string& path, std::vector<float>& poses, std::vector<float>& trans,
+                       int stride = 1, int max_frames = 0) {
+  int32_t frames = 0;
+  detail::check(skirt_motion_load(body.get(), path.c_str(), stride, max_frames, nullptr, nullptr, 0, &frames));
+  poses.resize(static_cast<size_t>(frames) * body.num_joints() * 3);
+  trans.resize(static_cast<size_t>(frames) * 3);
+  detail::check(
+      skirt_motion_load(body.get(), path.c_str(), stride, max_frames, poses.data(), trans.data(), poses.size(), &frames));
+  return frames;
+}
+
+// Reads a PLY; normals come back empty when the file has none.
+inline void read_ply(const std::string& path, std::vector<float>& points, std::vector<float>& normals) {
+  size_t n = 0;
+  int32_t has = 0;
+  detail::check(skirt_ply_read(path.c_str(), nullptr, nullptr, 0, &n, &has));
+  points.resize(n * 3);
+  normals.resize(n * 3);
+  detail::check(skirt_ply_read(path.c_str(), points.data(), normals.data(), points.size(), &n, &has));
+  if (!has) normals.clear();
+}
+
+inline void write_ply(const std::string& path, const std::vector<float>& points, const std::vector<float>& normals) {
+  detail::check(skirt_ply_write(path.c_str(), points.data(), normals.empty() ? nullptr : normals.data(),
+                                points.size() / 3));
+}
+inline void render_png(const std::string& path, const std::vector<float>& points, const std::vector<float>& normals,
+                       const RenderOptions& o = RenderOptions()) {
+  detail::check(skirt_render_png(points.data(), normals.empty() ? nullptr : normals.data(), points.size() / 3, &o,
+                                 path.c_str()));
+}
+inline std::string config_json(const TrainOptions& o) {
+  size_t need = 0;
+  detail::check(skirt_config_json(&o, nullptr, 0, &need));
+  std::string s(need, '\0');
+  detail::check(skirt_config_json(&o, s.data(), s.size(), &need));
+  s.resize(need - 1);
+  return s;
+}
+
 }  // namespace skirt

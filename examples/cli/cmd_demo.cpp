@@ -1,0 +1,199 @@
+// cmd_demo.cpp: `skirt demo`, the main job on built-in data: synthesise a long-dress sequence, train
+// SkiRT and POP with the quick config, animate the held-out poses, evaluate, and write a report
+// folder (HTML + Markdown with the metrics table and PNG renders of prediction against ground truth
+// for several frames and both methods, plus a PLY per predicted frame).
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+
+#include "commands.hpp"
+
+namespace cli {
+
+namespace {
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+struct MethodResult {
+  std::string name, label;
+  skirt::Metrics m;
+  double train_seconds = 0;
+};
+
+void write_reports(const std::string& dir, const std::string& outfit, const std::vector<MethodResult>& res,
+                   const std::vector<int>& shown, int train_frames, int test_frames, double total_seconds,
+                   const std::string& device) {
+  std::ofstream md(dir + "/report.md.tmp"), html(dir + "/report.html.tmp");
+  md << "# skirt demo: " << outfit << "\n\n"
+     << "Synthetic capture: the procedural body in a simulated " << outfit << ", " << train_frames
+     << " training frames, " << test_frames << " held-out test frames (unseen poses). Device: " << device
+     << ". Total time " << int(total_seconds) << " s.\n\n"
+     << "| method | CD (x1e-4 m^2) | NML (x1e-1) | kNN radius mean (mm) | radius std (mm) | training (s) |\n"
+     << "|---|---|---|---|---|---|\n";
+  html << "<!doctype html><html><head><meta charset=\"utf-8\"><title>skirt demo: " << outfit
+       << "</title><style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
+          "td,th{border:1px solid #ccc;padding:4px 8px;text-align:right}img{width:256px}</style></head><body>"
+       << "<h1>skirt demo: " << outfit << "</h1><p>Synthetic capture: the procedural body in a simulated " << outfit
+       << ", " << train_frames << " training frames, " << test_frames
+       << " held-out test frames (unseen poses). Device: " << device << ". Total time " << int(total_seconds)
+       << " s.</p><table><tr><th>method</th><th>CD (x1e-4 m&sup2;)</th><th>NML (x1e-1)</th><th>kNN radius mean "
+          "(mm)</th><th>radius std (mm)</th><th>training (s)</th></tr>";
+  char row[512];
+  for (const auto& r : res) {
+    std::snprintf(row, sizeof row, "| %s | %.3f | %.3f | %.2f | %.2f | %.0f |\n", r.label.c_str(), r.m.cd * 1e4,
+                  r.m.nml * 10, r.m.radius_mean * 1e3, r.m.radius_std * 1e3, r.train_seconds);
+    md << row;
+    std::snprintf(row, sizeof row,
+                  "<tr><td>%s</td><td>%.3f</td><td>%.3f</td><td>%.2f</td><td>%.2f</td><td>%.0f</td></tr>",
+                  r.label.c_str(), r.m.cd * 1e4, r.m.nml * 10, r.m.radius_mean * 1e3, r.m.radius_std * 1e3,
+                  r.train_seconds);
+    html << row;
+  }
+  md << "\nCD is the reference's hybrid Chamfer (s2m + point-to-plane m2s, m^2), NML the normal L1; both "
+        "averaged over the test frames. Lower is better.\n\n## Test frames (front and side views)\n\n";
+  html << "</table><p>CD is the reference's hybrid Chamfer (s2m + point-to-plane m2s), NML the normal L1; both "
+          "averaged over the test frames. Lower is better.</p><h2>Test frames (front and side views)</h2><table><tr>"
+          "<th>frame</th><th>ground truth</th>";
+  for (const auto& r : res) html << "<th>" << r.label << "</th>";
+  html << "</tr>";
+  md << "| frame | ground truth |";
+  for (const auto& r : res) md << " " << r.label << " |";
+  md << "\n|---|---|";
+  for (size_t i = 0; i < res.size(); ++i) md << "---|";
+  md << "\n";
+  for (int f : shown) {
+    for (const char* view : {"front", "side"}) {
+      char name[64];
+      std::snprintf(name, sizeof name, "frame_%04d_%s.png", f, view);
+      md << "| " << f << " " << view << " | ![gt](images/gt_" << name << ") |";
+      html << "<tr><td>" << f << " " << view << "</td><td><img src=\"images/gt_" << name << "\"></td>";
+      for (const auto& r : res) {
+        md << " ![" << r.name << "](images/" << r.name << "_" << name << ") |";
+        html << "<td><img src=\"images/" << r.name << "_" << name << "\"></td>";
+      }
+      md << "\n";
+      html << "</tr>";
+    }
+  }
+  md << "\nPredicted point clouds of every test frame: `ply/<method>/frame_XXXX.ply` (binary, normals, coloured "
+        "by normal).\n";
+  html << "</table><p>Predicted point clouds of every test frame: <code>ply/&lt;method&gt;/frame_XXXX.ply</code> "
+          "(binary, normals, coloured by normal).</p></body></html>\n";
+  md.close();
+  html.close();
+  std::rename((dir + "/report.md.tmp").c_str(), (dir + "/report.md").c_str());
+  std::rename((dir + "/report.html.tmp").c_str(), (dir + "/report.html").c_str());
+}
+
+}  // namespace
+
+void add_demo(CLI::App& root, std::function<int()>& run) {
+  auto* app = root.add_subcommand("demo", "the main job: synthesise, train SkiRT and POP, animate, evaluate, report");
+  static DeviceFlags flags;
+  static std::string out = "report", outfit = "long_dress", preset = "quick", config;
+  static int train_frames = 96, test_frames = 24, scan_points = 40000;
+  static std::vector<std::string> methods = {"skirt", "pop"};
+  flags.add(*app);
+  app->add_option("--out", out, "report folder (created)");
+  app->add_option("--outfit", outfit, "short_skirt, long_skirt, long_dress or tshirt_trousers");
+  app->add_option("--train-frames", train_frames, "synthetic training frames");
+  app->add_option("--test-frames", test_frames, "synthetic test frames (unseen poses)");
+  app->add_option("--scan-points", scan_points, "points per synthetic scan");
+  app->add_option("--preset", preset, "quick or paper");
+  app->add_option("--methods", methods, "methods to compare (skirt, pop, ablation_a, ablation_b, ablation_c)");
+  app->add_option("--config", config, "JSON string of config overrides applied to every method");
+  app->callback([&run] {
+    run = [] {
+      const double t0 = now();
+      skirt::Context ctx(flags.options());
+      const std::string device = ctx.device().device_name;
+      make_folder(out);
+      make_folder(out + "/images");
+      std::printf("skirt demo: %s, %d train + %d test frames, report in %s/\n", outfit.c_str(), train_frames,
+                  test_frames, out.c_str());
+
+      skirt::SynthOptions so;
+      so.outfit = outfit.c_str();
+      so.train_frames = train_frames;
+      so.test_frames = test_frames;
+      so.scan_points = scan_points;
+      ProgressBar sbar("synth");
+      so.progress = progress_to_bar;
+      so.user = &sbar;
+      auto ds = skirt::Dataset::synthesize(ctx, out + "/data", so);
+      sbar.done(out + "/data");
+
+      std::vector<MethodResult> results;
+      std::vector<skirt::Avatar> avatars;
+      for (const auto& m : methods) {
+        skirt::TrainOptions o;
+        o.preset = preset.c_str();
+        o.method = m.c_str();
+        if (!config.empty()) o.overrides_json = config.c_str();
+        const std::string ck = out + "/checkpoints/" + m;
+        make_folder(ck);
+        o.checkpoint_dir = ck.c_str();
+        ProgressBar bar("train " + m);
+        o.progress = progress_to_bar;
+        o.user = &bar;
+        const double ts = now();
+        avatars.push_back(skirt::Avatar::train(ctx, ds, o));
+        MethodResult r;
+        r.name = m;
+        r.label = m == "skirt" ? "SkiRT" : m == "pop" ? "POP" : m;
+        r.train_seconds = now() - ts;
+        bar.done("");
+        avatars.back().save(out + "/" + m + ".avatar");
+        r.m = avatars.back().evaluate(ctx, ds, SKIRT_SPLIT_TEST);
+        std::printf("%-10s CD %.3f x1e-4 m^2, NML %.3f x1e-1 on %d test frames\n", r.label.c_str(), r.m.cd * 1e4,
+                    r.m.nml * 10, r.m.frames);
+        results.push_back(r);
+      }
+
+      // Animate the held-out poses: a PLY per frame and method; renders of a few frames.
+      const int T = ds.frames(SKIRT_SPLIT_TEST);
+      auto body = avatars.front().body();
+      std::vector<float> poses, trans;
+      for (int f = 0; f < T; ++f) {
+        std::vector<float> p, t;
+        ds.pose(SKIRT_SPLIT_TEST, f, body.num_joints(), p, t);
+        poses.insert(poses.end(), p.begin(), p.end());
+        trans.insert(trans.end(), t.begin(), t.end());
+      }
+      const std::vector<int> shown = {0, T / 2, T - 1};
+      skirt::RenderOptions front, side;
+      side.yaw_degrees = 90;
+      for (int f : shown) {
+        std::vector<float> gp, gn;
+        ds.scan(SKIRT_SPLIT_TEST, f, gp, gn);
+        char name[64];
+        std::snprintf(name, sizeof name, "frame_%04d", f);
+        skirt::render_png(out + "/images/gt_" + name + "_front.png", gp, gn, front);
+        skirt::render_png(out + "/images/gt_" + name + "_side.png", gp, gn, side);
+      }
+      for (size_t i = 0; i < methods.size(); ++i) {
+        const std::string dir = out + "/ply/" + methods[i];
+        make_folder(dir);
+        std::vector<float> pts, nrm;
+        avatars[i].animate(ctx, poses, trans, T, pts, nrm, &body);
+        const int N = avatars[i].num_points();
+        for (int f = 0; f < T; ++f) {
+          std::vector<float> fp(pts.begin() + size_t(f) * N * 3, pts.begin() + size_t(f + 1) * N * 3);
+          std::vector<float> fn(nrm.begin() + size_t(f) * N * 3, nrm.begin() + size_t(f + 1) * N * 3);
+          char name[64];
+          std::snprintf(name, sizeof name, "frame_%04d", f);
+          skirt::write_ply(dir + "/" + name + ".ply", fp, fn);
+          if (f == shown[0] || f == shown[1] || f == shown[2]) {
+            skirt::render_png(out + "/images/" + methods[i] + "_" + name + "_front.png", fp, fn, front);
+            skirt::render_png(out + "/images/" + methods[i] + "_" + name + "_side.png", fp, fn, side);
+          }
+        }
+      }
+      write_reports(out, outfit, results, shown, ds.frames(SKIRT_SPLIT_TRAIN), T, now() - t0, device);
+      std::printf("\nreport: %s/report.html (and report.md), %.0f s in all\n", out.c_str(), now() - t0);
+      return 0;
+    };
+  });
+}
+
+}  // namespace cli

@@ -1,0 +1,122 @@
+// cmd_model.cpp: `skirt train` (dataset -> avatar file) and `skirt animate` (avatar + poses or a BVH
+// clip -> one PLY per frame, optionally PNG renders).
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "commands.hpp"
+
+namespace cli {
+
+void add_train(CLI::App& root, std::function<int()>& run) {
+  auto* app = root.add_subcommand("train", "train an avatar (SkiRT, POP or an ablation) on a dataset's train split");
+  static DeviceFlags flags;
+  static std::string data, out, preset = "quick", method = "skirt", config, ckpt;
+  static bool print_config = false, fresh = false;
+  flags.add(*app);
+  app->add_option("dataset", data, "dataset folder")->required();
+  app->add_option("avatar", out, "output avatar file")->required();
+  app->add_option("--preset", preset, "quick (2 CPU cores) or paper (the reference's sizes)")
+      ->check(CLI::IsMember({"quick", "paper"}));
+  app->add_option("--method", method, "skirt, pop, ablation_a, ablation_b or ablation_c");
+  app->add_option("--config", config, "JSON file of config overrides (unknown keys are refused)");
+  app->add_option("--checkpoints", ckpt, "checkpoint folder (training resumes from it)");
+  app->add_flag("--fresh", fresh, "ignore existing checkpoints");
+  app->add_flag("--print-config", print_config, "print the resolved config and exit");
+  app->callback([&run] {
+    run = [] {
+      skirt::TrainOptions o;
+      o.preset = preset.c_str();
+      o.method = method.c_str();
+      std::string overrides;
+      if (!config.empty()) {
+        std::ifstream f(config);
+        if (!f) throw std::runtime_error("cannot read the config file " + config);
+        std::stringstream ss;
+        ss << f.rdbuf();
+        overrides = ss.str();
+        o.overrides_json = overrides.c_str();
+      }
+      if (print_config) {
+        std::printf("%s\n", skirt::config_json(o).c_str());
+        return 0;
+      }
+      if (!ckpt.empty()) o.checkpoint_dir = ckpt.c_str();
+      o.resume = fresh ? 0 : 1;
+      skirt::Context ctx(flags.options());
+      auto ds = skirt::Dataset::open(data);
+      ProgressBar bar(method);
+      o.progress = progress_to_bar;
+      o.user = &bar;
+      auto av = skirt::Avatar::train(ctx, ds, o);
+      bar.done("");
+      av.save(out);
+      std::printf("wrote avatar %s (%d points per frame)\n", out.c_str(), av.num_points());
+      return 0;
+    };
+  });
+}
+
+void add_animate(CLI::App& root, std::function<int()>& run) {
+  auto* app = root.add_subcommand("animate", "animate an avatar with new poses: one PLY (and PNG) per frame");
+  static DeviceFlags flags;
+  static std::string avatar, motion, out, data;
+  static int stride = 1, max_frames = 0;
+  static bool png = false;
+  flags.add(*app);
+  app->add_option("avatar", avatar, "avatar file")->required();
+  app->add_option("output", out, "output folder")->required();
+  app->add_option("--motion", motion, "BVH clip (retargeted) or pose-sequence .npz");
+  app->add_option("--dataset", data, "use the poses of a dataset's test split instead");
+  app->add_option("--stride", stride, "keep every N-th motion frame");
+  app->add_option("--max-frames", max_frames, "at most this many frames");
+  app->add_flag("--png", png, "also render each frame to PNG");
+  app->callback([&run] {
+    run = [] {
+      if (motion.empty() == data.empty()) throw std::runtime_error("give exactly one of --motion or --dataset");
+      skirt::Context ctx(flags.options());
+      auto av = skirt::Avatar::load(avatar);
+      auto body = av.body();
+      std::vector<float> poses, trans;
+      int frames = 0;
+      if (!motion.empty()) {
+        frames = skirt::load_motion(body, motion, poses, trans, stride, max_frames);
+      } else {
+        auto ds = skirt::Dataset::open(data);
+        const int n = ds.frames(SKIRT_SPLIT_TEST);
+        for (int f = 0; f < n && (max_frames <= 0 || frames < max_frames); f += stride, ++frames) {
+          std::vector<float> p, t;
+          ds.pose(SKIRT_SPLIT_TEST, f, body.num_joints(), p, t);
+          poses.insert(poses.end(), p.begin(), p.end());
+          trans.insert(trans.end(), t.begin(), t.end());
+        }
+      }
+      make_folder(out);
+      ProgressBar bar("animate");
+      const int N = av.num_points();
+      const int chunk = 8;
+      for (int f0 = 0; f0 < frames; f0 += chunk) {
+        const int c = std::min(chunk, frames - f0);
+        std::vector<float> p(poses.begin() + size_t(f0) * body.num_joints() * 3,
+                             poses.begin() + size_t(f0 + c) * body.num_joints() * 3);
+        std::vector<float> t(trans.begin() + size_t(f0) * 3, trans.begin() + size_t(f0 + c) * 3);
+        std::vector<float> pts, nrm;
+        av.animate(ctx, p, t, c, pts, nrm);
+        for (int k = 0; k < c; ++k) {
+          std::vector<float> fp(pts.begin() + size_t(k) * N * 3, pts.begin() + size_t(k + 1) * N * 3);
+          std::vector<float> fn(nrm.begin() + size_t(k) * N * 3, nrm.begin() + size_t(k + 1) * N * 3);
+          char name[64];
+          std::snprintf(name, sizeof name, "/frame_%04d", f0 + k);
+          skirt::write_ply(out + name + ".ply", fp, fn);
+          if (png) skirt::render_png(out + name + ".png", fp, fn);
+        }
+        bar.update(double(f0 + c) / frames, std::to_string(f0 + c) + "/" + std::to_string(frames) + " frames");
+      }
+      bar.done("");
+      std::printf("wrote %d frames of %d points to %s\n", frames, N, out.c_str());
+      return 0;
+    };
+  });
+}
+
+}  // namespace cli
