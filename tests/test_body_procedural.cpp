@@ -19,6 +19,7 @@
 #include "body/mesh_normals.hpp"
 #include "body/mesh_ops.hpp"
 #include "body/mesh_topology.hpp"
+#include "body/mesh_uv_pack.hpp"
 #include "body/procedural_body.hpp"
 #include "body/procedural_shape.hpp"
 #include "runtime/error.hpp"
@@ -570,6 +571,39 @@ TEST(MarchingCubes, RejectsBadGrids) {
   EXPECT_THROW(marching_cubes(g), Error);
   g.nx = 1;
   EXPECT_THROW(marching_cubes(g), Error);
+}
+
+// Packed boxes stay inside the square, keep the margin between them, and fill a fair share of it.
+TEST(UvPacking, BoxesKeepTheirMarginsInsideTheSquare) {
+  const auto r = test::random_floats(60, 3, 0.05f, 1.f);
+  std::vector<std::pair<double, double>> boxes;
+  for (int i = 0; i < 30; ++i) boxes.emplace_back(r[2 * i], r[2 * i + 1] * (i % 3 == 0 ? 0.2 : 1.0));
+  boxes.emplace_back(0.0, 0.0);  // empty chart: skipped
+  const double margin = 0.01;
+  std::vector<PackedBox> placed;
+  const double s = pack_boxes(boxes, margin, placed);
+  ASSERT_EQ(placed.size(), boxes.size());
+  ASSERT_GT(s, 0);
+  double used = 0;
+  for (size_t i = 0; i + 1 < boxes.size(); ++i) {
+    const double wi = s * (placed[i].turned ? boxes[i].second : boxes[i].first);
+    const double hi = s * (placed[i].turned ? boxes[i].first : boxes[i].second);
+    used += wi * hi;
+    EXPECT_GE(placed[i].x, margin - 1e-12);
+    EXPECT_GE(placed[i].y, margin - 1e-12);
+    EXPECT_LE(placed[i].x + wi, 1 - margin + 1e-12);
+    EXPECT_LE(placed[i].y + hi, 1 - margin + 1e-12);
+    for (size_t j = 0; j < i; ++j) {
+      const double wj = s * (placed[j].turned ? boxes[j].second : boxes[j].first);
+      const double hj = s * (placed[j].turned ? boxes[j].first : boxes[j].second);
+      const bool apart =
+          placed[i].x >= placed[j].x + wj + margin - 1e-12 || placed[j].x >= placed[i].x + wi + margin - 1e-12 ||
+          placed[i].y >= placed[j].y + hj + margin - 1e-12 || placed[j].y >= placed[i].y + hi + margin - 1e-12;
+      EXPECT_TRUE(apart) << "boxes " << i << " and " << j;
+    }
+  }
+  EXPECT_GT(used, 0.6);  // random boxes: well over half of the square
+  EXPECT_THROW(pack_boxes(boxes, 0.6, placed), Error);
 }
 
 TEST(MeshNormals, OctahedronNormalsAreTheAxes) {
