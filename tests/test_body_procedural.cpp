@@ -402,6 +402,10 @@ TEST(ProceduralBody, JointRegressorReproducesRestJoints) {
       for (int k = 0; k < 3; ++k) acc[k] += r * b.vertices[3 * i + k];
     }
     EXPECT_NEAR(sum, 1.0, 1e-5) << b.joint_names[j];
+    EXPECT_GE(
+        *std::min_element(b.joint_regressor.begin() + size_t(j) * nv, b.joint_regressor.begin() + size_t(j + 1) * nv),
+        0.f)
+        << b.joint_names[j];
     const float design[3] = {s.joints[j].x, s.joints[j].y, s.joints[j].z};
     for (int k = 0; k < 3; ++k) {
       worst = std::max(worst, std::fabs(acc[k] - b.rest_joints[3 * j + k]));

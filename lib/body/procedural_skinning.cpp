@@ -48,6 +48,71 @@ void normalise_rows(std::vector<double>& w, int nv) {
   }
 }
 
+// Positive coefficients a_i = w_i exp(l.(v_i - joint)) / Z with sum a_i v_i = joint (maximum-entropy
+// coordinates): Newton on the convex log Z(l). False if the joint is not inside the shell's hull.
+bool max_entropy_coefficients(const TriMesh& m, const std::vector<int>& idx, const std::vector<double>& w,
+                              const double* joint, std::vector<double>& coef) {
+  const size_t n = idx.size();
+  std::vector<Eigen::Vector3d> d(n);
+  for (size_t q = 0; q < n; ++q)
+    for (int k = 0; k < 3; ++k) d[q][k] = m.v[3 * idx[q] + k] - joint[k];
+  Eigen::Vector3d lambda = Eigen::Vector3d::Zero();
+  coef.assign(n, 0.0);
+  auto evaluate = [&](const Eigen::Vector3d& l, Eigen::Vector3d& g, Eigen::Matrix3d& h) {
+    double top = -1e300;
+    for (size_t q = 0; q < n; ++q) top = std::max(top, l.dot(d[q]));
+    double z = 0;
+    for (size_t q = 0; q < n; ++q) z += coef[q] = w[q] * std::exp(l.dot(d[q]) - top);
+    g.setZero(), h.setZero();
+    for (size_t q = 0; q < n; ++q) {
+      coef[q] /= z;
+      g += coef[q] * d[q];
+      h += coef[q] * d[q] * d[q].transpose();
+    }
+    h -= g * g.transpose();
+    return std::log(z) + top;  // log Z
+  };
+  Eigen::Vector3d g;
+  Eigen::Matrix3d h;
+  double f = evaluate(lambda, g, h);
+  for (int it = 0; it < 100; ++it) {
+    if (g.norm() < 1e-13) return true;
+    const Eigen::Vector3d step = h.ldlt().solve(g);
+    // Backtracking keeps the objective decreasing (it is unbounded below if the joint is outside).
+    double t = 1;
+    Eigen::Vector3d g2;
+    Eigen::Matrix3d h2;
+    double f2 = evaluate(lambda - step, g2, h2);
+    while (f2 > f - 1e-4 * t * g.dot(step) && t > 1e-8) {
+      t *= 0.5;
+      f2 = evaluate(lambda - t * step, g2, h2);
+    }
+    lambda -= t * step, f = f2, g = g2, h = h2;
+    if (lambda.norm() > 1e6) return false;
+  }
+  return g.norm() < 1e-10;
+}
+
+// a = w + W A^T (A W A^T)^-1 (b - A w) with A = [x; y; z; 1]: the smallest w-weighted change that makes
+// sum a_i v_i = joint and sum a_i = 1 (may go slightly negative).
+void affine_coefficients(const TriMesh& m, const std::vector<int>& idx, const std::vector<double>& w,
+                         const double* joint, std::vector<double>& coef) {
+  Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d Aw = Eigen::Vector4d::Zero();
+  for (size_t q = 0; q < idx.size(); ++q) {
+    const Eigen::Vector4d a(m.v[3 * idx[q]], m.v[3 * idx[q] + 1], m.v[3 * idx[q] + 2], 1.0);
+    M += w[q] * a * a.transpose();
+    Aw += w[q] * a;
+  }
+  const Eigen::Vector4d b(joint[0], joint[1], joint[2], 1.0);
+  const Eigen::Vector4d lambda = M.fullPivLu().solve(b - Aw);
+  coef.resize(idx.size());
+  for (size_t q = 0; q < idx.size(); ++q) {
+    const Eigen::Vector4d a(m.v[3 * idx[q]], m.v[3 * idx[q] + 1], m.v[3 * idx[q] + 2], 1.0);
+    coef[q] = w[q] * (1.0 + a.dot(lambda));
+  }
+}
+
 }  // namespace
 
 std::vector<float> procedural_skinning_weights(const ProceduralShape& shape, const TriMesh& m) {
@@ -115,24 +180,14 @@ std::vector<float> procedural_joint_regressor(const ProceduralShape& shape, cons
     double ws = 0;
     for (double x : w) ws += x;
     for (double& x : w) x /= ws;
-    // a = w + W A^T (A W A^T)^-1 (b - A w) with A = [x; y; z; 1]: the smallest w-weighted change
-    // that makes sum a_i v_i = joint and sum a_i = 1.
-    Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
-    Eigen::Vector4d Aw = Eigen::Vector4d::Zero();
-    for (size_t q = 0; q < idx.size(); ++q) {
-      const Eigen::Vector4d a(m.v[3 * idx[q]], m.v[3 * idx[q] + 1], m.v[3 * idx[q] + 2], 1.0);
-      M += w[q] * a * a.transpose();
-      Aw += w[q] * a;
-    }
-    const Eigen::Vector4d b(jp[0], jp[1], jp[2], 1.0);
-    const Eigen::Vector4d lambda = M.fullPivLu().solve(b - Aw);
+    std::vector<double> coef;
+    if (!max_entropy_coefficients(m, idx, w, jp, coef)) affine_coefficients(m, idx, w, jp, coef);
     double acc[3] = {0, 0, 0};
     for (size_t q = 0; q < idx.size(); ++q) {
       const int i = idx[q];
-      const Eigen::Vector4d a(m.v[3 * i], m.v[3 * i + 1], m.v[3 * i + 2], 1.0);
-      const float coef = float(w[q] * (1.0 + a.dot(lambda)));
-      reg[size_t(j) * nv + i] = coef;
-      for (int k = 0; k < 3; ++k) acc[k] += double(coef) * m.v[3 * i + k];
+      const float c = float(coef[q]);
+      reg[size_t(j) * nv + i] = c;
+      for (int k = 0; k < 3; ++k) acc[k] += double(c) * m.v[3 * i + k];
     }
     for (int k = 0; k < 3; ++k) rest_joints[3 * j + k] = float(acc[k]);
     if (idx.size() < 4)

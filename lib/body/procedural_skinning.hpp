@@ -12,9 +12,10 @@ namespace skirt::body {
 // rows summing to 1. Joints of one leg never reach vertices on the other side of the mid-plane.
 std::vector<float> procedural_skinning_weights(const ProceduralShape& shape, const TriMesh& mesh);
 
-// J*V regressor: each joint is an affine combination of the vertices in a shell around it (smooth
-// falloff weights, minimally corrected so the combination lands exactly on the joint). rest_joints
-// receives regressor * vertices (J*3).
+// J*V regressor: each joint is a convex combination of the vertices in a shell around it (smooth
+// falloff weights reshaped as maximum-entropy coordinates so the combination lands exactly on the joint;
+// a minimal affine correction, possibly slightly negative, if the joint were outside the shell's hull).
+// rest_joints receives regressor * vertices (J*3).
 std::vector<float> procedural_joint_regressor(const ProceduralShape& shape, const TriMesh& mesh,
                                               std::vector<float>& rest_joints);
 
