@@ -76,7 +76,7 @@ bool max_entropy_coefficients(const TriMesh& m, const std::vector<int>& idx, con
   Eigen::Matrix3d h;
   double f = evaluate(lambda, g, h);
   for (int it = 0; it < 100; ++it) {
-    if (g.norm() < 1e-13) return true;
+    if (g.norm() < 1e-12) return true;
     const Eigen::Vector3d step = h.ldlt().solve(g);
     // Backtracking keeps the objective decreasing (it is unbounded below if the joint is outside).
     double t = 1;
@@ -90,7 +90,7 @@ bool max_entropy_coefficients(const TriMesh& m, const std::vector<int>& idx, con
     lambda -= t * step, f = f2, g = g2, h = h2;
     if (lambda.norm() > 1e6) return false;
   }
-  return g.norm() < 1e-10;
+  return g.norm() < 1e-8;  // 10 nm: far below float resolution of the joints
 }
 
 // a = w + W A^T (A W A^T)^-1 (b - A w) with A = [x; y; z; 1]: the smallest w-weighted change that makes
