@@ -11,7 +11,7 @@
 namespace skirt::body {
 namespace {
 
-// Parts (each becomes two charts, 2*part and 2*part+1).
+// Parts: the torso becomes charts 0-3 (below/above the waist, front/back), part p > 0 charts 2p+2, 2p+3.
 enum Part { kTorso, kHead, kArmL, kArmR, kHandL, kHandR, kLegL, kLegR, kFootL, kFootR, kNumParts };
 static_assert(2 * (kNumParts + 1) == kProceduralCharts, "two charts per part, the torso split in four");
 
