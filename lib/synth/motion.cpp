@@ -295,7 +295,7 @@ bool bvh_motion(const body::BodyModel& model, Split split, int frames, float fps
   body::RetargetOptions ro;
   ro.stride = std::max(1, static_cast<int>(std::lround(1.f / (fps * clip.frame_time))));
   ro.first_frame = std::min(clip.num_frames - 1, static_cast<int>(std::lround(options.skip_seconds / clip.frame_time)));
-  ro.num_frames = std::min(clip.num_frames - ro.first_frame, frames * ro.stride);
+  ro.num_frames = std::min((clip.num_frames - ro.first_frame) / ro.stride, frames);  // output frames
   body::PoseSequence seq = body::retarget_bvh(clip, model, ro);
   Motion m;
   m.frames = seq.frames;

@@ -56,7 +56,9 @@ SequenceSynth::SequenceSynth(const body::BodyModel& model, const SynthOptions& o
 
 void SequenceSynth::run(Split split, const std::function<void(const FrameState&)>& on_frame) {
   const SynthOptions& o = options_;
-  motion_ = make_motion(model_, split, o.frames, o.fps, o.seed, o.use_bvh, o.bvh);
+  const std::vector<MotionSegment>& program = split == Split::kTrain ? o.program_train : o.program_test;
+  motion_ = program.empty() ? make_motion(model_, split, o.frames, o.fps, o.seed, o.use_bvh, o.bvh)
+                            : procedural_motion(model_, program, o.fps);
   const Motion lead = settle_lead_in(model_, motion_, o.settle_frames);
   const int F = lead.frames + motion_.frames, J = model_.num_joints;
   body::PoseBatch batch;

@@ -23,6 +23,8 @@ struct SynthOptions {
   uint32_t seed = 1;
   bool use_bvh = false;  // BVH clips when available, else the procedural cycle
   BvhMotionOptions bvh;
+  // Procedural programs to use instead of default_program (empty = the default for that split).
+  std::vector<MotionSegment> program_train, program_test;
   int settle_frames = 30;  // lead-in from the rest pose into frame 0 (not output)
   float garment_resolution = 1.f;
   ClothParams cloth;

@@ -1,0 +1,27 @@
+// synthesize.hpp: writes a complete built-in dataset folder (dataset.hpp layout) for one procedural
+// subject and outfit: the train and test motions simulated and scanned, with timings.
+#pragma once
+
+#include <string>
+
+#include "body/procedural_body.hpp"
+#include "synth/sequence.hpp"
+
+namespace skirt::synth {
+
+struct SynthesizeReport {
+  int frames_train = 0, frames_test = 0;
+  int body_vertices = 0;
+  std::vector<std::string> garments;  // names
+  std::vector<int> garment_vertices;  // per garment
+  double seconds_total = 0, seconds_sim = 0, seconds_scan = 0, seconds_write = 0;
+  int scan_points_min = 0, scan_points_max = 0;
+  std::string motion_train, motion_test;  // Motion::source
+};
+
+// Builds the procedural body, simulates both splits and writes `root`. `store_body_vertices` adds the
+// posed body to every frame's .npz. Throws like its parts (kInvalidArgument, kIo, ...).
+SynthesizeReport synthesize_dataset(const std::string& root, const SynthOptions& options,
+                                    const body::ProceduralBodyParams& body = {}, bool store_body_vertices = true);
+
+}  // namespace skirt::synth
