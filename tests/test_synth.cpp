@@ -22,6 +22,7 @@
 #include "synth/motion.hpp"
 #include "synth/scan.hpp"
 #include "synth/sequence.hpp"
+#include "synth/synthesize.hpp"
 #include "test_support.hpp"
 
 namespace skirt::synth {
@@ -283,6 +284,25 @@ TEST(SynthCloth, SkirtSwingsWithTheMotion) {
     lo = std::min(lo, z), hi = std::max(hi, z);
   }
   EXPECT_GT(hi - lo, 0.03f);
+}
+
+TEST(SynthCloth, BvhDrivenSkirtStaysOutsideTheBody) {
+  if (!fs::exists("/usr/share/assimp/models/BVH/01_01.bvh")) GTEST_SKIP() << "assimp-testmodels not installed";
+  SynthOptions o;
+  o.use_bvh = true;
+  o.frames = 24;
+  o.settle_frames = 12;
+  o.make_scans = false;
+  SequenceSynth s(model(), o);
+  int checked = 0;
+  s.run(Split::kTrain, [&](const FrameState& st) {
+    if (st.index % 6 != 5) return;
+    const PenetrationStats p = penetration(st.body_vertices, model().faces, st.garment_vertices[0]);
+    EXPECT_GE(p.fraction_ok, 0.995f) << "frame " << st.index;
+    ++checked;
+  });
+  EXPECT_EQ(checked, 4);
+  EXPECT_NE(s.motion().source.find("01_01.bvh"), std::string::npos);
 }
 
 // ---- scans ----
@@ -556,6 +576,31 @@ TEST(SynthDataset, ReadsResynthStyleFrames) {
   a["betas"] = io::make_npy(std::vector<float>(10, 0.f), {10});
   io::write_npz(dir + "/test/nopose.npz", a, false);
   EXPECT_EQ(open_dataset(dir).num_frames("test"), 3);
+}
+
+TEST(SynthDataset, SynthesizesAValidDataset) {
+  const std::string dir = test::temp_dir() + "/procedural_long_dress";
+  SynthOptions o;
+  o.outfit = OutfitKind::kLongDress;
+  o.frames = 3;
+  o.settle_frames = 4;
+  o.scan.points = 3000;
+  body::ProceduralBodyParams bp;
+  bp.target_vertices = 3000;
+  const SynthesizeReport r = synthesize_dataset(dir, o, bp);
+  EXPECT_EQ(r.frames_train, 3);
+  EXPECT_EQ(r.frames_test, 3);
+  EXPECT_EQ(r.scan_points_min, 3000);
+  const Dataset d = open_dataset(dir);
+  EXPECT_EQ(d.info.outfit, "long_dress");
+  EXPECT_EQ(d.info.body_params.at("target_vertices").get<int>(), 3000);
+  EXPECT_EQ(d.info.motion.at("test"), "procedural");
+  const CaptureFrame f = load_frame(d, "test", 2);
+  EXPECT_EQ(f.points.size(), 3000u * 3);
+  EXPECT_EQ(f.poses.size(), 72u);
+  EXPECT_EQ(f.poses[0], 0.f);  // normalised: no global orientation
+  EXPECT_EQ(f.body_vertices.size() % 3, 0u);
+  EXPECT_GT(f.body_vertices.size(), 0u);
 }
 
 }  // namespace
