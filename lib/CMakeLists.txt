@@ -28,3 +28,29 @@ set_target_properties(skirt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PR
 # Template instantiations from libstdc++ headers carry default visibility; the version script hides them.
 target_link_options(skirt PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/capi/exports.map)
 set_target_properties(skirt PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/capi/exports.map)
+
+# ---- Install and packaging: libskirt + the public headers, a CMake package (find_package(skirt) ->
+# skirt::skirt) and a pkg-config file. skirt_core is linked privately into the shared library and is
+# neither installed nor named in the exported targets (a PRIVATE dependency of a SHARED library).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+add_library(skirt::skirt ALIAS skirt)
+set_target_properties(skirt PROPERTIES PUBLIC_HEADER "${CMAKE_CURRENT_SOURCE_DIR}/capi/skirt.h;${CMAKE_CURRENT_SOURCE_DIR}/capi/skirt.hpp")
+install(TARGETS skirt EXPORT skirtTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(SKIRT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/skirt)
+install(EXPORT skirtTargets NAMESPACE skirt:: DESTINATION ${SKIRT_CMAKE_DIR} FILE skirtTargets.cmake)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/skirtConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/skirtConfig.cmake INSTALL_DESTINATION ${SKIRT_CMAKE_DIR})
+# 0.x: minor versions may break the API, so only the same minor version is compatible.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/skirtConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/skirtConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/skirtConfigVersion.cmake
+  DESTINATION ${SKIRT_CMAKE_DIR})
+# The .pc file finds its prefix from its own folder, so `cmake --install --prefix <any>` works.
+file(RELATIVE_PATH SKIRT_PC_TO_PREFIX /p/${CMAKE_INSTALL_LIBDIR}/pkgconfig /p)
+configure_file(${PROJECT_SOURCE_DIR}/cmake/skirt.pc.in ${CMAKE_CURRENT_BINARY_DIR}/skirt.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/skirt.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -37,3 +37,18 @@ endforeach()
 # Only the C API is exported from libskirt (-fvisibility=hidden everywhere else).
 add_test(NAME exported_symbols COMMAND ${CMAKE_COMMAND} -DLIB=$<TARGET_FILE:skirt> -DNM=${CMAKE_NM}
   -P ${PROJECT_SOURCE_DIR}/cmake/check_exports.cmake)
+
+# The minimal embedding examples (examples/c, examples/cpp) run end to end on a tiny dataset and config.
+if(TARGET skirt_minimal_c)
+  foreach(lang c cpp)
+    add_test(NAME example_minimal_${lang} COMMAND skirt_minimal_${lang} ${CMAKE_CURRENT_BINARY_DIR}/minimal-${lang}-data)
+    set_tests_properties(example_minimal_${lang} PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 300
+      PASS_REGULAR_EXPRESSION "points [1-9][0-9]*\nbbox min")
+  endforeach()
+endif()
+
+# Install into a temporary prefix and build consumers of the package (find_package and pkg-config).
+add_test(NAME package_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/run.sh ${PROJECT_BINARY_DIR}
+  ${CMAKE_CURRENT_BINARY_DIR}/package-test ${CMAKE_C_COMPILER} ${CMAKE_CXX_COMPILER})
+set_tests_properties(package_install PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "package test passed")
