@@ -14,7 +14,9 @@
 #include <memory>
 #include <vector>
 
+#include "nn/batchnorm.hpp"
 #include "nn/linear.hpp"
+#include "nn/ops.hpp"
 #include "nn/shape_decoder.hpp"
 #include "nn/unet.hpp"
 #include "runtime/gemm.hpp"
@@ -225,3 +227,49 @@ BENCHMARK(BM_DecoderForwardBackward)->UseManualTime()->Unit(benchmark::kMillisec
 BENCHMARK(BM_UNetForward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_UNetForwardBackward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK_MAIN();
+
+namespace {
+// Diagnostics: the pieces of one hidden decoder layer at the benchmark size. 0: Linear forward with its
+// weights at offset 0 of the store, 1: at a nonzero offset, 2: BN + softplus forward (train), 3: BN
+// backward, 4: softplus forward alone, 5: BN forward (train) without the activation.
+void BM_LayerParts(benchmark::State& state) {
+  const size_t n = bench_points(), w = 256;
+  ParameterStore store;
+  if (state.range(0) == 1) store.add("dummy", 16);
+  Linear lin(store, "l", w, w);
+  BatchNorm bn(store, "bn", w, true);
+  store.allocate(rt());
+  PointTensor x(rt(), w, n), y(rt(), w, n), h(rt(), w, n);
+  x.buf.fill(rt(), 0.5f);
+  const Activation sp = Activation::softplus(100.f, 20.f);
+  auto call = [&] {
+    switch (state.range(0)) {
+      case 0:
+      case 1:
+        lin.forward(rt(), x.view(), y.view(), false);
+        break;
+      case 2:
+        bn.forward(rt(), x.view(), h.view(), true, sp, long(lin.bias_offset()));
+        break;
+      case 3:
+        bn.backward(rt(), x.view(), h.view(), y.view(), true, sp, long(lin.bias_offset()));
+        break;
+      case 5:
+        bn.forward(rt(), x.view(), h.view(), true, Activation::none(), long(lin.bias_offset()));
+        break;
+      default:
+        act_forward(rt(), sp, x.view(), h.view());
+    }
+  };
+  bn.forward(rt(), x.view(), h.view(), true, sp);
+  call();
+  rt().finish();
+  for (auto _ : state) {
+    auto t0 = Clock::now();
+    call();
+    rt().finish();
+    state.SetIterationTime(seconds_since(t0));
+  }
+}
+}  // namespace
+BENCHMARK(BM_LayerParts)->DenseRange(0, 5)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);

@@ -3,16 +3,18 @@
 // BatchNorm1d on point features [c][ld] uses B = 1, L = n valid columns, cstride = ld (padding never
 // enters the statistics); BatchNorm2d on NCHW maps uses L = H*W, cstride = H*W, bstride = the
 // batch stride. An optional per-channel bias (the preceding layer's, not yet added) is folded in.
-// Statistics kernels run one work-group per channel with a power-of-two local size.
+// Statistics are two-pass reductions: per-chunk partial sums, then one work-item per channel.
 
 #define ACT_NONE 0
 #define ACT_SOFTPLUS 1
 #define ACT_LEAKY 2
 
+// Softplus uses native exp/log: PoCL's precise log1p/exp cost ~40 ns per element on the CPU, more than
+// the GEMM; log(1 + e^-|t|) + max(t, 0) keeps the absolute error at float rounding (~1e-7 / beta).
 inline float bn_act(int kind, float x, float p0, float p1) {
   if (kind == ACT_SOFTPLUS) {
     float bx = p0 * x;
-    return bx > p1 ? x : log1p(exp(bx)) / p0;
+    return bx > p1 ? x : (fmax(bx, 0.f) + native_log(1.f + native_exp(-fabs(bx)))) / p0;
   }
   if (kind == ACT_LEAKY) return x > 0.f ? x : p0 * x;
   return x;
@@ -22,51 +24,56 @@ inline float bn_act_grad(int kind, float x, float p0, float p1) {
   if (kind == ACT_SOFTPLUS) {
     float bx = p0 * x;
     if (bx > p1) return 1.f;
-    float z = exp(bx);
-    return z / (z + 1.f);
+    return 1.f / (1.f + native_exp(-bx));  // sigmoid(beta x)
   }
   if (kind == ACT_LEAKY) return x > 0.f ? 1.f : p0;
   return 1.f;
 }
 
-// Tree reduction of two values per work-item in local memory (size 2 * local size).
-inline void bn_reduce2(__local float* s, uint lid, uint ls, float a, float b) {
-  s[lid] = a;
-  s[ls + lid] = b;
-  barrier(CLK_LOCAL_MEM_FENCE);
-  for (uint h = ls / 2; h > 0; h >>= 1) {
-    if (lid < h) {
-      s[lid] += s[lid + h];
-      s[ls + lid] += s[ls + lid + h];
-    }
-    barrier(CLK_LOCAL_MEM_FENCE);
-  }
-}
-
-// Batch statistics: stats[c] = mean (bias included), stats[C + c] = 1/sqrt(biased var + eps).
-// With update != 0, running[rm + c] and running[rv + c] move by `momentum` (unbiased variance).
-__kernel void skirt_nn_bn_stats(__global const float* x, uint x_off, uint bstride, uint cstride, uint L, uint B,
-                                uint C, __global const float* bias, uint b_off, int has_bias, __global float* stats,
-                                __global float* running, uint rm_off, uint rv_off, int update, float momentum,
-                                float eps, __local float* scratch) {
-  uint c = get_group_id(0), lid = get_local_id(0), ls = get_local_size(0);
+// Batch statistics in two barrier-free passes (PoCL runs reductions with local barriers slowly):
+// skirt_nn_bn_partial: work-item g = p*LANES + lane of channel c sums elements lane, lane + LANES, ...
+// of chunk p (so the LANES work-items of a group read contiguous memory); launch (P*LANES, C), local
+// (LANES, 1); part[(c*P*LANES + g)*2 + {0,1}] = sums of d and d^2 with d = x - x[c][0] (shifted sums
+// keep the variance accurate when |mean| >> std).
+#define LANES 16
+__kernel void skirt_nn_bn_partial(__global const float* x, uint x_off, uint bstride, uint cstride, uint L, uint B,
+                                  uint C, uint P, __global float* part) {
+  uint g = get_global_id(0), c = get_global_id(1);
+  if (g >= P * LANES || c >= C) return;
+  uint p = g / LANES, lane = g % LANES;
   __global const float* xc = x + x_off + (size_t)c * cstride;
-  float shift = xc[0];  // shifted sums keep the variance accurate when |mean| >> std
+  float shift = xc[0];
+  uint chunk = (L + P - 1) / P, i0 = min(L, p * chunk), i1 = min(L, i0 + chunk);
   float s1 = 0.f, s2 = 0.f;
   for (uint b = 0; b < B; ++b) {
     __global const float* xb = xc + (size_t)b * bstride;
-    for (uint i = lid; i < L; i += ls) {
+    for (uint i = i0 + lane; i < i1; i += LANES) {
       float d = xb[i] - shift;
       s1 += d;
       s2 += d * d;
     }
   }
-  bn_reduce2(scratch, lid, ls, s1, s2);
-  if (lid != 0) return;
+  part[((size_t)c * P * LANES + g) * 2] = s1;
+  part[((size_t)c * P * LANES + g) * 2 + 1] = s2;
+}
+
+// stats[c] = mean (bias included), stats[C + c] = 1/sqrt(biased var + eps) from the partial sums.
+// With update != 0, running[rm + c] and running[rv + c] move by `momentum` (unbiased variance).
+__kernel void skirt_nn_bn_stats(__global const float* x, uint x_off, uint cstride, uint L, uint B, uint C, uint P,
+                                __global const float* part, __global const float* bias, uint b_off, int has_bias,
+                                __global float* stats, __global float* running, uint rm_off, uint rv_off, int update,
+                                float momentum, float eps) {
+  uint c = get_global_id(0);
+  if (c >= C) return;
+  float s1 = 0.f, s2 = 0.f;
+  for (uint p = 0; p < P; ++p) {
+    s1 += part[(c * P + p) * 2];
+    s2 += part[(c * P + p) * 2 + 1];
+  }
   float cnt = (float)L * (float)B;
-  float dm = scratch[0] / cnt;
-  float var = fmax(scratch[ls] / cnt - dm * dm, 0.f);
-  float mean = shift + dm + (has_bias ? bias[b_off + c] : 0.f);
+  float dm = s1 / cnt;
+  float var = fmax(s2 / cnt - dm * dm, 0.f);
+  float mean = x[x_off + (size_t)c * cstride] + dm + (has_bias ? bias[b_off + c] : 0.f);
   stats[c] = mean;
   stats[C + c] = 1.f / sqrt(var + eps);
   if (update) {
@@ -98,36 +105,50 @@ __kernel void skirt_nn_bn_apply(__global const float* x, uint x_off, uint x_bs, 
   y[y_off + b * y_bs + c * y_cs + i] = bn_act(act, z, p0, p1);
 }
 
-// Backward sums per channel: red[c] = sum dz, red[C + c] = sum dz * xhat, where dz = dy * act'(z).
-// With affine, grads[g] += sum dz * xhat and grads[beta] += sum dz.
-__kernel void skirt_nn_bn_grad_stats(__global const float* x, uint x_off, uint x_bs, uint x_cs,
-                                     __global const float* dy, uint dy_off, uint dy_bs, uint dy_cs, uint L, uint B,
-                                     uint C, __global const float* bias, uint b_off, int has_bias,
-                                     __global const float* stats, __global const float* params, uint g_off,
-                                     uint be_off, int affine, int act, float p0, float p1, __global float* red,
-                                     __global float* grads, __local float* scratch) {
-  uint c = get_group_id(0), lid = get_local_id(0), ls = get_local_size(0);
+// Backward partial sums per (channel, chunk): part[(c*P + p)*2] = sum dz, [+1] = sum dz * xhat, where
+// dz = dy * act'(z); same lane layout as skirt_nn_bn_partial.
+__kernel void skirt_nn_bn_grad_partial(__global const float* x, uint x_off, uint x_bs, uint x_cs,
+                                       __global const float* dy, uint dy_off, uint dy_bs, uint dy_cs, uint L, uint B,
+                                       uint C, uint P, __global const float* bias, uint b_off, int has_bias,
+                                       __global const float* stats, __global const float* params, uint g_off,
+                                       uint be_off, int affine, int act, float p0, float p1, __global float* part) {
+  uint g = get_global_id(0), c = get_global_id(1);
+  if (g >= P * LANES || c >= C) return;
+  uint p = g / LANES, lane = g % LANES;
   float mean = stats[c], rstd = stats[C + c];
   float bc = has_bias ? bias[b_off + c] : 0.f;
   float gam = affine ? params[g_off + c] : 1.f, bet = affine ? params[be_off + c] : 0.f;
+  uint chunk = (L + P - 1) / P, i0 = min(L, p * chunk), i1 = min(L, i0 + chunk);
   float s1 = 0.f, s2 = 0.f;
   for (uint b = 0; b < B; ++b) {
     __global const float* xb = x + x_off + (size_t)b * x_bs + (size_t)c * x_cs;
     __global const float* gb = dy + dy_off + (size_t)b * dy_bs + (size_t)c * dy_cs;
-    for (uint i = lid; i < L; i += ls) {
+    for (uint i = i0 + lane; i < i1; i += LANES) {
       float xh = (xb[i] + bc - mean) * rstd;
       float dz = gb[i] * bn_act_grad(act, gam * xh + bet, p0, p1);
       s1 += dz;
       s2 += dz * xh;
     }
   }
-  bn_reduce2(scratch, lid, ls, s1, s2);
-  if (lid != 0) return;
-  red[c] = scratch[0];
-  red[C + c] = scratch[ls];
+  part[((size_t)c * P * LANES + g) * 2] = s1;
+  part[((size_t)c * P * LANES + g) * 2 + 1] = s2;
+}
+
+// red[c] = sum dz, red[C + c] = sum dz * xhat; with affine, grads[gamma] += sum dz*xhat, grads[beta] += sum dz.
+__kernel void skirt_nn_bn_grad_stats(uint C, uint P, __global const float* part, __global float* red, int affine,
+                                     __global float* grads, uint g_off, uint be_off) {
+  uint c = get_global_id(0);
+  if (c >= C) return;
+  float s1 = 0.f, s2 = 0.f;
+  for (uint p = 0; p < P; ++p) {
+    s1 += part[(c * P + p) * 2];
+    s2 += part[(c * P + p) * 2 + 1];
+  }
+  red[c] = s1;
+  red[C + c] = s2;
   if (affine) {
-    grads[g_off + c] += scratch[ls];
-    grads[be_off + c] += scratch[0];
+    grads[g_off + c] += s2;
+    grads[be_off + c] += s1;
   }
 }
 

@@ -100,9 +100,10 @@ __kernel void skirt_nn_map_bias_grad(__global const float* dy, uint dy_off, uint
                                      __global float* grad, uint g_off, __local float* scratch) {
   uint c = get_group_id(0), lid = get_local_id(0), ls = get_local_size(0);
   float s = 0.f;
+  uint chunk = (hw + ls - 1) / ls, i0 = min(hw, lid * chunk), i1 = min(hw, i0 + chunk);  // contiguous per work-item
   for (uint b = 0; b < B; ++b) {
     __global const float* d = dy + dy_off + (size_t)b * dy_bs + (size_t)c * hw;
-    for (uint i = lid; i < hw; i += ls) s += d[i];
+    for (uint i = i0; i < i1; ++i) s += d[i];
   }
   scratch[lid] = s;
   barrier(CLK_LOCAL_MEM_FENCE);

@@ -10,10 +10,12 @@
 #define ACT_LEAKY 2
 
 // Activation value; p0/p1 = (beta, threshold) for softplus, (slope, unused) for leaky ReLU.
+// Softplus uses native exp/log: PoCL's precise log1p/exp cost ~40 ns per element on the CPU, more than
+// the GEMM; log(1 + e^-|t|) + max(t, 0) keeps the absolute error at float rounding (~1e-7 / beta).
 inline float nn_act(int kind, float x, float p0, float p1) {
   if (kind == ACT_SOFTPLUS) {
     float bx = p0 * x;
-    return bx > p1 ? x : log1p(exp(bx)) / p0;
+    return bx > p1 ? x : (fmax(bx, 0.f) + native_log(1.f + native_exp(-fabs(bx)))) / p0;
   }
   if (kind == ACT_LEAKY) return x > 0.f ? x : p0 * x;
   return x;
@@ -24,8 +26,7 @@ inline float nn_act_grad(int kind, float x, float p0, float p1) {
   if (kind == ACT_SOFTPLUS) {
     float bx = p0 * x;
     if (bx > p1) return 1.f;
-    float z = exp(bx);
-    return z / (z + 1.f);
+    return 1.f / (1.f + native_exp(-bx));  // sigmoid(beta x)
   }
   if (kind == ACT_LEAKY) return x > 0.f ? 1.f : p0;
   return 1.f;
@@ -45,7 +46,8 @@ __kernel void skirt_nn_row_sum(__global const float* dy, uint dy_off, uint ld, u
   uint r = get_group_id(0), lid = get_local_id(0), ls = get_local_size(0);
   __global const float* row = dy + dy_off + (size_t)r * ld;
   float s = 0.f;
-  for (uint j = lid; j < n; j += ls) s += row[j];
+  uint chunk = (n + ls - 1) / ls, j0 = min(n, lid * chunk), j1 = min(n, j0 + chunk);  // contiguous per work-item
+  for (uint j = j0; j < j1; ++j) s += row[j];
   scratch[lid] = s;
   barrier(CLK_LOCAL_MEM_FENCE);
   for (uint h = ls / 2; h > 0; h >>= 1) {

@@ -32,7 +32,8 @@ __kernel void skirt_nn_wgrad_narrow(__global const float* x, uint x_off, uint x_
   float acc[OUT];
   for (int o = 0; o < OUT; ++o) acc[o] = 0.f;
   __global const float* xr = x + x_off + (size_t)k * x_ld;
-  for (uint j = lid; j < m; j += ls) {
+  uint chunk = (m + ls - 1) / ls, j0 = min(m, lid * chunk), j1 = min(m, j0 + chunk);  // contiguous per work-item
+  for (uint j = j0; j < j1; ++j) {
     float xv = xr[j];
     for (int o = 0; o < OUT; ++o) acc[o] += xv * dy[dy_off + o * dy_ld + j];
   }

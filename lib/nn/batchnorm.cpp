@@ -1,6 +1,8 @@
 // batchnorm.cpp: host side of kernels/nn_batchnorm.cl.
 #include "nn/batchnorm.hpp"
 
+#include <algorithm>
+
 #include "runtime/error.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
@@ -9,7 +11,9 @@ namespace skirt::nn {
 
 namespace {
 constexpr const char* kProg = "nn_batchnorm";
-constexpr size_t kReduceLocal = 256;
+// Chunks per channel of the two-pass reductions: about 2048 elements each, at most 256.
+size_t partial_count(size_t count) { return std::max<size_t>(1, std::min<size_t>(256, count / 2048)); }
+constexpr size_t kLanes = 16;  // LANES in nn_batchnorm.cl
 }  // namespace
 
 BatchNorm::BatchNorm(ParameterStore& store, const std::string& name, size_t channels, bool affine, float momentum,
@@ -62,11 +66,15 @@ void BatchNorm::forward_impl(Runtime& rt, const Layout& x, const Layout& y, size
   const cl_int has_bias = bias_off >= 0;
   const cl_uint boff = has_bias ? u32(bias_off) : 0;
   if (training) {
+    const size_t P = partial_count(L * B);
+    if (part_.floats() < 2 * P * kLanes * c_) part_ = Buffer(rt, 2 * P * kLanes * c_ * sizeof(float));
+    cl_kernel kp = rt.kernel(kProg, "skirt_nn_bn_partial");
+    set_args(kp, x.mem, u32(x.off), u32(x.bs), u32(x.cs), u32(L), u32(B), u32(c_), u32(P), part_);
+    launch2d(rt, kp, P * kLanes, c_, kLanes, 1);
     cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_stats");
-    set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), u32(L), u32(B), u32(c_), store_->params(), boff, has_bias,
-             stats_, store_->state(), u32(rm_off_), u32(rv_off_), cl_int{1}, momentum_, eps_,
-             LocalMem{2 * kReduceLocal * sizeof(float)});
-    launch1d(rt, k, c_ * kReduceLocal, kReduceLocal);
+    set_args(k, x.mem, u32(x.off), u32(x.cs), u32(L), u32(B), u32(c_), u32(P * kLanes), part_, store_->params(), boff,
+             has_bias, stats_, store_->state(), u32(rm_off_), u32(rv_off_), cl_int{1}, momentum_, eps_);
+    launch1d(rt, k, c_, 64);
   } else {
     cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_eval_stats");
     set_args(k, store_->state(), u32(rm_off_), u32(rv_off_), stats_, u32(c_), eps_);
@@ -76,7 +84,7 @@ void BatchNorm::forward_impl(Runtime& rt, const Layout& x, const Layout& y, size
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), y.mem, u32(y.off), u32(y.bs), u32(y.cs), u32(L), u32(c_), u32(B),
            store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_), cl_int{affine_},
            static_cast<cl_int>(act.kind), act.p0, act.p1);
-  launch3d(rt, k, {L, c_, B}, {std::min<size_t>(128, round_up(L, 8)), 1, 1});
+  launch3d(rt, k, {L, c_, B}, {std::min<size_t>(256, round_up(L, 8)), std::min<size_t>(16, c_), 1});
 }
 
 void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, const Layout& dx, size_t L, size_t B,
@@ -86,18 +94,22 @@ void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, co
   const cl_int has_bias = bias_off >= 0;
   const cl_uint boff = has_bias ? u32(bias_off) : 0;
   // The channel sums are needed for the training-mode correction and for gamma/beta gradients.
+  const size_t P = partial_count(L * B);
+  if (part_.floats() < 2 * P * kLanes * c_) part_ = Buffer(rt, 2 * P * kLanes * c_ * sizeof(float));
+  cl_kernel kp = rt.kernel(kProg, "skirt_nn_bn_grad_partial");
+  set_args(kp, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), u32(L), u32(B),
+           u32(c_), u32(P), store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_),
+           cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, part_);
+  launch2d(rt, kp, P * kLanes, c_, kLanes, 1);
   cl_kernel ks = rt.kernel(kProg, "skirt_nn_bn_grad_stats");
-  set_args(ks, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), u32(L), u32(B),
-           u32(c_), store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_),
-           cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, red_, store_->grads(),
-           LocalMem{2 * kReduceLocal * sizeof(float)});
-  launch1d(rt, ks, c_ * kReduceLocal, kReduceLocal);
+  set_args(ks, u32(c_), u32(P * kLanes), part_, red_, cl_int{affine_}, store_->grads(), u32(g_off_), u32(b_off_));
+  launch1d(rt, ks, c_, 64);
   cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_apply_backward");
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), dx.mem, u32(dx.off),
            u32(dx.bs), u32(dx.cs), u32(L), u32(c_), u32(B), store_->params(), boff, has_bias, stats_, store_->params(),
            u32(g_off_), u32(b_off_), cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, red_,
            cl_int{training});
-  launch3d(rt, k, {L, c_, B}, {std::min<size_t>(128, round_up(L, 8)), 1, 1});
+  launch3d(rt, k, {L, c_, B}, {std::min<size_t>(256, round_up(L, 8)), std::min<size_t>(16, c_), 1});
 }
 
 }  // namespace skirt::nn

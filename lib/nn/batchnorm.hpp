@@ -55,7 +55,7 @@ class BatchNorm {
   bool affine_;
   float momentum_, eps_;
   size_t g_off_ = 0, b_off_ = 0, rm_off_ = 0, rv_off_ = 0;
-  Buffer stats_, red_;  // [mean | rstd] of the last forward, [sum dz | sum dz*xhat] of the last backward
+  Buffer stats_, red_, part_;  // [mean | rstd] of the last forward, [sum dz | sum dz*xhat] of the last backward
 };
 
 }  // namespace skirt::nn

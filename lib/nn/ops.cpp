@@ -13,7 +13,7 @@ namespace skirt::nn {
 namespace {
 constexpr const char* kProg = "nn_elementwise";
 // Local size of the 2-D elementwise launches (columns x rows).
-constexpr size_t kL0 = 128, kL1 = 4;
+constexpr size_t kL0 = 256, kL1 = 16;
 
 void same_shape(const PointView& a, const PointView& b, const char* what) {
   require(a.c == b.c && a.n == b.n, ErrorCode::kInvalidSize,
