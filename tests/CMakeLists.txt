@@ -52,3 +52,18 @@ add_test(NAME package_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/r
   ${CMAKE_CURRENT_BINARY_DIR}/package-test ${CMAKE_C_COMPILER} ${CMAKE_CXX_COMPILER})
 set_tests_properties(package_install PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 300
   PASS_REGULAR_EXPRESSION "package test passed")
+
+# Python: a venv under the build folder (created once by the setup fixture), the package installed with
+# pip, its pytest suite and the minimal Python example (bindings/python/run_tests.sh does the steps).
+find_program(SKIRT_PYTHON3 python3)
+if(SKIRT_PYTHON3)
+  set(SKIRT_PY_RUN bash ${PROJECT_SOURCE_DIR}/bindings/python/run_tests.sh ${PROJECT_BINARY_DIR})
+  add_test(NAME python_setup COMMAND ${SKIRT_PY_RUN} setup)
+  add_test(NAME python_pytest COMMAND ${SKIRT_PY_RUN} pytest)
+  add_test(NAME example_minimal_python COMMAND ${SKIRT_PY_RUN} example ${PROJECT_SOURCE_DIR}/examples/python/minimal.py
+    ${CMAKE_CURRENT_BINARY_DIR}/minimal-python-data)
+  set_tests_properties(python_setup PROPERTIES FIXTURES_SETUP skirt_python ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 600)
+  set_tests_properties(python_pytest example_minimal_python PROPERTIES FIXTURES_REQUIRED skirt_python
+    ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 600)
+  set_tests_properties(example_minimal_python PROPERTIES PASS_REGULAR_EXPRESSION "points [1-9][0-9]*\nbbox min")
+endif()

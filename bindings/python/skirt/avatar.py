@@ -1,0 +1,142 @@
+"""avatar.py: training, avatar files, animation (numpy out, or into a host's cl_mem buffers),
+evaluation, metrics and the resolved training configuration."""
+import ctypes
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._errors import SkirtError, Status, check
+from ._handle import Handle
+from ._lib import Metrics as _CMetrics
+from ._lib import TrainOptions, lib
+from ._util import Progress, cstr, json_arg, points_array, poses_array, ptr, read_string, split_value, trans_array
+from .body import Body
+
+
+@dataclass
+class Metrics:
+    """The paper's metrics: cd = s2m + m2s (m^2, Table 1 shows x1e4), nml (normal L1, Table 1 x10), the
+    point-uniformity kNN radius mean/std (m), and the number of frames averaged."""
+    cd: float
+    s2m: float
+    m2s: float
+    nml: float
+    radius_mean: float
+    radius_std: float
+    frames: int
+
+    @staticmethod
+    def _from(m):
+        return Metrics(m.cd, m.s2m, m.m2s, m.nml, m.radius_mean, m.radius_std, m.frames)
+
+
+def _c_metrics():
+    m = _CMetrics()
+    lib.skirt_metrics_init(ctypes.byref(m))
+    return m
+
+
+def _train_options(preset, method, overrides, checkpoint_dir=None, resume=True):
+    o = TrainOptions()
+    lib.skirt_train_options_init(ctypes.byref(o))
+    keep = [cstr(preset), cstr(method), json_arg(overrides), cstr(None if checkpoint_dir is None else str(checkpoint_dir))]
+    o.preset, o.method, o.overrides_json, o.checkpoint_dir = keep
+    o.resume = 1 if resume else 0
+    return o, keep
+
+
+def config(preset="quick", method="skirt", overrides=None):
+    """The resolved training configuration of (preset, method, overrides) as a dict."""
+    o, _keep = _train_options(preset, method, overrides)
+    return json.loads(read_string(lib.skirt_config_json, ctypes.byref(o)))
+
+
+def metrics(ctx, pred_points, pred_normals, scan_points, scan_normals):
+    """The paper's metrics of one predicted frame against one scan ((N, 3) arrays)."""
+    pp, pn = points_array(pred_points, "pred_points"), points_array(pred_normals, "pred_normals")
+    sp, sn = points_array(scan_points, "scan_points"), points_array(scan_normals, "scan_normals")
+    if pp.shape != pn.shape or sp.shape != sn.shape:
+        raise SkirtError(Status.INVALID_SIZE, "metrics: points and normals must have the same shape")
+    m = _c_metrics()
+    ctx.check(lib.skirt_metrics_compute(ctx.handle, ptr(pp), ptr(pn), len(pp), ptr(sp), ptr(sn), len(sp),
+                                        ctypes.byref(m)))
+    return Metrics._from(m)
+
+
+class Avatar(Handle):
+    """A trained avatar: animate it with new poses, save/load it, evaluate it on a dataset."""
+    _destroy = staticmethod(lib.skirt_avatar_destroy)
+    _what = "avatar"
+
+    def __init__(self, h):
+        super().__init__(h)
+        self._joints = None
+
+    @classmethod
+    def train(cls, ctx, dataset, preset="quick", method="skirt", overrides=None, checkpoint_dir=None, resume=True,
+              progress=None):
+        """Trains on the dataset's train split. overrides: a dict (or JSON string) of config overrides
+        (unknown keys are refused); progress(stage, fraction, message) returning True cancels."""
+        o, _keep = _train_options(preset, method, overrides, checkpoint_dir, resume)
+        p = Progress(progress)
+        o.progress = p.c_fn
+        h = ctypes.c_void_p()
+        p.finish(lib.skirt_train(ctx.handle, dataset.handle, ctypes.byref(o), ctypes.byref(h)), ctx.handle)
+        return cls(h)
+
+    @classmethod
+    def load(cls, path):
+        h = ctypes.c_void_p()
+        check(lib.skirt_avatar_load(cstr(str(path)), ctypes.byref(h)))
+        return cls(h)
+
+    def save(self, path):
+        check(lib.skirt_avatar_save(self.handle, cstr(str(path))))
+
+    def body(self):
+        """The body the avatar was trained on, rebuilt from its description."""
+        h = ctypes.c_void_p()
+        check(lib.skirt_avatar_body(self.handle, ctypes.byref(h)))
+        return Body(h)
+
+    @property
+    def num_points(self):
+        n = ctypes.c_int32()
+        check(lib.skirt_avatar_num_points(self.handle, ctypes.byref(n)))
+        return n.value
+
+    def _poses(self, poses, trans, body):
+        if body is not None:
+            joints = body.num_joints
+        else:
+            if self._joints is None:
+                with self.body() as b:
+                    self._joints = b.num_joints
+            joints = self._joints
+        p = poses_array(poses, joints)
+        return p, trans_array(trans, p.shape[0])
+
+    def animate(self, ctx, poses, trans=None, body=None):
+        """(points, normals), each (frames, N, 3) float32, for axis-angle poses ((F,) J*3 or (F,) J x 3)."""
+        p, t = self._poses(poses, trans, body)
+        frames, n = p.shape[0], self.num_points
+        pts = np.empty((frames, n, 3), np.float32)
+        nrm = np.empty((frames, n, 3), np.float32)
+        ctx.check(lib.skirt_avatar_animate(ctx.handle, self.handle, body.handle if body else None, ptr(p), ptr(t),
+                                           frames, ptr(pts), ptr(nrm), pts.size))
+        return pts, nrm
+
+    def animate_cl(self, ctx, poses, cl_points, cl_normals, trans=None, body=None):
+        """Animates into two cl_mem buffers of the context's cl_context (integers, e.g. pyopencl's
+        .int_ptr), frames*N*3 floats each; the context's queue is finished before returning."""
+        p, t = self._poses(poses, trans, body)
+        ctx.check(lib.skirt_avatar_animate_cl(ctx.handle, self.handle, body.handle if body else None, ptr(p), ptr(t),
+                                              p.shape[0], ctypes.c_void_p(cl_points), ctypes.c_void_p(cl_normals)))
+
+    def evaluate(self, ctx, dataset, split="test", body=None):
+        """Metrics of the avatar on a dataset split (its poses in, its scans as ground truth)."""
+        m = _c_metrics()
+        ctx.check(lib.skirt_avatar_evaluate(ctx.handle, self.handle, body.handle if body else None, dataset.handle,
+                                            split_value(split), ctypes.byref(m)))
+        return Metrics._from(m)
