@@ -99,6 +99,16 @@ TEST(Gemm, SkinnyInnerDimensionForBackwardOfHeads) {
   EXPECT_LE(run_case(d, 6), tol(3, 2.f));
 }
 
+TEST(Gemm, LongInnerDimensionIsSplitAndSummed) {
+  // Weight-gradient shapes: dW(out x in) = dY^T X summed over many points, with a remainder slice.
+  for (Trans ta : {Trans::kNo, Trans::kYes}) {
+    Case c{ta, Trans::kNo, 128, 144, 9360 + 37, 1.f, 1.f};
+    EXPECT_LE(run_case(c, 31), tol(c.k, 1.f)) << "ta=" << int(ta);
+  }
+  Case d{Trans::kYes, Trans::kYes, 64, 40, 20000, 0.5f, 0.f};
+  EXPECT_LE(run_case(d, 32), tol(d.k, 1.f));
+}
+
 TEST(Gemm, BetaZeroIgnoresGarbageInC) {
   Runtime& rt = test::runtime();
   const size_t m = 200, n = 3, k = 16;

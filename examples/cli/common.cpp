@@ -41,11 +41,12 @@ skirt::ContextOptions DeviceFlags::options() const {
 ProgressBar::ProgressBar(std::string label) : label_(std::move(label)), start_(now()) {}
 
 void ProgressBar::update(double f, const std::string& message) {
+  f = f < 0 ? 0 : f > 1 ? 1 : f;
   const double el = now() - start_;
   // Not a terminal (CI logs): one line every 5 % at most.
   static thread_local double last_logged = -1;
   if (!isatty(2)) {
-    if (f < 1.0 && f - last_logged < 0.05 && last_logged >= 0) return;
+    if (f < 1.0 && f >= last_logged && f - last_logged < 0.05 && last_logged >= 0) return;
     last_logged = f;
   }
   const int width = 30, fill = static_cast<int>(f * width + 0.5);

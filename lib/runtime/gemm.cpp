@@ -3,7 +3,11 @@
 
 #include <clblast.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "runtime/launch.hpp"
@@ -16,6 +20,16 @@ namespace {
 // Skinny shapes go to our kernel below this size (CLBlast's direct kernel is ~30x slower there).
 constexpr size_t kSkinnyMax = 16;
 std::atomic<bool> g_force_clblast{false};
+constexpr int kScratchGemmSlices = 1;
+
+// How many slices to split the inner dimension into: enough that the output tiles times slices keep
+// every compute unit busy (two work-groups each), with slices of at least 1024 along k.
+size_t k_split(Runtime& rt, size_t m, size_t n, size_t k) {
+  const size_t tiles = div_up(m, 128) * div_up(n, 128);
+  const size_t want = 4 * std::max<size_t>(1, rt.info().compute_units);
+  if (tiles >= want || k < 4096) return 1;
+  return std::min<size_t>({div_up(want, tiles), k / 1024, 64});
+}
 
 size_t mem_size(cl_mem m) {
   size_t s = 0;
@@ -74,6 +88,25 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
   check_matrix("C", c, m, n, c_off, ldc, batch.c_stride, batch.count);
   require(m < (1u << 31) && n < (1u << 31) && k < (1u << 31), ErrorCode::kInvalidSize, "gemm: dimension too large");
 
+  static const bool trace = std::getenv("SKIRT_GEMM_TRACE") != nullptr;
+  std::chrono::steady_clock::time_point t0;
+  if (trace) {
+    rt.finish();
+    t0 = std::chrono::steady_clock::now();
+  }
+  struct Tracer {
+    bool on;
+    Runtime& rt;
+    std::chrono::steady_clock::time_point t0;
+    size_t m, n, k, count;
+    int ta, tb;
+    ~Tracer() {
+      if (!on) return;
+      rt.finish();
+      std::fprintf(stderr, "gemm ta=%d tb=%d m=%zu n=%zu k=%zu batch=%zu: %.3f ms\n", ta, tb, m, n, k, count,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e3);
+    }
+  } tracer{trace, rt, t0, m, n, k, batch.count, int(ta), int(tb)};
   if (std::string(gemm_path(ta, tb, m, n, k)) == "skinny") {
     const bool small_n = n <= kSkinnyMax;
     std::string defines = small_n ? "-DSK_N=" + std::to_string(n) : "-DSK_K=" + std::to_string(k);
@@ -90,7 +123,28 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
   const auto cta = ta == Trans::kNo ? clblast::Transpose::kNo : clblast::Transpose::kYes;
   const auto ctb = tb == Trans::kNo ? clblast::Transpose::kNo : clblast::Transpose::kYes;
   clblast::StatusCode s;
-  if (batch.count == 1) {
+  const size_t slices = batch.count == 1 ? k_split(rt, m, n, k) : 1;
+  if (slices > 1) {
+    // A long inner dimension over few output tiles (the weight gradients: out x in summed over all
+    // points) would run on one or two work-groups: split k into slices computed as one strided batch
+    // of partial products, then sum them.
+    const size_t kc = round_up(div_up(k, slices), 128), full = k / kc, rem = k - full * kc;
+    const size_t nsl = full + (rem ? 1 : 0), mn = m * n;
+    Buffer& t = rt.scratch(kScratchGemmSlices, nsl * mn * sizeof(float));
+    const size_t a_step = ta == Trans::kNo ? kc * lda : kc, b_step = tb == Trans::kNo ? kc : kc * ldb;
+    s = clblast::GemmStridedBatched<float>(clblast::Layout::kColMajor, cta, ctb, m, n, kc, 1.f, a, a_off, lda, a_step,
+                                           b, b_off, ldb, b_step, 0.f, t.mem(), 0, m, mn, full, rt.queue_ptr(),
+                                           nullptr);
+    if (s == clblast::StatusCode::kSuccess && rem)
+      s = clblast::Gemm<float>(clblast::Layout::kColMajor, cta, ctb, m, n, rem, 1.f, a, a_off + full * a_step, lda, b,
+                               b_off + full * b_step, ldb, 0.f, t.mem(), full * mn, m, rt.queue_ptr(), nullptr);
+    if (s == clblast::StatusCode::kSuccess) {
+      cl_kernel kr = rt.kernel("util", "skirt_util_sum_slices");
+      set_args(kr, t, cl_uint(nsl), cl_uint(m), cl_uint(n), alpha, beta, c, cl_uint(c_off), cl_uint(ldc));
+      launch2d(rt, kr, m, n, 64, 4);
+      return;
+    }
+  } else if (batch.count == 1) {
     s = clblast::Gemm<float>(clblast::Layout::kColMajor, cta, ctb, m, n, k, alpha, a, a_off, lda, b, b_off, ldb, beta,
                              c, c_off, ldc, rt.queue_ptr(), nullptr);
   } else {

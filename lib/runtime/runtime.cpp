@@ -86,7 +86,17 @@ void Runtime::reload_tuning() {
   apply_tuning(info_, *tuning_);
 }
 
+Buffer& Runtime::scratch(int slot, size_t bytes) {
+  auto& b = scratch_[slot];
+  if (!b || b->bytes() < bytes) {
+    b.reset();  // free the old one first: scratch may be large
+    b = std::make_unique<Buffer>(*this, bytes);
+  }
+  return *b;
+}
+
 Runtime::~Runtime() {
+  scratch_.clear();
   for (auto& [k, v] : kernels_) clReleaseKernel(v);
   for (auto& [k, v] : programs_) clReleaseProgram(v);
   if (queue_) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "runtime/cl.hpp"
+#include "runtime/buffer.hpp"
 #include "runtime/device.hpp"
 
 namespace skirt {
@@ -52,6 +53,10 @@ class Runtime {
   // Blocks until the queue is empty.
   void finish();
 
+  // A reusable device scratch buffer of at least `bytes` (per slot; contents are not preserved when
+  // it grows). For temporaries inside one call, e.g. GEMM partial products.
+  Buffer& scratch(int slot, size_t bytes);
+
   // Resolved cache folder ("" when the disk cache is off) and the program cache statistics.
   std::string cache_dir() const;
   ProgramCache& program_cache() { return *cache_; }
@@ -74,6 +79,7 @@ class Runtime {
   std::unique_ptr<TuningEntry> tuning_;
   std::map<std::string, cl_program> programs_;  // key: program + '\n' + defines
   std::map<std::string, cl_kernel> kernels_;    // key: program + '\n' + defines + '\n' + kernel
+  std::map<int, std::unique_ptr<Buffer>> scratch_;
 };
 
 }  // namespace skirt

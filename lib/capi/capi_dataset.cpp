@@ -1,0 +1,209 @@
+// capi_dataset.cpp: datasets through the C API: synthesis (lib/synth) into a dataset folder, and
+// opening a folder (ours or ReSynth/CAPE-style npz frames) into training captures.
+#include <cstring>
+
+#include "body/procedural_body.hpp"
+#include "capi_internal.hpp"
+#include "synth/dataset.hpp"
+#include "synth/sequence.hpp"
+
+using namespace skirt::capi;
+using skirt::ErrorCode;
+
+namespace {
+
+// The body a dataset names: the procedural body with its params, or a user model file.
+nlohmann::json body_spec_of(const skirt::synth::SubjectInfo& info, const std::string& root) {
+  if (info.body_model == "procedural") {
+    nlohmann::json s = {{"kind", "procedural"}};
+    for (const char* k : {"height", "girth", "hips", "target_vertices"})
+      if (info.body_params.contains(k)) s[k] = info.body_params[k];
+    return s;
+  }
+  if (info.body_params.contains("model_path")) {
+    std::string p = info.body_params["model_path"].get<std::string>();
+    if (!p.empty() && p[0] != '/') p = root + "/" + p;
+    return {{"kind", "npz"}, {"path", p}};
+  }
+  skirt::fail(ErrorCode::kFormat, root + "/subject.json: body_model '" + info.body_model +
+                                      "' needs body_model.params.model_path (the user's SMPL-family .npz)");
+}
+
+std::unique_ptr<skirt_dataset> load(const std::string& folder) {
+  const auto ds = skirt::synth::open_dataset(folder);
+  auto out = std::make_unique<skirt_dataset>();
+  out->folder = folder;
+  out->body_spec = body_spec_of(ds.info, folder);
+  out->body = skirt::model::body_from_spec(out->body_spec);
+  if (out->body.num_joints != ds.info.joints && ds.layout == skirt::synth::DatasetLayout::kSkirt)
+    skirt::fail(ErrorCode::kFormat, folder + "/subject.json: " + std::to_string(ds.info.joints) +
+                                        " joints, the body model has " + std::to_string(out->body.num_joints));
+  for (const std::string split : {"train", "test"}) {
+    auto& cap = split == "train" ? out->train : out->test;
+    cap.body = out->body;
+    const int n = ds.num_frames(split);
+    for (int i = 0; i < n; ++i) {
+      auto f = skirt::synth::load_frame(ds, split, i);
+      skirt::model::CaptureFrame c;
+      c.name = f.name;
+      c.scan_points = std::move(f.points);
+      c.scan_normals = std::move(f.normals);
+      c.pose = std::move(f.poses);
+      c.trans = std::move(f.trans);
+      if (cap.betas.empty()) cap.betas = f.betas;
+      cap.frames.push_back(std::move(c));
+    }
+  }
+  if (out->train.frames.empty()) skirt::fail(ErrorCode::kFormat, folder + ": the dataset has no train frames");
+  return out;
+}
+
+void need_ds(const skirt_dataset* d) {
+  if (!d) skirt::fail(ErrorCode::kInvalidArgument, "dataset handle is NULL");
+}
+
+const skirt::model::CaptureFrame& frame_of(const skirt_dataset* d, skirt_split split, int32_t frame) {
+  need_ds(d);
+  if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST) skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
+  const auto& c = d->split(split);
+  if (frame < 0 || frame >= static_cast<int32_t>(c.frames.size()))
+    skirt::fail(ErrorCode::kInvalidArgument, "frame " + std::to_string(frame) + " out of range (" +
+                                                 std::to_string(c.frames.size()) + " frames)");
+  return c.frames[frame];
+}
+
+}  // namespace
+
+extern "C" {
+
+SKIRT_API void skirt_synth_options_init(skirt_synth_options* o) {
+  if (!o) return;
+  std::memset(o, 0, sizeof(*o));
+  o->struct_size = sizeof(*o);
+  o->outfit = "long_dress";
+  o->train_frames = 120;
+  o->test_frames = 40;
+  o->scan_points = 40000;
+  o->seed = 1;
+  o->use_bvh = 1;
+}
+
+SKIRT_API skirt_status skirt_dataset_synthesize(skirt_context* ctx, const char* folder, const skirt_synth_options* o,
+                                                skirt_dataset** out) {
+  return guard(ctx, [&] {
+    need_ctx(ctx);
+    need(folder, "folder");
+    need(out, "out");
+    *out = nullptr;
+    skirt_synth_options d;
+    skirt_synth_options_init(&d);
+    if (!o) o = &d;
+    check_struct(o->struct_size, sizeof(skirt_synth_options), "skirt_synth_options");
+    if (o->train_frames < 1 || o->test_frames < 1)
+      skirt::fail(ErrorCode::kInvalidArgument, "train_frames and test_frames must be >= 1");
+    using namespace skirt::synth;
+    SynthOptions so;
+    so.outfit = parse_outfit(o->outfit ? o->outfit : "long_dress");
+    so.seed = o->seed;
+    so.use_bvh = o->use_bvh != 0;
+    so.scan.points = o->scan_points;
+    so.scan.raw = o->raw_scan != 0;
+    const skirt::body::ProceduralBodyParams bp;
+    const skirt::body::BodyModel model = skirt::body::make_procedural_body(bp);
+    SubjectInfo info;
+    info.subject = std::string("procedural_") + outfit_name(so.outfit);
+    info.body_model = model.name;
+    info.joints = model.num_joints;
+    info.shape_coefficients = model.num_shape;
+    info.body_params = {{"height", bp.height}, {"girth", bp.girth}, {"hips", bp.hips},
+                        {"target_vertices", bp.target_vertices}};
+    info.outfit = outfit_name(so.outfit);
+    info.fps = so.fps;
+    info.seed = so.seed;
+    info.normalized = so.normalize;
+    info.raw_scan = so.scan.raw;
+    DatasetWriter writer(folder, info);
+    const int total = o->train_frames + o->test_frames;
+    int done = 0;
+    for (Split split : {Split::kTrain, Split::kTest}) {
+      SynthOptions s = so;
+      s.frames = split == Split::kTrain ? o->train_frames : o->test_frames;
+      SequenceSynth synth(model, s);
+      synth.run(split, [&](const FrameState& st) {
+        CaptureFrame f;
+        f.points = st.scan.points;
+        f.normals = st.scan.normals;
+        f.poses = st.pose;
+        f.trans = st.trans;
+        f.betas = st.betas;
+        writer.add(split_name(split), f);
+        ++done;
+        if (o->progress) {
+          const std::string msg = std::string(split_name(split)) + " frame " + std::to_string(st.index + 1);
+          if (o->progress("synth", double(done) / total, msg.c_str(), o->user) != 0)
+            skirt::fail(ErrorCode::kCancelled, "synthesis cancelled");
+        }
+      });
+      writer.set_motion(split_name(split), synth.motion().source);
+    }
+    writer.finish();
+    *out = load(folder).release();
+    clear(ctx);
+  });
+}
+
+SKIRT_API skirt_status skirt_dataset_open(const char* folder, skirt_dataset** out) {
+  return guard(nullptr, [&] {
+    need(folder, "folder");
+    need(out, "out");
+    *out = nullptr;
+    *out = load(folder).release();
+    clear(nullptr);
+  });
+}
+
+SKIRT_API void skirt_dataset_destroy(skirt_dataset* d) { delete d; }
+
+SKIRT_API skirt_status skirt_dataset_frame_count(const skirt_dataset* d, skirt_split split, int32_t* frames) {
+  return guard(nullptr, [&] {
+    need_ds(d);
+    need(frames, "frames");
+    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST) skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
+    *frames = static_cast<int32_t>(d->split(split).frames.size());
+    clear(nullptr);
+  });
+}
+
+SKIRT_API skirt_status skirt_dataset_scan(const skirt_dataset* d, skirt_split split, int32_t frame, float* points,
+                                          float* normals, size_t capacity, size_t* count) {
+  return guard(nullptr, [&] {
+    need(count, "count");
+    const auto& f = frame_of(d, split, frame);
+    *count = f.scan_points.size() / 3;
+    if (points || normals) {
+      if (capacity < f.scan_points.size())
+        skirt::fail(ErrorCode::kInvalidSize, "skirt_dataset_scan: buffers hold " + std::to_string(capacity) +
+                                                 " floats, the scan has " + std::to_string(f.scan_points.size()));
+      if (points) std::memcpy(points, f.scan_points.data(), f.scan_points.size() * sizeof(float));
+      if (normals) std::memcpy(normals, f.scan_normals.data(), f.scan_normals.size() * sizeof(float));
+    }
+    clear(nullptr);
+  });
+}
+
+SKIRT_API skirt_status skirt_dataset_pose(const skirt_dataset* d, skirt_split split, int32_t frame, float* pose,
+                                          size_t capacity, float trans[3]) {
+  return guard(nullptr, [&] {
+    need(pose, "pose");
+    need(trans, "trans");
+    const auto& f = frame_of(d, split, frame);
+    if (capacity < f.pose.size())
+      skirt::fail(ErrorCode::kInvalidSize, "skirt_dataset_pose: pose holds " + std::to_string(capacity) +
+                                               " floats, the frame has " + std::to_string(f.pose.size()));
+    std::memcpy(pose, f.pose.data(), f.pose.size() * sizeof(float));
+    for (int i = 0; i < 3; ++i) trans[i] = f.trans.size() == 3 ? f.trans[i] : 0.f;
+    clear(nullptr);
+  });
+}
+
+}  // extern "C"
