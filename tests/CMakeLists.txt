@@ -67,3 +67,15 @@ if(SKIRT_PYTHON3)
     ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 600)
   set_tests_properties(example_minimal_python PROPERTIES PASS_REGULAR_EXPRESSION "points [1-9][0-9]*\nbbox min")
 endif()
+
+# test_capi_avatar owns cl_mem buffers for skirt_avatar_animate_cl, as a host application would.
+if(TARGET test_capi_avatar)
+  target_link_libraries(test_capi_avatar PRIVATE OpenCL::OpenCL)
+endif()
+
+# The command line: every subcommand on tiny inputs (tests/cli/test_cli.sh).
+if(TARGET skirt_cli)
+  add_test(NAME cli_subcommands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:skirt_cli>
+    ${CMAKE_CURRENT_BINARY_DIR}/cli-scratch)
+  set_tests_properties(cli_subcommands PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 1200)
+endif()
