@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# test_cli.sh: every `skirt` subcommand on tiny inputs, checking exit codes, outputs and that bad
+# input gives an actionable message. Usage: test_cli.sh <path to skirt> <scratch dir>
+set -euo pipefail
+SKIRT="$1"
+T="$2"
+rm -rf "$T" && mkdir -p "$T"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+TINY='{"scan_points": 1500, "coarse": {"query_res": 32, "epochs": 1, "code_dim": 16, "width": 32},
+  "fine": {"query_res": 32, "epochs": 1, "width": 32, "unet_nf": 4, "pose_feat": 8, "geom_feat": 8,
+  "geom_map_res": 16, "lbs_width": 32, "lbs_warmup_steps": 5}, "field": {"res_xy": 24, "res_z": 10}, "batch": 2}'
+echo "$TINY" > "$T/tiny.json"
+
+"$SKIRT" --help > "$T/help.txt"
+for sub in info tune synth train animate eval render demo; do
+  grep -q "$sub" "$T/help.txt" || fail "--help does not list $sub"
+  "$SKIRT" "$sub" --help > /dev/null || fail "$sub --help"
+done
+
+"$SKIRT" info --no-selftest > "$T/info.txt"
+grep -q "GEMM tuning entry" "$T/info.txt" || fail "info shows no tuning entry"
+"$SKIRT" info --m 1024 --n 64 --k 64 | grep -q "PASS" || fail "info self-test"
+"$SKIRT" info --json --no-selftest | grep -q '"gemm_tuning"' || fail "info --json"
+
+"$SKIRT" synth "$T/data" --outfit short_skirt --train-frames 4 --test-frames 2 --scan-points 3000 --no-bvh
+[ -f "$T/data/subject.json" ] || fail "synth wrote no subject.json"
+[ "$(ls "$T/data/frames/train" | grep -c '\.ply$')" = 4 ] || fail "synth train frames"
+
+"$SKIRT" train "$T/data" "$T/a.avatar" --config "$T/tiny.json" --checkpoints "$T/ckpt"
+[ -s "$T/a.avatar" ] || fail "train wrote no avatar"
+"$SKIRT" train "$T/data" "$T/pop.avatar" --method pop --config "$T/tiny.json"
+"$SKIRT" train "$T/data" "$T/x.avatar" --print-config | grep -q '"lbs_weights"' || fail "print-config"
+if "$SKIRT" train "$T/data" "$T/x.avatar" --method nonsense 2> "$T/err.txt"; then fail "bad method accepted"; fi
+grep -q "valid: skirt, pop" "$T/err.txt" || fail "bad method message: $(cat "$T/err.txt")"
+echo '{"fine": {"epochz": 3}}' > "$T/bad.json"
+if "$SKIRT" train "$T/data" "$T/x.avatar" --config "$T/bad.json" 2> "$T/err.txt"; then fail "unknown key accepted"; fi
+grep -q "epochs" "$T/err.txt" || fail "unknown key message lists no valid keys: $(cat "$T/err.txt")"
+
+"$SKIRT" animate "$T/a.avatar" "$T/anim" --dataset "$T/data" --png
+[ -f "$T/anim/frame_0000.ply" ] && [ -f "$T/anim/frame_0001.png" ] || fail "animate --dataset outputs"
+BVH=/usr/share/assimp/models/BVH/01_01.bvh
+if [ -f "$BVH" ]; then
+  "$SKIRT" animate "$T/a.avatar" "$T/bvh" --motion "$BVH" --stride 40 --max-frames 3
+  [ "$(ls "$T/bvh" | grep -c '\.ply$')" = 3 ] || fail "animate --motion frames"
+fi
+
+"$SKIRT" eval "$T/data" "$T/a.avatar" "$T/pop.avatar" > "$T/eval.md"
+[ "$(grep -c '\.avatar |' "$T/eval.md")" = 2 ] || fail "eval rows: $(cat "$T/eval.md")"
+
+"$SKIRT" render "$T/anim/frame_0000.ply" "$T/r.png" --width 128 --height 96
+[ -s "$T/r.png" ] || fail "render wrote nothing"
+"$SKIRT" render "$T/anim/frame_0000.ply" "$T/turn" --turntable 3 --width 64 --height 64
+[ -f "$T/turn_02.png" ] || fail "turntable"
+printf 'ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n4 5\n' > "$T/bad.ply"
+if "$SKIRT" render "$T/bad.ply" "$T/x.png" 2> "$T/err.txt"; then fail "malformed PLY accepted"; fi
+grep -q "bad.ply line 9" "$T/err.txt" || fail "malformed PLY message: $(cat "$T/err.txt")"
+if "$SKIRT" eval "$T/nowhere" "$T/a.avatar" 2> "$T/err.txt"; then fail "missing dataset accepted"; fi
+head -c 100 "$T/a.avatar" > "$T/cut.avatar"
+if "$SKIRT" eval "$T/data" "$T/cut.avatar" 2> "$T/err.txt"; then fail "damaged avatar accepted"; fi
+grep -q "damaged" "$T/err.txt" || fail "damaged avatar message: $(cat "$T/err.txt")"
+
+"$SKIRT" demo --out "$T/report" --outfit short_skirt --train-frames 4 --test-frames 2 --scan-points 3000 \
+  --config "$TINY" > "$T/demo.txt"
+[ -f "$T/report/report.html" ] && [ -f "$T/report/report.md" ] || fail "demo wrote no report"
+grep -q "SkiRT" "$T/report/report.md" && grep -q "POP" "$T/report/report.md" || fail "demo table"
+[ -f "$T/report/ply/skirt/frame_0001.ply" ] || fail "demo PLYs"
+ls "$T/report/images" | grep -q "skirt_frame_0000_front.png" || fail "demo renders"
+echo "test_cli: all subcommands passed"
