@@ -72,9 +72,9 @@ SKIRT_API skirt_status skirt_config_json(const skirt_train_options* o, char* buf
 SKIRT_API skirt_status skirt_train(skirt_context* ctx, const skirt_dataset* ds, const skirt_train_options* o,
                                    skirt_avatar** out) {
   return guard(ctx, [&] {
+    if (out) *out = nullptr;  // cleared on every failure, a NULL context included
     need_ctx(ctx);
     need(out, "out");
-    *out = nullptr;
     need(ds, "dataset");
     const auto cfg = config_from(o);
     skirt::model::TrainOptions to;
@@ -125,9 +125,9 @@ SKIRT_API void skirt_avatar_destroy(skirt_avatar* a) { delete a; }
 
 SKIRT_API skirt_status skirt_avatar_body(const skirt_avatar* a, skirt_body** out) {
   return guard(nullptr, [&] {
+    if (out) *out = nullptr;  // cleared on every failure, a NULL avatar included
     need_avatar(a);
     need(out, "out");
-    *out = nullptr;
     auto b = std::make_unique<skirt_body>();
     b->model = skirt::model::body_from_spec(a->avatar.body_spec);
     b->spec = a->avatar.body_spec;

@@ -91,10 +91,10 @@ SKIRT_API void skirt_synth_options_init(skirt_synth_options* o) {
 SKIRT_API skirt_status skirt_dataset_synthesize(skirt_context* ctx, const char* folder, const skirt_synth_options* o,
                                                 skirt_dataset** out) {
   return guard(ctx, [&] {
+    if (out) *out = nullptr;  // cleared on every failure, a NULL context included
     need_ctx(ctx);
     need(folder, "folder");
     need(out, "out");
-    *out = nullptr;
     skirt_synth_options d;
     skirt_synth_options_init(&d);
     if (!o) o = &d;
