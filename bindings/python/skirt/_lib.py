@@ -75,6 +75,9 @@ def _candidates():
         return  # an explicit choice is never silently replaced by another library
     # A build tree above the package (running from the source tree or an editable install).
     for parent in Path(__file__).resolve().parents:
+        # A venv inside a build folder (as ctest makes): that build's own library first.
+        if (parent / "CMakeCache.txt").exists() and (parent / "lib" / "libskirt.so").exists():
+            yield str(parent / "lib" / "libskirt.so")
         for build in sorted(parent.glob("build*/lib/libskirt.so")):
             yield str(build)
         if (parent / ".git").exists():
