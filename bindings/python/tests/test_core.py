@@ -91,3 +91,12 @@ def test_closed_context_raises():
     assert e.value.status == skirt.Status.INVALID_ARGUMENT
     with pytest.raises(skirt.SkirtError):
         skirt.Body.procedural().pose(c, np.zeros(72))
+
+
+def test_explicit_library_path_is_not_replaced(tmp_path):
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, SKIRT_LIBRARY=str(tmp_path / "libnothere.so"))
+    r = subprocess.run([sys.executable, "-c", "import skirt"], env=env, capture_output=True, text=True)
+    assert r.returncode != 0 and "SKIRT_LIBRARY" in r.stderr and "libnothere.so" in r.stderr
