@@ -40,7 +40,8 @@ def _c_metrics():
 def _train_options(preset, method, overrides, checkpoint_dir=None, resume=True):
     o = TrainOptions()
     lib.skirt_train_options_init(ctypes.byref(o))
-    keep = [cstr(preset), cstr(method), json_arg(overrides), cstr(None if checkpoint_dir is None else str(checkpoint_dir))]
+    ck = None if checkpoint_dir is None else str(checkpoint_dir)
+    keep = [cstr(preset), cstr(method), json_arg(overrides), cstr(ck)]  # the bytes must outlive the call
     o.preset, o.method, o.overrides_json, o.checkpoint_dir = keep
     o.resume = 1 if resume else 0
     return o, keep

@@ -4,7 +4,7 @@ import ctypes
 
 import numpy as np
 
-from ._errors import check
+from ._errors import SkirtError, Status, check
 from ._handle import Handle
 from ._lib import ProceduralOptions, lib
 from ._util import cstr, poses_array, ptr, trans_array
@@ -51,7 +51,6 @@ class Body(Handle):
         """The UV position map (resolution, resolution, 3) of one posed frame; background 0."""
         p = poses_array(pose, self.num_joints, "pose")
         if p.shape[0] != 1:
-            from ._errors import SkirtError, Status
             raise SkirtError(Status.INVALID_SIZE, f"pose: one frame expected, got {p.shape[0]}")
         t = trans_array(trans, 1)
         out = np.empty((resolution, resolution, 3), np.float32)

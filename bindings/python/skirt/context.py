@@ -3,7 +3,7 @@ import ctypes
 import json
 from dataclasses import dataclass
 
-from ._errors import check
+from ._errors import SkirtError, Status, check
 from ._lib import ContextOptions, DeviceInfo, GemmReport, TuneOptions, lib
 from ._util import Progress, cstr, read_string
 
@@ -63,8 +63,8 @@ def _options(platform_index, device_index, device_name, device_type, use_environ
     o.device_index = device_index
     o.device_name = cstr(device_name)
     if device_type not in _DEVICE_TYPES:
-        from ._errors import SkirtError, Status
-        raise SkirtError(Status.INVALID_ARGUMENT, f"device_type '{device_type}' is not one of: {', '.join(_DEVICE_TYPES)}")
+        valid = ", ".join(_DEVICE_TYPES)
+        raise SkirtError(Status.INVALID_ARGUMENT, f"device_type '{device_type}' is not one of: {valid}")
     o.device_type = _DEVICE_TYPES[device_type]
     o.use_environment = 1 if use_environment else 0
     o.cache_dir = cstr(cache_dir)
@@ -101,7 +101,6 @@ class Context:
     @property
     def handle(self):
         if not self._h:
-            from ._errors import SkirtError, Status
             raise SkirtError(Status.INVALID_ARGUMENT, "context is closed")
         return self._h
 

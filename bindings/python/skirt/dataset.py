@@ -5,7 +5,7 @@ import enum
 
 import numpy as np
 
-from ._errors import check
+from ._errors import SkirtError, Status, check
 from ._handle import Handle
 from ._lib import SynthOptions, lib
 from ._util import FLOAT_P, Progress, cstr, ptr, split_value
@@ -69,6 +69,5 @@ class Dataset(Handle):
         check(lib.skirt_dataset_pose(self.handle, split_value(split), frame, ptr(pose), pose.size,
                                      trans.ctypes.data_as(FLOAT_P)))
         if np.isnan(pose[-3:]).any():
-            from ._errors import SkirtError, Status
             raise SkirtError(Status.INVALID_SIZE, f"dataset_pose: the frame has fewer than joints={joints} joints")
         return pose, trans
