@@ -385,6 +385,8 @@ TEST_F(CapiAvatar, EvaluateAndMetrics) {
   EXPECT_EQ(skirt_avatar_evaluate(ctx_, nullptr, body_, ds_, SKIRT_SPLIT_TEST, &m), SKIRT_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(skirt_avatar_evaluate(ctx_, avatar_, body_, nullptr, SKIRT_SPLIT_TEST, &m), SKIRT_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(skirt_avatar_evaluate(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, nullptr), SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skirt_avatar_evaluate(ctx_, avatar_, body_, ds_, static_cast<skirt_split>(2), &m),
+            SKIRT_ERROR_INVALID_ARGUMENT);
   m.struct_size = 4;
   EXPECT_EQ(skirt_avatar_evaluate(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, &m), SKIRT_ERROR_INVALID_ARGUMENT);
 

@@ -261,6 +261,7 @@ SKIRT_API skirt_status skirt_avatar_evaluate(skirt_context* ctx, skirt_avatar* a
     need(ds, "dataset");
     need(out, "out");
     check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
+    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST) skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
     const auto& cap = ds->split(split);
     if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
     auto& an = animator_for(ctx, a, body);
