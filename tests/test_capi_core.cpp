@@ -2,9 +2,11 @@
 // borrowed OpenCL objects, info JSON, warm-up, GEMM self-test, tuning), linked like a host application.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "skirt.h"
 
@@ -210,4 +212,46 @@ TEST(CapiCore, TuneValidatesAndCancels) {
   EXPECT_EQ(skirt_context_tune(ctx.c, &o), SKIRT_ERROR_CANCELLED);
   EXPECT_EQ(calls, 1);
   EXPECT_NE(std::strstr(skirt_context_last_error(ctx.c), "cancelled"), nullptr);
+}
+
+// Different contexts may be used from different threads at once; each thread keeps its own last error.
+TEST(CapiCore, ContextsOnConcurrentThreads) {
+  skirt_body* body = nullptr;
+  ASSERT_EQ(skirt_body_create_procedural(nullptr, &body), SKIRT_OK);
+  int32_t V = 0, J = 0;
+  ASSERT_EQ(skirt_body_info(body, &V, &J, nullptr), SKIRT_OK);
+  std::vector<float> results[2];
+  std::string errors[2];
+  auto work = [&](int t) {
+    skirt_context* c = nullptr;
+    if (skirt_context_create(nullptr, &c) != SKIRT_OK) return;
+    std::vector<float> pose(size_t(J) * 3, 0.f), v(size_t(V) * 3);
+    pose[3 * 18 + 2] = 0.3f * (t + 1);  // a different elbow angle per thread
+    for (int i = 0; i < 5; ++i)
+      if (skirt_body_pose(c, body, pose.data(), nullptr, 1, v.data(), v.size()) != SKIRT_OK) return;
+    results[t] = v;
+    pose[0] = std::nanf("");
+    EXPECT_EQ(skirt_body_pose(c, body, pose.data(), nullptr, 1, v.data(), v.size()), SKIRT_ERROR_INVALID_VALUE);
+    EXPECT_EQ(skirt_body_pose(c, body, pose.data(), nullptr, t + 1, v.data(), 0), SKIRT_ERROR_INVALID_SIZE);
+    errors[t] = skirt_last_error();
+    skirt_context_destroy(c);
+  };
+  std::thread a(work, 0), b(work, 1);
+  a.join();
+  b.join();
+  ASSERT_EQ(results[0].size(), size_t(V) * 3);
+  ASSERT_EQ(results[1].size(), size_t(V) * 3);
+  EXPECT_NE(results[0], results[1]);
+  // Each thread's pose matches the same pose computed here, on one thread.
+  skirt_context* c = nullptr;
+  ASSERT_EQ(skirt_context_create(nullptr, &c), SKIRT_OK);
+  std::vector<float> pose(size_t(J) * 3, 0.f), v(size_t(V) * 3);
+  pose[3 * 18 + 2] = 0.6f;
+  ASSERT_EQ(skirt_body_pose(c, body, pose.data(), nullptr, 1, v.data(), v.size()), SKIRT_OK);
+  for (size_t i = 0; i < v.size(); ++i) ASSERT_NEAR(v[i], results[1][i], 1e-6);
+  skirt_context_destroy(c);
+  skirt_body_destroy(body);
+  EXPECT_NE(errors[0].find("buffer"), std::string::npos) << errors[0];
+  EXPECT_NE(errors[1].find("buffer"), std::string::npos) << errors[1];
+  EXPECT_NE(errors[0], errors[1]);  // each names its own sizes (1 vs 2 frames)
 }
