@@ -91,7 +91,7 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
   auto* app = root.add_subcommand("demo", "the main job: synthesise, train SkiRT and POP, animate, evaluate, report");
   static DeviceFlags flags;
   static std::string out = "report", outfit = "long_dress", preset = "quick", config;
-  static int train_frames = 96, test_frames = 24, scan_points = 40000;
+  static int train_frames = 64, test_frames = 16, scan_points = 40000;
   static std::vector<std::string> methods = {"skirt", "pop"};
   flags.add(*app);
   app->add_option("--out", out, "report folder (created)");

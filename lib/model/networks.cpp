@@ -191,6 +191,9 @@ double FineNet::warmup_lbs(Runtime& rt, const Buffer& target, int steps, float l
     lbs_->backward(rt, dw.view());
     adam.step(rt);
     store_.zero_grad(rt);
+    // CLBlast allocates temporaries per transposed GEMM, freed only when the call completes: without a
+    // sync the host runs hundreds of steps ahead and holds all of them (gigabytes).
+    if (s % 8 == 7) rt.finish();
   }
   lbs_->forward(rt);
   const auto w = nn::download(rt, lbs_->weights()), tv = nn::download(rt, t.view());

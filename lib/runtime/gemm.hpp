@@ -7,6 +7,9 @@
 // The fast layout for point MLPs (stack.md, pitfall 2): activations channel-first X[K][M] (A, lda=M,
 // no transpose), weights W[K][N] (B, ldb=N, transposed), output Y[N][M]; M padded to kGemmPointPad,
 // K and N multiples of 16. Then CLBlast runs its Xgemm kernel alone, with no pad/transpose copies.
+// Other layouts make CLBlast allocate temporary copies per call, released when the call completes:
+// a host loop that enqueues hundreds of such calls without waiting (clFinish or a blocking read)
+// holds all of them at once, so long loops should sync now and then.
 #pragma once
 
 #include <cstddef>
