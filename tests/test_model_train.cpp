@@ -91,7 +91,7 @@ ModelConfig tiny_config(const std::string& method, int fine_epochs) {
                       {"coarse", {{"query_res", 32}, {"epochs", 3}, {"code_dim", 16}, {"width", 32}}},
                       {"fine",
                        {{"query_res", 32}, {"epochs", fine_epochs}, {"width", 32}, {"unet_nf", 4}, {"pose_feat", 8},
-                        {"geom_feat", 8}, {"geom_map_res", 16}, {"lbs_width", 32}}},
+                        {"geom_feat", 8}, {"geom_map_res", 16}, {"lbs_width", 32}, {"lbs_warmup_steps", 40}}},
                       {"loss", {{"normal_start_epoch", 2}, {"adaptive_start_epoch", 1}}},
                       {"field", {{"res_xy", 24}, {"res_z", 10}}}};
   return make_config("quick", method, o, "test");
