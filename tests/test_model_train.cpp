@@ -13,6 +13,7 @@
 #include "model/avatar.hpp"
 #include "model/trainer.hpp"
 #include "runtime/runtime.hpp"
+#include "synth/sequence.hpp"
 #include "test_support.hpp"
 
 using namespace skirt;
@@ -230,6 +231,56 @@ TEST(ModelTrain, PopAndAblationsRun) {
     a.animate(pose_of(3, test_body().num_joints), {}, 1, p, n);
     for (float v : p) ASSERT_TRUE(std::isfinite(v)) << m;
   }
+}
+
+// The reason SkiRT exists (paper §4.1): on a skirt, points between the legs should blend both legs'
+// skinning instead of following one leg. Measured on the canonical base points in the band below
+// the crotch: the share of points whose left- and right-leg weights (hip + knee) are both >= 0.15.
+TEST(ModelTrain, SkirtBlendsBothLegsWherePopIsHardAssigned) {
+  Runtime& rt = test::runtime();
+  synth::SynthOptions so;
+  so.outfit = synth::OutfitKind::kShortSkirt;
+  so.frames = 6;
+  so.scan.points = 3000;
+  so.settle_frames = 10;
+  synth::SequenceSynth sy(test_body(), so);
+  Capture cap;
+  cap.body = test_body();
+  sy.run(synth::Split::kTrain, [&](const synth::FrameState& st) {
+    CaptureFrame f;
+    f.name = "f" + std::to_string(st.index);
+    f.scan_points = st.scan.points;
+    f.scan_normals = st.scan.normals;
+    f.pose = st.pose;
+    f.trans = st.trans;
+    cap.frames.push_back(f);
+  });
+  auto blended_share = [&](const std::string& method) {
+    ModelConfig cfg = tiny_config(method, 3);
+    cfg.coarse.epochs = 8;
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    Animator an(rt, r.avatar, test_body(), 1);
+    const auto w = an.skinning_weights();
+    const auto x = an.base_points();
+    const int Q = an.num_points();
+    int band = 0, blended = 0;
+    for (int i = 0; i < Q; ++i) {
+      const float px = x[i], py = x[Q + i];
+      if (std::abs(px) > 0.12f || py > -0.12f || py < -0.40f) continue;  // inner thighs, below the crotch
+      ++band;
+      const float left = w[1 * Q + i] + w[4 * Q + i], right = w[2 * Q + i] + w[5 * Q + i];
+      blended += std::min(left, right) >= 0.15f;
+    }
+    EXPECT_GT(band, 10) << method;
+    return band ? double(blended) / band : 0.0;
+  };
+  const double skirt = blended_share("skirt"), pop = blended_share("pop");
+  RecordProperty("skirt_blended_share", std::to_string(skirt));
+  RecordProperty("pop_blended_share", std::to_string(pop));
+  std::printf("between-legs band: SkiRT blends both legs at %.1f %% of points, POP at %.1f %%\n", 100 * skirt,
+              100 * pop);
+  EXPECT_LT(pop, 0.02);    // the body's own weights: each point follows one leg (or the pelvis)
+  EXPECT_GT(skirt, 0.10);  // the field-regularised, learned weights blend them
 }
 
 TEST(AvatarFile, DamagedAndNewerFilesAreRefused) {

@@ -128,6 +128,20 @@ Animator::~Animator() = default;
 
 int Animator::num_points() const { return subject_->fine().Q; }
 
+std::vector<float> Animator::skinning_weights() {
+  const int Q = num_points(), J = subject_->joints();
+  if (!net_->has_lbs()) return avatar_.config.lbs_weights == LbsWeights::kField ? avatar_.w_field : subject_->fine().w_body;
+  const auto w = nn::download(rt_, net_->weights());  // [J][batch*Q], frame 0 first
+  std::vector<float> out(static_cast<size_t>(J) * Q);
+  for (int k = 0; k < J; ++k)
+    std::copy_n(w.begin() + static_cast<size_t>(k) * Q * batch_, Q, out.begin() + static_cast<size_t>(k) * Q);
+  return out;
+}
+
+std::vector<float> Animator::base_points() const {
+  return avatar_.coarse_points.empty() ? subject_->fine().bhat : avatar_.coarse_points;
+}
+
 void Animator::run_batch(const PosedFrames& posed, int first, int count) {
   stage_->load_poses(rt_, posed, first, count);
   stage_->forward(rt_, false);

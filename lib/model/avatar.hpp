@@ -63,6 +63,10 @@ class Animator {
   ~Animator();
   int num_points() const;
   int batch() const { return batch_; }
+  // The pose-independent per-point data, read back: skinning weights [J][Q] (predicted, the field's
+  // or the body's, per the config) and the canonical base points [3][Q] they apply to.
+  std::vector<float> skinning_weights();
+  std::vector<float> base_points() const;
   // poses F*J*3 (axis-angle), trans F*3 or empty. Outputs [F][Q][3] points and unit normals.
   void animate(const std::vector<float>& poses, const std::vector<float>& trans, int frames, std::vector<float>& points,
                std::vector<float>& normals);
