@@ -5,50 +5,7 @@
 // batch stride. An optional per-channel bias (the preceding layer's, not yet added) is folded in.
 // Statistics are two-pass reductions: per-chunk partial sums, then one work-item per channel.
 
-#define ACT_NONE 0
-#define ACT_SOFTPLUS 1
-#define ACT_LEAKY 2
-
-// Branch-free exp and log1p for softplus: PoCL's exp/log (precise or native) are scalar calls costing
-// ~30 ns per element on the CPU, ten times the GEMM's share; these vectorise. Relative error ~2e-7.
-// e^t for t <= 0 (t clamped at -30): Cody-Waite reduction by ln 2, degree-6 Taylor polynomial,
-// exponent by bit shift.
-inline float bn_exp_neg(float t) {
-  t = fmax(t, -30.f);  // below, results are < 1e-13 and denormal arithmetic would stall the CPU
-  float k = floor(t * 1.44269504f + 0.5f);
-  float r = t - k * 0.693145751953125f - k * 1.428606765330187e-06f;
-  float p = 1.f + r * (1.f + r * (0.5f + r * (0.16666667f + r * (0.041666667f + r * (0.0083333333f + r * 0.0013888889f)))));
-  return p * as_float(((int)k + 127) << 23);
-}
-// log(1 + e) for e in [0, 1] via atanh series in s = e / (2 + e) <= 1/3.
-inline float bn_log1p_unit(float e) {
-  float s = e / (2.f + e), s2 = s * s;
-  return 2.f * s * (1.f + s2 * (0.33333333f + s2 * (0.2f + s2 * (0.14285714f + s2 * (0.11111111f + s2 * 0.09090909f)))));
-}
-
-// Softplus as max(t, 0) + log(1 + e^-|t|), t = beta x (stable for both signs).
-inline float bn_act(int kind, float x, float p0, float p1) {
-  if (kind == ACT_SOFTPLUS) {
-    float bx = p0 * x;
-    // Outputs below FLT_MIN are flushed: denormals (softplus of x < -0.83 at beta 100) make every later
-    // FMA on the CPU take a microcode assist, ~50x slower GEMMs.
-    const float y = bx > p1 ? x : (fmax(bx, 0.f) + bn_log1p_unit(bn_exp_neg(-fabs(bx)))) / p0;
-    return fabs(y) < FLT_MIN ? 0.f : y;
-  }
-  if (kind == ACT_LEAKY) return x > 0.f ? x : p0 * x;
-  return x;
-}
-
-inline float bn_act_grad(int kind, float x, float p0, float p1) {
-  if (kind == ACT_SOFTPLUS) {
-    float bx = p0 * x;
-    if (bx > p1) return 1.f;
-    float e = bn_exp_neg(-fabs(bx));  // sigmoid(beta x), stable for both signs
-    return bx >= 0.f ? 1.f / (1.f + e) : (e < 1e-30f ? 0.f : e / (1.f + e));  // flushed as above
-  }
-  if (kind == ACT_LEAKY) return x > 0.f ? 1.f : p0;
-  return 1.f;
-}
+//@requires nn_activation
 
 // Batch statistics in two barrier-free passes (PoCL runs reductions with local barriers slowly):
 // skirt_nn_bn_partial: work-item g = p*LANES + lane of channel c sums elements lane, lane + LANES, ...
@@ -122,7 +79,7 @@ __kernel void skirt_nn_bn_apply(__global const float* x, uint x_off, uint x_bs, 
   float v = x[x_off + b * x_bs + c * x_cs + i] + (has_bias ? bias[b_off + c] : 0.f);
   float z = (v - stats[c]) * stats[C + c];
   if (affine) z = params[g_off + c] * z + params[be_off + c];
-  y[y_off + b * y_bs + c * y_cs + i] = bn_act(act, z, p0, p1);
+  y[y_off + b * y_bs + c * y_cs + i] = nn_act(act, z, p0, p1);
 }
 
 // Backward partial sums per (channel, chunk): part[(c*P + p)*2] = sum dz, [+1] = sum dz * xhat, where
@@ -145,7 +102,7 @@ __kernel void skirt_nn_bn_grad_partial(__global const float* x, uint x_off, uint
     __global const float* gb = dy + dy_off + (size_t)b * dy_bs + (size_t)c * dy_cs;
     for (uint i = i0 + lane; i < i1; i += LANES) {
       float xh = (xb[i] + bc - mean) * rstd;
-      float dz = gb[i] * bn_act_grad(act, gam * xh + bet, p0, p1);
+      float dz = gb[i] * nn_act_grad(act, gam * xh + bet, p0, p1);
       s1 += dz;
       s2 += dz * xh;
     }
@@ -186,7 +143,7 @@ __kernel void skirt_nn_bn_apply_backward(__global const float* x, uint x_off, ui
   float rstd = stats[C + c];
   float xh = (x[x_off + b * x_bs + c * x_cs + i] + (has_bias ? bias[b_off + c] : 0.f) - stats[c]) * rstd;
   float gam = affine ? params[g_off + c] : 1.f, bet = affine ? params[be_off + c] : 0.f;
-  float dz = dy[dy_off + b * dy_bs + c * dy_cs + i] * bn_act_grad(act, gam * xh + bet, p0, p1);
+  float dz = dy[dy_off + b * dy_bs + c * dy_cs + i] * nn_act_grad(act, gam * xh + bet, p0, p1);
   if (training) {
     float inv_cnt = 1.f / ((float)L * (float)B);
     dz -= (red[c] + xh * red[C + c]) * inv_cnt;

@@ -214,6 +214,26 @@ TEST(Registry, FailedBuildReportsTheFullLog) {
   }
 }
 
+TEST(Registry, RequiresLinesPullInSharedSourcesOnce) {
+  const std::string dir = test::temp_dir();
+  std::ofstream(dir + "/common.cl") << "\n";
+  std::ofstream(dir + "/helpers.cl") << "inline float twice(float x) { return 2.f * x; }\n";
+  // Two requires of the same file (one indirect) must not define twice() twice.
+  std::ofstream(dir + "/mid.cl") << "//@requires helpers\ninline float four(float x) { return twice(twice(x)); }\n";
+  std::ofstream(dir + "/user.cl") << "//@requires helpers\n//@requires mid\n// a comment naming //@requires nothing\n"
+                                     "__kernel void k(__global float* x) { x[get_global_id(0)] = four(1.f); }\n";
+  ScopedEnv kd("SKIRT_KERNEL_DIR", dir.c_str());
+  RuntimeOptions o;
+  o.cache_dir = "off";
+  o.apply_tuning = false;
+  auto rt = Runtime::create(DeviceSelector{}, o);
+  Buffer b(*rt, 8 * 4);
+  cl_kernel k = rt->kernel("user", "k");
+  set_args(k, b);
+  launch1d(*rt, k, 8, 8);
+  for (float v : b.to_vector(*rt)) ASSERT_EQ(v, 4.f);
+}
+
 TEST(Launch, NonMultipleGlobalSizesAreRoundedAndGuarded) {
   Runtime& rt = test::runtime();
   Buffer b(rt, 1000 * 4);

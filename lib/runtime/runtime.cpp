@@ -2,6 +2,8 @@
 // and disk caches, and tuning application.
 #include "runtime/runtime.hpp"
 
+#include <algorithm>
+
 #include "runtime/embedded_kernels.hpp"
 #include "runtime/program_cache.hpp"
 #include "runtime/tuning.hpp"
@@ -28,6 +30,32 @@ std::vector<unsigned char> program_binary(cl_program p) {
   unsigned char* ptr = bin.data();
   if (clGetProgramInfo(p, CL_PROGRAM_BINARIES, sizeof(ptr), &ptr, nullptr) != CL_SUCCESS) return {};
   return bin;
+}
+
+// common.cl, then the files named by "//@requires <stem>" lines of `name` (recursively, once each),
+// then `name`: OpenCL C has no include path for embedded sources, so shared helpers come this way.
+void append_with_requires(const std::string& name, std::vector<std::string>& seen, std::string& out) {
+  if (std::find(seen.begin(), seen.end(), name) != seen.end()) return;
+  seen.push_back(name);
+  const std::string src = kernel_source(name);
+  const std::string tag = "//@requires ";
+  for (size_t pos = 0; pos < src.size();) {  // only lines that start with the tag
+    if (src.compare(pos, tag.size(), tag) == 0) {
+      const size_t b = pos + tag.size(), e = src.find_first_of(" \r\n", b);
+      append_with_requires(src.substr(b, e == std::string::npos ? std::string::npos : e - b), seen, out);
+    }
+    const size_t nl = src.find('\n', pos);
+    pos = nl == std::string::npos ? src.size() : nl + 1;
+  }
+  out += src + "\n";
+}
+
+std::string program_source(const std::string& name) {
+  std::vector<std::string> seen;
+  std::string out;
+  append_with_requires("common", seen, out);
+  append_with_requires(name, seen, out);
+  return out;
 }
 
 }  // namespace
@@ -114,7 +142,7 @@ cl_program Runtime::program(const std::string& name, const std::string& defines)
   const std::string pkey = name + "\n" + defines;
   if (auto it = programs_.find(pkey); it != programs_.end()) return it->second;
 
-  const std::string source = kernel_source("common") + "\n" + kernel_source(name);
+  const std::string source = program_source(name);
   const std::string options = std::string(kBaseOptions) + (defines.empty() ? "" : " " + defines);
   const std::string key = ProgramCache::key(source, options, info_);
   cl_int err = CL_SUCCESS;
