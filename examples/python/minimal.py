@@ -12,7 +12,7 @@ TINY = {
     "scan_points": 800,
     "coarse": {"query_res": 32, "epochs": 1, "code_dim": 16, "width": 32},
     "fine": {"query_res": 32, "epochs": 1, "width": 32, "unet_nf": 4, "pose_feat": 8, "geom_feat": 8,
-             "geom_map_res": 16, "lbs_width": 32},
+             "geom_map_res": 16, "lbs_width": 32, "lbs_warmup_steps": 10},
     "field": {"res_xy": 16, "res_z": 8},
 }
 
