@@ -37,6 +37,35 @@ __kernel void skirt_gemm_small_n(const uint m, const uint k, const float alpha, 
 }
 #endif
 
+#ifdef SK_N
+// The same with 4 consecutive rows per work-item as float4 (requires m, lda, ldc, a_off, c_off and
+// the batch strides to be multiples of 4): explicit vectors, since PoCL does not vectorise the
+// accumulator loop of the scalar version across work-items.
+__kernel void skirt_gemm_small_n4(const uint m, const uint k, const float alpha, __global const float* a,
+                                  uint a_off, const uint lda, const uint a_stride, __global const float* b,
+                                  uint b_off, const uint ldb, const uint b_stride, const float beta,
+                                  __global float* c, uint c_off, const uint ldc, const uint c_stride) {
+  const uint i4 = get_global_id(0);
+  if (4 * i4 >= m) return;
+  const uint batch = get_global_id(1);
+  a_off += batch * a_stride;
+  b_off += batch * b_stride;
+  c_off += batch * c_stride;
+  float4 acc[SK_N];
+  for (uint j = 0; j < SK_N; ++j) acc[j] = (float4)(0.0f);
+  __global const float* ap = a + a_off + 4 * i4;
+  for (uint l = 0; l < k; ++l) {
+    const float4 av = vload4(0, ap + l * lda);
+    for (uint j = 0; j < SK_N; ++j) acc[j] = mad(av, (float4)(B_AT(l, j)), acc[j]);
+  }
+  for (uint j = 0; j < SK_N; ++j) {
+    __global float* cp = c + c_off + 4 * i4 + j * ldc;
+    const float4 r = beta == 0.0f ? alpha * acc[j] : mad((float4)(alpha), acc[j], beta * vload4(0, cp));
+    vstore4(r, 0, cp);
+  }
+}
+#endif
+
 #ifdef SK_K
 // k == SK_K inner dimension, any n.
 __kernel void skirt_gemm_small_k(const uint m, const uint n, const float alpha, __global const float* a,

@@ -111,12 +111,16 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
     const bool small_n = n <= kSkinnyMax;
     std::string defines = small_n ? "-DSK_N=" + std::to_string(n) : "-DSK_K=" + std::to_string(k);
     if (tb == Trans::kYes) defines += " -DTRANS_B";
-    cl_kernel kern = rt.kernel("gemm_skinny", small_n ? "skirt_gemm_small_n" : "skirt_gemm_small_k", defines);
+    // Rows in float4 when every row offset is 4-aligned (the padded point layout always is).
+    const bool vec4 = small_n && m % 4 == 0 && lda % 4 == 0 && ldc % 4 == 0 && a_off % 4 == 0 && c_off % 4 == 0 &&
+                      batch.a_stride % 4 == 0 && batch.c_stride % 4 == 0;
+    const char* name = small_n ? (vec4 ? "skirt_gemm_small_n4" : "skirt_gemm_small_n") : "skirt_gemm_small_k";
+    cl_kernel kern = rt.kernel("gemm_skinny", name, defines);
     const cl_uint other = static_cast<cl_uint>(small_n ? k : n);
     set_args(kern, cl_uint(m), other, alpha, a, cl_uint(a_off), cl_uint(lda), cl_uint(batch.a_stride), b,
              cl_uint(b_off), cl_uint(ldb), cl_uint(batch.b_stride), beta, c, cl_uint(c_off), cl_uint(ldc),
              cl_uint(batch.c_stride));
-    launch2d(rt, kern, m, batch.count, 64, 1);
+    launch2d(rt, kern, vec4 ? m / 4 : m, batch.count, 64, 1);
     return;
   }
 
