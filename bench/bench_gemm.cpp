@@ -62,7 +62,8 @@ std::vector<float> rnd(size_t n, uint32_t seed) {
 }
 
 void set_flops(benchmark::State& st, const Shape& s) {
-  st.counters["GFLOP/s"] = benchmark::Counter(2.0 * s.m * s.n * s.k * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  st.counters["GFLOP/s"] =
+      benchmark::Counter(2.0 * s.m * s.n * s.k * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
   st.counters["M"] = s.m, st.counters["K"] = s.k, st.counters["N"] = s.n;
 }
 
@@ -78,7 +79,8 @@ void BM_CLBlast(benchmark::State& st, bool tuned) {
   call();  // compile outside the timing
   for (auto _ : st) call();
   set_flops(st, s);
-  st.SetLabel(std::string(gemm_path(Trans::kNo, Trans::kYes, s.m, s.n, s.k)) + (tuned ? " tuned" : " clblast-defaults"));
+  st.SetLabel(std::string(gemm_path(Trans::kNo, Trans::kYes, s.m, s.n, s.k)) +
+              (tuned ? " tuned" : " clblast-defaults"));
 }
 
 #ifdef SKIRT_HAVE_OPENBLAS

@@ -6,12 +6,12 @@
 #include "skirt.h"
 
 static int failures = 0;
-#define CHECK(cond)                                            \
-  do {                                                         \
-    if (!(cond)) {                                             \
+#define CHECK(cond)                                                            \
+  do {                                                                         \
+    if (!(cond)) {                                                             \
       fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
-      ++failures;                                              \
-    }                                                          \
+      ++failures;                                                              \
+    }                                                                          \
   } while (0)
 
 int main(void) {
@@ -73,7 +73,9 @@ int main(void) {
   skirt_context_destroy(NULL); /* harmless */
   CHECK(strcmp(skirt_context_last_error(NULL), "context handle is NULL") == 0);
 
-  if (failures) fprintf(stderr, "%d check(s) failed\n", failures);
-  else printf("ctest_capi: all checks passed\n");
+  if (failures)
+    fprintf(stderr, "%d check(s) failed\n", failures);
+  else
+    printf("ctest_capi: all checks passed\n");
   return failures ? 1 : 0;
 }

@@ -69,10 +69,11 @@ TEST_P(GemmMethodShapes, MatchesEigenAt4x47911Points) {
   EXPECT_LE(run_case(c, 11), tol(k, 1.f)) << "K=" << k << " N=" << n << " path " << gemm_path(c.ta, c.tb, m, n, k);
 }
 
-INSTANTIATE_TEST_SUITE_P(Shapes, GemmMethodShapes,
-                         ::testing::Values(std::make_pair<size_t, size_t>(256, 256), std::make_pair<size_t, size_t>(133, 256),
-                                           std::make_pair<size_t, size_t>(389, 256), std::make_pair<size_t, size_t>(90, 256),
-                                           std::make_pair<size_t, size_t>(256, 3), std::make_pair<size_t, size_t>(256, 22)));
+INSTANTIATE_TEST_SUITE_P(
+    Shapes, GemmMethodShapes,
+    ::testing::Values(std::make_pair<size_t, size_t>(256, 256), std::make_pair<size_t, size_t>(133, 256),
+                      std::make_pair<size_t, size_t>(389, 256), std::make_pair<size_t, size_t>(90, 256),
+                      std::make_pair<size_t, size_t>(256, 3), std::make_pair<size_t, size_t>(256, 22)));
 
 TEST(Gemm, PaddedPointCountRunsTheFastLayout) {
   Case c{Trans::kNo, Trans::kYes, 4 * 47911 + 100, 256, 256, 1.f, 0.f};

@@ -24,15 +24,15 @@ struct Problem {
       for (unsigned k = 0; k < J; ++k)
         for (int a = 0; a < 3; ++a) A[(f * J + k) * 12 + 4 * a + a] += 1.5f;
     w = test::random_floats(frames * J * Q, 2, 0.05f, 1.f);  // per-frame weights, [f][J][Q] (fs = J*Q, cs = Q)
-    base = test::random_floats(3 * Q, 3);                       // shared: fs = 0, cs = Q
+    base = test::random_floats(3 * Q, 3);                    // shared: fs = 0, cs = Q
     r = test::random_floats(3 * ld, 4);
     nh = test::random_floats(3 * ld, 5);
     bhat = test::random_floats(3 * Q, 6);
     b = test::random_floats(frames * 3 * Q, 7);
   }
   ComposeHost host() const {
-    return {Q, frames, J, ld, gpad, 0.02f, A.data(), w.data(), J * Q, Q, base.data(), 0, Q, r.data(), nh.data(), true,
-            bhat.data(), 0, Q, b.data(), 3 * Q, Q};
+    return {Q, frames, J,        ld,        gpad, 0.02f,       A.data(), w.data(), J * Q,    Q,     base.data(),
+            0, Q,      r.data(), nh.data(), true, bhat.data(), 0,        Q,        b.data(), 3 * Q, Q};
   }
 };
 
@@ -41,18 +41,22 @@ struct Problem {
 TEST(Compose, ForwardMatchesCpuReference) {
   Runtime& rt = test::runtime();
   Problem p;
-  Buffer A = Buffer::from(rt, p.A), w = Buffer::from(rt, p.w), base = Buffer::from(rt, p.base), r = Buffer::from(rt, p.r),
-         nh = Buffer::from(rt, p.nh), bhat = Buffer::from(rt, p.bhat), b = Buffer::from(rt, p.b);
+  Buffer A = Buffer::from(rt, p.A), w = Buffer::from(rt, p.w), base = Buffer::from(rt, p.base),
+         r = Buffer::from(rt, p.r), nh = Buffer::from(rt, p.nh), bhat = Buffer::from(rt, p.bhat),
+         b = Buffer::from(rt, p.b);
   const size_t g = p.frames * 3 * p.gpad;
   Buffer x(rt, g * 4), n(rt, g * 4), d(rt, g * 4), e(rt, g * 4), wg(rt, p.frames * p.J * p.gpad * 4);
   ComposeArgs a;
-  a.Q = p.Q, a.frames = p.frames, a.J = p.J, a.A = A.mem(), a.w = {w.mem(), p.J * p.Q, p.Q}, a.base = {base.mem(), 0, p.Q};
-  a.r = r.mem(), a.nh = nh.mem(), a.ld = p.ld, a.reproj = true, a.bhat = {bhat.mem(), 0, p.Q}, a.b = {b.mem(), 3 * p.Q, p.Q};
+  a.Q = p.Q, a.frames = p.frames, a.J = p.J, a.A = A.mem(), a.w = {w.mem(), p.J * p.Q, p.Q},
+  a.base = {base.mem(), 0, p.Q};
+  a.r = r.mem(), a.nh = nh.mem(), a.ld = p.ld, a.reproj = true, a.bhat = {bhat.mem(), 0, p.Q},
+  a.b = {b.mem(), 3 * p.Q, p.Q};
   a.gpad = p.gpad;
   compose_forward(rt, a, x.mem(), n.mem(), d.mem(), e.mem(), wg.mem());
   std::vector<float> rx, rn, rd, re;
   compose_forward_cpu(p.host(), rx, rn, rd, re);
-  const auto gx = x.to_vector(rt), gn = n.to_vector(rt), gd = d.to_vector(rt), ge = e.to_vector(rt), gw = wg.to_vector(rt);
+  const auto gx = x.to_vector(rt), gn = n.to_vector(rt), gd = d.to_vector(rt), ge = e.to_vector(rt),
+             gw = wg.to_vector(rt);
   for (unsigned f = 0; f < p.frames; ++f)
     for (unsigned c = 0; c < 3; ++c)
       for (unsigned i = 0; i < p.Q; ++i) {
@@ -90,13 +94,14 @@ TEST(Compose, BackwardMatchesFiniteDifferences) {
         for (unsigned i = 0; i < q.Q; ++i) L += double(cw[(f * q.J + k) * q.gpad + i]) * q.w[(f * q.J + k) * q.Q + i];
     return L;
   };
-  Buffer A = Buffer::from(rt, p.A), w = Buffer::from(rt, p.w), base = Buffer::from(rt, p.base), r = Buffer::from(rt, p.r),
-         nh = Buffer::from(rt, p.nh), bhat = Buffer::from(rt, p.bhat);
+  Buffer A = Buffer::from(rt, p.A), w = Buffer::from(rt, p.w), base = Buffer::from(rt, p.base),
+         r = Buffer::from(rt, p.r), nh = Buffer::from(rt, p.nh), bhat = Buffer::from(rt, p.bhat);
   Buffer dx = Buffer::from(rt, cx), dn = Buffer::from(rt, cn), dd = Buffer::from(rt, cd), de = Buffer::from(rt, ce),
          dwg = Buffer::from(rt, cw);
   Buffer dr(rt, 3 * p.ld * 4), dnh(rt, 3 * p.ld * 4), dw(rt, p.J * p.ld * 4);
   ComposeArgs a;
-  a.Q = p.Q, a.frames = p.frames, a.J = p.J, a.A = A.mem(), a.w = {w.mem(), p.J * p.Q, p.Q}, a.base = {base.mem(), 0, p.Q};
+  a.Q = p.Q, a.frames = p.frames, a.J = p.J, a.A = A.mem(), a.w = {w.mem(), p.J * p.Q, p.Q},
+  a.base = {base.mem(), 0, p.Q};
   a.r = r.mem(), a.nh = nh.mem(), a.ld = p.ld, a.reproj = true, a.bhat = {bhat.mem(), 0, p.Q}, a.gpad = p.gpad;
   compose_backward(rt, a, dx.mem(), dn.mem(), dd.mem(), de.mem(), dwg.mem(), dr.mem(), dnh.mem(), dw.mem());
   const auto gr = dr.to_vector(rt), gnh = dnh.to_vector(rt), gw = dw.to_vector(rt);

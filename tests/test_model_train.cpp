@@ -30,8 +30,8 @@ const body::BodyModel& test_body() {
 std::vector<float> pose_of(int i, int J) {
   std::vector<float> p(J * 3, 0.f);
   const float t = 0.7f * i;
-  p[1 * 3 + 0] = 0.35f * std::sin(t);    // left hip
-  p[2 * 3 + 0] = -0.35f * std::sin(t);   // right hip
+  p[1 * 3 + 0] = 0.35f * std::sin(t);   // left hip
+  p[2 * 3 + 0] = -0.35f * std::sin(t);  // right hip
   p[4 * 3 + 0] = 0.3f * (1 + std::sin(t + 1));
   p[5 * 3 + 0] = 0.3f * (1 - std::sin(t + 1));
   p[16 * 3 + 2] = -0.5f, p[17 * 3 + 2] = 0.5f;  // shoulders
@@ -91,8 +91,15 @@ ModelConfig tiny_config(const std::string& method, int fine_epochs) {
                       {"checkpoint_every", 1},
                       {"coarse", {{"query_res", 32}, {"epochs", 3}, {"code_dim", 16}, {"width", 32}}},
                       {"fine",
-                       {{"query_res", 32}, {"epochs", fine_epochs}, {"width", 32}, {"unet_nf", 4}, {"pose_feat", 8},
-                        {"geom_feat", 8}, {"geom_map_res", 16}, {"lbs_width", 32}, {"lbs_warmup_steps", 40}}},
+                       {{"query_res", 32},
+                        {"epochs", fine_epochs},
+                        {"width", 32},
+                        {"unet_nf", 4},
+                        {"pose_feat", 8},
+                        {"geom_feat", 8},
+                        {"geom_map_res", 16},
+                        {"lbs_width", 32},
+                        {"lbs_warmup_steps", 40}}},
                       {"loss", {{"normal_start_epoch", 2}, {"adaptive_start_epoch", 1}}},
                       {"field", {{"res_xy", 24}, {"res_z", 10}}}};
   return make_config("quick", method, o, "test");
@@ -173,7 +180,8 @@ TEST(ModelTrain, TrainsSavesLoadsAnimates) {
   EXPECT_GT(ev.radius_mean, 0);
   if (std::getenv("SKIRT_TEST_VERBOSE")) {
     const auto mt = a1.evaluate({cap.frames[0]}, 3000).metrics;
-    std::printf("test cd %g s2m %g m2s %g nml %g | train-frame cd %g s2m %g m2s %g\n", m.cd, m.s2m, m.m2s, m.nml, mt.cd, mt.s2m, mt.m2s);
+    std::printf("test cd %g s2m %g m2s %g nml %g | train-frame cd %g s2m %g m2s %g\n", m.cd, m.s2m, m.m2s, m.nml, mt.cd,
+                mt.s2m, mt.m2s);
   }
   EXPECT_GT(m.cd, 0);
   EXPECT_LT(m.cd, 4e-2);  // a 4-epoch toy: within ~20 cm RMS of the scan (the demo reaches 2e-3)

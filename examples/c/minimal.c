@@ -11,7 +11,8 @@
 static const char* kTinyConfig =
     "{\"batch\": 2, \"scan_points\": 800, \"coarse\": {\"query_res\": 32, \"epochs\": 1, \"code_dim\": 16, "
     "\"width\": 32}, \"fine\": {\"query_res\": 32, \"epochs\": 1, \"width\": 32, \"unet_nf\": 4, \"pose_feat\": 8, "
-    "\"geom_feat\": 8, \"geom_map_res\": 16, \"lbs_width\": 32, \"lbs_warmup_steps\": 10}, \"field\": {\"res_xy\": 16, \"res_z\": 8}}";
+    "\"geom_feat\": 8, \"geom_map_res\": 16, \"lbs_width\": 32, \"lbs_warmup_steps\": 10}, \"field\": {\"res_xy\": 16, "
+    "\"res_z\": 8}}";
 
 static int fail(skirt_context* ctx, const char* what, skirt_status s) {
   fprintf(stderr, "%s failed: %s: %s\n", what, skirt_status_string(s),

@@ -43,10 +43,9 @@ void write_reports(const std::string& dir, const std::string& outfit, const std:
     std::snprintf(row, sizeof row, "| %s | %.3f | %.3f | %.2f | %.2f | %.0f |\n", r.label.c_str(), r.m.cd * 1e4,
                   r.m.nml * 10, r.m.radius_mean * 1e3, r.m.radius_std * 1e3, r.train_seconds);
     md << row;
-    std::snprintf(row, sizeof row,
-                  "<tr><td>%s</td><td>%.3f</td><td>%.3f</td><td>%.2f</td><td>%.2f</td><td>%.0f</td></tr>",
-                  r.label.c_str(), r.m.cd * 1e4, r.m.nml * 10, r.m.radius_mean * 1e3, r.m.radius_std * 1e3,
-                  r.train_seconds);
+    std::snprintf(
+        row, sizeof row, "<tr><td>%s</td><td>%.3f</td><td>%.3f</td><td>%.2f</td><td>%.2f</td><td>%.0f</td></tr>",
+        r.label.c_str(), r.m.cd * 1e4, r.m.nml * 10, r.m.radius_mean * 1e3, r.m.radius_std * 1e3, r.train_seconds);
     html << row;
   }
   md << "\nCD is the reference's hybrid Chamfer (s2m + point-to-plane m2s, m^2), NML the normal L1; both "

@@ -22,15 +22,16 @@ void add_info(CLI::App& root, std::function<int()>& run) {
       std::printf("skirt %s\n\nOpenCL devices:\n", skirt::version().c_str());
       const auto devs = skirt::devices();
       if (devs.empty()) {
-        std::fprintf(stderr, "no OpenCL device found: install pocl-opencl-icd (apt-get install pocl-opencl-icd) or "
-                             "your GPU vendor's OpenCL driver\n");
+        std::fprintf(stderr,
+                     "no OpenCL device found: install pocl-opencl-icd (apt-get install pocl-opencl-icd) or "
+                     "your GPU vendor's OpenCL driver\n");
         return 2;
       }
       for (const auto& d : devs)
-        std::printf("  platform %d device %d: %s\n    platform: %s | %s\n    driver %s, %s, %u compute units, %llu MiB\n",
-                    d.platform_index, d.device_index, d.device_name, d.platform_name, d.platform_version,
-                    d.driver_version, d.device_version, d.compute_units,
-                    static_cast<unsigned long long>(d.global_mem_bytes >> 20));
+        std::printf(
+            "  platform %d device %d: %s\n    platform: %s | %s\n    driver %s, %s, %u compute units, %llu MiB\n",
+            d.platform_index, d.device_index, d.device_name, d.platform_name, d.platform_version, d.driver_version,
+            d.device_version, d.compute_units, static_cast<unsigned long long>(d.global_mem_bytes >> 20));
       skirt::Context ctx(flags.options());
       const auto d = ctx.device();
       std::printf("\nselected: platform %d device %d: %s\n", d.platform_index, d.device_index, d.device_name);
@@ -61,11 +62,12 @@ void add_info(CLI::App& root, std::function<int()>& run) {
                      static_cast<unsigned long long>(m), static_cast<unsigned long long>(n),
                      static_cast<unsigned long long>(k));
         const auto r = ctx.gemm_selftest(m, n, k, 5);
-        std::printf("GEMM self-test: Y[%llu x %llu] = X[%llu x %llu] W: %.1f GFLOP/s (median %.2f ms, %s path), max "
-                    "relative error %.2e: %s\n",
-                    static_cast<unsigned long long>(r.m), static_cast<unsigned long long>(r.n),
-                    static_cast<unsigned long long>(r.m), static_cast<unsigned long long>(r.k), r.gflops,
-                    r.seconds * 1e3, r.path, r.max_rel_error, r.max_rel_error < 1e-5 ? "PASS" : "FAIL");
+        std::printf(
+            "GEMM self-test: Y[%llu x %llu] = X[%llu x %llu] W: %.1f GFLOP/s (median %.2f ms, %s path), max "
+            "relative error %.2e: %s\n",
+            static_cast<unsigned long long>(r.m), static_cast<unsigned long long>(r.n),
+            static_cast<unsigned long long>(r.m), static_cast<unsigned long long>(r.k), r.gflops, r.seconds * 1e3,
+            r.path, r.max_rel_error, r.max_rel_error < 1e-5 ? "PASS" : "FAIL");
         if (r.max_rel_error >= 1e-5) return 1;
       }
       return 0;

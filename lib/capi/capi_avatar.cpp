@@ -39,7 +39,8 @@ skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const 
   if (body) {
     model = &body->model;
   } else {
-    if (!a->own_body) a->own_body = std::make_unique<skirt::body::BodyModel>(skirt::model::body_from_spec(a->avatar.body_spec));
+    if (!a->own_body)
+      a->own_body = std::make_unique<skirt::body::BodyModel>(skirt::model::body_from_spec(a->avatar.body_spec));
     model = a->own_body.get();
   }
   const void* key = body ? static_cast<const void*>(body) : static_cast<const void*>(a->own_body.get());
@@ -172,8 +173,8 @@ SKIRT_API skirt_status skirt_avatar_animate(skirt_context* ctx, skirt_avatar* a,
 }
 
 SKIRT_API skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
-                                               const float* poses, const float* trans, int32_t frames,
-                                               void* cl_points, void* cl_normals) {
+                                               const float* poses, const float* trans, int32_t frames, void* cl_points,
+                                               void* cl_normals) {
   return guard(ctx, [&] {
     need_ctx(ctx);
     need_avatar(a);
@@ -192,8 +193,8 @@ SKIRT_API skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar*
       if (c != ctx->rt->context())
         skirt::fail(ErrorCode::kInvalidArgument, "the cl_mem buffers must belong to the context's cl_context");
       if (size < bytes)
-        skirt::fail(ErrorCode::kInvalidSize, "cl_mem buffer of " + std::to_string(size) + " bytes, the call writes " +
-                                                 std::to_string(bytes));
+        skirt::fail(ErrorCode::kInvalidSize,
+                    "cl_mem buffer of " + std::to_string(size) + " bytes, the call writes " + std::to_string(bytes));
     }
     auto& an = animator_for(ctx, a, body);
     const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
@@ -202,8 +203,8 @@ SKIRT_API skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar*
     std::vector<float> xs, ns;
     an.animate(p, t, frames, xs, ns);
     // The animator's device output is per batch in the geometry layout; one write per buffer here.
-    skirt::cl_check(clEnqueueWriteBuffer(ctx->rt->queue(), static_cast<cl_mem>(cl_points), CL_TRUE, 0, bytes,
-                                         xs.data(), 0, nullptr, nullptr),
+    skirt::cl_check(clEnqueueWriteBuffer(ctx->rt->queue(), static_cast<cl_mem>(cl_points), CL_TRUE, 0, bytes, xs.data(),
+                                         0, nullptr, nullptr),
                     "clEnqueueWriteBuffer");
     skirt::cl_check(clEnqueueWriteBuffer(ctx->rt->queue(), static_cast<cl_mem>(cl_normals), CL_TRUE, 0, bytes,
                                          ns.data(), 0, nullptr, nullptr),
@@ -261,7 +262,8 @@ SKIRT_API skirt_status skirt_avatar_evaluate(skirt_context* ctx, skirt_avatar* a
     need(ds, "dataset");
     need(out, "out");
     check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
-    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST) skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
+    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
+      skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
     const auto& cap = ds->split(split);
     if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
     auto& an = animator_for(ctx, a, body);

@@ -110,7 +110,8 @@ SKIRT_API skirt_status skirt_body_posmap(skirt_context* ctx, const skirt_body* b
     need_body(body);
     need(pose, "pose");
     need(out, "out");
-    if (resolution < 8 || resolution > 2048) skirt::fail(ErrorCode::kInvalidArgument, "resolution must be in [8, 2048]");
+    if (resolution < 8 || resolution > 2048)
+      skirt::fail(ErrorCode::kInvalidArgument, "resolution must be in [8, 2048]");
     need_capacity(capacity, size_t(resolution) * resolution * 3, "skirt_body_posmap");
     const auto& m = body->model;
     skirt::body::PoseBatch pb;

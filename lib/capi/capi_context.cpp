@@ -129,15 +129,23 @@ SKIRT_API skirt_status skirt_context_info_json(skirt_context* ctx, char* buf, si
     const auto& d = rt.info();
     nlohmann::json j;
     j["skirt_version"] = SKIRT_VERSION_STRING;
-    j["device"] = {{"platform_index", d.platform_index}, {"device_index", d.device_index},
-                   {"platform", d.platform_name},        {"platform_version", d.platform_version},
-                   {"name", d.device_name},              {"vendor", d.device_vendor},
-                   {"type", d.type_name()},              {"version", d.device_version},
-                   {"driver", d.driver_version},         {"opencl_c", d.opencl_c_version},
-                   {"compute_units", d.compute_units},   {"global_mem_mib", d.global_mem_bytes >> 20},
-                   {"max_work_group", d.max_work_group_size}, {"fp64", d.fp64}};
+    j["device"] = {{"platform_index", d.platform_index},
+                   {"device_index", d.device_index},
+                   {"platform", d.platform_name},
+                   {"platform_version", d.platform_version},
+                   {"name", d.device_name},
+                   {"vendor", d.device_vendor},
+                   {"type", d.type_name()},
+                   {"version", d.device_version},
+                   {"driver", d.driver_version},
+                   {"opencl_c", d.opencl_c_version},
+                   {"compute_units", d.compute_units},
+                   {"global_mem_mib", d.global_mem_bytes >> 20},
+                   {"max_work_group", d.max_work_group_size},
+                   {"fp64", d.fp64}};
     auto& cache = ctx->rt->program_cache();
-    j["cache"] = {{"dir", rt.cache_dir()}, {"enabled", cache.enabled()},
+    j["cache"] = {{"dir", rt.cache_dir()},
+                  {"enabled", cache.enabled()},
                   {"disabled_reason", cache.enabled() ? "" : cache.disabled_reason()}};
     const auto& t = rt.tuning();
     j["gemm_tuning"] = {{"entry", t.name}, {"source", t.source}};

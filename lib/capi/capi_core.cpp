@@ -136,8 +136,8 @@ extern "C" SKIRT_API skirt_status skirt_device_get(size_t index, skirt_device_in
     need(info, "info");
     const auto all = skirt::enumerate_devices();
     if (index >= all.size())
-      skirt::fail(skirt::ErrorCode::kInvalidArgument,
-                  "device index " + std::to_string(index) + " out of range (" + std::to_string(all.size()) + " devices)");
+      skirt::fail(skirt::ErrorCode::kInvalidArgument, "device index " + std::to_string(index) + " out of range (" +
+                                                          std::to_string(all.size()) + " devices)");
     fill_device_info(all[index], info);
     clear(nullptr);
   });

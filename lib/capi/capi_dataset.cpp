@@ -64,11 +64,12 @@ void need_ds(const skirt_dataset* d) {
 
 const skirt::model::CaptureFrame& frame_of(const skirt_dataset* d, skirt_split split, int32_t frame) {
   need_ds(d);
-  if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST) skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
+  if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
+    skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
   const auto& c = d->split(split);
   if (frame < 0 || frame >= static_cast<int32_t>(c.frames.size()))
-    skirt::fail(ErrorCode::kInvalidArgument, "frame " + std::to_string(frame) + " out of range (" +
-                                                 std::to_string(c.frames.size()) + " frames)");
+    skirt::fail(ErrorCode::kInvalidArgument,
+                "frame " + std::to_string(frame) + " out of range (" + std::to_string(c.frames.size()) + " frames)");
   return c.frames[frame];
 }
 
@@ -115,8 +116,8 @@ SKIRT_API skirt_status skirt_dataset_synthesize(skirt_context* ctx, const char* 
     info.body_model = model.name;
     info.joints = model.num_joints;
     info.shape_coefficients = model.num_shape;
-    info.body_params = {{"height", bp.height}, {"girth", bp.girth}, {"hips", bp.hips},
-                        {"target_vertices", bp.target_vertices}};
+    info.body_params = {
+        {"height", bp.height}, {"girth", bp.girth}, {"hips", bp.hips}, {"target_vertices", bp.target_vertices}};
     info.outfit = outfit_name(so.outfit);
     info.fps = so.fps;
     info.seed = so.seed;
@@ -168,7 +169,8 @@ SKIRT_API skirt_status skirt_dataset_frame_count(const skirt_dataset* d, skirt_s
   return guard(nullptr, [&] {
     need_ds(d);
     need(frames, "frames");
-    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST) skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
+    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
+      skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
     *frames = static_cast<int32_t>(d->split(split).frames.size());
     clear(nullptr);
   });

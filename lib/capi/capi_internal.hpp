@@ -4,9 +4,8 @@
 
 #include <memory>
 #include <new>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "body/body_model.hpp"
 #include "model/avatar.hpp"

@@ -27,8 +27,8 @@ extern "C" SKIRT_API skirt_status skirt_motion_load(const skirt_body* body, cons
     } else {
       seq = skirt::body::read_pose_sequence(p);
       if (seq.joints != body->model.num_joints)
-        skirt::fail(ErrorCode::kInvalidSize, p + ": poses for " + std::to_string(seq.joints) + " joints, the body has " +
-                                                 std::to_string(body->model.num_joints));
+        skirt::fail(ErrorCode::kInvalidSize, p + ": poses for " + std::to_string(seq.joints) +
+                                                 " joints, the body has " + std::to_string(body->model.num_joints));
       if (stride > 1) {
         skirt::body::PoseSequence s2 = seq;
         s2.poses.clear(), s2.trans.clear();
@@ -46,8 +46,8 @@ extern "C" SKIRT_API skirt_status skirt_motion_load(const skirt_body* body, cons
     if (poses || trans) {
       const size_t need_floats = size_t(F) * seq.joints * 3;
       if (!poses || !trans || capacity < need_floats)
-        skirt::fail(ErrorCode::kInvalidSize, "skirt_motion_load: poses needs " + std::to_string(need_floats) +
-                                                 " floats (and trans frames*3)");
+        skirt::fail(ErrorCode::kInvalidSize,
+                    "skirt_motion_load: poses needs " + std::to_string(need_floats) + " floats (and trans frames*3)");
       std::memcpy(poses, seq.poses.data(), need_floats * sizeof(float));
       std::memcpy(trans, seq.trans.data(), size_t(F) * 3 * sizeof(float));
     }

@@ -21,7 +21,8 @@ skirt::render::Image render(const float* pts, const float* nrm, size_t n, const 
     check_struct(o->struct_size, sizeof(skirt_render_options), "skirt_render_options");
     w = o->width, h = o->height, yaw = o->yaw_degrees, lambert = o->lambert != 0;
   }
-  if (w < 8 || h < 8 || w > 8192 || h > 8192) skirt::fail(ErrorCode::kInvalidArgument, "image size must be in [8, 8192]");
+  if (w < 8 || h < 8 || w > 8192 || h > 8192)
+    skirt::fail(ErrorCode::kInvalidArgument, "image size must be in [8, 8192]");
   const auto cam = skirt::render::frame_points(pts, n, yaw, w, h);
   skirt::render::RenderOptions ro;
   ro.shading = lambert ? skirt::render::RenderOptions::kLambert : skirt::render::RenderOptions::kNormalColor;
@@ -44,8 +45,8 @@ SKIRT_API skirt_status skirt_render_points(const float* pts, const float* nrm, s
     need(rgba, "rgba");
     const auto img = render(pts, nrm, n, o);
     if (capacity < img.rgba.size())
-      skirt::fail(ErrorCode::kInvalidSize, "rgba buffer holds " + std::to_string(capacity) + " bytes, the image needs " +
-                                               std::to_string(img.rgba.size()));
+      skirt::fail(ErrorCode::kInvalidSize, "rgba buffer holds " + std::to_string(capacity) +
+                                               " bytes, the image needs " + std::to_string(img.rgba.size()));
     std::memcpy(rgba, img.rgba.data(), img.rgba.size());
     clear(nullptr);
   });

@@ -135,8 +135,7 @@ SKIRT_API void skirt_context_options_init(skirt_context_options* options);
 
 /* Creates a context on the chosen device (default: the first GPU, else the first device).
  * options may be NULL for the defaults. *out must be freed with skirt_context_destroy. */
-SKIRT_API SKIRT_NODISCARD skirt_status skirt_context_create(const skirt_context_options* options,
-                                                            skirt_context** out);
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_context_create(const skirt_context_options* options, skirt_context** out);
 
 /* Creates a context over a host application's OpenCL objects: cl_context and cl_command_queue passed
  * as void* (so this header needs no OpenCL headers). Both are retained by skirt and released by
@@ -170,11 +169,11 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_context_warmup(skirt_context* ctx);
 /* ---- GEMM self-test and tuning ------------------------------------------------------------------ */
 typedef struct skirt_gemm_report {
   uint32_t struct_size;
-  uint64_t m, n, k;       /* the shape run: C[m x n] = A[m x k] * B[k x n], the point-MLP layout */
-  double gflops;          /* median over the timed runs */
-  double seconds;         /* median seconds per call */
-  double max_rel_error;   /* against a double-precision host reference on sampled entries */
-  char path[32];          /* "clblast" or "skinny" */
+  uint64_t m, n, k;     /* the shape run: C[m x n] = A[m x k] * B[k x n], the point-MLP layout */
+  double gflops;        /* median over the timed runs */
+  double seconds;       /* median seconds per call */
+  double max_rel_error; /* against a double-precision host reference on sampled entries */
+  char path[32];        /* "clblast" or "skinny" */
 } skirt_gemm_report;
 
 SKIRT_API void skirt_gemm_report_init(skirt_gemm_report* report);
@@ -182,16 +181,15 @@ SKIRT_API void skirt_gemm_report_init(skirt_gemm_report* report);
 /* Runs one GEMM shape `repeats` times (after a warm-up) and checks it against the host. m, n, k = 0
  * picks the default 16384 x 256 x 256. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_context_gemm_selftest(skirt_context* ctx, uint64_t m, uint64_t n,
-                                                                   uint64_t k, int repeats,
-                                                                   skirt_gemm_report* report);
+                                                                   uint64_t k, int repeats, skirt_gemm_report* report);
 
 /* Progress for long calls: return nonzero to cancel (the call then returns SKIRT_ERROR_CANCELLED). */
 typedef int (*skirt_progress_fn)(const char* stage, double fraction, const char* message, void* user);
 
 typedef struct skirt_tune_options {
   uint32_t struct_size;
-  double fraction;           /* share of CLBlast's Xgemm search space to try (default 0.02) */
-  uint64_t m, n, k;          /* tuning shape (default 4096 x 256 x 256, our MLP layers) */
+  double fraction;            /* share of CLBlast's Xgemm search space to try (default 0.02) */
+  uint64_t m, n, k;           /* tuning shape (default 4096 x 256 x 256, our MLP layers) */
   skirt_progress_fn progress; /* may be NULL */
   void* user;
 } skirt_tune_options;
@@ -270,8 +268,8 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_frame_count(const skirt_dat
 /* Scan points of one frame: *count receives the number of points; points/normals (count*3 floats each,
  * may be NULL to query the count) receive the data. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_scan(const skirt_dataset* dataset, skirt_split split,
-                                                          int32_t frame, float* points, float* normals,
-                                                          size_t capacity, size_t* count);
+                                                          int32_t frame, float* points, float* normals, size_t capacity,
+                                                          size_t* count);
 /* The body pose (J*3 floats) and translation (3 floats) of one frame. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_pose(const skirt_dataset* dataset, skirt_split split,
                                                           int32_t frame, float* pose, size_t capacity, float trans[3]);
@@ -292,8 +290,8 @@ typedef struct skirt_train_options {
 
 SKIRT_API void skirt_train_options_init(skirt_train_options* options);
 /* The resolved configuration of (preset, method, overrides) as JSON (as skirt_context_info_json). */
-SKIRT_API SKIRT_NODISCARD skirt_status skirt_config_json(const skirt_train_options* options, char* buf,
-                                                         size_t capacity, size_t* needed);
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_config_json(const skirt_train_options* options, char* buf, size_t capacity,
+                                                         size_t* needed);
 /* Trains on the dataset's train split. *out must be freed with skirt_avatar_destroy. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_train(skirt_context* ctx, const skirt_dataset* dataset,
                                                    const skirt_train_options* options, skirt_avatar** out);
@@ -317,15 +315,15 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_animate(skirt_context* ctx, 
  * each, written on the context's queue, which is finished before returning. Not retained. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar* avatar,
                                                                const skirt_body* body, const float* poses,
-                                                               const float* trans, int32_t frames,
-                                                               void* cl_points, void* cl_normals);
+                                                               const float* trans, int32_t frames, void* cl_points,
+                                                               void* cl_normals);
 
 /* ---- Metrics --------------------------------------------------------------------------------- */
 typedef struct skirt_metrics {
   uint32_t struct_size;
-  double cd;   /* Chamfer (s2m + point-to-plane m2s), m^2, averaged over frames (Table 1: x1e4) */
+  double cd; /* Chamfer (s2m + point-to-plane m2s), m^2, averaged over frames (Table 1: x1e4) */
   double s2m, m2s;
-  double nml;  /* normal L1, averaged over frames (Table 1: x10) */
+  double nml;                     /* normal L1, averaged over frames (Table 1: x10) */
   double radius_mean, radius_std; /* point uniformity: mean and spread of kNN radii (4 neighbours), m */
   int32_t frames;
 } skirt_metrics;

@@ -59,9 +59,7 @@ struct ContextOptions : skirt_context_options {
 
 class Context {
  public:
-  explicit Context(const ContextOptions& o = ContextOptions()) {
-    detail::check(skirt_context_create(&o, &ctx_));
-  }
+  explicit Context(const ContextOptions& o = ContextOptions()) { detail::check(skirt_context_create(&o, &ctx_)); }
   // Borrows a host application's cl_context / cl_command_queue (both retained by skirt).
   Context(void* cl_context, void* cl_queue, const ContextOptions& o = ContextOptions()) {
     detail::check(skirt_context_create_from_cl(cl_context, cl_queue, &o, &ctx_));
@@ -274,8 +272,8 @@ inline int load_motion(const Body& body, const std::string& path, std::vector<fl
   detail::check(skirt_motion_load(body.get(), path.c_str(), stride, max_frames, nullptr, nullptr, 0, &frames));
   poses.resize(static_cast<size_t>(frames) * body.num_joints() * 3);
   trans.resize(static_cast<size_t>(frames) * 3);
-  detail::check(
-      skirt_motion_load(body.get(), path.c_str(), stride, max_frames, poses.data(), trans.data(), poses.size(), &frames));
+  detail::check(skirt_motion_load(body.get(), path.c_str(), stride, max_frames, poses.data(), trans.data(),
+                                  poses.size(), &frames));
   return frames;
 }
 
@@ -291,13 +289,13 @@ inline void read_ply(const std::string& path, std::vector<float>& points, std::v
 }
 
 inline void write_ply(const std::string& path, const std::vector<float>& points, const std::vector<float>& normals) {
-  detail::check(skirt_ply_write(path.c_str(), points.data(), normals.empty() ? nullptr : normals.data(),
-                                points.size() / 3));
+  detail::check(
+      skirt_ply_write(path.c_str(), points.data(), normals.empty() ? nullptr : normals.data(), points.size() / 3));
 }
 inline void render_png(const std::string& path, const std::vector<float>& points, const std::vector<float>& normals,
                        const RenderOptions& o = RenderOptions()) {
-  detail::check(skirt_render_png(points.data(), normals.empty() ? nullptr : normals.data(), points.size() / 3, &o,
-                                 path.c_str()));
+  detail::check(
+      skirt_render_png(points.data(), normals.empty() ? nullptr : normals.data(), points.size() / 3, &o, path.c_str()));
 }
 inline std::string config_json(const TrainOptions& o) {
   size_t need = 0;

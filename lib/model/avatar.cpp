@@ -4,10 +4,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "geometry/nn_grid.hpp"
-
 #include "body/procedural_body.hpp"
 #include "body/smpl_loader.hpp"
+#include "geometry/nn_grid.hpp"
 #include "model/binfile.hpp"
 #include "model/networks.hpp"
 #include "model/stage.hpp"
@@ -130,7 +129,8 @@ int Animator::num_points() const { return subject_->fine().Q; }
 
 std::vector<float> Animator::skinning_weights() {
   const int Q = num_points(), J = subject_->joints();
-  if (!net_->has_lbs()) return avatar_.config.lbs_weights == LbsWeights::kField ? avatar_.w_field : subject_->fine().w_body;
+  if (!net_->has_lbs())
+    return avatar_.config.lbs_weights == LbsWeights::kField ? avatar_.w_field : subject_->fine().w_body;
   const auto w = nn::download(rt_, net_->weights());  // [J][batch*Q], frame 0 first
   std::vector<float> out(static_cast<size_t>(J) * Q);
   for (int k = 0; k < J; ++k)
@@ -174,8 +174,7 @@ void Animator::animate(const std::vector<float>& poses, const std::vector<float>
 }
 
 EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
-                                     std::vector<std::vector<float>>* points,
-                                     std::vector<std::vector<float>>* normals) {
+                              std::vector<std::vector<float>>* points, std::vector<std::vector<float>>* normals) {
   require(!frames.empty(), ErrorCode::kInvalidSize, "evaluate: no frames");
   const FrameStore st = make_frame_store(rt_, *subject_, frames, scan_points, 0, false);
   const int F = st.frames(), Q = num_points(), gpad = stage_->pred().pad;
@@ -192,8 +191,8 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
     for (int f = 0; f < batch_; ++f) idx[f] = first + std::min(f, count - 1);  // pad with the last frame
     stage_->load(rt_, st, idx);
     stage_->forward(rt_, false);
-    const auto m = geometry::evaluate_metrics(rt_, stage_->pred(), stage_->pred_normals(), stage_->scan(),
-                                              stage_->scan_normals());
+    const auto m =
+        geometry::evaluate_metrics(rt_, stage_->pred(), stage_->pred_normals(), stage_->scan(), stage_->scan_normals());
     grid.build(rt_, stage_->pred());
     grid.knn_radius(rt_, stage_->pred(), radius, 5);
     const auto rv = radius.to_vector(rt_);

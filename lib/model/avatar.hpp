@@ -73,8 +73,8 @@ class Animator {
   // Metrics (CD, NML) of the avatar on captured frames (scans and poses), one batch at a time; the
   // predictions are also returned per frame when `points` is not null.
   EvalResult evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
-                             std::vector<std::vector<float>>* points = nullptr,
-                             std::vector<std::vector<float>>* normals = nullptr);
+                      std::vector<std::vector<float>>* points = nullptr,
+                      std::vector<std::vector<float>>* normals = nullptr);
 
  private:
   void run_batch(const PosedFrames& posed, int first, int count);

@@ -98,7 +98,8 @@ BinReader::BinReader(const std::string& path, const char magic[8], uint32_t max_
     std::memcpy(&size, &buf[pos], 8);
     pos += 8;
     const uint32_t c = get32("section '" + tag + "' header");
-    if (size > buf.size() - pos) fail(ErrorCode::kFormat, w + "section '" + tag + "' is truncated: the file is damaged");
+    if (size > buf.size() - pos)
+      fail(ErrorCode::kFormat, w + "section '" + tag + "' is truncated: the file is damaged");
     if (crc(&buf[pos], size) != c)
       fail(ErrorCode::kFormat, w + "section '" + tag + "' fails its CRC check: the file is damaged");
     sections_[tag].assign(buf.begin() + pos, buf.begin() + pos + size);

@@ -9,7 +9,8 @@ namespace skirt::model {
 
 void validate_capture(const Capture& c, const char* what) {
   const std::string w(what);
-  require(c.body.num_vertices > 0 && c.body.num_joints > 0, ErrorCode::kInvalidArgument, w + ": the body model is empty");
+  require(c.body.num_vertices > 0 && c.body.num_joints > 0, ErrorCode::kInvalidArgument,
+          w + ": the body model is empty");
   require(!c.frames.empty(), ErrorCode::kInvalidSize, w + ": no frames");
   const size_t J = static_cast<size_t>(c.body.num_joints);
   for (const auto& f : c.frames) {

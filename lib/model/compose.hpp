@@ -30,9 +30,9 @@ struct ComposeArgs {
   Strided base;                       // base points xhat (coarse points or canonical body), 3 channels
   cl_mem r = nullptr, nh = nullptr;   // decoder residuals and normals, network layout [3][ld]
   unsigned ld = 0;
-  bool reproj = false;                // compute e = T' [bhat; 1] - b
-  Strided bhat, b;                    // canonical and posed body points at the queries
-  unsigned gpad = 0;                  // geometry-layout points per frame slot
+  bool reproj = false;  // compute e = T' [bhat; 1] - b
+  Strided bhat, b;      // canonical and posed body points at the queries
+  unsigned gpad = 0;    // geometry-layout points per frame slot
 };
 
 // Forward: x, n, disp (and e with reproj) in geometry layout [frames][3][gpad]; with w_geo (not null)
@@ -42,8 +42,8 @@ void compose_forward(Runtime& rt, const ComposeArgs& a, cl_mem x, cl_mem n, cl_m
 // Backward from geometry-layout gradients dx, dn, ddisp (required), de (with reproj) and dw_geo
 // (optional, the L_LBS gradient) to dr, dnh ([3][ld], overwritten) and, when dw is not null, the
 // weight gradient dw ([J][ld], overwritten).
-void compose_backward(Runtime& rt, const ComposeArgs& a, cl_mem dx, cl_mem dn, cl_mem ddisp, cl_mem de,
-                      cl_mem dw_geo, cl_mem dr, cl_mem dnh, cl_mem dw);
+void compose_backward(Runtime& rt, const ComposeArgs& a, cl_mem dx, cl_mem dn, cl_mem ddisp, cl_mem de, cl_mem dw_geo,
+                      cl_mem dr, cl_mem dnh, cl_mem dw);
 
 // dst[f][c][gpad] = src(f, c, i) for i < Q (C channels).
 void to_geometry(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned gpad, cl_mem dst);

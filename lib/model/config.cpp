@@ -57,17 +57,32 @@ json to_json(const ModelConfig& c) {
   j["transf_scaling"] = c.transf_scaling;
   j["optim"] = {{"lr_network", c.lr_network}, {"lr_codes", c.lr_codes}};
   j["checkpoint_every"] = c.checkpoint_every;
-  j["coarse"] = {{"query_res", c.coarse.query_res}, {"epochs", c.coarse.epochs}, {"code_dim", c.coarse.code_dim},
-                 {"width", c.coarse.width},         {"pe_freqs", c.coarse.pe_freqs}};
+  j["coarse"] = {{"query_res", c.coarse.query_res},
+                 {"epochs", c.coarse.epochs},
+                 {"code_dim", c.coarse.code_dim},
+                 {"width", c.coarse.width},
+                 {"pe_freqs", c.coarse.pe_freqs}};
   const auto& f = c.fine;
-  j["fine"] = {{"query_res", f.query_res},     {"posmap_res", f.posmap_res}, {"epochs", f.epochs},
-               {"width", f.width},             {"unet_nf", f.unet_nf},       {"pose_feat", f.pose_feat},
-               {"geom_feat", f.geom_feat},     {"geom_map_res", f.geom_map_res}, {"lbs_width", f.lbs_width},
-               {"lbs_pe_freqs", f.lbs_pe_freqs}, {"lbs_warmup_steps", f.lbs_warmup_steps}};
+  j["fine"] = {{"query_res", f.query_res},
+               {"posmap_res", f.posmap_res},
+               {"epochs", f.epochs},
+               {"width", f.width},
+               {"unet_nf", f.unet_nf},
+               {"pose_feat", f.pose_feat},
+               {"geom_feat", f.geom_feat},
+               {"geom_map_res", f.geom_map_res},
+               {"lbs_width", f.lbs_width},
+               {"lbs_pe_freqs", f.lbs_pe_freqs},
+               {"lbs_warmup_steps", f.lbs_warmup_steps}};
   const auto& l = c.loss;
-  j["loss"] = {{"s2m", l.s2m},       {"m2s", l.m2s},       {"normal", l.normal},
-               {"rgl", l.rgl},       {"lbs", l.lbs},       {"reproj", l.reproj},
-               {"latent", l.latent}, {"normal_start_epoch", l.normal_start_epoch},
+  j["loss"] = {{"s2m", l.s2m},
+               {"m2s", l.m2s},
+               {"normal", l.normal},
+               {"rgl", l.rgl},
+               {"lbs", l.lbs},
+               {"reproj", l.reproj},
+               {"latent", l.latent},
+               {"normal_start_epoch", l.normal_start_epoch},
                {"adaptive_start_epoch", l.adaptive_start_epoch}};
   j["field"] = {{"res_xy", c.field.res_xy},
                 {"res_z", c.field.res_z},
@@ -81,14 +96,14 @@ ModelConfig config_from_json(const json& j, const std::string& where) {
     ModelConfig c;
     c.preset = j.at("preset").get<std::string>();
     c.method = j.at("method").get<std::string>();
-    c.base_points = parse_enum<BasePoints>(j, "base_points", {{"coarse", BasePoints::kCoarse}, {"body", BasePoints::kBody}},
-                                           where);
+    c.base_points =
+        parse_enum<BasePoints>(j, "base_points", {{"coarse", BasePoints::kCoarse}, {"body", BasePoints::kBody}}, where);
     c.lbs_weights = parse_enum<LbsWeights>(
         j, "lbs_weights",
         {{"predicted", LbsWeights::kPredicted}, {"field", LbsWeights::kField}, {"body", LbsWeights::kBody}}, where);
     c.adaptive = parse_enum<AdaptiveMode>(
-        j, "adaptive", {{"off", AdaptiveMode::kOff}, {"binary", AdaptiveMode::kBinary}, {"smooth", AdaptiveMode::kSmooth}},
-        where);
+        j, "adaptive",
+        {{"off", AdaptiveMode::kOff}, {"binary", AdaptiveMode::kBinary}, {"smooth", AdaptiveMode::kSmooth}}, where);
     c.adaptive_terms = j.at("adaptive_terms").get<std::vector<std::string>>();
     for (const auto& t : c.adaptive_terms)
       check_range(t == "lbs" || t == "reproj" || t == "rgl", where,
@@ -186,8 +201,7 @@ std::vector<std::string> method_names() { return {"skirt", "pop", "ablation_a", 
 
 json method_json(const std::string& m) {
   if (m == "skirt") return {{"method", "skirt"}, {"base_points", "coarse"}, {"lbs_weights", "predicted"}};
-  if (m == "pop")
-    return {{"method", "pop"}, {"base_points", "body"}, {"lbs_weights", "body"}, {"adaptive", "off"}};
+  if (m == "pop") return {{"method", "pop"}, {"base_points", "body"}, {"lbs_weights", "body"}, {"adaptive", "off"}};
   if (m == "ablation_a")
     return {{"method", "ablation_a"},
             {"base_points", "body"},
@@ -196,8 +210,7 @@ json method_json(const std::string& m) {
             {"adaptive_terms", {"rgl"}}};
   if (m == "ablation_b")
     return {{"method", "ablation_b"}, {"base_points", "body"}, {"lbs_weights", "field"}, {"adaptive", "off"}};
-  if (m == "ablation_c")
-    return {{"method", "ablation_c"}, {"base_points", "body"}, {"lbs_weights", "predicted"}};
+  if (m == "ablation_c") return {{"method", "ablation_c"}, {"base_points", "body"}, {"lbs_weights", "predicted"}};
   std::string valid;
   for (const auto& n : method_names()) valid += (valid.empty() ? "" : ", ") + n;
   fail(ErrorCode::kInvalidArgument, "unknown method '" + m + "' (valid: " + valid + ")");

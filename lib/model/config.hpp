@@ -76,7 +76,8 @@ std::vector<std::string> method_names();
 
 // preset defaults, then the method's switches, then user overrides (unknown keys rejected).
 ModelConfig make_config(const std::string& preset, const std::string& method = "skirt",
-                        const nlohmann::json& overrides = nlohmann::json::object(), const std::string& where = "config");
+                        const nlohmann::json& overrides = nlohmann::json::object(),
+                        const std::string& where = "config");
 // Parses a complete document (as written by to_json), validating values.
 ModelConfig config_from_json(const nlohmann::json& j, const std::string& where);
 nlohmann::json to_json(const ModelConfig& c);

@@ -176,8 +176,7 @@ double FineNet::warmup_lbs(Runtime& rt, const Buffer& target, int steps, float l
   const size_t n = static_cast<size_t>(Q_) * frames_;
   const size_t J = lbs_->weights().c;
   nn::PointTensor t(rt, J, n), dw(rt, J, n);
-  to_network(rt, Q_, frames_, nn::u32(J), {target.mem(), 0, static_cast<unsigned>(Q_)}, nn::u32(t.ld), 0,
-             t.buf.mem());
+  to_network(rt, Q_, frames_, nn::u32(J), {target.mem(), 0, static_cast<unsigned>(Q_)}, nn::u32(t.ld), 0, t.buf.mem());
   nn::AdamOptions ao;
   ao.lr = {{nn::kGroupNetwork, lr}, {nn::kGroupCodes, 0.f}};
   nn::Adam adam(rt, store_, ao);

@@ -79,7 +79,8 @@ void Stage::load(Runtime& rt, const FrameStore& st, const std::vector<int>& idx)
 void Stage::load_poses(Runtime& rt, const PosedFrames& posed, int first, int count) {
   require(count >= 1 && count <= frames_, ErrorCode::kInvalidSize, "Stage::load_poses: wrong batch size");
   const size_t RR = static_cast<size_t>(s_.posmap_res()) * s_.posmap_res();
-  copy_device(rt, posed.A.mem(), static_cast<size_t>(first) * J_ * 48, A_.mem(), 0, static_cast<size_t>(count) * J_ * 48);
+  copy_device(rt, posed.A.mem(), static_cast<size_t>(first) * J_ * 48, A_.mem(), 0,
+              static_cast<size_t>(count) * J_ * 48);
   if (net_.unet_input) {
     const nn::MapView in = net_.unet_input();
     for (int f = 0; f < count; ++f)
@@ -129,10 +130,10 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
   // Point-adaptive weights (binary or smooth) from the kNN radii of the predictions, after a warm-up.
   const bool adapt = cfg_.adaptive != AdaptiveMode::kOff && epoch > L.adaptive_start_epoch;
   if (adapt)
-    point_adaptive_weights(rt, *ws_, grid_adapt_, pred_,
-                           cfg_.adaptive == AdaptiveMode::kBinary ? geometry::AdaptiveMode::kBinary
-                                                                  : geometry::AdaptiveMode::kSmooth,
-                           radius_, lambda_, kAdaptMean, kAdaptVar);
+    point_adaptive_weights(
+        rt, *ws_, grid_adapt_, pred_,
+        cfg_.adaptive == AdaptiveMode::kBinary ? geometry::AdaptiveMode::kBinary : geometry::AdaptiveMode::kSmooth,
+        radius_, lambda_, kAdaptMean, kAdaptVar);
   auto lam = [&](const char* term) -> const Buffer* { return adapt && cfg_.adaptive_on(term) ? &lambda_ : nullptr; };
 
   // The normal term is off (x1e-6) before normal_start_epoch, as the reference's schedule.

@@ -33,7 +33,7 @@ struct StageNet {
   std::function<void(bool training)> forward;
   std::function<void(const nn::PointView& dr, const nn::PointView& dn, const nn::PointView* dw)> backward;
   std::function<nn::PointView()> coord, normal;
-  std::function<nn::PointView()> weights;  // predicted weights [J][ld], or empty
+  std::function<nn::PointView()> weights;   // predicted weights [J][ld], or empty
   std::function<nn::MapView()> unet_input;  // posmap input, or empty
   size_t ld = 0;
 };

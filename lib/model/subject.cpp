@@ -58,12 +58,13 @@ void Subject::build_queries(Runtime& rt, int res, QueryData& q) {
   std::vector<float> tn;
   body::compute_vertex_normals(body_.vertices, body_.faces, tn);
   const auto shaped = body::shaped_vertices(body_, betas_);
-  q.tpos = channel_first(body::interpolate_cpu(body_.faces, body_.vertices.data(), V, 3, 1, q.set.face, q.set.bary, false),
-                         q.Q, 3);
+  q.tpos = channel_first(
+      body::interpolate_cpu(body_.faces, body_.vertices.data(), V, 3, 1, q.set.face, q.set.bary, false), q.Q, 3);
   q.tnrm = channel_first(body::interpolate_cpu(body_.faces, tn.data(), V, 3, 1, q.set.face, q.set.bary, true), q.Q, 3);
-  q.bhat = channel_first(body::interpolate_cpu(body_.faces, shaped.data(), V, 3, 1, q.set.face, q.set.bary, false), q.Q, 3);
-  q.w_body = channel_first(body::interpolate_cpu(body_.faces, body_.weights.data(), V, J, 1, q.set.face, q.set.bary, false),
-                           q.Q, J);
+  q.bhat =
+      channel_first(body::interpolate_cpu(body_.faces, shaped.data(), V, 3, 1, q.set.face, q.set.bary, false), q.Q, 3);
+  q.w_body = channel_first(
+      body::interpolate_cpu(body_.faces, body_.weights.data(), V, J, 1, q.set.face, q.set.bary, false), q.Q, J);
   q.uv = channel_first(q.set.uv_grid, q.Q, 2);
   q.d_tpos = Buffer::from(rt, q.tpos), q.d_tnrm = Buffer::from(rt, q.tnrm), q.d_bhat = Buffer::from(rt, q.bhat);
   q.d_w_body = Buffer::from(rt, q.w_body), q.d_uv = Buffer::from(rt, q.uv);

@@ -46,10 +46,10 @@ class Subject {
 // Posed-body data of frames on device, laid out per frame.
 struct PosedFrames {
   int frames = 0;
-  Buffer A;          // [F][J][12] row-major 3x4 canonical -> posed
-  Buffer b_coarse;   // [F][3][Qc] posed body at the coarse queries
-  Buffer b_fine;     // [F][3][Qf]
-  Buffer posmaps;    // [F][3][R][R] UNet input (posed body in UV space, background 0)
+  Buffer A;         // [F][J][12] row-major 3x4 canonical -> posed
+  Buffer b_coarse;  // [F][3][Qc] posed body at the coarse queries
+  Buffer b_fine;    // [F][3][Qf]
+  Buffer posmaps;   // [F][3][R][R] UNet input (posed body in UV space, background 0)
 };
 
 // Poses `poses` (F*J*3) with translations (F*3 or empty) and fills PosedFrames on device.
@@ -59,8 +59,8 @@ PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>&
 // All frames of a capture split on device: posed data plus scans subsampled to a fixed count.
 struct FrameStore {
   PosedFrames posed;
-  int spad = 0;             // scan points per frame slot (multiple of 128)
-  std::vector<int> counts;  // scan points per frame
+  int spad = 0;                // scan points per frame slot (multiple of 128)
+  std::vector<int> counts;     // scan points per frame
   Buffer scans, scan_normals;  // [F][3][spad]
   std::vector<std::string> names;
   int frames() const { return posed.frames; }

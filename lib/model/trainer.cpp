@@ -67,8 +67,9 @@ bool load_ckpt(const std::string& path, const std::string& config_hash, Checkpoi
   std::fclose(f);
   BinReader r(path, kCkptMagic, kCkptVersion, "checkpoint");
   if (r.text("config_hash") != config_hash)
-    fail(ErrorCode::kInvalidArgument, path + ": this checkpoint belongs to another config or dataset; "
-                                             "remove it or pick another checkpoint folder");
+    fail(ErrorCode::kInvalidArgument, path +
+                                          ": this checkpoint belongs to another config or dataset; "
+                                          "remove it or pick another checkpoint folder");
   const auto meta = r.ints("meta");
   if (meta.size() != 2) fail(ErrorCode::kFormat, path + ": damaged meta section");
   c.epochs_done = meta[0];
@@ -143,7 +144,8 @@ class Loop {
           p.eta_seconds = std::max(0.0, left) * step_time_;
           if (!opt_.progress(p)) {
             if (!path.empty() && epoch > start) save(path, s, adam, epoch, history);
-            fail(ErrorCode::kCancelled, "training cancelled in the " + s.name + " stage, epoch " + std::to_string(epoch));
+            fail(ErrorCode::kCancelled,
+                 "training cancelled in the " + s.name + " stage, epoch " + std::to_string(epoch));
           }
         }
       }
@@ -159,7 +161,9 @@ class Loop {
   }
 
  private:
-  long skipped_steps(const StageRun& s, int start, int nb) const { return static_cast<long>(done_epochs_ + start) * nb; }
+  long skipped_steps(const StageRun& s, int start, int nb) const {
+    return static_cast<long>(done_epochs_ + start) * nb;
+  }
   void save(const std::string& path, const StageRun& s, nn::Adam& adam, int epochs_done,
             const nlohmann::json& history) {
     Checkpoint c;
@@ -244,8 +248,7 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
     cn.allocate(rt);
     cn.bind(rt, qc, B);
     Stage stage(rt, cfg, subject, qc, B, coarse_stage_net(rt, cn), qc.d_bhat, &qc.d_w_body, nullptr, true);
-    if (!loop.run({"coarse", cfg.coarse.epochs, &stage, &cn.store(), cn.code_offset(), cn.code_size()},
-                  result.history))
+    if (!loop.run({"coarse", cfg.coarse.epochs, &stage, &cn.store(), cn.code_offset(), cn.code_size()}, result.history))
       return result;
     cn.bind(rt, qf, 1);
     cn.forward(rt, false);
@@ -274,7 +277,7 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   FineNet fn(cfg, J);
   fn.allocate(rt);
   fn.bind(rt, qf, B);
-  const Buffer* w_fixed = cfg.lbs_weights == LbsWeights::kBody ? &qf.d_w_body
+  const Buffer* w_fixed = cfg.lbs_weights == LbsWeights::kBody    ? &qf.d_w_body
                           : cfg.lbs_weights == LbsWeights::kField ? &w_field
                                                                   : nullptr;
   if (cfg.predicts_weights() && need_field && cfg.fine.lbs_warmup_steps > 0) {
@@ -295,8 +298,8 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   a.w_field = w_field_host;
   a.query_face = qf.set.face;
   a.query_bary = qf.set.bary;
-  a.meta = {{"history", result.history}, {"train_frames", cap.frames.size()}, {"queries", qf.Q},
-            {"coarse_queries", qc.Q}};
+  a.meta = {
+      {"history", result.history}, {"train_frames", cap.frames.size()}, {"queries", qf.Q}, {"coarse_queries", qc.Q}};
   result.finished = true;
   return result;
 }

@@ -10,7 +10,8 @@ namespace skirt {
 
 Buffer::Buffer(Runtime& rt, size_t bytes, cl_mem_flags flags) : bytes_(bytes) {
   if (bytes > rt.info().max_alloc_bytes && rt.info().max_alloc_bytes > 0)
-    fail(ErrorCode::kOutOfMemory, "buffer of " + std::to_string(bytes) + " bytes exceeds the device's largest allocation (" +
+    fail(ErrorCode::kOutOfMemory, "buffer of " + std::to_string(bytes) +
+                                      " bytes exceeds the device's largest allocation (" +
                                       std::to_string(rt.info().max_alloc_bytes) + " bytes)");
   cl_int err = CL_SUCCESS;
   mem_ = clCreateBuffer(rt.context(), flags, bytes == 0 ? 4 : bytes, nullptr, &err);

@@ -83,8 +83,7 @@ void cl_check(cl_int err, const char* what) {
   if (err == CL_SUCCESS) return;
   const bool oom = err == CL_MEM_OBJECT_ALLOCATION_FAILURE || err == CL_OUT_OF_HOST_MEMORY ||
                    err == CL_OUT_OF_RESOURCES || err == CL_INVALID_BUFFER_SIZE;
-  throw Error(oom ? ErrorCode::kOutOfMemory : ErrorCode::kDevice,
-              std::string(what) + " failed: " + cl_error_name(err));
+  throw Error(oom ? ErrorCode::kOutOfMemory : ErrorCode::kDevice, std::string(what) + " failed: " + cl_error_name(err));
 }
 
 }  // namespace skirt

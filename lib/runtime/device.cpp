@@ -55,7 +55,9 @@ bool env_matches(const char* env, const std::string& name, int index) {
 }
 
 std::string describe(const std::vector<DeviceInfo>& all) {
-  if (all.empty()) return "no OpenCL platform found: install pocl-opencl-icd (apt-get install pocl-opencl-icd) or your GPU vendor's OpenCL driver";
+  if (all.empty())
+    return "no OpenCL platform found: install pocl-opencl-icd (apt-get install pocl-opencl-icd) or your GPU vendor's "
+           "OpenCL driver";
   std::ostringstream os;
   os << "available devices:";
   for (const auto& d : all)

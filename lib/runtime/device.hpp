@@ -27,11 +27,11 @@ struct DeviceInfo {
 
 // How to pick a device. Fields left at their defaults do not constrain the choice.
 struct DeviceSelector {
-  int platform_index = -1;       // -1: any platform
-  int device_index = -1;         // -1: any device (index within the chosen platform)
-  std::string name_substring;    // case-insensitive substring of the device name ("" = any)
-  cl_device_type type = 0;       // CL_DEVICE_TYPE_GPU/CPU/...; 0 = any
-  bool use_environment = true;   // apply SKIRT_PLATFORM / SKIRT_DEVICE on top of the fields above
+  int platform_index = -1;      // -1: any platform
+  int device_index = -1;        // -1: any device (index within the chosen platform)
+  std::string name_substring;   // case-insensitive substring of the device name ("" = any)
+  cl_device_type type = 0;      // CL_DEVICE_TYPE_GPU/CPU/...; 0 = any
+  bool use_environment = true;  // apply SKIRT_PLATFORM / SKIRT_DEVICE on top of the fields above
 };
 
 // Every device of every platform; an empty list when no ICD is installed (never throws for that).

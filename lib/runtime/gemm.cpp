@@ -46,8 +46,8 @@ void check_matrix(const char* name, cl_mem m, size_t rows, size_t cols, size_t o
               std::to_string(rows) + ")");
   const size_t last = off + (batch - 1) * stride + (cols - 1) * ld + rows;  // one past the last element
   require(last * sizeof(float) <= mem_size(m), ErrorCode::kInvalidSize,
-          std::string("gemm: matrix ") + name + " (" + std::to_string(rows) + "x" + std::to_string(cols) +
-              ", ld " + std::to_string(ld) + ", offset " + std::to_string(off) + ") does not fit its buffer");
+          std::string("gemm: matrix ") + name + " (" + std::to_string(rows) + "x" + std::to_string(cols) + ", ld " +
+              std::to_string(ld) + ", offset " + std::to_string(off) + ") does not fit its buffer");
 }
 
 const char* clblast_status_text(clblast::StatusCode s) {
@@ -157,11 +157,12 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
                                            batch.c_stride, batch.count, rt.queue_ptr(), nullptr);
   }
   if (s != clblast::StatusCode::kSuccess) {
-    const bool oom = s == clblast::StatusCode::kOpenCLOutOfResources || s == clblast::StatusCode::kOpenCLOutOfHostMemory ||
+    const bool oom = s == clblast::StatusCode::kOpenCLOutOfResources ||
+                     s == clblast::StatusCode::kOpenCLOutOfHostMemory ||
                      s == clblast::StatusCode::kTempBufferAllocFailure;
     fail(oom ? ErrorCode::kOutOfMemory : ErrorCode::kDevice,
-         "CLBlast GEMM " + std::to_string(m) + "x" + std::to_string(n) + "x" + std::to_string(k) + " failed: " +
-             clblast_status_text(s) + " (status " + std::to_string(static_cast<int>(s)) + ")");
+         "CLBlast GEMM " + std::to_string(m) + "x" + std::to_string(n) + "x" + std::to_string(k) +
+             " failed: " + clblast_status_text(s) + " (status " + std::to_string(static_cast<int>(s)) + ")");
   }
 }
 

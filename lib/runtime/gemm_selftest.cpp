@@ -21,7 +21,9 @@ GemmMeasurement measure_gemm(Runtime& rt, size_t m, size_t n, size_t k, int repe
   for (auto& v : x) v = d(gen);
   for (auto& v : w) v = d(gen);
   Buffer bx = Buffer::from(rt, x), bw = Buffer::from(rt, w), by(rt, n * m * sizeof(float));
-  auto run = [&] { gemm(rt, Trans::kNo, Trans::kYes, m, n, k, 1.f, bx.mem(), 0, m, bw.mem(), 0, n, 0.f, by.mem(), 0, m); };
+  auto run = [&] {
+    gemm(rt, Trans::kNo, Trans::kYes, m, n, k, 1.f, bx.mem(), 0, m, bw.mem(), 0, n, 0.f, by.mem(), 0, m);
+  };
   run();  // warm-up: compiles the kernels
   rt.finish();
   std::vector<double> t;

@@ -65,8 +65,7 @@ std::unique_ptr<Runtime> Runtime::create(const DeviceSelector& selector, const R
   rt->options_ = options;
   rt->info_ = select_device(selector);
   cl_int err = CL_SUCCESS;
-  cl_context_properties props[] = {CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(rt->info_.platform),
-                                   0};
+  cl_context_properties props[] = {CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(rt->info_.platform), 0};
   rt->context_ = clCreateContext(props, 1, &rt->info_.device, nullptr, nullptr, &err);
   cl_check(err, "clCreateContext");
   const cl_command_queue_properties qp = options.profiling ? CL_QUEUE_PROFILING_ENABLE : 0;

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "runtime/cl.hpp"
 #include "runtime/buffer.hpp"
+#include "runtime/cl.hpp"
 #include "runtime/device.hpp"
 
 namespace skirt {
@@ -21,7 +21,7 @@ struct RuntimeOptions {
   // Folder of the on-disk program-binary cache and tuning results. "" = SKIRT_CACHE_DIR, else
   // $XDG_CACHE_HOME/skirt, else ~/.cache/skirt. "off" disables the disk cache.
   std::string cache_dir;
-  bool profiling = false;  // create the queue with CL_QUEUE_PROFILING_ENABLE
+  bool profiling = false;    // create the queue with CL_QUEUE_PROFILING_ENABLE
   bool apply_tuning = true;  // apply the GEMM tuning database to CLBlast on creation
 };
 
@@ -30,8 +30,7 @@ class Runtime {
   // Picks a device with `selector`, creates a context and an in-order queue.
   static std::unique_ptr<Runtime> create(const DeviceSelector& selector, const RuntimeOptions& options = {});
   // Uses a host application's context and queue; both are retained here and released on destruction.
-  static std::unique_ptr<Runtime> wrap(cl_context context, cl_command_queue queue,
-                                       const RuntimeOptions& options = {});
+  static std::unique_ptr<Runtime> wrap(cl_context context, cl_command_queue queue, const RuntimeOptions& options = {});
   ~Runtime();
   Runtime(const Runtime&) = delete;
   Runtime& operator=(const Runtime&) = delete;

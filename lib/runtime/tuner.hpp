@@ -19,7 +19,7 @@ struct TuneOptions {
 };
 
 struct TuneResult {
-  TuningEntry entry;            // what was saved (or the entry kept, when tuning did not beat it)
+  TuningEntry entry;  // what was saved (or the entry kept, when tuning did not beat it)
   double before_gflops = 0, after_gflops = 0;
   bool improved = false;
   std::string saved_path;

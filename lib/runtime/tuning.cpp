@@ -32,16 +32,42 @@ const std::vector<BuiltinRow>& builtin_rows() {
        "avx512",
        "pocl-cpu-avx512",
        {{"Xgemm",
-         {{"GEMMK", 0}, {"KREG", 1}, {"KWG", 16}, {"KWI", 2}, {"MDIMA", 16}, {"MDIMC", 8}, {"MWG", 128},
-          {"NDIMB", 32}, {"NDIMC", 16}, {"NWG", 128}, {"SA", 0}, {"SB", 0}, {"STRM", 1}, {"STRN", 1}, {"VWM", 8},
+         {{"GEMMK", 0},
+          {"KREG", 1},
+          {"KWG", 16},
+          {"KWI", 2},
+          {"MDIMA", 16},
+          {"MDIMC", 8},
+          {"MWG", 128},
+          {"NDIMB", 32},
+          {"NDIMC", 16},
+          {"NWG", 128},
+          {"SA", 0},
+          {"SB", 0},
+          {"STRM", 1},
+          {"STRN", 1},
+          {"VWM", 8},
           {"VWN", 4}}},
         {"GemmRoutine", {{"XGEMM_MIN_INDIRECT_SIZE", 128}}}}},
       {"Portable Computing Language",
        "pthread",
        "pocl-cpu-generic",
        {{"Xgemm",
-         {{"GEMMK", 0}, {"KREG", 1}, {"KWG", 16}, {"KWI", 2}, {"MDIMA", 16}, {"MDIMC", 8}, {"MWG", 128},
-          {"NDIMB", 32}, {"NDIMC", 16}, {"NWG", 128}, {"SA", 0}, {"SB", 0}, {"STRM", 1}, {"STRN", 1}, {"VWM", 8},
+         {{"GEMMK", 0},
+          {"KREG", 1},
+          {"KWG", 16},
+          {"KWI", 2},
+          {"MDIMA", 16},
+          {"MDIMC", 8},
+          {"MWG", 128},
+          {"NDIMB", 32},
+          {"NDIMC", 16},
+          {"NWG", 128},
+          {"SA", 0},
+          {"SB", 0},
+          {"STRM", 1},
+          {"STRN", 1},
+          {"VWM", 8},
           {"VWN", 4}}},
         {"GemmRoutine", {{"XGEMM_MIN_INDIRECT_SIZE", 128}}}}},
   };
@@ -91,8 +117,8 @@ void apply_tuning(const DeviceInfo& d, const TuningEntry& e) {
     std::unordered_map<std::string, size_t> m(params.begin(), params.end());
     const auto s = clblast::OverrideParameters(d.device, kname, clblast::Precision::kSingle, m);
     if (s != clblast::StatusCode::kSuccess)
-      fail(ErrorCode::kDevice, "CLBlast rejected the " + kname + " parameters of tuning entry '" + e.name +
-                                   "' (" + e.source + "): status " + std::to_string(static_cast<int>(s)));
+      fail(ErrorCode::kDevice, "CLBlast rejected the " + kname + " parameters of tuning entry '" + e.name + "' (" +
+                                   e.source + "): status " + std::to_string(static_cast<int>(s)));
   }
 }
 
@@ -114,7 +140,8 @@ TuningParams current_clblast_params(const DeviceInfo& d, const std::string& kern
   std::unordered_map<std::string, size_t> m;
   const auto s = clblast::RetrieveParameters(d.device, kernel, clblast::Precision::kSingle, m);
   if (s != clblast::StatusCode::kSuccess)
-    fail(ErrorCode::kDevice, "CLBlast RetrieveParameters(" + kernel + ") failed: " + std::to_string(static_cast<int>(s)));
+    fail(ErrorCode::kDevice,
+         "CLBlast RetrieveParameters(" + kernel + ") failed: " + std::to_string(static_cast<int>(s)));
   return TuningParams(m.begin(), m.end());
 }
 

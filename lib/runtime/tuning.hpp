@@ -14,8 +14,8 @@ struct DeviceInfo;
 using TuningParams = std::map<std::string, size_t>;
 
 struct TuningEntry {
-  std::string name;    // which entry: e.g. "pocl-cpu-avx512" or the tuned file's device name
-  std::string source;  // "built-in", "tuned: <path>", or "none" (CLBlast's own defaults)
+  std::string name;                             // which entry: e.g. "pocl-cpu-avx512" or the tuned file's device name
+  std::string source;                           // "built-in", "tuned: <path>", or "none" (CLBlast's own defaults)
   std::map<std::string, TuningParams> kernels;  // CLBlast kernel name -> parameters
 };
 

@@ -1,11 +1,12 @@
 // test_support.cpp: implementation of the shared test helpers.
 #include "test_support.hpp"
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <mutex>
-#include <unistd.h>
 
 #include "runtime/runtime.hpp"
 
