@@ -311,8 +311,10 @@ TEST(Tuning, BuiltInEntryForPoclAndUserFileWins) {
 TEST(Tuning, AppliedParametersAreInForce) {
   Runtime& rt = test::runtime();
   if (rt.tuning().kernels.count("Xgemm") == 0) GTEST_SKIP() << "no built-in entry for " << rt.info().device_name;
-  const auto now = current_clblast_params(rt.info(), "Xgemm");
-  for (const auto& [k, v] : rt.tuning().kernels.at("Xgemm")) EXPECT_EQ(now.at(k), v) << k;
+  for (const auto& [kernel, params] : rt.tuning().kernels) {
+    const auto now = current_clblast_params(rt.info(), kernel);
+    for (const auto& [k, v] : params) EXPECT_EQ(now.at(k), v) << kernel << "." << k;
+  }
 }
 
 TEST(FsUtil, AtomicWriteLeavesNoTempFiles) {

@@ -3,6 +3,8 @@
 
 #include <clblast.h>
 
+#include <algorithm>
+
 #include "runtime/gemm_selftest.hpp"
 #include "runtime/runtime.hpp"
 
@@ -36,7 +38,7 @@ TuneResult tune_device(Runtime& rt, const TuneOptions& o) {
     e.kernels["Xgemm"] = TuningParams(p.begin(), p.end());
   step(o, "XgemmDirect", 0.7, "CLBlast XgemmDirect tuner");
   p.clear();
-  if (clblast::TuneXgemmDirect<float>(rt.queue_ptr(), 256, 256, 256, 1.0, p) == clblast::StatusCode::kSuccess)
+  if (clblast::TuneXgemmDirect<float>(rt.queue_ptr(), 256, 256, 256, o.fraction, p) == clblast::StatusCode::kSuccess)
     e.kernels["XgemmDirect"] = TuningParams(p.begin(), p.end());
   const std::pair<const char*, Tuner> small[] = {{"Copy", &clblast::TuneCopy<float>},
                                                  {"Pad", &clblast::TunePad<float>},
@@ -47,7 +49,9 @@ TuneResult tune_device(Runtime& rt, const TuneOptions& o) {
     step(o, name, f, std::string("CLBlast ") + name + " tuner");
     f += 0.04;
     p.clear();
-    if (fn(rt.queue_ptr(), 1024, 1024, 1.0, p) == clblast::StatusCode::kSuccess)
+    // Their search spaces are small (tens to hundreds of kernels): a larger share of each.
+    if (fn(rt.queue_ptr(), 1024, 1024, std::min(1.0, std::max(0.1, 10 * o.fraction)), p) ==
+        clblast::StatusCode::kSuccess)
       e.kernels[name] = TuningParams(p.begin(), p.end());
   }
   step(o, "verify", 0.97, "measuring the tuned parameters");

@@ -25,7 +25,8 @@ struct BuiltinRow {
 };
 
 // PoCL's CPU device ("pthread-<llvm cpu>-<model>"). Xgemm from stack.md (tuned on a 2-vCPU AVX-512
-// machine, cm+padM layout); the others from CLBlast's tuners run on the same kind of machine.
+// machine, cm+padM layout); XgemmDirect, Copy, Pad, Transpose and Padtranspose from CLBlast's tuners
+// run through `skirt tune` on the same kind of machine. The generic row keeps CLBlast's own for those.
 const std::vector<BuiltinRow>& builtin_rows() {
   static const std::vector<BuiltinRow> rows = {
       {"Portable Computing Language",
@@ -48,7 +49,23 @@ const std::vector<BuiltinRow>& builtin_rows() {
           {"STRN", 1},
           {"VWM", 8},
           {"VWN", 4}}},
-        {"GemmRoutine", {{"XGEMM_MIN_INDIRECT_SIZE", 128}}}}},
+        {"GemmRoutine", {{"XGEMM_MIN_INDIRECT_SIZE", 128}}},
+        // From `skirt tune --fraction 0.002` on a 2-vCPU Xeon (AVX-512), PoCL 3.1, CLBlast 1.5.3.
+        {"XgemmDirect",
+         {{"KWID", 2},
+          {"MDIMAD", 8},
+          {"MDIMCD", 32},
+          {"NDIMBD", 32},
+          {"NDIMCD", 8},
+          {"PADA", 1},
+          {"PADB", 1},
+          {"VWMD", 2},
+          {"VWND", 2},
+          {"WGD", 64}}},
+        {"Copy", {{"COPY_DIMX", 16}, {"COPY_DIMY", 32}, {"COPY_VW", 2}, {"COPY_WPT", 1}}},
+        {"Pad", {{"PAD_DIMX", 32}, {"PAD_DIMY", 8}, {"PAD_WPTX", 4}, {"PAD_WPTY", 1}}},
+        {"Transpose", {{"TRA_DIM", 8}, {"TRA_PAD", 0}, {"TRA_SHUFFLE", 1}, {"TRA_WPT", 8}}},
+        {"Padtranspose", {{"PADTRA_PAD", 1}, {"PADTRA_TILE", 16}, {"PADTRA_WPT", 4}}}}},
       {"Portable Computing Language",
        "pthread",
        "pocl-cpu-generic",
