@@ -2,10 +2,9 @@
 // opening a folder (ours or ReSynth/CAPE-style npz frames) into training captures.
 #include <cstring>
 
-#include "body/procedural_body.hpp"
 #include "capi_internal.hpp"
 #include "synth/dataset.hpp"
-#include "synth/sequence.hpp"
+#include "synth/synthesize.hpp"
 
 using namespace skirt::capi;
 using skirt::ErrorCode;
@@ -109,45 +108,15 @@ SKIRT_API skirt_status skirt_dataset_synthesize(skirt_context* ctx, const char* 
     so.use_bvh = o->use_bvh != 0;
     so.scan.points = o->scan_points;
     so.scan.raw = o->raw_scan != 0;
-    const skirt::body::ProceduralBodyParams bp;
-    const skirt::body::BodyModel model = skirt::body::make_procedural_body(bp);
-    SubjectInfo info;
-    info.subject = std::string("procedural_") + outfit_name(so.outfit);
-    info.body_model = model.name;
-    info.joints = model.num_joints;
-    info.shape_coefficients = model.num_shape;
-    info.body_params = {
-        {"height", bp.height}, {"girth", bp.girth}, {"hips", bp.hips}, {"target_vertices", bp.target_vertices}};
-    info.outfit = outfit_name(so.outfit);
-    info.fps = so.fps;
-    info.seed = so.seed;
-    info.normalized = so.normalize;
-    info.raw_scan = so.scan.raw;
-    DatasetWriter writer(folder, info);
-    const int total = o->train_frames + o->test_frames;
-    int done = 0;
-    for (Split split : {Split::kTrain, Split::kTest}) {
-      SynthOptions s = so;
-      s.frames = split == Split::kTrain ? o->train_frames : o->test_frames;
-      SequenceSynth synth(model, s);
-      synth.run(split, [&](const FrameState& st) {
-        CaptureFrame f;
-        f.points = st.scan.points;
-        f.normals = st.scan.normals;
-        f.poses = st.pose;
-        f.trans = st.trans;
-        f.betas = st.betas;
-        writer.add(split_name(split), f);
-        ++done;
-        if (o->progress) {
-          const std::string msg = std::string(split_name(split)) + " frame " + std::to_string(st.index + 1);
-          if (o->progress("synth", double(done) / total, msg.c_str(), o->user) != 0)
-            skirt::fail(ErrorCode::kCancelled, "synthesis cancelled");
-        }
-      });
-      writer.set_motion(split_name(split), synth.motion().source);
-    }
-    writer.finish();
+    SynthesizeOptions ds;
+    ds.test_frames = o->test_frames;
+    ds.store_body_vertices = false;
+    if (o->progress)
+      ds.progress = [o](int done, int total, const std::string& msg) {
+        return o->progress("synth", double(done) / total, msg.c_str(), o->user) == 0;
+      };
+    so.frames = o->train_frames;
+    synthesize_dataset(folder, so, skirt::body::ProceduralBodyParams{}, ds);
     *out = load(folder).release();
     clear(ctx);
   });

@@ -2,7 +2,6 @@
 #include "model/compose.hpp"
 
 #include <cmath>
-#include <memory>
 
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
@@ -10,15 +9,8 @@
 namespace skirt::model {
 
 namespace {
-// Absent buffers still need a valid cl_mem argument on some drivers: bind a tiny dummy.
-cl_mem or_dummy(Runtime& rt, cl_mem m) {
-  static thread_local std::vector<std::pair<cl_context, std::shared_ptr<Buffer>>> dummies;
-  if (m) return m;
-  for (auto& [ctx, buf] : dummies)
-    if (ctx == rt.context()) return buf->mem();
-  dummies.emplace_back(rt.context(), std::make_shared<Buffer>(rt, 64));
-  return dummies.back().second->mem();
-}
+// Absent buffers still need a valid cl_mem argument on some drivers: bind the runtime's small dummy.
+cl_mem or_dummy(Runtime& rt, cl_mem m) { return m ? m : rt.scratch(kScratchDummy, 64).mem(); }
 }  // namespace
 
 void compose_forward(Runtime& rt, const ComposeArgs& a, cl_mem x, cl_mem n, cl_mem disp, cl_mem e, cl_mem w_geo) {

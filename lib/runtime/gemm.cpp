@@ -20,7 +20,6 @@ namespace {
 // Skinny shapes go to our kernel below this size (CLBlast's direct kernel is ~30x slower there).
 constexpr size_t kSkinnyMax = 16;
 std::atomic<bool> g_force_clblast{false};
-constexpr int kScratchGemmSlices = 1;
 
 // How many slices to split the inner dimension into: enough that the output tiles times slices keep
 // every compute unit busy (two work-groups each), with slices of at least 1024 along k.

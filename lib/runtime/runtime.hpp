@@ -15,6 +15,12 @@
 namespace skirt {
 
 class ProgramCache;
+
+// Runtime::scratch slots, one per purpose, named here so no two users share one by accident.
+enum ScratchSlot : int {
+  kScratchGemmSlices = 1,  // gemm(): partial products of a split inner dimension
+  kScratchDummy = 2,       // a 64-byte buffer bound to absent optional kernel arguments
+};
 struct TuningEntry;
 
 struct RuntimeOptions {

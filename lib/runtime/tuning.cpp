@@ -27,29 +27,19 @@ struct BuiltinRow {
 // PoCL's CPU device ("pthread-<llvm cpu>-<model>"). Xgemm from stack.md (tuned on a 2-vCPU AVX-512
 // machine, cm+padM layout); XgemmDirect, Copy, Pad, Transpose and Padtranspose from CLBlast's tuners
 // run through `skirt tune` on the same kind of machine. The generic row keeps CLBlast's own for those.
+// stack.md's tuned Xgemm (cm+padM layout) and the indirect-GEMM threshold, shared by both PoCL rows.
+const TuningParams kPoclXgemm = {{"GEMMK", 0}, {"KREG", 1},   {"KWG", 16},   {"KWI", 2},   {"MDIMA", 16}, {"MDIMC", 8},
+                                 {"MWG", 128}, {"NDIMB", 32}, {"NDIMC", 16}, {"NWG", 128}, {"SA", 0},     {"SB", 0},
+                                 {"STRM", 1},  {"STRN", 1},   {"VWM", 8},    {"VWN", 4}};
+const TuningParams kPoclIndirect = {{"XGEMM_MIN_INDIRECT_SIZE", 128}};
+
 const std::vector<BuiltinRow>& builtin_rows() {
   static const std::vector<BuiltinRow> rows = {
       {"Portable Computing Language",
        "avx512",
        "pocl-cpu-avx512",
-       {{"Xgemm",
-         {{"GEMMK", 0},
-          {"KREG", 1},
-          {"KWG", 16},
-          {"KWI", 2},
-          {"MDIMA", 16},
-          {"MDIMC", 8},
-          {"MWG", 128},
-          {"NDIMB", 32},
-          {"NDIMC", 16},
-          {"NWG", 128},
-          {"SA", 0},
-          {"SB", 0},
-          {"STRM", 1},
-          {"STRN", 1},
-          {"VWM", 8},
-          {"VWN", 4}}},
-        {"GemmRoutine", {{"XGEMM_MIN_INDIRECT_SIZE", 128}}},
+       {{"Xgemm", kPoclXgemm},
+        {"GemmRoutine", kPoclIndirect},
         // From `skirt tune --fraction 0.002` on a 2-vCPU Xeon (AVX-512), PoCL 3.1, CLBlast 1.5.3.
         {"XgemmDirect",
          {{"KWID", 2},
@@ -69,24 +59,7 @@ const std::vector<BuiltinRow>& builtin_rows() {
       {"Portable Computing Language",
        "pthread",
        "pocl-cpu-generic",
-       {{"Xgemm",
-         {{"GEMMK", 0},
-          {"KREG", 1},
-          {"KWG", 16},
-          {"KWI", 2},
-          {"MDIMA", 16},
-          {"MDIMC", 8},
-          {"MWG", 128},
-          {"NDIMB", 32},
-          {"NDIMC", 16},
-          {"NWG", 128},
-          {"SA", 0},
-          {"SB", 0},
-          {"STRM", 1},
-          {"STRN", 1},
-          {"VWM", 8},
-          {"VWN", 4}}},
-        {"GemmRoutine", {{"XGEMM_MIN_INDIRECT_SIZE", 128}}}}},
+       {{"Xgemm", kPoclXgemm}, {"GemmRoutine", kPoclIndirect}}},
   };
   return rows;
 }

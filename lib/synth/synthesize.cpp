@@ -4,14 +4,17 @@
 #include <algorithm>
 #include <chrono>
 
+#include "runtime/error.hpp"
 #include "synth/dataset.hpp"
 
 namespace skirt::synth {
 
 SynthesizeReport synthesize_dataset(const std::string& root, const SynthOptions& options,
-                                    const body::ProceduralBodyParams& bp, bool store_body_vertices) {
+                                    const body::ProceduralBodyParams& bp, const SynthesizeOptions& ds) {
   const auto t0 = std::chrono::steady_clock::now();
   const body::BodyModel model = body::make_procedural_body(bp);
+  const int test_frames = ds.test_frames < 0 ? options.frames : ds.test_frames;
+  const int total = options.frames + test_frames;
   SequenceSynth synth(model, options);
   SubjectInfo info;
   info.subject = std::string("procedural_") + outfit_name(options.outfit);
@@ -32,7 +35,11 @@ SynthesizeReport synthesize_dataset(const std::string& root, const SynthOptions&
   r.scan_points_min = 1 << 30;
   DatasetWriter writer(root, info);
   for (Split split : {Split::kTrain, Split::kTest}) {
-    synth.run(split, [&](const FrameState& st) {
+    // Each split is its own sequence (its own motion and frame count); the outfit is the same.
+    SynthOptions so = options;
+    so.frames = split == Split::kTrain ? options.frames : test_frames;
+    SequenceSynth split_synth(model, so);
+    split_synth.run(split, [&](const FrameState& st) {
       const auto w0 = std::chrono::steady_clock::now();
       CaptureFrame f;
       f.points = st.scan.points;
@@ -40,7 +47,7 @@ SynthesizeReport synthesize_dataset(const std::string& root, const SynthOptions&
       f.poses = st.pose;
       f.trans = st.trans;
       f.betas = st.betas;
-      if (store_body_vertices) f.body_vertices = st.body_vertices;
+      if (ds.store_body_vertices) f.body_vertices = st.body_vertices;
       writer.add(split_name(split), f);
       r.seconds_write += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       r.seconds_sim += st.seconds_sim;
@@ -49,9 +56,12 @@ SynthesizeReport synthesize_dataset(const std::string& root, const SynthOptions&
       r.scan_points_min = std::min(r.scan_points_min, n);
       r.scan_points_max = std::max(r.scan_points_max, n);
       (split == Split::kTrain ? r.frames_train : r.frames_test)++;
+      const std::string msg = std::string(split_name(split)) + " frame " + std::to_string(st.index + 1);
+      if (ds.progress && !ds.progress(r.frames_train + r.frames_test, total, msg))
+        fail(ErrorCode::kCancelled, "dataset synthesis cancelled");
     });
-    (split == Split::kTrain ? r.motion_train : r.motion_test) = synth.motion().source;
-    writer.set_motion(split_name(split), synth.motion().source);
+    (split == Split::kTrain ? r.motion_train : r.motion_test) = split_synth.motion().source;
+    writer.set_motion(split_name(split), split_synth.motion().source);
   }
   writer.finish();
   r.seconds_total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

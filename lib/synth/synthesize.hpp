@@ -2,6 +2,7 @@
 // subject and outfit: the train and test motions simulated and scanned, with timings.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "body/procedural_body.hpp"
@@ -19,9 +20,17 @@ struct SynthesizeReport {
   std::string motion_train, motion_test;  // Motion::source
 };
 
-// Builds the procedural body, simulates both splits and writes `root`. `store_body_vertices` adds the
-// posed body to every frame's .npz. Throws like its parts (kInvalidArgument, kIo, ...).
+// What a whole dataset adds to the per-sequence options.
+struct SynthesizeOptions {
+  int test_frames = -1;             // frames of the test split; -1: the same as SynthOptions::frames (train)
+  bool store_body_vertices = true;  // add the posed body to every frame's .npz
+  // Called after each written frame with (done, total); return false to cancel (throws kCancelled).
+  std::function<bool(int done, int total, const std::string& message)> progress;
+};
+
+// Builds the procedural body, simulates both splits and writes `root`. Throws like its parts
+// (kInvalidArgument, kIo, ...).
 SynthesizeReport synthesize_dataset(const std::string& root, const SynthOptions& options,
-                                    const body::ProceduralBodyParams& body = {}, bool store_body_vertices = true);
+                                    const body::ProceduralBodyParams& body = {}, const SynthesizeOptions& dataset = {});
 
 }  // namespace skirt::synth
