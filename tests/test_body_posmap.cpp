@@ -165,6 +165,23 @@ TEST_P(BodyPosmap, QuerySetUsesSkirtFlipAndSnapping) {
 
 INSTANTIATE_TEST_SUITE_P(Resolutions, BodyPosmap, ::testing::Values(128, 256));
 
+// Queries at arbitrary surface points (adaptive upsampling) use the pixel queries' UV convention:
+// at a 256^2 pixel's own (face, bary) the continuous map gives the snapped value to its rounding.
+TEST(BodyQuery, QueriesAtSurfacePointsMatchPixelQueries) {
+  const BodyModel m = test::make_chain_body();
+  const QuerySet q = make_query_set(rasterize_uv_cpu(m, 256));
+  const QuerySet at = make_query_set_at(m, q.face, q.bary);
+  ASSERT_EQ(at.size(), q.size());
+  EXPECT_EQ(at.face, q.face);
+  EXPECT_EQ(at.bary, q.bary);
+  for (size_t i = 0; i < q.uv.size(); ++i) {
+    ASSERT_NEAR(at.uv[i], q.uv[i], 0.51f / 255.f) << i;
+    ASSERT_FLOAT_EQ(at.uv_grid[i], 2 * at.uv[i] - 1);
+  }
+  EXPECT_THROW(make_query_set_at(m, {m.num_faces()}, {1, 0, 0}), Error);
+  EXPECT_THROW(make_query_set_at(m, {0, 1}, {1, 0, 0}), Error);
+}
+
 TEST(BodyQuery, DeviceInterpolationOfPositionsNormalsAndWeightsMatchesCpu) {
   Runtime& rt = test::runtime();
   const BodyModel m = test::make_chain_body();

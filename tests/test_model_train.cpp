@@ -6,12 +6,16 @@
 
 #include <cmath>
 #include <fstream>
+#include <numeric>
 #include <random>
 
 #include "body/posing.hpp"
+#include "body/posmap.hpp"
 #include "body/procedural_body.hpp"
+#include "geometry/nn_reference.hpp"
 #include "model/avatar.hpp"
 #include "model/trainer.hpp"
+#include "model/upsample.hpp"
 #include "runtime/runtime.hpp"
 #include "synth/sequence.hpp"
 #include "test_support.hpp"
@@ -114,7 +118,94 @@ Capture tiny_capture(int frames) {
 
 const nlohmann::json kSpec = {{"kind", "procedural"}};
 
+// Animating at a subset of the avatar's own queries (the path adaptive upsampling takes: coarse
+// network, field and LBS network re-evaluated at given surface points) reproduces those points.
+void expect_subset_matches(Runtime& rt, const Avatar& av, const std::vector<float>& pose, const std::string& what) {
+  Animator own(rt, av, test_body(), 1);
+  std::vector<float> p, n;
+  own.animate(pose, {}, 1, p, n);
+  body::QuerySet sub;
+  std::vector<int> idx;
+  for (int i = 0; i < own.num_points(); i += 7) idx.push_back(i);
+  body::QuerySet all = body::make_query_set(body::rasterize_uv_cpu(test_body(), av.config.fine.query_res));
+  for (int i : idx) {
+    sub.face.push_back(all.face[i]);
+    for (int k = 0; k < 3; ++k) sub.bary.push_back(all.bary[3 * i + k]);
+    for (int k = 0; k < 2; ++k) sub.uv.push_back(all.uv[2 * i + k]), sub.uv_grid.push_back(all.uv_grid[2 * i + k]);
+    sub.pixel.push_back(all.pixel[i]);
+  }
+  Animator at(rt, av, test_body(), 1, &sub);
+  ASSERT_EQ(at.num_points(), int(idx.size())) << what;
+  std::vector<float> ps, ns;
+  at.animate(pose, {}, 1, ps, ns);
+  double worst = 0;
+  for (size_t j = 0; j < idx.size(); ++j)
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, double(std::abs(ps[3 * j + c] - p[3 * idx[j] + c])));
+  EXPECT_LT(worst, 2e-5) << what;
+}
+
 }  // namespace
+
+TEST(Upsample, PointWeightsFollowTheKnnRadius) {
+  UpsampleOptions o;
+  // 9 points at radius 1 and one at 10: mean 1.9, std ~2.846; only the outlier passes 1.5 std.
+  std::vector<float> r(10, 1.f);
+  r[3] = 10.f;
+  const auto w = upsample_point_weights(r, o);
+  const double mean = 1.9, sd = std::sqrt((9 * 0.81 + 8.1 * 8.1) / 9.0);
+  for (int i = 0; i < 10; ++i) {
+    if (i == 3)
+      EXPECT_NEAR(w[i], std::exp2(((10 - mean) / sd) / 1.5), 1e-4);
+    else
+      EXPECT_EQ(w[i], 0.f);
+  }
+  o.z_max = 1.f;  // the clamp
+  EXPECT_NEAR(upsample_point_weights(r, o)[3], std::exp2(1 / 1.5), 1e-5);
+  EXPECT_EQ(upsample_point_weights(std::vector<float>(5, 2.f), o), std::vector<float>(5, 0.f));  // no spread
+  EXPECT_EQ(upsampled_max_points(100, {3, 600}), 100 + 600 + 300 + 200);
+  EXPECT_EQ(upsampled_max_points(47911, {1, 0}), 47911 + 5000);  // automatic: the reference's ratio
+  EXPECT_EQ(first_loop_samples(4791, {1, 0}), 500);
+  EXPECT_THROW(validate(UpsampleOptions{9, 10}), Error);
+  EXPECT_THROW(validate(UpsampleOptions{1, -1}), Error);
+}
+
+TEST(Upsample, SamplesFollowAreaTimesWeight) {
+  const auto& b = test_body();
+  // Points on faces 10 (weight 1, twice), 20 (weight 3) and 30 (weight 0): face weights 1, 3, 0.
+  const std::vector<int> pf = {10, 10, 20, 30};
+  const std::vector<float> pw = {1, 1, 3, 0};
+  const int N = 40000;
+  const SurfaceSamples s = sample_weighted_faces(b, pf, pw, N, 5);
+  ASSERT_EQ(s.face.size(), size_t(N));
+  auto area = [&](int f) {
+    const float* a = &b.vertices[b.faces[3 * f] * 3];
+    const float* c1 = &b.vertices[b.faces[3 * f + 1] * 3];
+    const float* c2 = &b.vertices[b.faces[3 * f + 2] * 3];
+    const double e1[3] = {c1[0] - a[0], c1[1] - a[1], c1[2] - a[2]}, e2[3] = {c2[0] - a[0], c2[1] - a[1], c2[2] - a[2]};
+    const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2],
+                 z = e1[0] * e2[1] - e1[1] * e2[0];
+    return 0.5 * std::sqrt(x * x + y * y + z * z);
+  };
+  int n10 = 0, n20 = 0;
+  for (int i = 0; i < N; ++i) {
+    ASSERT_TRUE(s.face[i] == 10 || s.face[i] == 20) << s.face[i];
+    n10 += s.face[i] == 10, n20 += s.face[i] == 20;
+    float sum = 0;
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_GE(s.bary[3 * i + k], 0.f);
+      sum += s.bary[3 * i + k];
+    }
+    ASSERT_NEAR(sum, 1.f, 1e-5);
+  }
+  const double p10 = area(10) * 1 / (area(10) * 1 + area(20) * 3);
+  EXPECT_NEAR(double(n10) / N, p10, 4 * std::sqrt(p10 * (1 - p10) / N));
+  // Barycentrics uniform over the triangle: the mean is the centroid.
+  double m1 = 0;
+  for (int i = 0; i < N; ++i) m1 += s.bary[3 * i + 1];
+  EXPECT_NEAR(m1 / N, 1.0 / 3, 0.01);
+  EXPECT_TRUE(sample_weighted_faces(b, pf, {0, 0, 0, 0}, 10, 1).face.empty());
+  EXPECT_EQ(sample_weighted_faces(b, pf, pw, 50, 7).face, sample_weighted_faces(b, pf, pw, 50, 7).face);
+}
 
 TEST(ModelConfig, PresetsOverridesAndUnknownKeys) {
   const auto q = make_config("quick");
@@ -186,6 +277,49 @@ TEST(ModelTrain, TrainsSavesLoadsAnimates) {
   EXPECT_GT(m.cd, 0);
   EXPECT_LT(m.cd, 4e-2);  // a 4-epoch toy: within ~20 cm RMS of the scan (the demo reaches 2e-3)
 
+  expect_subset_matches(rt, r.avatar, poses, "skirt");
+
+  // Adaptive upsampling: the query-set points come first, unchanged; the samples lie on the cloud.
+  UpsampleOptions up;
+  up.loops = 2;
+  up.samples = 120;
+  std::vector<std::vector<float>> up_p, up_n;
+  a1.animate_upsampled(poses, {}, 1, up, up_p, up_n);
+  ASSERT_EQ(up_p.size(), 1u);
+  const size_t base_n = pa.size() / 3, grown = up_p[0].size() / 3;
+  EXPECT_GT(grown, base_n);
+  EXPECT_LE(grown, size_t(upsampled_max_points(int(base_n), up)));
+  EXPECT_EQ(up_n[0].size(), up_p[0].size());
+  for (size_t i = 0; i < pa.size(); ++i) ASSERT_EQ(up_p[0][i], pa[i]);
+  double far = 0;
+  for (size_t j = base_n; j < grown; ++j) {
+    double best = 1e30;
+    for (size_t i = 0; i < base_n; ++i) {
+      double d = 0;
+      for (int c = 0; c < 3; ++c) d += std::pow(up_p[0][3 * j + c] - pa[3 * i + c], 2);
+      best = std::min(best, d);
+    }
+    far = std::max(far, std::sqrt(best));
+  }
+  EXPECT_LT(far, 0.15) << "an upsampled point lies far from the predicted cloud";
+  const auto ev_up = a1.evaluate({make_frame(7, 3000)}, 3000, nullptr, nullptr, &up);
+  EXPECT_GT(ev_up.metrics.cd, 0);
+  EXPECT_LT(ev_up.metrics.cd, 4e-2);
+  // The samples go where the cloud is sparse: the sparsest 5 % of the predicted points (largest kNN
+  // radius) gain close neighbours, the densest half barely changes.
+  const auto r0 = geometry::knn_radius_cpu(pa, 5), r1 = geometry::knn_radius_cpu(up_p[0], 5);
+  std::vector<int> order(base_n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int i, int j) { return r0[i] > r0[j]; });
+  double sparse0 = 0, sparse1 = 0, dense0 = 0, dense1 = 0;
+  const size_t top = std::max<size_t>(1, base_n / 20);
+  for (size_t k = 0; k < top; ++k) sparse0 += r0[order[k]], sparse1 += r1[order[k]];
+  for (size_t k = base_n / 2; k < base_n; ++k) dense0 += r0[order[k]], dense1 += r1[order[k]];
+  std::printf("upsampling: %zu -> %zu points; sparsest 5%% radius %.2f -> %.2f mm, densest half %.2f -> %.2f mm\n",
+              base_n, grown, 1e3 * sparse0 / top, 1e3 * sparse1 / top, 2e3 * dense0 / base_n, 2e3 * dense1 / base_n);
+  EXPECT_LT(sparse1, 0.7 * sparse0);
+  EXPECT_GT(dense1, 0.5 * dense0);
+
   // NaN poses are refused with a clear status.
   std::vector<float> bad = poses;
   bad[5] = std::nanf("");
@@ -245,6 +379,7 @@ TEST(ModelTrain, PopAndAblationsRun) {
     Animator a(rt, r.avatar, test_body(), 1);
     a.animate(pose_of(3, test_body().num_joints), {}, 1, p, n);
     for (float v : p) ASSERT_TRUE(std::isfinite(v)) << m;
+    if (m == "pop" || m == "ablation_b") expect_subset_matches(rt, r.avatar, pose_of(3, test_body().num_joints), m);
   }
 }
 

@@ -79,10 +79,16 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
   static DeviceFlags flags;
   static std::vector<std::string> avatars;
   static std::string data, split = "test";
+  static int up_loops = 0, up_samples = 0;
   flags.add(*app);
   app->add_option("dataset", data, "dataset folder")->required();
   app->add_option("avatars", avatars, "one or more avatar files")->required();
   app->add_option("--split", split, "train or test")->check(CLI::IsMember({"train", "test"}));
+  app->add_option("--upsample", up_loops, "also evaluate with adaptive upsampling (loops; 0 = off)")
+      ->check(CLI::Range(0, 8));
+  app->add_option("--upsample-samples", up_samples,
+                  "points the first upsampling loop adds (0: 5000 per 47,911 points, as the reference)")
+      ->check(CLI::Range(0, 1000000));
   app->callback([&run] {
     run = [] {
       skirt::Context ctx(flags.options());
@@ -95,6 +101,14 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
         const auto m = av.evaluate(ctx, ds, sp);
         std::printf("| %s | %d | %.3f | %.3f | %.2f | %.2f |\n", path.c_str(), m.frames, m.cd * 1e4, m.nml * 10,
                     m.radius_mean * 1e3, m.radius_std * 1e3);
+        if (up_loops > 0) {
+          skirt::UpsampleOptions uo;
+          uo.loops = up_loops;
+          uo.samples = up_samples;
+          const auto u = av.evaluate_upsampled(ctx, ds, sp, uo);
+          std::printf("| %s + adpt. up. | %d | %.3f | %.3f | %.2f | %.2f |\n", path.c_str(), u.frames, u.cd * 1e4,
+                      u.nml * 10, u.radius_mean * 1e3, u.radius_std * 1e3);
+        }
       }
       return 0;
     };

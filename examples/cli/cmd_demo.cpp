@@ -1,5 +1,6 @@
 // cmd_demo.cpp: `skirt demo`, the main job on built-in data: synthesise a long-dress sequence, train
-// SkiRT and POP with the quick config, animate the held-out poses, evaluate, and write a report
+// SkiRT and POP with the quick config (POP also with adaptive upsampling, the paper's "POP + Adpt.
+// up."), animate the held-out poses, evaluate, and write a report
 // folder (HTML + Markdown with the metrics table and PNG renders of prediction against ground truth
 // for several frames and both methods, plus a PLY per predicted frame).
 #include <chrono>
@@ -84,6 +85,30 @@ void write_reports(const std::string& dir, const std::string& outfit, const std:
   std::rename((dir + "/report.html.tmp").c_str(), (dir + "/report.html").c_str());
 }
 
+// metrics.json: the table as data, for `scripts/table1.sh` and anyone comparing runs.
+void write_metrics_json(const std::string& dir, const std::string& outfit, const std::vector<MethodResult>& res,
+                        int train_frames, int test_frames, const std::string& device) {
+  const std::string tmp = dir + "/metrics.json.tmp";
+  {
+    std::ofstream js(tmp);
+    js << "{\n  \"outfit\": \"" << outfit << "\", \"train_frames\": " << train_frames
+       << ", \"test_frames\": " << test_frames << ", \"device\": \"" << device << "\",\n  \"methods\": [";
+    char row[512];
+    for (size_t i = 0; i < res.size(); ++i) {
+      const auto& r = res[i];
+      std::snprintf(row, sizeof row,
+                    "%s\n    {\"method\": \"%s\", \"cd\": %.9g, \"s2m\": %.9g, \"m2s\": %.9g, \"nml\": %.9g, "
+                    "\"radius_mean\": %.9g, \"radius_std\": %.9g, \"train_seconds\": %.1f}",
+                    i ? "," : "", r.name.c_str(), r.m.cd, r.m.s2m, r.m.m2s, r.m.nml, r.m.radius_mean, r.m.radius_std,
+                    r.train_seconds);
+      js << row;
+    }
+    js << "\n  ]\n}\n";
+    if (!js) throw std::runtime_error("cannot write " + tmp);
+  }
+  std::rename(tmp.c_str(), (dir + "/metrics.json").c_str());
+}
+
 }  // namespace
 
 void add_demo(CLI::App& root, std::function<int()>& run) {
@@ -147,6 +172,15 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
         std::printf("%-10s CD %.3f x1e-4 m^2, NML %.3f x1e-1 on %d test frames\n", r.label.c_str(), r.m.cd * 1e4,
                     r.m.nml * 10, r.m.frames);
         results.push_back(r);
+        if (m == "pop") {  // the paper's "POP + Adpt. up." (Fig. 5): adaptive upsampling as a post-process
+          MethodResult u = r;
+          u.name = "pop_up";
+          u.label = "POP + adpt. up.";
+          u.m = avatars.back().evaluate_upsampled(ctx, ds, SKIRT_SPLIT_TEST, skirt::UpsampleOptions());
+          std::printf("%-10s CD %.3f x1e-4 m^2, NML %.3f x1e-1, kNN radius std %.2f -> %.2f mm\n", u.label.c_str(),
+                      u.m.cd * 1e4, u.m.nml * 10, r.m.radius_std * 1e3, u.m.radius_std * 1e3);
+          results.push_back(u);
+        }
       }
 
       // Animate the held-out poses: a PLY per frame and method; renders of a few frames.
@@ -188,6 +222,21 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
           }
         }
       }
+      for (size_t i = 0; i < methods.size(); ++i) {
+        if (methods[i] != "pop") continue;
+        for (int f : shown) {
+          std::vector<float> p(poses.begin() + size_t(f) * body.num_joints() * 3,
+                               poses.begin() + size_t(f + 1) * body.num_joints() * 3);
+          std::vector<float> t(trans.begin() + size_t(f) * 3, trans.begin() + size_t(f + 1) * 3);
+          std::vector<std::vector<float>> up, un;
+          avatars[i].animate_upsampled(ctx, p, t, 1, skirt::UpsampleOptions(), up, un, &body);
+          char name[64];
+          std::snprintf(name, sizeof name, "frame_%04d", f);
+          skirt::render_png(out + "/images/pop_up_" + name + "_front.png", up[0], un[0], front);
+          skirt::render_png(out + "/images/pop_up_" + name + "_side.png", up[0], un[0], side);
+        }
+      }
+      write_metrics_json(out, outfit, results, ds.frames(SKIRT_SPLIT_TRAIN), T, device);
       write_reports(out, outfit, results, shown, ds.frames(SKIRT_SPLIT_TRAIN), T, now() - t0, device);
       std::printf("\nreport: %s/report.html (and report.md), %.0f s in all\n", out.c_str(), now() - t0);
       return 0;

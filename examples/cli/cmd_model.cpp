@@ -61,7 +61,7 @@ void add_animate(CLI::App& root, std::function<int()>& run) {
   auto* app = root.add_subcommand("animate", "animate an avatar with new poses: one PLY (and PNG) per frame");
   static DeviceFlags flags;
   static std::string avatar, motion, out, data;
-  static int stride = 1, max_frames = 0;
+  static int stride = 1, max_frames = 0, up_loops = 0, up_samples = 0;
   static bool png = false;
   flags.add(*app);
   app->add_option("avatar", avatar, "avatar file")->required();
@@ -71,6 +71,10 @@ void add_animate(CLI::App& root, std::function<int()>& run) {
   app->add_option("--stride", stride, "keep every N-th motion frame");
   app->add_option("--max-frames", max_frames, "at most this many frames");
   app->add_flag("--png", png, "also render each frame to PNG");
+  app->add_option("--upsample", up_loops, "adaptive upsampling loops (paper 4.3; 0 = off)")->check(CLI::Range(0, 8));
+  app->add_option("--upsample-samples", up_samples,
+                  "points the first upsampling loop adds (0: 5000 per 47,911 points, as the reference)")
+      ->check(CLI::Range(0, 1000000));
   app->callback([&run] {
     run = [] {
       if (motion.empty() == data.empty()) throw std::runtime_error("give exactly one of --motion or --dataset");
@@ -100,11 +104,23 @@ void add_animate(CLI::App& root, std::function<int()>& run) {
         std::vector<float> p(poses.begin() + size_t(f0) * body.num_joints() * 3,
                              poses.begin() + size_t(f0 + c) * body.num_joints() * 3);
         std::vector<float> t(trans.begin() + size_t(f0) * 3, trans.begin() + size_t(f0 + c) * 3);
-        std::vector<float> pts, nrm;
-        av.animate(ctx, p, t, c, pts, nrm);
+        std::vector<std::vector<float>> fps(c), fns(c);
+        if (up_loops > 0) {
+          skirt::UpsampleOptions uo;
+          uo.loops = up_loops;
+          uo.samples = up_samples;
+          uo.seed = static_cast<uint32_t>(f0);  // distinct samples per chunk, reproducible per run
+          av.animate_upsampled(ctx, p, t, c, uo, fps, fns);
+        } else {
+          std::vector<float> pts, nrm;
+          av.animate(ctx, p, t, c, pts, nrm);
+          for (int k = 0; k < c; ++k) {
+            fps[k].assign(pts.begin() + size_t(k) * N * 3, pts.begin() + size_t(k + 1) * N * 3);
+            fns[k].assign(nrm.begin() + size_t(k) * N * 3, nrm.begin() + size_t(k + 1) * N * 3);
+          }
+        }
         for (int k = 0; k < c; ++k) {
-          std::vector<float> fp(pts.begin() + size_t(k) * N * 3, pts.begin() + size_t(k + 1) * N * 3);
-          std::vector<float> fn(nrm.begin() + size_t(k) * N * 3, nrm.begin() + size_t(k + 1) * N * 3);
+          const auto &fp = fps[k], &fn = fns[k];
           char name[64];
           std::snprintf(name, sizeof name, "/frame_%04d", f0 + k);
           skirt::write_ply(out + name + ".ply", fp, fn);
@@ -113,7 +129,8 @@ void add_animate(CLI::App& root, std::function<int()>& run) {
         bar.update(double(f0 + c) / frames, std::to_string(f0 + c) + "/" + std::to_string(frames) + " frames");
       }
       bar.done("");
-      std::printf("wrote %d frames of %d points to %s\n", frames, N, out.c_str());
+      std::printf("wrote %d frames of %d points%s to %s\n", frames, N, up_loops > 0 ? " (plus upsampled points)" : "",
+                  out.c_str());
       return 0;
     };
   });

@@ -158,6 +158,37 @@ QuerySet make_query_set(const UvRaster& r) {
   return q;
 }
 
+QuerySet make_query_set_at(const BodyModel& m, const std::vector<int>& face, const std::vector<float>& bary) {
+  const size_t N = face.size();
+  require(bary.size() == 3 * N, ErrorCode::kInvalidSize, "make_query_set_at: bary must hold 3 floats per point");
+  require(m.uv_faces.size() == m.faces.size() && !m.uvs.empty(), ErrorCode::kInvalidSize,
+          "make_query_set_at: the body has no UV atlas");
+  const int F = m.num_faces(), T = static_cast<int>(m.uvs.size() / 2);
+  QuerySet q;
+  q.face = face;
+  q.bary = bary;
+  q.pixel.assign(N, -1);
+  for (size_t i = 0; i < N; ++i) {
+    require(face[i] >= 0 && face[i] < F, ErrorCode::kInvalidValue,
+            "make_query_set_at: face index " + std::to_string(face[i]) + " out of range");
+    float u = 0, v = 0;
+    for (int k = 0; k < 3; ++k) {
+      const int t = m.uv_faces[3 * static_cast<size_t>(face[i]) + k];
+      require(t >= 0 && t < T, ErrorCode::kInvalidValue, "make_query_set_at: UV index out of range");
+      u += bary[3 * i + k] * m.uvs[2 * static_cast<size_t>(t)];
+      v += bary[3 * i + k] * m.uvs[2 * static_cast<size_t>(t) + 1];
+    }
+    // Image space (x = u, y = 1 - v, as uv_fixed_point), then snap_query_uv's affine map unrounded.
+    const float sx = std::clamp((u - 1.f / 512.f) * 256.f / 255.f, 0.f, 1.f);
+    const float sy = std::clamp((1.f - v - 1.f / 512.f) * 256.f / 255.f, 0.f, 1.f);
+    q.uv.push_back(sx);
+    q.uv.push_back(sy);
+    q.uv_grid.push_back(2.f * sx - 1.f);
+    q.uv_grid.push_back(2.f * sy - 1.f);
+  }
+  return q;
+}
+
 std::vector<float> interpolate_cpu(const std::vector<int>& faces, const float* attr, int V, int C, int frames,
                                    const std::vector<int>& pf, const std::vector<float>& pb, bool normalize) {
   const size_t N = pf.size();

@@ -69,6 +69,10 @@ UvRaster rasterize_uv_device(Runtime& rt, const BodyModel& model, int resolution
 QuerySet make_query_set(const UvRaster& raster);
 // SkiRT's snapping of one image-space UV coordinate (see the header comment).
 float snap_query_uv(float x);
+// A query set at arbitrary surface points (face, barycentric), e.g. adaptive upsampling's new samples:
+// UVs interpolated from the atlas and mapped as snap_query_uv maps pixel centres, without the
+// rounding. pixel is -1 and resolution 0 (no raster). kInvalidSize / kInvalidValue for bad inputs.
+QuerySet make_query_set_at(const BodyModel& model, const std::vector<int>& face, const std::vector<float>& bary);
 
 // CPU reference: interpolate per-vertex attributes (frames × V × C, or one shared V × C set when
 // frame_stride is 0) at (face, bary) points; face < 0 gives zeros. Output [frames][N][C].

@@ -31,6 +31,19 @@ skirt::model::ModelConfig config_from(const skirt_train_options* o) {
   return skirt::model::make_config(preset, method, overrides, "overrides_json");
 }
 
+// NULL gives the defaults; out-of-range values are refused (kInvalidArgument).
+skirt::model::UpsampleOptions upsample_from(const skirt_upsample_options* o) {
+  skirt::model::UpsampleOptions u;
+  if (o) {
+    check_struct(o->struct_size, sizeof(skirt_upsample_options), "skirt_upsample_options");
+    u.loops = o->loops;
+    u.samples = o->samples;
+    u.seed = o->seed;
+  }
+  skirt::model::validate(u);
+  return u;
+}
+
 }  // namespace
 
 namespace skirt::capi {
@@ -268,6 +281,84 @@ SKIRT_API skirt_status skirt_avatar_evaluate(skirt_context* ctx, skirt_avatar* a
     if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
     auto& an = animator_for(ctx, a, body);
     const auto r = an.evaluate(cap.frames, 1 << 30);
+    out->cd = r.metrics.cd, out->s2m = r.metrics.s2m, out->m2s = r.metrics.m2s, out->nml = r.metrics.nml;
+    out->radius_mean = r.radius_mean, out->radius_std = r.radius_std;
+    out->frames = static_cast<int32_t>(cap.frames.size());
+    clear(ctx);
+  });
+}
+
+SKIRT_API void skirt_upsample_options_init(skirt_upsample_options* o) {
+  if (!o) return;
+  std::memset(o, 0, sizeof(*o));
+  o->struct_size = sizeof(*o);
+  const skirt::model::UpsampleOptions d;
+  o->loops = d.loops;
+  o->samples = d.samples;
+  o->seed = d.seed;
+}
+
+SKIRT_API skirt_status skirt_avatar_upsampled_max_points(const skirt_avatar* a, const skirt_upsample_options* o,
+                                                         int32_t* count) {
+  return guard(nullptr, [&] {
+    need_avatar(a);
+    need(count, "count");
+    const auto u = upsample_from(o);
+    *count = skirt::model::upsampled_max_points(a->avatar.num_points(), u);
+  });
+}
+
+SKIRT_API skirt_status skirt_avatar_animate_upsampled(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
+                                                      const float* poses, const float* trans, int32_t frames,
+                                                      const skirt_upsample_options* o, float* points, float* normals,
+                                                      size_t capacity, int32_t* counts) {
+  return guard(ctx, [&] {
+    need_ctx(ctx);
+    need_avatar(a);
+    need(poses, "poses");
+    need(points, "points");
+    need(normals, "normals");
+    need(counts, "counts");
+    if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
+    const auto u = upsample_from(o);
+    const size_t M = static_cast<size_t>(skirt::model::upsampled_max_points(a->avatar.num_points(), u));
+    const size_t floats = size_t(frames) * M * 3;
+    if (capacity < floats)
+      skirt::fail(ErrorCode::kInvalidSize, "skirt_avatar_animate_upsampled: buffers hold " + std::to_string(capacity) +
+                                               " floats, the call writes " + std::to_string(floats));
+    auto& an = animator_for(ctx, a, body);
+    const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
+    std::vector<float> p(poses, poses + size_t(frames) * J * 3), t;
+    if (trans) t.assign(trans, trans + size_t(frames) * 3);
+    std::vector<std::vector<float>> xs, ns;
+    an.animate_upsampled(p, t, frames, u, xs, ns);
+    std::memset(points, 0, floats * sizeof(float));
+    std::memset(normals, 0, floats * sizeof(float));
+    for (int32_t f = 0; f < frames; ++f) {
+      std::memcpy(points + f * M * 3, xs[f].data(), xs[f].size() * sizeof(float));
+      std::memcpy(normals + f * M * 3, ns[f].data(), ns[f].size() * sizeof(float));
+      counts[f] = static_cast<int32_t>(xs[f].size() / 3);
+    }
+    clear(ctx);
+  });
+}
+
+SKIRT_API skirt_status skirt_avatar_evaluate_upsampled(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
+                                                       const skirt_dataset* ds, skirt_split split,
+                                                       const skirt_upsample_options* o, skirt_metrics* out) {
+  return guard(ctx, [&] {
+    need_ctx(ctx);
+    need_avatar(a);
+    need(ds, "dataset");
+    need(out, "out");
+    check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
+    const auto u = upsample_from(o);
+    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
+      skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
+    const auto& cap = ds->split(split);
+    if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
+    auto& an = animator_for(ctx, a, body);
+    const auto r = an.evaluate(cap.frames, 1 << 30, nullptr, nullptr, &u);
     out->cd = r.metrics.cd, out->s2m = r.metrics.s2m, out->m2s = r.metrics.m2s, out->nml = r.metrics.nml;
     out->radius_mean = r.radius_mean, out->radius_std = r.radius_std;
     out->frames = static_cast<int32_t>(cap.frames.size());

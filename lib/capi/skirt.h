@@ -318,6 +318,32 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_animate_cl(skirt_context* ct
                                                                const float* trans, int32_t frames, void* cl_points,
                                                                void* cl_normals);
 
+/* Adaptive upsampling (paper §4.3), a post-process: per frame, points whose kNN radius is over
+ * mean + 1.5 std weight the body faces they lie on; new surface samples are drawn there (probability
+ * ∝ area × weight) and the network runs at them. Loop l adds samples / (l + 1) points. */
+typedef struct skirt_upsample_options {
+  uint32_t struct_size;
+  int32_t loops;   /* 1 (default), in [0, 8]; 0: no upsampling */
+  int32_t samples; /* points the first loop adds; 0 (default): the reference's 5000 per 47,911 points */
+  uint32_t seed;   /* 0 (default): the samples are a function of (seed, frame, loop) */
+} skirt_upsample_options;
+
+SKIRT_API void skirt_upsample_options_init(skirt_upsample_options* options);
+/* The most points an upsampled frame has: the stride, in points, of skirt_avatar_animate_upsampled. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_upsampled_max_points(const skirt_avatar* avatar,
+                                                                         const skirt_upsample_options* options,
+                                                                         int32_t* count);
+/* skirt_avatar_animate with adaptive upsampling: frame f's points start at points + f*M*3 (M from
+ * skirt_avatar_upsampled_max_points), counts[f] (frames entries) of them valid: the avatar's own N
+ * points first, then the new samples; the rest of each slot is zero. capacity >= frames*M*3 floats.
+ * Needs an avatar trained by this version or later for SkiRT (the coarse network is stored). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_animate_upsampled(skirt_context* ctx, skirt_avatar* avatar,
+                                                                      const skirt_body* body, const float* poses,
+                                                                      const float* trans, int32_t frames,
+                                                                      const skirt_upsample_options* options,
+                                                                      float* points, float* normals, size_t capacity,
+                                                                      int32_t* counts);
+
 /* ---- Metrics --------------------------------------------------------------------------------- */
 typedef struct skirt_metrics {
   uint32_t struct_size;
@@ -338,6 +364,12 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_metrics_compute(skirt_context* ctx,
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_evaluate(skirt_context* ctx, skirt_avatar* avatar,
                                                              const skirt_body* body, const skirt_dataset* dataset,
                                                              skirt_split split, skirt_metrics* out);
+/* The same on adaptively upsampled clouds (metrics and uniformity of the grown clouds). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_evaluate_upsampled(skirt_context* ctx, skirt_avatar* avatar,
+                                                                       const skirt_body* body,
+                                                                       const skirt_dataset* dataset, skirt_split split,
+                                                                       const skirt_upsample_options* options,
+                                                                       skirt_metrics* out);
 
 /* ---- Points: rendering and files ------------------------------------------------------------------- */
 typedef struct skirt_render_options {

@@ -122,6 +122,9 @@ struct TrainOptions : skirt_train_options {
 struct RenderOptions : skirt_render_options {
   RenderOptions() { skirt_render_options_init(this); }
 };
+struct UpsampleOptions : skirt_upsample_options {
+  UpsampleOptions() { skirt_upsample_options_init(this); }
+};
 struct Metrics : skirt_metrics {
   Metrics() { skirt_metrics_init(this); }
 };
@@ -258,6 +261,32 @@ class Avatar : public detail::Handle<skirt_avatar, skirt_avatar_destroy> {
   Metrics evaluate(Context& ctx, const Dataset& data, skirt_split split, const Body* body = nullptr) {
     Metrics m;
     ctx.check(skirt_avatar_evaluate(ctx.get(), p_, body ? body->get() : nullptr, data.get(), split, &m));
+    return m;
+  }
+  // Animates with adaptive upsampling: one [n_f][3] points / normals vector per frame.
+  void animate_upsampled(Context& ctx, const std::vector<float>& poses, const std::vector<float>& trans, int frames,
+                         const UpsampleOptions& o, std::vector<std::vector<float>>& points,
+                         std::vector<std::vector<float>>& normals, const Body* body = nullptr) {
+    int32_t M = 0;
+    detail::check(skirt_avatar_upsampled_max_points(p_, &o, &M));
+    std::vector<float> p(static_cast<size_t>(frames) * M * 3), n(p.size());
+    std::vector<int32_t> counts(frames);
+    ctx.check(skirt_avatar_animate_upsampled(ctx.get(), p_, body ? body->get() : nullptr, poses.data(),
+                                             trans.empty() ? nullptr : trans.data(), frames, &o, p.data(), n.data(),
+                                             p.size(), counts.data()));
+    points.assign(frames, {});
+    normals.assign(frames, {});
+    for (int f = 0; f < frames; ++f) {
+      const auto b = p.begin() + static_cast<size_t>(f) * M * 3;
+      points[f].assign(b, b + static_cast<size_t>(counts[f]) * 3);
+      const auto c = n.begin() + static_cast<size_t>(f) * M * 3;
+      normals[f].assign(c, c + static_cast<size_t>(counts[f]) * 3);
+    }
+  }
+  Metrics evaluate_upsampled(Context& ctx, const Dataset& data, skirt_split split, const UpsampleOptions& o,
+                             const Body* body = nullptr) {
+    Metrics m;
+    ctx.check(skirt_avatar_evaluate_upsampled(ctx.get(), p_, body ? body->get() : nullptr, data.get(), split, &o, &m));
     return m;
   }
 

@@ -6,7 +6,9 @@
 
 #include "body/procedural_body.hpp"
 #include "body/smpl_loader.hpp"
+#include "field/lbs_field.hpp"
 #include "geometry/nn_grid.hpp"
+#include "geometry/point_batch.hpp"
 #include "model/binfile.hpp"
 #include "model/networks.hpp"
 #include "model/stage.hpp"
@@ -29,6 +31,8 @@ void Avatar::save(const std::string& path) const {
   w.add("state", state);
   w.add("coarse_points", coarse_points);
   w.add("w_field", w_field);
+  w.add("coarse_params", coarse_params);
+  w.add("coarse_state", coarse_state);
   w.add("query_face", query_face);
   w.add("query_bary", query_bary);
   w.add("meta", meta.dump());
@@ -49,6 +53,10 @@ Avatar Avatar::load(const std::string& path) {
   a.state = r.floats("state");
   a.coarse_points = r.floats("coarse_points");
   a.w_field = r.floats("w_field");
+  if (r.has("coarse_params")) {  // optional: files written before adaptive upsampling lack it
+    a.coarse_params = r.floats("coarse_params");
+    a.coarse_state = r.floats("coarse_state");
+  }
   a.query_face = r.ints("query_face");
   a.query_bary = r.floats("query_bary");
   const size_t Q = a.query_face.size();
@@ -84,15 +92,18 @@ struct AnimatorBuffers {
   Buffer base, w_fixed;
 };
 
-Animator::Animator(Runtime& rt, const Avatar& av, const body::BodyModel& body, int batch)
+struct AnimatorField {
+  field::LbsField field;
+};
+
+Animator::Animator(Runtime& rt, const Avatar& av, const body::BodyModel& body, int batch, const body::QuerySet* queries)
     : rt_(rt), avatar_(av), batch_(batch), bufs_(std::make_unique<AnimatorBuffers>()) {
   require(batch >= 1 && batch <= 64, ErrorCode::kInvalidArgument, "Animator: batch must be in [1, 64]");
   const ModelConfig& cfg = av.config;
   std::vector<float> betas;
   if (av.body_spec.contains("betas")) betas = av.body_spec.at("betas").get<std::vector<float>>();
   subject_ = std::make_unique<Subject>(rt, body, betas, cfg);
-  const QueryData& q = subject_->fine();
-  require(q.set.face == av.query_face, ErrorCode::kInvalidArgument,
+  require(subject_->fine().set.face == av.query_face, ErrorCode::kInvalidArgument,
           "the body model does not match the avatar (its UV query set differs): pass the body it was trained on");
   net_ = std::make_unique<FineNet>(cfg, body.num_joints);
   net_->allocate(rt);
@@ -100,16 +111,60 @@ Animator::Animator(Runtime& rt, const Avatar& av, const body::BodyModel& body, i
           ErrorCode::kFormat, "the avatar's network sizes do not match its config: the file is damaged");
   net_->store().set(rt, av.params);
   net_->store().set_state(rt, av.state);
-  net_->bind(rt, q, batch, /*cache_geometry=*/true);  // z_fine features and LBS weights, once
-  bufs_->base = av.coarse_points.empty() ? Buffer::from(rt, q.bhat) : Buffer::from(rt, av.coarse_points);
+  if (queries) subject_->set_fine_queries(rt, *queries);
+  bind_queries(queries == nullptr);
+}
+
+void Animator::set_queries(const body::QuerySet& queries) {
+  stage_.reset();  // it refers to the query data and buffers replaced below
+  subject_->set_fine_queries(rt_, queries);
+  bind_queries(false);
+}
+
+void Animator::bind_queries(bool own) {
+  const ModelConfig& cfg = avatar_.config;
+  const Avatar& av = avatar_;
+  const QueryData& q = subject_->fine();
+  net_->bind(rt_, q, batch_, /*cache_geometry=*/true);  // z_fine features and LBS weights, once
+  if (av.coarse_points.empty()) {
+    bufs_->base = Buffer::from(rt_, q.bhat);
+  } else if (own) {
+    bufs_->base = Buffer::from(rt_, av.coarse_points);
+  } else {  // the coarse shape at other points: run the avatar's coarse network there
+    require(!av.coarse_params.empty(), ErrorCode::kUnsupported,
+            "this avatar file predates the stored coarse network: re-train it to animate other surface points");
+    if (!coarse_) {
+      coarse_ = std::make_unique<CoarseNet>(cfg);
+      coarse_->allocate(rt_);
+      require(av.coarse_params.size() == coarse_->store().n_params() &&
+                  av.coarse_state.size() == coarse_->store().n_state(),
+              ErrorCode::kFormat, "the avatar's coarse network does not match its config: the file is damaged");
+      coarse_->store().set(rt_, av.coarse_params);
+      coarse_->store().set_state(rt_, av.coarse_state);
+    }
+    coarse_->bind(rt_, q, 1);
+    coarse_->forward(rt_, false);
+    const auto r = nn::download(rt_, coarse_->coord());  // [3][Q], as the trainer computes them
+    std::vector<float> base(3 * static_cast<size_t>(q.Q));
+    for (size_t i = 0; i < base.size(); ++i) base[i] = q.bhat[i] + cfg.transf_scaling * r[i];
+    bufs_->base = Buffer::from(rt_, base);
+  }
+  bufs_->w_fixed = Buffer();
   if (cfg.lbs_weights == LbsWeights::kField) {
-    require(!av.w_field.empty(), ErrorCode::kFormat, "the avatar lacks its field weights: the file is damaged");
-    bufs_->w_fixed = Buffer::from(rt, av.w_field);
+    if (own) {
+      require(!av.w_field.empty(), ErrorCode::kFormat, "the avatar lacks its field weights: the file is damaged");
+      bufs_->w_fixed = Buffer::from(rt_, av.w_field);
+    } else {  // the field is a function of the body and config: rebuilt once, queried at the base points
+      if (!field_) field_ = std::make_unique<AnimatorField>(AnimatorField{build_field(rt_, subject_->body(), cfg)});
+      bufs_->w_fixed = Buffer(rt_, static_cast<size_t>(subject_->joints()) * q.Q * sizeof(float));
+      field_->field.query(rt_, bufs_->base.mem(), q.Q, q.Q, bufs_->w_fixed.mem());
+    }
   } else if (cfg.lbs_weights == LbsWeights::kBody) {
-    bufs_->w_fixed = Buffer::from(rt, q.w_body);
+    bufs_->w_fixed = Buffer::from(rt_, q.w_body);
   }
   StageNet sn;
   FineNet* net = net_.get();
+  Runtime& rt = rt_;
   sn.forward = [net, &rt](bool training) { net->forward(rt, training); };
   sn.backward = [](const nn::PointView&, const nn::PointView&, const nn::PointView*) {
     fail(ErrorCode::kInternal, "Animator has no backward pass");
@@ -119,7 +174,7 @@ Animator::Animator(Runtime& rt, const Avatar& av, const body::BodyModel& body, i
   if (net->has_lbs()) sn.weights = [net] { return net->weights(); };
   sn.unet_input = [net] { return net->unet_input(); };
   sn.ld = net->ld();
-  stage_ = std::make_unique<Stage>(rt, cfg, *subject_, q, batch, sn, bufs_->base,
+  stage_ = std::make_unique<Stage>(rt_, cfg, *subject_, q, batch_, sn, bufs_->base,
                                    bufs_->w_fixed ? &bufs_->w_fixed : nullptr, nullptr, false);
 }
 
@@ -173,8 +228,81 @@ void Animator::animate(const std::vector<float>& poses, const std::vector<float>
   }
 }
 
+namespace {
+// kNN radii (mean distance to the k-1 nearest others) of one interleaved [n][3] cloud.
+std::vector<float> knn_radii(Runtime& rt, const std::vector<float>& xyz, int k) {
+  const geometry::PointBatch pb = geometry::PointBatch::upload(rt, {xyz});
+  geometry::PointGrid grid;
+  grid.build(rt, pb);
+  Buffer radius;
+  grid.knn_radius_self(rt, radius, k);
+  auto r = radius.to_vector(rt);
+  r.resize(xyz.size() / 3);
+  return r;
+}
+
+// A deterministic per-(seed, frame, loop) sampling seed.
+uint32_t mix_seed(uint32_t seed, uint32_t frame, uint32_t loop) {
+  uint32_t h = seed * 0x9E3779B1u ^ (frame + 0x7F4A7C15u) * 0x85EBCA77u ^ (loop + 1u) * 0xC2B2AE3Du;
+  h ^= h >> 16;
+  return h * 0x27D4EB2Fu;
+}
+}  // namespace
+
+void Animator::upsample_frame(const float* pose, const float* trans, const UpsampleOptions& o, uint32_t seed,
+                              std::vector<float>& P, std::vector<float>& N) {
+  const int J = subject_->joints();
+  const std::vector<float> p(pose, pose + 3 * J);
+  const std::vector<float> t = trans ? std::vector<float>(trans, trans + 3) : std::vector<float>{};
+  std::vector<int> faces = avatar_.query_face;
+  const int first = first_loop_samples(static_cast<int>(faces.size()), o);
+  for (int l = 0; l < o.loops; ++l) {
+    const auto w = upsample_point_weights(knn_radii(rt_, P, 5), o);
+    const SurfaceSamples s = sample_weighted_faces(subject_->body(), faces, w, first / (l + 1),
+                                                   mix_seed(o.seed, seed, static_cast<uint32_t>(l)));
+    if (s.face.empty()) break;  // a perfectly even cloud: nothing to add
+    const body::QuerySet qs = body::make_query_set_at(subject_->body(), s.face, s.bary);
+    if (extra_)
+      extra_->set_queries(qs);
+    else
+      extra_ = std::make_unique<Animator>(rt_, avatar_, subject_->body(), 1, &qs);
+    std::vector<float> p2, n2;
+    extra_->animate(p, t, 1, p2, n2);
+    P.insert(P.end(), p2.begin(), p2.end());
+    N.insert(N.end(), n2.begin(), n2.end());
+    faces.insert(faces.end(), s.face.begin(), s.face.end());
+  }
+}
+
+void Animator::animate_upsampled(const std::vector<float>& poses, const std::vector<float>& trans, int frames,
+                                 const UpsampleOptions& o, std::vector<std::vector<float>>& points,
+                                 std::vector<std::vector<float>>& normals) {
+  validate(o);
+  require(subject_->fine().set.face == avatar_.query_face, ErrorCode::kInvalidArgument,
+          "animate_upsampled: this animator is bound to other points than the avatar's queries");
+  std::vector<float> all_p, all_n;
+  animate(poses, trans, frames, all_p, all_n);  // validates poses and sizes
+  const size_t per = static_cast<size_t>(num_points()) * 3;
+  const int J = subject_->joints();
+  points.assign(frames, {});
+  normals.assign(frames, {});
+  for (int f = 0; f < frames; ++f) {
+    points[f].assign(all_p.begin() + f * per, all_p.begin() + (f + 1) * per);
+    normals[f].assign(all_n.begin() + f * per, all_n.begin() + (f + 1) * per);
+    upsample_frame(poses.data() + static_cast<size_t>(f) * J * 3, trans.empty() ? nullptr : trans.data() + 3 * f, o,
+                   static_cast<uint32_t>(f), points[f], normals[f]);
+  }
+}
+
 EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
-                              std::vector<std::vector<float>>* points, std::vector<std::vector<float>>* normals) {
+                              std::vector<std::vector<float>>* points, std::vector<std::vector<float>>* normals,
+                              const UpsampleOptions* upsample) {
+  const bool up = upsample && upsample->loops > 0;
+  if (up) {
+    validate(*upsample);
+    require(subject_->fine().set.face == avatar_.query_face, ErrorCode::kInvalidArgument,
+            "evaluate: this animator is bound to other points than the avatar's queries");
+  }
   require(!frames.empty(), ErrorCode::kInvalidSize, "evaluate: no frames");
   const FrameStore st = make_frame_store(rt_, *subject_, frames, scan_points, 0, false);
   const int F = st.frames(), Q = num_points(), gpad = stage_->pred().pad;
@@ -191,14 +319,36 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
     for (int f = 0; f < batch_; ++f) idx[f] = first + std::min(f, count - 1);  // pad with the last frame
     stage_->load(rt_, st, idx);
     stage_->forward(rt_, false);
-    const auto m =
-        geometry::evaluate_metrics(rt_, stage_->pred(), stage_->pred_normals(), stage_->scan(), stage_->scan_normals());
-    grid.build(rt_, stage_->pred());
-    grid.knn_radius(rt_, stage_->pred(), radius, 5);
+    // With upsampling, the batch's clouds are grown on the host and evaluated from there.
+    std::vector<std::vector<float>> up_p, up_n;
+    geometry::PointBatch up_batch;
+    Buffer up_normals;
+    if (up) {
+      const auto x = stage_->pred().xyz.to_vector(rt_), n = stage_->pred_normals().to_vector(rt_);
+      up_p.assign(batch_, {}), up_n.assign(batch_, {});
+      for (int f = 0; f < count; ++f) {
+        up_p[f].resize(static_cast<size_t>(Q) * 3), up_n[f].resize(static_cast<size_t>(Q) * 3);
+        unpack(x, f, Q, gpad, up_p[f].data());
+        unpack(n, f, Q, gpad, up_n[f].data());
+        const CaptureFrame& cf = frames[first + f];
+        require(cf.pose.size() == static_cast<size_t>(subject_->joints()) * 3, ErrorCode::kInvalidSize,
+                "evaluate: a frame's pose has the wrong size");
+        upsample_frame(cf.pose.data(), cf.trans.empty() ? nullptr : cf.trans.data(), *upsample,
+                       static_cast<uint32_t>(first + f), up_p[f], up_n[f]);
+      }
+      for (int f = count; f < batch_; ++f) up_p[f] = up_p[count - 1], up_n[f] = up_n[count - 1];
+      up_batch = geometry::PointBatch::upload(rt_, up_p);
+      up_normals = geometry::upload_field(rt_, up_batch, up_n, 3);
+    }
+    const geometry::PointBatch& pred = up ? up_batch : stage_->pred();
+    const Buffer& pred_n = up ? up_normals : stage_->pred_normals();
+    const auto m = geometry::evaluate_metrics(rt_, pred, pred_n, stage_->scan(), stage_->scan_normals());
+    grid.build(rt_, pred);
+    grid.knn_radius(rt_, pred, radius, 5);
     const auto rv = radius.to_vector(rt_);
     for (int f = 0; f < count; ++f)
-      for (int i = 0; i < Q; ++i) {
-        const double r = rv[static_cast<size_t>(f) * stage_->pred().pad + i];
+      for (int i = 0; i < pred.counts[f]; ++i) {
+        const double r = rv[static_cast<size_t>(f) * pred.pad + i];
         r_sum += r, r_sq += r * r, ++r_n;
       }
     for (int f = 0; f < count; ++f) {
@@ -207,7 +357,12 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
       total.m2s_frames.push_back(m.m2s_frames[f]);
       total.nml_frames.push_back(m.nml_frames[f]);
     }
-    if (points || normals) {
+    if (up) {
+      for (int f = 0; f < count; ++f) {
+        if (points) (*points)[first + f] = std::move(up_p[f]);
+        if (normals) (*normals)[first + f] = std::move(up_n[f]);
+      }
+    } else if (points || normals) {
       const auto x = stage_->pred().xyz.to_vector(rt_), n = stage_->pred_normals().to_vector(rt_);
       for (int f = 0; f < count; ++f) {
         if (points) {

@@ -13,9 +13,11 @@
 #include <vector>
 
 #include "body/body_model.hpp"
+#include "body/posmap.hpp"
 #include "geometry/metrics.hpp"
 #include "model/capture.hpp"
 #include "model/config.hpp"
+#include "model/upsample.hpp"
 
 namespace skirt {
 class Runtime;
@@ -27,13 +29,14 @@ constexpr uint32_t kAvatarVersion = 1;
 
 struct Avatar {
   ModelConfig config;
-  nlohmann::json body_spec;          // {"kind": "procedural", ...} or {"kind": "npz", "path", "sha256"}
-  std::vector<float> params, state;  // fine network store: parameters and BN running statistics
-  std::vector<float> coarse_points;  // [3][Q] canonical coarse points (empty when base_points = body)
-  std::vector<float> w_field;        // [J][Q] field weights at the queries (empty when unused)
-  std::vector<int> query_face;       // [Q]
-  std::vector<float> query_bary;     // [Q*3]
-  nlohmann::json meta;               // training summary (epochs, final losses, timings)
+  nlohmann::json body_spec;                        // {"kind": "procedural", ...} or {"kind": "npz", "path", "sha256"}
+  std::vector<float> params, state;                // fine network store: parameters and BN running statistics
+  std::vector<float> coarse_points;                // [3][Q] canonical coarse points (empty when base_points = body)
+  std::vector<float> coarse_params, coarse_state;  // the coarse network (for points off the query set)
+  std::vector<float> w_field;                      // [J][Q] field weights at the queries (empty when unused)
+  std::vector<int> query_face;                     // [Q]
+  std::vector<float> query_bary;                   // [Q*3]
+  nlohmann::json meta;                             // training summary (epochs, final losses, timings)
 
   void save(const std::string& path) const;
   // Throws kIo, kFormat (damaged) or kVersion (newer file).
@@ -53,14 +56,20 @@ struct EvalResult {
 
 class Stage;
 class FineNet;
+class CoarseNet;
 class Subject;
 struct PosedFrames;
 
 class Animator {
  public:
   // body must be the avatar's body (its query set is checked). batch: frames per network pass.
-  Animator(Runtime& rt, const Avatar& avatar, const body::BodyModel& body, int batch = 4);
+  // queries: other surface points to animate instead of the avatar's own query set (null: its own);
+  // the coarse points there come from the avatar's coarse network, field weights from the field.
+  Animator(Runtime& rt, const Avatar& avatar, const body::BodyModel& body, int batch = 4,
+           const body::QuerySet* queries = nullptr);
   ~Animator();
+  // Re-targets the animator to other surface points, keeping the networks (and field) loaded.
+  void set_queries(const body::QuerySet& queries);
   int num_points() const;
   int batch() const { return batch_; }
   // The pose-independent per-point data, read back: skinning weights [J][Q] (predicted, the field's
@@ -70,14 +79,24 @@ class Animator {
   // poses F*J*3 (axis-angle), trans F*3 or empty. Outputs [F][Q][3] points and unit normals.
   void animate(const std::vector<float>& poses, const std::vector<float>& trans, int frames, std::vector<float>& points,
                std::vector<float>& normals);
+  // animate() followed by adaptive upsampling (upsample.hpp) per frame: each frame's [n_f][3] points
+  // and normals, the query-set points first, then the new samples (n_f <= upsampled_max_points).
+  void animate_upsampled(const std::vector<float>& poses, const std::vector<float>& trans, int frames,
+                         const UpsampleOptions& options, std::vector<std::vector<float>>& points,
+                         std::vector<std::vector<float>>& normals);
   // Metrics (CD, NML) of the avatar on captured frames (scans and poses), one batch at a time; the
-  // predictions are also returned per frame when `points` is not null.
+  // predictions are also returned per frame when `points` is not null. With `upsample`, the metrics
+  // and the uniformity are those of the upsampled clouds.
   EvalResult evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
                       std::vector<std::vector<float>>* points = nullptr,
-                      std::vector<std::vector<float>>* normals = nullptr);
+                      std::vector<std::vector<float>>* normals = nullptr, const UpsampleOptions* upsample = nullptr);
 
  private:
+  void bind_queries(bool own);
   void run_batch(const PosedFrames& posed, int first, int count);
+  // Appends one frame's upsampled points to P, N (interleaved; the frame's base prediction on entry).
+  void upsample_frame(const float* pose, const float* trans, const UpsampleOptions& o, uint32_t seed,
+                      std::vector<float>& P, std::vector<float>& N);
   Runtime& rt_;
   const Avatar& avatar_;
   int batch_;
@@ -85,6 +104,9 @@ class Animator {
   std::unique_ptr<FineNet> net_;
   std::unique_ptr<Stage> stage_;
   std::unique_ptr<struct AnimatorBuffers> bufs_;
+  std::unique_ptr<CoarseNet> coarse_;            // for base points off the avatar's own queries
+  std::unique_ptr<struct AnimatorField> field_;  // the same for the field's weights (ablation b)
+  std::unique_ptr<Animator> extra_;              // batch-1 animator at upsampling's samples
 };
 
 }  // namespace skirt::model

@@ -50,10 +50,16 @@ Subject::Subject(Runtime& rt, const body::BodyModel& body, const std::vector<flo
 }
 
 void Subject::build_queries(Runtime& rt, int res, QueryData& q) {
-  q.set = body::make_query_set(body::rasterize_uv_device(rt, body_, res));
+  const body::QuerySet set = body::make_query_set(body::rasterize_uv_device(rt, body_, res));
+  require(set.size() >= 16, ErrorCode::kInvalidArgument,
+          "the body's UV atlas covers only " + std::to_string(set.size()) + " pixels at " + std::to_string(res) + "^2");
+  build_query_data(rt, set, q);
+}
+
+void Subject::build_query_data(Runtime& rt, const body::QuerySet& set, QueryData& q) {
+  require(set.size() >= 1, ErrorCode::kInvalidSize, "an empty query set");
+  q.set = set;
   q.Q = q.set.size();
-  require(q.Q >= 16, ErrorCode::kInvalidArgument,
-          "the body's UV atlas covers only " + std::to_string(q.Q) + " pixels at " + std::to_string(res) + "^2");
   const int V = body_.num_vertices, J = body_.num_joints;
   std::vector<float> tn;
   body::compute_vertex_normals(body_.vertices, body_.faces, tn);
@@ -68,6 +74,14 @@ void Subject::build_queries(Runtime& rt, int res, QueryData& q) {
   q.uv = channel_first(q.set.uv_grid, q.Q, 2);
   q.d_tpos = Buffer::from(rt, q.tpos), q.d_tnrm = Buffer::from(rt, q.tnrm), q.d_bhat = Buffer::from(rt, q.bhat);
   q.d_w_body = Buffer::from(rt, q.w_body), q.d_uv = Buffer::from(rt, q.uv);
+}
+
+field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const ModelConfig& cfg) {
+  field::FieldConfig fc;
+  fc.grid.lo = {-cfg.field.xy_extent, -cfg.field.xy_extent, -cfg.field.z_extent};
+  fc.grid.hi = {cfg.field.xy_extent, cfg.field.xy_extent, cfg.field.z_extent};
+  fc.grid.n = {cfg.field.res_xy, cfg.field.res_xy, cfg.field.res_z};
+  return field::LbsField::build(rt, body, fc);
 }
 
 PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>& poses, const std::vector<float>& trans,

@@ -10,6 +10,7 @@
 
 #include "body/body_model.hpp"
 #include "body/posmap.hpp"
+#include "field/lbs_field.hpp"
 #include "model/capture.hpp"
 #include "model/config.hpp"
 #include "runtime/buffer.hpp"
@@ -34,14 +35,20 @@ class Subject {
   const QueryData& fine() const { return fine_; }
   const body::UvRaster& posmap_raster() const { return posmap_raster_; }
   int posmap_res() const { return posmap_raster_.resolution; }
+  // Replaces the fine query set by arbitrary surface points (adaptive upsampling's samples).
+  void set_fine_queries(Runtime& rt, const body::QuerySet& set) { build_query_data(rt, set, fine_); }
 
  private:
   void build_queries(Runtime& rt, int res, QueryData& q);
+  void build_query_data(Runtime& rt, const body::QuerySet& set, QueryData& q);
   body::BodyModel body_;
   std::vector<float> betas_;
   QueryData coarse_, fine_;
   body::UvRaster posmap_raster_;
 };
+
+// The pre-diffused LBS field of a body at the config's grid (the L_LBS target, ablation (b)'s weights).
+field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const ModelConfig& cfg);
 
 // Posed-body data of frames on device, laid out per frame.
 struct PosedFrames {

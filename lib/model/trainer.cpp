@@ -242,7 +242,7 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   Loop loop(rt, cfg, st, opt, hash, (cfg.needs_coarse() ? cfg.coarse.epochs : 0) + cfg.fine.epochs);
 
   // Coarse stage: x = b + s R_body r over the coarse queries, then canonical points at the fine queries.
-  std::vector<float> coarse_points;
+  std::vector<float> coarse_points, coarse_params, coarse_state;
   if (cfg.needs_coarse()) {
     CoarseNet cn(cfg);
     cn.allocate(rt);
@@ -255,6 +255,8 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
     const auto r = nn::download(rt, cn.coord());  // [3][Qf]
     coarse_points.resize(3 * static_cast<size_t>(qf.Q));
     for (size_t i = 0; i < coarse_points.size(); ++i) coarse_points[i] = qf.bhat[i] + cfg.transf_scaling * r[i];
+    coarse_params = cn.store().get(rt);  // kept so the coarse shape can be queried at new surface points
+    coarse_state = cn.store().get_state(rt);
   }
   Buffer base = coarse_points.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, coarse_points);
 
@@ -263,11 +265,7 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   Buffer w_field;
   std::vector<float> w_field_host;
   if (need_field) {
-    field::FieldConfig fc;
-    fc.grid.lo = {-cfg.field.xy_extent, -cfg.field.xy_extent, -cfg.field.z_extent};
-    fc.grid.hi = {cfg.field.xy_extent, cfg.field.xy_extent, cfg.field.z_extent};
-    fc.grid.n = {cfg.field.res_xy, cfg.field.res_xy, cfg.field.res_z};
-    const field::LbsField fld = field::LbsField::build(rt, cap.body, fc);
+    const field::LbsField fld = build_field(rt, cap.body, cfg);
     w_field = Buffer(rt, static_cast<size_t>(J) * qf.Q * 4);
     fld.query(rt, base.mem(), qf.Q, qf.Q, w_field.mem());
     w_field_host = w_field.to_vector(rt);
@@ -295,6 +293,8 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   a.params = fn.store().get(rt);
   a.state = fn.store().get_state(rt);
   a.coarse_points = coarse_points;
+  a.coarse_params = coarse_params;
+  a.coarse_state = coarse_state;
   a.w_field = w_field_host;
   a.query_face = qf.set.face;
   a.query_bary = qf.set.bary;
