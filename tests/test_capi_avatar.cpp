@@ -229,6 +229,63 @@ TEST_F(CapiAvatar, AnimateHostBuffers) {
             SKIRT_ERROR_INVALID_SIZE);
 }
 
+TEST_F(CapiAvatar, AnimateUpsampled) {
+  skirt_upsample_options_init(nullptr);
+  skirt_upsample_options o;
+  skirt_upsample_options_init(&o);
+  EXPECT_EQ(o.struct_size, sizeof o);
+  EXPECT_EQ(o.loops, 1);
+  o.loops = 2, o.samples = 30;
+  int32_t M = 0;
+  ASSERT_EQ(skirt_avatar_upsampled_max_points(avatar_, &o, &M), SKIRT_OK);
+  EXPECT_EQ(M, N_ + 30 + 15);
+  const std::vector<float> pose = test_pose();
+  std::vector<float> poses2(pose);
+  poses2.insert(poses2.end(), pose.begin(), pose.end());
+  const size_t cap = 2 * size_t(M) * 3;
+  std::vector<float> pts(cap, -7.f), nrm(cap, -7.f), base(size_t(N_) * 3), bn(base.size());
+  int32_t counts[2] = {0, 0};
+  ASSERT_EQ(skirt_avatar_animate_upsampled(ctx_, avatar_, body_, poses2.data(), nullptr, 2, &o, pts.data(), nrm.data(),
+                                           cap, counts),
+            SKIRT_OK)
+      << skirt_context_last_error(ctx_);
+  ASSERT_EQ(skirt_avatar_animate(ctx_, avatar_, body_, pose.data(), nullptr, 1, base.data(), bn.data(), base.size()),
+            SKIRT_OK);
+  for (int f = 0; f < 2; ++f) {
+    EXPECT_GT(counts[f], N_);
+    EXPECT_LE(counts[f], M);
+    const float* p = pts.data() + size_t(f) * M * 3;
+    for (size_t i = 0; i < base.size(); ++i) ASSERT_EQ(p[i], base[i]);                    // own points first
+    for (size_t i = size_t(counts[f]) * 3; i < size_t(M) * 3; ++i) ASSERT_EQ(p[i], 0.f);  // the slot's rest
+    for (int i = N_; i < counts[f]; ++i) ASSERT_TRUE(std::isfinite(p[3 * i]));
+  }
+  EXPECT_EQ(counts[0], counts[1]);  // same pose, different seeds per frame: same count, other samples
+  skirt_metrics m;
+  skirt_metrics_init(&m);
+  ASSERT_EQ(skirt_avatar_evaluate_upsampled(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, &o, &m), SKIRT_OK)
+      << skirt_context_last_error(ctx_);
+  EXPECT_GT(m.cd, 0.0);
+  EXPECT_EQ(m.frames, 1);
+  // Errors: capacity, NULLs, bad options.
+  EXPECT_EQ(skirt_avatar_animate_upsampled(ctx_, avatar_, body_, poses2.data(), nullptr, 2, &o, pts.data(), nrm.data(),
+                                           cap - 1, counts),
+            SKIRT_ERROR_INVALID_SIZE);
+  EXPECT_EQ(skirt_avatar_animate_upsampled(ctx_, avatar_, body_, poses2.data(), nullptr, 2, &o, pts.data(), nrm.data(),
+                                           cap, nullptr),
+            SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skirt_avatar_upsampled_max_points(nullptr, &o, &M), SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skirt_avatar_upsampled_max_points(avatar_, &o, nullptr), SKIRT_ERROR_INVALID_ARGUMENT);
+  o.loops = 9;
+  EXPECT_EQ(skirt_avatar_upsampled_max_points(avatar_, &o, &M), SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skirt_avatar_evaluate_upsampled(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, &o, &m),
+            SKIRT_ERROR_INVALID_ARGUMENT);
+  o.loops = 1, o.struct_size = 2;
+  EXPECT_EQ(skirt_avatar_upsampled_max_points(avatar_, &o, &M), SKIRT_ERROR_INVALID_ARGUMENT);
+  // NULL options: the defaults (one loop, the reference's ratio).
+  ASSERT_EQ(skirt_avatar_upsampled_max_points(avatar_, nullptr, &M), SKIRT_OK);
+  EXPECT_EQ(M, N_ + std::max(1, int(std::lround(N_ * 5000.0 / 47911.0))));
+}
+
 TEST_F(CapiAvatar, NanPosesAreInvalidValues) {
   std::vector<float> pose = test_pose();
   const size_t n = size_t(N_) * 3;

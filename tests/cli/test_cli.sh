@@ -38,6 +38,10 @@ grep -q "epochs" "$T/err.txt" || fail "unknown key message lists no valid keys: 
 
 "$SKIRT" animate "$T/a.avatar" "$T/anim" --dataset "$T/data" --png
 [ -f "$T/anim/frame_0000.ply" ] && [ -f "$T/anim/frame_0001.png" ] || fail "animate --dataset outputs"
+"$SKIRT" animate "$T/a.avatar" "$T/up" --dataset "$T/data" --max-frames 1 --upsample 2 --upsample-samples 50
+n_base=$(grep -a "element vertex" "$T/anim/frame_0000.ply" | awk '{print $3}')
+n_up=$(grep -a "element vertex" "$T/up/frame_0000.ply" | awk '{print $3}')
+[ "$n_up" -gt "$n_base" ] && [ "$n_up" -le $((n_base + 75)) ] || fail "animate --upsample: $n_base -> $n_up points"
 BVH=/usr/share/assimp/models/BVH/01_01.bvh
 if [ -f "$BVH" ]; then
   "$SKIRT" animate "$T/a.avatar" "$T/bvh" --motion "$BVH" --stride 40 --max-frames 3
@@ -46,6 +50,8 @@ fi
 
 "$SKIRT" eval "$T/data" "$T/a.avatar" "$T/pop.avatar" > "$T/eval.md"
 [ "$(grep -c '\.avatar |' "$T/eval.md")" = 2 ] || fail "eval rows: $(cat "$T/eval.md")"
+"$SKIRT" eval "$T/data" "$T/pop.avatar" --upsample 1 > "$T/eval_up.md"
+grep -q "pop.avatar + adpt. up. |" "$T/eval_up.md" || fail "eval --upsample row: $(cat "$T/eval_up.md")"
 
 "$SKIRT" render "$T/anim/frame_0000.ply" "$T/r.png" --width 128 --height 96
 [ -s "$T/r.png" ] || fail "render wrote nothing"
@@ -63,6 +69,8 @@ grep -q "damaged" "$T/err.txt" || fail "damaged avatar message: $(cat "$T/err.tx
   --config "$TINY" > "$T/demo.txt"
 [ -f "$T/report/report.html" ] && [ -f "$T/report/report.md" ] || fail "demo wrote no report"
 grep -q "SkiRT" "$T/report/report.md" && grep -q "POP" "$T/report/report.md" || fail "demo table"
+grep -q "POP + adpt. up." "$T/report/report.md" || fail "demo table lacks POP + adpt. up."
+grep -q '"method": "pop_up"' "$T/report/metrics.json" || fail "demo metrics.json"
 [ -f "$T/report/ply/skirt/frame_0001.ply" ] || fail "demo PLYs"
 ls "$T/report/images" | grep -q "skirt_frame_0000_front.png" || fail "demo renders"
 echo "test_cli: all subcommands passed"

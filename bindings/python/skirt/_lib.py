@@ -60,6 +60,10 @@ class Metrics(Structure):
                 ("nml", c_double), ("radius_mean", c_double), ("radius_std", c_double), ("frames", c_int32)]
 
 
+class UpsampleOptions(Structure):
+    _fields_ = [("struct_size", c_uint32), ("loops", c_int32), ("samples", c_int32), ("seed", c_uint32)]
+
+
 class RenderOptions(Structure):
     _fields_ = [("struct_size", c_uint32), ("width", c_int32), ("height", c_int32), ("yaw_degrees", c_float),
                 ("lambert", c_int32)]
@@ -158,6 +162,11 @@ _PROTOTYPES = {
     "skirt_metrics_init": (None, [POINTER(Metrics)]),
     "skirt_metrics_compute": (_S, [_P, _FP, _FP, _SZ, _FP, _FP, _SZ, POINTER(Metrics)]),
     "skirt_avatar_evaluate": (_S, [_P, _P, _P, _P, c_int, POINTER(Metrics)]),
+    "skirt_upsample_options_init": (None, [POINTER(UpsampleOptions)]),
+    "skirt_avatar_upsampled_max_points": (_S, [_P, POINTER(UpsampleOptions), POINTER(_I)]),
+    "skirt_avatar_animate_upsampled": (_S, [_P, _P, _P, _FP, _FP, _I, POINTER(UpsampleOptions), _FP, _FP, _SZ,
+                                            POINTER(_I)]),
+    "skirt_avatar_evaluate_upsampled": (_S, [_P, _P, _P, _P, c_int, POINTER(UpsampleOptions), POINTER(Metrics)]),
     "skirt_render_options_init": (None, [POINTER(RenderOptions)]),
     "skirt_render_points": (_S, [_FP, _FP, _SZ, POINTER(RenderOptions), POINTER(c_uint8), _SZ]),
     "skirt_render_png": (_S, [_FP, _FP, _SZ, POINTER(RenderOptions), c_char_p]),

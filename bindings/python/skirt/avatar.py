@@ -9,7 +9,7 @@ import numpy as np
 from ._errors import SkirtError, Status, check
 from ._handle import Handle
 from ._lib import Metrics as _CMetrics
-from ._lib import TrainOptions, lib
+from ._lib import TrainOptions, UpsampleOptions, lib
 from ._util import Progress, cstr, json_arg, points_array, poses_array, ptr, read_string, split_value, trans_array
 from .body import Body
 
@@ -35,6 +35,13 @@ def _c_metrics():
     m = _CMetrics()
     lib.skirt_metrics_init(ctypes.byref(m))
     return m
+
+
+def _upsample_options(loops, samples, seed):
+    o = UpsampleOptions()
+    lib.skirt_upsample_options_init(ctypes.byref(o))
+    o.loops, o.samples, o.seed = int(loops), int(samples), int(seed)
+    return o
 
 
 def _train_options(preset, method, overrides, checkpoint_dir=None, resume=True):
@@ -135,9 +142,33 @@ class Avatar(Handle):
         ctx.check(lib.skirt_avatar_animate_cl(ctx.handle, self.handle, body.handle if body else None, ptr(p), ptr(t),
                                               p.shape[0], ctypes.c_void_p(cl_points), ctypes.c_void_p(cl_normals)))
 
-    def evaluate(self, ctx, dataset, split="test", body=None):
-        """Metrics of the avatar on a dataset split (its poses in, its scans as ground truth)."""
+    def animate_upsampled(self, ctx, poses, trans=None, body=None, loops=1, samples=0, seed=0):
+        """Animation with adaptive upsampling (paper 4.3): a list of (points, normals) per frame, each
+        (n_f, 3) float32, the avatar's N points first and then the new samples. samples: points the
+        first loop adds (0: the reference's 5000 per 47,911 points); loop l adds samples / (l + 1)."""
+        p, t = self._poses(poses, trans, body)
+        o = _upsample_options(loops, samples, seed)
+        m = ctypes.c_int32()
+        check(lib.skirt_avatar_upsampled_max_points(self.handle, ctypes.byref(o), ctypes.byref(m)))
+        frames = p.shape[0]
+        pts = np.zeros((frames, m.value, 3), np.float32)
+        nrm = np.zeros((frames, m.value, 3), np.float32)
+        counts = np.zeros(frames, np.int32)
+        ctx.check(lib.skirt_avatar_animate_upsampled(ctx.handle, self.handle, body.handle if body else None, ptr(p),
+                                                     ptr(t), frames, ctypes.byref(o), ptr(pts), ptr(nrm), pts.size,
+                                                     counts.ctypes.data_as(ctypes.POINTER(ctypes.c_int32))))
+        return [(pts[f, :counts[f]].copy(), nrm[f, :counts[f]].copy()) for f in range(frames)]
+
+    def evaluate(self, ctx, dataset, split="test", body=None, upsample_loops=0, upsample_samples=0):
+        """Metrics of the avatar on a dataset split (its poses in, its scans as ground truth); with
+        upsample_loops > 0, of its adaptively upsampled clouds."""
         m = _c_metrics()
-        ctx.check(lib.skirt_avatar_evaluate(ctx.handle, self.handle, body.handle if body else None, dataset.handle,
-                                            split_value(split), ctypes.byref(m)))
+        b = body.handle if body else None
+        if upsample_loops > 0:
+            o = _upsample_options(upsample_loops, upsample_samples, 0)
+            ctx.check(lib.skirt_avatar_evaluate_upsampled(ctx.handle, self.handle, b, dataset.handle,
+                                                          split_value(split), ctypes.byref(o), ctypes.byref(m)))
+        else:
+            ctx.check(lib.skirt_avatar_evaluate(ctx.handle, self.handle, b, dataset.handle, split_value(split),
+                                                ctypes.byref(m)))
         return Metrics._from(m)

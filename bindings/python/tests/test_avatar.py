@@ -45,6 +45,26 @@ def test_animate_errors(ctx, avatar, body):
     assert e.value.status == skirt.Status.INVALID_ARGUMENT
 
 
+def test_animate_upsampled(ctx, avatar, body, dataset):
+    n = avatar.num_points
+    pose, _ = dataset.pose("test", 0)
+    base, _ = avatar.animate(ctx, pose, body=body)
+    frames = avatar.animate_upsampled(ctx, np.stack([pose, pose]), body=body, loops=2, samples=40)
+    assert len(frames) == 2
+    pts, nrm = frames[0]
+    assert n < len(pts) <= n + 40 + 20 and nrm.shape == pts.shape
+    np.testing.assert_array_equal(pts[:n], base[0])  # the avatar's own points first, unchanged
+    np.testing.assert_allclose(np.linalg.norm(nrm, axis=1), 1.0, atol=1e-3)
+    # Each new point lies near the predicted cloud.
+    d = np.linalg.norm(pts[n:, None, :] - base[0][None, :, :], axis=2).min(axis=1)
+    assert d.max() < 0.15
+    up = avatar.evaluate(ctx, dataset, "test", body=body, upsample_loops=1)
+    assert up.frames == 1 and 0 < up.cd < 0.05
+    with pytest.raises(skirt.SkirtError) as e:
+        avatar.animate_upsampled(ctx, pose, body=body, loops=9)
+    assert e.value.status == skirt.Status.INVALID_ARGUMENT
+
+
 def test_save_load_roundtrip(ctx, avatar, body, tmp_path):
     path = tmp_path / "a.skirt"
     avatar.save(path)
