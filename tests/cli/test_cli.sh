@@ -71,6 +71,9 @@ grep -q "damaged" "$T/err.txt" || fail "damaged avatar message: $(cat "$T/err.tx
 grep -q "SkiRT" "$T/report/report.md" && grep -q "POP" "$T/report/report.md" || fail "demo table"
 grep -q "POP + adpt. up." "$T/report/report.md" || fail "demo table lacks POP + adpt. up."
 grep -q '"method": "pop_up"' "$T/report/metrics.json" || fail "demo metrics.json"
+python3 "$(dirname "$0")/../../scripts/table1_join.py" "$T" > "$T/table1.md"
+grep -q "short_skirt | SkiRT (full) |" "$T/table1.md" && grep -q "SkiRT's CD is" "$T/table1.md" ||
+  fail "table1_join: $(cat "$T/table1.md")"
 [ -f "$T/report/ply/skirt/frame_0001.ply" ] || fail "demo PLYs"
 ls "$T/report/images" | grep -q "skirt_frame_0000_front.png" || fail "demo renders"
 echo "test_cli: all subcommands passed"
