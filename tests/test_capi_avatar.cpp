@@ -307,6 +307,28 @@ TEST_F(CapiAvatar, NanPosesAreInvalidValues) {
   EXPECT_EQ(skirt_avatar_animate(ctx_, avatar_, body_, pose.data(), nullptr, 1, pts.data(), nrm.data(), n), SKIRT_OK);
 }
 
+// The avatar's cached animator is keyed by handle serials, not addresses: a new body handle (often at
+// the freed one's address) must not reuse the animator built for the old one. A taller procedural body
+// has another UV atlas, so a rebuilt animator refuses it; a stale one would animate the old body.
+TEST_F(CapiAvatar, NewBodyHandleIsNotMistakenForAFreedOne) {
+  const std::vector<float> pose = test_pose();
+  const size_t n = size_t(N_) * 3;
+  std::vector<float> a(n), nrm(n);
+  skirt_body* first = nullptr;
+  ASSERT_EQ(skirt_body_create_procedural(nullptr, &first), SKIRT_OK);
+  ASSERT_EQ(skirt_avatar_animate(ctx_, avatar_, first, pose.data(), nullptr, 1, a.data(), nrm.data(), n), SKIRT_OK);
+  skirt_body_destroy(first);
+  skirt_procedural_options po;
+  skirt_procedural_options_init(&po);
+  po.height = 1.9f;
+  skirt_body* second = nullptr;
+  ASSERT_EQ(skirt_body_create_procedural(&po, &second), SKIRT_OK);
+  EXPECT_EQ(skirt_avatar_animate(ctx_, avatar_, second, pose.data(), nullptr, 1, a.data(), nrm.data(), n),
+            SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(skirt_context_last_error(ctx_)).find("does not match the avatar"), std::string::npos);
+  skirt_body_destroy(second);
+}
+
 TEST_F(CapiAvatar, AnimateIntoCallerClMem) {
   const std::vector<float> pose = test_pose();
   const size_t n = size_t(N_) * 3;

@@ -163,6 +163,11 @@ TEST_F(CapiDataset, FramesScansAndPoses) {
   EXPECT_EQ(skirt_dataset_pose(ds_, SKIRT_SPLIT_TEST, 0, nullptr, 72, trans), SKIRT_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(skirt_dataset_pose(ds_, SKIRT_SPLIT_TEST, 0, pose.data(), 72, nullptr), SKIRT_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(skirt_dataset_pose(ds_, SKIRT_SPLIT_TEST, 1, pose.data(), 72, trans), SKIRT_ERROR_INVALID_ARGUMENT);
+  int32_t joints = 0;
+  ASSERT_EQ(skirt_dataset_joint_count(ds_, &joints), SKIRT_OK);
+  EXPECT_EQ(joints, 24);  // the procedural body: a pose is 72 floats
+  EXPECT_EQ(skirt_dataset_joint_count(nullptr, &joints), SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skirt_dataset_joint_count(ds_, nullptr), SKIRT_ERROR_INVALID_ARGUMENT);
   skirt_dataset_destroy(nullptr);
 }
 

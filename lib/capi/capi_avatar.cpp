@@ -56,11 +56,11 @@ skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const 
       a->own_body = std::make_unique<skirt::body::BodyModel>(skirt::model::body_from_spec(a->avatar.body_spec));
     model = a->own_body.get();
   }
-  const void* key = body ? static_cast<const void*>(body) : static_cast<const void*>(a->own_body.get());
-  if (!a->animator || a->animator_ctx != ctx || a->animator_body != key) {
+  const uint64_t key = body ? body->serial : 0;
+  if (!a->animator || a->animator_ctx != ctx->serial || a->animator_body != key) {
     a->animator.reset();
     a->animator = std::make_unique<skirt::model::Animator>(*ctx->rt, a->avatar, *model, 4);
-    a->animator_ctx = ctx;
+    a->animator_ctx = ctx->serial;
     a->animator_body = key;
   }
   return *a->animator;

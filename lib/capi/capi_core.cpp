@@ -1,4 +1,5 @@
 // capi_core.cpp: version, status strings, per-thread errors and device enumeration of the C API.
+#include <atomic>
 #include <cstring>
 
 #include "capi_internal.hpp"
@@ -35,6 +36,11 @@ void copy_out(const std::string& s, char* buf, size_t capacity, size_t* needed) 
   if (n < s.size())
     skirt::fail(skirt::ErrorCode::kInvalidSize,
                 "buffer too small: need " + std::to_string(s.size() + 1) + " bytes, got " + std::to_string(capacity));
+}
+
+uint64_t next_serial() {
+  static std::atomic<uint64_t> n{0};
+  return ++n;
 }
 
 void check_struct(uint32_t struct_size, size_t min_size, const char* what) {

@@ -162,6 +162,15 @@ SKIRT_API skirt_status skirt_dataset_scan(const skirt_dataset* d, skirt_split sp
   });
 }
 
+SKIRT_API skirt_status skirt_dataset_joint_count(const skirt_dataset* d, int32_t* joints) {
+  return guard(nullptr, [&] {
+    if (!d) skirt::fail(ErrorCode::kInvalidArgument, "dataset handle is NULL");
+    need(joints, "joints");
+    *joints = d->body.num_joints;
+    clear(nullptr);
+  });
+}
+
 SKIRT_API skirt_status skirt_dataset_pose(const skirt_dataset* d, skirt_split split, int32_t frame, float* pose,
                                           size_t capacity, float trans[3]) {
   return guard(nullptr, [&] {

@@ -14,13 +14,21 @@
 #include "runtime/runtime.hpp"
 #include "skirt.h"
 
+namespace skirt::capi {
+// A process-wide serial number for handles, so caches never mistake a new handle at a reused address
+// for the old one.
+uint64_t next_serial();
+}  // namespace skirt::capi
+
 struct skirt_context {
+  uint64_t serial = skirt::capi::next_serial();
   std::unique_ptr<skirt::Runtime> rt;
   std::string last_error;
   std::string scratch;  // backing store for strings returned to the caller
 };
 
 struct skirt_body {
+  uint64_t serial = skirt::capi::next_serial();
   skirt::body::BodyModel model;
   nlohmann::json spec;  // how to rebuild it ({"kind": "procedural", ...} or {"kind": "npz", ...})
 };
@@ -36,10 +44,10 @@ struct skirt_dataset {
 struct skirt_avatar {
   skirt::model::Avatar avatar;
   std::unique_ptr<skirt::body::BodyModel> own_body;  // rebuilt from the avatar's spec on first need
-  // The animator is tied to one context and one body; rebuilt when either changes.
+  // The animator is tied to one context and one body (by serial; 0: the avatar's own body); rebuilt
+  // when either changes.
   std::unique_ptr<skirt::model::Animator> animator;
-  const skirt_context* animator_ctx = nullptr;
-  const void* animator_body = nullptr;
+  uint64_t animator_ctx = 0, animator_body = 0;
 };
 
 namespace skirt::capi {

@@ -270,6 +270,8 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_frame_count(const skirt_dat
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_scan(const skirt_dataset* dataset, skirt_split split,
                                                           int32_t frame, float* points, float* normals, size_t capacity,
                                                           size_t* count);
+/* J, the joint count of the dataset's body: a frame's pose holds J*3 floats. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_joint_count(const skirt_dataset* dataset, int32_t* joints);
 /* The body pose (J*3 floats) and translation (3 floats) of one frame. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_dataset_pose(const skirt_dataset* dataset, skirt_split split,
                                                           int32_t frame, float* pose, size_t capacity, float trans[3]);

@@ -214,7 +214,16 @@ class Dataset : public detail::Handle<skirt_dataset, skirt_dataset_destroy> {
     normals.resize(n * 3);
     detail::check(skirt_dataset_scan(p_, split, frame, points.data(), normals.data(), points.size(), &n));
   }
+  // J, the joint count of the dataset's body.
+  int joints() const {
+    int32_t j = 0;
+    detail::check(skirt_dataset_joint_count(p_, &j));
+    return j;
+  }
   // Pose (J*3) and translation (3) of one frame.
+  void pose(skirt_split split, int frame, std::vector<float>& pose, std::vector<float>& trans) const {
+    this->pose(split, frame, joints(), pose, trans);
+  }
   void pose(skirt_split split, int frame, int joints, std::vector<float>& pose, std::vector<float>& trans) const {
     pose.resize(static_cast<size_t>(joints) * 3);
     trans.resize(3);

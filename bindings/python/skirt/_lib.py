@@ -149,6 +149,7 @@ _PROTOTYPES = {
     "skirt_dataset_frame_count": (_S, [_P, c_int, POINTER(_I)]),
     "skirt_dataset_scan": (_S, [_P, c_int, _I, _FP, _FP, _SZ, POINTER(_SZ)]),
     "skirt_dataset_pose": (_S, [_P, c_int, _I, _FP, _SZ, _FP]),
+    "skirt_dataset_joint_count": (_S, [_P, POINTER(_I)]),
     "skirt_train_options_init": (None, [POINTER(TrainOptions)]),
     "skirt_config_json": (_S, [POINTER(TrainOptions), c_char_p, _SZ, POINTER(_SZ)]),
     "skirt_train": (_S, [_P, _P, POINTER(TrainOptions), POINTER(_P)]),

@@ -61,9 +61,17 @@ class Dataset(Handle):
         check(lib.skirt_dataset_scan(self.handle, s, frame, ptr(pts), ptr(nrm), pts.size, ctypes.byref(n)))
         return pts, nrm
 
-    def pose(self, split, frame, joints=24):
-        """(pose (joints*3,), trans (3,)) of one frame; joints is the body's joint count (24 for SMPL and
-        the procedural body)."""
+    @property
+    def joints(self):
+        """J, the joint count of the dataset's body (a pose holds J*3 floats)."""
+        j = ctypes.c_int32()
+        check(lib.skirt_dataset_joint_count(self.handle, ctypes.byref(j)))
+        return j.value
+
+    def pose(self, split, frame, joints=None):
+        """(pose (joints*3,), trans (3,)) of one frame; joints defaults to the dataset body's joint count."""
+        if joints is None:
+            joints = self.joints
         pose = np.full(joints * 3, np.nan, np.float32)  # NaN marks floats the call did not write
         trans = np.empty(3, np.float32)
         check(lib.skirt_dataset_pose(self.handle, split_value(split), frame, ptr(pose), pose.size,

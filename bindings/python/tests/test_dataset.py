@@ -14,6 +14,7 @@ def test_frames_scans_and_poses(dataset):
     pts, nrm = dataset.scan("train", 0)
     assert pts.shape == nrm.shape and pts.shape[1] == 3 and 500 < len(pts) <= 2000
     np.testing.assert_allclose(np.linalg.norm(nrm, axis=1), 1.0, atol=1e-3)
+    assert dataset.joints == 24
     pose, trans = dataset.pose("test", 0)
     assert pose.shape == (72,) and trans.shape == (3,) and np.isfinite(pose).all()
     with pytest.raises(skirt.SkirtError) as e:
