@@ -1,18 +1,24 @@
-// test_model_train.cpp: end-to-end training on a tiny synthetic capture (the procedural body in a
-// tight "garment" 1.5 cm off its skin): both stages run, the loss falls, the avatar round-trips
-// through its file bit-exactly, resumed training ends where an uninterrupted one does, and damaged
-// or newer files are refused.
+// test_model_train.cpp: end-to-end training. On a tiny synthetic capture (the procedural body in a
+// tight "garment" 1.5 cm off its skin): both stages run, the loss falls, the avatar round-trips through
+// its file bit-exactly, resumed training ends where an uninterrupted one does, damaged or newer files
+// are refused, animation at other surface points and adaptive upsampling behave. On synthetic short
+// skirts: SkiRT's weights blend both legs where POP's do not, and the quick config learns the skirt
+// (held-out CD well below the naked body's).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <numeric>
 #include <random>
 
+#include "body/mesh_normals.hpp"
 #include "body/posing.hpp"
 #include "body/posmap.hpp"
 #include "body/procedural_body.hpp"
+#include "geometry/metrics.hpp"
 #include "geometry/nn_reference.hpp"
+#include "geometry/point_batch.hpp"
 #include "model/avatar.hpp"
 #include "model/trainer.hpp"
 #include "model/upsample.hpp"
@@ -473,4 +479,69 @@ TEST(AvatarFile, DamagedAndNewerFilesAreRefused) {
     EXPECT_EQ(e.code(), ErrorCode::kVersion);
     EXPECT_NE(std::string(e.what()).find("newer"), std::string::npos) << e.what();
   }
+}
+
+// The bar: the quick config (epochs cut to fit the suite) on a small synthetic short-skirt
+// sequence, evaluated on held-out poses. The yardstick is the posed naked body, which misses the skirt.
+TEST(ModelTrain, QuickConfigLearnsAShortSkirtOnHeldOutPoses) {
+  Runtime& rt = test::runtime();
+  synth::SynthOptions so;
+  so.outfit = synth::OutfitKind::kShortSkirt;
+  so.frames = 12;
+  so.scan.points = 8000;
+  so.settle_frames = 10;
+  synth::SequenceSynth sy(test_body(), so);
+  Capture cap;
+  cap.body = test_body();
+  std::vector<CaptureFrame> held_out;
+  std::vector<std::vector<float>> held_out_body;
+  for (const auto split : {synth::Split::kTrain, synth::Split::kTest})
+    sy.run(split, [&](const synth::FrameState& st) {
+      CaptureFrame f;
+      f.name = "f" + std::to_string(st.index);
+      f.scan_points = st.scan.points;
+      f.scan_normals = st.scan.normals;
+      f.pose = st.pose;
+      f.trans = st.trans;
+      if (split == synth::Split::kTrain) {
+        cap.frames.push_back(f);
+      } else if (st.index % 4 == 0) {
+        held_out.push_back(f);
+        held_out_body.push_back(st.body_vertices);
+      }
+    });
+  double naked_cd = 0;
+  for (size_t i = 0; i < held_out.size(); ++i) {
+    std::vector<float> vn;
+    body::compute_vertex_normals(held_out_body[i], test_body().faces, vn);
+    const auto pb = geometry::PointBatch::upload(rt, {held_out_body[i]});
+    const auto sb = geometry::PointBatch::upload(rt, {held_out[i].scan_points});
+    naked_cd += geometry::evaluate_metrics(rt, pb, geometry::upload_field(rt, pb, {vn}, 3), sb,
+                                           geometry::upload_field(rt, sb, {held_out[i].scan_normals}, 3))
+                    .cd /
+                held_out.size();
+  }
+  const char* env = std::getenv("SKIRT_TEST_QUICK_EPOCHS");
+  const int epochs = env ? std::atoi(env) : 24;
+  const nlohmann::json o = {{"scan_points", 8000},
+                            {"coarse", {{"epochs", epochs}}},
+                            {"fine", {{"epochs", epochs}}},
+                            {"loss", {{"normal_start_epoch", epochs / 2}}}};
+  const auto t0 = std::chrono::steady_clock::now();
+  const TrainResult r = train(rt, make_config("quick", "skirt", o, "test"), cap, kSpec, {});
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(r.finished);
+  Animator an(rt, r.avatar, test_body(), 3);
+  const auto ev = an.evaluate(held_out, 8000);
+  std::printf(
+      "quick SkiRT, %d epochs on %zu frames (%.0f s): held-out CD %.2f x1e-4 m^2 (the naked body %.2f), "
+      "NML %.3f x1e-1\n",
+      epochs, cap.frames.size(), secs, 1e4 * ev.metrics.cd, 1e4 * naked_cd, 10 * ev.metrics.nml);
+  RecordProperty("heldout_cd", std::to_string(ev.metrics.cd));
+  RecordProperty("naked_cd", std::to_string(naked_cd));
+  // Measured here: 3.4e-4 against the naked body's 8.2e-4 (24 epochs). The bounds leave room for
+  // float-atomics noise and other devices, and still fail an avatar that did not learn the skirt.
+  EXPECT_LT(ev.metrics.cd, 0.6 * naked_cd);
+  EXPECT_LT(ev.metrics.cd, 5e-4);
+  EXPECT_LT(ev.metrics.nml, 0.15);
 }
