@@ -138,6 +138,16 @@ __kernel void skirt_model_to_geometry(const uint Q, const uint frames, const uin
   for (uint c = 0; c < C; ++c) dst[IDX(C * gpad, gpad, f, c, i)] = src[IDX(src_fs, src_cs, f, c, i)];
 }
 
+// dst[dst_off + (f*Q + i)*C + c] = src(f, c, i): a field interleaved per point ([f][Q][C]), the layout
+// callers' vertex buffers use (animation straight into a host engine's cl_mem).
+__kernel void skirt_model_to_interleaved(const uint Q, const uint frames, const uint C, __global const float* src,
+                                         const uint src_fs, const uint src_cs, const uint dst_off,
+                                         __global float* dst) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  if (i >= Q || f >= frames) return;
+  for (uint c = 0; c < C; ++c) dst[dst_off + (f * Q + i) * C + c] = src[IDX(src_fs, src_cs, f, c, i)];
+}
+
 // dst[c][f*Q + i] = src[f*src_fs + c*src_cs + i]: per-query constants replicated into a merged
 // network-layout tensor (rows [row0, row0 + C) of a [*][ld] buffer).
 __kernel void skirt_model_to_network(const uint Q, const uint frames, const uint C, __global const float* src,

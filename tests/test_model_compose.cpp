@@ -151,3 +151,18 @@ TEST(Compose, LayoutBridgesRoundTrip) {
       }
   EXPECT_EQ(n[0], -1.f);  // rows before row0 untouched
 }
+
+TEST(Compose, InterleavedOutputMatchesCpu) {
+  Runtime& rt = test::runtime();
+  const unsigned Q = 70, frames = 2, C = 3, gpad = 128, off = 9;
+  const auto src = test::random_floats(frames * C * gpad, 22);  // geometry layout [f][C][gpad]
+  Buffer s = Buffer::from(rt, src), out(rt, (off + frames * Q * C + 5) * 4);
+  out.fill(rt, -1.f);
+  to_interleaved(rt, Q, frames, C, {s.mem(), C * gpad, gpad}, off, out.mem());
+  const auto o = out.to_vector(rt);
+  for (unsigned i = 0; i < off; ++i) ASSERT_EQ(o[i], -1.f);
+  for (unsigned f = 0; f < frames; ++f)
+    for (unsigned i = 0; i < Q; ++i)
+      for (unsigned c = 0; c < C; ++c) ASSERT_EQ(o[off + (f * Q + i) * C + c], src[(f * C + c) * gpad + i]);
+  for (unsigned i = off + frames * Q * C; i < o.size(); ++i) ASSERT_EQ(o[i], -1.f);
+}

@@ -213,15 +213,7 @@ SKIRT_API skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar*
     const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
     std::vector<float> p(poses, poses + size_t(frames) * J * 3), t;
     if (trans) t.assign(trans, trans + size_t(frames) * 3);
-    std::vector<float> xs, ns;
-    an.animate(p, t, frames, xs, ns);
-    // The animator's device output is per batch in the geometry layout; one write per buffer here.
-    skirt::cl_check(clEnqueueWriteBuffer(ctx->rt->queue(), static_cast<cl_mem>(cl_points), CL_TRUE, 0, bytes, xs.data(),
-                                         0, nullptr, nullptr),
-                    "clEnqueueWriteBuffer");
-    skirt::cl_check(clEnqueueWriteBuffer(ctx->rt->queue(), static_cast<cl_mem>(cl_normals), CL_TRUE, 0, bytes,
-                                         ns.data(), 0, nullptr, nullptr),
-                    "clEnqueueWriteBuffer");
+    an.animate_device(p, t, frames, static_cast<cl_mem>(cl_points), static_cast<cl_mem>(cl_normals));
     clear(ctx);
   });
 }

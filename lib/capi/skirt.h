@@ -314,7 +314,8 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_animate(skirt_context* ctx, 
                                                             const float* trans, int32_t frames, float* points,
                                                             float* normals, size_t capacity);
 /* The same into cl_mem buffers of the context's own cl_context (passed as void*): frames*N*3 floats
- * each, written on the context's queue, which is finished before returning. Not retained. */
+ * each, written by a kernel on the context's queue (no host copy), which is finished before returning.
+ * Not retained. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar* avatar,
                                                                const skirt_body* body, const float* poses,
                                                                const float* trans, int32_t frames, void* cl_points,

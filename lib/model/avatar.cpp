@@ -10,6 +10,7 @@
 #include "geometry/nn_grid.hpp"
 #include "geometry/point_batch.hpp"
 #include "model/binfile.hpp"
+#include "model/compose.hpp"
 #include "model/networks.hpp"
 #include "model/stage.hpp"
 #include "model/subject.hpp"
@@ -272,6 +273,24 @@ void Animator::upsample_frame(const float* pose, const float* trans, const Upsam
     N.insert(N.end(), n2.begin(), n2.end());
     faces.insert(faces.end(), s.face.begin(), s.face.end());
   }
+}
+
+void Animator::animate_device(const std::vector<float>& poses, const std::vector<float>& trans, int frames,
+                              cl_mem points, cl_mem normals) {
+  require(frames >= 1, ErrorCode::kInvalidSize, "animate: no frames");
+  const PosedFrames posed = pose_frames(rt_, *subject_, poses, trans, frames, false);  // validates NaN/sizes
+  const unsigned Q = static_cast<unsigned>(num_points()), gpad = static_cast<unsigned>(stage_->pred().pad);
+  require(static_cast<size_t>(frames) * Q * 3 <= 0xFFFFFFFFu, ErrorCode::kInvalidSize,
+          "animate: more than 2^32 output floats in one call");
+  for (int first = 0; first < frames; first += batch_) {
+    const int count = std::min(batch_, frames - first);
+    run_batch(posed, first, count);
+    const unsigned off = static_cast<unsigned>(first) * Q * 3;
+    to_interleaved(rt_, Q, static_cast<unsigned>(count), 3, {stage_->pred().xyz.mem(), 3 * gpad, gpad}, off, points);
+    to_interleaved(rt_, Q, static_cast<unsigned>(count), 3, {stage_->pred_normals().mem(), 3 * gpad, gpad}, off,
+                   normals);
+  }
+  rt_.finish();
 }
 
 void Animator::animate_upsampled(const std::vector<float>& poses, const std::vector<float>& trans, int frames,

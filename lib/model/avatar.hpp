@@ -7,6 +7,8 @@
 // computed once per avatar; each batch of poses then runs posing, posmap, UNet, decoder, composition.
 #pragma once
 
+#include <CL/cl.h>
+
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -79,6 +81,10 @@ class Animator {
   // poses F*J*3 (axis-angle), trans F*3 or empty. Outputs [F][Q][3] points and unit normals.
   void animate(const std::vector<float>& poses, const std::vector<float>& trans, int frames, std::vector<float>& points,
                std::vector<float>& normals);
+  // The same written on the device into caller buffers of the runtime's context (frames*Q*3 floats
+  // each, interleaved [F][Q][3]); no host copy of the points. The queue is finished on return.
+  void animate_device(const std::vector<float>& poses, const std::vector<float>& trans, int frames, cl_mem points,
+                      cl_mem normals);
   // animate() followed by adaptive upsampling (upsample.hpp) per frame: each frame's [n_f][3] points
   // and normals, the query-set points first, then the new samples (n_f <= upsampled_max_points).
   void animate_upsampled(const std::vector<float>& poses, const std::vector<float>& trans, int frames,

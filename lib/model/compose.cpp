@@ -43,6 +43,12 @@ void to_geometry(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided s
   launch2d(rt, k, Q, frames, 64, 1);
 }
 
+void to_interleaved(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned dst_off, cl_mem dst) {
+  cl_kernel k = rt.kernel("model_compose", "skirt_model_to_interleaved");
+  set_args(k, Q, frames, C, src.mem, src.fs, src.cs, dst_off, dst);
+  launch2d(rt, k, Q, frames, 64, 1);
+}
+
 void to_network(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned ld, unsigned row0,
                 cl_mem dst) {
   cl_kernel k = rt.kernel("model_compose", "skirt_model_to_network");

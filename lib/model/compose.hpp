@@ -47,6 +47,8 @@ void compose_backward(Runtime& rt, const ComposeArgs& a, cl_mem dx, cl_mem dn, c
 
 // dst[f][c][gpad] = src(f, c, i) for i < Q (C channels).
 void to_geometry(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned gpad, cl_mem dst);
+// dst[dst_off + (f*Q + i)*C + c] = src(f, c, i): interleaved per point, as vertex buffers are.
+void to_interleaved(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned dst_off, cl_mem dst);
 // dst[(row0 + c)*ld + f*Q + i] = src(f, c, i): per-query data replicated into network-layout rows.
 void to_network(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned ld, unsigned row0,
                 cl_mem dst);
