@@ -124,6 +124,38 @@ Capture tiny_capture(int frames) {
 
 const nlohmann::json kSpec = {{"kind", "procedural"}};
 
+// A synthetic short-skirt capture of `frames` training frames; with `test`, every 4th frame of the
+// test split (unseen poses) and the posed naked body of each.
+Capture synth_short_skirt(int frames, int points, std::vector<CaptureFrame>* test = nullptr,
+                          std::vector<std::vector<float>>* test_body_vertices = nullptr) {
+  synth::SynthOptions so;
+  so.outfit = synth::OutfitKind::kShortSkirt;
+  so.frames = frames;
+  so.scan.points = points;
+  so.settle_frames = 10;
+  synth::SequenceSynth sy(test_body(), so);
+  Capture cap;
+  cap.body = test_body();
+  for (const auto split : {synth::Split::kTrain, synth::Split::kTest}) {
+    if (split == synth::Split::kTest && !test) break;
+    sy.run(split, [&](const synth::FrameState& st) {
+      CaptureFrame f;
+      f.name = "f" + std::to_string(st.index);
+      f.scan_points = st.scan.points;
+      f.scan_normals = st.scan.normals;
+      f.pose = st.pose;
+      f.trans = st.trans;
+      if (split == synth::Split::kTrain) {
+        cap.frames.push_back(f);
+      } else if (st.index % 4 == 0) {
+        test->push_back(f);
+        if (test_body_vertices) test_body_vertices->push_back(st.body_vertices);
+      }
+    });
+  }
+  return cap;
+}
+
 // Animating at a subset of the avatar's own queries (the path adaptive upsampling takes: coarse
 // network, field and LBS network re-evaluated at given surface points) reproduces those points.
 void expect_subset_matches(Runtime& rt, const Avatar& av, const std::vector<float>& pose, const std::string& what) {
@@ -394,23 +426,7 @@ TEST(ModelTrain, PopAndAblationsRun) {
 // the crotch: the share of points whose left- and right-leg weights (hip + knee) are both >= 0.15.
 TEST(ModelTrain, SkirtBlendsBothLegsWherePopIsHardAssigned) {
   Runtime& rt = test::runtime();
-  synth::SynthOptions so;
-  so.outfit = synth::OutfitKind::kShortSkirt;
-  so.frames = 6;
-  so.scan.points = 3000;
-  so.settle_frames = 10;
-  synth::SequenceSynth sy(test_body(), so);
-  Capture cap;
-  cap.body = test_body();
-  sy.run(synth::Split::kTrain, [&](const synth::FrameState& st) {
-    CaptureFrame f;
-    f.name = "f" + std::to_string(st.index);
-    f.scan_points = st.scan.points;
-    f.scan_normals = st.scan.normals;
-    f.pose = st.pose;
-    f.trans = st.trans;
-    cap.frames.push_back(f);
-  });
+  const Capture cap = synth_short_skirt(6, 3000);
   auto blended_share = [&](const std::string& method) {
     ModelConfig cfg = tiny_config(method, 3);
     cfg.coarse.epochs = 8;
@@ -485,31 +501,9 @@ TEST(AvatarFile, DamagedAndNewerFilesAreRefused) {
 // sequence, evaluated on held-out poses. The yardstick is the posed naked body, which misses the skirt.
 TEST(ModelTrain, QuickConfigLearnsAShortSkirtOnHeldOutPoses) {
   Runtime& rt = test::runtime();
-  synth::SynthOptions so;
-  so.outfit = synth::OutfitKind::kShortSkirt;
-  so.frames = 12;
-  so.scan.points = 8000;
-  so.settle_frames = 10;
-  synth::SequenceSynth sy(test_body(), so);
-  Capture cap;
-  cap.body = test_body();
   std::vector<CaptureFrame> held_out;
   std::vector<std::vector<float>> held_out_body;
-  for (const auto split : {synth::Split::kTrain, synth::Split::kTest})
-    sy.run(split, [&](const synth::FrameState& st) {
-      CaptureFrame f;
-      f.name = "f" + std::to_string(st.index);
-      f.scan_points = st.scan.points;
-      f.scan_normals = st.scan.normals;
-      f.pose = st.pose;
-      f.trans = st.trans;
-      if (split == synth::Split::kTrain) {
-        cap.frames.push_back(f);
-      } else if (st.index % 4 == 0) {
-        held_out.push_back(f);
-        held_out_body.push_back(st.body_vertices);
-      }
-    });
+  const Capture cap = synth_short_skirt(12, 8000, &held_out, &held_out_body);
   double naked_cd = 0;
   for (size_t i = 0; i < held_out.size(); ++i) {
     std::vector<float> vn;

@@ -31,6 +31,22 @@ skirt::model::ModelConfig config_from(const skirt_train_options* o) {
   return skirt::model::make_config(preset, method, overrides, "overrides_json");
 }
 
+// The caller's poses (frames*J*3 for the animating body) and optional translations as vectors; call
+// after animator_for (which builds the avatar's own body when body is NULL).
+void copy_poses(const skirt_avatar* a, const skirt_body* body, const float* poses, const float* trans, int32_t frames,
+                std::vector<float>& p, std::vector<float>& t) {
+  const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
+  p.assign(poses, poses + size_t(frames) * J * 3);
+  if (trans) t.assign(trans, trans + size_t(frames) * 3);
+}
+
+// An evaluation's figures into the caller's skirt_metrics.
+void fill_metrics(const skirt::model::EvalResult& r, int32_t frames, skirt_metrics* out) {
+  out->cd = r.metrics.cd, out->s2m = r.metrics.s2m, out->m2s = r.metrics.m2s, out->nml = r.metrics.nml;
+  out->radius_mean = r.radius_mean, out->radius_std = r.radius_std;
+  out->frames = frames;
+}
+
 // NULL gives the defaults; out-of-range values are refused (kInvalidArgument).
 skirt::model::UpsampleOptions upsample_from(const skirt_upsample_options* o) {
   skirt::model::UpsampleOptions u;
@@ -174,9 +190,8 @@ SKIRT_API skirt_status skirt_avatar_animate(skirt_context* ctx, skirt_avatar* a,
       skirt::fail(ErrorCode::kInvalidSize, "skirt_avatar_animate: buffers hold " + std::to_string(capacity) +
                                                " floats, the call writes " + std::to_string(floats));
     auto& an = animator_for(ctx, a, body);
-    const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
-    std::vector<float> p(poses, poses + size_t(frames) * J * 3), t;
-    if (trans) t.assign(trans, trans + size_t(frames) * 3);
+    std::vector<float> p, t;
+    copy_poses(a, body, poses, trans, frames, p, t);
     std::vector<float> xs, ns;
     an.animate(p, t, frames, xs, ns);
     std::memcpy(points, xs.data(), floats * sizeof(float));
@@ -210,9 +225,8 @@ SKIRT_API skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar*
                     "cl_mem buffer of " + std::to_string(size) + " bytes, the call writes " + std::to_string(bytes));
     }
     auto& an = animator_for(ctx, a, body);
-    const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
-    std::vector<float> p(poses, poses + size_t(frames) * J * 3), t;
-    if (trans) t.assign(trans, trans + size_t(frames) * 3);
+    std::vector<float> p, t;
+    copy_poses(a, body, poses, trans, frames, p, t);
     an.animate_device(p, t, frames, static_cast<cl_mem>(cl_points), static_cast<cl_mem>(cl_normals));
     clear(ctx);
   });
@@ -273,9 +287,7 @@ SKIRT_API skirt_status skirt_avatar_evaluate(skirt_context* ctx, skirt_avatar* a
     if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
     auto& an = animator_for(ctx, a, body);
     const auto r = an.evaluate(cap.frames, 1 << 30);
-    out->cd = r.metrics.cd, out->s2m = r.metrics.s2m, out->m2s = r.metrics.m2s, out->nml = r.metrics.nml;
-    out->radius_mean = r.radius_mean, out->radius_std = r.radius_std;
-    out->frames = static_cast<int32_t>(cap.frames.size());
+    fill_metrics(r, static_cast<int32_t>(cap.frames.size()), out);
     clear(ctx);
   });
 }
@@ -319,9 +331,8 @@ SKIRT_API skirt_status skirt_avatar_animate_upsampled(skirt_context* ctx, skirt_
       skirt::fail(ErrorCode::kInvalidSize, "skirt_avatar_animate_upsampled: buffers hold " + std::to_string(capacity) +
                                                " floats, the call writes " + std::to_string(floats));
     auto& an = animator_for(ctx, a, body);
-    const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
-    std::vector<float> p(poses, poses + size_t(frames) * J * 3), t;
-    if (trans) t.assign(trans, trans + size_t(frames) * 3);
+    std::vector<float> p, t;
+    copy_poses(a, body, poses, trans, frames, p, t);
     std::vector<std::vector<float>> xs, ns;
     an.animate_upsampled(p, t, frames, u, xs, ns);
     std::memset(points, 0, floats * sizeof(float));
@@ -351,9 +362,7 @@ SKIRT_API skirt_status skirt_avatar_evaluate_upsampled(skirt_context* ctx, skirt
     if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
     auto& an = animator_for(ctx, a, body);
     const auto r = an.evaluate(cap.frames, 1 << 30, nullptr, nullptr, &u);
-    out->cd = r.metrics.cd, out->s2m = r.metrics.s2m, out->m2s = r.metrics.m2s, out->nml = r.metrics.nml;
-    out->radius_mean = r.radius_mean, out->radius_std = r.radius_std;
-    out->frames = static_cast<int32_t>(cap.frames.size());
+    fill_metrics(r, static_cast<int32_t>(cap.frames.size()), out);
     clear(ctx);
   });
 }
