@@ -2,9 +2,11 @@
 // Avatar: one versioned binary file (binfile.hpp, magic "SKIRTAVT") holding the config, how to rebuild
 // the body (a procedural spec, or a user model file named by path and SHA-256: licence-gated models
 // are never copied in), the fine network's weights, codes and BN running statistics, the canonical
-// coarse points, the field's weights at the queries (the L_LBS targets) and the query set.
+// coarse points and the coarse network (to evaluate the coarse shape at other surface points), the
+// field's weights at the queries (the L_LBS targets) and the query set.
 // Animator: everything pose-independent (coarse points, skinning weights, geometry features) is
 // computed once per avatar; each batch of poses then runs posing, posmap, UNet, decoder, composition.
+// It can also animate other surface points than the avatar's queries, which adaptive upsampling uses.
 #pragma once
 
 #include <CL/cl.h>
