@@ -17,17 +17,7 @@
 namespace skirt::io {
 namespace {
 
-template <class F>
-void expect_error(F f, ErrorCode code, std::initializer_list<std::string> parts) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
-    for (const std::string& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-    return;
-  }
-  ADD_FAILURE() << "no skirt::Error thrown";
-}
+using test::expect_error;
 
 const char* kClip =
     "HIERARCHY\n"

@@ -20,19 +20,9 @@
 namespace skirt::io {
 namespace {
 
-namespace fs = std::filesystem;
+using test::expect_error;
 
-template <class F>
-void expect_error(F f, ErrorCode code, std::initializer_list<std::string> parts) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
-    for (const std::string& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-    return;
-  }
-  ADD_FAILURE() << "no skirt::Error thrown";
-}
+namespace fs = std::filesystem;
 
 std::string write_text(const std::string& name, const std::string& text) {
   const std::string path = test::temp_dir() + "/" + name;

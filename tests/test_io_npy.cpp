@@ -17,20 +17,9 @@
 namespace skirt::io {
 namespace {
 
-using Bytes = std::vector<unsigned char>;
+using test::expect_error;
 
-// Runs f and checks it throws skirt::Error with `code` and a message holding every part.
-template <class F>
-void expect_error(F f, ErrorCode code, std::initializer_list<std::string> parts) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
-    for (const std::string& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-    return;
-  }
-  ADD_FAILURE() << "no skirt::Error thrown";
-}
+using Bytes = std::vector<unsigned char>;
 
 // A .npy blob built from a literal header dictionary, independent of serialize_npy.
 Bytes npy_bytes(const std::string& dict, const Bytes& raw, int major = 1) {

@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "fd_check.hpp"
 #include "nn/adam.hpp"
 #include "nn/lbs_net.hpp"
 #include "nn/shape_decoder.hpp"
@@ -25,39 +26,11 @@ using skirt::test::runtime;
 
 namespace {
 
-using Vec = std::vector<double>;
-using Fn = std::function<Vec(const Vec&)>;
-
-Vec to_d(const std::vector<float>& v) { return Vec(v.begin(), v.end()); }
-
-double max_abs(const Vec& v) {
-  double m = 0;
-  for (double x : v) m = std::max(m, std::fabs(x));
-  return m;
-}
-
-// Central differences of L = sum r * f(x) at `count` random coordinates, compared with grad.
-void check_fd(const Fn& f, const Vec& x0, const Vec& r, const std::vector<float>& grad, double h, size_t count,
-              uint32_t seed, double tol = 2e-3) {
-  ASSERT_EQ(grad.size(), x0.size());
-  std::mt19937 gen(seed);
-  std::vector<size_t> idx(x0.size());
-  for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-  std::shuffle(idx.begin(), idx.end(), gen);
-  if (idx.size() > count) idx.resize(count);
-  Vec fd(idx.size());
-  for (size_t k = 0; k < idx.size(); ++k) {
-    Vec xp = x0, xm = x0;
-    xp[idx[k]] += h;
-    xm[idx[k]] -= h;
-    Vec yp = f(xp), ym = f(xm);
-    double s = 0;
-    for (size_t i = 0; i < r.size(); ++i) s += r[i] * (yp[i] - ym[i]);
-    fd[k] = s / (2 * h);
-  }
-  const double scale = std::max(1.0, max_abs(fd));
-  for (size_t k = 0; k < idx.size(); ++k) EXPECT_NEAR(grad[idx[k]], fd[k], tol * scale) << "coordinate " << idx[k];
-}
+using test::check_fd;
+using test::Fn;
+using test::max_abs;
+using test::to_d;
+using test::Vec;
 
 // Host reference pieces on row-major [c][n] matrices.
 struct Ref {

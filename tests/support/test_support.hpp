@@ -2,10 +2,15 @@
 // default device, temp folders, random arrays).
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cstdint>
+#include <initializer_list>
 #include <random>
 #include <string>
 #include <vector>
+
+#include "runtime/error.hpp"
 
 namespace skirt {
 class Runtime;
@@ -21,6 +26,19 @@ std::string temp_dir();
 
 // Uniform random floats in [lo, hi), deterministic from the seed.
 std::vector<float> random_floats(size_t n, uint32_t seed, float lo = -1.f, float hi = 1.f);
+
+// Runs f and checks it throws skirt::Error with `code` and a message holding every part.
+template <class F>
+void expect_error(F f, ErrorCode code, std::initializer_list<std::string> parts) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
+    for (const std::string& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
+    return;
+  }
+  ADD_FAILURE() << "no skirt::Error thrown";
+}
 
 // Folder of checked-in test data (tests/data), from SKIRT_TEST_DATA or the source tree.
 std::string data_dir();
