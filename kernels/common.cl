@@ -4,4 +4,17 @@
 #define SKIRT_COMMON_CL
 #define SKIRT_GUARD(i, n) \
   if ((i) >= (n)) return
+
+// Float atomic add by compare-and-swap (OpenCL 1.2 has only integer atomics). The order of concurrent
+// adds is unspecified, so sums through it are not bitwise reproducible.
+inline void skirt_atomic_add_f(volatile __global float* p, float v) {
+  union {
+    unsigned int u;
+    float f;
+  } old, upd;
+  do {
+    old.f = *p;
+    upd.f = old.f + v;
+  } while (atomic_cmpxchg((volatile __global unsigned int*)p, old.u, upd.u) != old.u);
+}
 #endif

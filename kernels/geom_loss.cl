@@ -27,18 +27,6 @@ inline void geom_write_partial(__global float* partial, __local float* s, float 
   if (get_local_id(0) == 0) partial[get_group_id(1) * get_num_groups(0) + get_group_id(0)] = total;
 }
 
-// Float atomic add by compare-and-swap (OpenCL 1.2 has only integer atomics).
-inline void geom_atomic_add(volatile __global float* p, float v) {
-  union {
-    unsigned int u;
-    float f;
-  } old, upd;
-  do {
-    old.f = *p;
-    upd.f = old.f + v;
-  } while (atomic_cmpxchg((volatile __global unsigned int*)p, old.u, upd.u) != old.u);
-}
-
 // torch's sign: -1, 0, +1 (the L1 gradient at 0 is 0).
 inline float geom_sign(float x) { return x > 0.f ? 1.f : (x < 0.f ? -1.f : 0.f); }
 
@@ -66,7 +54,7 @@ __kernel void skirt_geom_s2m(__global const float* scan, const uint sfs, const u
     v = w * s;
     if (has_grad) {
       const float g = 2.f * w * geom_gs(gscale, gs_per_frame, scounts, f);
-      for (int c = 0; c < 3; ++c) geom_atomic_add(grad + f * pfs + c * pcs + p, g * d[c]);
+      for (int c = 0; c < 3; ++c) skirt_atomic_add_f(grad + f * pfs + c * pcs + p, g * d[c]);
     }
   }
   geom_write_partial(partial, scratch, v);

@@ -93,17 +93,6 @@ __kernel void skirt_nn_grid_sample_forward(__global const float* map, uint m_off
   }
 }
 
-inline void gs_atomic_add(volatile __global float* addr, float v) {
-  union {
-    unsigned int u;
-    float f;
-  } old, nw;
-  do {
-    old.f = *addr;
-    nw.f = old.f + v;
-  } while (atomic_cmpxchg((volatile __global unsigned int*)addr, old.u, nw.u) != old.u);
-}
-
 // dmap += scatter of dout[c][j] with the forward's bilinear weights (no gradient to uv).
 __kernel void skirt_nn_grid_sample_backward(__global float* dmap, uint m_off, uint C, uint h, uint w,
                                             __global const float* uv, uint uv_off, uint uv_ld,
@@ -122,7 +111,7 @@ __kernel void skirt_nn_grid_sample_backward(__global float* dmap, uint m_off, ui
     if (xx < 0 || xx >= (int)w || yy < 0 || yy >= (int)h || wt[k] == 0.f) continue;
     for (uint c = 0; c < C; ++c) {
       float g = dout[o_off + c * o_ld + j] * wt[k];
-      if (g != 0.f) gs_atomic_add(mb + (size_t)c * h * w + yy * w + xx, g);
+      if (g != 0.f) skirt_atomic_add_f(mb + (size_t)c * h * w + yy * w + xx, g);
     }
   }
 }
