@@ -83,6 +83,37 @@ skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const 
 }
 }  // namespace skirt::capi
 
+namespace {
+// The checks every animate entry point shares.
+void check_animate_args(const skirt_context* ctx, const skirt_avatar* a, const float* poses, const void* points,
+                        const void* normals, int32_t frames, const char* points_name, const char* normals_name) {
+  need_ctx(ctx);
+  need_avatar(a);
+  need(poses, "poses");
+  need(points, points_name);
+  need(normals, normals_name);
+  if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
+}
+
+// skirt_avatar_evaluate(_upsampled): the metrics of a split, of upsampled clouds when u is not null.
+void evaluate_split(skirt_context* ctx, skirt_avatar* a, const skirt_body* body, const skirt_dataset* ds,
+                    skirt_split split, const skirt::model::UpsampleOptions* u, skirt_metrics* out) {
+  need_ctx(ctx);
+  need_avatar(a);
+  need(ds, "dataset");
+  need(out, "out");
+  check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
+  if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
+    skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
+  const auto& cap = ds->split(split);
+  if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
+  auto& an = animator_for(ctx, a, body);
+  const auto r = an.evaluate(cap.frames, 1 << 30, nullptr, nullptr, u);
+  fill_metrics(r, static_cast<int32_t>(cap.frames.size()), out);
+  clear(ctx);
+}
+}  // namespace
+
 extern "C" {
 
 SKIRT_API void skirt_train_options_init(skirt_train_options* o) {
@@ -179,12 +210,7 @@ SKIRT_API skirt_status skirt_avatar_animate(skirt_context* ctx, skirt_avatar* a,
                                             const float* poses, const float* trans, int32_t frames, float* points,
                                             float* normals, size_t capacity) {
   return guard(ctx, [&] {
-    need_ctx(ctx);
-    need_avatar(a);
-    need(poses, "poses");
-    need(points, "points");
-    need(normals, "normals");
-    if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
+    check_animate_args(ctx, a, poses, points, normals, frames, "points", "normals");
     const size_t floats = size_t(frames) * a->avatar.num_points() * 3;
     if (capacity < floats)
       skirt::fail(ErrorCode::kInvalidSize, "skirt_avatar_animate: buffers hold " + std::to_string(capacity) +
@@ -204,12 +230,7 @@ SKIRT_API skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar*
                                                const float* poses, const float* trans, int32_t frames, void* cl_points,
                                                void* cl_normals) {
   return guard(ctx, [&] {
-    need_ctx(ctx);
-    need_avatar(a);
-    need(poses, "poses");
-    need(cl_points, "cl_points");
-    need(cl_normals, "cl_normals");
-    if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
+    check_animate_args(ctx, a, poses, cl_points, cl_normals, frames, "cl_points", "cl_normals");
     const size_t bytes = size_t(frames) * a->avatar.num_points() * 3 * sizeof(float);
     for (void* m : {cl_points, cl_normals}) {
       size_t size = 0;
@@ -275,21 +296,7 @@ SKIRT_API skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pp
 
 SKIRT_API skirt_status skirt_avatar_evaluate(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
                                              const skirt_dataset* ds, skirt_split split, skirt_metrics* out) {
-  return guard(ctx, [&] {
-    need_ctx(ctx);
-    need_avatar(a);
-    need(ds, "dataset");
-    need(out, "out");
-    check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
-    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
-      skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
-    const auto& cap = ds->split(split);
-    if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
-    auto& an = animator_for(ctx, a, body);
-    const auto r = an.evaluate(cap.frames, 1 << 30);
-    fill_metrics(r, static_cast<int32_t>(cap.frames.size()), out);
-    clear(ctx);
-  });
+  return guard(ctx, [&] { evaluate_split(ctx, a, body, ds, split, nullptr, out); });
 }
 
 SKIRT_API void skirt_upsample_options_init(skirt_upsample_options* o) {
@@ -317,13 +324,8 @@ SKIRT_API skirt_status skirt_avatar_animate_upsampled(skirt_context* ctx, skirt_
                                                       const skirt_upsample_options* o, float* points, float* normals,
                                                       size_t capacity, int32_t* counts) {
   return guard(ctx, [&] {
-    need_ctx(ctx);
-    need_avatar(a);
-    need(poses, "poses");
-    need(points, "points");
-    need(normals, "normals");
+    check_animate_args(ctx, a, poses, points, normals, frames, "points", "normals");
     need(counts, "counts");
-    if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
     const auto u = upsample_from(o);
     const size_t M = static_cast<size_t>(skirt::model::upsampled_max_points(a->avatar.num_points(), u));
     const size_t floats = size_t(frames) * M * 3;
@@ -350,20 +352,8 @@ SKIRT_API skirt_status skirt_avatar_evaluate_upsampled(skirt_context* ctx, skirt
                                                        const skirt_dataset* ds, skirt_split split,
                                                        const skirt_upsample_options* o, skirt_metrics* out) {
   return guard(ctx, [&] {
-    need_ctx(ctx);
-    need_avatar(a);
-    need(ds, "dataset");
-    need(out, "out");
-    check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
     const auto u = upsample_from(o);
-    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
-      skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
-    const auto& cap = ds->split(split);
-    if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
-    auto& an = animator_for(ctx, a, body);
-    const auto r = an.evaluate(cap.frames, 1 << 30, nullptr, nullptr, &u);
-    fill_metrics(r, static_cast<int32_t>(cap.frames.size()), out);
-    clear(ctx);
+    evaluate_split(ctx, a, body, ds, split, &u, out);
   });
 }
 
