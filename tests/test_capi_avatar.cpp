@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "file_bytes.hpp"
 #include "skirt.h"
 
 namespace fs = std::filesystem;
@@ -28,13 +29,8 @@ const char* kTiny =
                  "geom_map_res": 16, "lbs_width": 32, "lbs_warmup_steps": 10},
         "field": {"res_xy": 16, "res_z": 8}})";
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-void spit(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+using skirt::test::slurp;
+using skirt::test::spit;
 
 class CapiAvatar : public ::testing::Test {
  protected:

@@ -12,20 +12,15 @@
 #include <string>
 #include <vector>
 
+#include "file_bytes.hpp"
 #include "skirt.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-void spit(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+using skirt::test::slurp;
+using skirt::test::spit;
 
 class CapiDataset : public ::testing::Test {
  protected:
