@@ -122,7 +122,8 @@ void BM_DecoderForward(benchmark::State& s) { run_decoder(s, false); }
 void BM_DecoderForwardBackward(benchmark::State& s) { run_decoder(s, true); }
 
 // The GEMM forms of a 256 -> 256 layer: 0 forward (NoYes), 1 dX (NoNo), 2 dW as gemm(YesNo) (CLBlast's
-// own transposes), 3 dW as Linear computes it (our transposes + fast-form GEMM).
+// own transposes), 3 dW as Linear computes it (outer_accumulate: our transposes + fast-form GEMM);
+// 4 and 5 are its parts: the fast-form GEMM alone and one transpose.
 void BM_GemmForms(benchmark::State& state) {
   const size_t n = bench_points(), k = 256, o = 256;
   PointTensor x(rt(), k, n), y(rt(), o, n);
@@ -143,14 +144,8 @@ void BM_GemmForms(benchmark::State& state) {
       case 2:
         gemm(rt(), Trans::kYes, Trans::kNo, o, k, m, 1.f, y.buf.mem(), 0, m, x.buf.mem(), 0, m, 1.f, w.mem(), 0, o);
         break;
-      case 3:  // Linear's default path (blocked kernel)
-        set_weight_grad_mode(WeightGradMode::kBlocked);
+      case 3:  // Linear's path (outer_accumulate: our transposes + fast-form GEMM)
         lin.backward(rt(), x.view(), y.view(), nullptr, false, false);
-        break;
-      case 6:  // Linear with our transposes + fast-form GEMM
-        set_weight_grad_mode(WeightGradMode::kTransposeGemm);
-        lin.backward(rt(), x.view(), y.view(), nullptr, false, false);
-        set_weight_grad_mode(WeightGradMode::kBlocked);
         break;
       case 5: {  // diagnostics: one transpose of a [256][m] operand
         cl_kernel kt = rt().kernel("nn_wgrad", "skirt_nn_transpose");
@@ -218,7 +213,6 @@ BENCHMARK(BM_GemmForms)
     ->Arg(3)
     ->Arg(4)
     ->Arg(5)
-    ->Arg(6)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);

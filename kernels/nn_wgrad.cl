@@ -1,8 +1,8 @@
-// nn_wgrad.cl: helpers for the weight gradient dW[k][n] = sum_m X[k][m] dY[n][m] of a 1x1 conv,
-// whose reduction runs along the contiguous point axis of both operands (a layout CLBlast can only
-// handle through its slow pad/transpose kernels):
+// nn_wgrad.cl: helpers of nn::outer_accumulate (lib/nn/wgrad.hpp), the weight gradients
+// G[k][n] += sum_m X[k][m] dY[n][m], whose reduction runs along the contiguous point axis of both
+// operands (a layout CLBlast can only handle through its slow pad/transpose kernels):
 // - a tiled transpose [rows][ld] -> [ld][rows_pad] (rows >= `rows` written as zeros), after which
-//   the GEMM runs in its fast form;
+//   the GEMM runs in its fast form, and the add of its padded result into the gradient;
 // - a direct kernel for narrow layers (out <= 16, e.g. the 256 -> 3 output heads).
 
 #define TT 16
@@ -49,48 +49,11 @@ __kernel void skirt_nn_wgrad_narrow(__global const float* x, uint x_off, uint x_
   }
 }
 
-// y[i] += sum_s x[s * stride + i], i < n (sums split-reduction partial products).
-__kernel void skirt_nn_sum_slices(__global const float* x, uint slices, uint stride, __global float* y, uint y_off,
-                                  uint n) {
-  uint i = get_global_id(0);
-  if (i >= n) return;
-  float s = 0.f;
-  for (uint k = 0; k < slices; ++k) s += x[k * stride + i];
-  y[y_off + i] += s;
-}
-
-// Register-blocked weight gradient on the original layouts (no transposes): each work-item owns a
-// 4 (k) x 4 (n) block and one chunk of the point axis, reduced 8 points at a time;
-// part[s][k][n] = sum over chunk s of x[k][m] dy[n][m]. Launch (N/4, K/4, S). Assumes K, N multiples
-// of 4 and chunk, m multiples of 8 (ld is a multiple of 128). Partial sums go through skirt_nn_sum_slices.
-__kernel void skirt_nn_wgrad_blocked(__global const float* x, uint x_off, uint x_ld, __global const float* dy,
-                                     uint dy_off, uint dy_ld, uint chunk, uint m, uint K, uint N,
-                                     __global float* part) {
-  uint nb = get_global_id(0), kb = get_global_id(1), s = get_global_id(2);
-  if (nb * 4 >= N || kb * 4 >= K) return;
-  uint m0 = s * chunk, m1 = min(m0 + chunk, m);
-  __global const float* x0p = x + x_off + (size_t)(kb * 4) * x_ld;
-  __global const float* d0p = dy + dy_off + (size_t)(nb * 4) * dy_ld;
-  float8 a00 = 0, a01 = 0, a02 = 0, a03 = 0, a10 = 0, a11 = 0, a12 = 0, a13 = 0;
-  float8 a20 = 0, a21 = 0, a22 = 0, a23 = 0, a30 = 0, a31 = 0, a32 = 0, a33 = 0;
-  for (uint j = m0; j < m1; j += 8) {
-    float8 x0 = vload8(0, x0p + j), x1 = vload8(0, x0p + x_ld + j);
-    float8 x2 = vload8(0, x0p + 2 * x_ld + j), x3 = vload8(0, x0p + 3 * x_ld + j);
-    float8 d0 = vload8(0, d0p + j), d1 = vload8(0, d0p + dy_ld + j);
-    float8 d2 = vload8(0, d0p + 2 * dy_ld + j), d3 = vload8(0, d0p + 3 * dy_ld + j);
-    a00 = mad(x0, d0, a00); a01 = mad(x0, d1, a01); a02 = mad(x0, d2, a02); a03 = mad(x0, d3, a03);
-    a10 = mad(x1, d0, a10); a11 = mad(x1, d1, a11); a12 = mad(x1, d2, a12); a13 = mad(x1, d3, a13);
-    a20 = mad(x2, d0, a20); a21 = mad(x2, d1, a21); a22 = mad(x2, d2, a22); a23 = mad(x2, d3, a23);
-    a30 = mad(x3, d0, a30); a31 = mad(x3, d1, a31); a32 = mad(x3, d2, a32); a33 = mad(x3, d3, a33);
-  }
-  __global float* p = part + ((size_t)s * K + kb * 4) * N + nb * 4;
-#define HSUM(v) (((v).s0 + (v).s1) + ((v).s2 + (v).s3) + ((v).s4 + (v).s5) + ((v).s6 + (v).s7))
-  p[0] = HSUM(a00); p[1] = HSUM(a01); p[2] = HSUM(a02); p[3] = HSUM(a03);
-  p += N;
-  p[0] = HSUM(a10); p[1] = HSUM(a11); p[2] = HSUM(a12); p[3] = HSUM(a13);
-  p += N;
-  p[0] = HSUM(a20); p[1] = HSUM(a21); p[2] = HSUM(a22); p[3] = HSUM(a23);
-  p += N;
-  p[0] = HSUM(a30); p[1] = HSUM(a31); p[2] = HSUM(a32); p[3] = HSUM(a33);
-#undef HSUM
+// g[g_off + i*cols + j] += t[i*ld + j] for i < rows, j < cols (a padded product added into a gradient);
+// launch (cols, rows).
+__kernel void skirt_nn_add_block(__global const float* t, uint ld, uint rows, uint cols, __global float* g,
+                                 uint g_off) {
+  uint j = get_global_id(0), i = get_global_id(1);
+  if (j >= cols || i >= rows) return;
+  g[g_off + (size_t)i * cols + j] += t[(size_t)i * ld + j];
 }

@@ -19,6 +19,7 @@
 #include "nn/ops.hpp"
 #include "nn/params.hpp"
 #include "nn/tensor.hpp"
+#include "nn/wgrad.hpp"
 #include "runtime/runtime.hpp"
 #include "test_support.hpp"
 
@@ -178,16 +179,12 @@ TEST(NnLayers, LinearForwardBackward) {
   Runtime& rt = runtime();
   struct Case {
     size_t in, in_pad, out;
-    WeightGradMode mode;
   };
-  // Narrow (out <= 16) kernel, transposed fast-form GEMM (with and without row padding), plain gemm().
-  for (Case cs :
-       {Case{20, 32, 16, WeightGradMode::kBlocked}, Case{20, 32, 3, WeightGradMode::kBlocked},
-        Case{20, 32, 40, WeightGradMode::kBlocked}, Case{20, 32, 128, WeightGradMode::kBlocked},
-        Case{20, 32, 128, WeightGradMode::kTransposeGemm}, Case{128, 128, 128, WeightGradMode::kTransposeGemm},
-        Case{20, 32, 40, WeightGradMode::kTransposeGemm}, Case{20, 32, 128, WeightGradMode::kGemm}}) {
+  // Narrow (out <= 16) kernel and the transposed fast-form GEMM, with and without padding to its tile.
+  for (Case cs : {Case{20, 32, 16}, Case{20, 32, 3}, Case{20, 32, 40}, Case{20, 32, 128}, Case{128, 128, 128},
+                  Case{130, 144, 256}}) {
     const size_t in = cs.in, in_pad = cs.in_pad, out = cs.out, n = 300;
-    set_weight_grad_mode(cs.mode);
+    EXPECT_STREQ(outer_accumulate_path(out), out <= 16 ? "narrow" : "gemm");
     ParameterStore store(1);
     Linear lin(store, "fc", in_pad, out, LinearInit::pytorch_default(), {{in, in_pad}});
     store.allocate(rt);
@@ -226,7 +223,6 @@ TEST(NnLayers, LinearForwardBackward) {
     check_fd([&](const Vec& xx) { return fwd(xx, pd); }, xd, to_d(rv), dx.download(rt), 1e-3);
     check_fd([&](const Vec& pp) { return fwd(xd, pp); }, pd, to_d(rv), store.get_grads(rt), 1e-3);
   }
-  set_weight_grad_mode(WeightGradMode::kBlocked);
 }
 
 namespace {

@@ -7,6 +7,7 @@
 #include "nn/adam.hpp"
 #include "nn/ops.hpp"
 #include "runtime/launch.hpp"
+#include "runtime/phase_log.hpp"
 #include "runtime/runtime.hpp"
 
 namespace skirt::model {
@@ -61,6 +62,7 @@ void CoarseNet::bind(Runtime& rt, const QueryData& q, int frames) {
 }
 
 void CoarseNet::forward(Runtime& rt, bool training) {
+  PhaseScope ph(rt, "decoder_fwd");
   const PointView code = dec_->input().rows(pe_rows_ + 3, code_dim_);
   zero_rows(rt, code);
   nn::bias_add(rt, code, store_.params(), code_off_);  // broadcast z_coarse to every point
@@ -68,6 +70,7 @@ void CoarseNet::forward(Runtime& rt, bool training) {
 }
 
 void CoarseNet::backward(Runtime& rt, const PointView& dr, const PointView& dn) {
+  PhaseScope ph(rt, "decoder_bwd");
   dec_->backward(rt, dr, dn, true);
   nn::bias_grad(rt, dec_->input_grad().rows(pe_rows_ + 3, code_dim_), store_.grads(), code_off_);
 }
@@ -146,12 +149,20 @@ void FineNet::sample_geometry(Runtime& rt) {
 void FineNet::forward(Runtime& rt, bool training) {
   const PointView in = dec_->input();
   const PointView uv = in.rows(pf_ + gf_, 2);
-  unet_->forward(rt, training);
-  pose_sampler_->forward(rt, unet_->output(), uv, in.rows(0, pf_));
-  if (!cache_) {
-    sample_geometry(rt);
-    if (lbs_) lbs_->forward(rt);
+  {
+    PhaseScope ph(rt, "unet_fwd");
+    unet_->forward(rt, training);
   }
+  {
+    PhaseScope ph(rt, "sample_fwd");
+    pose_sampler_->forward(rt, unet_->output(), uv, in.rows(0, pf_));
+    if (!cache_) sample_geometry(rt);
+  }
+  if (!cache_ && lbs_) {
+    PhaseScope ph(rt, "lbs_fwd");
+    lbs_->forward(rt);
+  }
+  PhaseScope ph(rt, "decoder_fwd");
   dec_->forward(rt, training);
 }
 
@@ -160,14 +171,25 @@ void FineNet::backward(Runtime& rt, const PointView& dr, const PointView& dn, co
   const PointView uv = dec_->input().rows(pf_ + gf_, 2);
   const nn::MapView dz = z_map(store_.grads());
   if (lbs_ && dw) {
-    lbs_->backward(rt, *dw);
+    {
+      PhaseScope ph(rt, "lbs_bwd");
+      lbs_->backward(rt, *dw);
+    }
+    PhaseScope ph(rt, "sample_bwd");
     geom_sampler_->backward(rt, dz, uv, lbs_->code_grad());
   }
-  dec_->backward(rt, dr, dn, true);
-  const PointView gin = dec_->input_grad();
-  geom_sampler_->backward(rt, dz, uv, gin.rows(pf_, gf_));
-  d_unet_.buf.fill(rt, 0.f);
-  pose_sampler_->backward(rt, d_unet_.view(), uv, gin.rows(0, pf_));
+  {
+    PhaseScope ph(rt, "decoder_bwd");
+    dec_->backward(rt, dr, dn, true);
+  }
+  {
+    PhaseScope ph(rt, "sample_bwd");
+    const PointView gin = dec_->input_grad();
+    geom_sampler_->backward(rt, dz, uv, gin.rows(pf_, gf_));
+    d_unet_.buf.fill(rt, 0.f);
+    pose_sampler_->backward(rt, d_unet_.view(), uv, gin.rows(0, pf_));
+  }
+  PhaseScope ph(rt, "unet_bwd");
   unet_->backward(rt, d_unet_.view());
 }
 

@@ -44,6 +44,7 @@ class CoarseNet {
   size_t code_offset() const { return code_off_; }
   size_t code_size() const { return code_dim_; }
   size_t ld() const { return dec_->coord().ld; }
+  size_t decoder_flops_per_point() const { return dec_->gemm_flops_per_point(); }
 
  private:
   nn::ParameterStore store_;
@@ -76,6 +77,10 @@ class FineNet {
   size_t code_size() const { return z_count_; }
   size_t ld() const { return dec_->coord().ld; }
   int frames() const { return frames_; }
+  // Forward FLOPs of the bound batch (UNet) and per point (decoder, LBS network), for benchmarks.
+  size_t unet_flops() const { return unet_->flops(); }
+  size_t decoder_flops_per_point() const { return dec_->gemm_flops_per_point(); }
+  size_t lbs_flops_per_point() const { return lbs_ ? lbs_->gemm_flops_per_point() : 0; }
 
  private:
   nn::MapView z_map(cl_mem base) const;

@@ -3,8 +3,11 @@
 #include "model/stage.hpp"
 
 #include <cmath>
+#include <optional>
 
 #include "geometry/adaptive_weights.hpp"
+#include "nn/adam.hpp"
+#include "runtime/phase_log.hpp"
 #include "runtime/runtime.hpp"
 
 namespace skirt::model {
@@ -53,6 +56,7 @@ Stage::Stage(Runtime& rt, const ModelConfig& cfg, const Subject& s, const QueryD
 
 void Stage::load(Runtime& rt, const FrameStore& st, const std::vector<int>& idx) {
   require(static_cast<int>(idx.size()) == frames_, ErrorCode::kInvalidSize, "Stage::load: wrong batch size");
+  PhaseScope ph(rt, "load");
   const size_t Q = q_.Q, RR = static_cast<size_t>(s_.posmap_res()) * s_.posmap_res();
   const Buffer& b_all = coarse_ ? st.posed.b_coarse : st.posed.b_fine;
   if (!scan_.frames || scan_.pad != st.spad) {
@@ -114,6 +118,7 @@ ComposeArgs Stage::compose_args() const {
 
 void Stage::forward(Runtime& rt, bool training) {
   net_.forward(training);
+  PhaseScope ph(rt, "compose_fwd");
   compose_forward(rt, compose_args(), pred_.xyz.mem(), n_.mem(), disp_.mem(), e_.mem(),
                   lbs_loss_ ? w_geo_.mem() : nullptr);
 }
@@ -121,7 +126,8 @@ void Stage::forward(Runtime& rt, bool training) {
 StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
   using namespace geometry;
   const auto& L = cfg_.loss;
-  for (Buffer* g : {&dx_, &dn_, &ddisp_, &de_, &dw_geo_}) g->fill(rt, 0.f);
+  std::optional<PhaseScope> ph;
+  ph.emplace(rt, "knn");
   grid_scan_.build(rt, scan_);
   grid_pred_.build(rt, pred_);
   grid_pred_.nearest(rt, scan_, idx_s2p_, d2_s2p_);
@@ -135,6 +141,9 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
         cfg_.adaptive == AdaptiveMode::kBinary ? geometry::AdaptiveMode::kBinary : geometry::AdaptiveMode::kSmooth,
         radius_, lambda_, kAdaptMean, kAdaptVar);
   auto lam = [&](const char* term) -> const Buffer* { return adapt && cfg_.adaptive_on(term) ? &lambda_ : nullptr; };
+  ph.reset();
+  ph.emplace(rt, "losses");
+  for (Buffer* g : {&dx_, &dn_, &ddisp_, &de_, &dw_geo_}) g->fill(rt, 0.f);
 
   // The normal term is off (x1e-6) before normal_start_epoch, as the reference's schedule.
   const float w_normal = epoch < L.normal_start_epoch ? L.normal * 1e-6f : L.normal;
@@ -146,13 +155,18 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
   if (reproj_) loss_mean_square(rt, *ws_, {kReproj}, pred_, e_, 3, false, lam("reproj"), {&de_, L.reproj});
 
   const bool want_dw = static_cast<bool>(net_.weights);
+  ph.reset();
+  ph.emplace(rt, "compose_bwd");
   compose_backward(rt, compose_args(), dx_.mem(), dn_.mem(), ddisp_.mem(), reproj_ ? de_.mem() : nullptr,
                    lbs_loss_ ? dw_geo_.mem() : nullptr, dr_.buf.mem(), dnh_.buf.mem(),
                    want_dw ? dw_.buf.mem() : nullptr);
+  ph.reset();
   const nn::PointView dwv = want_dw ? dw_.view() : nn::PointView{};
   net_.backward(dr_.view(), dnh_.view(), want_dw ? &dwv : nullptr);
 
+  ph.emplace(rt, "losses");
   const auto v = ws_->read(rt);  // the step's one host sync
+  ph.reset();
   StepLosses out;
   out.terms["s2m"] = v[kS2m];
   out.terms["m2s"] = v[kM2s];
@@ -163,6 +177,44 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
   out.total = L.s2m * v[kS2m] + L.m2s * v[kM2s] + w_normal * v[kNormal] + L.rgl * v[kRgl] +
               (lbs_loss_ ? L.lbs * v[kLbs] : 0.0) + (reproj_ ? L.reproj * v[kReproj] : 0.0);
   return out;
+}
+
+StepLosses train_step(Runtime& rt, Stage& stage, const FrameStore& st, const std::vector<int>& idx, int epoch,
+                      nn::Adam& adam, nn::ParameterStore& store, size_t code_off, size_t code_n, float latent) {
+  stage.load(rt, st, idx);
+  stage.forward(rt, true);
+  const StepLosses l = stage.losses_and_backward(rt, epoch);
+  PhaseScope ph(rt, "adam");
+  if (code_n) latent_l2_grad(rt, store, code_off, code_n, 2.f * latent / code_n);
+  adam.step(rt);
+  store.zero_grad(rt);
+  return l;
+}
+
+StageNet coarse_stage_net(Runtime& rt, CoarseNet& n) {
+  StageNet s;
+  s.forward = [&rt, &n](bool training) { n.forward(rt, training); };
+  s.backward = [&rt, &n](const nn::PointView& dr, const nn::PointView& dn, const nn::PointView*) {
+    n.backward(rt, dr, dn);
+  };
+  s.coord = [&n] { return n.coord(); };
+  s.normal = [&n] { return n.normal(); };
+  s.ld = n.ld();
+  return s;
+}
+
+StageNet fine_stage_net(Runtime& rt, FineNet& n) {
+  StageNet s;
+  s.forward = [&rt, &n](bool training) { n.forward(rt, training); };
+  s.backward = [&rt, &n](const nn::PointView& dr, const nn::PointView& dn, const nn::PointView* dw) {
+    n.backward(rt, dr, dn, dw);
+  };
+  s.coord = [&n] { return n.coord(); };
+  s.normal = [&n] { return n.normal(); };
+  if (n.has_lbs()) s.weights = [&n] { return n.weights(); };
+  s.unet_input = [&n] { return n.unet_input(); };
+  s.ld = n.ld();
+  return s;
 }
 
 }  // namespace skirt::model

@@ -17,6 +17,7 @@
 #include "model/config.hpp"
 #include "model/networks.hpp"
 #include "model/subject.hpp"
+#include "nn/adam.hpp"
 
 namespace skirt::model {
 
@@ -85,5 +86,16 @@ class Stage {
   Buffer idx_s2p_, d2_s2p_, idx_p2s_, d2_p2s_, radius_, lambda_;
   std::unique_ptr<geometry::LossWorkspace> ws_;
 };
+
+// The StageNet of each network (the callbacks capture rt and the network by reference).
+StageNet coarse_stage_net(Runtime& rt, CoarseNet& n);
+StageNet fine_stage_net(Runtime& rt, FineNet& n);
+
+// One optimisation step of a stage, what the trainer runs and bench_train_step times: load the
+// batch idx of the store, forward, losses and backward, the latent L2 gradient (weight `latent`) on
+// the code range [code_off, code_off + code_n), Adam, zero gradients. Phases are logged
+// (runtime/phase_log.hpp) as load, <net phases>, compose_fwd, knn, losses, compose_bwd, adam.
+StepLosses train_step(Runtime& rt, Stage& stage, const FrameStore& st, const std::vector<int>& idx, int epoch,
+                      nn::Adam& adam, nn::ParameterStore& store, size_t code_off, size_t code_n, float latent);
 
 }  // namespace skirt::model

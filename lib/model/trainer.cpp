@@ -122,12 +122,8 @@ class Loop {
         const double t0 = now();
         std::vector<int> idx(B);
         for (int k = 0; k < B; ++k) idx[k] = order[(b * B + k) % F];  // the last batch wraps around
-        s.stage->load(rt_, st_, idx);
-        s.stage->forward(rt_, true);
-        const StepLosses l = s.stage->losses_and_backward(rt_, epoch);
-        if (s.code_n) latent_l2_grad(rt_, *s.store, s.code_off, s.code_n, 2.f * cfg_.loss.latent / s.code_n);
-        adam.step(rt_);
-        s.store->zero_grad(rt_);
+        const StepLosses l =
+            train_step(rt_, *s.stage, st_, idx, epoch, adam, *s.store, s.code_off, s.code_n, cfg_.loss.latent);
         if (!std::isfinite(l.total))
           fail(ErrorCode::kInvalidValue, s.name + " stage, epoch " + std::to_string(epoch) +
                                              ": the loss became NaN/Inf (learning rate too high for this data?)");
@@ -197,32 +193,6 @@ std::string training_hash(const ModelConfig& cfg, const Capture& cap) {
     h.update(f.scan_points.data(), f.scan_points.size() * 4);
   }
   return h.hex();
-}
-
-StageNet coarse_stage_net(Runtime& rt, CoarseNet& n) {
-  StageNet s;
-  s.forward = [&rt, &n](bool training) { n.forward(rt, training); };
-  s.backward = [&rt, &n](const nn::PointView& dr, const nn::PointView& dn, const nn::PointView*) {
-    n.backward(rt, dr, dn);
-  };
-  s.coord = [&n] { return n.coord(); };
-  s.normal = [&n] { return n.normal(); };
-  s.ld = n.ld();
-  return s;
-}
-
-StageNet fine_stage_net(Runtime& rt, FineNet& n) {
-  StageNet s;
-  s.forward = [&rt, &n](bool training) { n.forward(rt, training); };
-  s.backward = [&rt, &n](const nn::PointView& dr, const nn::PointView& dn, const nn::PointView* dw) {
-    n.backward(rt, dr, dn, dw);
-  };
-  s.coord = [&n] { return n.coord(); };
-  s.normal = [&n] { return n.normal(); };
-  if (n.has_lbs()) s.weights = [&n] { return n.weights(); };
-  s.unet_input = [&n] { return n.unet_input(); };
-  s.ld = n.ld();
-  return s;
 }
 
 }  // namespace

@@ -1,10 +1,14 @@
-// conv.cpp: host side of kernels/nn_conv.cl and the upsampling kernels of nn_sample.cl.
+// conv.cpp: the UNet's convolutions as GEMMs over the batch's merged pixel axis (im2col / col2im in
+// kernels/nn_im2col.cl, the products through gemm() and outer_accumulate), map bias kernels
+// (nn_conv.cl) and the upsampling kernels of nn_sample.cl.
 #include "nn/conv.hpp"
 
 #include <cmath>
 
 #include "nn/ops.hpp"
+#include "nn/wgrad.hpp"
 #include "runtime/error.hpp"
+#include "runtime/gemm.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 
@@ -12,37 +16,73 @@ namespace skirt::nn {
 
 namespace {
 constexpr const char* kProg = "nn_conv";
+constexpr const char* kIm2col = "nn_im2col";
 
-// The three direct-conv kernels in conv semantics: x (ci channels, hi x wi), y (co channels, ho x wo).
-void conv_fwd(Runtime& rt, const MapView& x, cl_mem w, size_t w_off, const MapView& y, int ks, int st, int pd,
-              bool acc) {
-  cl_kernel k = rt.kernel(kProg, "skirt_nn_conv_forward");
-  set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.c), u32(x.h), u32(x.w), w, u32(w_off), y.mem, u32(y.off), u32(y.bs),
-           u32(y.c), u32(y.h), u32(y.w), u32(x.b), ks, st, pd, cl_int{acc});
-  launch3d(rt, k, {y.hw(), y.c, y.b}, {std::min<size_t>(64, round_up(y.hw(), 8)), 1, 1});
+// col [K][ld] = im2col of the conv-input map.
+cl_mem im2col(Runtime& rt, const ConvShape& s, const MapView& x, int slot = kScratchConvCol) {
+  Buffer& col = rt.scratch(slot, s.K() * s.ld() * sizeof(float));
+  cl_kernel k = rt.kernel(kIm2col, "skirt_nn_im2col");
+  set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), s.ks, s.st, s.pd,
+           col.mem(), u32(s.ld()));
+  launch2d(rt, k, s.ld(), s.K(), 64, 1);
+  return col.mem();
 }
 
-void conv_bwd_data(Runtime& rt, const MapView& dy, cl_mem w, size_t w_off, const MapView& dx, int ks, int st, int pd,
-                   bool acc) {
-  cl_kernel k = rt.kernel(kProg, "skirt_nn_conv_backward_data");
-  set_args(k, dy.mem, u32(dy.off), u32(dy.bs), u32(dy.c), u32(dy.h), u32(dy.w), w, u32(w_off), dx.mem, u32(dx.off),
-           u32(dx.bs), u32(dx.c), u32(dx.h), u32(dx.w), u32(dx.b), ks, st, pd, cl_int{acc});
-  launch3d(rt, k, {dx.hw(), dx.c, dx.b}, {std::min<size_t>(64, round_up(dx.hw(), 8)), 1, 1});
+// dst (conv-input map) (+)= col2im(col) (+ bias).
+void col2im(Runtime& rt, const ConvShape& s, cl_mem col, const MapView& dst, bool acc, cl_mem bias = nullptr,
+            size_t b_off = 0) {
+  cl_kernel k = rt.kernel(kIm2col, "skirt_nn_col2im");
+  set_args(k, col, u32(s.ld()), u32(s.ho), u32(s.wo), dst.mem, u32(dst.off), u32(dst.bs), u32(s.c_in), u32(s.hi),
+           u32(s.wi), u32(s.B), s.ks, s.st, s.pd, cl_int{acc}, bias ? bias : rt.scratch(kScratchDummy, 64).mem(),
+           u32(b_off), cl_int{bias != nullptr});
+  launch3d(rt, k, {s.hi * s.wi, s.c_in, s.B}, {std::min<size_t>(64, round_up(s.hi * s.wi, 8)), 1, 1});
 }
 
-void conv_bwd_weight(Runtime& rt, const MapView& x, const MapView& dy, cl_mem dw, size_t dw_off, int ks, int st,
-                     int pd) {
-  cl_kernel k = rt.kernel(kProg, "skirt_nn_conv_backward_weight");
-  set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.c), u32(x.h), u32(x.w), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.c),
-           u32(dy.h), u32(dy.w), u32(x.b), dw, u32(dw_off), ks, st, pd);
-  const size_t kk = static_cast<size_t>(ks * ks);
-  launch3d(rt, k, {kk, x.c, dy.c}, {kk, 1, 1});
+// rows [c][ld] = the map's channels over the merged batch, pad columns zero.
+cl_mem map_to_rows(Runtime& rt, const MapView& m, size_t ld, int slot = kScratchConvRows) {
+  Buffer& rows = rt.scratch(slot, m.c * ld * sizeof(float));
+  cl_kernel k = rt.kernel(kIm2col, "skirt_nn_map_to_rows");
+  set_args(k, m.mem, u32(m.off), u32(m.bs), u32(m.hw()), u32(m.b), rows.mem(), u32(ld));
+  launch2d(rt, k, ld, m.c, 64, 1);
+  return rows.mem();
 }
 
-void map_bias_add(Runtime& rt, const MapView& y, cl_mem p, size_t off) {
-  cl_kernel k = rt.kernel(kProg, "skirt_nn_map_bias_add");
-  set_args(k, y.mem, u32(y.off), u32(y.bs), u32(y.hw()), u32(y.c), u32(y.b), p, u32(off));
-  launch3d(rt, k, {y.hw(), y.c, y.b}, {std::min<size_t>(64, round_up(y.hw(), 8)), 1, 1});
+// m (+)= rows (+ bias).
+void rows_to_map(Runtime& rt, cl_mem rows, size_t ld, const MapView& m, bool acc, cl_mem bias = nullptr,
+                 size_t b_off = 0) {
+  cl_kernel k = rt.kernel(kIm2col, "skirt_nn_rows_to_map");
+  set_args(k, rows, u32(ld), m.mem, u32(m.off), u32(m.bs), u32(m.hw()), u32(m.c), u32(m.b), cl_int{acc},
+           bias ? bias : rt.scratch(kScratchDummy, 64).mem(), u32(b_off), cl_int{bias != nullptr});
+  launch3d(rt, k, {m.hw(), m.c, m.b}, {std::min<size_t>(64, round_up(m.hw(), 8)), 1, 1});
+}
+
+// The three conv products as GEMMs over the merged pixel axis, with W [c_out][K] at w + w_off:
+//   out (+)= conv(in):  rows_out (ld x c_out) = col (ld x K) * W^T-as-stored
+void conv_fwd(Runtime& rt, const ConvShape& s, const MapView& x, cl_mem w, size_t w_off, const MapView& y, bool acc,
+              cl_mem bias = nullptr, size_t b_off = 0) {
+  const size_t ld = s.ld();
+  cl_mem col = im2col(rt, s, x);
+  Buffer& r = rt.scratch(kScratchConvRows, s.c_out * ld * sizeof(float));
+  gemm(rt, Trans::kNo, Trans::kNo, ld, s.c_out, s.K(), 1.f, col, 0, ld, w, w_off, s.K(), 0.f, r.mem(), 0, ld);
+  rows_to_map(rt, r.mem(), ld, y, acc, bias, b_off);
+}
+
+//   in (+)= conv^T(out):  dcol (ld x K) = rows_out (ld x c_out) * W, then col2im
+void conv_bwd_data(Runtime& rt, const ConvShape& s, const MapView& dy, cl_mem w, size_t w_off, const MapView& dx,
+                   bool acc, cl_mem bias = nullptr, size_t b_off = 0) {
+  const size_t ld = s.ld();
+  cl_mem r = map_to_rows(rt, dy, ld);
+  Buffer& dcol = rt.scratch(kScratchConvCol, s.K() * ld * sizeof(float));
+  gemm(rt, Trans::kNo, Trans::kYes, ld, s.K(), s.c_out, 1.f, r, 0, ld, w, w_off, s.K(), 0.f, dcol.mem(), 0, ld);
+  col2im(rt, s, dcol.mem(), dx, acc, bias, b_off);
+}
+
+//   dW[c_out][K] += sum over pixels of rows_out[c_out][p] col[K][p]
+void conv_bwd_weight(Runtime& rt, const ConvShape& s, const MapView& x, const MapView& dy, cl_mem dw, size_t dw_off) {
+  const size_t ld = s.ld(), P = s.P();
+  cl_mem r = map_to_rows(rt, dy, ld);
+  cl_mem col = im2col(rt, s, x);
+  outer_accumulate(rt, PointView{r, 0, s.c_out, P, ld}, PointView{col, 0, s.K(), P, ld}, dw, dw_off);
 }
 
 void map_bias_grad(Runtime& rt, const MapView& dy, cl_mem g, size_t off) {
@@ -76,20 +116,24 @@ Conv2d::Conv2d(ParameterStore& store, const std::string& name, size_t cin, size_
   init_conv(store, w_off_, wc, b_off_, bias ? cout : 0, cin * ks * ks);
 }
 
+ConvShape Conv2d::shape(const MapView& x) const {
+  return {x.b, cin_, x.h, x.w, cout_, out_size(x.h), out_size(x.w), ks_, stride_, pad_};
+}
+
 void Conv2d::forward(Runtime& rt, const MapView& x, const MapView& y) const {
   check_map(x, x.b, cin_, x.h, x.w, "Conv2d::forward input");
   check_map(y, x.b, cout_, out_size(x.h), out_size(x.w), "Conv2d::forward output");
-  conv_fwd(rt, x, store_->params(), w_off_, y, ks_, stride_, pad_, false);
-  if (bias_) map_bias_add(rt, y, store_->params(), b_off_);
+  conv_fwd(rt, shape(x), x, store_->params(), w_off_, y, false, bias_ ? store_->params() : nullptr, b_off_);
 }
 
 void Conv2d::backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx) const {
   check_map(dy, x.b, cout_, out_size(x.h), out_size(x.w), "Conv2d::backward dy");
-  conv_bwd_weight(rt, x, dy, store_->grads(), w_off_, ks_, stride_, pad_);
+  const ConvShape s = shape(x);
+  conv_bwd_weight(rt, s, x, dy, store_->grads(), w_off_);
   if (bias_) map_bias_grad(rt, dy, store_->grads(), b_off_);
   if (dx) {
     check_map(*dx, x.b, cin_, x.h, x.w, "Conv2d::backward dx");
-    conv_bwd_data(rt, dy, store_->params(), w_off_, *dx, ks_, stride_, pad_, accumulate_dx);
+    conv_bwd_data(rt, s, dy, store_->params(), w_off_, *dx, accumulate_dx);
   }
 }
 
@@ -103,23 +147,28 @@ ConvTranspose2d::ConvTranspose2d(ParameterStore& store, const std::string& name,
   init_conv(store, w_off_, wc, b_off_, bias ? cout : 0, cout * ks * ks);
 }
 
+ConvShape ConvTranspose2d::shape(const MapView& x) const {
+  // Conv semantics: the conv reads y (cout channels, the larger map) and writes x (cin channels).
+  return {x.b, cout_, out_size(x.h), out_size(x.w), cin_, x.h, x.w, ks_, stride_, pad_};
+}
+
 void ConvTranspose2d::forward(Runtime& rt, const MapView& x, const MapView& y) const {
   check_map(x, x.b, cin_, x.h, x.w, "ConvTranspose2d::forward input");
   check_map(y, x.b, cout_, out_size(x.h), out_size(x.w), "ConvTranspose2d::forward output");
   // The transposed conv is the data-backward of a conv from y to x with the same weight indexing.
-  conv_bwd_data(rt, x, store_->params(), w_off_, y, ks_, stride_, pad_, false);
-  if (bias_) map_bias_add(rt, y, store_->params(), b_off_);
+  conv_bwd_data(rt, shape(x), x, store_->params(), w_off_, y, false, bias_ ? store_->params() : nullptr, b_off_);
 }
 
 void ConvTranspose2d::backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx,
                                bool accumulate_dx) const {
   check_map(dy, x.b, cout_, out_size(x.h), out_size(x.w), "ConvTranspose2d::backward dy");
   // In conv semantics the "input" is dy (cout channels) and the "output" is x (cin channels).
-  conv_bwd_weight(rt, dy, x, store_->grads(), w_off_, ks_, stride_, pad_);
+  const ConvShape s = shape(x);
+  conv_bwd_weight(rt, s, dy, x, store_->grads(), w_off_);
   if (bias_) map_bias_grad(rt, dy, store_->grads(), b_off_);
   if (dx) {
     check_map(*dx, x.b, cin_, x.h, x.w, "ConvTranspose2d::backward dx");
-    conv_fwd(rt, dy, store_->params(), w_off_, *dx, ks_, stride_, pad_, accumulate_dx);
+    conv_fwd(rt, s, dy, store_->params(), w_off_, *dx, accumulate_dx);
   }
 }
 

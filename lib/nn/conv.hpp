@@ -1,8 +1,8 @@
 // conv.hpp: the UNet's map layers on NCHW views: Conv2d (square kernel, stride, zero padding,
 // optional bias) and ConvTranspose2d, forward and backward, with PyTorch's weight layouts
 // ([out][in][k][k] and [in][out][k][k]) and default init (U(+-1/sqrt(fan_in)), fan_in from dim 1 as
-// torch computes it); and bilinear x2 upsampling (nn.Upsample(scale_factor=2, mode='bilinear'),
-// align_corners=False). Direct kernels (kernels/nn_conv.cl, nn_sample.cl).
+// torch computes it), as im2col/col2im + GEMM over the batch's merged pixels; and bilinear x2
+// upsampling (nn.Upsample(scale_factor=2, mode='bilinear'), align_corners=False, nn_sample.cl).
 #pragma once
 
 #include <string>
@@ -11,6 +11,17 @@
 #include "nn/tensor.hpp"
 
 namespace skirt::nn {
+
+// One conv in conv semantics: `in` (c_in channels, the map im2col reads and col2im writes) -> `out`
+// (c_out channels); P = B*ho*wo output pixels of the merged batch, padded to ld columns for the GEMM.
+// A ConvTranspose2d is the conv from its output back to its input.
+struct ConvShape {
+  size_t B, c_in, hi, wi, c_out, ho, wo;
+  int ks, st, pd;
+  size_t K() const { return c_in * ks * ks; }
+  size_t P() const { return B * ho * wo; }
+  size_t ld() const { return round_up(P(), kGemmPointPad); }
+};
 
 class Conv2d {
  public:
@@ -22,6 +33,7 @@ class Conv2d {
   void backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx = false) const;
   size_t flops(size_t batch, size_t ho, size_t wo) const { return 2 * batch * ho * wo * cout_ * cin_ * ks_ * ks_; }
   size_t weight_offset() const { return w_off_; }
+  ConvShape shape(const MapView& x) const;
 
  private:
   ParameterStore* store_;
@@ -40,6 +52,7 @@ class ConvTranspose2d {
   void backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx = false) const;
   size_t flops(size_t batch, size_t hi, size_t wi) const { return 2 * batch * hi * wi * cout_ * cin_ * ks_ * ks_; }
   size_t weight_offset() const { return w_off_; }
+  ConvShape shape(const MapView& x) const;
 
  private:
   ParameterStore* store_;

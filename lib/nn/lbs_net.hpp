@@ -36,6 +36,10 @@ class LbsNet {
   void backward(Runtime& rt, const PointView& d_weights);
   PointView code_grad() const { return dcat_.rows(cfg_.width + pe_rows_, cfg_.code_channels); }
   size_t input_rows() const { return in_pad_; }
+  // Forward multiply-add FLOPs per point of all GEMMs.
+  size_t gemm_flops_per_point() const {
+    return l1_->flops_per_point() + l2_->flops_per_point() + l3_->flops_per_point() + l4_->flops_per_point();
+  }
 
  private:
   LbsNetConfig cfg_;

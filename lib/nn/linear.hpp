@@ -30,7 +30,7 @@ class Linear {
 
   // y = W^T x (+ b). x: [in_rows][ld], y: [out][ld], same n and ld.
   void forward(Runtime& rt, const PointView& x, const PointView& y, bool add_bias = true) const;
-  // grads: dW += x dy^T (layers with out <= 16 use a direct kernel), db += rowsum(dy) (when with_bias); dx (+)= W dy
+  // grads: dW += x dy^T (through outer_accumulate), db += rowsum(dy) (when with_bias); dx (+)= W dy
   // when dx is given.
   void backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView* dx, bool accumulate_dx = false,
                 bool with_bias = true) const;
@@ -46,12 +46,5 @@ class Linear {
   ParameterStore* store_;
   size_t in_, out_, w_off_, b_off_;
 };
-
-// How Linear computes dW = X dY^T for layers wider than 16 outputs: kBlocked (default) runs our
-// register-blocked kernel on the channel-first layouts; kTransposeGemm transposes both operands and
-// runs the GEMM in its fast form; kGemm hands the transposed form to gemm() directly (CLBlast then
-// runs its own pad/transpose kernels). Exposed for tests and the benchmark.
-enum class WeightGradMode { kBlocked, kTransposeGemm, kGemm };
-void set_weight_grad_mode(WeightGradMode m);
 
 }  // namespace skirt::nn

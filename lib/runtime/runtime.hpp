@@ -15,11 +15,17 @@
 namespace skirt {
 
 class ProgramCache;
+struct PhaseLog;
 
 // Runtime::scratch slots, one per purpose, named here so no two users share one by accident.
 enum ScratchSlot : int {
   kScratchGemmSlices = 1,  // gemm(): partial products of a split inner dimension
   kScratchDummy = 2,       // a 64-byte buffer bound to absent optional kernel arguments
+  kScratchWgradA = 3,      // nn::outer_accumulate: point-major copy of the second operand
+  kScratchWgradB = 4,      // nn::outer_accumulate: point-major copy of the first operand
+  kScratchWgradT = 5,      // nn::outer_accumulate: the padded product before it is added
+  kScratchConvCol = 6,     // nn convolutions: im2col columns (or their gradient)
+  kScratchConvRows = 7,    // nn convolutions: a map as channel rows over the merged batch
 };
 struct TuningEntry;
 
@@ -71,6 +77,10 @@ class Runtime {
   // Re-reads and applies tuning (after `skirt tune` wrote a new file).
   void reload_tuning();
 
+  // Per-phase timing of benchmarks (runtime/phase_log.hpp); null (the default) turns it off.
+  void set_phase_log(PhaseLog* log) { phase_log_ = log; }
+  PhaseLog* phase_log() const { return phase_log_; }
+
  private:
   Runtime() = default;
   void init_common();
@@ -83,7 +93,8 @@ class Runtime {
   std::unique_ptr<ProgramCache> cache_;
   std::unique_ptr<TuningEntry> tuning_;
   std::map<std::string, cl_program> programs_;  // key: program + '\n' + defines
-  std::map<std::string, cl_kernel> kernels_;    // key: program + '\n' + defines + '\n' + kernel
+  PhaseLog* phase_log_ = nullptr;
+  std::map<std::string, cl_kernel> kernels_;  // key: program + '\n' + defines + '\n' + kernel
   std::map<int, std::unique_ptr<Buffer>> scratch_;
 };
 

@@ -1,0 +1,34 @@
+// phase_log.hpp: per-phase wall-clock accounting of a training step, for benchmarks. Off by
+// default: a PhaseScope then costs one pointer test and adds no queue syncs. With a PhaseLog set on
+// the runtime, each scope finishes the queue at its start and end and adds the elapsed time to its
+// phase (so phases must not nest, and a logged step is a little slower than an unlogged one).
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <string>
+
+namespace skirt {
+
+class Runtime;
+
+struct PhaseLog {
+  std::map<std::string, double> ms;  // summed milliseconds per phase name
+  void clear() { ms.clear(); }
+};
+
+class PhaseScope {
+ public:
+  PhaseScope(Runtime& rt, const char* name);
+  ~PhaseScope();
+  PhaseScope(const PhaseScope&) = delete;
+  PhaseScope& operator=(const PhaseScope&) = delete;
+
+ private:
+  Runtime& rt_;
+  const char* name_;
+  PhaseLog* log_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+}  // namespace skirt

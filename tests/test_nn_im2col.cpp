@@ -1,0 +1,157 @@
+// test_nn_im2col.cpp: the kernels that turn convolutions into GEMMs (kernels/nn_im2col.cl) and the
+// weight-gradient path (nn::outer_accumulate), each against a plain C++ reference, on map views with
+// channel offsets and batches whose merged pixel count is not a multiple of the GEMM padding.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "nn/conv.hpp"
+#include "nn/ops.hpp"
+#include "nn/tensor.hpp"
+#include "nn/wgrad.hpp"
+#include "runtime/launch.hpp"
+#include "runtime/runtime.hpp"
+#include "test_support.hpp"
+
+using namespace skirt;
+using namespace skirt::nn;
+using skirt::test::random_floats;
+using skirt::test::runtime;
+
+namespace {
+
+// Host im2col of x [B][C][H][W] for one conv geometry, col [K][ld] (pad columns 0).
+std::vector<float> ref_im2col(const std::vector<float>& x, const ConvShape& s) {
+  const size_t ld = s.ld();
+  std::vector<float> col(s.K() * ld, 0.f);
+  for (size_t c = 0; c < s.c_in; ++c)
+    for (int ky = 0; ky < s.ks; ++ky)
+      for (int kx = 0; kx < s.ks; ++kx)
+        for (size_t b = 0; b < s.B; ++b)
+          for (size_t oy = 0; oy < s.ho; ++oy)
+            for (size_t ox = 0; ox < s.wo; ++ox) {
+              const long iy = long(oy) * s.st - s.pd + ky, ix = long(ox) * s.st - s.pd + kx;
+              if (iy < 0 || ix < 0 || iy >= long(s.hi) || ix >= long(s.wi)) continue;
+              const size_t r = (c * s.ks + ky) * s.ks + kx, p = (b * s.ho + oy) * s.wo + ox;
+              col[r * ld + p] = x[((b * s.c_in + c) * s.hi + iy) * s.wi + ix];
+            }
+  return col;
+}
+
+const ConvShape kShapes[] = {
+    {3, 5, 16, 16, 4, 8, 8, 4, 2, 1},  // a down conv: 4x4 s2, P = 192 (ld 256)
+    {2, 3, 9, 7, 2, 9, 7, 3, 1, 1},    // a 3x3 conv on a non-square map
+    {2, 6, 2, 2, 3, 1, 1, 4, 2, 1},    // the innermost level: 2x2 -> 1x1
+};
+
+}  // namespace
+
+TEST(NnIm2col, Im2colAndCol2imMatchTheReferenceAndAreAdjoint) {
+  Runtime& rt = runtime();
+  for (const ConvShape& s : kShapes) {
+    // The conv input is a channel range [1, 1 + c_in) of a bigger map.
+    MapTensor xt(rt, s.B, s.c_in + 2, s.hi, s.wi);
+    const MapView x = xt.view().channels(1, s.c_in);
+    const std::vector<float> xv = random_floats(s.B * s.c_in * s.hi * s.wi, 5);
+    upload(rt, x, xv);
+    const size_t ld = s.ld(), K = s.K();
+    Buffer col(rt, K * ld * sizeof(float));
+    col.fill(rt, 7.f);  // junk: the kernel must write every column, pad included
+    cl_kernel k = rt.kernel("nn_im2col", "skirt_nn_im2col");
+    set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), s.ks, s.st, s.pd,
+             col.mem(), u32(ld));
+    launch2d(rt, k, ld, K, 64, 1);
+    const std::vector<float> want = ref_im2col(xv, s), got = col.to_vector(rt);
+    for (size_t i = 0; i < want.size(); ++i) ASSERT_EQ(got[i], want[i]) << "im2col at " << i;
+
+    // col2im with bias and accumulation against the adjoint of the reference: <im2col(x), c> = <x, col2im(c)>.
+    std::vector<float> cv = random_floats(K * ld, 6);
+    for (size_t r = 0; r < K; ++r)
+      for (size_t p = s.P(); p < ld; ++p) cv[r * ld + p] = 0.f;
+    col.write(rt, cv.data(), cv.size() * sizeof(float));
+    const std::vector<float> bias = random_floats(s.c_in, 8), base = random_floats(xv.size(), 9);
+    Buffer bb = Buffer::from(rt, bias);
+    MapTensor dt(rt, s.B, s.c_in + 1, s.hi, s.wi);
+    const MapView d = dt.view().channels(1, s.c_in);
+    upload(rt, d, base);
+    cl_kernel k2 = rt.kernel("nn_im2col", "skirt_nn_col2im");
+    set_args(k2, col.mem(), u32(ld), u32(s.ho), u32(s.wo), d.mem, u32(d.off), u32(d.bs), u32(s.c_in), u32(s.hi),
+             u32(s.wi), u32(s.B), s.ks, s.st, s.pd, cl_int{1}, bb.mem(), u32(0), cl_int{1});
+    launch3d(rt, k2, {s.hi * s.wi, s.c_in, s.B}, {8, 1, 1});
+    const std::vector<float> dx = download(rt, d);
+    // Reference col2im: scatter of each col entry to the pixel it came from.
+    std::vector<double> ref(xv.size(), 0.0);
+    for (size_t i = 0; i < ref.size(); ++i) ref[i] = base[i] + bias[(i / (s.hi * s.wi)) % s.c_in];
+    for (size_t c = 0; c < s.c_in; ++c)
+      for (int ky = 0; ky < s.ks; ++ky)
+        for (int kx = 0; kx < s.ks; ++kx)
+          for (size_t b = 0; b < s.B; ++b)
+            for (size_t oy = 0; oy < s.ho; ++oy)
+              for (size_t ox = 0; ox < s.wo; ++ox) {
+                const long iy = long(oy) * s.st - s.pd + ky, ix = long(ox) * s.st - s.pd + kx;
+                if (iy < 0 || ix < 0 || iy >= long(s.hi) || ix >= long(s.wi)) continue;
+                const size_t r = (c * s.ks + ky) * s.ks + kx, p = (b * s.ho + oy) * s.wo + ox;
+                ref[((b * s.c_in + c) * s.hi + iy) * s.wi + ix] += cv[r * ld + p];
+              }
+    for (size_t i = 0; i < ref.size(); ++i) ASSERT_NEAR(dx[i], ref[i], 1e-4) << "col2im at " << i;
+  }
+}
+
+TEST(NnIm2col, MapRowsRoundTripWithBiasAndAccumulation) {
+  Runtime& rt = runtime();
+  const size_t B = 3, C = 4, H = 5, W = 7, hw = H * W, ld = round_up(B * hw, kGemmPointPad);
+  MapTensor mt(rt, B, C + 3, H, W);
+  const MapView m = mt.view().channels(2, C);
+  const std::vector<float> mv = random_floats(B * C * hw, 11);
+  upload(rt, m, mv);
+  Buffer rows(rt, C * ld * sizeof(float));
+  rows.fill(rt, 3.f);
+  cl_kernel k = rt.kernel("nn_im2col", "skirt_nn_map_to_rows");
+  set_args(k, m.mem, u32(m.off), u32(m.bs), u32(hw), u32(B), rows.mem(), u32(ld));
+  launch2d(rt, k, ld, C, 64, 1);
+  const std::vector<float> r = rows.to_vector(rt);
+  for (size_t c = 0; c < C; ++c)
+    for (size_t p = 0; p < ld; ++p) {
+      const float want = p < B * hw ? mv[((p / hw) * C + c) * hw + p % hw] : 0.f;
+      ASSERT_EQ(r[c * ld + p], want) << "map_to_rows at " << c << "," << p;
+    }
+  // rows_to_map: out = out + rows + bias.
+  const std::vector<float> bias = random_floats(C, 12), base = random_floats(mv.size(), 13);
+  Buffer bb = Buffer::from(rt, bias);
+  upload(rt, m, base);
+  cl_kernel k2 = rt.kernel("nn_im2col", "skirt_nn_rows_to_map");
+  set_args(k2, rows.mem(), u32(ld), m.mem, u32(m.off), u32(m.bs), u32(hw), u32(C), u32(B), cl_int{1}, bb.mem(), u32(0),
+           cl_int{1});
+  launch3d(rt, k2, {hw, C, B}, {8, 1, 1});
+  const std::vector<float> got = download(rt, m);
+  for (size_t i = 0; i < got.size(); ++i) ASSERT_NEAR(got[i], base[i] + mv[i] + bias[(i / hw) % C], 1e-6) << i;
+}
+
+TEST(NnIm2col, OuterAccumulateMatchesTheReference) {
+  Runtime& rt = runtime();
+  struct Case {
+    size_t r1, r2, n;
+  };
+  // Narrow kernel (r2 <= 16), the GEMM path with rows padded to its tile, and a long point axis.
+  for (Case cs : {Case{20, 3, 300}, Case{20, 16, 300}, Case{37, 40, 300}, Case{144, 256, 1000}, Case{48, 32, 9000}}) {
+    PointTensor a(rt, cs.r1 + 1, cs.n), b(rt, cs.r2, cs.n);
+    const PointView p1 = a.rows(1, cs.r1), p2 = b.view();
+    const std::vector<float> av = random_floats(cs.r1 * cs.n, 21), bv = random_floats(cs.r2 * cs.n, 22);
+    upload(rt, p1, av);
+    upload(rt, p2, bv);
+    const size_t off = 5;
+    std::vector<float> g0 = random_floats(off + cs.r1 * cs.r2, 23);
+    Buffer g = Buffer::from(rt, g0);
+    outer_accumulate(rt, p1, p2, g.mem(), off);
+    const std::vector<float> got = g.to_vector(rt);
+    for (size_t i = 0; i < cs.r1; ++i)
+      for (size_t j = 0; j < cs.r2; ++j) {
+        double s = g0[off + i * cs.r2 + j];
+        for (size_t m = 0; m < cs.n; ++m) s += double(av[i * cs.n + m]) * bv[j * cs.n + m];
+        ASSERT_NEAR(got[off + i * cs.r2 + j], s, 1e-3 * (1.0 + std::sqrt(double(cs.n))))
+            << cs.r1 << "x" << cs.r2 << " at " << i << "," << j;
+      }
+    EXPECT_EQ(got[0], g0[0]);  // nothing before the offset is touched
+  }
+}
