@@ -19,6 +19,7 @@
 #include "nn/ops.hpp"
 #include "nn/shape_decoder.hpp"
 #include "nn/unet.hpp"
+#include "nn/wgrad.hpp"
 #include "runtime/gemm.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
@@ -76,8 +77,8 @@ struct DecoderBench {
       gemm(rt(), Trans::kNo, Trans::kYes, m, s.out, s.in, 1.f, gx.buf.mem(), 0, m, store.params(), 0, s.out, 0.f,
            gy.buf.mem(), 0, m);
       if (backward) {
-        gemm(rt(), Trans::kYes, Trans::kNo, s.out, s.in, m, 1.f, gy.buf.mem(), 0, m, gx.buf.mem(), 0, m, 1.f,
-             store.grads(), 0, s.out);
+        // dW as Linear computes it (outer_accumulate), dX as a plain GEMM.
+        outer_accumulate(rt(), gx.rows(0, s.in), gy.rows(0, s.out), store.grads(), 0);
         gemm(rt(), Trans::kNo, Trans::kNo, m, s.in, s.out, 1.f, gy.buf.mem(), 0, m, store.params(), 0, s.out, 0.f,
              gdx.buf.mem(), 0, m);
       }
@@ -93,7 +94,7 @@ void run_decoder(benchmark::State& state, bool backward) {
   if (backward) b.dec.backward(rt(), b.dc.view(), b.dn.view(), true);
   b.gemm_only(backward);
   rt().finish();
-  double full = 0, gemm_only = 0;
+  double full = 0, gemm_only = 0, fwd_gemm_only = 0;
   for (auto _ : state) {
     auto t0 = Clock::now();
     b.dec.forward(rt(), true);
@@ -109,6 +110,10 @@ void run_decoder(benchmark::State& state, bool backward) {
     b.gemm_only(backward);
     rt().finish();
     gemm_only += seconds_since(t1);
+    auto t2 = Clock::now();
+    b.gemm_only(false);
+    rt().finish();
+    fwd_gemm_only += seconds_since(t2);
   }
   const double it = double(state.iterations());
   state.counters["points_per_s"] = double(b.n) * it / full;
@@ -116,6 +121,8 @@ void run_decoder(benchmark::State& state, bool backward) {
   state.counters["gemm_only_ms"] = gemm_only / it * 1e3;
   state.counters["gemm_GFLOP_per_s"] = flops * it / gemm_only * 1e-9;
   state.counters["ratio_full_to_gemm"] = full / gemm_only;
+  // The bound: 1x (forward) or 3x (forward + backward) the forward GEMM-only time.
+  state.counters["ratio_to_fwd_gemm_bound"] = full / ((backward ? 3.0 : 1.0) * fwd_gemm_only);
 }
 
 void BM_DecoderForward(benchmark::State& s) { run_decoder(s, false); }
@@ -189,13 +196,31 @@ void run_unet(benchmark::State& state, bool backward) {
     }
     rt().finish();
   };
+  // The reference rate in the same run: the tuned GEMM's fast form at the decoder's 50,048 x 256 -> 256.
+  const size_t gm = 50048, gk = 256;
+  PointTensor gx(rt(), gk, gm), gy(rt(), gk, gm);
+  auto ref_gemm = [&] {
+    gemm(rt(), Trans::kNo, Trans::kYes, gm, gk, gk, 1.f, gx.buf.mem(), 0, gm, store.params(), 0, gk, 0.f,
+         gy.buf.mem(), 0, gm);
+    rt().finish();
+  };
   pass();
+  ref_gemm();
+  double total = 0, gemm_t = 0;
   for (auto _ : state) {
     auto t0 = Clock::now();
     pass();
-    state.SetIterationTime(seconds_since(t0));
+    const double t = seconds_since(t0);
+    state.SetIterationTime(t);
+    total += t;
+    auto t1 = Clock::now();
+    ref_gemm();
+    gemm_t += seconds_since(t1);
   }
   const double flops = double(unet.flops()) * (backward ? 3.0 : 1.0);
+  const double it = double(state.iterations());
+  state.counters["gemm_GFLOP_per_s"] = 2e-9 * double(gm) * gk * gk * it / gemm_t;
+  state.counters["share_of_gemm_rate"] = (flops * it / total) / (2.0 * double(gm) * gk * gk * it / gemm_t);
   state.counters["pixels_per_s"] =
       benchmark::Counter(double(B * 128 * 128), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["GFLOP_per_s"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);

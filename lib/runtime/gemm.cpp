@@ -21,12 +21,18 @@ namespace {
 constexpr size_t kSkinnyMax = 16;
 std::atomic<bool> g_force_clblast{false};
 
-// How many slices to split the inner dimension into: enough that the output tiles times slices keep
-// every compute unit busy (two work-groups each), with slices of at least 1024 along k.
+// How many slices to split the inner dimension into. On GPUs: enough that the output tiles times
+// slices keep every compute unit busy (two work-groups each), with slices of at least 1024 along k.
+// On CPUs (PoCL runs a work-group's work-items one after another, each over the whole k range, so
+// a long k streams both operands from memory once per work-item): slices of ~1024 along k, whose
+// panels stay in the core's L2, as many as k needs (measured on the 256x256, k = 191,744 weight
+// gradient: 2 slices 2.2 GFLOP/s).
 size_t k_split(Runtime& rt, size_t m, size_t n, size_t k) {
+  if (k < 4096) return 1;
+  if (rt.info().type & CL_DEVICE_TYPE_CPU) return std::min<size_t>(k / 1024, 512);
   const size_t tiles = div_up(m, 128) * div_up(n, 128);
   const size_t want = 4 * std::max<size_t>(1, rt.info().compute_units);
-  if (tiles >= want || k < 4096) return 1;
+  if (tiles >= want) return 1;
   return std::min<size_t>({div_up(want, tiles), k / 1024, 64});
 }
 
