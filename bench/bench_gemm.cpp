@@ -1,7 +1,10 @@
-// bench_gemm.cpp: GEMM at the method's layer shapes, in one run: CLBlast with its own built-in
-// parameters and with skirt's tuned entry (both through skirt::gemm, so the skinny kernels count
-// too), OpenBLAS on 1 and 2 threads, and Eigen on 1 and 2 threads. Counter GFLOP/s; JSON with
-// --benchmark_format=json; compare medians with --benchmark_repetitions=5.
+// bench_gemm.cpp: GEMM at the method's layer shapes, in one run: our CPU kernel (gemm_cpu.cl, forced
+// on), CLBlast with its own built-in parameters and with skirt's tuned entry (all through skirt::gemm,
+// so the skinny kernels count too; the CLBlast runs have the CPU kernel off), OpenBLAS on 1 and 2
+// threads, and Eigen on 1 and 2 threads. Counter GFLOP/s; JSON with --benchmark_format=json; compare
+// medians with --benchmark_repetitions=5 (add --benchmark_enable_random_interleaving=true on a shared
+// machine). Every shape is column-major C = A * B^T, the point-MLP forward; shape 14 (m = 256, k =
+// 191,744) is the weight-gradient form dW = dY^T X with point-major operands.
 //
 // OpenBLAS reads OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE when it loads; this machine sets them to values
 // that halve its speed (stack.md pitfall 6), so main() re-executes the binary with both unset.
@@ -31,8 +34,12 @@ struct Shape {
   int64_t m, k, n;
 };
 // 50,000 points padded to 128, and the layer widths of the decoders (input -> output channels).
+// Then the CPU-kernel comparison set (bench/NOTES-gemm.md): 133 inputs padded to 144, a wide layer,
+// convolutions as im2col (4096 x 512 -> 64, 65536 x 576 -> 32) and a weight gradient over 191,744 points.
 const Shape kShapes[] = {{50048, 256, 256}, {50048, 133, 256}, {50048, 389, 256}, {50048, 90, 256},
-                         {50048, 256, 3},   {50048, 256, 22},  {50000, 256, 256}, {4 * 47911, 256, 256}};
+                         {50048, 256, 3},   {50048, 256, 22},  {50000, 256, 256}, {4 * 47911, 256, 256},
+                         {50048, 64, 256},  {50048, 144, 256}, {16384, 512, 512}, {4096, 512, 64},
+                         {65536, 576, 32},  {256, 191744, 256}};
 
 Runtime& rt() {
   static std::unique_ptr<Runtime> r = [] {
@@ -67,10 +74,10 @@ void set_flops(benchmark::State& st, const Shape& s) {
   st.counters["M"] = s.m, st.counters["K"] = s.k, st.counters["N"] = s.n;
 }
 
-void BM_CLBlast(benchmark::State& st, bool tuned) {
+// skirt::gemm with the CPU kernel forced on (cpu = true) or off (CLBlast, defaults or tuned).
+void run_gemm(benchmark::State& st, bool cpu, bool tuned) {
   const Shape s = kShapes[st.range(0)];
-  const TuningEntry& defaults = clblast_defaults();
-  apply_tuning(rt().info(), tuned ? resolve_tuning(rt().cache_dir(), rt().info()) : defaults);
+  gemm_set_cpu_kernel(cpu ? GemmCpuKernel::kAlways : GemmCpuKernel::kNever);
   Buffer x = Buffer::from(rt(), rnd(s.m * s.k, 1)), w = Buffer::from(rt(), rnd(s.k * s.n, 2)), y(rt(), s.m * s.n * 4);
   auto call = [&] {
     gemm(rt(), Trans::kNo, Trans::kYes, s.m, s.n, s.k, 1.f, x.mem(), 0, s.m, w.mem(), 0, s.n, 0.f, y.mem(), 0, s.m);
@@ -79,9 +86,18 @@ void BM_CLBlast(benchmark::State& st, bool tuned) {
   call();  // compile outside the timing
   for (auto _ : st) call();
   set_flops(st, s);
-  st.SetLabel(std::string(gemm_path(Trans::kNo, Trans::kYes, s.m, s.n, s.k)) +
-              (tuned ? " tuned" : " clblast-defaults"));
+  const std::string path = gemm_path(rt(), Trans::kNo, Trans::kYes, s.m, s.n, s.k);
+  st.SetLabel(path == "clblast" ? path + (tuned ? " tuned" : " clblast-defaults") : path);
+  gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
 }
+
+void BM_CLBlast(benchmark::State& st, bool tuned) {
+  const TuningEntry& defaults = clblast_defaults();
+  apply_tuning(rt().info(), tuned ? resolve_tuning(rt().cache_dir(), rt().info()) : defaults);
+  run_gemm(st, false, tuned);
+}
+
+void BM_GemmCpu(benchmark::State& st) { run_gemm(st, true, false); }
 
 #ifdef SKIRT_HAVE_OPENBLAS
 void BM_OpenBLAS(benchmark::State& st) {
@@ -121,6 +137,7 @@ void shapes_threads(benchmark::internal::Benchmark* b) {
 
 }  // namespace
 
+BENCHMARK(BM_GemmCpu)->Apply(shapes)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_CLBlast, defaults, false)->Apply(shapes)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_CLBlast, tuned, true)->Apply(shapes)->UseRealTime()->Unit(benchmark::kMillisecond);
 #ifdef SKIRT_HAVE_OPENBLAS

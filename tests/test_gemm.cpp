@@ -66,7 +66,8 @@ TEST_P(GemmMethodShapes, MatchesEigenAt4x47911Points) {
   const auto [k, n] = GetParam();
   const size_t m = 4 * 47911;  // not a multiple of 128: exercises CLBlast's padding path
   Case c{Trans::kNo, Trans::kYes, m, n, k, 1.f, 0.f};
-  EXPECT_LE(run_case(c, 11), tol(k, 1.f)) << "K=" << k << " N=" << n << " path " << gemm_path(c.ta, c.tb, m, n, k);
+  EXPECT_LE(run_case(c, 11), tol(k, 1.f))
+      << "K=" << k << " N=" << n << " path " << gemm_path(test::runtime(), c.ta, c.tb, m, n, k);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -86,15 +87,15 @@ TEST(Gemm, AllTransposesAlphaBetaOffsetsAndLeadingDimensions) {
     for (Trans tb : {Trans::kNo, Trans::kYes})
       for (size_t n : {size_t(3), size_t(40)}) {
         Case c{ta, tb, 333, n, 77, 0.5f, -1.5f, 5, 7, 9, 3};
-        EXPECT_LE(run_case(c, 21), tol(77, 1.5f))
-            << "ta=" << int(ta) << " tb=" << int(tb) << " n=" << n << " path " << gemm_path(ta, tb, 333, n, 77);
+        EXPECT_LE(run_case(c, 21), tol(77, 1.5f)) << "ta=" << int(ta) << " tb=" << int(tb) << " n=" << n << " path "
+                                                  << gemm_path(test::runtime(), ta, tb, 333, n, 77);
       }
 }
 
 TEST(Gemm, SkinnyInnerDimensionForBackwardOfHeads) {
   // dX = dY · W for the 256 -> 3 head: k = 3 goes to the small-k kernel.
   Case c{Trans::kNo, Trans::kNo, 1000, 256, 3, 1.f, 0.f};
-  EXPECT_STREQ(gemm_path(c.ta, c.tb, c.m, c.n, c.k), "skinny");
+  EXPECT_STREQ(gemm_path(test::runtime(), c.ta, c.tb, c.m, c.n, c.k), "skinny");
   EXPECT_LE(run_case(c, 5), tol(3, 1.f));
   Case d{Trans::kNo, Trans::kNo, 1000, 256, 3, 2.f, 1.f};
   EXPECT_LE(run_case(d, 6), tol(3, 2.f));
@@ -141,7 +142,7 @@ TEST(Gemm, ForcedClblastAgreesWithSkinnyKernel) {
   Case c{Trans::kNo, Trans::kYes, 4096, 3, 256, 1.f, 0.f};
   const double e1 = run_case(c, 9);
   gemm_force_clblast(true);
-  EXPECT_STREQ(gemm_path(c.ta, c.tb, c.m, c.n, c.k), "clblast");
+  EXPECT_STREQ(gemm_path(test::runtime(), c.ta, c.tb, c.m, c.n, c.k), "clblast");
   const double e2 = run_case(c, 9);
   gemm_force_clblast(false);
   EXPECT_LE(e1, tol(256, 1.f));

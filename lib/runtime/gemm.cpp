@@ -1,4 +1,5 @@
-// gemm.cpp: argument checks, the skinny-shape kernels and the CLBlast route of gemm().
+// gemm.cpp: argument checks and the three routes of gemm(): the skinny-shape kernels, our CPU kernel
+// (kernels/gemm_cpu.cl, CPU devices only) and CLBlast.
 #include "runtime/gemm.hpp"
 
 #include <clblast.h>
@@ -20,6 +21,61 @@ namespace {
 // Skinny shapes go to our kernel below this size (CLBlast's direct kernel is ~30x slower there).
 constexpr size_t kSkinnyMax = 16;
 std::atomic<bool> g_force_clblast{false};
+// GemmCpuKernel as an int; -1 until first read from SKIRT_GEMM_CPU.
+std::atomic<int> g_cpu_kernel{-1};
+
+GemmCpuKernel cpu_kernel_mode() {
+  int v = g_cpu_kernel.load();
+  if (v < 0) {
+    const char* e = std::getenv("SKIRT_GEMM_CPU");
+    const std::string s = e ? e : "";
+    v = int(s == "0" || s == "off"                   ? GemmCpuKernel::kNever
+            : s == "1" || s == "on" || s == "always" ? GemmCpuKernel::kAlways
+                                                     : GemmCpuKernel::kAuto);
+    int expected = -1;
+    g_cpu_kernel.compare_exchange_strong(expected, v);
+    v = g_cpu_kernel.load();
+  }
+  return GemmCpuKernel(v);
+}
+
+// The CPU kernel (gemm_cpu.cl) and how it is launched for one shape.
+struct CpuPlan {
+  size_t mv = 2, nr = 12, kc = 128;  // micro-tile 16*mv x nr, k block
+  bool kouter = false;               // small m, long k: k slices of skirt_gemm_cpu_kouter
+  size_t rows = 0;                   // rows of C per work-item
+  size_t slices = 1;                 // k slices (kouter only)
+  size_t mr() const { return 16 * mv; }
+  std::string defines(Trans tb) const {
+    return "-DMV=" + std::to_string(mv) + " -DNR=" + std::to_string(nr) + " -DKC=" + std::to_string(kc) +
+           (tb == Trans::kYes ? " -DTRANS_B" : "");
+  }
+};
+
+CpuPlan cpu_plan(size_t compute_units, size_t m, size_t n, size_t k, size_t batch) {
+  CpuPlan p;
+  // 32 x 12 tiles (24 zmm accumulators) unless 48 x 8 pads n less (n = 64, 32, 128, 256 + 8, ...).
+  if (round_up(n, 8) < round_up(n, 12)) p.mv = 3, p.nr = 8;
+  const size_t cu = std::max<size_t>(1, compute_units);
+  p.kouter = batch == 1 && k >= 4096 && m <= 1024;
+  if (p.kouter) {
+    p.rows = round_up(std::min<size_t>(m, 512), p.mr());
+    const size_t row_tasks = div_up(m, p.rows), want = 8 * cu;
+    p.slices = std::clamp<size_t>(div_up(want, row_tasks), 1, std::max<size_t>(1, std::min<size_t>(k / 2048, 64)));
+  } else {
+    // Enough work-items for PoCL to balance (about 8 per compute unit), at most 512 rows each.
+    p.rows = round_up(std::clamp<size_t>(div_up(m, 8 * cu), p.mr(), 512), p.mr());
+  }
+  return p;
+}
+
+bool fits_u32(size_t v) { return v < (size_t(1) << 32); }
+
+// Whether the CPU kernel beats CLBlast for this shape (bench/bench_gemm.cpp, bench/NOTES-gemm.md).
+bool cpu_kernel_wins(size_t m, size_t n, size_t k) {
+  (void)m, (void)n, (void)k;
+  return true;
+}
 
 // How many slices to split the inner dimension into. On GPUs: enough that the output tiles times
 // slices keep every compute unit busy (two work-groups each), with slices of at least 1024 along k.
@@ -72,13 +128,77 @@ const char* clblast_status_text(clblast::StatusCode s) {
   }
 }
 
+// C = alpha * A * op(B) + beta * C through kernels/gemm_cpu.cl (A not transposed). Returns false, having
+// enqueued nothing, where an offset or stride does not fit the kernels' 32-bit arguments.
+bool gemm_cpu(Runtime& rt, Trans tb, size_t m, size_t n, size_t k, float alpha, cl_mem a, size_t a_off, size_t lda,
+              cl_mem b, size_t b_off, size_t ldb, float beta, cl_mem c, size_t c_off, size_t ldc,
+              const GemmBatch& batch) {
+  const CpuPlan p = cpu_plan(rt.info().compute_units, m, n, k, batch.count);
+  const size_t ntn = div_up(n, p.nr);
+  for (size_t v : {a_off, b_off, c_off, lda, ldb, ldc, batch.a_stride, batch.b_stride, batch.c_stride, m * n,
+                   ntn * p.nr * k * batch.count})
+    if (!fits_u32(v)) return false;
+  const std::string defines = p.defines(tb);
+  using u32 = cl_uint;
+  if (!p.kouter) {
+    // Pack op(B) once into NR-column panels, then every work-item streams its rows of A against them.
+    Buffer& packed = rt.scratch(kScratchGemmPackedB, ntn * p.nr * k * batch.count * sizeof(float));
+    cl_kernel kp = rt.kernel("gemm_cpu", "skirt_gemm_cpu_pack_b", defines);
+    set_args(kp, u32(n), u32(k), b, u32(b_off), u32(ldb), u32(batch.b_stride), packed);
+    launch3d(rt, kp, {ntn, div_up(k, p.kc), batch.count}, {1, 1, 1});
+    cl_kernel km = rt.kernel("gemm_cpu", "skirt_gemm_cpu", defines);
+    set_args(km, u32(m), u32(n), u32(k), u32(p.rows), alpha, a, u32(a_off), u32(lda), u32(batch.a_stride), packed, beta,
+             c, u32(c_off), u32(ldc), u32(batch.c_stride), LocalMem{p.kc * p.mr() * sizeof(float)});
+    launch2d(rt, km, div_up(m, p.rows), batch.count, 1, 1);
+    return true;
+  }
+  // Long k over a small C: k slices into partial products, then their sum (alpha and beta applied there).
+  const size_t kslice = round_up(div_up(k, p.slices), p.kc), nsl = div_up(k, kslice), klast = k - (nsl - 1) * kslice;
+  const size_t mn = m * n;
+  // The B pack holds nc columns of op(B) per k block: within the local memory next to the A pack.
+  const size_t local = std::max<size_t>(rt.info().local_mem_bytes, 64 * 1024) / sizeof(float);
+  const size_t apack = p.kc * p.rows;
+  const size_t nc =
+      std::max<size_t>(p.nr, std::min(round_up(n, p.nr), (local - std::min(local, apack)) / p.kc / p.nr * p.nr));
+  if (!fits_u32(nsl * mn) || apack + p.kc * nc > local) return false;
+  const size_t a_step = kslice * lda, b_step = tb == Trans::kNo ? kslice : kslice * ldb;
+  Buffer& t = rt.scratch(kScratchGemmSlices, nsl * mn * sizeof(float));
+  cl_kernel kk = rt.kernel("gemm_cpu", "skirt_gemm_cpu_kouter", defines);
+  set_args(kk, u32(m), u32(n), u32(kslice), u32(klast), u32(p.rows), u32(nc), 1.f, a, u32(a_off), u32(lda), u32(a_step),
+           b, u32(b_off), u32(ldb), u32(b_step), 0.f, t, u32(0), u32(m), u32(mn), LocalMem{p.kc * nc * sizeof(float)},
+           LocalMem{apack * sizeof(float)});
+  launch2d(rt, kk, div_up(m, p.rows), nsl, 1, 1);
+  cl_kernel kr = rt.kernel("util", "skirt_util_sum_slices");
+  set_args(kr, t, u32(nsl), u32(m), u32(n), alpha, beta, c, u32(c_off), u32(ldc));
+  launch2d(rt, kr, m, n, 64, 4);
+  return true;
+}
+
 }  // namespace
 
 void gemm_force_clblast(bool on) { g_force_clblast = on; }
 
-const char* gemm_path(Trans ta, Trans tb, size_t m, size_t n, size_t k) {
-  if (!g_force_clblast && ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax)) return "skinny";
+void gemm_set_cpu_kernel(GemmCpuKernel mode) { g_cpu_kernel = int(mode); }
+
+const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, size_t n, size_t k) {
+  (void)tb;
+  if (g_force_clblast) return "clblast";
+  if (ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax)) return "skinny";
+  const GemmCpuKernel mode = cpu_kernel_mode();
+  if (ta == Trans::kNo && mode != GemmCpuKernel::kNever &&
+      (mode == GemmCpuKernel::kAlways || ((device.type & CL_DEVICE_TYPE_CPU) && cpu_kernel_wins(m, n, k))))
+    return "cpu";
   return "clblast";
+}
+
+const char* gemm_path(const Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k) {
+  return gemm_path(rt.info(), ta, tb, m, n, k);
+}
+
+const char* gemm_path(Trans ta, Trans tb, size_t m, size_t n, size_t k) {
+  DeviceInfo cpu;
+  cpu.type = CL_DEVICE_TYPE_CPU;
+  return gemm_path(cpu, ta, tb, m, n, k);
 }
 
 void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float alpha, cl_mem a, size_t a_off,
@@ -112,7 +232,10 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e3);
     }
   } tracer{trace, rt, t0, m, n, k, batch.count, int(ta), int(tb)};
-  if (std::string(gemm_path(ta, tb, m, n, k)) == "skinny") {
+  const std::string path = gemm_path(rt, ta, tb, m, n, k);
+  if (path == "cpu" && gemm_cpu(rt, tb, m, n, k, alpha, a, a_off, lda, b, b_off, ldb, beta, c, c_off, ldc, batch))
+    return;
+  if (path == "skinny") {
     const bool small_n = n <= kSkinnyMax;
     std::string defines = small_n ? "-DSK_N=" + std::to_string(n) : "-DSK_K=" + std::to_string(k);
     if (tb == Trans::kYes) defines += " -DTRANS_B";

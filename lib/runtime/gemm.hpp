@@ -1,8 +1,9 @@
 // gemm.hpp: the library's one GEMM entry point, column-major like BLAS:
 //   C[b] = alpha * op(A[b]) * op(B[b]) + beta * C[b],   b < batch,
 // op(A) is m x k, op(B) is k x n, C is m x n, all column-major with leading dimensions and element
-// offsets. Routes to CLBlast, except skinny shapes (n <= 16 or k <= 16 with op(A)=A) that go to our
-// own kernel (CLBlast runs those at ~2 GFLOP/s).
+// offsets. Three routes: skinny shapes (n <= 16 or k <= 16 with op(A)=A) go to our own kernel (CLBlast
+// runs those at ~2 GFLOP/s); on CPU devices (PoCL) op(A)=A goes to our CPU GEMM kernel
+// (kernels/gemm_cpu.cl, 2-4x tuned CLBlast there, bench/NOTES-gemm.md); the rest goes to CLBlast.
 //
 // The fast layout for point MLPs (stack.md, pitfall 2): activations channel-first X[K][M] (A, lda=M,
 // no transpose), weights W[K][N] (B, ldb=N, transposed), output Y[N][M]; M padded to kGemmPointPad,
@@ -19,6 +20,7 @@
 namespace skirt {
 
 class Runtime;
+struct DeviceInfo;
 
 enum class Trans { kNo, kYes };
 
@@ -34,10 +36,20 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
           size_t lda, cl_mem b, size_t b_off, size_t ldb, float beta, cl_mem c, size_t c_off, size_t ldc,
           const GemmBatch& batch = {});
 
-// Which path gemm() takes for a shape ("skinny" or "clblast"); exposed for tests and benchmarks.
+// Which path gemm() takes for a shape on rt's device: "skinny", "cpu" or "clblast" (exposed for tests
+// and benchmarks). The "cpu" path falls back to CLBlast only if an offset or stride is >= 2^32 elements.
+const char* gemm_path(const Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k);
+const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, size_t n, size_t k);
+// The same for a CPU device (kept for callers without a Runtime at hand).
 const char* gemm_path(Trans ta, Trans tb, size_t m, size_t n, size_t k);
 
-// Forces CLBlast for every shape (benchmarks compare the two paths).
+// Forces CLBlast for every shape (benchmarks compare the paths); overrides gemm_set_cpu_kernel.
 void gemm_force_clblast(bool on);
+
+// The CPU kernel route: kAuto (default) takes it on CPU devices for op(A)=A; kNever keeps CLBlast;
+// kAlways takes it for op(A)=A on any device (tests). The SKIRT_GEMM_CPU environment variable sets the
+// initial mode: 0/off = kNever, 1/on/always = kAlways.
+enum class GemmCpuKernel { kAuto, kNever, kAlways };
+void gemm_set_cpu_kernel(GemmCpuKernel mode);
 
 }  // namespace skirt

@@ -38,7 +38,7 @@ GemmMeasurement measure_gemm(Runtime& rt, size_t m, size_t n, size_t k, int repe
   out.m = m, out.n = n, out.k = k;
   out.median_seconds = t[t.size() / 2];
   out.gflops = 2.0 * double(m) * double(n) * double(k) / out.median_seconds * 1e-9;
-  out.path = gemm_path(Trans::kNo, Trans::kYes, m, n, k);
+  out.path = gemm_path(rt, Trans::kNo, Trans::kYes, m, n, k);
   // Check ~2000 sampled entries: Y[j][i] = sum_l X[l][i] * W[l][j].
   const auto y = by.to_vector(rt);
   for (int s = 0; s < 2000; ++s) {

@@ -19,13 +19,14 @@ struct PhaseLog;
 
 // Runtime::scratch slots, one per purpose, named here so no two users share one by accident.
 enum ScratchSlot : int {
-  kScratchGemmSlices = 1,  // gemm(): partial products of a split inner dimension
-  kScratchDummy = 2,       // a 64-byte buffer bound to absent optional kernel arguments
-  kScratchWgradA = 3,      // nn::outer_accumulate: point-major copy of the second operand
-  kScratchWgradB = 4,      // nn::outer_accumulate: point-major copy of the first operand
-  kScratchWgradT = 5,      // nn::outer_accumulate: the padded product before it is added
-  kScratchConvCol = 6,     // nn convolutions: im2col columns (or their gradient)
-  kScratchConvRows = 7,    // nn convolutions: a map as channel rows over the merged batch
+  kScratchGemmSlices = 1,   // gemm(): partial products of a split inner dimension
+  kScratchDummy = 2,        // a 64-byte buffer bound to absent optional kernel arguments
+  kScratchGemmPackedB = 3,  // gemm(): op(B) packed into panels for the CPU kernel
+  kScratchWgradA = 4,       // nn::outer_accumulate: point-major copy of the second operand
+  kScratchWgradB = 5,       // nn::outer_accumulate: point-major copy of the first operand
+  kScratchWgradT = 6,       // nn::outer_accumulate: the padded product before it is added
+  kScratchConvCol = 7,      // nn convolutions: im2col columns (or their gradient)
+  kScratchConvRows = 8,     // nn convolutions: a map as channel rows over the merged batch
 };
 struct TuningEntry;
 

@@ -1,0 +1,242 @@
+// gemm_cpu.cl: column-major SGEMM for CPU OpenCL devices (PoCL), C = alpha * A * op(B) + beta * C with
+// A = m x k not transposed, in the BLIS way: op(B) and A are packed into NR-column and MR-row panels,
+// and a micro-kernel computes one MR x NR tile of C: MR = 16*MV rows as float16 vectors times NR
+// columns as broadcast scalars, MV*NR accumulators held in registers (zmm with AVX-512) while k streams.
+// Every work-group is one work-item (local size 1), so PoCL neither loops nor vectorises across
+// work-items. Packing matters: unpacked, the power-of-two strides of A and B (lda, ldb) map the panels
+// onto a few L1 sets and the micro-kernel ran at a third of its speed.
+//   C(i,j) at c[c_off + i + j*ldc], A(i,l) at a[a_off + i + l*lda],
+//   op(B)(l,j) at b[b_off + j + l*ldb] with TRANS_B (B is n x k), else b[b_off + l + j*ldb].
+// Two drivers over the same micro-kernel:
+// - skirt_gemm_cpu_pack_b + skirt_gemm_cpu: large m (point MLPs, convolutions). op(B) is packed once
+//   into a global buffer; each work-item takes `rows` rows of C, tile by tile over all k (the tile's
+//   C stays in cache between k blocks) and packs each A block into local memory, prefetching the next.
+// - skirt_gemm_cpu_kouter: small m with long k (weight gradients). Work-item (t, z) takes rows of C and
+//   the k slice z; per k block it packs op(B) and A into local memory and updates every tile.
+// The grid's last dimension is the batch index (or the k slice); any m, n, k: tiles past m or n are
+// zero-padded in the packs and not stored. beta == 0 never reads C (BLAS semantics).
+// Defines: MV, NR, KC (k block), TRANS_B.
+
+#ifndef MV
+#define MV 2
+#endif
+#ifndef NR
+#define NR 12
+#endif
+#ifndef KC
+#define KC 256
+#endif
+#define MR (16 * MV)
+#ifndef PFB
+#define PFB 0
+#endif
+
+// float16 with 4-byte alignment: one unaligned 512-bit load/store (PoCL's vstore16 splits into three).
+typedef float float16u __attribute__((ext_vector_type(16), aligned(4)));
+#define LOAD16(p) (*(__global const float16u*)(p))
+#define STORE16(p, v) (*(__global float16u*)(p) = (v))
+#define LSTORE16(p, v) (*(__local float16u*)(p) = (v))
+
+#ifdef TRANS_B
+#define B_AT(l, j) b[(size_t)(l)*ldb + (j)]
+#else
+#define B_AT(l, j) b[(l) + (size_t)(j)*ldb]
+#endif
+
+// C tile update for the MR x NR tile at cp = &C(i0, j0), of which mv rows and nv columns exist.
+// `first`: the first k block, which applies beta; later blocks add to C.
+__attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][NR], __global float* cp,
+                                                                const uint ldc, const float alpha,
+                                                                const float beta, const int first,
+                                                                const uint mv, const uint nv) {
+  if (mv == MR) {
+#pragma unroll
+    for (int j = 0; j < NR; ++j) {
+      if (j < nv) {
+#pragma unroll
+        for (int v = 0; v < MV; ++v) {
+          __global float* p = cp + v * 16 + (size_t)j * ldc;
+          float16 r = alpha * acc[v][j];
+          if (!first)
+            r += LOAD16(p);
+          else if (beta != 0.0f)
+            r = fma((float16)(beta), LOAD16(p), r);
+          STORE16(p, r);
+        }
+      }
+    }
+  } else {
+    float t[MR];
+    for (int j = 0; j < NR; ++j) {
+      if (j >= nv) break;
+#pragma unroll
+      for (int v = 0; v < MV; ++v) vstore16(acc[v][j], v, t);
+      for (uint i = 0; i < mv; ++i) {
+        __global float* p = cp + i + (size_t)j * ldc;
+        float r = alpha * t[i];
+        if (!first)
+          r += *p;
+        else if (beta != 0.0f)
+          r = fma(beta, *p, r);
+        *p = r;
+      }
+    }
+  }
+}
+
+// The micro-kernel: ap = packed A (kc steps of MR floats), bp = packed B (kc steps of NR floats). With
+// PF, step l also prefetches pf[l * pf_ld] (a line of the next A block).
+#define SKIRT_GEMM_CPU_TILE(NAME, BSPACE, PF)                                                                   \
+  __attribute__((always_inline)) inline void NAME(__local const float* restrict ap,                          \
+                                                  BSPACE const float* restrict bp, const uint kc,              \
+                                                  __global float* cp, const uint ldc, const float alpha,     \
+                                                  const float beta, const int first, const uint mv,          \
+                                                  const uint nv, __global const float* pf, const uint pf_ld) { \
+    float16 acc[MV][NR];                                                                                       \
+    _Pragma("unroll") for (int j = 0; j < NR; ++j) _Pragma("unroll") for (int v = 0; v < MV; ++v)              \
+        acc[v][j] = (float16)(0.0f);                                                                           \
+    for (uint l = 0; l < kc; ++l) {                                                                            \
+      if (PF) __builtin_prefetch(pf + (size_t)l * pf_ld);                                                      \
+      if (PFB) __builtin_prefetch(bp + PFB);                                                                   \
+      float16 av[MV];                                                                                          \
+      _Pragma("unroll") for (int v = 0; v < MV; ++v) av[v] = vload16(v, ap);                                   \
+      _Pragma("unroll") for (int j = 0; j < NR; ++j) {                                                         \
+        const float16 bv = (float16)(bp[j]);                                                                   \
+        _Pragma("unroll") for (int v = 0; v < MV; ++v) acc[v][j] = fma(av[v], bv, acc[v][j]);                  \
+      }                                                                                                        \
+      ap += MR;                                                                                                \
+      bp += NR;                                                                                                \
+    }                                                                                                          \
+    skirt_gemm_cpu_store(acc, cp, ldc, alpha, beta, first, mv, nv);                                            \
+  }
+
+SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_g, __global, 0)
+SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_gpf, __global, 1)
+SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_l, __local, 0)
+
+// Packs A[i0:i0+MR, kb:kb+kc] (as = &A(i0, kb)) into dst as kc x MR; rows from mv on are zeros.
+__attribute__((always_inline)) inline void skirt_gemm_cpu_pack_a(__global const float* as, const uint lda,
+                                                                 const uint kc, const uint mv,
+                                                                 __local float* dst) {
+  if (mv == MR) {
+    for (uint l = 0; l < kc; ++l)
+#pragma unroll
+      for (int v = 0; v < MV; ++v) LSTORE16(dst + l * MR + v * 16, LOAD16(as + (size_t)l * lda + v * 16));
+  } else {
+    for (uint l = 0; l < kc; ++l)
+      for (uint i = 0; i < MR; ++i) dst[l * MR + i] = i < mv ? as[(size_t)l * lda + i] : 0.0f;
+  }
+}
+
+// Packs op(B)[kb:kb+kc, j0:j0+NR] into dst (in address space DSPACE) as kc x NR; columns from n on are zeros.
+#define SKIRT_GEMM_CPU_PACK_B(NAME, DSPACE)                                                                  \
+  __attribute__((always_inline)) inline void NAME(__global const float* restrict b, const uint ldb,           \
+                                                  const uint n, const uint kb, const uint kc, const uint j0, \
+                                                  DSPACE float* restrict dst) {                              \
+    if (j0 + NR <= n) {                                                                                      \
+      SKIRT_GEMM_CPU_PACK_B_FULL                                                                             \
+    } else {                                                                                                 \
+      for (uint l = 0; l < kc; ++l)                                                                          \
+        for (int j = 0; j < NR; ++j) dst[l * NR + j] = j0 + j < n ? B_AT(kb + l, j0 + j) : 0.0f;            \
+    }                                                                                                        \
+  }
+#ifdef TRANS_B
+#define SKIRT_GEMM_CPU_PACK_B_FULL \
+  for (uint l = 0; l < kc; ++l) _Pragma("unroll") for (int j = 0; j < NR; ++j) dst[l * NR + j] = B_AT(kb + l, j0 + j);
+#else
+#define SKIRT_GEMM_CPU_PACK_B_FULL \
+  _Pragma("unroll") for (int j = 0; j < NR; ++j) for (uint l = 0; l < kc; ++l) dst[l * NR + j] = B_AT(kb + l, j0 + j);
+#endif
+SKIRT_GEMM_CPU_PACK_B(skirt_gemm_cpu_pack_b_g, __global)
+SKIRT_GEMM_CPU_PACK_B(skirt_gemm_cpu_pack_b_l, __local)
+
+// bp[z][jt][l][0:NR] = op(B[z])(l, jt*NR + 0:NR) (zeros past n), for a k x n op(B): ceil(n/NR) panels
+// of k x NR. Launch (ceil(n/NR), ceil(k/KC), batch), local (1, 1, 1).
+__kernel void skirt_gemm_cpu_pack_b(const uint n, const uint k, __global const float* b, const uint b_off,
+                                    const uint ldb, const uint b_zs, __global float* bp) {
+  const uint jt = get_global_id(0), kb = get_global_id(1) * KC, z = get_global_id(2);
+  const uint ntn = (n + NR - 1) / NR;
+  if (jt >= ntn || kb >= k) return;
+  b += b_off + (size_t)z * b_zs;
+  skirt_gemm_cpu_pack_b_g(b, ldb, n, kb, min((uint)KC, k - kb), jt * NR,
+                          bp + ((size_t)z * ntn + jt) * k * NR + (size_t)kb * NR);
+}
+
+// C[z] (rows [t*rows, (t+1)*rows) of it) from A[z] and bp[z] = skirt_gemm_cpu_pack_b's op(B[z]).
+// Launch (tasks, batch), local (1, 1); apack: KC * MR floats. rows: a multiple of MR.
+__kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uint rows, const float alpha,
+                             __global const float* a, const uint a_off, const uint lda, const uint a_zs,
+                             __global const float* bp, const float beta, __global float* c, const uint c_off,
+                             const uint ldc, const uint c_zs, __local float* apack) {
+  const uint t = get_global_id(0), z = get_global_id(1);
+  const uint r0 = t * rows;
+  if (r0 >= m) return;
+  const uint r1 = min(m, r0 + rows);
+  const uint ntn = (n + NR - 1) / NR;
+  a += a_off + (size_t)z * a_zs;
+  bp += (size_t)z * ntn * k * NR;
+  c += c_off + (size_t)z * c_zs;
+  skirt_gemm_cpu_pack_a(a + r0, lda, min((uint)KC, k), min((uint)MR, r1 - r0), apack);
+  for (uint i0 = r0; i0 < r1; i0 += MR) {
+    const uint mv = min((uint)MR, r1 - i0);
+    for (uint kb = 0; kb < k; kb += KC) {
+      const uint kc = min((uint)KC, k - kb);
+      // The A block packed after this one: (i0, kb + KC), else (i0 + MR, 0) while i0 + MR < r1.
+      uint ni = i0, nk = kb + KC;
+      if (nk >= k) ni += MR, nk = 0;
+      const uint nkc = min((uint)KC, k - nk);
+      __global const float* pf = a + ni + (size_t)nk * lda;
+      for (uint jt = 0; jt < ntn; ++jt) {
+        const uint j0 = jt * NR;
+        __global float* cp = c + i0 + (size_t)j0 * ldc;
+        __global const float* bq = bp + ((size_t)jt * k + kb) * NR;
+        // The first MV panels each prefetch one line (16 floats) of every row of the next A block
+        // (prefetches never fault, so rows past the block are harmless).
+        if (ni < r1 && jt < MV)
+          skirt_gemm_cpu_tile_gpf(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0),
+                                  pf + jt * 16, lda);
+        else
+          skirt_gemm_cpu_tile_g(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0), pf, 0);
+      }
+      if (ni < r1) skirt_gemm_cpu_pack_a(a + ni + (size_t)nk * lda, lda, nkc, min((uint)MR, r1 - ni), apack);
+    }
+  }
+}
+
+// Small m, long k: work-item (t, z) updates rows [t*rows, (t+1)*rows) of C[z] over k = klen (klast for
+// the last z); per k block it packs op(B)[kb:kb+kc, jb:jb+nc_max] (bpack: KC * nc_max floats, nc_max a
+// multiple of NR) and A[r0:r1, kb:kb+kc] (apack: KC * rows floats), then updates every tile of the block.
+// Launch (tasks, zcount), local (1, 1). The z strides are in elements.
+__kernel void skirt_gemm_cpu_kouter(const uint m, const uint n, const uint klen, const uint klast, const uint rows,
+                                    const uint nc_max, const float alpha, __global const float* a,
+                                    const uint a_off, const uint lda, const uint a_zs, __global const float* b,
+                                    const uint b_off, const uint ldb, const uint b_zs, const float beta,
+                                    __global float* c, const uint c_off, const uint ldc, const uint c_zs,
+                                    __local float* bpack, __local float* apack) {
+  const uint t = get_global_id(0), z = get_global_id(1);
+  const uint r0 = t * rows;
+  if (r0 >= m) return;
+  const uint r1 = min(m, r0 + rows);
+  const uint k = z + 1 == get_global_size(1) ? klast : klen;
+  a += a_off + (size_t)z * a_zs;
+  b += b_off + (size_t)z * b_zs;
+  c += c_off + (size_t)z * c_zs;
+  for (uint jb = 0; jb < n; jb += nc_max) {
+    const uint ntn = (min(nc_max, n - jb) + NR - 1) / NR;
+    for (uint kb = 0; kb < k; kb += KC) {
+      const uint kc = min((uint)KC, k - kb);
+      for (uint jt = 0; jt < ntn; ++jt)
+        skirt_gemm_cpu_pack_b_l(b, ldb, n, kb, kc, jb + jt * NR, bpack + jt * kc * NR);
+      for (uint i0 = r0; i0 < r1; i0 += MR)
+        skirt_gemm_cpu_pack_a(a + i0 + (size_t)kb * lda, lda, kc, min((uint)MR, r1 - i0), apack + (i0 - r0) * kc);
+      for (uint i0 = r0; i0 < r1; i0 += MR) {
+        const uint mv = min((uint)MR, r1 - i0);
+        for (uint jt = 0; jt < ntn; ++jt) {
+          const uint j0 = jb + jt * NR;
+          skirt_gemm_cpu_tile_l(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, c + i0 + (size_t)j0 * ldc, ldc,
+                                alpha, beta, kb == 0, mv, min((uint)NR, n - j0), a, 0);
+        }
+      }
+    }
+  }
+}

@@ -1,0 +1,177 @@
+// test_gemm_cpu.cpp: the CPU GEMM kernel (kernels/gemm_cpu.cl, gemm()'s "cpu" path) against a plain
+// C++ reference: both op(B) forms, m/n/k tails of the 32x12 and 48x8 tiles and of the k block,
+// offsets, leading dimensions, alpha/beta (beta = 0 must not read C), strided batches, and the k-split
+// driver of long inner dimensions. The path is forced on, so the tests also run on a GPU device.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "runtime/buffer.hpp"
+#include "runtime/gemm.hpp"
+#include "runtime/runtime.hpp"
+#include "test_support.hpp"
+
+using namespace skirt;
+
+namespace {
+
+struct Case {
+  Trans tb;
+  size_t m, n, k;
+  float alpha, beta;
+  size_t a_off = 0, b_off = 0, c_off = 0, ld_pad = 0;
+  size_t batch = 1, stride_pad = 0;  // batch count; extra elements between batch items
+};
+
+// C[b] = alpha * A[b] * op(B[b]) + beta * C[b] in double, column-major like gemm().
+std::vector<float> reference(const Case& c, const std::vector<float>& a, const std::vector<float>& b,
+                             const std::vector<float>& c0, size_t lda, size_t ldb, size_t ldc, const GemmBatch& gb) {
+  std::vector<float> out = c0;
+  for (size_t q = 0; q < c.batch; ++q)
+    for (size_t j = 0; j < c.n; ++j)
+      for (size_t i = 0; i < c.m; ++i) {
+        double s = 0;
+        for (size_t l = 0; l < c.k; ++l) {
+          const double av = a[c.a_off + q * gb.a_stride + i + l * lda];
+          const double bv = c.tb == Trans::kYes ? b[c.b_off + q * gb.b_stride + j + l * ldb]
+                                                : b[c.b_off + q * gb.b_stride + l + j * ldb];
+          s += av * bv;
+        }
+        const size_t ci = c.c_off + q * gb.c_stride + i + j * ldc;
+        out[ci] = float(c.alpha * s + (c.beta == 0.f ? 0.0 : double(c.beta) * c0[ci]));
+      }
+  return out;
+}
+
+// Runs one case; returns the max |error| over C and checks that everything outside the C blocks
+// (offsets, ld padding, batch gaps) is untouched. With nan_c, C starts as NaN (beta must be 0).
+double run_case(const Case& c, uint32_t seed, bool nan_c = false) {
+  Runtime& rt = test::runtime();
+  EXPECT_STREQ(gemm_path(rt, Trans::kNo, c.tb, c.m, c.n, c.k), "cpu");
+  const size_t br = c.tb == Trans::kNo ? c.k : c.n, bc = c.tb == Trans::kNo ? c.n : c.k;
+  const size_t lda = c.m + c.ld_pad, ldb = br + c.ld_pad, ldc = c.m + c.ld_pad;
+  GemmBatch gb{c.batch, lda * c.k + c.stride_pad, ldb * bc + c.stride_pad, ldc * c.n + c.stride_pad};
+  auto ha = test::random_floats(c.a_off + gb.a_stride * c.batch, seed);
+  auto hb = test::random_floats(c.b_off + gb.b_stride * c.batch, seed + 1);
+  auto hc = test::random_floats(c.c_off + gb.c_stride * c.batch, seed + 2);
+  std::vector<bool> in_c(hc.size(), false);
+  for (size_t q = 0; q < c.batch; ++q)
+    for (size_t j = 0; j < c.n; ++j)
+      for (size_t i = 0; i < c.m; ++i) in_c[c.c_off + q * gb.c_stride + i + j * ldc] = true;
+  if (nan_c)
+    for (size_t i = 0; i < hc.size(); ++i)
+      if (in_c[i]) hc[i] = std::numeric_limits<float>::quiet_NaN();
+  Buffer da = Buffer::from(rt, ha), db = Buffer::from(rt, hb), dc = Buffer::from(rt, hc);
+  gemm(rt, Trans::kNo, c.tb, c.m, c.n, c.k, c.alpha, da.mem(), c.a_off, lda, db.mem(), c.b_off, ldb, c.beta, dc.mem(),
+       c.c_off, ldc, gb);
+  const auto out = dc.to_vector(rt);
+  const auto ref = reference(c, ha, hb, hc, lda, ldb, ldc, gb);
+  double err = 0;
+  for (size_t i = 0; i < out.size(); ++i) {
+    if (in_c[i]) {
+      const double e = std::abs(double(out[i]) - double(ref[i]));
+      err = std::max(err, std::isnan(e) ? std::numeric_limits<double>::infinity() : e);
+    } else {
+      EXPECT_EQ(out[i], hc[i]) << "element " << i << " outside C was written";
+    }
+  }
+  return err;
+}
+
+// Float accumulation over k terms of magnitude <= 1: a few ulps per term (wrong results are O(1)).
+double tol(size_t k, float alpha, float beta) {
+  return 4e-6 * double(k) * std::max(1.f, std::abs(alpha)) + 1e-5 * std::max(1.f, std::abs(beta));
+}
+
+class GemmCpu : public ::testing::Test {
+ protected:
+  void SetUp() override { gemm_set_cpu_kernel(GemmCpuKernel::kAlways); }
+  void TearDown() override { gemm_set_cpu_kernel(GemmCpuKernel::kAuto); }
+};
+
+}  // namespace
+
+TEST_F(GemmCpu, TailsOfTilesAndKBlocksInBothForms) {
+  // m: one tile, tile tails (32- and 48-row tiles), several work-items; n: 12/8-column tiles and tails
+  // (n = 40, 64 pick the 48 x 8 tile); k: below, at and past the 128 k block.
+  const size_t shapes[][3] = {{32, 17, 17},   {33, 24, 31},    {47, 40, 128}, {100, 41, 129}, {333, 64, 300},
+                              {1000, 36, 77}, {1537, 257, 19}, {48, 17, 256}, {2049, 100, 40}};
+  for (Trans tb : {Trans::kNo, Trans::kYes})
+    for (const auto& s : shapes) {
+      Case c{tb, s[0], s[1], s[2], 1.f, 0.f};
+      EXPECT_LE(run_case(c, 7), tol(c.k, 1.f, 0.f)) << "tb=" << int(tb) << " m=" << c.m << " n=" << c.n << " k=" << c.k;
+    }
+}
+
+TEST_F(GemmCpu, AlphaBetaOffsetsAndLeadingDimensions) {
+  for (Trans tb : {Trans::kNo, Trans::kYes})
+    for (auto [alpha, beta] : {std::pair{0.5f, -1.5f}, std::pair{2.f, 0.f}, std::pair{1.f, 1.f}}) {
+      Case c{tb, 333, 40, 77, alpha, beta, 5, 7, 9, 3};
+      EXPECT_LE(run_case(c, 21), tol(c.k, alpha, beta)) << "tb=" << int(tb) << " alpha=" << alpha << " beta=" << beta;
+      Case d{tb, 130, 29, 260, alpha, beta, 1, 2, 3, 1};
+      EXPECT_LE(run_case(d, 22), tol(d.k, alpha, beta)) << "tb=" << int(tb) << " alpha=" << alpha << " beta=" << beta;
+    }
+}
+
+TEST_F(GemmCpu, BetaZeroDoesNotReadC) {
+  for (Trans tb : {Trans::kNo, Trans::kYes}) {
+    Case c{tb, 97, 30, 150, 1.5f, 0.f, 0, 0, 4, 2};
+    EXPECT_LE(run_case(c, 3, /*nan_c=*/true), tol(c.k, 1.5f, 0.f)) << "tb=" << int(tb);
+    Case d{tb, 256, 256, 9000, 1.f, 0.f};  // the k-split driver
+    EXPECT_LE(run_case(d, 4, /*nan_c=*/true), tol(d.k, 1.f, 0.f)) << "tb=" << int(tb);
+  }
+}
+
+TEST_F(GemmCpu, StridedBatches) {
+  for (Trans tb : {Trans::kNo, Trans::kYes}) {
+    Case c{tb, 300, 64, 32, 1.f, 0.f};
+    c.batch = 3;
+    EXPECT_LE(run_case(c, 11), tol(c.k, 1.f, 0.f)) << "tb=" << int(tb);
+    Case d{tb, 77, 19, 140, -1.f, 0.5f, 3, 1, 2, 1};
+    d.batch = 4, d.stride_pad = 5;
+    EXPECT_LE(run_case(d, 12), tol(d.k, 1.f, 0.5f)) << "tb=" << int(tb);
+  }
+}
+
+TEST_F(GemmCpu, LongInnerDimensionIsSplitAndSummed) {
+  // Weight-gradient shapes: small C, long k, with a remainder slice, partial m tiles and beta.
+  for (Trans tb : {Trans::kNo, Trans::kYes}) {
+    Case c{tb, 128, 144, 9360 + 37, 1.f, 1.f};
+    EXPECT_LE(run_case(c, 31), tol(c.k, 1.f, 1.f)) << "tb=" << int(tb);
+    Case d{tb, 100, 40, 20000, 0.5f, -2.f, 3, 5, 7, 2};
+    EXPECT_LE(run_case(d, 32), tol(d.k, 1.f, 2.f)) << "tb=" << int(tb);
+  }
+}
+
+TEST_F(GemmCpu, PathsAndOverrides) {
+  Runtime& rt = test::runtime();
+  // Skinny shapes keep their own kernels; transposed A is not the CPU kernel's form.
+  EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 3, 256), "skinny");
+  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 50048), "clblast");
+  EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "cpu");
+  gemm_set_cpu_kernel(GemmCpuKernel::kNever);
+  EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");
+  gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
+  const bool cpu = (rt.info().type & CL_DEVICE_TYPE_CPU) != 0;
+  EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), cpu ? "cpu" : "clblast");
+  gemm_force_clblast(true);
+  gemm_set_cpu_kernel(GemmCpuKernel::kAlways);
+  EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");
+  gemm_force_clblast(false);
+}
+
+TEST_F(GemmCpu, AgreesWithClblast) {
+  Runtime& rt = test::runtime();
+  const size_t m = 640, n = 96, k = 200;
+  auto ha = test::random_floats(m * k, 1), hb = test::random_floats(n * k, 2);
+  Buffer da = Buffer::from(rt, ha), db = Buffer::from(rt, hb), c1(rt, m * n * 4), c2(rt, m * n * 4);
+  gemm(rt, Trans::kNo, Trans::kYes, m, n, k, 1.f, da.mem(), 0, m, db.mem(), 0, n, 0.f, c1.mem(), 0, m);
+  gemm_force_clblast(true);
+  gemm(rt, Trans::kNo, Trans::kYes, m, n, k, 1.f, da.mem(), 0, m, db.mem(), 0, n, 0.f, c2.mem(), 0, m);
+  gemm_force_clblast(false);
+  const auto v1 = c1.to_vector(rt), v2 = c2.to_vector(rt);
+  double err = 0;
+  for (size_t i = 0; i < v1.size(); ++i) err = std::max(err, double(std::abs(v1[i] - v2[i])));
+  EXPECT_LE(err, tol(k, 1.f, 0.f));
+}
