@@ -513,6 +513,8 @@ def main(argv=None):
         "step_ms_all": step_all,
         "phase_sum_ms": median(sums),
         "phase_sum_ms_all": sums,
+        "step_ms_min": min(step_all) if step_all else float("nan"),
+        "phase_sum_ms_min": min(sums) if sums else float("nan"),
         "phases": phases,
         "phases_all": {p: [r[p] for r in phase_runs] for p in PHASES},
         "repeats": a.repeats,
@@ -543,7 +545,8 @@ def main(argv=None):
     print(f"{'phase_sum':<12} {ps:>10.1f}")
     print(f"{'step_ms':<12} {out['step_ms']:>10.1f}   (whole step, no phase boundaries; "
           f"sum/step = {ps / out['step_ms']:.3f})")
-    print(f"peak RSS {out['peak_rss_mb']:.0f} MB")
+    print(f"min over repeats: step {out['step_ms_min']:.1f} ms, phase sum {out['phase_sum_ms_min']:.1f} ms; "
+          f"peak RSS {out['peak_rss_mb']:.0f} MB")
     return out
 
 
