@@ -69,46 +69,63 @@ __kernel void skirt_nn_bn_eval_stats(__global const float* running, uint rm_off,
   stats[C + c] = 1.f / sqrt(running[rv_off + c] + eps);
 }
 
-// y = act(gamma * (x + bias - mean) * rstd + beta); 3-D launch (L, C, B). y may alias x.
+// y = act(gamma * (x + bias - mean) * rstd + beta); 3-D launch (ceil(L/16), C, B): 16 consecutive
+// elements per work-item as float16 (PoCL leaves the per-element form scalar), a scalar tail. y may
+// alias x.
 __kernel void skirt_nn_bn_apply(__global const float* x, uint x_off, uint x_bs, uint x_cs, __global float* y,
                                 uint y_off, uint y_bs, uint y_cs, uint L, uint C, uint B, __global const float* bias,
                                 uint b_off, int has_bias, __global const float* stats, __global const float* params,
                                 uint g_off, uint be_off, int affine, int act, float p0, float p1) {
-  uint i = get_global_id(0), c = get_global_id(1), b = get_global_id(2);
-  if (i >= L || c >= C || b >= B) return;
-  float v = x[x_off + b * x_bs + c * x_cs + i] + (has_bias ? bias[b_off + c] : 0.f);
-  float z = (v - stats[c]) * stats[C + c];
-  if (affine) z = params[g_off + c] * z + params[be_off + c];
-  y[y_off + b * y_bs + c * y_cs + i] = nn_act(act, z, p0, p1);
+  uint i0 = get_global_id(0) * 16, c = get_global_id(1), b = get_global_id(2);
+  if (i0 >= L || c >= C || b >= B) return;
+  const float rstd = stats[C + c], gam = affine ? params[g_off + c] : 1.f;
+  const float scale = gam * rstd;
+  const float shift = (affine ? params[be_off + c] : 0.f) + ((has_bias ? bias[b_off + c] : 0.f) - stats[c]) * scale;
+  __global const float* xp = x + x_off + (size_t)b * x_bs + (size_t)c * x_cs + i0;
+  __global float* yp = y + y_off + (size_t)b * y_bs + (size_t)c * y_cs + i0;
+  if (i0 + 16 <= L) {
+    vstore16(nn_act(act, mad(vload16(0, xp), (float16)(scale), (float16)(shift)), p0, p1), 0, yp);
+  } else {
+    for (uint i = 0; i < L - i0; ++i) yp[i] = nn_act(act, mad(xp[i], scale, shift), p0, p1);
+  }
 }
 
-// Backward partial sums per (channel, chunk): part[(c*P + p)*2] = sum dz, [+1] = sum dz * xhat, where
-// dz = dy * act'(z); same lane layout as skirt_nn_bn_partial.
+// Backward partial sums per (chunk p, channel c): part[(c*P + p)*2] = sum dz, [+1] = sum dz * xhat,
+// where dz = dy * act'(z); launch (P, C), local (1, 1); float16 over the contiguous chunk.
 __kernel void skirt_nn_bn_grad_partial(__global const float* x, uint x_off, uint x_bs, uint x_cs,
                                        __global const float* dy, uint dy_off, uint dy_bs, uint dy_cs, uint L, uint B,
                                        uint C, uint P, __global const float* bias, uint b_off, int has_bias,
                                        __global const float* stats, __global const float* params, uint g_off,
                                        uint be_off, int affine, int act, float p0, float p1, __global float* part) {
-  uint g = get_global_id(0), c = get_global_id(1);
-  if (g >= P * LANES || c >= C) return;
-  uint p = g / LANES, lane = g % LANES;
-  float mean = stats[c], rstd = stats[C + c];
-  float bc = has_bias ? bias[b_off + c] : 0.f;
-  float gam = affine ? params[g_off + c] : 1.f, bet = affine ? params[be_off + c] : 0.f;
+  uint p = get_global_id(0), c = get_global_id(1);
+  if (p >= P || c >= C) return;
+  const float rstd = stats[C + c];
+  const float xsh = ((has_bias ? bias[b_off + c] : 0.f) - stats[c]) * rstd;  // xhat = x * rstd + xsh
+  const float gam = affine ? params[g_off + c] : 1.f, bet = affine ? params[be_off + c] : 0.f;
   uint chunk = (L + P - 1) / P, i0 = min(L, p * chunk), i1 = min(L, i0 + chunk);
+  float16 v1 = 0.f, v2 = 0.f;
   float s1 = 0.f, s2 = 0.f;
   for (uint b = 0; b < B; ++b) {
     __global const float* xb = x + x_off + (size_t)b * x_bs + (size_t)c * x_cs;
     __global const float* gb = dy + dy_off + (size_t)b * dy_bs + (size_t)c * dy_cs;
-    for (uint i = i0 + lane; i < i1; i += LANES) {
-      float xh = (xb[i] + bc - mean) * rstd;
-      float dz = gb[i] * nn_act_grad(act, gam * xh + bet, p0, p1);
+    uint i = i0;
+    for (; i + 16 <= i1; i += 16) {
+      float16 xh = mad(vload16(0, xb + i), (float16)(rstd), (float16)(xsh));
+      float16 dz = vload16(0, gb + i) * nn_act_grad(act, mad(xh, (float16)(gam), (float16)(bet)), p0, p1);
+      v1 += dz;
+      v2 = mad(dz, xh, v2);
+    }
+    for (; i < i1; ++i) {
+      float xh = mad(xb[i], rstd, xsh);
+      float dz = gb[i] * nn_act_grad(act, mad(xh, gam, bet), p0, p1);
       s1 += dz;
-      s2 += dz * xh;
+      s2 = mad(dz, xh, s2);
     }
   }
-  part[((size_t)c * P * LANES + g) * 2] = s1;
-  part[((size_t)c * P * LANES + g) * 2 + 1] = s2;
+  float8 h1 = v1.lo + v1.hi, h2 = v2.lo + v2.hi;
+  float4 q1 = h1.lo + h1.hi, q2 = h2.lo + h2.hi;
+  part[((size_t)c * P + p) * 2] = s1 + ((q1.x + q1.y) + (q1.z + q1.w));
+  part[((size_t)c * P + p) * 2 + 1] = s2 + ((q2.x + q2.y) + (q2.z + q2.w));
 }
 
 // red[c] = sum dz, red[C + c] = sum dz * xhat; with affine, grads[gamma] += sum dz*xhat, grads[beta] += sum dz.
@@ -129,8 +146,8 @@ __kernel void skirt_nn_bn_grad_stats(uint C, uint P, __global const float* part,
   }
 }
 
-// dx = gamma * rstd * (dz - training * (sum dz + xhat * sum dz*xhat) / count); 3-D launch (L, C, B).
-// dx may alias dy.
+// dx = gamma * rstd * (dz - training * (sum dz + xhat * sum dz*xhat) / count); 3-D launch
+// (ceil(L/16), C, B), 16 elements per work-item as in skirt_nn_bn_apply. dx may alias dy.
 __kernel void skirt_nn_bn_apply_backward(__global const float* x, uint x_off, uint x_bs, uint x_cs,
                                          __global const float* dy, uint dy_off, uint dy_bs, uint dy_cs,
                                          __global float* dx, uint dx_off, uint dx_bs, uint dx_cs, uint L, uint C,
@@ -138,15 +155,25 @@ __kernel void skirt_nn_bn_apply_backward(__global const float* x, uint x_off, ui
                                          __global const float* stats, __global const float* params, uint g_off,
                                          uint be_off, int affine, int act, float p0, float p1,
                                          __global const float* red, int training) {
-  uint i = get_global_id(0), c = get_global_id(1), b = get_global_id(2);
-  if (i >= L || c >= C || b >= B) return;
-  float rstd = stats[C + c];
-  float xh = (x[x_off + b * x_bs + c * x_cs + i] + (has_bias ? bias[b_off + c] : 0.f) - stats[c]) * rstd;
-  float gam = affine ? params[g_off + c] : 1.f, bet = affine ? params[be_off + c] : 0.f;
-  float dz = dy[dy_off + b * dy_bs + c * dy_cs + i] * nn_act_grad(act, gam * xh + bet, p0, p1);
-  if (training) {
-    float inv_cnt = 1.f / ((float)L * (float)B);
-    dz -= (red[c] + xh * red[C + c]) * inv_cnt;
+  uint i0 = get_global_id(0) * 16, c = get_global_id(1), b = get_global_id(2);
+  if (i0 >= L || c >= C || b >= B) return;
+  const float rstd = stats[C + c];
+  const float xsh = ((has_bias ? bias[b_off + c] : 0.f) - stats[c]) * rstd;
+  const float gam = affine ? params[g_off + c] : 1.f, bet = affine ? params[be_off + c] : 0.f;
+  const float inv_cnt = training ? 1.f / ((float)L * (float)B) : 0.f;
+  const float r0 = red[c] * inv_cnt, r1 = red[C + c] * inv_cnt, out = gam * rstd;
+  __global const float* xp = x + x_off + (size_t)b * x_bs + (size_t)c * x_cs + i0;
+  __global const float* gp = dy + dy_off + (size_t)b * dy_bs + (size_t)c * dy_cs + i0;
+  __global float* dp = dx + dx_off + (size_t)b * dx_bs + (size_t)c * dx_cs + i0;
+  if (i0 + 16 <= L) {
+    float16 xh = mad(vload16(0, xp), (float16)(rstd), (float16)(xsh));
+    float16 dz = vload16(0, gp) * nn_act_grad(act, mad(xh, (float16)(gam), (float16)(bet)), p0, p1);
+    vstore16(out * (dz - mad(xh, (float16)(r1), (float16)(r0))), 0, dp);
+  } else {
+    for (uint i = 0; i < L - i0; ++i) {
+      float xh = mad(xp[i], rstd, xsh);
+      float dz = gp[i] * nn_act_grad(act, mad(xh, gam, bet), p0, p1);
+      dp[i] = out * (dz - mad(xh, r1, r0));
+    }
   }
-  dx[dx_off + b * dx_bs + c * dx_cs + i] = gam * rstd * dz;
 }

@@ -6,22 +6,27 @@
 // col2im is the adjoint of im2col (a gather over the taps that read each input pixel, so no atomics).
 // Maps are views: element (b, c, i) at off + b*bs + c*hw + i.
 
-// col [C*KS*KS][ld] from x; launch (ld, C*KS*KS).
+// col [C*KS*KS][ld] from x for columns < B*Ho*Wo; launch (Wo, Ho, C*KS*KS), each work-item one
+// (ox, oy, row) for every frame (no per-element integer division; dimension 0 runs along contiguous
+// output columns, which PoCL vectorises). Pad columns: skirt_nn_im2col_pad.
 __kernel void skirt_nn_im2col(__global const float* x, uint x_off, uint x_bs, uint hi, uint wi, uint ho, uint wo,
                               uint B, int ks, int st, int pd, __global float* col, uint ld) {
-  uint p = get_global_id(0), r = get_global_id(1);
-  if (p >= ld) return;
+  uint ox = get_global_id(0), oy = get_global_id(1), r = get_global_id(2);
+  if (ox >= wo || oy >= ho) return;
+  int kk = ks * ks, c = r / kk, t = r - c * kk, ky = t / ks, kx = t - ky * ks;
+  int iy = (int)oy * st - pd + ky, ix = (int)ox * st - pd + kx;
+  bool inside = iy >= 0 && iy < (int)hi && ix >= 0 && ix < (int)wi;
+  __global const float* xp = x + x_off + ((size_t)c * hi + (inside ? iy : 0)) * wi + (inside ? ix : 0);
+  __global float* cp = col + (size_t)r * ld + oy * wo + ox;
   uint hwo = ho * wo;
-  float v = 0.f;
-  if (p < B * hwo) {
-    uint b = p / hwo, o = p - b * hwo;
-    int oy = o / wo, ox = o - oy * wo;
-    int kk = ks * ks, c = r / kk, t = r - c * kk, ky = t / ks, kx = t - ky * ks;
-    int iy = oy * st - pd + ky, ix = ox * st - pd + kx;
-    if (iy >= 0 && iy < (int)hi && ix >= 0 && ix < (int)wi)
-      v = x[x_off + (size_t)b * x_bs + ((size_t)c * hi + iy) * wi + ix];
-  }
-  col[(size_t)r * ld + p] = v;
+  for (uint b = 0; b < B; ++b) cp[(size_t)b * hwo] = inside ? xp[(size_t)b * x_bs] : 0.f;
+}
+
+// Zeros col columns [P, ld) of every row; launch (ld - P, rows).
+__kernel void skirt_nn_im2col_pad(__global float* col, uint P, uint ld) {
+  uint p = P + get_global_id(0), r = get_global_id(1);
+  if (p >= ld) return;
+  col[(size_t)r * ld + p] = 0.f;
 }
 
 // dx[b][c][iy][ix] (+)= sum of the col entries that im2col read from it (+ bias[c] when given);

@@ -22,6 +22,7 @@ struct Case {
   float alpha, beta;
   size_t a_off = 0, b_off = 0, c_off = 0, ld_pad = 0;
   size_t batch = 1, stride_pad = 0;  // batch count; extra elements between batch items
+  Trans ta = Trans::kNo;             // kYes: the k-outer driver's transposed A (weight gradients)
 };
 
 // C[b] = alpha * A[b] * op(B[b]) + beta * C[b] in double, column-major like gemm().
@@ -33,7 +34,8 @@ std::vector<float> reference(const Case& c, const std::vector<float>& a, const s
       for (size_t i = 0; i < c.m; ++i) {
         double s = 0;
         for (size_t l = 0; l < c.k; ++l) {
-          const double av = a[c.a_off + q * gb.a_stride + i + l * lda];
+          const double av = c.ta == Trans::kYes ? a[c.a_off + q * gb.a_stride + l + i * lda]
+                                                : a[c.a_off + q * gb.a_stride + i + l * lda];
           const double bv = c.tb == Trans::kYes ? b[c.b_off + q * gb.b_stride + j + l * ldb]
                                                 : b[c.b_off + q * gb.b_stride + l + j * ldb];
           s += av * bv;
@@ -48,10 +50,11 @@ std::vector<float> reference(const Case& c, const std::vector<float>& a, const s
 // (offsets, ld padding, batch gaps) is untouched. With nan_c, C starts as NaN (beta must be 0).
 double run_case(const Case& c, uint32_t seed, bool nan_c = false) {
   Runtime& rt = test::runtime();
-  EXPECT_STREQ(gemm_path(rt, Trans::kNo, c.tb, c.m, c.n, c.k), "cpu");
+  EXPECT_STREQ(gemm_path(rt, c.ta, c.tb, c.m, c.n, c.k), "cpu");
   const size_t br = c.tb == Trans::kNo ? c.k : c.n, bc = c.tb == Trans::kNo ? c.n : c.k;
-  const size_t lda = c.m + c.ld_pad, ldb = br + c.ld_pad, ldc = c.m + c.ld_pad;
-  GemmBatch gb{c.batch, lda * c.k + c.stride_pad, ldb * bc + c.stride_pad, ldc * c.n + c.stride_pad};
+  const size_t ar = c.ta == Trans::kNo ? c.m : c.k, ac = c.ta == Trans::kNo ? c.k : c.m;
+  const size_t lda = ar + c.ld_pad, ldb = br + c.ld_pad, ldc = c.m + c.ld_pad;
+  GemmBatch gb{c.batch, lda * ac + c.stride_pad, ldb * bc + c.stride_pad, ldc * c.n + c.stride_pad};
   auto ha = test::random_floats(c.a_off + gb.a_stride * c.batch, seed);
   auto hb = test::random_floats(c.b_off + gb.b_stride * c.batch, seed + 1);
   auto hc = test::random_floats(c.c_off + gb.c_stride * c.batch, seed + 2);
@@ -63,7 +66,7 @@ double run_case(const Case& c, uint32_t seed, bool nan_c = false) {
     for (size_t i = 0; i < hc.size(); ++i)
       if (in_c[i]) hc[i] = std::numeric_limits<float>::quiet_NaN();
   Buffer da = Buffer::from(rt, ha), db = Buffer::from(rt, hb), dc = Buffer::from(rt, hc);
-  gemm(rt, Trans::kNo, c.tb, c.m, c.n, c.k, c.alpha, da.mem(), c.a_off, lda, db.mem(), c.b_off, ldb, c.beta, dc.mem(),
+  gemm(rt, c.ta, c.tb, c.m, c.n, c.k, c.alpha, da.mem(), c.a_off, lda, db.mem(), c.b_off, ldb, c.beta, dc.mem(),
        c.c_off, ldc, gb);
   const auto out = dc.to_vector(rt);
   const auto ref = reference(c, ha, hb, hc, lda, ldb, ldc, gb);
@@ -144,11 +147,28 @@ TEST_F(GemmCpu, LongInnerDimensionIsSplitAndSummed) {
   }
 }
 
+TEST_F(GemmCpu, TransposedAInTheKOuterDriver) {
+  // dW = dY^T X on channel-first operands: A^T with rows contiguous along the long k.
+  for (Trans tb : {Trans::kNo, Trans::kYes}) {
+    Case c{tb, 128, 144, 9360 + 37, 1.f, 1.f};
+    c.ta = Trans::kYes;
+    EXPECT_LE(run_case(c, 41), tol(c.k, 1.f, 1.f)) << "tb=" << int(tb);
+    Case d{tb, 100, 40, 20000, 0.5f, -2.f, 3, 5, 7, 2};
+    d.ta = Trans::kYes;
+    EXPECT_LE(run_case(d, 42), tol(d.k, 1.f, 2.f)) << "tb=" << int(tb);
+    Case e{tb, 33, 256, 9000, 1.f, 0.f};
+    e.ta = Trans::kYes;
+    EXPECT_LE(run_case(e, 43, /*nan_c=*/true), tol(e.k, 1.f, 0.f)) << "tb=" << int(tb);
+  }
+}
+
 TEST_F(GemmCpu, PathsAndOverrides) {
   Runtime& rt = test::runtime();
-  // Skinny shapes keep their own kernels; transposed A is not the CPU kernel's form.
+  // Skinny shapes keep their own kernels; transposed A only in the k-outer driver (small m, long k).
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 3, 256), "skinny");
-  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 50048), "clblast");
+  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 50048), "cpu");
+  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 1000), "clblast");
+  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 4096, 256, 50048), "clblast");
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "cpu");
   gemm_set_cpu_kernel(GemmCpuKernel::kNever);
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");

@@ -61,7 +61,10 @@ TEST(NnIm2col, Im2colAndCol2imMatchTheReferenceAndAreAdjoint) {
     cl_kernel k = rt.kernel("nn_im2col", "skirt_nn_im2col");
     set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), s.ks, s.st, s.pd,
              col.mem(), u32(ld));
-    launch2d(rt, k, ld, K, 64, 1);
+    launch3d(rt, k, {s.wo, s.ho, K}, {8, 1, 1});
+    cl_kernel kp = rt.kernel("nn_im2col", "skirt_nn_im2col_pad");
+    set_args(kp, col.mem(), u32(s.P()), u32(ld));
+    launch2d(rt, kp, ld - s.P(), K, 64, 1);
     const std::vector<float> want = ref_im2col(xv, s), got = col.to_vector(rt);
     for (size_t i = 0; i < want.size(); ++i) ASSERT_EQ(got[i], want[i]) << "im2col at " << i;
 

@@ -84,7 +84,7 @@ void BatchNorm::forward_impl(Runtime& rt, const Layout& x, const Layout& y, size
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), y.mem, u32(y.off), u32(y.bs), u32(y.cs), u32(L), u32(c_), u32(B),
            store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_), cl_int{affine_},
            static_cast<cl_int>(act.kind), act.p0, act.p1);
-  launch3d(rt, k, {L, c_, B}, {std::min<size_t>(256, round_up(L, 8)), std::min<size_t>(16, c_), 1});
+  launch3d(rt, k, {div_up(L, 16), c_, B}, {std::min<size_t>(16, round_up(div_up(L, 16), 4)), 1, 1});
 }
 
 void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, const Layout& dx, size_t L, size_t B,
@@ -100,16 +100,16 @@ void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, co
   set_args(kp, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), u32(L), u32(B),
            u32(c_), u32(P), store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_),
            cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, part_);
-  launch2d(rt, kp, P * kLanes, c_, kLanes, 1);
+  launch2d(rt, kp, P, c_, 1, 1);
   cl_kernel ks = rt.kernel(kProg, "skirt_nn_bn_grad_stats");
-  set_args(ks, u32(c_), u32(P * kLanes), part_, red_, cl_int{affine_}, store_->grads(), u32(g_off_), u32(b_off_));
+  set_args(ks, u32(c_), u32(P), part_, red_, cl_int{affine_}, store_->grads(), u32(g_off_), u32(b_off_));
   launch1d(rt, ks, c_, 64);
   cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_apply_backward");
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), dx.mem, u32(dx.off),
            u32(dx.bs), u32(dx.cs), u32(L), u32(c_), u32(B), store_->params(), boff, has_bias, stats_, store_->params(),
            u32(g_off_), u32(b_off_), cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, red_,
            cl_int{training});
-  launch3d(rt, k, {L, c_, B}, {std::min<size_t>(256, round_up(L, 8)), std::min<size_t>(16, c_), 1});
+  launch3d(rt, k, {div_up(L, 16), c_, B}, {std::min<size_t>(16, round_up(div_up(L, 16), 4)), 1, 1});
 }
 
 }  // namespace skirt::nn

@@ -24,7 +24,12 @@ cl_mem im2col(Runtime& rt, const ConvShape& s, const MapView& x, int slot = kScr
   cl_kernel k = rt.kernel(kIm2col, "skirt_nn_im2col");
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), s.ks, s.st, s.pd,
            col.mem(), u32(s.ld()));
-  launch2d(rt, k, s.ld(), s.K(), 64, 1);
+  launch3d(rt, k, {s.wo, s.ho, s.K()}, {std::min<size_t>(64, round_up(s.wo, 8)), 1, 1});
+  if (s.ld() > s.P()) {
+    cl_kernel kp = rt.kernel(kIm2col, "skirt_nn_im2col_pad");
+    set_args(kp, col.mem(), u32(s.P()), u32(s.ld()));
+    launch2d(rt, kp, s.ld() - s.P(), s.K(), 64, 1);
+  }
   return col.mem();
 }
 

@@ -37,9 +37,18 @@ void outer_accumulate(Runtime& rt, const PointView& p1, const PointView& p2, cl_
     launch1d(rt, k, r1 * ls, ls);
     return;
   }
-  // Point-major copies padded to the GEMM's tile (so it runs without pad copies), then
-  // T (r2p x r1p, column-major) = P2T^T-as-stored * P1T, i.e. T[i][j] = sum_m P1[i][m] P2[j][m].
-  const size_t r1p = round_up(r1, kGemmPointPad), r2p = round_up(r2, kGemmPointPad), mp = round_up(m, kGemmPointPad);
+  // Our CPU kernel reads the channel-first operands directly (transposed A in its k-outer driver):
+  // G (column-major r2 x r1, i.e. row-major [r1][r2]) += P2 (as A^T) * P1.
+  if (std::string(gemm_path(rt, Trans::kYes, Trans::kNo, r2, r1, m)) == "cpu") {
+    gemm(rt, Trans::kYes, Trans::kNo, r2, r1, m, 1.f, p2.mem, p2.off, p2.ld, p1.mem, p1.off, p1.ld, 1.f, g, g_off, r2);
+    return;
+  }
+  // Point-major copies, then T (r2p x r1p, column-major) = P2T * P1T^T, i.e. T[i][j] = sum_m P1[i][m] P2[j][m].
+  // Rows are padded to CLBlast's tile where the product goes there (it would copy to pad otherwise);
+  // our CPU kernel takes any shape, so only to 16 (aligned vector loads) there.
+  const size_t mp = round_up(m, kGemmPointPad);
+  const size_t pad = std::string(gemm_path(rt, Trans::kNo, Trans::kYes, r2, r1, mp)) == "cpu" ? 16 : kGemmPointPad;
+  const size_t r1p = round_up(r1, pad), r2p = round_up(r2, pad);
   Buffer& a = rt.scratch(kScratchWgradA, mp * r2p * sizeof(float));
   Buffer& b = rt.scratch(kScratchWgradB, mp * r1p * sizeof(float));
   Buffer& t = rt.scratch(kScratchWgradT, r1p * r2p * sizeof(float));

@@ -2,9 +2,10 @@
 // outer products over the contiguous point (or pixel) axis of two channel-first operands:
 //   G[i][j] += sum_m P1[i][m] * P2[j][m],   P1 [r1][ld], P2 [r2][ld], G row-major [r1][r2],
 // Linear (P1 = input, P2 = output gradient, G = W[in][out]) and the convolutions (P1 = output
-// gradient rows, P2 = im2col columns, G = W[co][ci*k*k]) alike. Both operands are transposed to
-// point-major and padded, so the product runs as the library GEMM's fast form (C = A B^T with the long
-// axis inner), then added into G. Narrow outputs (r2 <= 16, the 256 -> 3 heads) use a direct kernel.
+// gradient rows, P2 = im2col columns, G = W[co][ci*k*k]) alike. On CPU devices the library GEMM's
+// own kernel reads both operands as they are (gemm(A^T, B) with the long axis inner, k-split); elsewhere
+// (CLBlast) both are transposed to point-major and padded, so the product runs as CLBlast's fast form,
+// then is added into G. Narrow outputs (r2 <= 16, the 256 -> 3 heads) use a direct kernel.
 #pragma once
 
 #include <cstddef>

@@ -46,9 +46,9 @@ struct CpuPlan {
   size_t rows = 0;                   // rows of C per work-item
   size_t slices = 1;                 // k slices (kouter only)
   size_t mr() const { return 16 * mv; }
-  std::string defines(Trans tb) const {
+  std::string defines(Trans ta, Trans tb) const {
     return "-DMV=" + std::to_string(mv) + " -DNR=" + std::to_string(nr) + " -DKC=" + std::to_string(kc) +
-           (tb == Trans::kYes ? " -DTRANS_B" : "");
+           (tb == Trans::kYes ? " -DTRANS_B" : "") + (ta == Trans::kYes ? " -DTRANS_A" : "");
   }
 };
 
@@ -130,15 +130,16 @@ const char* clblast_status_text(clblast::StatusCode s) {
 
 // C = alpha * A * op(B) + beta * C through kernels/gemm_cpu.cl (A not transposed). Returns false, having
 // enqueued nothing, where an offset or stride does not fit the kernels' 32-bit arguments.
-bool gemm_cpu(Runtime& rt, Trans tb, size_t m, size_t n, size_t k, float alpha, cl_mem a, size_t a_off, size_t lda,
-              cl_mem b, size_t b_off, size_t ldb, float beta, cl_mem c, size_t c_off, size_t ldc,
+bool gemm_cpu(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float alpha, cl_mem a, size_t a_off,
+              size_t lda, cl_mem b, size_t b_off, size_t ldb, float beta, cl_mem c, size_t c_off, size_t ldc,
               const GemmBatch& batch) {
   const CpuPlan p = cpu_plan(rt.info().compute_units, m, n, k, batch.count);
   const size_t ntn = div_up(n, p.nr);
   for (size_t v : {a_off, b_off, c_off, lda, ldb, ldc, batch.a_stride, batch.b_stride, batch.c_stride, m * n,
                    ntn * p.nr * k * batch.count})
     if (!fits_u32(v)) return false;
-  const std::string defines = p.defines(tb);
+  if (ta == Trans::kYes && !p.kouter) return false;  // transposed A: the k-outer driver only
+  const std::string defines = p.defines(ta, tb);
   using u32 = cl_uint;
   if (!p.kouter) {
     // Pack op(B) once into NR-column panels, then every work-item streams its rows of A against them.
@@ -161,7 +162,7 @@ bool gemm_cpu(Runtime& rt, Trans tb, size_t m, size_t n, size_t k, float alpha, 
   const size_t nc =
       std::max<size_t>(p.nr, std::min(round_up(n, p.nr), (local - std::min(local, apack)) / p.kc / p.nr * p.nr));
   if (!fits_u32(nsl * mn) || apack + p.kc * nc > local) return false;
-  const size_t a_step = kslice * lda, b_step = tb == Trans::kNo ? kslice : kslice * ldb;
+  const size_t a_step = ta == Trans::kNo ? kslice * lda : kslice, b_step = tb == Trans::kNo ? kslice : kslice * ldb;
   Buffer& t = rt.scratch(kScratchGemmSlices, nsl * mn * sizeof(float));
   cl_kernel kk = rt.kernel("gemm_cpu", "skirt_gemm_cpu_kouter", defines);
   set_args(kk, u32(m), u32(n), u32(kslice), u32(klast), u32(p.rows), u32(nc), 1.f, a, u32(a_off), u32(lda), u32(a_step),
@@ -185,7 +186,9 @@ const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, si
   if (g_force_clblast) return "clblast";
   if (ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax)) return "skinny";
   const GemmCpuKernel mode = cpu_kernel_mode();
-  if (ta == Trans::kNo && mode != GemmCpuKernel::kNever &&
+  // Transposed A only where the k-outer driver runs (small m, long k: the weight gradients).
+  const bool a_ok = ta == Trans::kNo || cpu_plan(device.compute_units, m, n, k, 1).kouter;
+  if (a_ok && mode != GemmCpuKernel::kNever &&
       (mode == GemmCpuKernel::kAlways || ((device.type & CL_DEVICE_TYPE_CPU) && cpu_kernel_wins(m, n, k))))
     return "cpu";
   return "clblast";
@@ -233,7 +236,7 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
     }
   } tracer{trace, rt, t0, m, n, k, batch.count, int(ta), int(tb)};
   const std::string path = gemm_path(rt, ta, tb, m, n, k);
-  if (path == "cpu" && gemm_cpu(rt, tb, m, n, k, alpha, a, a_off, lda, b, b_off, ldb, beta, c, c_off, ldc, batch))
+  if (path == "cpu" && gemm_cpu(rt, ta, tb, m, n, k, alpha, a, a_off, lda, b, b_off, ldb, beta, c, c_off, ldc, batch))
     return;
   if (path == "skinny") {
     const bool small_n = n <= kSkinnyMax;
