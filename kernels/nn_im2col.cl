@@ -5,21 +5,30 @@
 //   rows[c][b*HW + i] = map[b][c][i]
 // col2im is the adjoint of im2col (a gather over the taps that read each input pixel, so no atomics).
 // Maps are views: element (b, c, i) at off + b*bs + c*hw + i.
+// The conv geometry is compiled in (-DKS=<kernel size> -DST=<stride> -DPD=<padding>), so the tap
+// arithmetic has constant divisors and unrolled loops.
+#ifndef KS
+#define KS 1
+#define ST 1
+#define PD 0
+#endif
 
-// col [C*KS*KS][ld] from x for columns < B*Ho*Wo; launch (Wo, Ho, C*KS*KS), each work-item one
-// (ox, oy, row) for every frame (no per-element integer division; dimension 0 runs along contiguous
-// output columns, which PoCL vectorises). Pad columns: skirt_nn_im2col_pad.
+// col [C*KS*KS][ld] from x for columns < B*Ho*Wo; launch (Ho, C*KS*KS, B), each work-item one output
+// row oy of one col row and frame: a strided copy of an input row with zeros at the borders (the inner
+// loop is what LLVM vectorises; per-element work-items ran at ~1 GB/s). Pad columns: skirt_nn_im2col_pad.
 __kernel void skirt_nn_im2col(__global const float* x, uint x_off, uint x_bs, uint hi, uint wi, uint ho, uint wo,
-                              uint B, int ks, int st, int pd, __global float* col, uint ld) {
-  uint ox = get_global_id(0), oy = get_global_id(1), r = get_global_id(2);
-  if (ox >= wo || oy >= ho) return;
-  int kk = ks * ks, c = r / kk, t = r - c * kk, ky = t / ks, kx = t - ky * ks;
-  int iy = (int)oy * st - pd + ky, ix = (int)ox * st - pd + kx;
-  bool inside = iy >= 0 && iy < (int)hi && ix >= 0 && ix < (int)wi;
-  __global const float* xp = x + x_off + ((size_t)c * hi + (inside ? iy : 0)) * wi + (inside ? ix : 0);
-  __global float* cp = col + (size_t)r * ld + oy * wo + ox;
-  uint hwo = ho * wo;
-  for (uint b = 0; b < B; ++b) cp[(size_t)b * hwo] = inside ? xp[(size_t)b * x_bs] : 0.f;
+                              uint B, __global float* col, uint ld) {
+  uint oy = get_global_id(0), r = get_global_id(1), b = get_global_id(2);
+  if (oy >= ho || b >= B) return;
+  int c = r / (KS * KS), t = r - c * (KS * KS), ky = t / KS, kx = t - ky * KS;
+  int iy = (int)oy * ST - PD + ky;
+  __global float* cp = col + (size_t)r * ld + ((size_t)b * ho + oy) * wo;
+  const bool row_ok = iy >= 0 && iy < (int)hi;
+  __global const float* xr = x + x_off + (size_t)b * x_bs + ((size_t)c * hi + (row_ok ? iy : 0)) * wi;
+  for (uint ox = 0; ox < wo; ++ox) {
+    int ix = (int)ox * ST - PD + kx;
+    cp[ox] = row_ok && ix >= 0 && ix < (int)wi ? xr[ix] : 0.f;
+  }
 }
 
 // Zeros col columns [P, ld) of every row; launch (ld - P, rows).
@@ -30,30 +39,33 @@ __kernel void skirt_nn_im2col_pad(__global float* col, uint P, uint ld) {
 }
 
 // dx[b][c][iy][ix] (+)= sum of the col entries that im2col read from it (+ bias[c] when given);
-// launch (Hi*Wi, C, B).
+// launch (Wi, Hi, C), each work-item one input pixel of channel c for every frame.
 __kernel void skirt_nn_col2im(__global const float* col, uint ld, uint ho, uint wo, __global float* dx, uint dx_off,
-                              uint dx_bs, uint C, uint hi, uint wi, uint B, int ks, int st, int pd, int accumulate,
-                              __global const float* bias, uint b_off, int with_bias) {
-  uint i = get_global_id(0), c = get_global_id(1), b = get_global_id(2);
-  if (i >= hi * wi || c >= C || b >= B) return;
-  int iy = i / wi, ix = i - iy * wi;
-  __global const float* cb = col + (size_t)c * ks * ks * ld + (size_t)b * ho * wo;
-  float acc = with_bias ? bias[b_off + c] : 0.f;
-  for (int ky = 0; ky < ks; ++ky) {
-    int ty = iy + pd - ky;
-    if (ty < 0 || ty % st != 0) continue;
-    int oy = ty / st;
-    if (oy >= (int)ho) continue;
-    for (int kx = 0; kx < ks; ++kx) {
-      int tx = ix + pd - kx;
-      if (tx < 0 || tx % st != 0) continue;
-      int ox = tx / st;
-      if (ox >= (int)wo) continue;
-      acc += cb[(size_t)(ky * ks + kx) * ld + oy * wo + ox];
+                              uint dx_bs, uint C, uint hi, uint wi, uint B, int accumulate, __global const float* bias,
+                              uint b_off, int with_bias) {
+  uint ix = get_global_id(0), iy = get_global_id(1), c = get_global_id(2);
+  if (ix >= wi || iy >= hi || c >= C) return;
+  __global const float* cc = col + (size_t)c * KS * KS * ld;
+  const float b0 = with_bias ? bias[b_off + c] : 0.f;
+  const uint hwo = ho * wo;
+  for (uint b = 0; b < B; ++b) {
+    __global const float* cb = cc + (size_t)b * hwo;
+    float acc = b0;
+#pragma unroll
+    for (int ky = 0; ky < KS; ++ky) {
+      int ty = (int)iy + PD - ky;
+      if (ty < 0 || ty % ST != 0 || ty / ST >= (int)ho) continue;
+      int oy = ty / ST;
+#pragma unroll
+      for (int kx = 0; kx < KS; ++kx) {
+        int tx = (int)ix + PD - kx;
+        if (tx < 0 || tx % ST != 0 || tx / ST >= (int)wo) continue;
+        acc += cb[(size_t)(ky * KS + kx) * ld + oy * wo + tx / ST];
+      }
     }
+    size_t xi = dx_off + (size_t)b * dx_bs + ((size_t)c * hi + iy) * wi + ix;
+    dx[xi] = accumulate ? dx[xi] + acc : acc;
   }
-  size_t xi = dx_off + (size_t)b * dx_bs + (size_t)c * hi * wi + i;
-  dx[xi] = accumulate ? dx[xi] + acc : acc;
 }
 
 // rows[c][b*hw + i] = map[b][c][i], zero for columns >= B*hw; launch (ld, C).

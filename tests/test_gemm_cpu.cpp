@@ -159,6 +159,9 @@ TEST_F(GemmCpu, TransposedAInTheKOuterDriver) {
     Case e{tb, 33, 256, 9000, 1.f, 0.f};
     e.ta = Trans::kYes;
     EXPECT_LE(run_case(e, 43, /*nan_c=*/true), tol(e.k, 1.f, 0.f)) << "tb=" << int(tb);
+    Case f{tb, 64, 300, 700, 1.f, 1.f, 1, 2, 3, 1};  // short k: one slice
+    f.ta = Trans::kYes;
+    EXPECT_LE(run_case(f, 44), tol(f.k, 1.f, 1.f)) << "tb=" << int(tb);
   }
 }
 
@@ -167,7 +170,7 @@ TEST_F(GemmCpu, PathsAndOverrides) {
   // Skinny shapes keep their own kernels; transposed A only in the k-outer driver (small m, long k).
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 3, 256), "skinny");
   EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 50048), "cpu");
-  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 1000), "clblast");
+  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 1000), "cpu");
   EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 4096, 256, 50048), "clblast");
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "cpu");
   gemm_set_cpu_kernel(GemmCpuKernel::kNever);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "nn/conv.hpp"
@@ -58,10 +59,11 @@ TEST(NnIm2col, Im2colAndCol2imMatchTheReferenceAndAreAdjoint) {
     const size_t ld = s.ld(), K = s.K();
     Buffer col(rt, K * ld * sizeof(float));
     col.fill(rt, 7.f);  // junk: the kernel must write every column, pad included
-    cl_kernel k = rt.kernel("nn_im2col", "skirt_nn_im2col");
-    set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), s.ks, s.st, s.pd,
-             col.mem(), u32(ld));
-    launch3d(rt, k, {s.wo, s.ho, K}, {8, 1, 1});
+    const std::string geo =
+        "-DKS=" + std::to_string(s.ks) + " -DST=" + std::to_string(s.st) + " -DPD=" + std::to_string(s.pd);
+    cl_kernel k = rt.kernel("nn_im2col", "skirt_nn_im2col", geo);
+    set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), col.mem(), u32(ld));
+    launch3d(rt, k, {s.ho, K, s.B}, {std::min<size_t>(8, s.ho), 1, 1});
     cl_kernel kp = rt.kernel("nn_im2col", "skirt_nn_im2col_pad");
     set_args(kp, col.mem(), u32(s.P()), u32(ld));
     launch2d(rt, kp, ld - s.P(), K, 64, 1);
@@ -78,10 +80,10 @@ TEST(NnIm2col, Im2colAndCol2imMatchTheReferenceAndAreAdjoint) {
     MapTensor dt(rt, s.B, s.c_in + 1, s.hi, s.wi);
     const MapView d = dt.view().channels(1, s.c_in);
     upload(rt, d, base);
-    cl_kernel k2 = rt.kernel("nn_im2col", "skirt_nn_col2im");
+    cl_kernel k2 = rt.kernel("nn_im2col", "skirt_nn_col2im", geo);
     set_args(k2, col.mem(), u32(ld), u32(s.ho), u32(s.wo), d.mem, u32(d.off), u32(d.bs), u32(s.c_in), u32(s.hi),
-             u32(s.wi), u32(s.B), s.ks, s.st, s.pd, cl_int{1}, bb.mem(), u32(0), cl_int{1});
-    launch3d(rt, k2, {s.hi * s.wi, s.c_in, s.B}, {8, 1, 1});
+             u32(s.wi), u32(s.B), cl_int{1}, bb.mem(), u32(0), cl_int{1});
+    launch3d(rt, k2, {s.wi, s.hi, s.c_in}, {8, 1, 1});
     const std::vector<float> dx = download(rt, d);
     // Reference col2im: scatter of each col entry to the pixel it came from.
     std::vector<double> ref(xv.size(), 0.0);
@@ -136,8 +138,10 @@ TEST(NnIm2col, OuterAccumulateMatchesTheReference) {
   struct Case {
     size_t r1, r2, n;
   };
-  // Narrow kernel (r2 <= 16), the GEMM path with rows padded to its tile, and a long point axis.
-  for (Case cs : {Case{20, 3, 300}, Case{20, 16, 300}, Case{37, 40, 300}, Case{144, 256, 1000}, Case{48, 32, 9000}}) {
+  // Narrow kernel (r2 <= 16), the GEMM path (rows padded to its tile where CLBlast takes it), a long point
+  // axis, and r2 too wide for the k-outer driver's m (the swapped orientation on CPUs).
+  for (Case cs : {Case{20, 3, 300}, Case{20, 16, 300}, Case{37, 40, 300}, Case{144, 256, 1000}, Case{48, 32, 9000},
+                  Case{48, 1500, 5000}, Case{30, 1100, 300}}) {
     PointTensor a(rt, cs.r1 + 1, cs.n), b(rt, cs.r2, cs.n);
     const PointView p1 = a.rows(1, cs.r1), p2 = b.view();
     const std::vector<float> av = random_floats(cs.r1 * cs.n, 21), bv = random_floats(cs.r2 * cs.n, 22);

@@ -18,13 +18,18 @@ namespace {
 constexpr const char* kProg = "nn_conv";
 constexpr const char* kIm2col = "nn_im2col";
 
+// The program defines of a conv geometry (kernels/nn_im2col.cl compiles it in).
+std::string geometry_defines(const ConvShape& s) {
+  return "-DKS=" + std::to_string(s.ks) + " -DST=" + std::to_string(s.st) + " -DPD=" + std::to_string(s.pd);
+}
+
 // col [K][ld] = im2col of the conv-input map.
 cl_mem im2col(Runtime& rt, const ConvShape& s, const MapView& x, int slot = kScratchConvCol) {
   Buffer& col = rt.scratch(slot, s.K() * s.ld() * sizeof(float));
-  cl_kernel k = rt.kernel(kIm2col, "skirt_nn_im2col");
-  set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), s.ks, s.st, s.pd,
-           col.mem(), u32(s.ld()));
-  launch3d(rt, k, {s.wo, s.ho, s.K()}, {std::min<size_t>(64, round_up(s.wo, 8)), 1, 1});
+  cl_kernel k = rt.kernel(kIm2col, "skirt_nn_im2col", geometry_defines(s));
+  set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), col.mem(),
+           u32(s.ld()));
+  launch3d(rt, k, {s.ho, s.K(), s.B}, {std::min<size_t>(8, s.ho), 1, 1});
   if (s.ld() > s.P()) {
     cl_kernel kp = rt.kernel(kIm2col, "skirt_nn_im2col_pad");
     set_args(kp, col.mem(), u32(s.P()), u32(s.ld()));
@@ -36,11 +41,11 @@ cl_mem im2col(Runtime& rt, const ConvShape& s, const MapView& x, int slot = kScr
 // dst (conv-input map) (+)= col2im(col) (+ bias).
 void col2im(Runtime& rt, const ConvShape& s, cl_mem col, const MapView& dst, bool acc, cl_mem bias = nullptr,
             size_t b_off = 0) {
-  cl_kernel k = rt.kernel(kIm2col, "skirt_nn_col2im");
+  cl_kernel k = rt.kernel(kIm2col, "skirt_nn_col2im", geometry_defines(s));
   set_args(k, col, u32(s.ld()), u32(s.ho), u32(s.wo), dst.mem, u32(dst.off), u32(dst.bs), u32(s.c_in), u32(s.hi),
-           u32(s.wi), u32(s.B), s.ks, s.st, s.pd, cl_int{acc}, bias ? bias : rt.scratch(kScratchDummy, 64).mem(),
-           u32(b_off), cl_int{bias != nullptr});
-  launch3d(rt, k, {s.hi * s.wi, s.c_in, s.B}, {std::min<size_t>(64, round_up(s.hi * s.wi, 8)), 1, 1});
+           u32(s.wi), u32(s.B), cl_int{acc}, bias ? bias : rt.scratch(kScratchDummy, 64).mem(), u32(b_off),
+           cl_int{bias != nullptr});
+  launch3d(rt, k, {s.wi, s.hi, s.c_in}, {std::min<size_t>(64, round_up(s.wi, 8)), 1, 1});
 }
 
 // rows [c][ld] = the map's channels over the merged batch, pad columns zero.

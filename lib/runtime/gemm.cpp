@@ -52,12 +52,13 @@ struct CpuPlan {
   }
 };
 
-CpuPlan cpu_plan(size_t compute_units, size_t m, size_t n, size_t k, size_t batch) {
+CpuPlan cpu_plan(size_t compute_units, size_t m, size_t n, size_t k, size_t batch, bool trans_a = false) {
   CpuPlan p;
   // 32 x 12 tiles (24 zmm accumulators) unless 48 x 8 pads n less (n = 64, 32, 128, 256 + 8, ...).
   if (round_up(n, 8) < round_up(n, 12)) p.mv = 3, p.nr = 8;
   const size_t cu = std::max<size_t>(1, compute_units);
-  p.kouter = batch == 1 && k >= 4096 && m <= 1024;
+  // Transposed A (weight gradients of any pixel count) only has the k-outer driver.
+  p.kouter = batch == 1 && (k >= 4096 || trans_a) && m <= 1024;
   if (p.kouter) {
     p.rows = round_up(std::min<size_t>(m, 512), p.mr());
     const size_t row_tasks = div_up(m, p.rows), want = 8 * cu;
@@ -133,7 +134,7 @@ const char* clblast_status_text(clblast::StatusCode s) {
 bool gemm_cpu(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float alpha, cl_mem a, size_t a_off,
               size_t lda, cl_mem b, size_t b_off, size_t ldb, float beta, cl_mem c, size_t c_off, size_t ldc,
               const GemmBatch& batch) {
-  const CpuPlan p = cpu_plan(rt.info().compute_units, m, n, k, batch.count);
+  const CpuPlan p = cpu_plan(rt.info().compute_units, m, n, k, batch.count, ta == Trans::kYes);
   const size_t ntn = div_up(n, p.nr);
   for (size_t v : {a_off, b_off, c_off, lda, ldb, ldc, batch.a_stride, batch.b_stride, batch.c_stride, m * n,
                    ntn * p.nr * k * batch.count})
@@ -187,7 +188,7 @@ const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, si
   if (ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax)) return "skinny";
   const GemmCpuKernel mode = cpu_kernel_mode();
   // Transposed A only where the k-outer driver runs (small m, long k: the weight gradients).
-  const bool a_ok = ta == Trans::kNo || cpu_plan(device.compute_units, m, n, k, 1).kouter;
+  const bool a_ok = ta == Trans::kNo || cpu_plan(device.compute_units, m, n, k, 1, true).kouter;
   if (a_ok && mode != GemmCpuKernel::kNever &&
       (mode == GemmCpuKernel::kAlways || ((device.type & CL_DEVICE_TYPE_CPU) && cpu_kernel_wins(m, n, k))))
     return "cpu";
