@@ -4,7 +4,7 @@
 // features, with its backward to the map (float atomic adds through atomic_cmpxchg).
 
 // Source coordinate and taps of output index o for x2 upsampling of an axis of length n.
-inline void up2_taps(int o, int n, int* i0, int* i1, float* l1) {
+__attribute__((always_inline)) inline void up2_taps(int o, int n, int* i0, int* i1, float* l1) {
   float src = fmax(((float)o + 0.5f) * 0.5f - 0.5f, 0.f);
   int a = (int)src;
   *i0 = a;
@@ -13,51 +13,56 @@ inline void up2_taps(int o, int n, int* i0, int* i1, float* l1) {
 }
 
 // Weight of input index i in output index o (0 when o does not read i).
-inline float up2_weight(int o, int i, int n) {
+__attribute__((always_inline)) inline float up2_weight(int o, int i, int n) {
   int i0, i1;
   float l1;
   up2_taps(o, n, &i0, &i1, &l1);
   return (i0 == i ? 1.f - l1 : 0.f) + (i1 == i ? l1 : 0.f);
 }
 
-// y (2H x 2W) = upsample(x); launch (4HW, C, B).
+// y (2H x 2W) = upsample(x); launch (2W, 2H, C), every frame per work-item (no per-element division;
+// helpers forced inline so PoCL vectorises along dimension 0).
 __kernel void skirt_nn_upsample2_forward(__global const float* x, uint x_off, uint x_bs, uint h, uint w,
                                          __global float* y, uint y_off, uint y_bs, uint C, uint B) {
-  uint o = get_global_id(0), c = get_global_id(1), b = get_global_id(2);
+  uint ox = get_global_id(0), oy = get_global_id(1), c = get_global_id(2);
   uint ho = 2 * h, wo = 2 * w;
-  if (o >= ho * wo || c >= C || b >= B) return;
-  int oy = o / wo, ox = o % wo, y0, y1, x0, x1;
+  if (ox >= wo || oy >= ho || c >= C) return;
+  int y0, y1, x0, x1;
   float ly, lx;
   up2_taps(oy, h, &y0, &y1, &ly);
   up2_taps(ox, w, &x0, &x1, &lx);
-  __global const float* xc = x + x_off + (size_t)b * x_bs + (size_t)c * h * w;
-  float v = (1.f - ly) * ((1.f - lx) * xc[y0 * w + x0] + lx * xc[y0 * w + x1]) +
-            ly * ((1.f - lx) * xc[y1 * w + x0] + lx * xc[y1 * w + x1]);
-  y[y_off + b * y_bs + c * ho * wo + o] = v;
+  for (uint b = 0; b < B; ++b) {
+    __global const float* xc = x + x_off + (size_t)b * x_bs + (size_t)c * h * w;
+    float v = (1.f - ly) * ((1.f - lx) * xc[y0 * w + x0] + lx * xc[y0 * w + x1]) +
+              ly * ((1.f - lx) * xc[y1 * w + x0] + lx * xc[y1 * w + x1]);
+    y[y_off + (size_t)b * y_bs + ((size_t)c * ho + oy) * wo + ox] = v;
+  }
 }
 
-// dx[iy][ix] (+)= sum over the output pixels 2i-1 .. 2i+2 per axis that read it; launch (HW, C, B).
+// dx[iy][ix] (+)= sum over the output pixels 2i-1 .. 2i+2 per axis that read it; launch (W, H, C).
 __kernel void skirt_nn_upsample2_backward(__global const float* dy, uint dy_off, uint dy_bs, __global float* dx,
                                           uint dx_off, uint dx_bs, uint h, uint w, uint C, uint B, int accumulate) {
-  uint i = get_global_id(0), c = get_global_id(1), b = get_global_id(2);
-  if (i >= h * w || c >= C || b >= B) return;
-  int iy = i / w, ix = i % w, ho = 2 * h, wo = 2 * w;
-  __global const float* dc = dy + dy_off + (size_t)b * dy_bs + (size_t)c * ho * wo;
-  float acc = 0.f;
-  for (int oy = max(0, 2 * iy - 1); oy <= min(ho - 1, 2 * iy + 2); ++oy) {
-    float wy = up2_weight(oy, iy, h);
-    if (wy == 0.f) continue;
-    for (int ox = max(0, 2 * ix - 1); ox <= min(wo - 1, 2 * ix + 2); ++ox) {
-      float wx = up2_weight(ox, ix, w);
-      acc += wy * wx * dc[oy * wo + ox];
+  uint ix = get_global_id(0), iy = get_global_id(1), c = get_global_id(2);
+  if (ix >= w || iy >= h || c >= C) return;
+  int ho = 2 * h, wo = 2 * w;
+  int oy0 = max(0, 2 * (int)iy - 1), oy1 = min(ho - 1, 2 * (int)iy + 2);
+  int ox0 = max(0, 2 * (int)ix - 1), ox1 = min(wo - 1, 2 * (int)ix + 2);
+  for (uint b = 0; b < B; ++b) {
+    __global const float* dc = dy + dy_off + (size_t)b * dy_bs + (size_t)c * ho * wo;
+    float acc = 0.f;
+    for (int oy = oy0; oy <= oy1; ++oy) {
+      float wy = up2_weight(oy, iy, h), row = 0.f;
+      for (int ox = ox0; ox <= ox1; ++ox) row += up2_weight(ox, ix, w) * dc[oy * wo + ox];
+      acc += wy * row;
     }
+    size_t o = dx_off + (size_t)b * dx_bs + ((size_t)c * h + iy) * w + ix;
+    dx[o] = accumulate ? dx[o] + acc : acc;
   }
-  uint o = dx_off + b * dx_bs + c * h * w + i;
-  dx[o] = accumulate ? dx[o] + acc : acc;
 }
 
 // Corner taps of grid_sample (align_corners=True) at normalised (u, v) in a w x h map.
-inline void gs_taps(float u, float v, int w, int h, int* x0, int* y0, float* fx, float* fy) {
+__attribute__((always_inline)) inline void gs_taps(float u, float v, int w, int h, int* x0, int* y0, float* fx,
+                                                     float* fy) {
   float px = (u + 1.f) * 0.5f * (float)(w - 1), py = (v + 1.f) * 0.5f * (float)(h - 1);
   float flx = floor(px), fly = floor(py);
   *x0 = (int)flx;

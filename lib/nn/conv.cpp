@@ -186,7 +186,7 @@ void upsample2_forward(Runtime& rt, const MapView& x, const MapView& y) {
   check_map(y, x.b, x.c, 2 * x.h, 2 * x.w, "upsample2_forward output");
   cl_kernel k = rt.kernel("nn_sample", "skirt_nn_upsample2_forward");
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.h), u32(x.w), y.mem, u32(y.off), u32(y.bs), u32(x.c), u32(x.b));
-  launch3d(rt, k, {y.hw(), y.c, y.b}, {std::min<size_t>(64, round_up(y.hw(), 8)), 1, 1});
+  launch3d(rt, k, {y.w, y.h, y.c}, {std::min<size_t>(64, round_up(y.w, 8)), 1, 1});
 }
 
 void upsample2_backward(Runtime& rt, const MapView& dy, const MapView& dx, bool accumulate) {
@@ -194,7 +194,7 @@ void upsample2_backward(Runtime& rt, const MapView& dy, const MapView& dx, bool 
   cl_kernel k = rt.kernel("nn_sample", "skirt_nn_upsample2_backward");
   set_args(k, dy.mem, u32(dy.off), u32(dy.bs), dx.mem, u32(dx.off), u32(dx.bs), u32(dx.h), u32(dx.w), u32(dx.c),
            u32(dx.b), cl_int{accumulate});
-  launch3d(rt, k, {dx.hw(), dx.c, dx.b}, {std::min<size_t>(64, round_up(dx.hw(), 8)), 1, 1});
+  launch3d(rt, k, {dx.w, dx.h, dx.c}, {std::min<size_t>(64, round_up(dx.w, 8)), 1, 1});
 }
 
 }  // namespace skirt::nn
