@@ -3,7 +3,7 @@
 // so the skinny kernels count too; the CLBlast runs have the CPU kernel off), OpenBLAS on 1 and 2
 // threads, and Eigen on 1 and 2 threads. Counter GFLOP/s; JSON with --benchmark_format=json; compare
 // medians with --benchmark_repetitions=5 (add --benchmark_enable_random_interleaving=true on a shared
-// machine). Every shape is column-major C = A * B^T, the point-MLP forward; shape 14 (m = 256, k =
+// machine). Every shape is column-major C = A * B^T, the point-MLP forward; shape 13 (m = 256, k =
 // 191,744) is the weight-gradient form dW = dY^T X with point-major operands.
 //
 // OpenBLAS reads OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE when it loads; this machine sets them to values
@@ -35,11 +35,13 @@ struct Shape {
 };
 // 50,000 points padded to 128, and the layer widths of the decoders (input -> output channels).
 // Then the CPU-kernel comparison set (bench/NOTES-gemm.md): 133 inputs padded to 144, a wide layer,
-// convolutions as im2col (4096 x 512 -> 64, 65536 x 576 -> 32) and a weight gradient over 191,744 points.
+// convolutions as im2col (4096 x 512 -> 64, 65536 x 576 -> 32), a weight gradient over 191,744 points,
+// and small products where launch overhead dominates (a deep 3x3 conv level, small layers).
 const Shape kShapes[] = {{50048, 256, 256}, {50048, 133, 256}, {50048, 389, 256}, {50048, 90, 256},
                          {50048, 256, 3},   {50048, 256, 22},  {50000, 256, 256}, {4 * 47911, 256, 256},
                          {50048, 64, 256},  {50048, 144, 256}, {16384, 512, 512}, {4096, 512, 64},
-                         {65536, 576, 32},  {256, 191744, 256}};
+                         {65536, 576, 32},  {256, 191744, 256}, {256, 1152, 128}, {1024, 64, 64},
+                         {128, 32, 32}};
 
 Runtime& rt() {
   static std::unique_ptr<Runtime> r = [] {

@@ -27,12 +27,10 @@
 #define KC 256
 #endif
 #define MR (16 * MV)
-#ifndef PFB
-#define PFB 0
-#endif
 
 // float16 with 4-byte alignment: one unaligned 512-bit load/store (PoCL's vstore16 splits into three).
 typedef float float16u __attribute__((ext_vector_type(16), aligned(4)));
+typedef float float4u __attribute__((ext_vector_type(4), aligned(4)));
 #define LOAD16(p) (*(__global const float16u*)(p))
 #define STORE16(p, v) (*(__global float16u*)(p) = (v))
 #define LSTORE16(p, v) (*(__local float16u*)(p) = (v))
@@ -45,8 +43,9 @@ typedef float float16u __attribute__((ext_vector_type(16), aligned(4)));
 
 // C tile update for the MR x NR tile at cp = &C(i0, j0), of which mv rows and nv columns exist.
 // `first`: the first k block, which applies beta; later blocks add to C.
-__attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][NR], __global float* cp, const uint ldc,
-                                                                const float alpha, const float beta, const int first,
+__attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][NR], __global float* cp,
+                                                                const uint ldc, const float alpha,
+                                                                const float beta, const int first,
                                                                 const uint mv, const uint nv) {
   if (mv == MR) {
 #pragma unroll
@@ -85,27 +84,27 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][
 
 // The micro-kernel: ap = packed A (kc steps of MR floats), bp = packed B (kc steps of NR floats). With
 // PF, step l also prefetches pf[l * pf_ld] (a line of the next A block).
-#define SKIRT_GEMM_CPU_TILE(NAME, BSPACE, PF)                                                                          \
-  __attribute__((always_inline)) inline void NAME(__local const float* restrict ap, BSPACE const float* restrict bp,   \
-                                                  const uint kc, __global float* cp, const uint ldc,                   \
-                                                  const float alpha, const float beta, const int first, const uint mv, \
-                                                  const uint nv, __global const float* pf, const uint pf_ld) {         \
-    float16 acc[MV][NR];                                                                                               \
-    _Pragma("unroll") for (int j = 0; j < NR; ++j) _Pragma("unroll") for (int v = 0; v < MV; ++v) acc[v][j] =          \
-        (float16)(0.0f);                                                                                               \
-    for (uint l = 0; l < kc; ++l) {                                                                                    \
-      if (PF) __builtin_prefetch(pf + (size_t)l * pf_ld);                                                              \
-      if (PFB) __builtin_prefetch(bp + PFB);                                                                           \
-      float16 av[MV];                                                                                                  \
-      _Pragma("unroll") for (int v = 0; v < MV; ++v) av[v] = vload16(v, ap);                                           \
-      _Pragma("unroll") for (int j = 0; j < NR; ++j) {                                                                 \
-        const float16 bv = (float16)(bp[j]);                                                                           \
-        _Pragma("unroll") for (int v = 0; v < MV; ++v) acc[v][j] = fma(av[v], bv, acc[v][j]);                          \
-      }                                                                                                                \
-      ap += MR;                                                                                                        \
-      bp += NR;                                                                                                        \
-    }                                                                                                                  \
-    skirt_gemm_cpu_store(acc, cp, ldc, alpha, beta, first, mv, nv);                                                    \
+#define SKIRT_GEMM_CPU_TILE(NAME, BSPACE, PF)                                                                   \
+  __attribute__((always_inline)) inline void NAME(__local const float* restrict ap,                          \
+                                                  BSPACE const float* restrict bp, const uint kc,              \
+                                                  __global float* cp, const uint ldc, const float alpha,     \
+                                                  const float beta, const int first, const uint mv,          \
+                                                  const uint nv, __global const float* pf, const uint pf_ld) { \
+    float16 acc[MV][NR];                                                                                       \
+    _Pragma("unroll") for (int j = 0; j < NR; ++j) _Pragma("unroll") for (int v = 0; v < MV; ++v)              \
+        acc[v][j] = (float16)(0.0f);                                                                           \
+    for (uint l = 0; l < kc; ++l) {                                                                            \
+      if (PF) __builtin_prefetch(pf + (size_t)l * pf_ld);                                                      \
+      float16 av[MV];                                                                                          \
+      _Pragma("unroll") for (int v = 0; v < MV; ++v) av[v] = vload16(v, ap);                                   \
+      _Pragma("unroll") for (int j = 0; j < NR; ++j) {                                                         \
+        const float16 bv = (float16)(bp[j]);                                                                   \
+        _Pragma("unroll") for (int v = 0; v < MV; ++v) acc[v][j] = fma(av[v], bv, acc[v][j]);                  \
+      }                                                                                                        \
+      ap += MR;                                                                                                \
+      bp += NR;                                                                                                \
+    }                                                                                                          \
+    skirt_gemm_cpu_store(acc, cp, ldc, alpha, beta, first, mv, nv);                                            \
   }
 
 SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_g, __global, 0)
@@ -122,7 +121,8 @@ SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_l, __local, 0)
 
 // Packs A[i0:i0+MR, kb:kb+kc] (as = &A(i0, kb)) into dst as kc x MR; rows from mv on are zeros.
 __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_a(__global const float* as, const uint lda,
-                                                                 const uint kc, const uint mv, __local float* dst) {
+                                                                 const uint kc, const uint mv,
+                                                                 __local float* dst) {
 #ifdef TRANS_A
   for (uint i = 0; i < MR; ++i) {
     if (i < mv) {
@@ -145,22 +145,28 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_a(__global const 
 }
 
 // Packs op(B)[kb:kb+kc, j0:j0+NR] into dst (in address space DSPACE) as kc x NR; columns from n on are zeros.
-#define SKIRT_GEMM_CPU_PACK_B(NAME, DSPACE)                                                                       \
-  __attribute__((always_inline)) inline void NAME(__global const float* restrict b, const uint ldb, const uint n, \
-                                                  const uint kb, const uint kc, const uint j0,                    \
-                                                  DSPACE float* restrict dst) {                                   \
-    if (j0 + NR <= n) {                                                                                           \
-      SKIRT_GEMM_CPU_PACK_B_FULL                                                                                  \
-    } else {                                                                                                      \
-      for (uint l = 0; l < kc; ++l)                                                                               \
-        for (int j = 0; j < NR; ++j) dst[l * NR + j] = j0 + j < n ? B_AT(kb + l, j0 + j) : 0.0f;                  \
-    }                                                                                                             \
+#define SKIRT_GEMM_CPU_PACK_B(NAME, DSPACE)                                                                  \
+  __attribute__((always_inline)) inline void NAME(__global const float* restrict b, const uint ldb,           \
+                                                  const uint n, const uint kb, const uint kc, const uint j0, \
+                                                  DSPACE float* restrict dst) {                              \
+    if (j0 + NR <= n) {                                                                                      \
+      SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE)                                                                         \
+    } else {                                                                                                 \
+      for (uint l = 0; l < kc; ++l)                                                                          \
+        for (int j = 0; j < NR; ++j) dst[l * NR + j] = j0 + j < n ? B_AT(kb + l, j0 + j) : 0.0f;            \
+    }                                                                                                        \
   }
-#ifdef TRANS_B
-#define SKIRT_GEMM_CPU_PACK_B_FULL \
+#if defined(TRANS_B) && NR % 4 == 0
+// Row l of the panel is NR consecutive floats of b: copied as float4s.
+#define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE)                                                                   \
+  for (uint l = 0; l < kc; ++l)                                                                      \
+    _Pragma("unroll") for (int q = 0; q < NR / 4; ++q) *(DSPACE float4u*)(dst + l * NR + 4 * q) =  \
+        *(__global const float4u*)(b + (size_t)(kb + l) * ldb + j0 + 4 * q);
+#elif defined(TRANS_B)
+#define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE) \
   for (uint l = 0; l < kc; ++l) _Pragma("unroll") for (int j = 0; j < NR; ++j) dst[l * NR + j] = B_AT(kb + l, j0 + j);
 #else
-#define SKIRT_GEMM_CPU_PACK_B_FULL \
+#define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE) \
   _Pragma("unroll") for (int j = 0; j < NR; ++j) for (uint l = 0; l < kc; ++l) dst[l * NR + j] = B_AT(kb + l, j0 + j);
 #endif
 SKIRT_GEMM_CPU_PACK_B(skirt_gemm_cpu_pack_b_g, __global)
@@ -209,8 +215,8 @@ __kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uin
         // The first MV panels each prefetch one line (16 floats) of every row of the next A block
         // (prefetches never fault, so rows past the block are harmless).
         if (ni < r1 && jt < MV)
-          skirt_gemm_cpu_tile_gpf(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0), pf + jt * 16,
-                                  lda);
+          skirt_gemm_cpu_tile_gpf(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0),
+                                  pf + jt * 16, lda);
         else
           skirt_gemm_cpu_tile_g(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0), pf, 0);
       }
@@ -224,11 +230,11 @@ __kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uin
 // multiple of NR) and A[r0:r1, kb:kb+kc] (apack: KC * rows floats), then updates every tile of the block.
 // Launch (tasks, zcount), local (1, 1). The z strides are in elements.
 __kernel void skirt_gemm_cpu_kouter(const uint m, const uint n, const uint klen, const uint klast, const uint rows,
-                                    const uint nc_max, const float alpha, __global const float* a, const uint a_off,
-                                    const uint lda, const uint a_zs, __global const float* b, const uint b_off,
-                                    const uint ldb, const uint b_zs, const float beta, __global float* c,
-                                    const uint c_off, const uint ldc, const uint c_zs, __local float* bpack,
-                                    __local float* apack) {
+                                    const uint nc_max, const float alpha, __global const float* a,
+                                    const uint a_off, const uint lda, const uint a_zs, __global const float* b,
+                                    const uint b_off, const uint ldb, const uint b_zs, const float beta,
+                                    __global float* c, const uint c_off, const uint ldc, const uint c_zs,
+                                    __local float* bpack, __local float* apack) {
   const uint t = get_global_id(0), z = get_global_id(1);
   const uint r0 = t * rows;
   if (r0 >= m) return;
@@ -241,15 +247,16 @@ __kernel void skirt_gemm_cpu_kouter(const uint m, const uint n, const uint klen,
     const uint ntn = (min(nc_max, n - jb) + NR - 1) / NR;
     for (uint kb = 0; kb < k; kb += KC) {
       const uint kc = min((uint)KC, k - kb);
-      for (uint jt = 0; jt < ntn; ++jt) skirt_gemm_cpu_pack_b_l(b, ldb, n, kb, kc, jb + jt * NR, bpack + jt * kc * NR);
+      for (uint jt = 0; jt < ntn; ++jt)
+        skirt_gemm_cpu_pack_b_l(b, ldb, n, kb, kc, jb + jt * NR, bpack + jt * kc * NR);
       for (uint i0 = r0; i0 < r1; i0 += MR)
         skirt_gemm_cpu_pack_a(a + A_OFF(i0, kb), lda, kc, min((uint)MR, r1 - i0), apack + (i0 - r0) * kc);
       for (uint i0 = r0; i0 < r1; i0 += MR) {
         const uint mv = min((uint)MR, r1 - i0);
         for (uint jt = 0; jt < ntn; ++jt) {
           const uint j0 = jb + jt * NR;
-          skirt_gemm_cpu_tile_l(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, c + i0 + (size_t)j0 * ldc, ldc, alpha,
-                                beta, kb == 0, mv, min((uint)NR, n - j0), a, 0);
+          skirt_gemm_cpu_tile_l(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, c + i0 + (size_t)j0 * ldc, ldc,
+                                alpha, beta, kb == 0, mv, min((uint)NR, n - j0), a, 0);
         }
       }
     }

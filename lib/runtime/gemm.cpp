@@ -72,12 +72,6 @@ CpuPlan cpu_plan(size_t compute_units, size_t m, size_t n, size_t k, size_t batc
 
 bool fits_u32(size_t v) { return v < (size_t(1) << 32); }
 
-// Whether the CPU kernel beats CLBlast for this shape (bench/bench_gemm.cpp, bench/NOTES-gemm.md).
-bool cpu_kernel_wins(size_t m, size_t n, size_t k) {
-  (void)m, (void)n, (void)k;
-  return true;
-}
-
 // How many slices to split the inner dimension into. On GPUs: enough that the output tiles times
 // slices keep every compute unit busy (two work-groups each), with slices of at least 1024 along k.
 // On CPUs (PoCL runs a work-group's work-items one after another, each over the whole k range, so
@@ -186,11 +180,12 @@ const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, si
   (void)tb;
   if (g_force_clblast) return "clblast";
   if (ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax)) return "skinny";
+  // On PoCL the CPU kernel beat tuned CLBlast at every op(A)=A shape measured, from 128 x 32 -> 32 to
+  // 50,048 x 256 -> 256 and the weight gradient over 191,744 points (bench/NOTES-gemm.md).
   const GemmCpuKernel mode = cpu_kernel_mode();
-  // Transposed A only where the k-outer driver runs (small m, long k: the weight gradients).
+  // Transposed A only where the k-outer driver runs (small m: the weight gradients).
   const bool a_ok = ta == Trans::kNo || cpu_plan(device.compute_units, m, n, k, 1, true).kouter;
-  if (a_ok && mode != GemmCpuKernel::kNever &&
-      (mode == GemmCpuKernel::kAlways || ((device.type & CL_DEVICE_TYPE_CPU) && cpu_kernel_wins(m, n, k))))
+  if (a_ok && mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || (device.type & CL_DEVICE_TYPE_CPU)))
     return "cpu";
   return "clblast";
 }
