@@ -41,7 +41,7 @@ GemmCpuKernel cpu_kernel_mode() {
 
 // The CPU kernel (gemm_cpu.cl) and how it is launched for one shape.
 struct CpuPlan {
-  size_t mv = 2, nr = 12, kc = 128;  // micro-tile 16*mv x nr, k block
+  size_t mv = 2, nr = 12, kc = 128;  // micro-tile 16*mv x nr, k block (a -D define: one program each)
   bool kouter = false;               // small m, long k: k slices of skirt_gemm_cpu_kouter
   size_t rows = 0;                   // rows of C per work-item
   size_t slices = 1;                 // k slices (kouter only)
@@ -64,6 +64,8 @@ CpuPlan cpu_plan(size_t compute_units, size_t m, size_t n, size_t k, size_t batc
     const size_t row_tasks = div_up(m, p.rows), want = 8 * cu;
     p.slices = std::clamp<size_t>(div_up(want, row_tasks), 1, std::max<size_t>(1, std::min<size_t>(k / 2048, 64)));
   } else {
+    // k blocks of at most 128, of even size: a thin last block (k = 144 as 128 + 16) ran at 2/3 speed.
+    p.kc = round_up(div_up(k, div_up(k, 128)), 16);  // multiples of 16: at most 8 programs
     // Enough work-items for PoCL to balance (about 8 per compute unit), at most 512 rows each.
     p.rows = round_up(std::clamp<size_t>(div_up(m, 8 * cu), p.mr(), 512), p.mr());
   }
