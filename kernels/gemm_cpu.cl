@@ -15,7 +15,7 @@
 //   the k slice z; per k block it packs op(B) and A into local memory and updates every tile.
 // The grid's last dimension is the batch index (or the k slice); any m, n, k: tiles past m or n are
 // zero-padded in the packs and not stored. beta == 0 never reads C (BLAS semantics).
-// Defines: MV, NR, KC (k block), TRANS_B.
+// Defines: MV, NR, KC (k block), TRANS_B, TRANS_A (op(A) = A^T; skirt_gemm_cpu_kouter only).
 
 #ifndef MV
 #define MV 2
