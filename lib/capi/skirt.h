@@ -173,7 +173,7 @@ typedef struct skirt_gemm_report {
   double gflops;        /* median over the timed runs */
   double seconds;       /* median seconds per call */
   double max_rel_error; /* against a double-precision host reference on sampled entries */
-  char path[32];        /* "clblast" or "skinny" */
+  char path[32];        /* "cpu", "clblast" or "skinny" */
 } skirt_gemm_report;
 
 SKIRT_API void skirt_gemm_report_init(skirt_gemm_report* report);

@@ -178,6 +178,8 @@ void gemm_force_clblast(bool on) { g_force_clblast = on; }
 
 void gemm_set_cpu_kernel(GemmCpuKernel mode) { g_cpu_kernel = int(mode); }
 
+GemmCpuKernel gemm_cpu_kernel() { return cpu_kernel_mode(); }
+
 const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, size_t n, size_t k) {
   (void)tb;
   if (g_force_clblast) return "clblast";

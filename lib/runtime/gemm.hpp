@@ -51,5 +51,6 @@ void gemm_force_clblast(bool on);
 // initial mode: 0/off = kNever, 1/on/always = kAlways.
 enum class GemmCpuKernel { kAuto, kNever, kAlways };
 void gemm_set_cpu_kernel(GemmCpuKernel mode);
+GemmCpuKernel gemm_cpu_kernel();
 
 }  // namespace skirt

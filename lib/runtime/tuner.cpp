@@ -5,6 +5,7 @@
 
 #include <algorithm>
 
+#include "runtime/gemm.hpp"
 #include "runtime/gemm_selftest.hpp"
 #include "runtime/runtime.hpp"
 
@@ -26,6 +27,12 @@ TuneResult tune_device(Runtime& rt, const TuneOptions& o) {
   require(!rt.cache_dir().empty(), ErrorCode::kInvalidArgument,
           "tune: the cache folder is off (SKIRT_CACHE_DIR=off); tuning results need somewhere to live");
   TuneResult res;
+  // Before and after compare CLBlast's parameters: keep gemm()'s CPU kernel route out of both.
+  struct CpuKernelOff {
+    GemmCpuKernel old = gemm_cpu_kernel();
+    CpuKernelOff() { gemm_set_cpu_kernel(GemmCpuKernel::kNever); }
+    ~CpuKernelOff() { gemm_set_cpu_kernel(old); }
+  } cpu_kernel_off;
   const size_t bench_m = 16384;
   step(o, "baseline", 0.0, "measuring the GEMM entry in force");
   res.before_gflops = measure_gemm(rt, bench_m, o.n, o.k, 5).gflops;
