@@ -171,12 +171,8 @@ void FineNet::backward(Runtime& rt, const PointView& dr, const PointView& dn, co
   const PointView uv = dec_->input().rows(pf_ + gf_, 2);
   const nn::MapView dz = z_map(store_.grads());
   if (lbs_ && dw) {
-    {
-      PhaseScope ph(rt, "lbs_bwd");
-      lbs_->backward(rt, *dw);
-    }
-    PhaseScope ph(rt, "sample_bwd");
-    geom_sampler_->backward(rt, dz, uv, lbs_->code_grad());
+    PhaseScope ph(rt, "lbs_bwd");
+    lbs_->backward(rt, *dw);
   }
   {
     PhaseScope ph(rt, "decoder_bwd");
@@ -185,6 +181,9 @@ void FineNet::backward(Runtime& rt, const PointView& dr, const PointView& dn, co
   {
     PhaseScope ph(rt, "sample_bwd");
     const PointView gin = dec_->input_grad();
+    // Both consumers of the geometry feature (decoder, LBS network) add their gradients first, so the
+    // scatter into z_fine (float atomics, all frames on one map) runs once.
+    if (lbs_ && dw) nn::copy_rows(rt, lbs_->code_grad(), gin.rows(pf_, gf_), /*accumulate=*/true);
     geom_sampler_->backward(rt, dz, uv, gin.rows(pf_, gf_));
     d_unet_.buf.fill(rt, 0.f);
     pose_sampler_->backward(rt, d_unet_.view(), uv, gin.rows(0, pf_));
