@@ -7,6 +7,7 @@
 #include <cmath>
 #include <memory>
 
+#include "bench_support.hpp"
 #include "body/posing.hpp"
 #include "body/posmap.hpp"
 #include "body/procedural_body.hpp"
@@ -16,12 +17,8 @@
 namespace {
 
 using namespace skirt;
+using skirt::bench::rt;
 using namespace skirt::body;
-
-Runtime& rt() {
-  static std::unique_ptr<Runtime> r = Runtime::create(DeviceSelector{});
-  return *r;
-}
 
 const BodyModel& model() {
   static BodyModel m = [] {

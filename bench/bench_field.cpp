@@ -10,6 +10,7 @@
 #include <memory>
 #include <vector>
 
+#include "bench_support.hpp"
 #include "body/procedural_body.hpp"
 #include "field/diffusion.hpp"
 #include "field/lbs_field.hpp"
@@ -22,12 +23,9 @@
 namespace {
 
 using namespace skirt;
+using skirt::bench::rt;
 using namespace skirt::field;
 
-Runtime& rt() {
-  static std::unique_ptr<Runtime> r = Runtime::create(DeviceSelector{});
-  return *r;
-}
 const body::BodyModel& body_model() {
   static const body::BodyModel b = body::make_procedural_body();
   return b;

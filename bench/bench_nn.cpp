@@ -14,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "bench_support.hpp"
 #include "nn/batchnorm.hpp"
 #include "nn/linear.hpp"
 #include "nn/ops.hpp"
@@ -25,17 +26,12 @@
 #include "runtime/runtime.hpp"
 
 using namespace skirt;
+using skirt::bench::Clock;
+using skirt::bench::rt;
+using skirt::bench::seconds_since;
 using namespace skirt::nn;
 
 namespace {
-
-Runtime& rt() {
-  static std::unique_ptr<Runtime> r = Runtime::create(DeviceSelector{});
-  return *r;
-}
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 size_t bench_points() {
   const char* e = std::getenv("SKIRT_BENCH_NN_POINTS");  // override for quick runs
@@ -200,8 +196,8 @@ void run_unet(benchmark::State& state, bool backward) {
   const size_t gm = 50048, gk = 256;
   PointTensor gx(rt(), gk, gm), gy(rt(), gk, gm);
   auto ref_gemm = [&] {
-    gemm(rt(), Trans::kNo, Trans::kYes, gm, gk, gk, 1.f, gx.buf.mem(), 0, gm, store.params(), 0, gk, 0.f,
-         gy.buf.mem(), 0, gm);
+    gemm(rt(), Trans::kNo, Trans::kYes, gm, gk, gk, 1.f, gx.buf.mem(), 0, gm, store.params(), 0, gk, 0.f, gy.buf.mem(),
+         0, gm);
     rt().finish();
   };
   pass();

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_support.hpp"
 #include "body/procedural_body.hpp"
 #include "model/config.hpp"
 #include "model/networks.hpp"
@@ -34,16 +35,13 @@
 
 using namespace skirt;
 using namespace skirt::model;
+using skirt::bench::Clock;
+using skirt::bench::rt;
+using skirt::bench::seconds_since;
 
 namespace {
 
-Runtime& rt() {
-  static std::unique_ptr<Runtime> r = Runtime::create(DeviceSelector{});
-  return *r;
-}
-
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) { return 1e3 * seconds_since(t0); }
 
 const char* preset_name(int64_t i) { return i == 0 ? "paper" : "quick"; }
 
@@ -153,34 +151,49 @@ void sizes(benchmark::State& state, const ModelConfig& cfg, const Subject& s, in
   state.counters["coarse_code_dim"] = cfg.coarse.code_dim;
 }
 
-nn::AdamOptions adam_options(const ModelConfig& cfg) {
-  nn::AdamOptions ao;
-  ao.lr = {{nn::kGroupNetwork, cfg.lr_network}, {nn::kGroupCodes, cfg.lr_codes}};
-  return ao;
+// What both step benchmarks set up: the preset's config, capture, subject, frame store and one batch.
+struct StepSetup {
+  ModelConfig cfg;
+  const Capture* cap = nullptr;
+  std::unique_ptr<Subject> subject;
+  FrameStore st;
+  std::vector<int> idx;
+};
+
+// False (the benchmark skipped) when the preset is not selected.
+bool prepare(benchmark::State& state, bool coarse, StepSetup& s) {
+  const char* name = preset_name(state.range(0));
+  if (!preset_enabled(name)) {
+    state.SkipWithError("preset not selected (SKIRT_BENCH_STEP_PRESETS)");
+    return false;
+  }
+  state.SetLabel(name);
+  s.cfg = make_config(name, "skirt");
+  s.cap = &capture(s.cfg);
+  s.subject = std::make_unique<Subject>(rt(), s.cap->body, s.cap->betas, s.cfg);
+  s.st = make_frame_store(rt(), *s.subject, s.cap->frames, s.cfg.scan_points, s.cfg.seed, coarse);
+  s.idx.resize(s.cfg.batch);
+  for (int i = 0; i < s.cfg.batch; ++i) s.idx[i] = i % s.st.frames();
+  sizes(state, s.cfg, *s.subject, (coarse ? s.subject->coarse() : s.subject->fine()).Q, s.st);
+  return true;
 }
 
 void BM_FineStep(benchmark::State& state) {
-  const char* name = preset_name(state.range(0));
-  if (!preset_enabled(name)) return state.SkipWithError("preset not selected (SKIRT_BENCH_STEP_PRESETS)");
-  state.SetLabel(name);
-  const ModelConfig cfg = make_config(name, "skirt");
-  const Capture& cap = capture(cfg);
-  const Subject subject(rt(), cap.body, cap.betas, cfg);
-  const QueryData& qf = subject.fine();
-  const FrameStore st = make_frame_store(rt(), subject, cap.frames, cfg.scan_points, cfg.seed, false);
+  StepSetup s;
+  if (!prepare(state, false, s)) return;
+  const ModelConfig& cfg = s.cfg;
+  const QueryData& qf = s.subject->fine();
   // The base points: the canonical body stands in for the coarse shape (same cost per step).
   Buffer base = Buffer::from(rt(), qf.bhat);
-  const int J = subject.joints();
-  const field::LbsField fld = build_field(rt(), cap.body, cfg);
+  const int J = s.subject->joints();
+  const field::LbsField fld = build_field(rt(), s.cap->body, cfg);
   Buffer w_field(rt(), static_cast<size_t>(J) * qf.Q * 4);
   fld.query(rt(), base.mem(), qf.Q, qf.Q, w_field.mem());
   FineNet fn(cfg, J);
   fn.allocate(rt());
   fn.bind(rt(), qf, cfg.batch);
-  Stage stage(rt(), cfg, subject, qf, cfg.batch, fine_stage_net(rt(), fn), base, nullptr, &w_field, false);
+  Stage stage(rt(), cfg, *s.subject, qf, cfg.batch, fine_stage_net(rt(), fn), base, nullptr, &w_field, false);
   nn::Adam adam(rt(), fn.store(), adam_options(cfg));
-  std::vector<int> idx(cfg.batch);
-  for (int i = 0; i < cfg.batch; ++i) idx[i] = i % st.frames();
   // An epoch past every warm-up, so the normal term, the adaptive weights and all losses run.
   const int epoch = cfg.fine.epochs - 1;
   const double n = double(qf.Q) * cfg.batch;
@@ -188,38 +201,31 @@ void BM_FineStep(benchmark::State& state) {
   fl.unet = double(fn.unet_flops());
   fl.decoder = fn.decoder_flops_per_point() * n;
   fl.lbs = fn.lbs_flops_per_point() * n;
-  sizes(state, cfg, subject, qf.Q, st);
   run_steps(
       state,
       [&] {
-        train_step(rt(), stage, st, idx, epoch, adam, fn.store(), fn.code_offset(), fn.code_size(), cfg.loss.latent);
+        train_step(rt(), stage, s.st, s.idx, epoch, adam, fn.store(), fn.code_offset(), fn.code_size(),
+                   cfg.loss.latent);
       },
       fl);
 }
 
 void BM_CoarseStep(benchmark::State& state) {
-  const char* name = preset_name(state.range(0));
-  if (!preset_enabled(name)) return state.SkipWithError("preset not selected (SKIRT_BENCH_STEP_PRESETS)");
-  state.SetLabel(name);
-  const ModelConfig cfg = make_config(name, "skirt");
-  const Capture& cap = capture(cfg);
-  const Subject subject(rt(), cap.body, cap.betas, cfg);
-  const QueryData& qc = subject.coarse();
-  const FrameStore st = make_frame_store(rt(), subject, cap.frames, cfg.scan_points, cfg.seed, true);
+  StepSetup s;
+  if (!prepare(state, true, s)) return;
+  const ModelConfig& cfg = s.cfg;
+  const QueryData& qc = s.subject->coarse();
   CoarseNet cn(cfg);
   cn.allocate(rt());
   cn.bind(rt(), qc, cfg.batch);
-  Stage stage(rt(), cfg, subject, qc, cfg.batch, coarse_stage_net(rt(), cn), qc.d_bhat, &qc.d_w_body, nullptr, true);
+  Stage stage(rt(), cfg, *s.subject, qc, cfg.batch, coarse_stage_net(rt(), cn), qc.d_bhat, &qc.d_w_body, nullptr, true);
   nn::Adam adam(rt(), cn.store(), adam_options(cfg));
-  std::vector<int> idx(cfg.batch);
-  for (int i = 0; i < cfg.batch; ++i) idx[i] = i % st.frames();
   PhaseFlops fl;
   fl.decoder = cn.decoder_flops_per_point() * double(qc.Q) * cfg.batch;
-  sizes(state, cfg, subject, qc.Q, st);
   run_steps(
       state,
       [&] {
-        train_step(rt(), stage, st, idx, cfg.coarse.epochs - 1, adam, cn.store(), cn.code_offset(), cn.code_size(),
+        train_step(rt(), stage, s.st, s.idx, cfg.coarse.epochs - 1, adam, cn.store(), cn.code_offset(), cn.code_size(),
                    cfg.loss.latent);
       },
       fl);

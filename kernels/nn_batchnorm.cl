@@ -7,31 +7,42 @@
 
 //@requires nn_activation
 
+// Sum of the 16 lanes of v (pairwise).
+inline float skirt_nn_hsum16(float16 v) {
+  float8 h = v.lo + v.hi;
+  float4 q = h.lo + h.hi;
+  return (q.x + q.y) + (q.z + q.w);
+}
+
 // Batch statistics in two barrier-free passes (PoCL runs reductions with local barriers slowly):
-// skirt_nn_bn_partial: work-item g = p*LANES + lane of channel c sums elements lane, lane + LANES, ...
-// of chunk p (so the LANES work-items of a group read contiguous memory); launch (P*LANES, C), local
-// (LANES, 1); part[(c*P*LANES + g)*2 + {0,1}] = sums of d and d^2 with d = x - x[c][0] (shifted sums
-// keep the variance accurate when |mean| >> std).
-#define LANES 16
+// skirt_nn_bn_partial: work-item (p, c) sums chunk p of channel c (contiguous, as float16 with a
+// scalar tail); launch (P, C), local (1, 1); part[(c*P + p)*2 + {0,1}] = sums of d and d^2 with
+// d = x - x[c][0] (shifted sums keep the variance accurate when |mean| >> std).
 __kernel void skirt_nn_bn_partial(__global const float* x, uint x_off, uint bstride, uint cstride, uint L, uint B,
                                   uint C, uint P, __global float* part) {
-  uint g = get_global_id(0), c = get_global_id(1);
-  if (g >= P * LANES || c >= C) return;
-  uint p = g / LANES, lane = g % LANES;
+  uint p = get_global_id(0), c = get_global_id(1);
+  if (p >= P || c >= C) return;
   __global const float* xc = x + x_off + (size_t)c * cstride;
-  float shift = xc[0];
+  const float shift = xc[0];
   uint chunk = (L + P - 1) / P, i0 = min(L, p * chunk), i1 = min(L, i0 + chunk);
+  float16 v1 = 0.f, v2 = 0.f;
   float s1 = 0.f, s2 = 0.f;
   for (uint b = 0; b < B; ++b) {
     __global const float* xb = xc + (size_t)b * bstride;
-    for (uint i = i0 + lane; i < i1; i += LANES) {
+    uint i = i0;
+    for (; i + 16 <= i1; i += 16) {
+      float16 d = vload16(0, xb + i) - shift;
+      v1 += d;
+      v2 = mad(d, d, v2);
+    }
+    for (; i < i1; ++i) {
       float d = xb[i] - shift;
       s1 += d;
-      s2 += d * d;
+      s2 = mad(d, d, s2);
     }
   }
-  part[((size_t)c * P * LANES + g) * 2] = s1;
-  part[((size_t)c * P * LANES + g) * 2 + 1] = s2;
+  part[((size_t)c * P + p) * 2] = s1 + skirt_nn_hsum16(v1);
+  part[((size_t)c * P + p) * 2 + 1] = s2 + skirt_nn_hsum16(v2);
 }
 
 // stats[c] = mean (bias included), stats[C + c] = 1/sqrt(biased var + eps) from the partial sums.
@@ -91,7 +102,7 @@ __kernel void skirt_nn_bn_apply(__global const float* x, uint x_off, uint x_bs, 
 }
 
 // Backward partial sums per (chunk p, channel c): part[(c*P + p)*2] = sum dz, [+1] = sum dz * xhat,
-// where dz = dy * act'(z); launch (P, C), local (1, 1); float16 over the contiguous chunk.
+// where dz = dy * act'(z); same layout and launch as skirt_nn_bn_partial.
 __kernel void skirt_nn_bn_grad_partial(__global const float* x, uint x_off, uint x_bs, uint x_cs,
                                        __global const float* dy, uint dy_off, uint dy_bs, uint dy_cs, uint L, uint B,
                                        uint C, uint P, __global const float* bias, uint b_off, int has_bias,
@@ -122,10 +133,8 @@ __kernel void skirt_nn_bn_grad_partial(__global const float* x, uint x_off, uint
       s2 = mad(dz, xh, s2);
     }
   }
-  float8 h1 = v1.lo + v1.hi, h2 = v2.lo + v2.hi;
-  float4 q1 = h1.lo + h1.hi, q2 = h2.lo + h2.hi;
-  part[((size_t)c * P + p) * 2] = s1 + ((q1.x + q1.y) + (q1.z + q1.w));
-  part[((size_t)c * P + p) * 2 + 1] = s2 + ((q2.x + q2.y) + (q2.z + q2.w));
+  part[((size_t)c * P + p) * 2] = s1 + skirt_nn_hsum16(v1);
+  part[((size_t)c * P + p) * 2 + 1] = s2 + skirt_nn_hsum16(v2);
 }
 
 // red[c] = sum dz, red[C + c] = sum dz * xhat; with affine, grads[gamma] += sum dz*xhat, grads[beta] += sum dz.

@@ -58,10 +58,3 @@ __kernel void skirt_nn_add_block(__global const float* t, uint ld, uint rows, ui
   g[g_off + (size_t)i * cols + j] += t[(size_t)i * ld + j];
 }
 
-// g[g_off + i*cols + j] += t[j*ld + i] for i < rows, j < cols (a transposed product added); launch (cols, rows).
-__kernel void skirt_nn_add_block_t(__global const float* t, uint ld, uint rows, uint cols, __global float* g,
-                                   uint g_off) {
-  uint j = get_global_id(0), i = get_global_id(1);
-  if (j >= cols || i >= rows) return;
-  g[g_off + (size_t)i * cols + j] += t[(size_t)j * ld + i];
-}

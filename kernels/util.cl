@@ -16,16 +16,17 @@ __kernel void skirt_util_copy2d(__global const float* src, const uint src_off, c
   dst[dst_off + r * dst_ld + c] = src[src_off + r * src_ld + c];
 }
 
-// C(i, j) = alpha * sum_s T[s*m*n + i + j*m] + beta * C(i, j), C column-major at c[c_off + i + j*ldc]:
-// the reduction of a GEMM whose inner dimension was split into `slices` partial products.
+// C(i, j) = alpha * sum_s T_s(i, j) + beta * C(i, j), C column-major at c[c_off + i + j*ldc]: the
+// reduction of a GEMM whose inner dimension was split into `slices` partial products, each m x n
+// column-major (T_s(i, j) = t[s*m*n + i + j*m]) or, with trans, its transpose (t[s*m*n + j + i*n]).
 __kernel void skirt_util_sum_slices(__global const float* t, const uint slices, const uint m, const uint n,
                                     const float alpha, const float beta, __global float* c, const uint c_off,
-                                    const uint ldc) {
+                                    const uint ldc, const int trans) {
   const uint i = get_global_id(0), j = get_global_id(1);
   if (i >= m || j >= n) return;
-  const uint mn = m * n;
+  const uint mn = m * n, e = trans ? j + i * n : i + j * m;
   float s = 0.0f;
-  for (uint q = 0; q < slices; ++q) s += t[q * mn + i + j * m];
+  for (uint q = 0; q < slices; ++q) s += t[q * mn + e];
   const uint ci = c_off + i + j * ldc;
   c[ci] = beta == 0.0f ? alpha * s : mad(alpha, s, beta * c[ci]);
 }

@@ -4,6 +4,7 @@
 // driver of long inner dimensions. The path is forced on, so the tests also run on a GPU device.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -163,6 +164,12 @@ TEST_F(GemmCpu, TransposedAInTheKOuterDriver) {
     f.ta = Trans::kYes;
     EXPECT_LE(run_case(f, 44), tol(f.k, 1.f, 1.f)) << "tb=" << int(tb);
   }
+  // A tall C (m > n, conv weight gradients): run as (B^T A)^T, the slices reduced transposed.
+  for (auto [m, n, k] : {std::array<size_t, 3>{1500, 48, 5000}, std::array<size_t, 3>{2304, 256, 300}}) {
+    Case g{Trans::kNo, m, n, k, 0.5f, -1.f, 4, 2, 6, 3};
+    g.ta = Trans::kYes;
+    EXPECT_LE(run_case(g, 45), tol(g.k, 1.f, 1.f)) << "m=" << m << " n=" << n;
+  }
 }
 
 TEST_F(GemmCpu, PathsAndOverrides) {
@@ -171,7 +178,8 @@ TEST_F(GemmCpu, PathsAndOverrides) {
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 3, 256), "skinny");
   EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 50048), "cpu");
   EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 1000), "cpu");
-  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 4096, 256, 50048), "clblast");
+  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 4096, 256, 50048), "cpu");  // as (B^T A)^T
+  EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 2048, 2048, 50048), "clblast");
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "cpu");
   gemm_set_cpu_kernel(GemmCpuKernel::kNever);
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");

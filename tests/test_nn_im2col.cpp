@@ -22,10 +22,10 @@ using skirt::test::runtime;
 
 namespace {
 
-// Host im2col of x [B][C][H][W] for one conv geometry, col [K][ld] (pad columns 0).
-std::vector<float> ref_im2col(const std::vector<float>& x, const ConvShape& s) {
-  const size_t ld = s.ld();
-  std::vector<float> col(s.K() * ld, 0.f);
+// Calls f(r, p, xi) for every tap of a conv geometry that lands inside the input: col row r, column p,
+// input element xi of x [B][C][H][W] (the pairs im2col copies and col2im sums back).
+template <class F>
+void for_each_tap(const ConvShape& s, F f) {
   for (size_t c = 0; c < s.c_in; ++c)
     for (int ky = 0; ky < s.ks; ++ky)
       for (int kx = 0; kx < s.ks; ++kx)
@@ -34,9 +34,15 @@ std::vector<float> ref_im2col(const std::vector<float>& x, const ConvShape& s) {
             for (size_t ox = 0; ox < s.wo; ++ox) {
               const long iy = long(oy) * s.st - s.pd + ky, ix = long(ox) * s.st - s.pd + kx;
               if (iy < 0 || ix < 0 || iy >= long(s.hi) || ix >= long(s.wi)) continue;
-              const size_t r = (c * s.ks + ky) * s.ks + kx, p = (b * s.ho + oy) * s.wo + ox;
-              col[r * ld + p] = x[((b * s.c_in + c) * s.hi + iy) * s.wi + ix];
+              f((c * s.ks + ky) * s.ks + kx, (b * s.ho + oy) * s.wo + ox, ((b * s.c_in + c) * s.hi + iy) * s.wi + ix);
             }
+}
+
+// Host im2col, col [K][ld] (pad columns 0).
+std::vector<float> ref_im2col(const std::vector<float>& x, const ConvShape& s) {
+  const size_t ld = s.ld();
+  std::vector<float> col(s.K() * ld, 0.f);
+  for_each_tap(s, [&](size_t r, size_t p, size_t xi) { col[r * ld + p] = x[xi]; });
   return col;
 }
 
@@ -88,17 +94,7 @@ TEST(NnIm2col, Im2colAndCol2imMatchTheReferenceAndAreAdjoint) {
     // Reference col2im: scatter of each col entry to the pixel it came from.
     std::vector<double> ref(xv.size(), 0.0);
     for (size_t i = 0; i < ref.size(); ++i) ref[i] = base[i] + bias[(i / (s.hi * s.wi)) % s.c_in];
-    for (size_t c = 0; c < s.c_in; ++c)
-      for (int ky = 0; ky < s.ks; ++ky)
-        for (int kx = 0; kx < s.ks; ++kx)
-          for (size_t b = 0; b < s.B; ++b)
-            for (size_t oy = 0; oy < s.ho; ++oy)
-              for (size_t ox = 0; ox < s.wo; ++ox) {
-                const long iy = long(oy) * s.st - s.pd + ky, ix = long(ox) * s.st - s.pd + kx;
-                if (iy < 0 || ix < 0 || iy >= long(s.hi) || ix >= long(s.wi)) continue;
-                const size_t r = (c * s.ks + ky) * s.ks + kx, p = (b * s.ho + oy) * s.wo + ox;
-                ref[((b * s.c_in + c) * s.hi + iy) * s.wi + ix] += cv[r * ld + p];
-              }
+    for_each_tap(s, [&](size_t r, size_t p, size_t xi) { ref[xi] += cv[r * ld + p]; });
     for (size_t i = 0; i < ref.size(); ++i) ASSERT_NEAR(dx[i], ref[i], 1e-4) << "col2im at " << i;
   }
 }

@@ -10,7 +10,6 @@ namespace skirt::model {
 
 namespace {
 // Absent buffers still need a valid cl_mem argument on some drivers: bind the runtime's small dummy.
-cl_mem or_dummy(Runtime& rt, cl_mem m) { return m ? m : rt.scratch(kScratchDummy, 64).mem(); }
 }  // namespace
 
 void compose_forward(Runtime& rt, const ComposeArgs& a, cl_mem x, cl_mem n, cl_mem disp, cl_mem e, cl_mem w_geo) {
@@ -20,8 +19,8 @@ void compose_forward(Runtime& rt, const ComposeArgs& a, cl_mem x, cl_mem n, cl_m
           "compose_forward: reprojection needs bhat, b and e");
   cl_kernel k = rt.kernel("model_compose", "skirt_model_compose_forward");
   set_args(k, a.Q, a.frames, a.J, a.scaling, a.A, a.w.mem, a.w.fs, a.w.cs, a.base.mem, a.base.fs, a.base.cs, a.r, a.nh,
-           a.ld, or_dummy(rt, a.bhat.mem), a.bhat.fs, a.bhat.cs, or_dummy(rt, a.b.mem), a.b.fs, a.b.cs,
-           cl_int(a.reproj), a.gpad, x, n, disp, or_dummy(rt, e), or_dummy(rt, w_geo), cl_int(w_geo != nullptr));
+           a.ld, rt.or_dummy(a.bhat.mem), a.bhat.fs, a.bhat.cs, rt.or_dummy(a.b.mem), a.b.fs, a.b.cs, cl_int(a.reproj),
+           a.gpad, x, n, disp, rt.or_dummy(e), rt.or_dummy(w_geo), cl_int(w_geo != nullptr));
   launch2d(rt, k, a.Q, a.frames, 64, 1);
 }
 
@@ -31,8 +30,8 @@ void compose_backward(Runtime& rt, const ComposeArgs& a, cl_mem dx, cl_mem dn, c
           "compose_backward: missing gradient buffers");
   cl_kernel k = rt.kernel("model_compose", "skirt_model_compose_backward");
   set_args(k, a.Q, a.frames, a.J, a.scaling, a.A, a.w.mem, a.w.fs, a.w.cs, a.base.mem, a.base.fs, a.base.cs, a.r, a.nh,
-           a.ld, or_dummy(rt, a.bhat.mem), a.bhat.fs, a.bhat.cs, cl_int(a.reproj), a.gpad, dx, dn, ddisp,
-           or_dummy(rt, de), or_dummy(rt, dw_geo), cl_int(dw_geo != nullptr), dr, dnh, or_dummy(rt, dw),
+           a.ld, rt.or_dummy(a.bhat.mem), a.bhat.fs, a.bhat.cs, cl_int(a.reproj), a.gpad, dx, dn, ddisp,
+           rt.or_dummy(de), rt.or_dummy(dw_geo), cl_int(dw_geo != nullptr), dr, dnh, rt.or_dummy(dw),
            cl_int(dw != nullptr));
   launch2d(rt, k, a.Q, a.frames, 64, 1);
 }

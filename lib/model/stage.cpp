@@ -179,6 +179,12 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
   return out;
 }
 
+nn::AdamOptions adam_options(const ModelConfig& cfg) {
+  nn::AdamOptions ao;
+  ao.lr = {{nn::kGroupNetwork, cfg.lr_network}, {nn::kGroupCodes, cfg.lr_codes}};
+  return ao;
+}
+
 StepLosses train_step(Runtime& rt, Stage& stage, const FrameStore& st, const std::vector<int>& idx, int epoch,
                       nn::Adam& adam, nn::ParameterStore& store, size_t code_off, size_t code_n, float latent) {
   stage.load(rt, st, idx);

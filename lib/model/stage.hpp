@@ -91,6 +91,9 @@ class Stage {
 StageNet coarse_stage_net(Runtime& rt, CoarseNet& n);
 StageNet fine_stage_net(Runtime& rt, FineNet& n);
 
+// Adam's options of the config: the network and code learning rates as its two groups.
+nn::AdamOptions adam_options(const ModelConfig& cfg);
+
 // One optimisation step of a stage, what the trainer runs and bench_train_step times: load the
 // batch idx of the store, forward, losses and backward, the latent L2 gradient (weight `latent`) on
 // the code range [code_off, code_off + code_n), Adam, zero gradients. Phases are logged

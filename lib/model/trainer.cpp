@@ -98,9 +98,7 @@ class Loop {
 
   // Runs (or resumes) a stage; returns false when stopped by stop_after_epochs.
   bool run(const StageRun& s, nlohmann::json& history) {
-    nn::AdamOptions ao;
-    ao.lr = {{nn::kGroupNetwork, cfg_.lr_network}, {nn::kGroupCodes, cfg_.lr_codes}};
-    nn::Adam adam(rt_, *s.store, ao);
+    nn::Adam adam(rt_, *s.store, adam_options(cfg_));
     const std::string path = ckpt_path(opt_, s.name);
     Checkpoint ck;
     int start = 0;

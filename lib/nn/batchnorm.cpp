@@ -13,7 +13,6 @@ namespace {
 constexpr const char* kProg = "nn_batchnorm";
 // Chunks per channel of the two-pass reductions: about 2048 elements each, at most 256.
 size_t partial_count(size_t count) { return std::max<size_t>(1, std::min<size_t>(256, count / 2048)); }
-constexpr size_t kLanes = 16;  // LANES in nn_batchnorm.cl
 }  // namespace
 
 BatchNorm::BatchNorm(ParameterStore& store, const std::string& name, size_t channels, bool affine, float momentum,
@@ -67,13 +66,13 @@ void BatchNorm::forward_impl(Runtime& rt, const Layout& x, const Layout& y, size
   const cl_uint boff = has_bias ? u32(bias_off) : 0;
   if (training) {
     const size_t P = partial_count(L * B);
-    if (part_.floats() < 2 * P * kLanes * c_) part_ = Buffer(rt, 2 * P * kLanes * c_ * sizeof(float));
+    if (part_.floats() < 2 * P * c_) part_ = Buffer(rt, 2 * P * c_ * sizeof(float));
     cl_kernel kp = rt.kernel(kProg, "skirt_nn_bn_partial");
     set_args(kp, x.mem, u32(x.off), u32(x.bs), u32(x.cs), u32(L), u32(B), u32(c_), u32(P), part_);
-    launch2d(rt, kp, P * kLanes, c_, kLanes, 1);
+    launch2d(rt, kp, P, c_, 1, 1);
     cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_stats");
-    set_args(k, x.mem, u32(x.off), u32(x.cs), u32(L), u32(B), u32(c_), u32(P * kLanes), part_, store_->params(), boff,
-             has_bias, stats_, store_->state(), u32(rm_off_), u32(rv_off_), cl_int{1}, momentum_, eps_);
+    set_args(k, x.mem, u32(x.off), u32(x.cs), u32(L), u32(B), u32(c_), u32(P), part_, store_->params(), boff, has_bias,
+             stats_, store_->state(), u32(rm_off_), u32(rv_off_), cl_int{1}, momentum_, eps_);
     launch1d(rt, k, c_, 64);
   } else {
     cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_eval_stats");
@@ -95,7 +94,7 @@ void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, co
   const cl_uint boff = has_bias ? u32(bias_off) : 0;
   // The channel sums are needed for the training-mode correction and for gamma/beta gradients.
   const size_t P = partial_count(L * B);
-  if (part_.floats() < 2 * P * kLanes * c_) part_ = Buffer(rt, 2 * P * kLanes * c_ * sizeof(float));
+  if (part_.floats() < 2 * P * c_) part_ = Buffer(rt, 2 * P * c_ * sizeof(float));
   cl_kernel kp = rt.kernel(kProg, "skirt_nn_bn_grad_partial");
   set_args(kp, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), u32(L), u32(B),
            u32(c_), u32(P), store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_),

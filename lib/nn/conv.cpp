@@ -23,9 +23,9 @@ std::string geometry_defines(const ConvShape& s) {
   return "-DKS=" + std::to_string(s.ks) + " -DST=" + std::to_string(s.st) + " -DPD=" + std::to_string(s.pd);
 }
 
-// col [K][ld] = im2col of the conv-input map.
-cl_mem im2col(Runtime& rt, const ConvShape& s, const MapView& x, int slot = kScratchConvCol) {
-  Buffer& col = rt.scratch(slot, s.K() * s.ld() * sizeof(float));
+// col [K][ld] = im2col of the conv-input map (scratch slot kScratchConvCol).
+cl_mem im2col(Runtime& rt, const ConvShape& s, const MapView& x) {
+  Buffer& col = rt.scratch(kScratchConvCol, s.K() * s.ld() * sizeof(float));
   cl_kernel k = rt.kernel(kIm2col, "skirt_nn_im2col", geometry_defines(s));
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), col.mem(),
            u32(s.ld()));
@@ -39,18 +39,16 @@ cl_mem im2col(Runtime& rt, const ConvShape& s, const MapView& x, int slot = kScr
 }
 
 // dst (conv-input map) (+)= col2im(col) (+ bias).
-void col2im(Runtime& rt, const ConvShape& s, cl_mem col, const MapView& dst, bool acc, cl_mem bias = nullptr,
-            size_t b_off = 0) {
+void col2im(Runtime& rt, const ConvShape& s, cl_mem col, const MapView& dst, bool acc, cl_mem bias, size_t b_off) {
   cl_kernel k = rt.kernel(kIm2col, "skirt_nn_col2im", geometry_defines(s));
   set_args(k, col, u32(s.ld()), u32(s.ho), u32(s.wo), dst.mem, u32(dst.off), u32(dst.bs), u32(s.c_in), u32(s.hi),
-           u32(s.wi), u32(s.B), cl_int{acc}, bias ? bias : rt.scratch(kScratchDummy, 64).mem(), u32(b_off),
-           cl_int{bias != nullptr});
+           u32(s.wi), u32(s.B), cl_int{acc}, rt.or_dummy(bias), u32(b_off), cl_int{bias != nullptr});
   launch3d(rt, k, {s.wi, s.hi, s.c_in}, {std::min<size_t>(64, round_up(s.wi, 8)), 1, 1});
 }
 
-// rows [c][ld] = the map's channels over the merged batch, pad columns zero.
-cl_mem map_to_rows(Runtime& rt, const MapView& m, size_t ld, int slot = kScratchConvRows) {
-  Buffer& rows = rt.scratch(slot, m.c * ld * sizeof(float));
+// rows [c][ld] = the map's channels over the merged batch, pad columns zero (slot kScratchConvRows).
+cl_mem map_to_rows(Runtime& rt, const MapView& m, size_t ld) {
+  Buffer& rows = rt.scratch(kScratchConvRows, m.c * ld * sizeof(float));
   cl_kernel k = rt.kernel(kIm2col, "skirt_nn_map_to_rows");
   set_args(k, m.mem, u32(m.off), u32(m.bs), u32(m.hw()), u32(m.b), rows.mem(), u32(ld));
   launch2d(rt, k, ld, m.c, 64, 1);
@@ -58,41 +56,32 @@ cl_mem map_to_rows(Runtime& rt, const MapView& m, size_t ld, int slot = kScratch
 }
 
 // m (+)= rows (+ bias).
-void rows_to_map(Runtime& rt, cl_mem rows, size_t ld, const MapView& m, bool acc, cl_mem bias = nullptr,
-                 size_t b_off = 0) {
+void rows_to_map(Runtime& rt, cl_mem rows, size_t ld, const MapView& m, bool acc, cl_mem bias, size_t b_off) {
   cl_kernel k = rt.kernel(kIm2col, "skirt_nn_rows_to_map");
   set_args(k, rows, u32(ld), m.mem, u32(m.off), u32(m.bs), u32(m.hw()), u32(m.c), u32(m.b), cl_int{acc},
-           bias ? bias : rt.scratch(kScratchDummy, 64).mem(), u32(b_off), cl_int{bias != nullptr});
+           rt.or_dummy(bias), u32(b_off), cl_int{bias != nullptr});
   launch3d(rt, k, {m.hw(), m.c, m.b}, {std::min<size_t>(64, round_up(m.hw(), 8)), 1, 1});
 }
 
-// The three conv products as GEMMs over the merged pixel axis, with W [c_out][K] at w + w_off:
-//   out (+)= conv(in):  rows_out (ld x c_out) = col (ld x K) * W^T-as-stored
-void conv_fwd(Runtime& rt, const ConvShape& s, const MapView& x, cl_mem w, size_t w_off, const MapView& y, bool acc,
-              cl_mem bias = nullptr, size_t b_off = 0) {
-  const size_t ld = s.ld();
-  cl_mem col = im2col(rt, s, x);
-  Buffer& r = rt.scratch(kScratchConvRows, s.c_out * ld * sizeof(float));
-  gemm(rt, Trans::kNo, Trans::kNo, ld, s.c_out, s.K(), 1.f, col, 0, ld, w, w_off, s.K(), 0.f, r.mem(), 0, ld);
-  rows_to_map(rt, r.mem(), ld, y, acc, bias, b_off);
+// The two products of a conv over the merged pixel axis, with W [c_out][K] at w + w_off. Each writes a
+// scratch slot its inputs are not in; the in-order queue lets a later call reuse a slot once read.
+//   rows_out (ld x c_out) = col (ld x K) * W^T-as-stored   (the conv; slot kScratchConvRows)
+cl_mem conv_product(Runtime& rt, const ConvShape& s, cl_mem col, cl_mem w, size_t w_off) {
+  Buffer& r = rt.scratch(kScratchConvRows, s.c_out * s.ld() * sizeof(float));
+  gemm(rt, Trans::kNo, Trans::kNo, s.ld(), s.c_out, s.K(), 1.f, col, 0, s.ld(), w, w_off, s.K(), 0.f, r.mem(), 0,
+       s.ld());
+  return r.mem();
 }
-
-//   in (+)= conv^T(out):  dcol (ld x K) = rows_out (ld x c_out) * W, then col2im
-void conv_bwd_data(Runtime& rt, const ConvShape& s, const MapView& dy, cl_mem w, size_t w_off, const MapView& dx,
-                   bool acc, cl_mem bias = nullptr, size_t b_off = 0) {
-  const size_t ld = s.ld();
-  cl_mem r = map_to_rows(rt, dy, ld);
-  Buffer& dcol = rt.scratch(kScratchConvCol, s.K() * ld * sizeof(float));
-  gemm(rt, Trans::kNo, Trans::kYes, ld, s.K(), s.c_out, 1.f, r, 0, ld, w, w_off, s.K(), 0.f, dcol.mem(), 0, ld);
-  col2im(rt, s, dcol.mem(), dx, acc, bias, b_off);
+//   dcol (ld x K) = rows_out (ld x c_out) * W   (its adjoint; slot kScratchConvCol)
+cl_mem conv_adjoint_product(Runtime& rt, const ConvShape& s, cl_mem rows, cl_mem w, size_t w_off) {
+  Buffer& dcol = rt.scratch(kScratchConvCol, s.K() * s.ld() * sizeof(float));
+  gemm(rt, Trans::kNo, Trans::kYes, s.ld(), s.K(), s.c_out, 1.f, rows, 0, s.ld(), w, w_off, s.K(), 0.f, dcol.mem(), 0,
+       s.ld());
+  return dcol.mem();
 }
-
 //   dW[c_out][K] += sum over pixels of rows_out[c_out][p] col[K][p]
-void conv_bwd_weight(Runtime& rt, const ConvShape& s, const MapView& x, const MapView& dy, cl_mem dw, size_t dw_off) {
-  const size_t ld = s.ld(), P = s.P();
-  cl_mem r = map_to_rows(rt, dy, ld);
-  cl_mem col = im2col(rt, s, x);
-  outer_accumulate(rt, PointView{r, 0, s.c_out, P, ld}, PointView{col, 0, s.K(), P, ld}, dw, dw_off);
+void conv_weight_grad(Runtime& rt, const ConvShape& s, cl_mem rows, cl_mem col, cl_mem dw, size_t dw_off) {
+  outer_accumulate(rt, PointView{rows, 0, s.c_out, s.P(), s.ld()}, PointView{col, 0, s.K(), s.P(), s.ld()}, dw, dw_off);
 }
 
 void map_bias_grad(Runtime& rt, const MapView& dy, cl_mem g, size_t off) {
@@ -133,17 +122,21 @@ ConvShape Conv2d::shape(const MapView& x) const {
 void Conv2d::forward(Runtime& rt, const MapView& x, const MapView& y) const {
   check_map(x, x.b, cin_, x.h, x.w, "Conv2d::forward input");
   check_map(y, x.b, cout_, out_size(x.h), out_size(x.w), "Conv2d::forward output");
-  conv_fwd(rt, shape(x), x, store_->params(), w_off_, y, false, bias_ ? store_->params() : nullptr, b_off_);
+  const ConvShape s = shape(x);
+  cl_mem r = conv_product(rt, s, im2col(rt, s, x), store_->params(), w_off_);
+  rows_to_map(rt, r, s.ld(), y, false, bias_ ? store_->params() : nullptr, b_off_);
 }
 
 void Conv2d::backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx) const {
   check_map(dy, x.b, cout_, out_size(x.h), out_size(x.w), "Conv2d::backward dy");
   const ConvShape s = shape(x);
-  conv_bwd_weight(rt, s, x, dy, store_->grads(), w_off_);
+  // dy's rows serve both the weight gradient and the data gradient.
+  cl_mem r = map_to_rows(rt, dy, s.ld());
+  conv_weight_grad(rt, s, r, im2col(rt, s, x), store_->grads(), w_off_);
   if (bias_) map_bias_grad(rt, dy, store_->grads(), b_off_);
   if (dx) {
     check_map(*dx, x.b, cin_, x.h, x.w, "Conv2d::backward dx");
-    conv_bwd_data(rt, s, dy, store_->params(), w_off_, *dx, accumulate_dx);
+    col2im(rt, s, conv_adjoint_product(rt, s, r, store_->params(), w_off_), *dx, accumulate_dx, nullptr, 0);
   }
 }
 
@@ -166,7 +159,9 @@ void ConvTranspose2d::forward(Runtime& rt, const MapView& x, const MapView& y) c
   check_map(x, x.b, cin_, x.h, x.w, "ConvTranspose2d::forward input");
   check_map(y, x.b, cout_, out_size(x.h), out_size(x.w), "ConvTranspose2d::forward output");
   // The transposed conv is the data-backward of a conv from y to x with the same weight indexing.
-  conv_bwd_data(rt, shape(x), x, store_->params(), w_off_, y, false, bias_ ? store_->params() : nullptr, b_off_);
+  const ConvShape s = shape(x);
+  cl_mem dcol = conv_adjoint_product(rt, s, map_to_rows(rt, x, s.ld()), store_->params(), w_off_);
+  col2im(rt, s, dcol, y, false, bias_ ? store_->params() : nullptr, b_off_);
 }
 
 void ConvTranspose2d::backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx,
@@ -174,11 +169,13 @@ void ConvTranspose2d::backward(Runtime& rt, const MapView& x, const MapView& dy,
   check_map(dy, x.b, cout_, out_size(x.h), out_size(x.w), "ConvTranspose2d::backward dy");
   // In conv semantics the "input" is dy (cout channels) and the "output" is x (cin channels).
   const ConvShape s = shape(x);
-  conv_bwd_weight(rt, s, dy, x, store_->grads(), w_off_);
+  // dy's im2col columns serve both the weight gradient and the data gradient (a conv of dy).
+  cl_mem col = im2col(rt, s, dy);
+  conv_weight_grad(rt, s, map_to_rows(rt, x, s.ld()), col, store_->grads(), w_off_);
   if (bias_) map_bias_grad(rt, dy, store_->grads(), b_off_);
   if (dx) {
     check_map(*dx, x.b, cin_, x.h, x.w, "ConvTranspose2d::backward dx");
-    conv_fwd(rt, s, dy, store_->params(), w_off_, *dx, accumulate_dx);
+    rows_to_map(rt, conv_product(rt, s, col, store_->params(), w_off_), s.ld(), *dx, accumulate_dx, nullptr, 0);
   }
 }
 

@@ -43,23 +43,10 @@ void outer_accumulate(Runtime& rt, const PointView& p1, const PointView& p2, cl_
     gemm(rt, Trans::kYes, Trans::kNo, r2, r1, m, 1.f, p2.mem, p2.off, p2.ld, p1.mem, p1.off, p1.ld, 1.f, g, g_off, r2);
     return;
   }
-  // The same with the operands swapped when only the other orientation fits the k-outer driver (its
-  // m is small: conv weight gradients with r2 = ci*k*k in the thousands): T (r1 x r2) = G^T, added.
-  if (std::string(gemm_path(rt, Trans::kYes, Trans::kNo, r1, r2, m)) == "cpu") {
-    Buffer& t = rt.scratch(kScratchWgradT, r1 * r2 * sizeof(float));
-    gemm(rt, Trans::kYes, Trans::kNo, r1, r2, m, 1.f, p1.mem, p1.off, p1.ld, p2.mem, p2.off, p2.ld, 0.f, t.mem(), 0,
-         r1);
-    cl_kernel k = rt.kernel("nn_wgrad", "skirt_nn_add_block_t");
-    set_args(k, t.mem(), u32(r1), u32(r1), u32(r2), g, u32(g_off));
-    launch2d(rt, k, r2, r1, 64, 1);
-    return;
-  }
-  // Point-major copies, then T (r2p x r1p, column-major) = P2T * P1T^T, i.e. T[i][j] = sum_m P1[i][m] P2[j][m].
-  // Rows are padded to CLBlast's tile where the product goes there (it would copy to pad otherwise);
-  // our CPU kernel takes any shape, so only to 16 (aligned vector loads) there.
+  // CLBlast: point-major copies padded to its tile (it would copy to pad otherwise), then its fast form
+  // T (r2p x r1p, column-major) = P2T * P1T^T, i.e. T[i][j] = sum_m P1[i][m] P2[j][m], added into G.
   const size_t mp = round_up(m, kGemmPointPad);
-  const size_t pad = std::string(gemm_path(rt, Trans::kNo, Trans::kYes, r2, r1, mp)) == "cpu" ? 16 : kGemmPointPad;
-  const size_t r1p = round_up(r1, pad), r2p = round_up(r2, pad);
+  const size_t r1p = round_up(r1, kGemmPointPad), r2p = round_up(r2, kGemmPointPad);
   Buffer& a = rt.scratch(kScratchWgradA, mp * r2p * sizeof(float));
   Buffer& b = rt.scratch(kScratchWgradB, mp * r1p * sizeof(float));
   Buffer& t = rt.scratch(kScratchWgradT, r1p * r2p * sizeof(float));

@@ -74,6 +74,11 @@ CpuPlan cpu_plan(size_t compute_units, size_t m, size_t n, size_t k, size_t batc
 
 bool fits_u32(size_t v) { return v < (size_t(1) << 32); }
 
+// Whether gemm_cpu runs A^T B as (B^T A)^T: transposed A only has the k-outer driver, whose m must be small.
+bool swap_operands(Trans ta, Trans tb, size_t m, size_t n, size_t batch) {
+  return ta == Trans::kYes && tb == Trans::kNo && batch == 1 && m > n;
+}
+
 // How many slices to split the inner dimension into. On GPUs: enough that the output tiles times
 // slices keep every compute unit busy (two work-groups each), with slices of at least 1024 along k.
 // On CPUs (PoCL runs a work-group's work-items one after another, each over the whole k range, so
@@ -130,6 +135,16 @@ const char* clblast_status_text(clblast::StatusCode s) {
 bool gemm_cpu(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float alpha, cl_mem a, size_t a_off,
               size_t lda, cl_mem b, size_t b_off, size_t ldb, float beta, cl_mem c, size_t c_off, size_t ldc,
               const GemmBatch& batch) {
+  // A^T B with a tall C (conv weight gradients: m = ci*k*k in the thousands, n = co): the k-outer driver
+  // runs C^T = B^T A, the same (A^T, B) form with the operands exchanged, and its slice reduction
+  // writes C back transposed.
+  const bool swap = swap_operands(ta, tb, m, n, batch.count);
+  if (swap) {
+    std::swap(m, n);
+    std::swap(a, b);
+    std::swap(a_off, b_off);
+    std::swap(lda, ldb);
+  }
   const CpuPlan p = cpu_plan(rt.info().compute_units, m, n, k, batch.count, ta == Trans::kYes);
   const size_t ntn = div_up(n, p.nr);
   for (size_t v : {a_off, b_off, c_off, lda, ldb, ldc, batch.a_stride, batch.b_stride, batch.c_stride, m * n,
@@ -166,9 +181,11 @@ bool gemm_cpu(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, flo
            b, u32(b_off), u32(ldb), u32(b_step), 0.f, t, u32(0), u32(m), u32(mn), LocalMem{p.kc * nc * sizeof(float)},
            LocalMem{apack * sizeof(float)});
   launch2d(rt, kk, div_up(m, p.rows), nsl, 1, 1);
+  // C is m x n, or n x m when the operands were exchanged (then the slices hold C^T).
+  const size_t cm = swap ? n : m, cn = swap ? m : n;
   cl_kernel kr = rt.kernel("util", "skirt_util_sum_slices");
-  set_args(kr, t, u32(nsl), u32(m), u32(n), alpha, beta, c, u32(c_off), u32(ldc));
-  launch2d(rt, kr, m, n, 64, 4);
+  set_args(kr, t, u32(nsl), u32(cm), u32(cn), alpha, beta, c, u32(c_off), u32(ldc), cl_int{swap});
+  launch2d(rt, kr, cm, cn, 64, 4);
   return true;
 }
 
@@ -187,8 +204,9 @@ const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, si
   // On PoCL the CPU kernel beat tuned CLBlast at every op(A)=A shape measured, from 128 x 32 -> 32 to
   // 50,048 x 256 -> 256 and the weight gradient over 191,744 points (bench/NOTES-gemm.md).
   const GemmCpuKernel mode = cpu_kernel_mode();
-  // Transposed A only where the k-outer driver runs (small m: the weight gradients).
-  const bool a_ok = ta == Trans::kNo || cpu_plan(device.compute_units, m, n, k, 1, true).kouter;
+  // Transposed A only where the k-outer driver runs (the smaller of m and n is small: weight gradients).
+  const bool swap = swap_operands(ta, tb, m, n, 1);
+  const bool a_ok = ta == Trans::kNo || cpu_plan(device.compute_units, swap ? n : m, swap ? m : n, k, 1, true).kouter;
   if (a_ok && mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || (device.type & CL_DEVICE_TYPE_CPU)))
     return "cpu";
   return "clblast";
@@ -275,7 +293,7 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
                                b_off + full * b_step, ldb, 0.f, t.mem(), full * mn, m, rt.queue_ptr(), nullptr);
     if (s == clblast::StatusCode::kSuccess) {
       cl_kernel kr = rt.kernel("util", "skirt_util_sum_slices");
-      set_args(kr, t, cl_uint(nsl), cl_uint(m), cl_uint(n), alpha, beta, c, cl_uint(c_off), cl_uint(ldc));
+      set_args(kr, t, cl_uint(nsl), cl_uint(m), cl_uint(n), alpha, beta, c, cl_uint(c_off), cl_uint(ldc), cl_int{0});
       launch2d(rt, kr, m, n, 64, 4);
       return;
     }

@@ -68,6 +68,8 @@ class Runtime {
   // A reusable device scratch buffer of at least `bytes` (per slot; contents are not preserved when
   // it grows). For temporaries inside one call, e.g. GEMM partial products.
   Buffer& scratch(int slot, size_t bytes);
+  // m, or a small placeholder buffer to bind where an optional buffer argument is absent (null).
+  cl_mem or_dummy(cl_mem m) { return m ? m : scratch(kScratchDummy, 64).mem(); }
 
   // Resolved cache folder ("" when the disk cache is off) and the program cache statistics.
   std::string cache_dir() const;
