@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "runtime/buffer.hpp"
+#include "runtime/device.hpp"
 #include "runtime/gemm.hpp"
 #include "runtime/runtime.hpp"
 #include "test_support.hpp"
@@ -190,6 +191,21 @@ TEST_F(GemmCpu, PathsAndOverrides) {
   gemm_set_cpu_kernel(GemmCpuKernel::kAlways);
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");
   gemm_force_clblast(false);
+}
+
+TEST_F(GemmCpu, LocalMemoryBelowThePacksFallsBackToClblast) {
+  // A CPU device with too little local memory for even one micro-tile's pack: CLBlast runs every form.
+  DeviceInfo small;
+  small.type = CL_DEVICE_TYPE_CPU;
+  small.compute_units = 2;
+  small.local_mem_bytes = 16 * 1024;
+  EXPECT_STREQ(gemm_path(small, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");  // 48 x 128 pack: 24 KiB
+  EXPECT_STREQ(gemm_path(small, Trans::kYes, Trans::kNo, 256, 256, 50048), "clblast");
+  // 48 KiB (a GPU's): the k-outer driver fits with fewer rows per work-item; the streaming one fits.
+  DeviceInfo mid = small;
+  mid.local_mem_bytes = 48 * 1024;
+  EXPECT_STREQ(gemm_path(mid, Trans::kNo, Trans::kYes, 50048, 256, 256), "cpu");
+  EXPECT_STREQ(gemm_path(mid, Trans::kYes, Trans::kNo, 256, 256, 50048), "cpu");
 }
 
 TEST_F(GemmCpu, AgreesWithClblast) {

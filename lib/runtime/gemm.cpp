@@ -52,15 +52,18 @@ struct CpuPlan {
   }
 };
 
-CpuPlan cpu_plan(size_t compute_units, size_t m, size_t n, size_t k, size_t batch, bool trans_a = false) {
+// local: floats of local memory. The k-outer driver packs kc x (rows + nr) there: rows shrink to fit,
+// and where not even one micro-tile fits the plan is not k-outer (the caller then falls back).
+CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t k, size_t batch, bool trans_a = false) {
   CpuPlan p;
   // 32 x 12 tiles (24 zmm accumulators) unless 48 x 8 pads n less (n = 64, 32, 128, 256 + 8, ...).
   if (round_up(n, 8) < round_up(n, 12)) p.mv = 3, p.nr = 8;
   const size_t cu = std::max<size_t>(1, compute_units);
+  const size_t fit_rows = local / p.kc > p.nr ? (local / p.kc - p.nr) / p.mr() * p.mr() : 0;
   // Transposed A (weight gradients of any pixel count) only has the k-outer driver.
-  p.kouter = batch == 1 && (k >= 4096 || trans_a) && m <= 1024;
+  p.kouter = batch == 1 && (k >= 4096 || trans_a) && m <= 1024 && fit_rows > 0;
   if (p.kouter) {
-    p.rows = round_up(std::min<size_t>(m, 512), p.mr());
+    p.rows = std::min(round_up(std::min<size_t>(m, 512), p.mr()), fit_rows);
     const size_t row_tasks = div_up(m, p.rows), want = 8 * cu;
     p.slices = std::clamp<size_t>(div_up(want, row_tasks), 1, std::max<size_t>(1, std::min<size_t>(k / 2048, 64)));
   } else {
@@ -71,6 +74,11 @@ CpuPlan cpu_plan(size_t compute_units, size_t m, size_t n, size_t k, size_t batc
   }
   return p;
 }
+
+// Whether a plan's local-memory packs fit (the streaming driver packs kc x mr of A per work-item).
+bool cpu_plan_fits(const CpuPlan& p, size_t local) { return p.kouter || p.kc * p.mr() <= local; }
+
+size_t local_floats(const DeviceInfo& d) { return d.local_mem_bytes / sizeof(float); }
 
 bool fits_u32(size_t v) { return v < (size_t(1) << 32); }
 
@@ -145,12 +153,14 @@ bool gemm_cpu(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, flo
     std::swap(a_off, b_off);
     std::swap(lda, ldb);
   }
-  const CpuPlan p = cpu_plan(rt.info().compute_units, m, n, k, batch.count, ta == Trans::kYes);
+  const size_t local = local_floats(rt.info());
+  const CpuPlan p = cpu_plan(rt.info().compute_units, local, m, n, k, batch.count, ta == Trans::kYes);
   const size_t ntn = div_up(n, p.nr);
   for (size_t v : {a_off, b_off, c_off, lda, ldb, ldc, batch.a_stride, batch.b_stride, batch.c_stride, m * n,
                    ntn * p.nr * k * batch.count})
     if (!fits_u32(v)) return false;
   if (ta == Trans::kYes && !p.kouter) return false;  // transposed A: the k-outer driver only
+  if (!cpu_plan_fits(p, local)) return false;
   const std::string defines = p.defines(ta, tb);
   using u32 = cl_uint;
   if (!p.kouter) {
@@ -169,7 +179,6 @@ bool gemm_cpu(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, flo
   const size_t kslice = round_up(div_up(k, p.slices), p.kc), nsl = div_up(k, kslice), klast = k - (nsl - 1) * kslice;
   const size_t mn = m * n;
   // The B pack holds nc columns of op(B) per k block: within the local memory next to the A pack.
-  const size_t local = std::max<size_t>(rt.info().local_mem_bytes, 64 * 1024) / sizeof(float);
   const size_t apack = p.kc * p.rows;
   const size_t nc =
       std::max<size_t>(p.nr, std::min(round_up(n, p.nr), (local - std::min(local, apack)) / p.kc / p.nr * p.nr));
@@ -206,7 +215,9 @@ const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, si
   const GemmCpuKernel mode = cpu_kernel_mode();
   // Transposed A only where the k-outer driver runs (the smaller of m and n is small: weight gradients).
   const bool swap = swap_operands(ta, tb, m, n, 1);
-  const bool a_ok = ta == Trans::kNo || cpu_plan(device.compute_units, swap ? n : m, swap ? m : n, k, 1, true).kouter;
+  const size_t pm = swap ? n : m, pn = swap ? m : n, local = local_floats(device);
+  const CpuPlan p = cpu_plan(device.compute_units, local, pm, pn, k, 1, ta == Trans::kYes);
+  const bool a_ok = (ta == Trans::kNo || p.kouter) && cpu_plan_fits(p, local);
   if (a_ok && mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || (device.type & CL_DEVICE_TYPE_CPU)))
     return "cpu";
   return "clblast";
@@ -219,6 +230,7 @@ const char* gemm_path(const Runtime& rt, Trans ta, Trans tb, size_t m, size_t n,
 const char* gemm_path(Trans ta, Trans tb, size_t m, size_t n, size_t k) {
   DeviceInfo cpu;
   cpu.type = CL_DEVICE_TYPE_CPU;
+  cpu.local_mem_bytes = 512 * 1024;  // PoCL's CPU devices
   return gemm_path(cpu, ta, tb, m, n, k);
 }
 

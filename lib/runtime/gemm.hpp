@@ -37,7 +37,9 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
           const GemmBatch& batch = {});
 
 // Which path gemm() takes for a shape on rt's device: "skinny", "cpu" or "clblast" (exposed for tests
-// and benchmarks). The "cpu" path falls back to CLBlast only if an offset or stride is >= 2^32 elements.
+// and benchmarks). The "cpu" path falls back to CLBlast where an offset or stride is >= 2^32 elements or
+// the device's local memory cannot hold the kernel's packs (24 KiB for the streaming driver; the k-split
+// driver shrinks its rows per work-item to fit, 512 KiB on PoCL holds them all).
 const char* gemm_path(const Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k);
 const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, size_t n, size_t k);
 // The same for a CPU device (kept for callers without a Runtime at hand).
