@@ -171,7 +171,8 @@ bool prepare(benchmark::State& state, bool coarse, StepSetup& s) {
   s.cfg = make_config(name, "skirt");
   s.cap = &capture(s.cfg);
   s.subject = std::make_unique<Subject>(rt(), s.cap->body, s.cap->betas, s.cfg);
-  s.st = make_frame_store(rt(), *s.subject, s.cap->frames, s.cfg.scan_points, s.cfg.seed, coarse);
+  const bool reproj = !coarse && s.cfg.predicts_weights() && s.cfg.loss.reproj > 0;
+  s.st = make_frame_store(rt(), *s.subject, s.cap->frames, s.cfg.scan_points, s.cfg.seed, coarse, reproj);
   s.idx.resize(s.cfg.batch);
   for (int i = 0; i < s.cfg.batch; ++i) s.idx[i] = i % s.st.frames();
   sizes(state, s.cfg, *s.subject, (coarse ? s.subject->coarse() : s.subject->fine()).Q, s.st);

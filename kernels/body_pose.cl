@@ -12,11 +12,12 @@
 //   weights:  J*V skinning weights, transposed to [j][v] for the same reason
 //   A:        F*J*12 joint transforms (3x4, row-major)
 //   out_v, out_n: F*V*3 posed vertices and unit normals
-__kernel void skirt_body_pose_skin(const int V, const int J, const int P, const int F,
-                                   __global const float* shaped, __global const float* rest_n,
-                                   __global const float* posedirs, __global const float* feat,
-                                   __global const float* weights, __global const float* A,
-                                   __global float* out_v, __global float* out_n) {
+//   out_rest: F*V*3 zero-pose vertices with shape and pose blend shapes (L_reproj's b-hat), when want_rest
+__kernel void skirt_body_pose_skin(const int V, const int J, const int P, const int F, __global const float* shaped,
+                                   __global const float* rest_n, __global const float* posedirs,
+                                   __global const float* feat, __global const float* weights, __global const float* A,
+                                   __global float* out_v, __global float* out_n, const int want_rest,
+                                   __global float* out_rest) {
   const int v = get_global_id(0);
   const int g = get_global_id(1);
   if (v >= V || g * 4 >= F) return;
@@ -45,6 +46,11 @@ __kernel void skirt_body_pose_skin(const int V, const int J, const int P, const 
       for (int i = 0; i < 12; ++i) T[i] += wj * Af[j * 12 + i];
     }
     const size_t o = ((size_t)f * V + v) * 3;
+    if (want_rest) {
+      out_rest[o + 0] = x;
+      out_rest[o + 1] = y;
+      out_rest[o + 2] = z;
+    }
     out_v[o + 0] = T[0] * x + T[1] * y + T[2] * z + T[3];
     out_v[o + 1] = T[4] * x + T[5] * y + T[6] * z + T[7];
     out_v[o + 2] = T[8] * x + T[9] * y + T[10] * z + T[11];

@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 
 #include "body/posing.hpp"
 #include "body/procedural_body.hpp"
+#include "runtime/buffer.hpp"
 #include "runtime/error.hpp"
+#include "runtime/runtime.hpp"
 #include "test_body_chain.hpp"
 #include "test_support.hpp"
 
@@ -160,6 +163,38 @@ TEST(BodyPose, LbsEqualsWeightedTransformsOfBlendShapedVertices) {
     EXPECT_NEAR(std::hypot(p.normals[i], p.normals[i + 1], p.normals[i + 2]), 1.f, 1e-5);
 }
 
+// rest_vertices_cpu is what LBS is applied to: skinning it with T' = sum_j w_j A_j gives pose_cpu's
+// vertices, it differs from the shaped template by the pose blend shapes, and is the template at zero pose.
+TEST(BodyPose, RestVerticesCarryPoseBlendShapesAndSkinToThePosedBody) {
+  const BodyModel m = test::make_chain_body();
+  const PoseBatch b = random_batch(m, 2, 61);
+  const std::vector<float> rest = rest_vertices_cpu(m, b), shaped = shaped_vertices(m, b.betas);
+  const PosedMeshes p = pose_cpu(m, b);
+  const JointTransforms jt = forward_kinematics(m, b);
+  const int V = m.num_vertices, J = m.num_joints;
+  float moved = 0.f;
+  for (int f = 0; f < b.frames; ++f)
+    for (int v = 0; v < V; ++v) {
+      Eigen::Vector4d x(rest[(f * V + v) * 3], rest[(f * V + v) * 3 + 1], rest[(f * V + v) * 3 + 2], 1.0);
+      Eigen::Vector4d y = Eigen::Vector4d::Zero();
+      for (int j = 0; j < J; ++j) {
+        Eigen::Matrix4d A;
+        for (int i = 0; i < 16; ++i) A(i / 4, i % 4) = jt.A[(f * J + j) * 16 + i];
+        y += m.weights[v * J + j] * (A * x);
+      }
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(p.vertices[(f * V + v) * 3 + k], y[k], 1e-5);
+        moved = std::max(moved, std::fabs(rest[(f * V + v) * 3 + k] - shaped[v * 3 + k]));
+      }
+    }
+  EXPECT_GT(moved, 1e-3f);  // the chain body's pose blend shapes are not negligible
+  PoseBatch zero = b;
+  std::fill(zero.poses.begin(), zero.poses.end(), 0.f);
+  std::vector<float> shaped2 = shaped;  // both frames of the zero pose
+  shaped2.insert(shaped2.end(), shaped.begin(), shaped.end());
+  EXPECT_LT(max_abs_diff(rest_vertices_cpu(m, zero), shaped2), 1e-7);
+}
+
 TEST(BodyPose, NonFinitePoseIsRejectedNamingFrameAndJoint) {
   const BodyModel m = test::make_chain_body();
   PoseBatch b = random_batch(m, 3, 5);
@@ -229,6 +264,12 @@ TEST(BodyPose, DeviceMatchesCpuForABatch) {
     const PosedMeshes dev = poser.pose_to_host(b);
     EXPECT_LT(max_abs_diff(dev.vertices, ref.vertices), 2e-6);
     EXPECT_LT(max_abs_diff(dev.normals, ref.normals), 2e-6);
+    // The optional zero-pose output (shape + pose blend shapes) against its CPU reference.
+    Buffer v, n, rest;
+    poser.pose(b, v, n, &rest);
+    std::vector<float> got(static_cast<size_t>(frames) * m.num_vertices * 3);
+    rest.read(test::runtime(), got.data(), got.size() * sizeof(float));
+    EXPECT_LT(max_abs_diff(got, rest_vertices_cpu(m, b)), 1e-6);
   }
   // A model without pose blend shapes takes the P == 0 path.
   const BodyModel m0 = test::make_chain_body(false);

@@ -1,11 +1,19 @@
 // test_model_compose.cpp: the composition kernels against the CPU reference (forward) and central
-// finite differences of that reference (backward), including the layout bridges.
+// finite differences of that reference (backward), including the layout bridges; and L_reproj's
+// residual, which vanishes at the body's own weights on a body with pose blend shapes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "body/posing.hpp"
+#include "body/procedural_body.hpp"
+#include "geometry/point_batch.hpp"
 #include "model/compose.hpp"
+#include "model/stage.hpp"
+#include "model/subject.hpp"
 #include "runtime/buffer.hpp"
+#include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 #include "test_support.hpp"
 
@@ -165,4 +173,174 @@ TEST(Compose, InterleavedOutputMatchesCpu) {
     for (unsigned i = 0; i < Q; ++i)
       for (unsigned c = 0; c < C; ++c) ASSERT_EQ(o[off + (f * Q + i) * C + c], src[(f * C + c) * gpad + i]);
   for (unsigned i = off + frames * Q * C; i < o.size(); ++i) ASSERT_EQ(o[i], -1.f);
+}
+
+namespace {
+
+// The procedural body, optionally with random small pose blend shapes (as an SMPL-family file has).
+body::BodyModel reproj_body(bool pose_blend_shapes) {
+  body::ProceduralBodyParams bp;
+  bp.target_vertices = 2000;
+  body::BodyModel m = body::make_procedural_body(bp);
+  if (pose_blend_shapes) {
+    m.num_pose_basis = 9 * (m.num_joints - 1);
+    m.posedirs = test::random_floats(static_cast<size_t>(m.num_vertices) * 3 * m.num_pose_basis, 41, -0.01f, 0.01f);
+  }
+  return m;
+}
+
+ModelConfig reproj_config() {
+  ModelConfig c;
+  c.coarse.query_res = c.fine.query_res = 32;
+  c.fine.posmap_res = 32;
+  return c;
+}
+
+struct ReprojFrames {
+  int F = 3;
+  std::vector<float> poses, trans;
+  ReprojFrames(int J) {
+    poses = test::random_floats(static_cast<size_t>(F) * J * 3, 42, -0.5f, 0.5f);
+    trans = test::random_floats(static_cast<size_t>(F) * 3, 43, -0.2f, 0.2f);
+  }
+};
+
+// max over frames and queries of |T'(w_body)[bhat; 1] - b| from compose_forward.
+float max_reproj_residual(Runtime& rt, const QueryData& q, const PosedFrames& posed, int F, int J, Strided bhat) {
+  const unsigned Q = static_cast<unsigned>(q.Q), gpad = static_cast<unsigned>(round_up(Q, geometry::kPointPad));
+  const unsigned ld = F * Q;
+  Buffer r = Buffer::from(rt, std::vector<float>(3 * ld, 0.f)), nh = Buffer::from(rt, std::vector<float>(3 * ld, 1.f));
+  const size_t g = static_cast<size_t>(F) * 3 * gpad;
+  Buffer x(rt, g * 4), n(rt, g * 4), d(rt, g * 4), e(rt, g * 4);
+  ComposeArgs a;
+  a.Q = Q, a.frames = F, a.J = J, a.A = posed.A.mem(), a.w = {q.d_w_body.mem(), 0, Q}, a.base = {q.d_bhat.mem(), 0, Q};
+  a.r = r.mem(), a.nh = nh.mem(), a.ld = ld, a.reproj = true, a.bhat = bhat, a.b = {posed.b_fine.mem(), 3 * Q, Q};
+  a.gpad = gpad;
+  compose_forward(rt, a, x.mem(), n.mem(), d.mem(), e.mem(), nullptr);
+  const auto ge = e.to_vector(rt);
+  float worst = 0.f;
+  for (int f = 0; f < F; ++f)
+    for (unsigned i = 0; i < Q; ++i) {
+      double s = 0;
+      for (int c = 0; c < 3; ++c) s += double(ge[(f * 3 + c) * gpad + i]) * ge[(f * 3 + c) * gpad + i];
+      worst = std::max(worst, static_cast<float>(std::sqrt(s)));
+    }
+  return worst;
+}
+
+}  // namespace
+
+// Queries on mesh vertices (one-hot barycentrics), where the identity T'(w_body)[b-hat; 1] = b is exact.
+// Inside a face it holds only up to the interpolation error of LBS (weights and points are
+// interpolated separately, in the reference too): millimetres on this coarse 2,000-vertex body.
+body::QuerySet vertex_queries(const body::BodyModel& m) {
+  std::vector<int> face;
+  std::vector<float> bary;
+  for (int f = 0; f < m.num_faces(); f += 3) {
+    face.push_back(f);
+    for (int k = 0; k < 3; ++k) bary.push_back(k == f / 3 % 3 ? 1.f : 0.f);
+  }
+  return body::make_query_set_at(m, face, bary);
+}
+
+// The reference's b-hat is the zero-pose body with shape and pose blend shapes of each frame, so the
+// residual is zero at the body's weights. The old shared b-hat (shaped body only) is not.
+TEST(Reproj, ResidualVanishesAtBodyWeightsWithPoseBlendShapes) {
+  Runtime& rt = test::runtime();
+  const body::BodyModel m = reproj_body(true);
+  const ModelConfig cfg = reproj_config();
+  Subject s(rt, m, {}, cfg);
+  const int J = m.num_joints;
+  const ReprojFrames fr(J);
+  // At the UV-grid queries the stored b-hat is the CPU zero-pose body interpolated there.
+  {
+    const QueryData& q = s.fine();
+    ASSERT_GE(q.Q, 100);
+    const PosedFrames posed = pose_frames(rt, s, fr.poses, fr.trans, fr.F, false, true);
+    ASSERT_TRUE(static_cast<bool>(posed.bhat_fine));
+    body::PoseBatch pb;
+    pb.frames = fr.F, pb.poses = fr.poses, pb.trans = fr.trans;
+    const std::vector<float> rest = body::rest_vertices_cpu(m, pb);
+    const auto ref = body::interpolate_cpu(m.faces, rest.data(), m.num_vertices, 3, fr.F, q.set.face, q.set.bary,
+                                           false);   // [f][Q][3]
+    const auto got = posed.bhat_fine.to_vector(rt);  // [f][3][Q]
+    float worst = 0.f;
+    for (int f = 0; f < fr.F; ++f)
+      for (int i = 0; i < q.Q; ++i)
+        for (int c = 0; c < 3; ++c)
+          worst = std::max(worst, std::fabs(got[(static_cast<size_t>(f) * 3 + c) * q.Q + i] -
+                                            ref[(static_cast<size_t>(f) * q.Q + i) * 3 + c]));
+    EXPECT_LT(worst, 1e-6f);
+  }
+  s.set_fine_queries(rt, vertex_queries(m));
+  const QueryData& q = s.fine();
+  const unsigned Q = static_cast<unsigned>(q.Q);
+  const PosedFrames posed = pose_frames(rt, s, fr.poses, fr.trans, fr.F, false, true);
+  const float per_frame = max_reproj_residual(rt, q, posed, fr.F, J, {posed.bhat_fine.mem(), 3 * Q, Q});
+  // The shared b-hat without pose blend shapes leaves a residual of the blend shapes' size (about 1 cm).
+  const float shared = max_reproj_residual(rt, q, posed, fr.F, J, {q.d_bhat.mem(), 0, Q});
+  EXPECT_LT(per_frame, 1e-5f);
+  EXPECT_GT(shared, 3e-3f);
+  RecordProperty("max_residual_per_frame_bhat", testing::PrintToString(per_frame));
+  RecordProperty("max_residual_shared_bhat", testing::PrintToString(shared));
+  // Without posedirs the shared b-hat is exact and no per-frame copy is stored.
+  const body::BodyModel m0 = reproj_body(false);
+  Subject s0(rt, m0, {}, cfg);
+  s0.set_fine_queries(rt, vertex_queries(m0));
+  const PosedFrames posed0 = pose_frames(rt, s0, fr.poses, fr.trans, fr.F, false, true);
+  EXPECT_FALSE(static_cast<bool>(posed0.bhat_fine));
+  const unsigned Q0 = static_cast<unsigned>(s0.fine().Q);
+  EXPECT_LT(max_reproj_residual(rt, s0.fine(), posed0, fr.F, J, {s0.fine().d_bhat.mem(), 0, Q0}), 1e-5f);
+}
+
+// The same through a training Stage: frame store -> Stage::load -> compose -> L_reproj, with a stand-in
+// network that predicts the body's own weights and zero residuals. A store without b-hat is refused.
+TEST(Reproj, StageLossIsZeroAtBodyWeights) {
+  Runtime& rt = test::runtime();
+  const body::BodyModel m = reproj_body(true);
+  const ModelConfig cfg = reproj_config();
+  Subject s(rt, m, {}, cfg);
+  s.set_fine_queries(rt, vertex_queries(m));
+  const QueryData& q = s.fine();
+  const int J = m.num_joints, Q = q.Q, B = 2;
+  const ReprojFrames fr(J);
+  body::PoseBatch pb;
+  pb.frames = fr.F, pb.poses = fr.poses, pb.trans = fr.trans;
+  const body::PosedMeshes scans = body::pose_cpu(m, pb);
+  std::vector<CaptureFrame> frames(fr.F);
+  const size_t V3 = static_cast<size_t>(m.num_vertices) * 3;
+  for (int f = 0; f < fr.F; ++f) {
+    frames[f].name = "frame_" + std::to_string(f);
+    frames[f].scan_points.assign(scans.vertices.begin() + f * V3, scans.vertices.begin() + (f + 1) * V3);
+    frames[f].scan_normals.assign(scans.normals.begin() + f * V3, scans.normals.begin() + (f + 1) * V3);
+    frames[f].pose.assign(fr.poses.begin() + f * J * 3, fr.poses.begin() + (f + 1) * J * 3);
+    frames[f].trans.assign(fr.trans.begin() + f * 3, fr.trans.begin() + (f + 1) * 3);
+  }
+  // Stand-in network: r = 0, nh = +z, w = the body's weights, network layout [C][ld], j = f*Q + i.
+  const size_t ld = static_cast<size_t>(B) * Q;
+  std::vector<float> nh(3 * ld, 0.f), w(J * ld);
+  std::fill(nh.begin() + 2 * ld, nh.end(), 1.f);
+  for (int k = 0; k < J; ++k)
+    for (int f = 0; f < B; ++f)
+      for (int i = 0; i < Q; ++i) w[k * ld + f * Q + i] = q.w_body[static_cast<size_t>(k) * Q + i];
+  Buffer r = Buffer::from(rt, std::vector<float>(3 * ld, 0.f)), nhb = Buffer::from(rt, nh), wb = Buffer::from(rt, w);
+  StageNet net;
+  net.forward = [](bool) {};
+  net.backward = [](const nn::PointView&, const nn::PointView&, const nn::PointView*) {};
+  net.coord = [&] { return nn::PointView{r.mem(), 0, 3, ld, ld}; };
+  net.normal = [&] { return nn::PointView{nhb.mem(), 0, 3, ld, ld}; };
+  net.weights = [&] { return nn::PointView{wb.mem(), 0, static_cast<size_t>(J), ld, ld}; };
+  net.ld = ld;
+  Stage stage(rt, cfg, s, q, B, net, q.d_bhat, nullptr, nullptr, false);
+  const FrameStore st = make_frame_store(rt, s, frames, cfg.scan_points, 1, false, true);
+  for (const std::vector<int>& idx : {std::vector<int>{2, 0}, std::vector<int>{1, 2}}) {
+    stage.load(rt, st, idx);
+    stage.forward(rt, true);
+    const StepLosses l = stage.losses_and_backward(rt, 0);
+    EXPECT_LT(l.terms.at("reproj"), 1e-10);  // mean |e|^2, m^2
+  }
+  const FrameStore no_bhat = make_frame_store(rt, s, frames, cfg.scan_points, 1, false, false);
+  stage.load(rt, no_bhat, {0, 1});
+  stage.forward(rt, true);
+  test::expect_error([&] { stage.losses_and_backward(rt, 0); }, ErrorCode::kInvalidArgument, {"with_bhat"});
 }

@@ -224,6 +224,30 @@ PosedMeshes pose_cpu(const BodyModel& m, const PoseBatch& b) {
   return out;
 }
 
+std::vector<float> rest_vertices_cpu(const BodyModel& m, const PoseBatch& b) {
+  const JointTransforms jt = forward_kinematics(m, b);
+  const int V = m.num_vertices, P = m.num_pose_basis;
+  const bool pose_bs = P > 0;
+  if (pose_bs)
+    require(P == 9 * (m.num_joints - 1) && m.posedirs.size() == static_cast<size_t>(V) * 3 * P, ErrorCode::kInvalidSize,
+            "rest_vertices_cpu: model '" + m.name + "': posedirs must be V*3*9(J-1)");
+  const std::vector<float> shaped = shaped_vertices(m, b.betas);
+  std::vector<float> out(static_cast<size_t>(b.frames) * V * 3);
+  for (int f = 0; f < b.frames; ++f) {
+    const float* feat = pose_bs ? &jt.pose_feature[static_cast<size_t>(f) * P] : nullptr;
+    for (int i = 0; i < V; ++i)
+      for (int k = 0; k < 3; ++k) {
+        double x = shaped[i * 3 + k];
+        if (pose_bs) {
+          const float* d = &m.posedirs[(static_cast<size_t>(i) * 3 + k) * P];
+          for (int p = 0; p < P; ++p) x += double(d[p]) * feat[p];
+        }
+        out[(static_cast<size_t>(f) * V + i) * 3 + k] = static_cast<float>(x);
+      }
+  }
+  return out;
+}
+
 // ---- device ----
 
 BodyPoser::BodyPoser(Runtime& rt, const BodyModel& model) : rt_(rt), model_(model) {
@@ -267,12 +291,13 @@ void BodyPoser::update_shape(const std::vector<float>& betas) {
   have_shape_ = true;
 }
 
-JointTransforms BodyPoser::pose(const PoseBatch& batch, Buffer& vertices, Buffer& normals) {
+JointTransforms BodyPoser::pose(const PoseBatch& batch, Buffer& vertices, Buffer& normals, Buffer* rest) {
   JointTransforms jt = forward_kinematics(model_, batch);
   const int V = model_.num_vertices, J = model_.num_joints, P = model_.num_pose_basis, F = batch.frames;
   const size_t out_bytes = static_cast<size_t>(F) * V * 3 * sizeof(float);
   if (!vertices || vertices.bytes() < out_bytes) vertices = Buffer(rt_, out_bytes);
   if (!normals || normals.bytes() < out_bytes) normals = Buffer(rt_, out_bytes);
+  if (rest && (!*rest || rest->bytes() < out_bytes)) *rest = Buffer(rt_, out_bytes);
   if (F == 0) return jt;
   update_shape(batch.betas);
   // Upload the 3×4 part of every A_j (the last row is always 0 0 0 1) and the pose features.
@@ -294,7 +319,7 @@ JointTransforms BodyPoser::pose(const PoseBatch& batch, Buffer& vertices, Buffer
   }
   cl_kernel k = rt_.kernel("body_pose", "skirt_body_pose_skin");
   set_args(k, cl_int(V), cl_int(J), cl_int(P), cl_int(F), shaped_, rest_normals_, posedirs_, features_, weights_,
-           transforms_, vertices, normals);
+           transforms_, vertices, normals, cl_int(rest != nullptr), rest ? *rest : vertices);
   launch2d(rt_, k, static_cast<size_t>(V), static_cast<size_t>(G), 64, 1);
   return jt;
 }

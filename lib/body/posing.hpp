@@ -72,6 +72,9 @@ JointTransforms forward_kinematics(const BodyModel& model, const PoseBatch& batc
 
 // CPU reference (Eigen): shape + pose blend shapes, LBS of vertices and normals, translation.
 PosedMeshes pose_cpu(const BodyModel& model, const PoseBatch& batch);
+// CPU reference of the zero-pose body with shape and pose blend shapes per frame (frames*V*3): the
+// vertices LBS is applied to, i.e. the reference's canonical body b-hat (subj_body_v_cano_bs).
+std::vector<float> rest_vertices_cpu(const BodyModel& model, const PoseBatch& batch);
 
 // Device posing of one body model: uploads the model once, skins batches of frames on the device.
 // Keeps its own host copy of the model (without posedirs, which stay on the device).
@@ -81,7 +84,8 @@ class BodyPoser {
 
   // Poses `batch` (FK on the host, blend shapes + skinning on the device). Writes frames*V*3 floats
   // into `vertices` and `normals` (reallocated when too small) and returns the joint transforms.
-  JointTransforms pose(const PoseBatch& batch, Buffer& vertices, Buffer& normals);
+  // With `rest`, also the zero-pose vertices with shape and pose blend shapes (as rest_vertices_cpu).
+  JointTransforms pose(const PoseBatch& batch, Buffer& vertices, Buffer& normals, Buffer* rest = nullptr);
   // Convenience: the same, read back to host memory.
   PosedMeshes pose_to_host(const PoseBatch& batch);
 

@@ -214,7 +214,7 @@ void unpack(const std::vector<float>& g, int f, int Q, int gpad, float* out) {
 void Animator::animate(const std::vector<float>& poses, const std::vector<float>& trans, int frames,
                        std::vector<float>& points, std::vector<float>& normals) {
   require(frames >= 1, ErrorCode::kInvalidSize, "animate: no frames");
-  const PosedFrames posed = pose_frames(rt_, *subject_, poses, trans, frames, false);  // validates NaN/sizes
+  const PosedFrames posed = pose_frames(rt_, *subject_, poses, trans, frames, false, false);  // validates NaN/sizes
   const int Q = num_points(), gpad = stage_->pred().pad;
   points.assign(static_cast<size_t>(frames) * Q * 3, 0.f);
   normals.assign(points.size(), 0.f);
@@ -278,7 +278,7 @@ void Animator::upsample_frame(const float* pose, const float* trans, const Upsam
 void Animator::animate_device(const std::vector<float>& poses, const std::vector<float>& trans, int frames,
                               cl_mem points, cl_mem normals) {
   require(frames >= 1, ErrorCode::kInvalidSize, "animate: no frames");
-  const PosedFrames posed = pose_frames(rt_, *subject_, poses, trans, frames, false);  // validates NaN/sizes
+  const PosedFrames posed = pose_frames(rt_, *subject_, poses, trans, frames, false, false);  // validates NaN/sizes
   const unsigned Q = static_cast<unsigned>(num_points()), gpad = static_cast<unsigned>(stage_->pred().pad);
   require(static_cast<size_t>(frames) * Q * 3 <= 0xFFFFFFFFu, ErrorCode::kInvalidSize,
           "animate: more than 2^32 output floats in one call");
@@ -323,7 +323,7 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
             "evaluate: this animator is bound to other points than the avatar's queries");
   }
   require(!frames.empty(), ErrorCode::kInvalidSize, "evaluate: no frames");
-  const FrameStore st = make_frame_store(rt_, *subject_, frames, scan_points, 0, false);
+  const FrameStore st = make_frame_store(rt_, *subject_, frames, scan_points, 0, false, false);
   const int F = st.frames(), Q = num_points(), gpad = stage_->pred().pad;
   geometry::Metrics total;
   geometry::PointGrid grid;

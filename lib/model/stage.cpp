@@ -59,6 +59,9 @@ void Stage::load(Runtime& rt, const FrameStore& st, const std::vector<int>& idx)
   PhaseScope ph(rt, "load");
   const size_t Q = q_.Q, RR = static_cast<size_t>(s_.posmap_res()) * s_.posmap_res();
   const Buffer& b_all = coarse_ ? st.posed.b_coarse : st.posed.b_fine;
+  const Buffer& bhat_all = coarse_ ? st.posed.bhat_coarse : st.posed.bhat_fine;
+  frame_bhat_ = reproj_ && static_cast<bool>(bhat_all);
+  if (frame_bhat_ && !bhat_) bhat_ = zeros(rt, static_cast<size_t>(frames_) * 3 * Q);
   if (!scan_.frames || scan_.pad != st.spad) {
     std::vector<int> counts(frames_, st.spad);
     scan_ = geometry::PointBatch::allocate(rt, counts, geometry::BatchLayout::kFrameMajor, st.spad);
@@ -68,6 +71,7 @@ void Stage::load(Runtime& rt, const FrameStore& st, const std::vector<int>& idx)
     const size_t s = static_cast<size_t>(idx[f]);
     copy_device(rt, st.posed.A.mem(), s * J_ * 48, A_.mem(), f * J_ * 48, J_ * 48);
     copy_device(rt, b_all.mem(), s * 3 * Q * 4, b_.mem(), f * 3 * Q * 4, 3 * Q * 4);
+    if (frame_bhat_) copy_device(rt, bhat_all.mem(), s * 3 * Q * 4, bhat_.mem(), f * 3 * Q * 4, 3 * Q * 4);
     const size_t sb = 3 * static_cast<size_t>(st.spad) * 4;
     copy_device(rt, st.scans.mem(), s * sb, scan_.xyz.mem(), f * sb, sb);
     copy_device(rt, st.scan_normals.mem(), s * sb, scan_n_.mem(), f * sb, sb);
@@ -110,7 +114,7 @@ ComposeArgs Stage::compose_args() const {
   }
   a.base = {base_.mem(), 0, a.Q};
   a.reproj = reproj_;
-  a.bhat = {q_.d_bhat.mem(), 0, a.Q};
+  a.bhat = frame_bhat_ ? Strided{bhat_.mem(), 3 * a.Q, a.Q} : Strided{q_.d_bhat.mem(), 0, a.Q};
   a.b = {b_.mem(), 3 * a.Q, a.Q};
   a.gpad = static_cast<unsigned>(pred_.pad);
   return a;
@@ -126,6 +130,9 @@ void Stage::forward(Runtime& rt, bool training) {
 StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
   using namespace geometry;
   const auto& L = cfg_.loss;
+  // With pose blend shapes the shared b-hat lacks them and T'(w_body)[b-hat; 1] != b (method.md §1).
+  require(!reproj_ || frame_bhat_ || !has_pose_blend_shapes(s_.body()), ErrorCode::kInvalidArgument,
+          "Stage: L_reproj on a body with pose blend shapes needs a frame store made with_bhat");
   std::optional<PhaseScope> ph;
   ph.emplace(rt, "knn");
   grid_scan_.build(rt, scan_);

@@ -47,7 +47,8 @@ class Stage {
   Stage(Runtime& rt, const ModelConfig& cfg, const Subject& s, const QueryData& q, int frames, StageNet net,
         const Buffer& base, const Buffer* w_fixed, const Buffer* w_target, bool is_coarse);
 
-  // Copies frames idx[0..frames) of the store into the batch buffers (A, posed body, posmaps, scans).
+  // Copies frames idx[0..frames) of the store into the batch buffers (A, posed body, its per-frame
+  // b-hat when the store has one and the stage uses L_reproj, posmaps, scans).
   void load(Runtime& rt, const FrameStore& store, const std::vector<int>& idx);
   // Copies joint transforms (and posmaps) of frames [first, first + count), count <= frames(), for
   // inference only (slots past count keep their previous contents).
@@ -76,8 +77,9 @@ class Stage {
   const Buffer* w_target_;
   bool coarse_;
   bool reproj_, lbs_loss_;
+  bool frame_bhat_ = false;  // bhat_ holds the batch's per-frame b-hat (else q_.d_bhat is shared)
   int J_;
-  Buffer A_, b_, w_target_geo_;
+  Buffer A_, b_, bhat_, w_target_geo_;
   geometry::PointBatch pred_, scan_;
   Buffer n_, disp_, e_, w_geo_, scan_n_;
   Buffer dx_, dn_, ddisp_, de_, dw_geo_;

@@ -84,8 +84,10 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
   return field::LbsField::build(rt, body, fc);
 }
 
+bool has_pose_blend_shapes(const body::BodyModel& body) { return body.num_pose_basis > 0 && !body.posedirs.empty(); }
+
 PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>& poses, const std::vector<float>& trans,
-                        int F, bool with_coarse) {
+                        int F, bool with_coarse, bool with_bhat) {
   const auto& body = s.body();
   const int J = body.num_joints, V = body.num_vertices;
   body::PoseBatch batch;
@@ -94,20 +96,23 @@ PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>&
   batch.trans = trans;
   batch.betas = s.betas();
   body::BodyPoser poser(rt, body);
-  Buffer verts, normals;
-  const auto jt = poser.pose(batch, verts, normals);  // validates sizes and NaN/Inf
+  // Without pose blend shapes every frame's b-hat is the shaped body (QueryData::bhat): nothing to store.
+  const bool frame_bhat = with_bhat && has_pose_blend_shapes(body);
+  Buffer verts, normals, rest;
+  const auto jt = poser.pose(batch, verts, normals, frame_bhat ? &rest : nullptr);  // validates sizes and NaN/Inf
   PosedFrames out;
   out.frames = F;
   std::vector<float> a34(static_cast<size_t>(F) * J * 12);
   for (size_t i = 0; i < static_cast<size_t>(F) * J; ++i) std::copy_n(&jt.A[i * 16], 12, &a34[i * 12]);
   out.A = Buffer::from(rt, a34);
   const size_t vstride = static_cast<size_t>(V) * 3;
-  auto at_queries = [&](const QueryData& q, Buffer& dst) {
+  auto at_queries = [&](const QueryData& q, Buffer& dst, Buffer* dst_bhat) {
     body::BaryInterpolator interp = body::BaryInterpolator::for_queries(rt, body, q.set);
     interp.interpolate(verts, 3, F, vstride, dst, false, 3 * static_cast<size_t>(q.Q), 1, q.Q);
+    if (dst_bhat) interp.interpolate(rest, 3, F, vstride, *dst_bhat, false, 3 * static_cast<size_t>(q.Q), 1, q.Q);
   };
-  at_queries(s.fine(), out.b_fine);
-  if (with_coarse) at_queries(s.coarse(), out.b_coarse);
+  at_queries(s.fine(), out.b_fine, frame_bhat ? &out.bhat_fine : nullptr);
+  if (with_coarse) at_queries(s.coarse(), out.b_coarse, frame_bhat ? &out.bhat_coarse : nullptr);
   const size_t RR = static_cast<size_t>(s.posmap_res()) * s.posmap_res();
   body::BaryInterpolator pm = body::BaryInterpolator::for_posmap(rt, body, s.posmap_raster());
   pm.interpolate(verts, 3, F, vstride, out.posmaps, false, 3 * RR, 1, RR);
@@ -115,7 +120,7 @@ PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>&
 }
 
 FrameStore make_frame_store(Runtime& rt, const Subject& s, const std::vector<CaptureFrame>& frames, int scan_points,
-                            uint32_t seed, bool with_coarse) {
+                            uint32_t seed, bool with_coarse, bool with_bhat) {
   const int F = static_cast<int>(frames.size());
   require(F > 0, ErrorCode::kInvalidSize, "no frames to prepare");
   const int J = s.joints();
@@ -129,7 +134,7 @@ FrameStore make_frame_store(Runtime& rt, const Subject& s, const std::vector<Cap
       trans.insert(trans.end(), f.trans.begin(), f.trans.end());
   }
   FrameStore st;
-  st.posed = pose_frames(rt, s, poses, trans, F, with_coarse);
+  st.posed = pose_frames(rt, s, poses, trans, F, with_coarse, with_bhat);
   int maxn = 0;
   for (const auto& f : frames) maxn = std::max(maxn, std::min(scan_points, static_cast<int>(f.scan_points.size() / 3)));
   st.spad = static_cast<int>(round_up(static_cast<size_t>(maxn), 128));

@@ -21,6 +21,7 @@ namespace skirt::model {
 struct QueryData {
   body::QuerySet set;
   int Q = 0;
+  // bhat: the shaped body without pose blend shapes (L_reproj's b-hat only for bodies without them).
   std::vector<float> tpos, tnrm, bhat, w_body, uv;  // [3][Q], [3][Q], [3][Q], [J][Q], [2][Q]
   Buffer d_tpos, d_tnrm, d_bhat, d_w_body, d_uv;
 };
@@ -50,6 +51,9 @@ class Subject {
 // The pre-diffused LBS field of a body at the config's grid (the L_LBS target, ablation (b)'s weights).
 field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const ModelConfig& cfg);
 
+// True when the body carries pose blend shapes, so L_reproj's b-hat differs from frame to frame.
+bool has_pose_blend_shapes(const body::BodyModel& body);
+
 // Posed-body data of frames on device, laid out per frame.
 struct PosedFrames {
   int frames = 0;
@@ -57,11 +61,15 @@ struct PosedFrames {
   Buffer b_coarse;  // [F][3][Qc] posed body at the coarse queries
   Buffer b_fine;    // [F][3][Qf]
   Buffer posmaps;   // [F][3][R][R] UNet input (posed body in UV space, background 0)
+  // L_reproj's canonical body b-hat per frame: zero pose with shape and pose blend shapes, [F][3][Q].
+  // Empty unless requested and the body has pose blend shapes (else QueryData::bhat is every frame's).
+  Buffer bhat_coarse, bhat_fine;
 };
 
-// Poses `poses` (F*J*3) with translations (F*3 or empty) and fills PosedFrames on device.
+// Poses `poses` (F*J*3) with translations (F*3 or empty) and fills PosedFrames on device; with_bhat
+// adds the per-frame b-hat (bodies with pose blend shapes only).
 PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>& poses, const std::vector<float>& trans,
-                        int frames, bool with_coarse);
+                        int frames, bool with_coarse, bool with_bhat);
 
 // All frames of a capture split on device: posed data plus scans subsampled to a fixed count.
 struct FrameStore {
@@ -73,8 +81,9 @@ struct FrameStore {
   int frames() const { return posed.frames; }
 };
 
+// with_bhat: the per-frame b-hat for L_reproj (see PosedFrames).
 FrameStore make_frame_store(Runtime& rt, const Subject& s, const std::vector<CaptureFrame>& frames, int scan_points,
-                            uint32_t seed, bool with_coarse);
+                            uint32_t seed, bool with_coarse, bool with_bhat);
 
 // Copies `bytes` from src+src_off to dst+dst_off on the device queue (no host round trip).
 void copy_device(Runtime& rt, cl_mem src, size_t src_off, cl_mem dst, size_t dst_off, size_t bytes);

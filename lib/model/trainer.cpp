@@ -204,7 +204,9 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   const QueryData& qc = subject.coarse();
   const QueryData& qf = subject.fine();
   const int J = subject.joints(), B = cfg.batch;
-  const FrameStore st = make_frame_store(rt, subject, cap.frames, cfg.scan_points, cfg.seed, cfg.needs_coarse());
+  const bool reproj = cfg.predicts_weights() && cfg.loss.reproj > 0;  // the fine stage's L_reproj needs b-hat
+  const FrameStore st =
+      make_frame_store(rt, subject, cap.frames, cfg.scan_points, cfg.seed, cfg.needs_coarse(), reproj);
   const std::string hash = training_hash(cfg, cap);
   TrainResult result;
   Loop loop(rt, cfg, st, opt, hash, (cfg.needs_coarse() ? cfg.coarse.epochs : 0) + cfg.fine.epochs);
