@@ -1,5 +1,5 @@
 // geom_reduce.cl: pass 2 of the loss reductions (per-frame partial sums -> per-frame means and one
-// scalar slot) and the point-adaptive weights from kNN radii.
+// scalar slot), per-frame moments, and the point-adaptive weights from kNN radii.
 
 #ifndef GEOM_RWG
 #define GEOM_RWG 128
@@ -37,26 +37,70 @@ __kernel void skirt_geom_reduce(__global const float* partial, const uint groups
   if (lid == 0) out[slot] = mode == 0 ? total / (points * comp_div) : mean_sum / (float)frames;
 }
 
-// Point-adaptive weights from radii d (per-point [f*pad + i]), with the batch mean at stats[mean_slot] and
-// the biased variance at stats[var_slot]; std is the unbiased one (torch.std), n_total points.
-// binary: 1 if d < mean + std else 0; smooth: 2^(-z/2), z = (d - mean)/std clamped at 20 (z = 0 if std = 0).
-// Padding entries get weight 0.
+// Sum of v over the work-group of GEOM_RWG (tree order), returned to every work-item, which must all call it.
+inline float geom_rwg_sum(__local float* s, float v) {
+  const uint lid = get_local_id(0);
+  s[lid] = v;
+  barrier(CLK_LOCAL_MEM_FENCE);
+  for (uint o = GEOM_RWG / 2; o > 0; o >>= 1) {
+    if (lid < o) s[lid] += s[lid + o];
+    barrier(CLK_LOCAL_MEM_FENCE);
+  }
+  const float total = s[0];
+  barrier(CLK_LOCAL_MEM_FENCE);  // s is reused by the next call
+  return total;
+}
+
+// Per-frame mean and biased variance (two passes) of per-point x [f*pad + i], i < counts[f]; one
+// work-group of GEOM_RWG per frame. frame_stats[2f] = mean, frame_stats[2f + 1] = variance.
+__kernel void skirt_geom_frame_moments(__global const float* x, __global const int* counts, const uint pad,
+                                       __global float* frame_stats, __local float* scratch) {
+  const uint lid = get_local_id(0), f = get_group_id(0);
+  const uint n = (uint)counts[f];
+  __global const float* xf = x + (size_t)f * pad;
+  float s = 0.f;
+  for (uint i = lid; i < n; i += GEOM_RWG) s += xf[i];
+  const float mean = geom_rwg_sum(scratch, s) / (float)max(n, 1u);
+  float q = 0.f;
+  for (uint i = lid; i < n; i += GEOM_RWG) {
+    const float e = xf[i] - mean;
+    q += e * e;
+  }
+  const float var = geom_rwg_sum(scratch, q) / (float)max(n, 1u);
+  if (lid == 0) {
+    frame_stats[2 * f] = mean;
+    frame_stats[2 * f + 1] = var;
+  }
+}
+
+// Point-adaptive weights from radii d (per-point [f*pad + i]), as the reference's
+// get_adaptive_point_loss_weights with use_thres: the threshold is mean + std over the whole batch
+// (mean at stats[mean_slot], biased variance at stats[var_slot], n_total points; std unbiased as
+// torch.std), and points below it get weight 1. Above it, binary gives 0 and smooth 2^(-z/2) with
+// z = (d - mean_f)/std_f from the point's own frame (frame_stats: [2f] mean, [2f + 1] biased variance,
+// unused when binary), clamped at 20; z = 0 where std_f = 0. Padding entries get weight 0.
 __kernel void skirt_geom_adaptive_weights(__global const float* d, __global const int* counts, const uint pad,
                                           __global const float* stats, const uint mean_slot, const uint var_slot,
-                                          const float n_total, const int binary, __global float* w) {
+                                          const float n_total, const int binary, __global const float* frame_stats,
+                                          __global float* w) {
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= pad) return;
-  if (i >= (uint)counts[f]) {
+  const int n_f = counts[f];
+  if (i >= (uint)n_f) {
     w[f * pad + i] = 0.f;
     return;
   }
   const float mean = stats[mean_slot];
   const float sd = n_total > 1.f ? sqrt(stats[var_slot] * n_total / (n_total - 1.f)) : 0.f;
   const float x = d[f * pad + i];
-  if (binary) {
-    w[f * pad + i] = x < mean + sd ? 1.f : 0.f;
+  if (x < mean + sd) {
+    w[f * pad + i] = 1.f;
+  } else if (binary) {
+    w[f * pad + i] = 0.f;
   } else {
-    const float z = sd > 0.f ? fmin((x - mean) / sd, 20.f) : 0.f;
+    const float nf = (float)n_f;
+    const float sd_f = nf > 1.f ? sqrt(frame_stats[2 * f + 1] * nf / (nf - 1.f)) : 0.f;
+    const float z = sd_f > 0.f ? fmin((x - frame_stats[2 * f]) / sd_f, 20.f) : 0.f;
     w[f * pad + i] = exp2(-0.5f * z);
   }
 }

@@ -334,9 +334,9 @@ TEST(GeometryLoss, AdaptiveWeightsMatchCpu) {
   const PointBatch pred = PointBatch::upload(rt, pts);
   LossWorkspace ws(rt, 4);
   PointGrid grid;
-  Buffer radius, weights;
+  Buffer radius, weights, frame_stats;
   for (AdaptiveMode mode : {AdaptiveMode::kBinary, AdaptiveMode::kSmooth}) {
-    point_adaptive_weights(rt, ws, grid, pred, mode, radius, weights, 1, 2);
+    point_adaptive_weights(rt, ws, grid, pred, mode, radius, weights, frame_stats, 1, 2);
     const Frames r = download_scalars(rt, pred, radius);
     for (int f = 0; f < 2; ++f) {
       const std::vector<float> rr = knn_radius_cpu(pts[f], 5);
@@ -357,6 +357,61 @@ TEST(GeometryLoss, AdaptiveWeightsMatchCpu) {
         zeros_seen += got[f][i] == 0.f;
       }
     if (mode == AdaptiveMode::kBinary) EXPECT_GT(zeros_seen, 0);  // the outliers are cut
+  }
+}
+
+// The reference (get_adaptive_point_loss_weights, use_thres): points below the whole batch's mean + std
+// get weight 1 in both modes; above it smooth gives 2^(-z/2) with z normalised over the point's own
+// frame. Two frames of different spread make per-frame and batch statistics disagree.
+TEST(GeometryLoss, AdaptiveSmoothWeightsThresholdOnBatchAndNormalisePerFrame) {
+  Runtime& rt = test::runtime();
+  Frames r(2);  // frame 0: dense with sparse points far out; frame 1: narrower, shifted, a short tail
+  for (float u : test::random_floats(300, 71, 0.f, 1.f)) r[0].push_back(0.01f + 0.01f * u);
+  for (int i = 0; i < 12; ++i) r[0].push_back(0.08f + 0.02f * i);
+  for (float u : test::random_floats(200, 72, 0.f, 1.f)) r[1].push_back(0.05f + 0.02f * u);
+  for (int i = 0; i < 10; ++i) r[1].push_back(0.09f + 0.005f * i);
+  const PointBatch layout = PointBatch::allocate(rt, {static_cast<int>(r[0].size()), static_cast<int>(r[1].size())});
+  const Buffer radius = upload_scalars(rt, layout, r);
+  LossWorkspace ws(rt, 4);
+  Buffer weights, frame_stats;
+  // Plain statistics: [0] the batch, [1 + f] frame f (mean, unbiased std).
+  std::vector<std::pair<double, double>> st;
+  for (int g = -1; g < 2; ++g) {
+    double s = 0, ss = 0, n = 0;
+    for (int f = 0; f < 2; ++f)
+      if (g < 0 || g == f)
+        for (float d : r[f]) s += d, n += 1;
+    const double m = s / n;
+    for (int f = 0; f < 2; ++f)
+      if (g < 0 || g == f)
+        for (float d : r[f]) ss += (d - m) * (d - m);
+    st.push_back({m, std::sqrt(ss / (n - 1))});
+  }
+  const double thr = st[0].first + st[0].second;
+  for (AdaptiveMode mode : {AdaptiveMode::kBinary, AdaptiveMode::kSmooth}) {
+    const bool binary = mode == AdaptiveMode::kBinary;
+    adaptive_weights_from_radii(rt, ws, layout, radius, mode, weights, frame_stats, 1, 2);
+    const Frames got = download_scalars(rt, layout, weights), ref = adaptive_weights_ref(r, binary);
+    int below = 0, above = 0, batch_z_differs = 0;
+    for (int f = 0; f < 2; ++f)
+      for (size_t i = 0; i < r[f].size(); ++i) {
+        const double d = r[f][i];
+        ASSERT_NEAR(got[f][i], ref[f][i], 1e-4f * ref[f][i] + 1e-6f) << "frame " << f << " point " << i;
+        ASSERT_GT(std::fabs(d - thr), 1e-6) << "a radius on the threshold: pick other values";
+        if (d < thr) {
+          ASSERT_EQ(got[f][i], 1.f) << "frame " << f << " point " << i;
+          ++below;
+          continue;
+        }
+        ++above;
+        const double z = std::fmin((d - st[1 + f].first) / st[1 + f].second, 20.0);
+        const double zb = std::fmin((d - st[0].first) / st[0].second, 20.0);
+        ASSERT_NEAR(got[f][i], binary ? 0.0 : std::exp2(-0.5 * z), 1e-5) << "frame " << f << " point " << i;
+        batch_z_differs += std::fabs(std::exp2(-0.5 * z) - std::exp2(-0.5 * zb)) > 0.05;
+      }
+    EXPECT_GT(below, 300);
+    EXPECT_GT(above, 15);
+    if (!binary) EXPECT_GT(batch_z_differs, 8);  // batch statistics would give other smooth weights
   }
 }
 

@@ -173,28 +173,35 @@ HostIndex nearest_ref(const HostFrames& targets, const HostFrames& queries) {
 }
 
 HostFrames adaptive_weights_ref(const HostFrames& radii, bool binary) {
-  double sum = 0;
-  size_t n = 0;
-  for (const auto& f : radii)
-    for (float d : f) {
-      sum += d;
-      ++n;
-    }
-  const double mean = sum / n;
-  double ss = 0;
-  for (const auto& f : radii)
-    for (float d : f) ss += (d - mean) * (d - mean);
-  const double sd = n > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
+  // Mean and unbiased std of the values of frames [f0, f1).
+  auto stats = [&](size_t f0, size_t f1, double& mean, double& sd) {
+    double sum = 0;
+    size_t n = 0;
+    for (size_t f = f0; f < f1; ++f)
+      for (float d : radii[f]) sum += d, ++n;
+    mean = n ? sum / n : 0.0;
+    double ss = 0;
+    for (size_t f = f0; f < f1; ++f)
+      for (float d : radii[f]) ss += (d - mean) * (d - mean);
+    sd = n > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
+  };
+  double mean, sd;
+  stats(0, radii.size(), mean, sd);
   HostFrames w(radii.size());
-  for (size_t f = 0; f < radii.size(); ++f)
+  for (size_t f = 0; f < radii.size(); ++f) {
+    double mean_f, sd_f;
+    stats(f, f + 1, mean_f, sd_f);
     for (float d : radii[f]) {
-      if (binary) {
-        w[f].push_back(d < mean + sd ? 1.f : 0.f);
+      if (d < mean + sd) {
+        w[f].push_back(1.f);
+      } else if (binary) {
+        w[f].push_back(0.f);
       } else {
-        const double z = sd > 0 ? std::fmin((d - mean) / sd, 20.0) : 0.0;
+        const double z = sd_f > 0 ? std::fmin((d - mean_f) / sd_f, 20.0) : 0.0;
         w[f].push_back(static_cast<float>(std::exp2(-0.5 * z)));
       }
     }
+  }
   return w;
 }
 

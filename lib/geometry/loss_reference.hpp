@@ -35,7 +35,8 @@ RefTerm latent_l2_ref(const std::vector<float>& z);
 // Brute-force nearest indices per frame (targets, queries).
 HostIndex nearest_ref(const HostFrames& targets, const HostFrames& queries);
 
-// Weights from per-frame radii: statistics over the whole batch, unbiased std (see adaptive_weights.hpp).
+// Weights from per-frame radii: threshold from whole-batch statistics, smooth z from per-frame ones,
+// unbiased std (see adaptive_weights.hpp).
 HostFrames adaptive_weights_ref(const HostFrames& radii, bool binary);
 
 struct MetricsRef {

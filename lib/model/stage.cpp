@@ -146,7 +146,7 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
     point_adaptive_weights(
         rt, *ws_, grid_adapt_, pred_,
         cfg_.adaptive == AdaptiveMode::kBinary ? geometry::AdaptiveMode::kBinary : geometry::AdaptiveMode::kSmooth,
-        radius_, lambda_, kAdaptMean, kAdaptVar);
+        radius_, lambda_, adapt_frame_stats_, kAdaptMean, kAdaptVar);
   auto lam = [&](const char* term) -> const Buffer* { return adapt && cfg_.adaptive_on(term) ? &lambda_ : nullptr; };
   ph.reset();
   ph.emplace(rt, "losses");

@@ -85,7 +85,7 @@ class Stage {
   Buffer dx_, dn_, ddisp_, de_, dw_geo_;
   nn::PointTensor dr_, dnh_, dw_;
   geometry::PointGrid grid_pred_, grid_scan_, grid_adapt_;
-  Buffer idx_s2p_, d2_s2p_, idx_p2s_, d2_p2s_, radius_, lambda_;
+  Buffer idx_s2p_, d2_s2p_, idx_p2s_, d2_p2s_, radius_, lambda_, adapt_frame_stats_;
   std::unique_ptr<geometry::LossWorkspace> ws_;
 };
 
