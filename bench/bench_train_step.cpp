@@ -11,7 +11,8 @@
 // <phase>_ms (a second, logged step per iteration: rt.finish() around each phase), its share of the
 // logged step and, for the network phases, GFLOP/s; sizes (queries, scan_points, joints, ...) so
 // that the PyTorch peer (bench/torch_train_step.py, scripts/bench_vs_torch.sh) runs the same shapes.
-// SKIRT_BENCH_STEP_PRESETS=quick limits the run to one preset.
+// SKIRT_BENCH_STEP_PRESETS=quick limits the run to one preset; SKIRT_BENCH_STEP_CONFIG='{"fine":
+// {"unet_nf": 16}}' applies config overrides to every preset (for sizing a preset).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -24,6 +25,7 @@
 
 #include "bench_support.hpp"
 #include "body/procedural_body.hpp"
+#include "io/json_config.hpp"
 #include "model/config.hpp"
 #include "model/networks.hpp"
 #include "model/stage.hpp"
@@ -53,7 +55,8 @@ bool preset_enabled(const char* name) {
 // One batch of synthetic long-dress frames (scan points at the preset's count), made once per preset.
 const Capture& capture(const ModelConfig& cfg) {
   static std::map<std::string, Capture> cache;
-  auto it = cache.find(cfg.preset);
+  const std::string key = cfg.preset + "/" + std::to_string(cfg.batch) + "/" + std::to_string(cfg.scan_points);
+  auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   synth::SynthOptions so;
   so.outfit = synth::OutfitKind::kLongDress;
@@ -72,7 +75,7 @@ const Capture& capture(const ModelConfig& cfg) {
     f.trans = st.trans;
     cap.frames.push_back(f);
   });
-  return cache.emplace(cfg.preset, std::move(cap)).first->second;
+  return cache.emplace(key, std::move(cap)).first->second;
 }
 
 // The FLOPs of a phase's network work (forward multiply-adds; backward counted as 2x).
@@ -168,7 +171,9 @@ bool prepare(benchmark::State& state, bool coarse, StepSetup& s) {
     return false;
   }
   state.SetLabel(name);
-  s.cfg = make_config(name, "skirt");
+  const char* over = std::getenv("SKIRT_BENCH_STEP_CONFIG");
+  s.cfg = make_config(name, "skirt", over ? io::parse_json(over, "SKIRT_BENCH_STEP_CONFIG") : io::json(),
+                      "SKIRT_BENCH_STEP_CONFIG");
   s.cap = &capture(s.cfg);
   s.subject = std::make_unique<Subject>(rt(), s.cap->body, s.cap->betas, s.cfg);
   const bool reproj = !coarse && s.cfg.predicts_weights() && s.cfg.loss.reproj > 0;
