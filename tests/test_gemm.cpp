@@ -93,12 +93,15 @@ TEST(Gemm, AllTransposesAlphaBetaOffsetsAndLeadingDimensions) {
 }
 
 TEST(Gemm, SkinnyInnerDimensionForBackwardOfHeads) {
-  // dX = dY · W for the 256 -> 3 head: k = 3 goes to the small-k kernel.
+  // dX = dY · W for the 256 -> 3 head: k = 3 goes to the small-k kernel (CPU devices take the CPU
+  // kernel, tested in test_gemm_cpu; it is off here so the skinny kernels are tested everywhere).
+  gemm_set_cpu_kernel(GemmCpuKernel::kNever);
   Case c{Trans::kNo, Trans::kNo, 1000, 256, 3, 1.f, 0.f};
   EXPECT_STREQ(gemm_path(test::runtime(), c.ta, c.tb, c.m, c.n, c.k), "skinny");
   EXPECT_LE(run_case(c, 5), tol(3, 1.f));
   Case d{Trans::kNo, Trans::kNo, 1000, 256, 3, 2.f, 1.f};
   EXPECT_LE(run_case(d, 6), tol(3, 2.f));
+  gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
 }
 
 TEST(Gemm, LongInnerDimensionIsSplitAndSummed) {
@@ -122,25 +125,32 @@ TEST(Gemm, BetaZeroIgnoresGarbageInC) {
 
 TEST(Gemm, StridedBatchBothRoutes) {
   Runtime& rt = test::runtime();
-  for (size_t n : {size_t(3), size_t(64)}) {
-    const size_t m = 300, k = 32, batch = 3;
-    auto ha = test::random_floats(m * k * batch, 1), hb = test::random_floats(n * k * batch, 2);
-    Buffer da = Buffer::from(rt, ha), db = Buffer::from(rt, hb), dc(rt, m * n * batch * 4);
-    GemmBatch gb{batch, m * k, n * k, m * n};
-    gemm(rt, Trans::kNo, Trans::kYes, m, n, k, 1.f, da.mem(), 0, m, db.mem(), 0, n, 0.f, dc.mem(), 0, m, gb);
-    const auto out = dc.to_vector(rt);
-    for (size_t bi = 0; bi < batch; ++bi) {
-      Eigen::Map<const Mat> A(ha.data() + bi * m * k, m, k), B(hb.data() + bi * n * k, n, k);
-      Mat ref = A * B.transpose();
-      Eigen::Map<const Mat> C(out.data() + bi * m * n, m, n);
-      EXPECT_LE((C - ref).cwiseAbs().maxCoeff(), tol(k, 1.f)) << "batch " << bi << " n=" << n;
+  // kNever: the skinny kernels and CLBlast; kAuto: the CPU kernel for both shapes on CPU devices.
+  for (GemmCpuKernel mode : {GemmCpuKernel::kNever, GemmCpuKernel::kAuto})
+    for (size_t n : {size_t(3), size_t(64)}) {
+      gemm_set_cpu_kernel(mode);
+      const size_t m = 300, k = 32, batch = 3;
+      auto ha = test::random_floats(m * k * batch, 1), hb = test::random_floats(n * k * batch, 2);
+      Buffer da = Buffer::from(rt, ha), db = Buffer::from(rt, hb), dc(rt, m * n * batch * 4);
+      GemmBatch gb{batch, m * k, n * k, m * n};
+      gemm(rt, Trans::kNo, Trans::kYes, m, n, k, 1.f, da.mem(), 0, m, db.mem(), 0, n, 0.f, dc.mem(), 0, m, gb);
+      const auto out = dc.to_vector(rt);
+      for (size_t bi = 0; bi < batch; ++bi) {
+        Eigen::Map<const Mat> A(ha.data() + bi * m * k, m, k), B(hb.data() + bi * n * k, n, k);
+        Mat ref = A * B.transpose();
+        Eigen::Map<const Mat> C(out.data() + bi * m * n, m, n);
+        EXPECT_LE((C - ref).cwiseAbs().maxCoeff(), tol(k, 1.f)) << "batch " << bi << " n=" << n;
+      }
     }
-  }
+  gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
 }
 
 TEST(Gemm, ForcedClblastAgreesWithSkinnyKernel) {
   Case c{Trans::kNo, Trans::kYes, 4096, 3, 256, 1.f, 0.f};
+  gemm_set_cpu_kernel(GemmCpuKernel::kNever);
+  EXPECT_STREQ(gemm_path(test::runtime(), c.ta, c.tb, c.m, c.n, c.k), "skinny");
   const double e1 = run_case(c, 9);
+  gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
   gemm_force_clblast(true);
   EXPECT_STREQ(gemm_path(test::runtime(), c.ta, c.tb, c.m, c.n, c.k), "clblast");
   const double e2 = run_case(c, 9);

@@ -109,6 +109,18 @@ TEST_F(GemmCpu, TailsOfTilesAndKBlocksInBothForms) {
     }
 }
 
+TEST_F(GemmCpu, SkinnyShapes) {
+  // Few output columns (the 256 -> 3 and -> 22 heads, a small UNet's 4..16 channels) and short inner
+  // dimensions (their backward, k = 1..16), with tails, offsets, padding, alpha/beta and batches.
+  for (Trans tb : {Trans::kNo, Trans::kYes})
+    for (size_t small : {size_t(1), size_t(3), size_t(8), size_t(16)}) {
+      Case c{tb, 1000 + 37, small, 256, 0.5f, -1.f, 3, 5, 7, 2};
+      EXPECT_LE(run_case(c, 61), tol(c.k, 1.f, 1.f)) << "n=" << small << " tb=" << int(tb);
+      Case d{tb, 777, 72, small, 1.f, 0.f, 0, 0, 0, 1, 2, 3};
+      EXPECT_LE(run_case(d, 62, /*nan_c=*/true), tol(d.k, 1.f, 0.f)) << "k=" << small << " tb=" << int(tb);
+    }
+}
+
 TEST_F(GemmCpu, AlphaBetaOffsetsAndLeadingDimensions) {
   for (Trans tb : {Trans::kNo, Trans::kYes})
     for (auto [alpha, beta] : {std::pair{0.5f, -1.5f}, std::pair{2.f, 0.f}, std::pair{1.f, 1.f}}) {
@@ -175,8 +187,10 @@ TEST_F(GemmCpu, TransposedAInTheKOuterDriver) {
 
 TEST_F(GemmCpu, PathsAndOverrides) {
   Runtime& rt = test::runtime();
-  // Skinny shapes keep their own kernels; transposed A only in the k-outer driver (small m, long k).
-  EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 3, 256), "skinny");
+  // Skinny shapes too (the skinny kernels only without the CPU kernel); transposed A only in the
+  // k-outer driver (small m, long k).
+  EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 3, 256), "cpu");
+  EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kNo, 50048, 256, 3), "cpu");
   EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 50048), "cpu");
   EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 256, 256, 1000), "cpu");
   EXPECT_STREQ(gemm_path(rt, Trans::kYes, Trans::kNo, 4096, 256, 50048), "cpu");  // as (B^T A)^T
@@ -184,6 +198,7 @@ TEST_F(GemmCpu, PathsAndOverrides) {
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "cpu");
   gemm_set_cpu_kernel(GemmCpuKernel::kNever);
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");
+  EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 3, 256), "skinny");
   gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
   const bool cpu = (rt.info().type & CL_DEVICE_TYPE_CPU) != 0;
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), cpu ? "cpu" : "clblast");

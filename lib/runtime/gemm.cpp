@@ -209,17 +209,20 @@ GemmCpuKernel gemm_cpu_kernel() { return cpu_kernel_mode(); }
 const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, size_t n, size_t k) {
   (void)tb;
   if (g_force_clblast) return "clblast";
-  if (ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax)) return "skinny";
   // On PoCL the CPU kernel beat tuned CLBlast at every op(A)=A shape measured, from 128 x 32 -> 32 to
-  // 50,048 x 256 -> 256 and the weight gradient over 191,744 points (bench/NOTES-gemm.md).
+  // 50,048 x 256 -> 256 and the weight gradient over 191,744 points, and the skinny kernels 4-15x at
+  // the 256 -> 3 heads and the small UNet's 16- and 72-column products (bench/NOTES-gemm.md).
   const GemmCpuKernel mode = cpu_kernel_mode();
+  const bool cpu_device =
+      mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || (device.type & CL_DEVICE_TYPE_CPU));
+  const bool skinny = ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax);
   // Transposed A only where the k-outer driver runs (the smaller of m and n is small: weight gradients).
   const bool swap = swap_operands(ta, tb, m, n, 1);
   const size_t pm = swap ? n : m, pn = swap ? m : n, local = local_floats(device);
   const CpuPlan p = cpu_plan(device.compute_units, local, pm, pn, k, 1, ta == Trans::kYes);
   const bool a_ok = (ta == Trans::kNo || p.kouter) && cpu_plan_fits(p, local);
-  if (a_ok && mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || (device.type & CL_DEVICE_TYPE_CPU)))
-    return "cpu";
+  if (a_ok && cpu_device) return "cpu";
+  if (skinny) return "skinny";
   return "clblast";
 }
 
@@ -268,7 +271,8 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
   const std::string path = gemm_path(rt, ta, tb, m, n, k);
   if (path == "cpu" && gemm_cpu(rt, ta, tb, m, n, k, alpha, a, a_off, lda, b, b_off, ldb, beta, c, c_off, ldc, batch))
     return;
-  if (path == "skinny") {
+  // A skinny shape the CPU kernel declined (32-bit offsets, local memory) still takes the skinny kernels.
+  if (path == "skinny" || (path == "cpu" && ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax))) {
     const bool small_n = n <= kSkinnyMax;
     std::string defines = small_n ? "-DSK_N=" + std::to_string(n) : "-DSK_K=" + std::to_string(k);
     if (tb == Trans::kYes) defines += " -DTRANS_B";
