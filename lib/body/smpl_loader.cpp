@@ -3,8 +3,6 @@
 #include "body/smpl_loader.hpp"
 
 #include <cmath>
-#include <fstream>
-#include <iterator>
 #include <map>
 #include <string>
 #include <vector>
@@ -13,6 +11,7 @@
 #include "io/obj.hpp"
 #include "io/zip.hpp"
 #include "runtime/error.hpp"
+#include "runtime/fsutil.hpp"
 
 namespace skirt::body {
 
@@ -161,10 +160,7 @@ std::vector<float> truncate_dirs(const std::vector<float>& d, size_t rows, size_
 // Like io::read_npz, but also skips string arrays ('<U3' bs_style from a pickled SMPL dict saved with
 // np.savez, '|S3' format from scipy's save_npz) and any other non-numeric entry: they carry nothing we use.
 Arrays read_numeric_npz(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(ErrorCode::kIo, path + ": cannot open");
-  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) fail(ErrorCode::kIo, path + ": read error");
+  const std::vector<unsigned char> bytes = read_file(path);
   Arrays out;
   io::for_each_zip_entry(bytes.data(), bytes.size(), path, [&](const std::string& name, std::vector<unsigned char>& d) {
     if (name.size() < 4 || name.compare(name.size() - 4, 4, ".npy") != 0) return;

@@ -68,7 +68,7 @@ SKIRT_API skirt_status skirt_ply_read(const char* path, float* pts, float* nrm, 
     need(count, "count");
     const auto d = skirt::io::read_ply(path);
     *count = d.num_points();
-    if (has_normals) *has_normals = d.normals.empty() ? 0 : 1;
+    if (has_normals) *has_normals = d.has_normals ? 1 : 0;  // the header's declaration, also for 0 points
     if (pts || nrm) {
       if (capacity < d.positions.size())
         skirt::fail(ErrorCode::kInvalidSize, "skirt_ply_read: buffers hold " + std::to_string(capacity) +

@@ -390,9 +390,10 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_render_points(const float* points, 
 /* The same written to a PNG file (atomically). */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_render_png(const float* points, const float* normals, size_t count,
                                                         const skirt_render_options* options, const char* path);
-/* Reads a PLY point cloud or mesh (ascii or binary): *count gets the vertex count and *has_normals 1
- * when the file has normals (else normals are zero-filled). NULL buffers query the count; malformed
- * files give SKIRT_ERROR_FORMAT with the line and field in the message. */
+/* Reads a PLY point cloud or mesh (ascii or binary; LF, CRLF or CR line ends): *count gets the vertex
+ * count and *has_normals 1 when the header declares nx ny nz (even for 0 points; else normals are
+ * zero-filled). NULL buffers query the count; malformed files, and files without a 'vertex' element,
+ * give SKIRT_ERROR_FORMAT with the line, field or the elements found in the message. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_ply_read(const char* path, float* points, float* normals, size_t capacity,
                                                       size_t* count, int32_t* has_normals);
 /* Binary PLY with normals, coloured by normal as the SkiRT/POP reference writes them (normals may be NULL). */

@@ -1,7 +1,9 @@
 // ply.hpp: Stanford .ply point clouds and meshes: positions, optional normals and rgb colours, and
 // triangulated faces. Reads ascii, binary_little_endian and binary_big_endian files with properties of any
-// type (char..double, or the int8..float64 spellings) in any order; other properties and elements are
-// skipped. Writes ascii or binary (default little-endian) with normals and optional colour.
+// type (char..double, or the int8..float64 spellings) in any order, header lines ending in LF, CRLF or a
+// lone CR; other properties and elements are skipped. Points come from the element named 'vertex': a
+// file without one (points under another name, or no elements at all) is refused with kFormat naming
+// the elements it declares. Writes ascii or binary (default little-endian) with normals and optional colour.
 #pragma once
 
 #include <string>
@@ -14,6 +16,9 @@ struct PlyData {
   std::vector<float> normals;         // N*3 (nx ny nz) or empty
   std::vector<unsigned char> colors;  // N*3 rgb or empty (red/green/blue, r/g/b or diffuse_*; float 0..1 scaled)
   std::vector<int> faces;             // F*3, polygons fan-triangulated, 0-based
+  // What the header declares for the vertex element (true for an empty cloud with nx ny nz too);
+  // read_ply sets them, write_ply ignores them.
+  bool has_normals = false, has_colors = false;
 
   size_t num_points() const { return positions.size() / 3; }
 };

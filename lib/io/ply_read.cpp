@@ -89,14 +89,25 @@ struct Element {
 
 struct Header {
   enum Format { kAscii, kLE, kBE } format = kAscii;
+  char eol = '\n';  // line end of the header (and ascii body): '\n' (LF or CRLF) or '\r' (lone CR)
   std::vector<Element> elements;
   size_t data_offset = 0;
   int lines = 0;  // header line count (ascii body line numbers continue from here)
 };
 
+// PLY allows LF, CRLF and lone CR line ends; the magic line's end sets the convention (a binary body may
+// begin with a 0x0A byte, so a lone-CR header cannot be read by splitting at LF).
+char detect_eol(std::string_view text) {
+  const size_t at = text.find_first_of("\r\n");
+  if (at == std::string_view::npos || text[at] == '\n') return '\n';
+  return at + 1 < text.size() && text[at + 1] == '\n' ? '\n' : '\r';
+}
+
 Header parse_header(const unsigned char* bytes, size_t n, const std::string& where) {
   const std::string_view text(reinterpret_cast<const char*>(bytes), n);
-  LineReader lines(text);
+  Header h;
+  h.eol = detect_eol(text);
+  LineReader lines(text, h.eol);
   std::string_view line;
   std::vector<std::string_view> tok;
   auto bad = [&](const std::string& what) -> void {
@@ -106,7 +117,6 @@ Header parse_header(const unsigned char* bytes, size_t n, const std::string& whe
   split_blanks(line, tok);
   if (tok.size() != 1 || tok[0] != "ply")
     fail(ErrorCode::kFormat, where + ": not a PLY file (bad magic, expected 'ply')");
-  Header h;
   bool have_format = false;
   for (;;) {
     if (!lines.next(line)) fail(ErrorCode::kFormat, where + ": header has no end_header line (truncated?)");
@@ -158,7 +168,9 @@ Header parse_header(const unsigned char* bytes, size_t n, const std::string& whe
   return h;
 }
 
-// Wires properties to their destinations; returns the vertex element index (or -1).
+// Wires properties to their destinations; returns the vertex element index. A file without a 'vertex'
+// element is refused with the elements it has (points stored under another name would otherwise be
+// read silently as an empty cloud).
 int wire(Header& h, const std::string& where) {
   int vertex = -1;
   for (size_t i = 0; i < h.elements.size(); ++i) {
@@ -185,7 +197,14 @@ int wire(Header& h, const std::string& where) {
       }
     }
   }
-  if (vertex < 0) fail(ErrorCode::kFormat, where + ": no 'vertex' element");
+  if (vertex < 0) {
+    std::string found;
+    for (const Element& e : h.elements)
+      found += (found.empty() ? "" : ", ") + ("'" + e.name + "' (" + std::to_string(e.count) + ")");
+    fail(ErrorCode::kFormat,
+         where + ": no 'vertex' element (points are read from the element named 'vertex'; " +
+             (found.empty() ? std::string("the header declares no elements") : "the header declares " + found) + ")");
+  }
   int have[kNumSlots] = {};
   for (const Prop& p : h.elements[vertex].props) {
     if (p.slot >= 0) have[p.slot] = 1;
@@ -292,6 +311,9 @@ void read_binary(const unsigned char* bytes, size_t n, const Header& h, int vert
     size_t min_record = 0;
     for (const Prop& p : e.props) min_record += type_size(p.list ? p.count_type : p.type);
     if (min_record > 0 && e.count <= (n - pos) / min_record) sink.reserve(e.count);
+    // An element without properties occupies no bytes: skip it rather than loop over its count (not the
+    // vertex element, which has x, y and z). Every other record consumes at least one byte.
+    if (e.props.empty()) continue;
     for (size_t i = 0; i < e.count; ++i) {
       auto need = [&](size_t k) {
         if (k > n - pos) {
@@ -330,7 +352,7 @@ void read_binary(const unsigned char* bytes, size_t n, const Header& h, int vert
 void read_ascii(const unsigned char* bytes, size_t n, const Header& h, int vertex, PlyData& out,
                 const std::string& where) {
   const std::string_view text(reinterpret_cast<const char*>(bytes) + h.data_offset, n - h.data_offset);
-  LineReader lines(text);
+  LineReader lines(text, h.eol);
   std::string_view line;
   std::vector<std::string_view> tok;
   std::vector<long long> poly;
@@ -408,6 +430,11 @@ PlyData parse_ply(const unsigned char* bytes, size_t n, const std::string& where
   Header h = parse_header(bytes, n, where);
   const int vertex = wire(h, where);
   PlyData out;
+  int have[kNumSlots] = {};
+  for (const Prop& p : h.elements[vertex].props)
+    if (p.slot >= 0) have[p.slot] = 1;
+  out.has_normals = have[kNx] && have[kNy] && have[kNz];
+  out.has_colors = have[kR] && have[kG] && have[kB];
   if (h.format == Header::kAscii) {
     read_ascii(bytes, n, h, vertex, out, where);
   } else {

@@ -34,13 +34,14 @@ inline void split_blanks(std::string_view line, std::vector<std::string_view>& o
   }
 }
 
-// Iterates '\n'-separated lines with 1-based numbers (a final line without '\n' counts).
+// Iterates lines ending in `eol` ('\n' by default, which also reads CRLF: split_blanks drops the CR;
+// '\r' for files with lone CR line ends) with 1-based numbers (a final line without `eol` counts).
 class LineReader {
  public:
-  explicit LineReader(std::string_view text) : text_(text) {}
+  explicit LineReader(std::string_view text, char eol = '\n') : text_(text), eol_(eol) {}
   bool next(std::string_view& line) {
     if (pos_ >= text_.size()) return false;
-    const size_t end = text_.find('\n', pos_);
+    const size_t end = text_.find(eol_, pos_);
     const size_t stop = end == std::string_view::npos ? text_.size() : end;
     line = text_.substr(pos_, stop - pos_);
     pos_ = stop + 1;
@@ -52,6 +53,7 @@ class LineReader {
 
  private:
   std::string_view text_;
+  char eol_;
   size_t pos_ = 0;
   int number_ = 0;
 };

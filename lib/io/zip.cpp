@@ -168,19 +168,27 @@ void for_each_zip_entry(const unsigned char* bytes, size_t n, const std::string&
     fail(ErrorCode::kFormat, where + (local ? ": zip end record missing (file truncated?)"
                                             : ": not a zip archive (bad magic, no end-of-central-directory record)"));
   }
-  if (c.u16(eocd + 4) != 0 || c.u16(eocd + 6) != 0) fail(ErrorCode::kFormat, where + ": multi-disk zip not supported");
   uint64_t count = c.u16(eocd + 10), cd_size = c.u32(eocd + 12), cd_off = c.u32(eocd + 16);
-  // zip64: a locator just before the end record points at the zip64 end record with 64-bit fields.
+  uint64_t disk = c.u16(eocd + 4), cd_disk = c.u16(eocd + 6);
+  // zip64: a locator just before the end record points at the zip64 end record with 64-bit fields. Its
+  // values replace the classic ones, disk numbers included: writers may saturate those at 0xFFFF ("see
+  // the zip64 record", APPNOTE 4.4.1.4), which numpy, Python's zipfile and unzip all read.
   if (eocd >= 20 && c.u32(eocd - 20) == kZip64LocatorSig) {
-    const uint64_t z = c.u64(eocd - 20 + 8);
+    const uint64_t loc = eocd - 20, z = c.u64(loc + 8);
     c.need(z, 56, "zip64 end record");
     if (c.u32(z) != kZip64EndSig) fail(ErrorCode::kFormat, where + ": bad zip64 end record signature");
+    if (c.u32(loc + 4) != 0 || c.u32(loc + 16) > 1)
+      fail(ErrorCode::kFormat, where + ": multi-disk zip not supported (zip64 locator names " +
+                                   std::to_string(c.u32(loc + 16)) + " disks)");
+    disk = c.u32(z + 16);
+    cd_disk = c.u32(z + 20);
     count = c.u64(z + 32);
     cd_size = c.u64(z + 40);
     cd_off = c.u64(z + 48);
-  } else if (count == k16 || cd_size == k32 || cd_off == k32) {
+  } else if (count == k16 || cd_size == k32 || cd_off == k32 || disk == k16 || cd_disk == k16) {
     fail(ErrorCode::kFormat, where + ": zip64 archive without a zip64 end-of-central-directory locator");
   }
+  if (disk != 0 || cd_disk != 0) fail(ErrorCode::kFormat, where + ": multi-disk zip not supported");
   c.need(cd_off, cd_size, "central directory");
 
   std::set<std::string> seen;

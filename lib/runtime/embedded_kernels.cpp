@@ -2,21 +2,21 @@
 #include "runtime/embedded_kernels.hpp"
 
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 
 #include "runtime/error.hpp"
+#include "runtime/fsutil.hpp"
 
 namespace skirt {
 
 std::string kernel_source(const std::string& name) {
   if (const char* dir = std::getenv("SKIRT_KERNEL_DIR"); dir && *dir) {
     const std::string path = std::string(dir) + "/" + name + ".cl";
-    std::ifstream f(path, std::ios::binary);
-    if (!f) fail(ErrorCode::kIo, "SKIRT_KERNEL_DIR is set but " + path + " cannot be read");
-    std::ostringstream os;
-    os << f.rdbuf();
-    return os.str();
+    try {
+      const std::vector<unsigned char> bytes = read_file(path, 16 << 20);
+      return std::string(bytes.begin(), bytes.end());
+    } catch (const Error& e) {
+      fail(ErrorCode::kIo, std::string("SKIRT_KERNEL_DIR is set but ") + e.what());
+    }
   }
   for (size_t i = 0; i < detail::kEmbeddedKernelCount; ++i)
     if (name == detail::kEmbeddedKernels[i].name)

@@ -1,30 +1,77 @@
-// fsutil.cpp: whole-file reads and atomic writes (temp file + fsync + rename).
+// fsutil.cpp: whole-file reads of regular files only, atomic writes (temp file + fsync + rename) and the
+// clean-up of temp files left by killed writers.
 #include "runtime/fsutil.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 
 #include "runtime/error.hpp"
 
 namespace skirt {
 
-std::vector<unsigned char> read_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) fail(ErrorCode::kIo, path + ": cannot open for reading (" + std::strerror(errno) + ")");
-  f.seekg(0, std::ios::end);
-  const std::streamoff size = f.tellg();
-  if (size < 0) fail(ErrorCode::kIo, path + ": cannot determine size");
-  f.seekg(0, std::ios::beg);
+namespace {
+
+std::string kind_of(mode_t m) {
+  if (S_ISDIR(m)) return "a directory";
+  if (S_ISFIFO(m)) return "a FIFO (named pipe)";
+  if (S_ISCHR(m) || S_ISBLK(m)) return "a device";
+  if (S_ISSOCK(m)) return "a socket";
+  return "not a regular file";
+}
+
+}  // namespace
+
+std::vector<unsigned char> read_file(const std::string& path, uint64_t max_bytes) {
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) fail(ErrorCode::kIo, path + ": cannot open for reading (" + std::strerror(errno) + ")");
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const std::string why = std::strerror(errno);
+    ::close(fd);
+    fail(ErrorCode::kIo, path + ": cannot stat (" + why + ")");
+  }
+  if (!S_ISREG(st.st_mode)) {
+    ::close(fd);
+    fail(ErrorCode::kIo, path + ": is " + kind_of(st.st_mode) + ", expected a regular file");
+  }
+  const uint64_t size = static_cast<uint64_t>(st.st_size);
+  if (size > max_bytes) {
+    ::close(fd);
+    fail(ErrorCode::kIo, path + ": " + std::to_string(size) + " bytes, more than the " + std::to_string(max_bytes) +
+                             " bytes skirt reads from one file");
+  }
   std::vector<unsigned char> out(static_cast<size_t>(size));
-  if (size > 0 && !f.read(reinterpret_cast<char*>(out.data()), size)) fail(ErrorCode::kIo, path + ": read failed");
+  size_t got = 0;
+  while (got < out.size()) {
+    const ssize_t r = ::read(fd, out.data() + got, out.size() - got);
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      fail(ErrorCode::kIo, path + ": read failed (" + why + ")");
+    }
+    if (r == 0) break;  // the file shrank while we read it: keep what is there
+    got += static_cast<size_t>(r);
+  }
+  ::close(fd);
+  out.resize(got);
   return out;
+}
+
+bool is_regular_file(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
 
 void write_file_atomic(const std::string& path, const void* data, size_t bytes) {
@@ -55,6 +102,31 @@ void write_file_atomic(const std::string& path, const void* data, size_t bytes) 
     ::unlink(tmp.c_str());
     fail(ErrorCode::kIo, path + ": rename failed (" + why + ")");
   }
+}
+
+int remove_stale_temp_files(const std::string& dir, const std::string& suffix) {
+  DIR* d = ::opendir(dir.c_str());
+  if (!d) return 0;
+  const std::string mark = suffix + ".tmp.";
+  int removed = 0;
+  while (const dirent* e = ::readdir(d)) {
+    const std::string name = e->d_name;
+    const size_t at = name.rfind(mark);
+    if (at == std::string::npos) continue;
+    // The rest must be "<pid>.<n>", both decimal.
+    const std::string rest = name.substr(at + mark.size());
+    const size_t dot = rest.find('.');
+    if (dot == 0 || dot == std::string::npos || dot + 1 == rest.size() || dot > 10 ||
+        rest.find_first_not_of("0123456789.") != std::string::npos || rest.find('.', dot + 1) != std::string::npos)
+      continue;
+    const long long pid = std::stoll(rest.substr(0, dot));
+    const bool alive = pid > 0 && pid <= INT32_MAX && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
+    if (alive) continue;  // its writer may still be writing
+    const std::string full = dir + "/" + name;
+    if (is_regular_file(full) && ::unlink(full.c_str()) == 0) ++removed;
+  }
+  ::closedir(d);
+  return removed;
 }
 
 bool make_dirs(const std::string& path) {

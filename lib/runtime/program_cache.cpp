@@ -3,9 +3,9 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 
 #include "runtime/device.hpp"
+#include "runtime/error.hpp"
 #include "runtime/fsutil.hpp"
 #include "runtime/sha256.hpp"
 
@@ -65,12 +65,15 @@ std::string ProgramCache::path(const std::string& key) const { return dir_ + "/p
 
 bool ProgramCache::load(const std::string& key, std::vector<unsigned char>& binary) {
   if (!enabled_) return false;
-  std::ifstream f(path(key), std::ios::binary);
-  if (!f) {
+  if (!is_regular_file(path(key))) {
     ++misses;
     return false;
   }
-  binary.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  try {
+    binary = read_file(path(key));
+  } catch (const Error&) {
+    binary.clear();
+  }
   if (binary.empty()) {
     ++misses;
     return false;
