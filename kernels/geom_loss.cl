@@ -5,6 +5,8 @@
 // (nearest indices, weights) are [f*pad + i]. Gradients are accumulated: grad += gs * dTerm/dx, with
 // gs = gscale, or gscale / counts[f] when gs_per_frame (a mean of per-frame means).
 // Optional inputs (weight, grad) come with a has_* flag; unused pointers get a dummy buffer.
+// Nearest indices are checked against the other set's counts: the searches give -1 when every distance
+// is NaN (a NaN/Inf point), and such a point makes its term NaN (no gradient, no read out of bounds).
 
 #ifndef GEOM_WG
 #define GEOM_WG 128
@@ -30,6 +32,9 @@ inline void geom_write_partial(__global float* partial, __local float* s, float 
 // torch's sign: -1, 0, +1 (the L1 gradient at 0 is 0).
 inline float geom_sign(float x) { return x > 0.f ? 1.f : (x < 0.f ? -1.f : 0.f); }
 
+// Whether a nearest index selects one of the frame's `tcounts[f]` points.
+inline bool geom_index_ok(int k, __global const int* tcounts, uint f) { return k >= 0 && k < tcounts[f]; }
+
 inline float geom_gs(float gscale, int per_frame, __global const int* counts, uint f) {
   return per_frame ? gscale / (float)counts[f] : gscale;
 }
@@ -38,12 +43,14 @@ inline float geom_gs(float gscale, int per_frame, __global const int* counts, ui
 // Gradient to predictions (scattered with atomics: several scan points can share a prediction).
 __kernel void skirt_geom_s2m(__global const float* scan, const uint sfs, const uint scs, __global const int* scounts,
                              const uint spad, __global const float* pred, const uint pfs, const uint pcs,
-                             __global const int* nn, __global const float* weight, const int has_weight,
-                             __global float* grad, const int has_grad, const float gscale, const int gs_per_frame,
-                             __global float* partial, __local float* scratch) {
+                             __global const int* pcounts, __global const int* nn, __global const float* weight,
+                             const int has_weight, __global float* grad, const int has_grad, const float gscale,
+                             const int gs_per_frame, __global float* partial, __local float* scratch) {
   const uint j = get_global_id(0), f = get_global_id(1);
   float v = 0.f;
-  if (j < (uint)scounts[f]) {
+  if (j < (uint)scounts[f] && !geom_index_ok(nn[f * spad + j], pcounts, f)) {
+    v = NAN;
+  } else if (j < (uint)scounts[f]) {
     const int p = nn[f * spad + j];
     const float w = has_weight ? weight[f * spad + j] : 1.f;
     float d[3], s = 0.f;
@@ -63,13 +70,15 @@ __kernel void skirt_geom_s2m(__global const float* scan, const uint sfs, const u
 // m2s point-to-plane: for prediction i with nearest scan point q (normal n): w_i * ((q - p_i) . n)^2.
 __kernel void skirt_geom_m2s_plane(__global const float* pred, const uint pfs, const uint pcs,
                                    __global const int* pcounts, const uint ppad, __global const float* scan,
-                                   __global const float* scan_n, const uint sfs, const uint scs, __global const int* nn,
-                                   __global const float* weight, const int has_weight, __global float* grad,
-                                   const int has_grad, const float gscale, const int gs_per_frame,
-                                   __global float* partial, __local float* scratch) {
+                                   __global const float* scan_n, const uint sfs, const uint scs,
+                                   __global const int* scounts, __global const int* nn, __global const float* weight,
+                                   const int has_weight, __global float* grad, const int has_grad, const float gscale,
+                                   const int gs_per_frame, __global float* partial, __local float* scratch) {
   const uint i = get_global_id(0), f = get_global_id(1);
   float v = 0.f;
-  if (i < (uint)pcounts[f]) {
+  if (i < (uint)pcounts[f] && !geom_index_ok(nn[f * ppad + i], scounts, f)) {
+    v = NAN;
+  } else if (i < (uint)pcounts[f]) {
     const int q = nn[f * ppad + i];
     const float w = has_weight ? weight[f * ppad + i] : 1.f;
     float n[3], r = 0.f;
@@ -89,12 +98,15 @@ __kernel void skirt_geom_m2s_plane(__global const float* pred, const uint pfs, c
 // Normal L1 matched prediction -> scan: w_i * sum_c |n_pred_ic - n_scan[nn[i]]_c| (divide by 3 in pass 2).
 __kernel void skirt_geom_normal_l1(__global const float* pn, const uint pfs, const uint pcs,
                                    __global const int* pcounts, const uint ppad, __global const float* scan_n,
-                                   const uint sfs, const uint scs, __global const int* nn, __global const float* weight,
-                                   const int has_weight, __global float* grad, const int has_grad, const float gscale,
-                                   const int gs_per_frame, __global float* partial, __local float* scratch) {
+                                   const uint sfs, const uint scs, __global const int* scounts, __global const int* nn,
+                                   __global const float* weight, const int has_weight, __global float* grad,
+                                   const int has_grad, const float gscale, const int gs_per_frame,
+                                   __global float* partial, __local float* scratch) {
   const uint i = get_global_id(0), f = get_global_id(1);
   float v = 0.f;
-  if (i < (uint)pcounts[f]) {
+  if (i < (uint)pcounts[f] && !geom_index_ok(nn[f * ppad + i], scounts, f)) {
+    v = NAN;
+  } else if (i < (uint)pcounts[f]) {
     const int q = nn[f * ppad + i];
     const float w = has_weight ? weight[f * ppad + i] : 1.f;
     const float g = w * geom_gs(gscale, gs_per_frame, pcounts, f);

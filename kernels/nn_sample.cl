@@ -60,10 +60,13 @@ __kernel void skirt_nn_upsample2_backward(__global const float* dy, uint dy_off,
   }
 }
 
-// Corner taps of grid_sample (align_corners=True) at normalised (u, v) in a w x h map.
+// Corner taps of grid_sample (align_corners=True) at normalised (u, v) in a w x h map. Pixel coordinates
+// clamp to [-2, size + 1], where every tap is outside the map (zero padding) just as further out; NaN
+// goes to -2 (fmax), so the int conversion below is always defined and the taps read nothing.
 __attribute__((always_inline)) inline void gs_taps(float u, float v, int w, int h, int* x0, int* y0, float* fx,
                                                      float* fy) {
-  float px = (u + 1.f) * 0.5f * (float)(w - 1), py = (v + 1.f) * 0.5f * (float)(h - 1);
+  float px = fmin(fmax((u + 1.f) * 0.5f * (float)(w - 1), -2.f), (float)w + 1.f);
+  float py = fmin(fmax((v + 1.f) * 0.5f * (float)(h - 1), -2.f), (float)h + 1.f);
   float flx = floor(px), fly = floor(py);
   *x0 = (int)flx;
   *y0 = (int)fly;

@@ -52,6 +52,9 @@ void zero_grad(RefTerm& t, const HostFrames& like) {
   for (size_t f = 0; f < like.size(); ++f) t.grad[f].assign(like[f].size(), 0.0);
 }
 
+// Like the kernels: a nearest index outside the other frame makes the term NaN (and adds no gradient).
+bool index_ok(int k, size_t n) { return k >= 0 && static_cast<size_t>(k) < n; }
+
 double sgn(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
 
 }  // namespace
@@ -63,6 +66,10 @@ RefTerm s2m_ref(const HostFrames& scan, const HostFrames& pred, const HostIndex&
   Reducer r(counts_of(scan, 3), 1.0, red);
   for (size_t f = 0; f < scan.size(); ++f)
     for (size_t j = 0; j < r.n[f]; ++j) {
+      if (!index_ok(nn[f][j], pred[f].size() / 3)) {
+        r.sums[f] += NAN;
+        continue;
+      }
       const size_t p = static_cast<size_t>(nn[f][j]);
       double s = 0, d[3];
       for (int c = 0; c < 3; ++c) {
@@ -84,6 +91,10 @@ RefTerm m2s_plane_ref(const HostFrames& pred, const HostFrames& scan, const Host
   Reducer r(counts_of(pred, 3), 1.0, red);
   for (size_t f = 0; f < pred.size(); ++f)
     for (size_t i = 0; i < r.n[f]; ++i) {
+      if (!index_ok(nn[f][i], scan[f].size() / 3)) {
+        r.sums[f] += NAN;
+        continue;
+      }
       const size_t q = static_cast<size_t>(nn[f][i]);
       double res = 0;
       for (int c = 0; c < 3; ++c)
@@ -103,6 +114,10 @@ RefTerm normal_l1_ref(const HostFrames& pn, const HostFrames& scan_n, const Host
   Reducer r(counts_of(pn, 3), 3.0, red);
   for (size_t f = 0; f < pn.size(); ++f)
     for (size_t i = 0; i < r.n[f]; ++i) {
+      if (!index_ok(nn[f][i], scan_n[f].size() / 3)) {
+        r.sums[f] += NAN;
+        continue;
+      }
       const size_t q = static_cast<size_t>(nn[f][i]);
       const double wi = weight_at(w, f, i);
       for (int c = 0; c < 3; ++c) {

@@ -19,7 +19,8 @@ struct RefTerm {
   std::vector<std::vector<double>> grad;  // per frame, interleaved like the differentiated input
 };
 
-// Null weight pointers mean weight 1. Indices select within the same frame of the other set.
+// Null weight pointers mean weight 1. Indices select within the same frame of the other set; one outside
+// it (-1: no nearest point, as for a NaN query) makes the term NaN, as in the kernels.
 RefTerm s2m_ref(const HostFrames& scan, const HostFrames& pred, const HostIndex& nn_scan_to_pred,
                 const HostFrames* scan_weight, Reduction reduction);
 RefTerm m2s_plane_ref(const HostFrames& pred, const HostFrames& scan, const HostFrames& scan_normals,

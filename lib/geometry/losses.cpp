@@ -87,7 +87,7 @@ void loss_s2m(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBat
   TermLaunch t(rt, ws, out, scan, 1.f, grad_pred, "loss_s2m");
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_s2m");
   set_args(k, scan.xyz, scan.frame_stride(), scan.channel_stride(), scan.counts_dev, static_cast<cl_uint>(scan.pad),
-           pred.xyz, pred.frame_stride(), pred.channel_stride(), nn_scan_to_pred,
+           pred.xyz, pred.frame_stride(), pred.channel_stride(), pred.counts_dev, nn_scan_to_pred,
            scan_weight ? *scan_weight : ws.dummy(), static_cast<cl_int>(scan_weight != nullptr),
            grad_pred.buf ? *grad_pred.buf : ws.dummy(), static_cast<cl_int>(grad_pred.buf != nullptr),
            static_cast<cl_float>(t.gscale()), static_cast<cl_int>(t.gs_per_frame()), t.partial(),
@@ -108,7 +108,7 @@ void loss_m2s_plane(Runtime& rt, LossWorkspace& ws, const TermOut& out, const Po
   TermLaunch t(rt, ws, out, pred, 1.f, grad_pred, "loss_m2s_plane");
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_m2s_plane");
   set_args(k, pred.xyz, pred.frame_stride(), pred.channel_stride(), pred.counts_dev, static_cast<cl_uint>(pred.pad),
-           scan.xyz, scan_normals, scan.frame_stride(), scan.channel_stride(), nn_pred_to_scan,
+           scan.xyz, scan_normals, scan.frame_stride(), scan.channel_stride(), scan.counts_dev, nn_pred_to_scan,
            pred_weight ? *pred_weight : ws.dummy(), static_cast<cl_int>(pred_weight != nullptr),
            grad_pred.buf ? *grad_pred.buf : ws.dummy(), static_cast<cl_int>(grad_pred.buf != nullptr),
            static_cast<cl_float>(t.gscale()), static_cast<cl_int>(t.gs_per_frame()), t.partial(),
@@ -130,7 +130,7 @@ void loss_normal_l1(Runtime& rt, LossWorkspace& ws, const TermOut& out, const Po
   TermLaunch t(rt, ws, out, pred, 3.f, grad_normals, "loss_normal_l1");
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_normal_l1");
   set_args(k, pred_normals, pred.frame_stride(), pred.channel_stride(), pred.counts_dev, static_cast<cl_uint>(pred.pad),
-           scan_normals, scan.frame_stride(), scan.channel_stride(), nn_pred_to_scan,
+           scan_normals, scan.frame_stride(), scan.channel_stride(), scan.counts_dev, nn_pred_to_scan,
            pred_weight ? *pred_weight : ws.dummy(), static_cast<cl_int>(pred_weight != nullptr),
            grad_normals.buf ? *grad_normals.buf : ws.dummy(), static_cast<cl_int>(grad_normals.buf != nullptr),
            static_cast<cl_float>(t.gscale()), static_cast<cl_int>(t.gs_per_frame()), t.partial(),
