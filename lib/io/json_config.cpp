@@ -2,6 +2,9 @@
 #include "io/json_config.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <sstream>
 
 #include "runtime/error.hpp"
 #include "runtime/fsutil.hpp"
@@ -48,11 +51,50 @@ void merge(json& base, const json& overrides, const std::string& prefix, const s
   }
 }
 
+std::string shown(const json& v) {
+  std::string s = v.dump();
+  return s.size() > 40 ? s.substr(0, 40) + "..." : s;
+}
+
 }  // namespace
 
-json parse_json(const std::string& text, const std::string& where) {
+long long json_int(const json& v, long long lo, long long hi, const std::string& what, ErrorCode code) {
+  const std::string want = " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  if (v.is_number_unsigned()) {
+    const uint64_t u = v.get<uint64_t>();
+    if (hi >= 0 && u <= static_cast<uint64_t>(hi) && static_cast<long long>(u) >= lo) return static_cast<long long>(u);
+  } else if (v.is_number_integer()) {
+    const int64_t n = v.get<int64_t>();
+    if (n >= lo && n <= hi) return n;
+  } else if (v.is_number_float()) {
+    const double d = v.get<double>();
+    // A float with an integral value in range is accepted (2.0); 22.5 and 1e300 are not.
+    if (std::isfinite(d) && d == std::floor(d) && std::fabs(d) < 0x1p62 && d >= static_cast<double>(lo) &&
+        d <= static_cast<double>(hi))
+      return static_cast<long long>(d);
+  }
+  fail(code, what + want + ", got " + shown(v));
+}
+
+double json_number(const json& v, double lo, double hi, const std::string& what, ErrorCode code) {
+  if (v.is_number()) {
+    const double d = v.get<double>();
+    if (std::isfinite(d) && d >= lo && d <= hi) return d;
+  }
+  std::ostringstream os;
+  os << what << " must be a number in [" << lo << ", " << hi << "], got " << shown(v);
+  fail(code, os.str());
+}
+
+std::string json_string(const json& v, const std::string& what, ErrorCode code) {
+  if (!v.is_string()) fail(code, what + " must be a string, got " + shown(v));
+  return v.get<std::string>();
+}
+
+json parse_json(const std::string& text, const std::string& where, ErrorCode code) {
+  json out;
   try {
-    return json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    out = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
   } catch (const json::parse_error& e) {
     // e.byte is the 1-based offset just past the offending character; turn it into line and column.
     const size_t at = std::min(text.size(), e.byte > 0 ? static_cast<size_t>(e.byte - 1) : size_t(0));
@@ -69,8 +111,15 @@ json parse_json(const std::string& text, const std::string& where) {
     // nlohmann prefixes "[json.exception.parse_error.101] parse error at line 1, column 2: "; keep the reason.
     const size_t colon = what.find(": ");
     if (colon != std::string::npos) what = what.substr(colon + 2);
-    fail(ErrorCode::kFormat, where + " line " + std::to_string(line) + ", column " + std::to_string(col) + ": " + what);
+    fail(code, where + " line " + std::to_string(line) + ", column " + std::to_string(col) + ": " + what);
+  } catch (const json::exception& e) {
+    // A number that does not fit a double (1e999, out_of_range.406): nlohmann gives no position.
+    std::string what = e.what();
+    const size_t close = what.find("] ");
+    if (close != std::string::npos) what = what.substr(close + 2);
+    fail(code, where + ": " + what + " (out of range)");
   }
+  return out;
 }
 
 json load_json(const std::string& path) {

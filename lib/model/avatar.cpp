@@ -9,6 +9,7 @@
 #include "field/lbs_field.hpp"
 #include "geometry/nn_grid.hpp"
 #include "geometry/point_batch.hpp"
+#include "io/json_config.hpp"
 #include "model/binfile.hpp"
 #include "model/compose.hpp"
 #include "model/networks.hpp"
@@ -22,6 +23,43 @@ namespace skirt::model {
 
 namespace {
 constexpr char kAvatarMagic[8] = {'S', 'K', 'I', 'R', 'T', 'A', 'V', 'T'};
+
+// Refuses a float section holding NaN/Inf: it would reach the kernels as NaN predictions.
+void check_finite(const std::vector<float>& v, const std::string& path, const char* section) {
+  for (size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]))
+      fail(ErrorCode::kFormat,
+           path + ": section '" + section + "' element " + std::to_string(i) + " is NaN/Inf: the file is damaged");
+}
+
+// The value at `key` of an object, or nullptr.
+const nlohmann::json* field(const nlohmann::json& o, const char* key) {
+  const auto it = o.find(key);
+  return it == o.end() ? nullptr : &*it;
+}
+}  // namespace
+
+void check_body_spec(const nlohmann::json& spec, const std::string& where) {
+  if (!spec.is_object()) fail(ErrorCode::kFormat, where + ": the body spec must be an object, got " + spec.dump());
+  const nlohmann::json* kind = field(spec, "kind");
+  const std::string k = kind ? io::json_string(*kind, where + ": kind") : "";
+  if (k == "procedural") {
+    for (const char* key : {"height", "girth", "hips"})
+      if (const auto* v = field(spec, key)) io::json_number(*v, -1e6, 1e6, where + ": " + key);
+    if (const auto* v = field(spec, "target_vertices")) io::json_int(*v, 0, 10000000, where + ": target_vertices");
+  } else if (k == "npz") {
+    const nlohmann::json* path = field(spec, "path");
+    if (!path || io::json_string(*path, where + ": path").empty())
+      fail(ErrorCode::kFormat, where + ": an npz body spec needs a non-empty 'path'");
+    if (const auto* v = field(spec, "sha256")) io::json_string(*v, where + ": sha256");
+  } else {
+    fail(ErrorCode::kFormat, where + ": unknown body spec kind '" + k + "' (valid: procedural, npz)");
+  }
+  if (const auto* b = field(spec, "betas")) {
+    if (!b->is_array() || b->size() > 1000)
+      fail(ErrorCode::kFormat, where + ": betas must be a list of at most 1000 numbers");
+    for (const auto& x : *b) io::json_number(x, -1e6, 1e6, where + ": betas entry");
+  }
 }
 
 void Avatar::save(const std::string& path) const {
@@ -44,9 +82,12 @@ Avatar Avatar::load(const std::string& path) {
   BinReader r(path, kAvatarMagic, kAvatarVersion, "avatar");
   Avatar a;
   try {
-    a.config = config_from_json(nlohmann::json::parse(r.text("config")), path + ": config");
-    a.body_spec = nlohmann::json::parse(r.text("body"));
-    a.meta = nlohmann::json::parse(r.text("meta"));
+    // Stored sections are checked like user input: types, ranges and sizes before anything is built.
+    a.config =
+        config_from_json(io::parse_json(r.text("config"), path + ": config"), path + ": config", ErrorCode::kFormat);
+    a.body_spec = io::parse_json(r.text("body"), path + ": body");
+    check_body_spec(a.body_spec, path + ": body");
+    a.meta = io::parse_json(r.text("meta"), path + ": meta");
   } catch (const nlohmann::json::exception& e) {
     fail(ErrorCode::kFormat, path + ": damaged JSON section: " + e.what());
   }
@@ -60,6 +101,14 @@ Avatar Avatar::load(const std::string& path) {
   }
   a.query_face = r.ints("query_face");
   a.query_bary = r.floats("query_bary");
+  const std::pair<const char*, const std::vector<float>*> float_sections[] = {{"params", &a.params},
+                                                                              {"state", &a.state},
+                                                                              {"coarse_points", &a.coarse_points},
+                                                                              {"w_field", &a.w_field},
+                                                                              {"coarse_params", &a.coarse_params},
+                                                                              {"coarse_state", &a.coarse_state},
+                                                                              {"query_bary", &a.query_bary}};
+  for (const auto& [section, v] : float_sections) check_finite(*v, path, section);
   const size_t Q = a.query_face.size();
   if (Q == 0 || a.query_bary.size() != 3 * Q || (!a.coarse_points.empty() && a.coarse_points.size() != 3 * Q))
     fail(ErrorCode::kFormat, path + ": inconsistent section sizes: the file is damaged");
@@ -67,6 +116,7 @@ Avatar Avatar::load(const std::string& path) {
 }
 
 body::BodyModel body_from_spec(const nlohmann::json& spec) {
+  check_body_spec(spec, "body spec");
   const std::string kind = spec.value("kind", "");
   if (kind == "procedural") {
     body::ProceduralBodyParams p;
@@ -78,6 +128,7 @@ body::BodyModel body_from_spec(const nlohmann::json& spec) {
   }
   if (kind == "npz") {
     const std::string path = spec.value("path", "");
+    // read_file takes regular files of bounded size only: a stored path may name anything.
     const auto bytes = read_file(path);
     Sha256 h;
     h.update(bytes.data(), bytes.size());

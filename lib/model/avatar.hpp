@@ -49,7 +49,12 @@ struct Avatar {
 };
 
 // Rebuilds the body an avatar or dataset names (procedural, or a user .npz whose SHA-256 must match).
+// The spec is checked first (check_body_spec); the .npz path must name a regular file of bounded size.
 body::BodyModel body_from_spec(const nlohmann::json& spec);
+// Throws kFormat naming `where` unless spec is an object of a known kind whose fields have the right
+// types and finite, representable values ({"kind": "procedural", "height": 1.7, ...} or {"kind": "npz",
+// "path": "...", "sha256": "..."}, optional "betas": [numbers]).
+void check_body_spec(const nlohmann::json& spec, const std::string& where);
 
 // Evaluation of an avatar on captured frames: the paper's metrics and point uniformity (the spread of
 // the kNN radii of the predicted points: mean distance to the 4 nearest neighbours).

@@ -1,7 +1,10 @@
-// config.cpp: presets, method switches, JSON round trip and validation of ModelConfig.
+// config.cpp: presets, method switches, JSON round trip and validation of ModelConfig (every value
+// type- and range-checked on load).
 #include "model/config.hpp"
 
 #include <algorithm>
+#include <climits>
+#include <cstdint>
 
 #include "io/json_config.hpp"
 #include "runtime/error.hpp"
@@ -22,19 +25,23 @@ const char* adaptive_name(AdaptiveMode a) {
 
 template <class E>
 E parse_enum(const json& j, const char* key, const std::vector<std::pair<std::string, E>>& values,
-             const std::string& where) {
-  const std::string s = j.at(key).get<std::string>();
+             const std::string& where, ErrorCode code) {
+  if (!j.contains(key)) fail(code, where + ": missing key '" + key + "'");
+  const std::string s = io::json_string(j.at(key), where + ": " + key, code);
   std::string valid;
   for (const auto& [name, v] : values) {
     if (name == s) return v;
     valid += (valid.empty() ? "" : ", ") + name;
   }
-  fail(ErrorCode::kInvalidArgument, where + ": " + key + " = '" + s + "' is not one of: " + valid);
+  fail(code, where + ": " + key + " = '" + s + "' is not one of: " + valid);
 }
 
-void check_range(bool ok, const std::string& where, const std::string& what) {
-  if (!ok) fail(ErrorCode::kInvalidArgument, where + ": " + what);
+void check_range(bool ok, const std::string& where, const std::string& what, ErrorCode code) {
+  if (!ok) fail(code, where + ": " + what);
 }
+
+constexpr int kMaxScanPoints = 2000000, kMaxEpochs = 1000000, kMaxWidth = 4096, kMaxPeFreqs = 20;
+constexpr double kMaxActivationBytes = 16.0 * (1u << 30);
 
 }  // namespace
 
@@ -91,78 +98,103 @@ json to_json(const ModelConfig& c) {
   return j;
 }
 
-ModelConfig config_from_json(const json& j, const std::string& where) {
-  try {
-    ModelConfig c;
-    c.preset = j.at("preset").get<std::string>();
-    c.method = j.at("method").get<std::string>();
-    c.base_points =
-        parse_enum<BasePoints>(j, "base_points", {{"coarse", BasePoints::kCoarse}, {"body", BasePoints::kBody}}, where);
-    c.lbs_weights = parse_enum<LbsWeights>(
-        j, "lbs_weights",
-        {{"predicted", LbsWeights::kPredicted}, {"field", LbsWeights::kField}, {"body", LbsWeights::kBody}}, where);
-    c.adaptive = parse_enum<AdaptiveMode>(
-        j, "adaptive",
-        {{"off", AdaptiveMode::kOff}, {"binary", AdaptiveMode::kBinary}, {"smooth", AdaptiveMode::kSmooth}}, where);
-    c.adaptive_terms = j.at("adaptive_terms").get<std::vector<std::string>>();
-    for (const auto& t : c.adaptive_terms)
-      check_range(t == "lbs" || t == "reproj" || t == "rgl", where,
-                  "adaptive_terms: '" + t + "' is not one of: lbs, reproj, rgl");
-    c.seed = j.at("seed").get<int>();
-    c.batch = j.at("batch").get<int>();
-    c.scan_points = j.at("scan_points").get<int>();
-    c.transf_scaling = j.at("transf_scaling").get<float>();
-    c.lr_network = j.at("optim").at("lr_network").get<float>();
-    c.lr_codes = j.at("optim").at("lr_codes").get<float>();
-    c.checkpoint_every = j.at("checkpoint_every").get<int>();
-    const auto& jc = j.at("coarse");
-    c.coarse = {jc.at("query_res").get<int>(), jc.at("epochs").get<int>(), jc.at("code_dim").get<int>(),
-                jc.at("width").get<int>(), jc.at("pe_freqs").get<int>()};
-    const auto& jf = j.at("fine");
-    c.fine.query_res = jf.at("query_res").get<int>();
-    c.fine.posmap_res = jf.at("posmap_res").get<int>();
-    c.fine.epochs = jf.at("epochs").get<int>();
-    c.fine.width = jf.at("width").get<int>();
-    c.fine.unet_nf = jf.at("unet_nf").get<int>();
-    c.fine.pose_feat = jf.at("pose_feat").get<int>();
-    c.fine.geom_feat = jf.at("geom_feat").get<int>();
-    c.fine.geom_map_res = jf.at("geom_map_res").get<int>();
-    c.fine.lbs_width = jf.at("lbs_width").get<int>();
-    c.fine.lbs_pe_freqs = jf.at("lbs_pe_freqs").get<int>();
-    c.fine.lbs_warmup_steps = jf.at("lbs_warmup_steps").get<int>();
-    const auto& jl = j.at("loss");
-    c.loss.s2m = jl.at("s2m").get<float>();
-    c.loss.m2s = jl.at("m2s").get<float>();
-    c.loss.normal = jl.at("normal").get<float>();
-    c.loss.rgl = jl.at("rgl").get<float>();
-    c.loss.lbs = jl.at("lbs").get<float>();
-    c.loss.reproj = jl.at("reproj").get<float>();
-    c.loss.latent = jl.at("latent").get<float>();
-    c.loss.normal_start_epoch = jl.at("normal_start_epoch").get<int>();
-    c.loss.adaptive_start_epoch = jl.at("adaptive_start_epoch").get<int>();
-    const auto& jfl = j.at("field");
-    c.field = {jfl.at("res_xy").get<int>(), jfl.at("res_z").get<int>(), jfl.at("xy_extent").get<float>(),
-               jfl.at("z_extent").get<float>()};
-
-    check_range(c.batch >= 1 && c.batch <= 64, where, "batch must be in [1, 64]");
-    check_range(c.scan_points >= 100, where, "scan_points must be >= 100");
-    check_range(c.coarse.query_res >= 16 && c.coarse.query_res <= 512, where, "coarse.query_res must be in [16, 512]");
-    check_range(c.fine.query_res >= 16 && c.fine.query_res <= 512, where, "fine.query_res must be in [16, 512]");
-    check_range(c.fine.posmap_res % 128 == 0 && c.fine.posmap_res > 0, where,
-                "fine.posmap_res must be a multiple of 128 (the UNet halves it 7 times)");
-    check_range(c.coarse.epochs >= 0 && c.fine.epochs >= 1, where, "epochs must be >= 1 (coarse may be 0)");
-    check_range(c.coarse.width >= 16 && c.fine.width >= 16 && c.fine.lbs_width >= 16, where, "widths must be >= 16");
-    check_range(c.fine.unet_nf >= 1 && c.fine.pose_feat >= 1 && c.fine.geom_feat >= 1, where,
-                "unet_nf, pose_feat and geom_feat must be >= 1");
-    check_range(c.fine.geom_map_res >= 4, where, "fine.geom_map_res must be >= 4");
-    check_range(c.fine.lbs_warmup_steps >= 0, where, "fine.lbs_warmup_steps must be >= 0");
-    check_range(c.checkpoint_every >= 1, where, "checkpoint_every must be >= 1");
-    check_range(c.field.res_xy >= 4 && c.field.res_z >= 4, where, "field resolutions must be >= 4");
-    check_range(c.lr_network > 0 && c.lr_codes > 0, where, "learning rates must be > 0");
-    return c;
-  } catch (const json::exception& e) {
-    fail(ErrorCode::kInvalidArgument, where + ": " + e.what());
+ModelConfig config_from_json(const json& j, const std::string& where, ErrorCode code) {
+  // Every value is type- and range-checked before it is converted (1e300 into an int is undefined) and
+  // before anything is sized from it: an avatar file with a decoder width of 2^20 is refused here.
+  auto at = [&](const json& obj, const char* section, const char* key) -> const json& {
+    const std::string name = std::string(section) + (*section ? "." : "") + key;
+    if (!obj.is_object()) fail(code, where + ": '" + section + "' must be an object");
+    const auto it = obj.find(key);
+    if (it == obj.end()) fail(code, where + ": missing key '" + name + "'");
+    return *it;
+  };
+  auto section = [&](const char* name) -> const json& { return at(j, "", name); };
+  auto i32 = [&](const json& obj, const char* sec, const char* key, long long lo, long long hi) {
+    return static_cast<int>(
+        io::json_int(at(obj, sec, key), lo, hi, where + ": " + sec + (*sec ? "." : "") + key, code));
+  };
+  auto f32 = [&](const json& obj, const char* sec, const char* key, double lo, double hi) {
+    return io::json_float(at(obj, sec, key), lo, hi, where + ": " + sec + (*sec ? "." : "") + key, code);
+  };
+  auto str = [&](const json& obj, const char* key) {
+    return io::json_string(at(obj, "", key), where + ": " + key, code);
+  };
+  if (!j.is_object()) fail(code, where + ": the config must be a JSON object");
+  ModelConfig c;
+  c.preset = str(j, "preset");
+  c.method = str(j, "method");
+  c.base_points = parse_enum<BasePoints>(j, "base_points",
+                                         {{"coarse", BasePoints::kCoarse}, {"body", BasePoints::kBody}}, where, code);
+  c.lbs_weights = parse_enum<LbsWeights>(
+      j, "lbs_weights",
+      {{"predicted", LbsWeights::kPredicted}, {"field", LbsWeights::kField}, {"body", LbsWeights::kBody}}, where, code);
+  c.adaptive = parse_enum<AdaptiveMode>(
+      j, "adaptive",
+      {{"off", AdaptiveMode::kOff}, {"binary", AdaptiveMode::kBinary}, {"smooth", AdaptiveMode::kSmooth}}, where, code);
+  const json& terms = section("adaptive_terms");
+  if (!terms.is_array()) fail(code, where + ": adaptive_terms must be a list of names");
+  for (const json& t : terms) {
+    const std::string name = io::json_string(t, where + ": adaptive_terms entry", code);
+    check_range(name == "lbs" || name == "reproj" || name == "rgl", where,
+                "adaptive_terms: '" + name + "' is not one of: lbs, reproj, rgl", code);
+    c.adaptive_terms.push_back(name);
   }
+  c.seed = i32(j, "", "seed", INT32_MIN, INT32_MAX);
+  c.batch = i32(j, "", "batch", 1, 64);
+  c.scan_points = i32(j, "", "scan_points", 100, kMaxScanPoints);
+  c.transf_scaling = f32(j, "", "transf_scaling", 0.0, 10.0);
+  const json& jo = section("optim");
+  c.lr_network = f32(jo, "optim", "lr_network", 0.0, 10.0);
+  c.lr_codes = f32(jo, "optim", "lr_codes", 0.0, 10.0);
+  c.checkpoint_every = i32(j, "", "checkpoint_every", 1, kMaxEpochs);
+  const json& jc = section("coarse");
+  c.coarse.query_res = i32(jc, "coarse", "query_res", 16, 512);
+  c.coarse.epochs = i32(jc, "coarse", "epochs", 0, kMaxEpochs);
+  c.coarse.code_dim = i32(jc, "coarse", "code_dim", 1, kMaxWidth);
+  c.coarse.width = i32(jc, "coarse", "width", 16, kMaxWidth);
+  c.coarse.pe_freqs = i32(jc, "coarse", "pe_freqs", 0, kMaxPeFreqs);
+  const json& jf = section("fine");
+  c.fine.query_res = i32(jf, "fine", "query_res", 16, 512);
+  c.fine.posmap_res = i32(jf, "fine", "posmap_res", 128, 1024);
+  c.fine.epochs = i32(jf, "fine", "epochs", 1, kMaxEpochs);
+  c.fine.width = i32(jf, "fine", "width", 16, kMaxWidth);
+  c.fine.unet_nf = i32(jf, "fine", "unet_nf", 1, 256);
+  c.fine.pose_feat = i32(jf, "fine", "pose_feat", 1, kMaxWidth);
+  c.fine.geom_feat = i32(jf, "fine", "geom_feat", 1, kMaxWidth);
+  c.fine.geom_map_res = i32(jf, "fine", "geom_map_res", 4, 1024);
+  c.fine.lbs_width = i32(jf, "fine", "lbs_width", 16, kMaxWidth);
+  c.fine.lbs_pe_freqs = i32(jf, "fine", "lbs_pe_freqs", 0, kMaxPeFreqs);
+  c.fine.lbs_warmup_steps = i32(jf, "fine", "lbs_warmup_steps", 0, 10000000);
+  const json& jl = section("loss");
+  c.loss.s2m = f32(jl, "loss", "s2m", 0.0, 1e9);
+  c.loss.m2s = f32(jl, "loss", "m2s", 0.0, 1e9);
+  c.loss.normal = f32(jl, "loss", "normal", 0.0, 1e9);
+  c.loss.rgl = f32(jl, "loss", "rgl", 0.0, 1e9);
+  c.loss.lbs = f32(jl, "loss", "lbs", 0.0, 1e9);
+  c.loss.reproj = f32(jl, "loss", "reproj", 0.0, 1e9);
+  c.loss.latent = f32(jl, "loss", "latent", 0.0, 1e9);
+  c.loss.normal_start_epoch = i32(jl, "loss", "normal_start_epoch", 0, kMaxEpochs);
+  c.loss.adaptive_start_epoch = i32(jl, "loss", "adaptive_start_epoch", 0, kMaxEpochs);
+  const json& jfl = section("field");
+  c.field.res_xy = i32(jfl, "field", "res_xy", 4, 512);
+  c.field.res_z = i32(jfl, "field", "res_z", 4, 512);
+  c.field.xy_extent = f32(jfl, "field", "xy_extent", 1e-3, 100.0);
+  c.field.z_extent = f32(jfl, "field", "z_extent", 1e-3, 100.0);
+
+  check_range(c.fine.posmap_res % 128 == 0, where,
+              "fine.posmap_res must be a multiple of 128 (the UNet halves it 7 times)", code);
+  check_range(c.lr_network > 0 && c.lr_codes > 0, where, "learning rates must be > 0", code);
+  // Per-value bounds still multiply: bound the largest activation (batch x queries x width floats).
+  const double fine_act =
+      4.0 * c.batch * c.fine.query_res * c.fine.query_res * std::max(c.fine.width, c.fine.lbs_width);
+  const double coarse_act = 4.0 * c.batch * c.coarse.query_res * c.coarse.query_res * c.coarse.width;
+  check_range(std::max(fine_act, coarse_act) <= kMaxActivationBytes, where,
+              "batch x query_res^2 x width needs " +
+                  std::to_string(static_cast<long long>(std::max(fine_act, coarse_act) / (1 << 20))) +
+                  " MiB per layer activation, more than the " +
+                  std::to_string(static_cast<long long>(kMaxActivationBytes / (1 << 20))) + " MiB allowed",
+              code);
+  return c;
 }
 
 json preset_json(const std::string& preset) {

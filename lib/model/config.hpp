@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "runtime/error.hpp"
+
 namespace skirt::model {
 
 enum class BasePoints { kCoarse, kBody };
@@ -78,8 +80,10 @@ std::vector<std::string> method_names();
 ModelConfig make_config(const std::string& preset, const std::string& method = "skirt",
                         const nlohmann::json& overrides = nlohmann::json::object(),
                         const std::string& where = "config");
-// Parses a complete document (as written by to_json), validating values.
-ModelConfig config_from_json(const nlohmann::json& j, const std::string& where);
+// Parses a complete document (as written by to_json): every value type- and range-checked before use;
+// errors carry `code` (kInvalidArgument for a caller's config, kFormat for one stored in a file).
+ModelConfig config_from_json(const nlohmann::json& j, const std::string& where,
+                             ErrorCode code = ErrorCode::kInvalidArgument);
 nlohmann::json to_json(const ModelConfig& c);
 
 }  // namespace skirt::model

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <numeric>
 #include <random>
 
@@ -62,9 +63,8 @@ void save_ckpt(const std::string& path, const std::string& config_hash, const Ch
 // Loads a checkpoint written for the same config; returns false when absent.
 bool load_ckpt(const std::string& path, const std::string& config_hash, Checkpoint& c) {
   if (path.empty()) return false;
-  FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return false;
-  std::fclose(f);
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return false;  // a stat: never blocks (BinReader refuses non-files)
   BinReader r(path, kCkptMagic, kCkptVersion, "checkpoint");
   if (r.text("config_hash") != config_hash)
     fail(ErrorCode::kInvalidArgument, path +
@@ -200,6 +200,8 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   validate_capture(cap, "training data");
   if (!opt.checkpoint_dir.empty() && !make_dirs(opt.checkpoint_dir))
     fail(ErrorCode::kIo, "cannot create the checkpoint folder " + opt.checkpoint_dir);
+  // A run killed while writing a checkpoint leaves its temp file (<stage>.ckpt.tmp.<pid>.<n>) behind.
+  if (!opt.checkpoint_dir.empty()) remove_stale_temp_files(opt.checkpoint_dir, ".ckpt");
   const Subject subject(rt, cap.body, cap.betas, cfg);
   const QueryData& qc = subject.coarse();
   const QueryData& qf = subject.fine();

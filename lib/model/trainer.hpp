@@ -29,7 +29,7 @@ struct TrainProgress {
 };
 
 struct TrainOptions {
-  std::string checkpoint_dir;  // "" = no checkpoints (and no resume)
+  std::string checkpoint_dir;  // "" = no checkpoints (and no resume); stale *.ckpt.tmp.* files removed on open
   bool resume = true;          // continue from checkpoints found in checkpoint_dir
   // Called after every step; return false to cancel (train() then throws Error(kCancelled) after
   // writing a checkpoint of the last finished epoch).
