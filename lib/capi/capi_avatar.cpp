@@ -4,6 +4,7 @@
 
 #include "capi_internal.hpp"
 #include "geometry/metrics.hpp"
+#include "io/json_config.hpp"
 #include "model/trainer.hpp"
 
 using namespace skirt::capi;
@@ -23,9 +24,9 @@ skirt::model::ModelConfig config_from(const skirt_train_options* o) {
     if (o->preset) preset = o->preset;
     if (o->method) method = o->method;
     if (o->overrides_json && *o->overrides_json) {
-      overrides = nlohmann::json::parse(o->overrides_json, nullptr, false);
-      if (overrides.is_discarded() || !overrides.is_object())
-        skirt::fail(ErrorCode::kInvalidArgument, "overrides_json is not a JSON object");
+      // Syntax errors and numbers out of range (1e999) are the caller's: kInvalidArgument with the position.
+      overrides = skirt::io::parse_json(o->overrides_json, "overrides_json", ErrorCode::kInvalidArgument);
+      if (!overrides.is_object()) skirt::fail(ErrorCode::kInvalidArgument, "overrides_json is not a JSON object");
     }
   }
   return skirt::model::make_config(preset, method, overrides, "overrides_json");
@@ -103,9 +104,7 @@ void evaluate_split(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
   need(ds, "dataset");
   need(out, "out");
   check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
-  if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
-    skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
-  const auto& cap = ds->split(split);
+  const auto& cap = ds->split(checked_split(split));
   if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
   auto& an = animator_for(ctx, a, body);
   const auto r = an.evaluate(cap.frames, 1 << 30, nullptr, nullptr, u);
@@ -270,6 +269,10 @@ SKIRT_API skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pp
     need(out, "out");
     check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
     if (np == 0 || ns == 0) skirt::fail(ErrorCode::kInvalidSize, "metrics need at least one point on each side");
+    need_finite(pp, 3 * np, "pred_points");
+    need_finite(pn, 3 * np, "pred_normals");
+    need_finite(sp, 3 * ns, "scan_points");
+    need_finite(sn, 3 * ns, "scan_normals");
     auto& rt = *ctx->rt;
     using namespace skirt::geometry;
     const PointBatch pred = PointBatch::upload(rt, {std::vector<float>(pp, pp + 3 * np)});

@@ -21,7 +21,8 @@ skirt::DeviceSelector selector_from(const skirt_context_options* o) {
   s.platform_index = o->platform_index;
   s.device_index = o->device_index;
   if (o->device_name) s.name_substring = o->device_name;
-  switch (o->device_type) {
+  const int32_t type = enum_int(o->device_type);
+  switch (type) {
     case SKIRT_DEVICE_ANY:
       break;
     case SKIRT_DEVICE_GPU:
@@ -34,8 +35,8 @@ skirt::DeviceSelector selector_from(const skirt_context_options* o) {
       s.type = CL_DEVICE_TYPE_ACCELERATOR;
       break;
     default:
-      skirt::fail(skirt::ErrorCode::kInvalidArgument, "skirt_context_options.device_type: unknown value " +
-                                                          std::to_string(static_cast<int>(o->device_type)));
+      skirt::fail(skirt::ErrorCode::kInvalidArgument,
+                  "skirt_context_options.device_type: unknown value " + std::to_string(type));
   }
   s.use_environment = o->use_environment != 0;
   return s;

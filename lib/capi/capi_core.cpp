@@ -62,7 +62,7 @@ SKIRT_API int skirt_version_patch(void) { return SKIRT_VERSION_PATCH; }
 SKIRT_API const char* skirt_version_string(void) { return SKIRT_VERSION_STRING; }
 
 SKIRT_API const char* skirt_status_string(skirt_status s) {
-  switch (s) {
+  switch (enum_int(s)) {  // any integer a C caller passes; unknown ones fall through below
     case SKIRT_OK:
       return "success";
     case SKIRT_ERROR_INVALID_ARGUMENT:

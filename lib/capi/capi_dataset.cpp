@@ -63,9 +63,7 @@ void need_ds(const skirt_dataset* d) {
 
 const skirt::model::CaptureFrame& frame_of(const skirt_dataset* d, skirt_split split, int32_t frame) {
   need_ds(d);
-  if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
-    skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
-  const auto& c = d->split(split);
+  const auto& c = d->split(checked_split(split));
   if (frame < 0 || frame >= static_cast<int32_t>(c.frames.size()))
     skirt::fail(ErrorCode::kInvalidArgument,
                 "frame " + std::to_string(frame) + " out of range (" + std::to_string(c.frames.size()) + " frames)");
@@ -138,9 +136,7 @@ SKIRT_API skirt_status skirt_dataset_frame_count(const skirt_dataset* d, skirt_s
   return guard(nullptr, [&] {
     need_ds(d);
     need(frames, "frames");
-    if (split != SKIRT_SPLIT_TRAIN && split != SKIRT_SPLIT_TEST)
-      skirt::fail(ErrorCode::kInvalidArgument, "unknown split");
-    *frames = static_cast<int32_t>(d->split(split).frames.size());
+    *frames = static_cast<int32_t>(d->split(checked_split(split)).frames.size());
     clear(nullptr);
   });
 }

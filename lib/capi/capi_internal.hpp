@@ -2,6 +2,9 @@
 // opaque handle, and the guard that turns internal exceptions into a skirt_status plus a message.
 #pragma once
 
+#include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <memory>
 #include <new>
 #include <nlohmann/json.hpp>
@@ -80,6 +83,32 @@ skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const 
 // Throws kInvalidArgument naming `what` when p is NULL.
 inline void need(const void* p, const char* what) {
   if (!p) skirt::fail(skirt::ErrorCode::kInvalidArgument, std::string(what) + " is NULL");
+}
+
+// Throws kInvalidValue naming `what` and the element when one of p[0..n) is NaN/Inf.
+inline void need_finite(const float* p, size_t n, const char* what) {
+  for (size_t i = 0; i < n; ++i)
+    if (!std::isfinite(p[i]))
+      skirt::fail(skirt::ErrorCode::kInvalidValue, std::string(what) + "[" + std::to_string(i) + "] is NaN/Inf");
+}
+
+// The integer a C caller passed for an enum, read from its bytes: converting an out-of-range value to
+// the C++ enum type (or even loading it as one) is undefined, so enums are validated as integers first.
+template <class E>
+int32_t enum_int(const E& e) {
+  static_assert(sizeof(E) == sizeof(int32_t), "C enums are int-sized");
+  int32_t v;
+  std::memcpy(&v, &e, sizeof v);
+  return v;
+}
+
+// The split after checking its integer value (kInvalidArgument otherwise).
+inline skirt_split checked_split(const skirt_split& s) {
+  const int32_t v = enum_int(s);
+  if (v != SKIRT_SPLIT_TRAIN && v != SKIRT_SPLIT_TEST)
+    skirt::fail(skirt::ErrorCode::kInvalidArgument,
+                "unknown split " + std::to_string(v) + " (valid: SKIRT_SPLIT_TRAIN = 0, SKIRT_SPLIT_TEST = 1)");
+  return static_cast<skirt_split>(v);
 }
 
 // Copies s into a fixed char array, truncating and NUL-terminating.

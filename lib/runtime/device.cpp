@@ -1,9 +1,10 @@
-// device.cpp: OpenCL platform/device enumeration and the selection rules of device.hpp.
+// device.cpp: OpenCL platform/device enumeration (thread-safe) and the selection rules of device.hpp.
 #include "runtime/device.hpp"
 
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <mutex>
 #include <sstream>
 
 namespace skirt {
@@ -99,6 +100,11 @@ DeviceInfo query_device(cl_platform_id platform, cl_device_id device) {
 }
 
 std::vector<DeviceInfo> enumerate_devices() {
+  // ICD loaders and drivers (PoCL among them) initialise themselves on the first clGetPlatformIDs and
+  // are not safe to enter from two threads then: concurrent skirt_context_create calls crashed or saw no
+  // platform. Enumeration is rare and cheap, so it is serialised whole.
+  static std::mutex enumeration;
+  const std::lock_guard<std::mutex> lock(enumeration);
   std::vector<DeviceInfo> out;
   cl_uint np = 0;
   if (clGetPlatformIDs(0, nullptr, &np) != CL_SUCCESS || np == 0) return out;

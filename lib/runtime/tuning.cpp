@@ -3,7 +3,7 @@
 
 #include <clblast.h>
 
-#include <fstream>
+#include <mutex>
 #include <nlohmann/json.hpp>
 
 #include "runtime/device.hpp"
@@ -84,14 +84,18 @@ std::string tuning_file_path(const std::string& cache_dir, const DeviceInfo& d) 
 TuningEntry resolve_tuning(const std::string& cache_dir, const DeviceInfo& d) {
   if (!cache_dir.empty()) {
     const std::string path = tuning_file_path(cache_dir, d);
-    std::ifstream f(path);
-    if (f) {
+    if (is_regular_file(path)) {
       try {
-        const auto j = nlohmann::json::parse(f);
+        const auto bytes = read_file(path, 1 << 20);
+        const auto j = nlohmann::json::parse(bytes.begin(), bytes.end());
         if (j.at("format") == kTuningFormat && j.at("device") == d.device_name) {
           TuningEntry e{d.device_name, "tuned: " + path, {}};
           for (const auto& [kname, params] : j.at("kernels").items())
-            for (const auto& [p, v] : params.items()) e.kernels[kname][p] = v.get<size_t>();
+            for (const auto& [p, v] : params.items()) {
+              // Only small non-negative integers (a float or 1e300 would be UB to convert).
+              if (!v.is_number_unsigned() || v.get<uint64_t>() > (1u << 20)) throw std::runtime_error("bad value");
+              e.kernels[kname][p] = v.get<size_t>();
+            }
           return e;
         }
       } catch (const std::exception&) {
@@ -103,6 +107,10 @@ TuningEntry resolve_tuning(const std::string& cache_dir, const DeviceInfo& d) {
 }
 
 void apply_tuning(const DeviceInfo& d, const TuningEntry& e) {
+  // CLBlast's OverrideParameters edits a process-wide database cache without a lock: contexts created on
+  // several threads at once crashed in it. Serialise every override.
+  static std::mutex overrides;
+  const std::lock_guard<std::mutex> lock(overrides);
   for (const auto& [kname, params] : e.kernels) {
     std::unordered_map<std::string, size_t> m(params.begin(), params.end());
     const auto s = clblast::OverrideParameters(d.device, kname, clblast::Precision::kSingle, m);

@@ -3,9 +3,12 @@
 #include "synth/dataset.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 
 #include "io/json_config.hpp"
 #include "io/npy.hpp"
@@ -43,20 +46,30 @@ std::vector<float> floats(const io::NpyArray& a, const std::string& key, long co
   if ((count >= 0 && n != count) || (count < 0 && n % (-count) != 0))
     fail(ErrorCode::kFormat, where + ": entry '" + key + "': shape " + shape_text(a.shape) + ", expected " + expected);
   std::vector<float> v = a.to_float();
-  for (size_t i = 0; i < v.size(); ++i)
+  for (size_t i = 0; i < v.size(); ++i) {
     if (!std::isfinite(v[i]))
       fail(ErrorCode::kFormat, where + ": entry '" + key + "': element " + std::to_string(i) + " is NaN/Inf");
+    if (std::abs(v[i]) > kMaxDatasetValue)
+      fail(ErrorCode::kFormat, where + ": entry '" + key + "': element " + std::to_string(i) + " is " +
+                                   std::to_string(v[i]) + ", beyond +-" + std::to_string(int(kMaxDatasetValue)) +
+                                   " (metres or radians)");
+  }
   return v;
 }
 
-template <typename T>
-T get(const json& j, const std::string& key, const std::string& where) {
+const json& key_of(const json& j, const std::string& key, const std::string& where) {
   if (!j.contains(key)) fail(ErrorCode::kFormat, where + ": missing key '" + key + "'");
-  try {
-    return j.at(key).get<T>();
-  } catch (const std::exception&) {
-    fail(ErrorCode::kFormat, where + ": key '" + key + "' has the wrong type (" + j.at(key).type_name() + ")");
-  }
+  return j.at(key);
+}
+
+std::string get_string(const json& j, const std::string& key, const std::string& where) {
+  return io::json_string(key_of(j, key, where), where + ": key '" + key + "'");
+}
+
+bool get_bool(const json& j, const std::string& key, const std::string& where) {
+  const json& v = key_of(j, key, where);
+  if (!v.is_boolean()) fail(ErrorCode::kFormat, where + ": key '" + key + "' must be true or false, got " + v.dump());
+  return v.get<bool>();
 }
 
 void check_normals(const std::vector<float>& n, const std::string& where) {
@@ -76,9 +89,14 @@ CaptureFrame read_skirt_frame(const FrameFiles& ff, const SubjectInfo& info) {
   io::PlyData ply = io::read_ply(ff.ply);
   if (ply.num_points() == 0) fail(ErrorCode::kFormat, ff.ply + ": no points");
   if (ply.normals.size() != ply.positions.size()) fail(ErrorCode::kFormat, ff.ply + ": no normals (nx ny nz)");
-  for (size_t i = 0; i < ply.positions.size(); ++i)
+  for (size_t i = 0; i < ply.positions.size(); ++i) {
     if (!std::isfinite(ply.positions[i]))
       fail(ErrorCode::kFormat, ff.ply + ": vertex " + std::to_string(i / 3) + " is NaN/Inf");
+    if (std::abs(ply.positions[i]) > kMaxDatasetValue)
+      fail(ErrorCode::kFormat, ff.ply + ": vertex " + std::to_string(i / 3) + " has coordinate " +
+                                   std::to_string(ply.positions[i]) + ", beyond +-" +
+                                   std::to_string(int(kMaxDatasetValue)) + " m (coordinates are metres)");
+  }
   check_normals(ply.normals, ff.ply);
   f.points = std::move(ply.positions);
   f.normals = std::move(ply.normals);
@@ -96,32 +114,37 @@ CaptureFrame read_skirt_frame(const FrameFiles& ff, const SubjectInfo& info) {
 SubjectInfo parse_subject(const json& j, const std::string& where) {
   SubjectInfo s;
   if (!j.is_object()) fail(ErrorCode::kFormat, where + ": expected a JSON object");
-  const std::string format = get<std::string>(j, "format", where);
+  const std::string format = get_string(j, "format", where);
   if (format != "skirt-dataset")
     fail(ErrorCode::kFormat, where + ": key 'format' is '" + format + "', expected 'skirt-dataset'");
-  const int version = get<int>(j, "version", where);
+  const long long version = io::json_int(key_of(j, "version", where), 1, INT32_MAX, where + ": key 'version'");
   if (version > 1)
     fail(ErrorCode::kVersion,
          where + ": dataset version " + std::to_string(version) + " is newer than this reader (1)");
-  s.subject = get<std::string>(j, "subject", where);
+  s.subject = get_string(j, "subject", where);
   const json& bm = j.contains("body_model") ? j.at("body_model") : json();
   if (!bm.is_object()) fail(ErrorCode::kFormat, where + ": missing key 'body_model' (an object)");
   const std::string bw = where + ": body_model";
-  s.body_model = get<std::string>(bm, "name", bw);
-  s.joints = get<int>(bm, "joints", bw);
-  s.shape_coefficients = get<int>(bm, "shape_coefficients", bw);
-  if (s.joints < 1 || s.joints > 200) fail(ErrorCode::kFormat, bw + ": key 'joints' must be in [1, 200]");
-  if (s.shape_coefficients < 0 || s.shape_coefficients > 1000)
-    fail(ErrorCode::kFormat, bw + ": key 'shape_coefficients' must be in [0, 1000]");
-  if (bm.contains("params")) s.body_params = bm.at("params");
-  s.outfit = get<std::string>(j, "outfit", where);
-  s.fps = get<float>(j, "fps", where);
-  if (!(s.fps > 0.f) || !std::isfinite(s.fps))
-    fail(ErrorCode::kFormat, where + ": key 'fps' must be a positive number");
-  if (j.contains("seed")) s.seed = get<long long>(j, "seed", where);
-  if (j.contains("skirt_version")) s.skirt_version = get<std::string>(j, "skirt_version", where);
-  if (j.contains("normalized")) s.normalized = get<bool>(j, "normalized", where);
-  if (j.contains("raw_scan")) s.raw_scan = get<bool>(j, "raw_scan", where);
+  s.body_model = get_string(bm, "name", bw);
+  s.joints = static_cast<int>(io::json_int(key_of(bm, "joints", bw), 1, 200, bw + ": key 'joints'"));
+  s.shape_coefficients =
+      static_cast<int>(io::json_int(key_of(bm, "shape_coefficients", bw), 0, 1000, bw + ": key 'shape_coefficients'"));
+  if (bm.contains("params") && !bm.at("params").is_null()) {
+    const json& p = bm.at("params");
+    if (!p.is_object()) fail(ErrorCode::kFormat, bw + ": key 'params' must be an object, got " + p.dump());
+    for (const char* k : {"height", "girth", "hips"})
+      if (p.contains(k)) io::json_number(p.at(k), -1e6, 1e6, bw + ".params: key '" + k + "'");
+    if (p.contains("target_vertices"))
+      io::json_int(p.at("target_vertices"), 0, 10000000, bw + ".params: key 'target_vertices'");
+    if (p.contains("model_path")) io::json_string(p.at("model_path"), bw + ".params: key 'model_path'");
+    s.body_params = p;
+  }
+  s.outfit = get_string(j, "outfit", where);
+  s.fps = io::json_float(key_of(j, "fps", where), 1e-3, 1e4, where + ": key 'fps'");
+  if (j.contains("seed")) s.seed = io::json_int(j.at("seed"), INT64_MIN, INT64_MAX, where + ": key 'seed'");
+  if (j.contains("skirt_version")) s.skirt_version = get_string(j, "skirt_version", where);
+  if (j.contains("normalized")) s.normalized = get_bool(j, "normalized", where);
+  if (j.contains("raw_scan")) s.raw_scan = get_bool(j, "raw_scan", where);
   if (j.contains("motion") && j.at("motion").is_object())
     for (auto& [k, v] : j.at("motion").items())
       if (v.is_string()) s.motion[k] = v.get<std::string>();
@@ -142,11 +165,14 @@ Dataset open_skirt(const fs::path& root) {
       fail(ErrorCode::kFormat, where + ": splits: unknown split '" + split + "' (valid: train, test)");
     if (!list.is_array()) fail(ErrorCode::kFormat, where + ": splits." + split + ": expected a list of frame names");
     auto& files = d.splits[split];
+    std::set<std::string> seen;
     for (const json& n : list) {
       if (!n.is_string()) fail(ErrorCode::kFormat, where + ": splits." + split + ": frame names must be strings");
       const std::string name = n.get<std::string>();
       if (name.empty() || name.find('/') != std::string::npos || name.find("..") != std::string::npos)
         fail(ErrorCode::kFormat, where + ": splits." + split + ": bad frame name '" + name + "'");
+      if (!seen.insert(name).second)
+        fail(ErrorCode::kFormat, where + ": splits." + split + ": frame '" + name + "' is listed twice");
       const fs::path base = root / "frames" / split / name;
       files.push_back({name, base.string() + ".ply", base.string() + ".npz"});
     }

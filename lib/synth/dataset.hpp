@@ -31,7 +31,9 @@
 // "params", "seed", "motion", "raw_scan" and "normalized" are optional on read. Every listed frame must
 // have both files; open_dataset checks all of them (keys, shapes, finite values, normals present) and
 // throws skirt::Error(kFormat/kIo) naming the file and entry, e.g.
-// "data/frames/train/frame_0003.npz: missing key 'poses'".
+// "data/frames/train/frame_0003.npz: missing key 'poses'". Also refused: counts that are not integers
+// (22.5 joints), keys of the wrong type ("params" that is not an object), a frame listed twice in a
+// split, and any coordinate, pose or shape value beyond +-kMaxDatasetValue (3e38 m is not a scan).
 //
 // ReSynth/CAPE-style frames (SkiRT's data/resynth/<subject>/{train,test}/*.npz, CAPE sequences): one
 // .npz per frame with scan_pc [N,3], scan_n [N,3], a pose (pose [J*3], or body_pose [(J-1)*3] with an
@@ -47,6 +49,9 @@
 #include <vector>
 
 namespace skirt::synth {
+
+// The largest magnitude of any stored value (coordinates in metres, axis-angle radians, betas).
+constexpr float kMaxDatasetValue = 1000.f;
 
 // One captured frame in memory.
 struct CaptureFrame {

@@ -47,10 +47,27 @@ void unroot(std::vector<float>& v, const std::array<float, 9>& R, const float* c
 
 }  // namespace
 
+void validate_synth_options(const SynthOptions& o) {
+  auto in = [](long long v, long long lo, long long hi, const char* what) {
+    require(v >= lo && v <= hi, ErrorCode::kInvalidArgument,
+            std::string("SynthOptions: ") + what + " = " + std::to_string(v) + " is outside [" + std::to_string(lo) +
+                ", " + std::to_string(hi) + "]");
+  };
+  in(o.frames, 1, kMaxSynthFrames, "frames");
+  in(o.settle_frames, 1, kMaxSynthFrames, "settle_frames");
+  in(o.scan.points, 1, kMaxSynthScanPoints, "scan.points");
+  in(o.scan.views, 1, 1024, "scan.views");
+  in(o.scan.resolution, 16, 8192, "scan.resolution");
+  in(o.scan.patches, 0, 10000, "scan.patches");
+  require(std::isfinite(o.fps) && o.fps > 0.f && o.fps <= 10000.f, ErrorCode::kInvalidArgument,
+          "SynthOptions: fps must be in (0, 10000]");
+  require(std::isfinite(o.garment_resolution) && o.garment_resolution > 0.f && o.garment_resolution <= 16.f,
+          ErrorCode::kInvalidArgument, "SynthOptions: garment_resolution must be in (0, 16]");
+}
+
 SequenceSynth::SequenceSynth(const body::BodyModel& model, const SynthOptions& options)
     : model_(model), options_(options) {
-  require(options.frames > 0 && options.fps > 0.f && options.settle_frames >= 1, ErrorCode::kInvalidArgument,
-          "SynthOptions: frames, fps and settle_frames must be positive");
+  validate_synth_options(options);
   outfit_ = make_outfit(model, options.outfit, options.garment_resolution);
 }
 

@@ -49,6 +49,15 @@ struct FrameState {
   double seconds_sim = 0, seconds_scan = 0;  // time spent on this frame
 };
 
+// Upper bounds of the synthesis sizes, checked before anything is built (INT32_MAX frames once built
+// 2^31 frames of motion in memory first).
+constexpr int kMaxSynthFrames = 100000, kMaxSynthScanPoints = 10000000;
+
+// Throws kInvalidArgument naming the field unless every size of `o` is positive and within the bounds
+// above (frames, settle_frames, scan points, views, resolution, patches) and fps, garment_resolution
+// are finite and positive.
+void validate_synth_options(const SynthOptions& o);
+
 class SequenceSynth {
  public:
   // The model must outlive the synthesiser. Throws kInvalidArgument for bad options.

@@ -12,8 +12,13 @@ namespace skirt::synth {
 SynthesizeReport synthesize_dataset(const std::string& root, const SynthOptions& options,
                                     const body::ProceduralBodyParams& bp, const SynthesizeOptions& ds) {
   const auto t0 = std::chrono::steady_clock::now();
-  const body::BodyModel model = body::make_procedural_body(bp);
+  // Sizes first, before the body, the motion or any frame is built.
+  validate_synth_options(options);
   const int test_frames = ds.test_frames < 0 ? options.frames : ds.test_frames;
+  require(test_frames >= 1 && test_frames <= kMaxSynthFrames, ErrorCode::kInvalidArgument,
+          "synthesize_dataset: test_frames = " + std::to_string(test_frames) + " is outside [1, " +
+              std::to_string(kMaxSynthFrames) + "]");
+  const body::BodyModel model = body::make_procedural_body(bp);
   const int total = options.frames + test_frames;
   SequenceSynth synth(model, options);
   SubjectInfo info;
