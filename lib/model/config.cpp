@@ -133,6 +133,7 @@ ModelConfig config_from_json(const json& j, const std::string& where, ErrorCode 
       {{"off", AdaptiveMode::kOff}, {"binary", AdaptiveMode::kBinary}, {"smooth", AdaptiveMode::kSmooth}}, where, code);
   const json& terms = section("adaptive_terms");
   if (!terms.is_array()) fail(code, where + ": adaptive_terms must be a list of names");
+  c.adaptive_terms.clear();  // replaces the struct's default list
   for (const json& t : terms) {
     const std::string name = io::json_string(t, where + ": adaptive_terms entry", code);
     check_range(name == "lbs" || name == "reproj" || name == "rgl", where,

@@ -140,7 +140,10 @@ SubjectInfo parse_subject(const json& j, const std::string& where) {
     s.body_params = p;
   }
   s.outfit = get_string(j, "outfit", where);
-  s.fps = io::json_float(key_of(j, "fps", where), 1e-3, 1e4, where + ": key 'fps'");
+  const json& fps = key_of(j, "fps", where);
+  if (!fps.is_number() || !(fps.get<double>() > 0) || !(fps.get<double>() <= 1e4))
+    fail(ErrorCode::kFormat, where + ": key 'fps' must be a positive number (at most 10000), got " + fps.dump());
+  s.fps = fps.get<float>();
   if (j.contains("seed")) s.seed = io::json_int(j.at("seed"), INT64_MIN, INT64_MAX, where + ": key 'seed'");
   if (j.contains("skirt_version")) s.skirt_version = get_string(j, "skirt_version", where);
   if (j.contains("normalized")) s.normalized = get_bool(j, "normalized", where);
