@@ -5,6 +5,20 @@
 #define GEOM_RWG 128
 #endif
 
+// Sum of v over the work-group of GEOM_RWG (tree order), returned to every work-item, which must all call it.
+inline float geom_rwg_sum(__local float* s, float v) {
+  const uint lid = get_local_id(0);
+  s[lid] = v;
+  barrier(CLK_LOCAL_MEM_FENCE);
+  for (uint o = GEOM_RWG / 2; o > 0; o >>= 1) {
+    if (lid < o) s[lid] += s[lid + o];
+    barrier(CLK_LOCAL_MEM_FENCE);
+  }
+  const float total = s[0];
+  barrier(CLK_LOCAL_MEM_FENCE);  // s is reused by the next call
+  return total;
+}
+
 // One work-group of GEOM_RWG. partial is [frames][groups]. With flat_count > 0 there is one frame of
 // flat_count elements (counts unused). Frame mean m_f = sum_f / (count_f * comp_div).
 // mode 0: out[slot] = sum_f sum_f / (sum_f count_f * comp_div) (mean over every point of the batch);
@@ -19,14 +33,7 @@ __kernel void skirt_geom_reduce(__global const float* partial, const uint groups
   for (uint f = 0; f < frames; ++f) {
     float s = 0.f;
     for (uint g = lid; g < groups; g += GEOM_RWG) s += partial[f * groups + g];
-    scratch[lid] = s;
-    barrier(CLK_LOCAL_MEM_FENCE);
-    for (uint o = GEOM_RWG / 2; o > 0; o >>= 1) {
-      if (lid < o) scratch[lid] += scratch[lid + o];
-      barrier(CLK_LOCAL_MEM_FENCE);
-    }
-    const float sum_f = scratch[0];
-    barrier(CLK_LOCAL_MEM_FENCE);
+    const float sum_f = geom_rwg_sum(scratch, s);
     const float n_f = flat_count > 0 ? (float)flat_count : (float)counts[f];
     const float m_f = sum_f / (n_f * comp_div);
     total += sum_f;
@@ -35,20 +42,6 @@ __kernel void skirt_geom_reduce(__global const float* partial, const uint groups
     if (lid == 0 && has_frame_out) frame_out[f] = m_f;
   }
   if (lid == 0) out[slot] = mode == 0 ? total / (points * comp_div) : mean_sum / (float)frames;
-}
-
-// Sum of v over the work-group of GEOM_RWG (tree order), returned to every work-item, which must all call it.
-inline float geom_rwg_sum(__local float* s, float v) {
-  const uint lid = get_local_id(0);
-  s[lid] = v;
-  barrier(CLK_LOCAL_MEM_FENCE);
-  for (uint o = GEOM_RWG / 2; o > 0; o >>= 1) {
-    if (lid < o) s[lid] += s[lid + o];
-    barrier(CLK_LOCAL_MEM_FENCE);
-  }
-  const float total = s[0];
-  barrier(CLK_LOCAL_MEM_FENCE);  // s is reused by the next call
-  return total;
 }
 
 // Per-frame mean and biased variance (two passes) of per-point x [f*pad + i], i < counts[f]; one

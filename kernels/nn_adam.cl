@@ -1,15 +1,27 @@
 // nn_adam.cl: one Adam step (PyTorch's formula, no weight decay) over a contiguous parameter range.
-// step_size = lr / (1 - beta1^t), inv_sqrt_bc2 = 1 / sqrt(1 - beta2^t).
+// step_size = lr / (1 - beta1^t), inv_sqrt_bc2 = 1 / sqrt(1 - beta2^t). 16 parameters per work-item
+// as float16 (PoCL leaves the scalar form unvectorised), the range's last n % 16 one by one.
 __kernel void skirt_nn_adam_step(__global float* p, __global const float* g, __global float* m, __global float* v,
                                  uint off, uint n, float beta1, float beta2, float eps, float step_size,
                                  float inv_sqrt_bc2) {
-  uint i = get_global_id(0);
-  if (i >= n) return;
-  i += off;
-  float gi = g[i];
-  float mi = beta1 * m[i] + (1.f - beta1) * gi;
-  float vi = beta2 * v[i] + (1.f - beta2) * gi * gi;
-  m[i] = mi;
-  v[i] = vi;
-  p[i] -= step_size * mi / (sqrt(vi) * inv_sqrt_bc2 + eps);
+  const uint i0 = 16 * get_global_id(0);
+  if (i0 >= n) return;
+  if (i0 + 16 <= n) {
+    const uint i = off + i0;
+    const float16 gi = vload16(0, g + i);
+    const float16 mi = beta1 * vload16(0, m + i) + (1.f - beta1) * gi;
+    const float16 vi = beta2 * vload16(0, v + i) + (1.f - beta2) * gi * gi;
+    vstore16(mi, 0, m + i);
+    vstore16(vi, 0, v + i);
+    vstore16(vload16(0, p + i) - step_size * mi / (sqrt(vi) * inv_sqrt_bc2 + eps), 0, p + i);
+    return;
+  }
+  for (uint i = off + i0; i < off + n; ++i) {
+    const float gi = g[i];
+    const float mi = beta1 * m[i] + (1.f - beta1) * gi;
+    const float vi = beta2 * v[i] + (1.f - beta2) * gi * gi;
+    m[i] = mi;
+    v[i] = vi;
+    p[i] -= step_size * mi / (sqrt(vi) * inv_sqrt_bc2 + eps);
+  }
 }

@@ -550,9 +550,11 @@ TEST(NnOptim, AdamMatchesPyTorchFormulaWithGroups) {
   ParameterStore store;
   size_t a = store.add("net.w", 37, kGroupNetwork), b = store.add("codes", 20, kGroupCodes);
   size_t c = store.add("net.w2", 5, kGroupNetwork);
+  size_t d = store.add("codes.big", 1000 + 3, kGroupCodes);  // many 16-wide work-items and a tail
   store.init_normal(a, 37, 1.f);
   store.init_normal(b, 20, 1.f);
   store.init_normal(c, 5, 1.f);
+  store.init_normal(d, 1003, 1.f);
   store.allocate(rt);
   Adam adam(rt, store);
   std::vector<double> p = to_d(store.get(rt)), m(p.size(), 0), v(p.size(), 0);

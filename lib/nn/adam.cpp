@@ -40,7 +40,7 @@ void Adam::step(Runtime& rt) {
     const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bc2));
     set_args(k, store_->params(), store_->grads(), m_, v_, u32(s.off), u32(s.count), opt_.beta1, opt_.beta2, opt_.eps,
              step_size, inv_sqrt_bc2);
-    launch1d(rt, k, s.count, 256);
+    launch1d(rt, k, (s.count + 15) / 16, 64);  // 16 parameters per work-item
   }
 }
 
