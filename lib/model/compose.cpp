@@ -8,10 +8,7 @@
 
 namespace skirt::model {
 
-namespace {
-// Absent buffers still need a valid cl_mem argument on some drivers: bind the runtime's small dummy.
-}  // namespace
-
+// Absent optional buffers are bound as the runtime's small dummy (rt.or_dummy): some drivers refuse null.
 void compose_forward(Runtime& rt, const ComposeArgs& a, cl_mem x, cl_mem n, cl_mem disp, cl_mem e, cl_mem w_geo) {
   require(a.Q > 0 && a.frames > 0 && a.J > 0 && a.A && a.w.mem && a.base.mem && a.r && a.nh && x && n && disp,
           ErrorCode::kInvalidArgument, "compose_forward: missing inputs");

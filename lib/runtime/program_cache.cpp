@@ -65,12 +65,8 @@ std::string ProgramCache::path(const std::string& key) const { return dir_ + "/p
 
 bool ProgramCache::load(const std::string& key, std::vector<unsigned char>& binary) {
   if (!enabled_) return false;
-  if (!is_regular_file(path(key))) {
-    ++misses;
-    return false;
-  }
   try {
-    binary = read_file(path(key));
+    binary = read_file(path(key));  // absent, not a regular file or unreadable: a miss
   } catch (const Error&) {
     binary.clear();
   }

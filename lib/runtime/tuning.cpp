@@ -84,23 +84,21 @@ std::string tuning_file_path(const std::string& cache_dir, const DeviceInfo& d) 
 TuningEntry resolve_tuning(const std::string& cache_dir, const DeviceInfo& d) {
   if (!cache_dir.empty()) {
     const std::string path = tuning_file_path(cache_dir, d);
-    if (is_regular_file(path)) {
-      try {
-        const auto bytes = read_file(path, 1 << 20);
-        const auto j = nlohmann::json::parse(bytes.begin(), bytes.end());
-        if (j.at("format") == kTuningFormat && j.at("device") == d.device_name) {
-          TuningEntry e{d.device_name, "tuned: " + path, {}};
-          for (const auto& [kname, params] : j.at("kernels").items())
-            for (const auto& [p, v] : params.items()) {
-              // Only small non-negative integers (a float or 1e300 would be UB to convert).
-              if (!v.is_number_unsigned() || v.get<uint64_t>() > (1u << 20)) throw std::runtime_error("bad value");
-              e.kernels[kname][p] = v.get<size_t>();
-            }
-          return e;
-        }
-      } catch (const std::exception&) {
-        // A damaged or foreign file: fall back to the built-in entry (the file is left for inspection).
+    try {
+      const auto bytes = read_file(path, 1 << 20);
+      const auto j = nlohmann::json::parse(bytes.begin(), bytes.end());
+      if (j.at("format") == kTuningFormat && j.at("device") == d.device_name) {
+        TuningEntry e{d.device_name, "tuned: " + path, {}};
+        for (const auto& [kname, params] : j.at("kernels").items())
+          for (const auto& [p, v] : params.items()) {
+            // Only small non-negative integers (a float or 1e300 would be UB to convert).
+            if (!v.is_number_unsigned() || v.get<uint64_t>() > (1u << 20)) throw std::runtime_error("bad value");
+            e.kernels[kname][p] = v.get<size_t>();
+          }
+        return e;
       }
+    } catch (const std::exception&) {
+      // Absent, not a regular file, damaged or foreign: the built-in entry (the file is left for inspection).
     }
   }
   return builtin_tuning(d);
