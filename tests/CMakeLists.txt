@@ -66,6 +66,10 @@ if(SKIRT_PYTHON3)
   set_tests_properties(python_setup PROPERTIES FIXTURES_SETUP skirt_python ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 600)
   set_tests_properties(python_pytest example_minimal_python PROPERTIES FIXTURES_REQUIRED skirt_python
     ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 600)
+  # Many subjects on a local Ray cluster (ray from PyPI into the venv; the test starts and stops the cluster).
+  add_test(NAME python_cluster COMMAND ${SKIRT_PY_RUN} cluster)
+  set_tests_properties(python_cluster PROPERTIES FIXTURES_REQUIRED skirt_python ENVIRONMENT "${SKIRT_TEST_ENV}"
+    TIMEOUT 900)
   set_tests_properties(example_minimal_python PROPERTIES PASS_REGULAR_EXPRESSION "points [1-9][0-9]*\nbbox min")
 endif()
 

@@ -63,7 +63,8 @@ const SimRun& run(OutfitKind outfit) {
   if (it != cache.end()) return it->second;
   SimRun r;
   SynthOptions o = stress_options(outfit);
-  if (outfit == OutfitKind::kLongDress || outfit == OutfitKind::kTshirtTrousers)
+  if (outfit == OutfitKind::kLongDress || outfit == OutfitKind::kTshirtTrousers ||
+      outfit == OutfitKind::kJacketTrousers)
     o.program_train = {{MotionKind::kWalk, 1.0f, 1.f, 1.f, 1}};
   r.synth = std::make_unique<SequenceSynth>(model(), o);
   r.synth->run(Split::kTrain, [&](const FrameState& st) { r.frames.push_back(st); });
@@ -185,19 +186,22 @@ TEST(SynthMotion, RejectsModelsWithoutSmplJointNames) {
 // ---- garments ----
 
 TEST(SynthGarment, OutfitsAreSingleSurfacesWithPins) {
-  for (OutfitKind k :
-       {OutfitKind::kShortSkirt, OutfitKind::kLongSkirt, OutfitKind::kLongDress, OutfitKind::kTshirtTrousers}) {
+  for (OutfitKind k : {OutfitKind::kShortSkirt, OutfitKind::kLongSkirt, OutfitKind::kLongDress,
+                       OutfitKind::kTshirtTrousers, OutfitKind::kJacketTrousers}) {
     const Outfit o = make_outfit(model(), k);
     for (const Garment& g : o.garments) {
       SCOPED_TRACE(g.name);
       EXPECT_EQ(count_components(g.num_vertices(), g.faces), 1);
       EXPECT_GT(g.pins.size(), 20u);
       EXPECT_EQ(g.pin_rest.size(), g.pins.size() * 3);
-      const size_t expected_openings = g.name == "tshirt" ? 4 : g.name == "trousers" ? 3 : 2;
+      // Tops: neck, hem, two sleeves (one hem loop: the jacket's hem stays above the crotch's branch point).
+      const bool top = g.name == "tshirt" || g.name == "jacket";
+      const size_t expected_openings = top ? 4 : g.name == "trousers" ? 3 : 2;
       EXPECT_EQ(g.openings.size(), expected_openings);
     }
   }
   EXPECT_EQ(parse_outfit("long_dress"), OutfitKind::kLongDress);
+  EXPECT_EQ(parse_outfit("jacket_trousers"), OutfitKind::kJacketTrousers);
   EXPECT_THROW(parse_outfit("kilt"), Error);
 }
 
@@ -218,6 +222,46 @@ TEST(SynthCloth, NoGarmentVertexInsideTheBody) {
   check_penetration(run(OutfitKind::kLongSkirt), 8);
   check_penetration(run(OutfitKind::kLongDress), 10);
   check_penetration(run(OutfitKind::kTshirtTrousers), 10);
+  check_penetration(run(OutfitKind::kJacketTrousers), 10);
+}
+
+// The jacket is the loose non-skirt case: over the simulated walk its lowest band (the bottom 10 % of
+// its vertices by height) stands at least 5 cm off the body on average, 1.25x the T-shirt's (whose hem
+// is loose too: about 4.6 cm), and hangs at least 1 cm lower than the T-shirt's hem.
+TEST(SynthCloth, JacketHangsLooserAndLowerThanTheTshirt) {
+  auto hem_band = [](OutfitKind k, float& mean_dist, float& lowest) {
+    const SimRun& r = run(k);
+    const size_t top = r.synth->outfit().garments.size() - 1;  // the outer layer
+    double sum = 0;
+    long n = 0;
+    lowest = 1e30f;
+    for (size_t f = 0; f < r.frames.size(); f += 10) {
+      const auto& bv = r.frames[f].body_vertices;
+      const auto& gv = r.frames[f].garment_vertices[top];
+      MeshCollider body_near(0.2f);
+      body_near.set_frame(bv, bv, model().faces);
+      std::vector<float> ys;
+      for (size_t i = 1; i < gv.size(); i += 3) ys.push_back(gv[i]);
+      std::nth_element(ys.begin(), ys.begin() + ys.size() / 10, ys.end());
+      const float cut = ys[ys.size() / 10];
+      for (size_t i = 0; i < gv.size(); i += 3) {
+        lowest = std::min(lowest, gv[i + 1]);
+        if (gv[i + 1] > cut) continue;
+        const ColliderHit h = body_near.query(&gv[i], 1.f);
+        sum += h.found ? std::abs(h.dist) : 0.2f;
+        ++n;
+      }
+    }
+    mean_dist = static_cast<float>(sum / std::max(1L, n));
+  };
+  float jd, jl, td, tl;
+  hem_band(OutfitKind::kJacketTrousers, jd, jl);
+  hem_band(OutfitKind::kTshirtTrousers, td, tl);
+  RecordProperty("jacket_hem_mm", std::to_string(jd * 1000));
+  RecordProperty("tshirt_hem_mm", std::to_string(td * 1000));
+  EXPECT_GE(jd, 0.05f) << "T-shirt " << td;
+  EXPECT_GE(jd, 1.25f * td) << "T-shirt " << td;
+  EXPECT_LT(jl, tl - 0.01f);
 }
 
 // The skirt stays one surface between the legs: one connected component, no triangle stretched beyond

@@ -3,6 +3,8 @@
 # with numpy and pytest (from PyPI, or the system's when installed: --system-site-packages), installs
 # this package into it with pip (from a copy, so the source tree stays clean), then runs one step.
 # Usage: run_tests.sh <build dir> setup | pytest [pytest args...] | example <script> [args...]
+#        run_tests.sh <build dir> cluster [pytest args...]   (installs ray into the venv once, then runs
+#        cluster_tests/: a local Ray cluster started and stopped by the test)
 set -euo pipefail
 build=$(cd "$1" && pwd)
 step=$2
@@ -38,8 +40,16 @@ case $step in
     cd "$build"
     exec "$py" "$@"
     ;;
+  cluster)
+    if [ ! -f "$venv/.ray-ready" ]; then
+      "$py" -m pip install --quiet --disable-pip-version-check "ray>=2.9"
+      touch "$venv/.ray-ready"
+    fi
+    cd "$build"
+    exec "$py" -m pytest -q -p no:cacheprovider "$here/cluster_tests" "$@"
+    ;;
   *)
-    echo "run_tests.sh: unknown step '$step' (setup, pytest, example)" >&2
+    echo "run_tests.sh: unknown step '$step' (setup, pytest, example, cluster)" >&2
     exit 2
     ;;
 esac

@@ -14,7 +14,7 @@ void add_synth(CLI::App& root, std::function<int()>& run) {
   static bool raw = false, no_bvh = false;
   flags.add(*app);
   app->add_option("folder", out, "output dataset folder")->required();
-  app->add_option("--outfit", outfit, "short_skirt, long_skirt, long_dress or tshirt_trousers");
+  app->add_option("--outfit", outfit, "short_skirt, long_skirt, long_dress, tshirt_trousers or jacket_trousers");
   app->add_option("--train-frames", o.train_frames, "frames in the train split");
   app->add_option("--test-frames", o.test_frames, "frames in the test split (unseen poses)");
   app->add_option("--scan-points", o.scan_points, "points per scan");

@@ -119,7 +119,7 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
   static std::vector<std::string> methods = {"skirt", "pop"};
   flags.add(*app);
   app->add_option("--out", out, "report folder (created)");
-  app->add_option("--outfit", outfit, "short_skirt, long_skirt, long_dress or tshirt_trousers");
+  app->add_option("--outfit", outfit, "short_skirt, long_skirt, long_dress, tshirt_trousers or jacket_trousers");
   app->add_option("--train-frames", train_frames, "synthetic training frames");
   app->add_option("--test-frames", test_frames, "synthetic test frames (unseen poses)");
   app->add_option("--scan-points", scan_points, "points per synthetic scan");

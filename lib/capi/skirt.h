@@ -244,7 +244,8 @@ typedef enum skirt_split { SKIRT_SPLIT_TRAIN = 0, SKIRT_SPLIT_TEST = 1 } skirt_s
 
 typedef struct skirt_synth_options {
   uint32_t struct_size;
-  const char* outfit;   /* "short_skirt", "long_skirt", "long_dress", "tshirt_trousers" (default long_dress) */
+  const char* outfit;   /* "short_skirt", "long_skirt", "long_dress", "tshirt_trousers", "jacket_trousers"
+                           (default long_dress) */
   int32_t train_frames; /* default 120 */
   int32_t test_frames;  /* default 40 */
   int32_t scan_points;  /* default 40000 */

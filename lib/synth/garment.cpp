@@ -320,6 +320,54 @@ Garment offset_garment(const BuildBody& bb, const std::string& name, const std::
   return g;
 }
 
+// The T-shirt: short sleeves, close to the body, the hem above the hips.
+Garment tshirt_garment(const BuildBody& bb, const Landmarks& L) {
+  const float hem_y = L.hip_y - 0.06f, top_y = L.shoulder_y + 0.15f;  // the neck hole and head mask cut the top
+  const float sleeve_x = L.shoulder_x + 0.45f * (L.elbow_x - L.shoulder_x);
+  return offset_garment(
+      bb, "tshirt",
+      [&](const float* p) {
+        const float r = std::hypot(p[0], p[2] - L.neck_z);
+        const bool neck_hole = p[1] > L.neck_y - 0.06f && r < 0.085f;
+        return p[1] >= hem_y && p[1] <= top_y && std::abs(p[0]) <= sleeve_x && !neck_hole;
+      },
+      [&](const float* p) {
+        const float sleeve = clamp01((std::abs(p[0]) - L.shoulder_x) / 0.08f);
+        const float down = clamp01((L.shoulder_y + 0.04f - p[1]) / 0.15f);
+        const float hem = clamp01((L.chest_y - p[1]) / (L.chest_y - hem_y));
+        return 0.008f + (1.f - sleeve) * (0.012f * down + 0.025f * hem) + sleeve * 0.02f;
+      },
+      [&](const float* p, const float* n) {
+        return n[1] > 0.55f && p[1] > L.shoulder_y - 0.02f && std::abs(p[0]) < L.shoulder_x + 0.03f;
+      },
+      0.006f);
+}
+
+// The loose jacket: sleeves past the elbow, a wide neck, standing off the chest by 3 cm and flaring to
+// 7 cm at a hem 8 cm below the hip joints (just above the legs' branch point), so it hangs over the
+// buttocks and the tops of both thighs.
+Garment jacket_garment(const BuildBody& bb, const Landmarks& L) {
+  const float hem_y = L.hip_y - 0.08f, top_y = L.shoulder_y + 0.15f;
+  const float sleeve_x = L.shoulder_x + 1.25f * (L.elbow_x - L.shoulder_x);
+  return offset_garment(
+      bb, "jacket",
+      [&](const float* p) {
+        const float r = std::hypot(p[0], p[2] - L.neck_z);
+        const bool neck_hole = p[1] > L.neck_y - 0.08f && r < 0.1f;
+        return p[1] >= hem_y && p[1] <= top_y && std::abs(p[0]) <= sleeve_x && !neck_hole;
+      },
+      [&](const float* p) {
+        const float sleeve = clamp01((std::abs(p[0]) - L.shoulder_x) / 0.08f);
+        const float down = clamp01((L.shoulder_y + 0.04f - p[1]) / 0.15f);
+        const float hem = clamp01((L.chest_y - p[1]) / (L.chest_y - hem_y));
+        return 0.01f + (1.f - sleeve) * (0.02f * down + 0.04f * hem * hem) + sleeve * 0.028f;
+      },
+      [&](const float* p, const float* n) {
+        return n[1] > 0.55f && p[1] > L.shoulder_y - 0.02f && std::abs(p[0]) < L.shoulder_x + 0.03f;
+      },
+      0.007f);
+}
+
 }  // namespace
 
 const char* outfit_name(OutfitKind kind) {
@@ -332,16 +380,18 @@ const char* outfit_name(OutfitKind kind) {
       return "long_dress";
     case OutfitKind::kTshirtTrousers:
       return "tshirt_trousers";
+    case OutfitKind::kJacketTrousers:
+      return "jacket_trousers";
   }
   return "?";
 }
 
 OutfitKind parse_outfit(const std::string& name) {
-  for (OutfitKind k :
-       {OutfitKind::kShortSkirt, OutfitKind::kLongSkirt, OutfitKind::kLongDress, OutfitKind::kTshirtTrousers})
+  for (OutfitKind k : {OutfitKind::kShortSkirt, OutfitKind::kLongSkirt, OutfitKind::kLongDress,
+                       OutfitKind::kTshirtTrousers, OutfitKind::kJacketTrousers})
     if (name == outfit_name(k)) return k;
   fail(ErrorCode::kInvalidArgument,
-       "unknown outfit '" + name + "' (valid: short_skirt, long_skirt, long_dress, tshirt_trousers)");
+       "unknown outfit '" + name + "' (valid: short_skirt, long_skirt, long_dress, tshirt_trousers, jacket_trousers)");
 }
 
 Outfit make_outfit(const body::BodyModel& m, OutfitKind kind, float res) {
@@ -394,9 +444,9 @@ Outfit make_outfit(const body::BodyModel& m, OutfitKind kind, float res) {
                                              {L.waist_y},
                                              0.02f}));
       break;
-    case OutfitKind::kTshirtTrousers: {
-      const float hem_y = L.hip_y - 0.06f, top_y = L.shoulder_y + 0.15f;  // the neck hole and head mask cut the top
-      const float sleeve_x = L.shoulder_x + 0.45f * (L.elbow_x - L.shoulder_x);
+    case OutfitKind::kTshirtTrousers:
+    case OutfitKind::kJacketTrousers: {
+      const bool jacket = kind == OutfitKind::kJacketTrousers;
       const float waist_y = L.waist_y, ankle_cut = L.ankle_y + 0.05f;
       o.garments.push_back(offset_garment(
           bb, "trousers", [&](const float* p) { return p[1] <= waist_y && p[1] >= ankle_cut; },
@@ -405,23 +455,7 @@ Outfit make_outfit(const body::BodyModel& m, OutfitKind kind, float res) {
                    0.018f * clamp01((L.hip_y - p[1]) / (L.hip_y - L.ankle_y));
           },
           [&](const float* p, const float*) { return p[1] > waist_y - 0.025f; }, 0.005f));
-      o.garments.push_back(offset_garment(
-          bb, "tshirt",
-          [&](const float* p) {
-            const float r = std::hypot(p[0], p[2] - L.neck_z);
-            const bool neck_hole = p[1] > L.neck_y - 0.06f && r < 0.085f;
-            return p[1] >= hem_y && p[1] <= top_y && std::abs(p[0]) <= sleeve_x && !neck_hole;
-          },
-          [&](const float* p) {
-            const float sleeve = clamp01((std::abs(p[0]) - L.shoulder_x) / 0.08f);
-            const float down = clamp01((L.shoulder_y + 0.04f - p[1]) / 0.15f);
-            const float hem = clamp01((L.chest_y - p[1]) / (L.chest_y - hem_y));
-            return 0.008f + (1.f - sleeve) * (0.012f * down + 0.025f * hem) + sleeve * 0.02f;
-          },
-          [&](const float* p, const float* n) {
-            return n[1] > 0.55f && p[1] > L.shoulder_y - 0.02f && std::abs(p[0]) < L.shoulder_x + 0.03f;
-          },
-          0.006f));
+      o.garments.push_back(jacket ? jacket_garment(bb, L) : tshirt_garment(bb, L));
       break;
     }
   }

@@ -1,8 +1,10 @@
 // garment.hpp: procedural garments around the body's rest pose. Skirts and the dress are ring meshes
 // (a cone/tube hanging from the waist, one continuous surface around both legs, flaring below the
-// hips); the T-shirt and trousers are offsets of the body's own surface region (so the trousers branch
-// into one tube per leg and the shirt has sleeves). Each garment carries its pins (vertices attached to
-// skinned body points) and the data the scan sampler needs (cap triangles that close its openings).
+// hips); the T-shirt, the jacket and the trousers are offsets of the body's own surface region (so the
+// trousers branch into one tube per leg and the tops have sleeves). The jacket is the loose non-skirt
+// case: it stands off the body by up to 6 cm and its hem hangs free over the hips, below the crotch line. Each garment
+// carries its pins (vertices attached to skinned body points) and the data the scan sampler needs (cap triangles that
+// close its openings).
 #pragma once
 
 #include <string>
@@ -12,14 +14,14 @@
 
 namespace skirt::synth {
 
-enum class OutfitKind { kShortSkirt, kLongSkirt, kLongDress, kTshirtTrousers };
+enum class OutfitKind { kShortSkirt, kLongSkirt, kLongDress, kTshirtTrousers, kJacketTrousers };
 
 const char* outfit_name(OutfitKind kind);
-// "short_skirt", "long_skirt", "long_dress", "tshirt_trousers"; throws kInvalidArgument otherwise.
+// "short_skirt", "long_skirt", "long_dress", "tshirt_trousers", "jacket_trousers"; throws kInvalidArgument otherwise.
 OutfitKind parse_outfit(const std::string& name);
 
 struct Garment {
-  std::string name;                // "short_skirt", "long_skirt", "long_dress", "tshirt", "trousers"
+  std::string name;                // "short_skirt", "long_skirt", "long_dress", "tshirt", "jacket", "trousers"
   std::vector<float> rest;         // V*3 rest positions around the body in the neutral stance (motion.hpp)
   std::vector<int> faces;          // F*3, counter-clockwise seen from outside (normals point away from the body)
   std::vector<int> pins;           // vertices attached to the body
@@ -36,7 +38,7 @@ struct Garment {
 
 struct Outfit {
   OutfitKind kind = OutfitKind::kShortSkirt;
-  std::vector<Garment> garments;  // simulation order: inner layers first (trousers before the T-shirt)
+  std::vector<Garment> garments;  // simulation order: inner layers first (trousers before the top)
 };
 
 // Builds the outfit around `model` posed in the neutral stance (neutral_pose, arms at the sides). `resolution` scales
