@@ -1,7 +1,8 @@
 """test_cluster.py: skirt.cluster on a real local Ray cluster started here (a head and a second node on the
-loopback address): three tiny synthetic subjects; the worker training one of them is killed with
-SIGKILL mid-training, and Ray's retry must resume that subject from its checkpoint, not restart it; the
-summary is complete and every file it names loads."""
+loopback address): three tiny synthetic subjects and a damaged one; the worker training one of them is
+killed with SIGKILL mid-training, and Ray's retry must resume that subject from its checkpoint, not
+restart it; the damaged one fails once (not retried) with the reader's message; the summary is complete
+and every file it names loads."""
 import json
 import os
 import secrets
@@ -71,6 +72,10 @@ def test_three_subjects_one_killed_resumes(cluster, tmp_path):
             skirt.Dataset.synthesize(ctx, d, outfit=outfit, train_frames=4, test_frames=2, scan_points=1500,
                                      use_bvh=False).close()
             datasets.append(str(d))
+    broken = tmp_path / "data" / "dave"  # a damaged dataset: its task fails once, with the reader's message
+    broken.mkdir()
+    (broken / "subject.json").write_text('{"body": ')
+    datasets.append(str(broken))
     cfg = tmp_path / "tiny.json"
     cfg.write_text(json.dumps(TINY))
     out = tmp_path / "runs"
@@ -99,10 +104,12 @@ def test_three_subjects_one_killed_resumes(cluster, tmp_path):
             driver.kill()
         log.close()
     text = (tmp_path / "driver.log").read_text()
-    assert rc == 0, text
+    assert rc == 1, text  # dave failed
 
     rows = {r["subject"]: r for r in json.loads((out / "summary.json").read_text())}
-    assert sorted(rows) == ["alice", "bob", "carol"], rows
+    assert sorted(rows) == ["alice", "bob", "carol", "dave"], rows
+    dave = rows.pop("dave")
+    assert dave["status"] == "failed" and dave["attempts"] == 1 and "subject.json" in dave["message"], dave
     for name, r in rows.items():
         assert r["status"] == "done", r
         assert r["cd_1e4"] > 0 and r["nml_1e1"] > 0, r
