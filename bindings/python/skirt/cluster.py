@@ -87,11 +87,12 @@ def train_subject(dataset, folder, preset, method, overrides):
     os.makedirs(ckpt, exist_ok=True)
     avatar_path = os.path.join(folder, "avatar.avatar")
     att_path = os.path.join(folder, "attempts.jsonl")
-    attempt = sum("pid" in a for a in attempts_of(folder)) + 1
+    earlier = [a for a in attempts_of(folder) if "pid" in a]
+    attempt = len(earlier) + 1
     found = sorted(f for f in os.listdir(ckpt) if f.endswith(".ckpt"))
     _append_line(att_path, {"attempt": attempt, "pid": os.getpid(), "host": socket.gethostname(),
                             "start": time.time(), "checkpoints": found})
-    t0 = time.time()
+    t0 = earlier[0]["start"] if earlier else time.time()  # "seconds": since the first attempt began
     first = {}
     last_write = [0.0]
 
