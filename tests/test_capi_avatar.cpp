@@ -494,3 +494,60 @@ TEST_F(CapiAvatar, EvaluateAndMetrics) {
   EXPECT_EQ(skirt_metrics_compute(ctx_, p.data(), q.data(), c, p.data(), q.data(), c, &m),
             SKIRT_ERROR_INVALID_ARGUMENT);
 }
+
+// The metrics by body region: the whole split's CD and NML equal evaluate()'s, the shares sum to 1,
+// every point lands in one region, and the bare legs under the short skirt are a region of their own.
+TEST_F(CapiAvatar, EvaluateRegionsSplitsTheMetrics) {
+  skirt_metrics m;
+  skirt_metrics_init(&m);
+  ASSERT_EQ(skirt_avatar_evaluate(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, &m), SKIRT_OK);
+  skirt_region_metrics r;
+  skirt_region_metrics_init(&r);
+  ASSERT_EQ(skirt_avatar_evaluate_regions(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, &r), SKIRT_OK)
+      << skirt_context_last_error(ctx_);
+  EXPECT_EQ(r.frames, m.frames);
+  EXPECT_NEAR(r.cd, m.cd, 2e-3 * m.cd);
+  EXPECT_NEAR(r.nml, m.nml, 2e-3 * m.nml);
+  double share = 0;
+  int64_t scan = 0, pred = 0;
+  for (int k = 0; k < SKIRT_REGION_COUNT; ++k) {
+    share += r.cd_share[k];
+    scan += r.scan_points[k], pred += r.pred_points[k];
+    EXPECT_GE(r.s2m[k], 0.0);
+    EXPECT_GE(r.m2s[k], 0.0);
+    EXPECT_GE(r.cd_share[k], 0.0);
+    ASSERT_NE(skirt_region_name(k), nullptr);
+  }
+  EXPECT_NEAR(share, 1.0, 1e-9);
+  EXPECT_EQ(pred, int64_t(N_) * r.frames);
+  int32_t frames = 0;
+  ASSERT_EQ(skirt_dataset_frame_count(ds_, SKIRT_SPLIT_TEST, &frames), SKIRT_OK);
+  int64_t scan_total = 0;
+  for (int32_t f = 0; f < frames; ++f) {
+    size_t n = 0;
+    ASSERT_EQ(skirt_dataset_scan(ds_, SKIRT_SPLIT_TEST, f, nullptr, nullptr, 0, &n), SKIRT_OK);
+    scan_total += static_cast<int64_t>(n);
+  }
+  EXPECT_EQ(scan, scan_total);
+  EXPECT_GT(r.scan_points[SKIRT_REGION_LOWER_LEGS], 0);
+  EXPECT_GT(r.scan_points[SKIRT_REGION_TORSO], 0);
+  EXPECT_STREQ(skirt_region_name(SKIRT_REGION_UPPER_LEGS), "upper_legs");
+  EXPECT_EQ(skirt_region_name(-1), nullptr);
+  EXPECT_EQ(skirt_region_name(SKIRT_REGION_COUNT), nullptr);
+  // Misuse: NULLs, a struct from an older or unknown build, a split that does not exist.
+  EXPECT_EQ(skirt_avatar_evaluate_regions(nullptr, avatar_, body_, ds_, SKIRT_SPLIT_TEST, &r),
+            SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skirt_avatar_evaluate_regions(ctx_, nullptr, body_, ds_, SKIRT_SPLIT_TEST, &r),
+            SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skirt_avatar_evaluate_regions(ctx_, avatar_, body_, nullptr, SKIRT_SPLIT_TEST, &r),
+            SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skirt_avatar_evaluate_regions(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, nullptr),
+            SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skirt_avatar_evaluate_regions(ctx_, avatar_, body_, ds_, static_cast<skirt_split>(7), &r),
+            SKIRT_ERROR_INVALID_ARGUMENT);
+  r.struct_size = 8;
+  EXPECT_EQ(skirt_avatar_evaluate_regions(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, &r),
+            SKIRT_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::strstr(skirt_context_last_error(ctx_), "skirt_region_metrics"), nullptr)
+      << skirt_context_last_error(ctx_);
+}

@@ -80,6 +80,7 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
   static std::vector<std::string> avatars;
   static std::string data, split = "test";
   static int up_loops = 0, up_samples = 0;
+  static bool regions = false;
   flags.add(*app);
   app->add_option("dataset", data, "dataset folder")->required();
   app->add_option("avatars", avatars, "one or more avatar files")->required();
@@ -89,6 +90,8 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
   app->add_option("--upsample-samples", up_samples,
                   "points the first upsampling loop adds (0: 5000 per 47,911 points, as the reference)")
       ->check(CLI::Range(0, 1000000));
+  app->add_flag("--regions", regions,
+                "also split the metrics by body region (torso, arms, upper/lower legs, head): where the error lives");
   app->callback([&run] {
     run = [] {
       skirt::Context ctx(flags.options());
@@ -108,6 +111,20 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
           const auto u = av.evaluate_upsampled(ctx, ds, sp, uo);
           std::printf("| %s + adpt. up. | %d | %.3f | %.3f | %.2f | %.2f |\n", path.c_str(), u.frames, u.cd * 1e4,
                       u.nml * 10, u.radius_mean * 1e3, u.radius_std * 1e3);
+        }
+      }
+      if (regions) {
+        std::printf(
+            "\n| avatar | region | scan points | predicted points | s2m (x1e-4) | m2s (x1e-4) | NML (x1e-1) "
+            "| share of CD |\n|---|---|---|---|---|---|---|---|\n");
+        for (const auto& path : avatars) {
+          auto av = skirt::Avatar::load(path);
+          const auto r = av.evaluate_regions(ctx, ds, sp);
+          for (int k = 0; k < SKIRT_REGION_COUNT; ++k)
+            std::printf("| %s | %s | %lld | %lld | %.3f | %.3f | %.3f | %.1f %% |\n", path.c_str(),
+                        skirt_region_name(k), static_cast<long long>(r.scan_points[k]),
+                        static_cast<long long>(r.pred_points[k]), r.s2m[k] * 1e4, r.m2s[k] * 1e4, r.region_nml[k] * 10,
+                        r.cd_share[k] * 100);
         }
       }
       return 0;

@@ -375,6 +375,36 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_evaluate_upsampled(skirt_con
                                                                        const skirt_upsample_options* options,
                                                                        skirt_metrics* out);
 
+/* Where the error lives: the metrics split by body region. Every scan and predicted point belongs to the
+   region of the dominant skinning joint of its nearest posed body vertex (the dataset's body). s2m is a
+   mean over the region's scan points, m2s and nml over its predicted points; cd_share is the region's
+   part of the split's cd (the shares sum to 1). */
+typedef enum skirt_region {
+  SKIRT_REGION_TORSO = 0, /* pelvis, spine, neck, collars */
+  SKIRT_REGION_ARMS = 1,  /* shoulders to fingers */
+  SKIRT_REGION_UPPER_LEGS = 2,
+  SKIRT_REGION_LOWER_LEGS = 3, /* knees, ankles, feet */
+  SKIRT_REGION_HEAD = 4
+} skirt_region;
+#define SKIRT_REGION_COUNT 5
+
+typedef struct skirt_region_metrics {
+  uint32_t struct_size;
+  int32_t frames;
+  double cd, nml; /* the whole split */
+  int64_t scan_points[SKIRT_REGION_COUNT], pred_points[SKIRT_REGION_COUNT];
+  double s2m[SKIRT_REGION_COUNT], m2s[SKIRT_REGION_COUNT], region_nml[SKIRT_REGION_COUNT];
+  double cd_share[SKIRT_REGION_COUNT];
+} skirt_region_metrics;
+
+SKIRT_API void skirt_region_metrics_init(skirt_region_metrics* metrics);
+/* "torso", "arms", "upper_legs", "lower_legs", "head"; NULL for another value. */
+SKIRT_API const char* skirt_region_name(int32_t region);
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_evaluate_regions(skirt_context* ctx, skirt_avatar* avatar,
+                                                                     const skirt_body* body,
+                                                                     const skirt_dataset* dataset, skirt_split split,
+                                                                     skirt_region_metrics* out);
+
 /* ---- Points: rendering and files ------------------------------------------------------------------- */
 typedef struct skirt_render_options {
   uint32_t struct_size;

@@ -128,6 +128,9 @@ struct UpsampleOptions : skirt_upsample_options {
 struct Metrics : skirt_metrics {
   Metrics() { skirt_metrics_init(this); }
 };
+struct RegionMetrics : skirt_region_metrics {
+  RegionMetrics() { skirt_region_metrics_init(this); }
+};
 
 namespace detail {
 // A move-only owner of a C handle with its destroy function.
@@ -296,6 +299,12 @@ class Avatar : public detail::Handle<skirt_avatar, skirt_avatar_destroy> {
                              const Body* body = nullptr) {
     Metrics m;
     ctx.check(skirt_avatar_evaluate_upsampled(ctx.get(), p_, body ? body->get() : nullptr, data.get(), split, &o, &m));
+    return m;
+  }
+  // The metrics split by body region (skirt_region; names from skirt_region_name).
+  RegionMetrics evaluate_regions(Context& ctx, const Dataset& data, skirt_split split, const Body* body = nullptr) {
+    RegionMetrics m;
+    ctx.check(skirt_avatar_evaluate_regions(ctx.get(), p_, body ? body->get() : nullptr, data.get(), split, &m));
     return m;
   }
 

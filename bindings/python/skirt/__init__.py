@@ -12,7 +12,7 @@ must be used from one thread at a time; functions without a context are thread-s
 """
 from ._errors import SkirtError, Status
 from ._lib import lib as _lib
-from .avatar import Avatar, Metrics, config, metrics
+from .avatar import Avatar, Metrics, RegionMetrics, config, metrics
 from .body import Body
 from .context import Context, Device, devices
 from .dataset import Dataset, Split
@@ -31,6 +31,6 @@ def status_string(status):
     return _lib.skirt_status_string(int(status)).decode()
 
 
-__all__ = ["Avatar", "Body", "Context", "Dataset", "Device", "Metrics", "SkirtError", "Split", "Status", "config",
-           "devices", "library_version", "load_motion", "metrics", "read_ply", "render", "render_png",
-           "status_string", "write_ply"]
+__all__ = ["Avatar", "Body", "Context", "Dataset", "Device", "Metrics", "RegionMetrics", "SkirtError", "Split",
+           "Status", "config", "devices", "library_version", "load_motion", "metrics", "read_ply", "render",
+           "render_png", "status_string", "write_ply"]

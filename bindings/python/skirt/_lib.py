@@ -60,6 +60,16 @@ class Metrics(Structure):
                 ("nml", c_double), ("radius_mean", c_double), ("radius_std", c_double), ("frames", c_int32)]
 
 
+REGION_COUNT = 5  # SKIRT_REGION_COUNT
+
+
+class RegionMetrics(Structure):
+    _fields_ = [("struct_size", c_uint32), ("frames", c_int32), ("cd", c_double), ("nml", c_double),
+                ("scan_points", ctypes.c_int64 * REGION_COUNT), ("pred_points", ctypes.c_int64 * REGION_COUNT),
+                ("s2m", c_double * REGION_COUNT), ("m2s", c_double * REGION_COUNT),
+                ("region_nml", c_double * REGION_COUNT), ("cd_share", c_double * REGION_COUNT)]
+
+
 class UpsampleOptions(Structure):
     _fields_ = [("struct_size", c_uint32), ("loops", c_int32), ("samples", c_int32), ("seed", c_uint32)]
 
@@ -163,6 +173,9 @@ _PROTOTYPES = {
     "skirt_metrics_init": (None, [POINTER(Metrics)]),
     "skirt_metrics_compute": (_S, [_P, _FP, _FP, _SZ, _FP, _FP, _SZ, POINTER(Metrics)]),
     "skirt_avatar_evaluate": (_S, [_P, _P, _P, _P, c_int, POINTER(Metrics)]),
+    "skirt_region_metrics_init": (None, [POINTER(RegionMetrics)]),
+    "skirt_region_name": (c_char_p, [c_int32]),
+    "skirt_avatar_evaluate_regions": (_S, [_P, _P, _P, _P, c_int, POINTER(RegionMetrics)]),
     "skirt_upsample_options_init": (None, [POINTER(UpsampleOptions)]),
     "skirt_avatar_upsampled_max_points": (_S, [_P, POINTER(UpsampleOptions), POINTER(_I)]),
     "skirt_avatar_animate_upsampled": (_S, [_P, _P, _P, _FP, _FP, _I, POINTER(UpsampleOptions), _FP, _FP, _SZ,

@@ -8,7 +8,9 @@ import numpy as np
 
 from ._errors import SkirtError, Status, check
 from ._handle import Handle
+from ._lib import REGION_COUNT
 from ._lib import Metrics as _CMetrics
+from ._lib import RegionMetrics as _CRegionMetrics
 from ._lib import TrainOptions, UpsampleOptions, lib
 from ._util import Progress, cstr, json_arg, points_array, poses_array, ptr, read_string, split_value, trans_array
 from .body import Body
@@ -29,6 +31,34 @@ class Metrics:
     @staticmethod
     def _from(m):
         return Metrics(m.cd, m.s2m, m.m2s, m.nml, m.radius_mean, m.radius_std, m.frames)
+
+
+@dataclass
+class Region:
+    """One body region's share of the metrics: s2m over its scan points, m2s and nml over its predicted
+    points, cd_share its part of the split's CD."""
+    scan_points: int
+    pred_points: int
+    s2m: float
+    m2s: float
+    nml: float
+    cd_share: float
+
+
+@dataclass
+class RegionMetrics:
+    """The metrics split by body region (torso, arms, upper_legs, lower_legs, head)."""
+    cd: float
+    nml: float
+    frames: int
+    regions: dict
+
+    @staticmethod
+    def _from(m):
+        regions = {lib.skirt_region_name(k).decode(): Region(m.scan_points[k], m.pred_points[k], m.s2m[k], m.m2s[k],
+                                                               m.region_nml[k], m.cd_share[k])
+                   for k in range(REGION_COUNT)}
+        return RegionMetrics(m.cd, m.nml, m.frames, regions)
 
 
 def _c_metrics():
@@ -172,3 +202,12 @@ class Avatar(Handle):
             ctx.check(lib.skirt_avatar_evaluate(ctx.handle, self.handle, b, dataset.handle, split_value(split),
                                                 ctypes.byref(m)))
         return Metrics._from(m)
+
+    def evaluate_regions(self, ctx, dataset, split="test", body=None):
+        """Where the error lives: the metrics of a split by body region (each point assigned to the
+        dominant joint's region of its nearest posed body vertex)."""
+        m = _CRegionMetrics()
+        lib.skirt_region_metrics_init(ctypes.byref(m))
+        ctx.check(lib.skirt_avatar_evaluate_regions(ctx.handle, self.handle, body.handle if body else None,
+                                                    dataset.handle, split_value(split), ctypes.byref(m)))
+        return RegionMetrics._from(m)

@@ -113,6 +113,19 @@ def test_evaluate_and_metrics(ctx, avatar, dataset, body):
     assert e.value.status == skirt.Status.INVALID_SIZE
 
 
+def test_evaluate_regions(ctx, avatar, dataset, body):
+    m = avatar.evaluate(ctx, dataset, "test", body=body)
+    r = avatar.evaluate_regions(ctx, dataset, "test", body=body)
+    assert set(r.regions) == {"torso", "arms", "upper_legs", "lower_legs", "head"}
+    assert r.frames == m.frames and r.cd == pytest.approx(m.cd, rel=2e-3) and r.nml == pytest.approx(m.nml, rel=2e-3)
+    assert sum(x.cd_share for x in r.regions.values()) == pytest.approx(1.0, abs=1e-9)
+    assert sum(x.scan_points for x in r.regions.values()) == len(dataset.scan("test", 0)[0])
+    assert sum(x.pred_points for x in r.regions.values()) == avatar.num_points
+    with pytest.raises(skirt.SkirtError) as e:
+        avatar.evaluate_regions(ctx, dataset, "validation")
+    assert e.value.status == skirt.Status.INVALID_ARGUMENT
+
+
 def test_training_cancelled_and_bad_overrides(ctx, dataset, tiny):
     with pytest.raises(skirt.SkirtError) as e:
         skirt.Avatar.train(ctx, dataset, overrides={"fine": {"width": 8}})

@@ -1,0 +1,45 @@
+// regions.hpp: where an avatar's error lives. The paper's metrics (metrics.hpp) split by body region:
+// every scan point and every predicted point belongs to the region of the dominant skinning joint of
+// its nearest posed body vertex (torso, arms, upper legs, lower legs and feet, head). s2m is averaged
+// over a region's scan points, m2s and NML over its predicted points; `cd_share` is the region's part of
+// the whole split's CD, so the shares sum to 1 and show which region a change of CD comes from.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "model/capture.hpp"
+
+namespace skirt {
+class Runtime;
+}
+
+namespace skirt::model {
+
+class Animator;
+
+enum class Region { kTorso, kArms, kUpperLegs, kLowerLegs, kHead };
+constexpr int kRegionCount = 5;
+const char* region_name(Region r);  // "torso", "arms", "upper_legs", "lower_legs", "head"
+// The region of an SMPL-family joint name (hips: upper legs; knees, ankles, feet: lower legs; shoulders
+// to fingers: arms; head, jaw, eyes: head; the rest: torso).
+Region region_of_joint(const std::string& joint_name);
+
+struct RegionRow {
+  long scan_points = 0, pred_points = 0;  // over all frames
+  double s2m = 0, m2s = 0, nml = 0;       // means over the region's points (m^2, m^2, L1)
+  double cd_share = 0;                    // the region's part of the split's CD
+};
+
+struct RegionMetrics {
+  int frames = 0;
+  double cd = 0, nml = 0;  // the whole split (equal to evaluate()'s when frames have equal point counts)
+  std::array<RegionRow, kRegionCount> rows;
+};
+
+// Animates `animator` at the frames' poses and splits the metrics against their scans by region; the
+// regions come from `capture.body` posed with `capture.betas`. Throws kInvalidSize for no frames.
+RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& capture);
+
+}  // namespace skirt::model

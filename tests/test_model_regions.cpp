@@ -1,0 +1,32 @@
+// test_model_regions.cpp: the body regions of the metrics by region (model/regions.hpp): SMPL, SMPL+H
+// and SMPL-X joint names map to the regions a reader expects, and every region has a name.
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+
+#include "model/regions.hpp"
+
+using skirt::model::Region;
+using skirt::model::region_name;
+using skirt::model::region_of_joint;
+
+TEST(Regions, SmplFamilyJointNames) {
+  for (const char* j : {"pelvis", "spine1", "spine2", "spine3", "neck", "left_collar", "right_collar"})
+    EXPECT_EQ(region_of_joint(j), Region::kTorso) << j;
+  for (const char* j : {"left_hip", "right_hip"}) EXPECT_EQ(region_of_joint(j), Region::kUpperLegs) << j;
+  for (const char* j : {"left_knee", "right_ankle", "left_foot", "right_foot"})
+    EXPECT_EQ(region_of_joint(j), Region::kLowerLegs) << j;
+  for (const char* j : {"left_shoulder", "right_elbow", "left_wrist", "right_hand", "left_index1", "right_thumb3",
+                        "left_pinky2", "right_ring1", "left_middle3"})
+    EXPECT_EQ(region_of_joint(j), Region::kArms) << j;
+  for (const char* j : {"head", "jaw", "left_eye_smplhf", "right_eye"})
+    EXPECT_EQ(region_of_joint(j), Region::kHead) << j;
+}
+
+TEST(Regions, NamesAreDistinct) {
+  std::set<std::string> names;
+  for (int r = 0; r < skirt::model::kRegionCount; ++r) names.insert(region_name(static_cast<Region>(r)));
+  EXPECT_EQ(names.size(), static_cast<size_t>(skirt::model::kRegionCount));
+  EXPECT_EQ(names.count("?"), 0u);
+}
