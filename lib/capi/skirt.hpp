@@ -1,5 +1,5 @@
 // skirt.hpp: the header-only C++ wrapper over the C API (skirt.h). RAII handles (move-only), and
-// skirt::Error exceptions carrying the status and the context's message. Uses only the public C API.
+// skirt::ApiError exceptions carrying the status and the context's message. Uses only the public C API.
 #pragma once
 
 #ifndef __cplusplus
