@@ -37,6 +37,8 @@ skirt::model::ModelConfig config_from(const skirt_train_options* o) {
 void copy_poses(const skirt_avatar* a, const skirt_body* body, const float* poses, const float* trans, int32_t frames,
                 std::vector<float>& p, std::vector<float>& t) {
   const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
+  need_finite(poses, size_t(frames) * J * 3, "poses");
+  if (trans) need_finite(trans, size_t(frames) * 3, "trans");
   p.assign(poses, poses + size_t(frames) * J * 3);
   if (trans) t.assign(trans, trans + size_t(frames) * 3);
 }
@@ -269,6 +271,8 @@ SKIRT_API skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pp
     need(out, "out");
     check_struct(out->struct_size, sizeof(skirt_metrics), "skirt_metrics");
     if (np == 0 || ns == 0) skirt::fail(ErrorCode::kInvalidSize, "metrics need at least one point on each side");
+    need_count(np, "pred_count");
+    need_count(ns, "scan_count");
     need_finite(pp, 3 * np, "pred_points");
     need_finite(pn, 3 * np, "pred_normals");
     need_finite(sp, 3 * ns, "scan_points");
@@ -319,6 +323,7 @@ SKIRT_API skirt_status skirt_avatar_upsampled_max_points(const skirt_avatar* a, 
     need(count, "count");
     const auto u = upsample_from(o);
     *count = skirt::model::upsampled_max_points(a->avatar.num_points(), u);
+    clear(nullptr);
   });
 }
 

@@ -92,6 +92,8 @@ SKIRT_API skirt_status skirt_body_pose(skirt_context* ctx, const skirt_body* bod
     if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
     const auto& m = body->model;
     need_capacity(capacity, size_t(frames) * m.num_vertices * 3, "skirt_body_pose");
+    need_finite(poses, size_t(frames) * m.num_joints * 3, "poses");
+    if (trans) need_finite(trans, size_t(frames) * 3, "trans");
     skirt::body::PoseBatch pb;
     pb.frames = frames;
     pb.poses.assign(poses, poses + size_t(frames) * m.num_joints * 3);
@@ -114,6 +116,8 @@ SKIRT_API skirt_status skirt_body_posmap(skirt_context* ctx, const skirt_body* b
       skirt::fail(ErrorCode::kInvalidArgument, "resolution must be in [8, 2048]");
     need_capacity(capacity, size_t(resolution) * resolution * 3, "skirt_body_posmap");
     const auto& m = body->model;
+    need_finite(pose, size_t(m.num_joints) * 3, "pose");
+    if (trans) need_finite(trans, 3, "trans");
     skirt::body::PoseBatch pb;
     pb.frames = 1;
     pb.poses.assign(pose, pose + size_t(m.num_joints) * 3);

@@ -1,5 +1,6 @@
 // capi_context.cpp: contexts (own or borrowed OpenCL objects), their info, warm-up, GEMM self-test
 // and tuning through the C API.
+#include <algorithm>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -18,6 +19,10 @@ skirt::DeviceSelector selector_from(const skirt_context_options* o) {
   skirt::DeviceSelector s;
   if (!o) return s;
   check_struct(o->struct_size, sizeof(skirt_context_options), "skirt_context_options");
+  if (o->platform_index < -1 || o->device_index < -1)
+    skirt::fail(skirt::ErrorCode::kInvalidArgument,
+                "skirt_context_options: platform_index and device_index must be -1 (any) or an index >= 0 (got " +
+                    std::to_string(o->platform_index) + ", " + std::to_string(o->device_index) + ")");
   s.platform_index = o->platform_index;
   s.device_index = o->device_index;
   if (o->device_name) s.name_substring = o->device_name;
@@ -47,6 +52,18 @@ skirt::RuntimeOptions runtime_options_from(const skirt_context_options* o) {
   if (o && o->cache_dir) r.cache_dir = o->cache_dir;
   if (o) r.profiling = o->profiling != 0;
   return r;
+}
+
+// Refuses a GEMM shape whose matrices (floats) do not fit one device allocation, before anything is
+// allocated; the products are formed in double so that huge dimensions cannot wrap.
+void check_gemm_shape(const skirt::Runtime& rt, uint64_t m, uint64_t n, uint64_t k, const char* what) {
+  const double limit = double(rt.info().max_alloc_bytes);
+  const double largest = 4.0 * std::max({double(m) * double(k), double(k) * double(n), double(m) * double(n)});
+  if (largest > limit)
+    skirt::fail(skirt::ErrorCode::kInvalidSize,
+                std::string(what) + ": shape " + std::to_string(m) + " x " + std::to_string(n) + " x " +
+                    std::to_string(k) + " is too large: a matrix needs " + std::to_string(largest) +
+                    " bytes, the device allocates at most " + std::to_string(rt.info().max_alloc_bytes));
 }
 
 }  // namespace
@@ -188,6 +205,7 @@ SKIRT_API skirt_status skirt_context_gemm_selftest(skirt_context* ctx, uint64_t 
     if (m == 0 || n == 0 || k == 0)
       skirt::fail(skirt::ErrorCode::kInvalidSize, "gemm self-test: m, n, k must all be > 0 (or all 0 for the default)");
     if (repeats <= 0) skirt::fail(skirt::ErrorCode::kInvalidArgument, "gemm self-test: repeats must be > 0");
+    check_gemm_shape(*ctx->rt, m, n, k, "gemm self-test");
     const auto g = skirt::measure_gemm(*ctx->rt, m, n, k, repeats);
     report->m = g.m, report->n = g.n, report->k = g.k;
     report->gflops = g.gflops;
@@ -224,6 +242,7 @@ SKIRT_API skirt_status skirt_context_tune(skirt_context* ctx, const skirt_tune_o
         };
       }
     }
+    check_gemm_shape(*ctx->rt, o.m, o.n, o.k, "tuning");
     skirt::tune_device(*ctx->rt, o);
     clear(ctx);
   });

@@ -92,6 +92,15 @@ inline void need_finite(const float* p, size_t n, const char* what) {
       skirt::fail(skirt::ErrorCode::kInvalidValue, std::string(what) + "[" + std::to_string(i) + "] is NaN/Inf");
 }
 
+// Throws kInvalidSize when a caller's point count is beyond any real cloud (so that 3 * n cannot wrap and
+// nothing is read from a length that cannot be true).
+inline void need_count(size_t n, const char* what) {
+  constexpr size_t kMaxPoints = size_t(1) << 31;
+  if (n > kMaxPoints)
+    skirt::fail(skirt::ErrorCode::kInvalidSize, std::string(what) + ": " + std::to_string(n) +
+                                                    " points is too many (at most " + std::to_string(kMaxPoints) + ")");
+}
+
 // The integer a C caller passed for an enum, read from its bytes: converting an out-of-range value to
 // the C++ enum type (or even loading it as one) is undefined, so enums are validated as integers first.
 template <class E>

@@ -14,6 +14,9 @@ namespace {
 skirt::render::Image render(const float* pts, const float* nrm, size_t n, const skirt_render_options* o) {
   need(pts, "points");
   if (n == 0) skirt::fail(ErrorCode::kInvalidSize, "no points to render");
+  need_count(n, "count");
+  need_finite(pts, 3 * n, "points");
+  if (nrm) need_finite(nrm, 3 * n, "normals");
   int w = 512, h = 512;
   float yaw = 0;
   bool lambert = false;
@@ -89,6 +92,9 @@ SKIRT_API skirt_status skirt_ply_write(const char* path, const float* pts, const
   return guard(nullptr, [&] {
     need(path, "path");
     need(pts, "points");
+    need_count(n, "count");
+    need_finite(pts, 3 * n, "points");
+    if (nrm) need_finite(nrm, 3 * n, "normals");
     skirt::io::PlyData d;
     d.positions.assign(pts, pts + 3 * n);
     if (nrm) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "body/procedural_body.hpp"
 #include "body/smpl_loader.hpp"
@@ -75,6 +76,10 @@ void Avatar::save(const std::string& path) const {
   w.add("query_face", query_face);
   w.add("query_bary", query_bary);
   w.add("meta", meta.dump());
+  {  // temp files of this path left by a writer killed mid-write
+    const std::filesystem::path p(path);
+    remove_stale_temp_files(p.has_parent_path() ? p.parent_path().string() : ".", p.filename().string());
+  }
   w.save(path, kAvatarMagic, kAvatarVersion);
 }
 

@@ -60,24 +60,38 @@ void save_ckpt(const std::string& path, const std::string& config_hash, const Ch
   w.save(path, kCkptMagic, kCkptVersion);
 }
 
-// Loads a checkpoint written for the same config; returns false when absent.
-bool load_ckpt(const std::string& path, const std::string& config_hash, Checkpoint& c) {
-  if (path.empty()) return false;
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return false;  // a stat: never blocks (BinReader refuses non-files)
+// Reads and checks a checkpoint file; with a config_hash, it must belong to that config. Every defect
+// is an Error naming the file (never a crash), so a damaged or foreign file is refused cleanly.
+Checkpoint read_ckpt(const std::string& path, const std::string& config_hash) {
+  const std::string fix = ": remove it, or train with --fresh / resume = 0";
   BinReader r(path, kCkptMagic, kCkptVersion, "checkpoint");
-  if (r.text("config_hash") != config_hash)
+  if (!config_hash.empty() && r.text("config_hash") != config_hash)
     fail(ErrorCode::kInvalidArgument, path +
                                           ": this checkpoint belongs to another config or dataset; "
                                           "remove it or pick another checkpoint folder");
+  Checkpoint c;
   const auto meta = r.ints("meta");
-  if (meta.size() != 2) fail(ErrorCode::kFormat, path + ": damaged meta section");
+  if (meta.size() != 2 || meta[0] < 0 || meta[0] > 1000000 || meta[1] < 0)
+    fail(ErrorCode::kFormat, path + ": damaged meta section" + fix);
   c.epochs_done = meta[0];
   c.adam_steps = meta[1];
   c.params = r.floats("params");
   c.state = r.floats("state");
   c.adam = r.floats("adam");
+  for (const auto* v : {&c.params, &c.state, &c.adam})
+    for (float x : *v)
+      if (!std::isfinite(x)) fail(ErrorCode::kFormat, path + ": holds NaN/Inf values" + fix);
   c.history = nlohmann::json::parse(r.text("history"), nullptr, false);
+  if (!c.history.is_object()) fail(ErrorCode::kFormat, path + ": damaged history section" + fix);
+  return c;
+}
+
+// Loads a checkpoint written for the same config; returns false when absent.
+bool load_ckpt(const std::string& path, const std::string& config_hash, Checkpoint& c) {
+  if (path.empty()) return false;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return false;  // a stat: never blocks (BinReader refuses non-files)
+  c = read_ckpt(path, config_hash);
   return true;
 }
 
@@ -103,11 +117,23 @@ class Loop {
     Checkpoint ck;
     int start = 0;
     if (opt_.resume && load_ckpt(path, hash_, ck)) {
-      s.store->set(rt_, ck.params);
-      s.store->set_state(rt_, ck.state);
-      adam.set_state(rt_, ck.adam, ck.adam_steps);
+      const std::string fix = ": remove it, or train with --fresh / resume = 0";
+      if (ck.epochs_done > s.epochs)
+        fail(ErrorCode::kFormat, path + ": records more epochs than this config's " + std::to_string(s.epochs) + fix);
+      try {
+        s.store->set(rt_, ck.params);
+        s.store->set_state(rt_, ck.state);
+        adam.set_state(rt_, ck.adam, ck.adam_steps);
+      } catch (const Error& e) {
+        if (e.code() != ErrorCode::kInvalidSize) throw;
+        fail(ErrorCode::kFormat, path + ": its sizes do not fit this config (" + e.what() + ")" + fix);
+      }
       start = ck.epochs_done;
-      if (ck.history.is_object()) history = ck.history;
+      history = ck.history;
+      // Where each resumed run started, carried by later checkpoints and the avatar (a completed
+      // coarse stage followed by a fine checkpoint is recorded by the fine stage alone).
+      if (start < s.epochs || s.name == "fine") history["resumed"].push_back({{"stage", s.name}, {"epoch", start}});
+      last_saved_ = {s.name, start};
     }
     const int F = st_.frames(), B = s.stage->frames();
     const int nb = (F + B - 1) / B;
@@ -167,7 +193,22 @@ class Loop {
     c.adam = adam.get_state(rt_);
     c.adam_steps = adam.steps();
     c.history = history;
-    save_ckpt(path, hash_, c);
+    try {
+      save_ckpt(path, hash_, c);
+    } catch (const Error& e) {
+      if (e.code() != ErrorCode::kIo) throw;
+      // The folder was deleted, replaced or made unwritable mid-run: the atomic write left the last
+      // good checkpoint as it was (if the folder still holds it).
+      const std::string kept = last_saved_.first.empty()
+                                   ? "no checkpoint had been written yet"
+                                   : "the last good checkpoint (" + last_saved_.first + " stage, " +
+                                         std::to_string(last_saved_.second) + " epochs) was not touched";
+      fail(ErrorCode::kIo, "cannot write a checkpoint of the " + s.name + " stage after epoch " +
+                               std::to_string(epochs_done) + " to the checkpoint folder " + opt_.checkpoint_dir +
+                               " (deleted, replaced or no longer writable?): " + e.what() + "; training stopped, " +
+                               kept);
+    }
+    last_saved_ = {s.name, epochs_done};
   }
   Runtime& rt_;
   const ModelConfig& cfg_;
@@ -177,6 +218,7 @@ class Loop {
   int total_epochs_;
   int epochs_run_ = 0, done_epochs_ = 0;
   long steps_done_ = 0;
+  std::pair<std::string, int> last_saved_;  // stage and epochs of the newest checkpoint on disk
   double step_time_ = 0, start_time_ = now();
 };
 
@@ -194,6 +236,14 @@ std::string training_hash(const ModelConfig& cfg, const Capture& cap) {
 }
 
 }  // namespace
+
+CheckpointInfo inspect_checkpoint(const std::string& path) {
+  const Checkpoint c = read_ckpt(path, "");
+  CheckpointInfo i;
+  i.epochs_done = c.epochs_done;
+  i.history = c.history;
+  return i;
+}
 
 TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const nlohmann::json& body_spec,
                   const TrainOptions& opt) {

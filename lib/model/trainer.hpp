@@ -40,8 +40,16 @@ struct TrainOptions {
 struct TrainResult {
   Avatar avatar;
   bool finished = false;   // false when stopped by stop_after_epochs
-  nlohmann::json history;  // per stage: epoch -> mean losses
+  nlohmann::json history;  // per stage: epoch -> mean losses; "resumed": where resumed runs started
 };
+
+// What a checkpoint file holds, for tools and tests: inspect_checkpoint reads and checks the file as
+// training does (Error(kFormat/kVersion/kIo) naming the file when it is damaged, foreign or newer).
+struct CheckpointInfo {
+  int epochs_done = 0;     // epochs of its stage done
+  nlohmann::json history;  // as TrainResult::history; "resumed": [{"stage", "epoch"}...] of resumed runs
+};
+CheckpointInfo inspect_checkpoint(const std::string& path);
 
 // body_spec says how to rebuild the body later ({"kind": "procedural", ...}); it goes into the avatar.
 TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& capture, const nlohmann::json& body_spec,

@@ -12,6 +12,7 @@
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 
@@ -27,6 +28,23 @@ std::string kind_of(mode_t m) {
   if (S_ISCHR(m) || S_ISBLK(m)) return "a device";
   if (S_ISSOCK(m)) return "a socket";
   return "not a regular file";
+}
+
+// The test hook SKIRT_TEST_KILL_IN_WRITE="<suffix>:<n>": true for the n-th (1-based) write in this
+// process of a file whose path ends in <suffix>; write_file_atomic then kills the process with SIGKILL
+// halfway through writing the temp file, as a kill mid-write would (tests/test_model_killsafe.cpp).
+bool kill_in_this_write(const std::string& path) {
+  static const char* spec = std::getenv("SKIRT_TEST_KILL_IN_WRITE");
+  if (!spec || !*spec) return false;
+  static std::atomic<long> seen{0};
+  const std::string s = spec;
+  const size_t colon = s.rfind(':');
+  if (colon == std::string::npos) return false;
+  const std::string suffix = s.substr(0, colon);
+  const long n = std::strtol(s.c_str() + colon + 1, nullptr, 10);
+  if (path.size() < suffix.size() || path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return false;
+  return ++seen == n;
 }
 
 }  // namespace
@@ -81,6 +99,10 @@ void write_file_atomic(const std::string& path, const void* data, size_t bytes) 
   if (fd < 0) fail(ErrorCode::kIo, path + ": cannot create temp file (" + std::strerror(errno) + ")");
   const char* p = static_cast<const char*>(data);
   size_t left = bytes;
+  if (kill_in_this_write(path)) {  // tests only: die as a SIGKILL mid-write would, half the bytes written
+    [[maybe_unused]] const ssize_t w = ::write(fd, p, bytes / 2);
+    ::raise(SIGKILL);
+  }
   while (left > 0) {
     const ssize_t w = ::write(fd, p, left);
     if (w < 0) {
