@@ -35,13 +35,13 @@ namespace {
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 // A run of the skirt command: stdout and stderr go to `log`; `env` ("NAME=value") is added.
-struct Run {
+struct Child {
   pid_t pid = -1;
   std::string log;
 };
 
-Run start(const std::vector<std::string>& args, const std::string& log, const std::string& env = "") {
-  Run r;
+Child start(const std::vector<std::string>& args, const std::string& log, const std::string& env = "") {
+  Child r;
   r.log = log;
   r.pid = ::fork();
   if (r.pid == 0) {
@@ -58,7 +58,7 @@ Run start(const std::vector<std::string>& args, const std::string& log, const st
 }
 
 // Waits at most `seconds`; returns the wait status (a timed-out child is killed and counts as a failure).
-int finish(const Run& r, double seconds = 300) {
+int finish(const Child& r, double seconds = 300) {
   const double t0 = now();
   int status = 0;
   while (::waitpid(r.pid, &status, WNOHANG) == 0) {
@@ -172,7 +172,7 @@ const Fixture& fixture() {
       "fine": {"query_res": 32, "epochs": 4, "width": 32, "unet_nf": 4, "pose_feat": 8, "geom_feat": 8,
                "geom_map_res": 16, "lbs_width": 32, "lbs_warmup_steps": 5},
       "field": {"res_xy": 24, "res_z": 10}, "batch": 2})";
-    const Run r = start({"skirt", "synth", x.data, "--outfit", "short_skirt", "--train-frames", "4", "--test-frames",
+    const Child r = start({"skirt", "synth", x.data, "--outfit", "short_skirt", "--train-frames", "4", "--test-frames",
                          "1", "--scan-points", "3000", "--no-bvh"},
                         x.root + "/synth.log");
     const int st = finish(r);
@@ -199,7 +199,7 @@ TEST(KillSafe, SigkillAnywhereThenResumeEqualsUninterrupted) {
   ASSERT_TRUE(fs::exists(f.data + "/subject.json"));
   // Two uninterrupted runs: the reference and the float-atomics noise floor between two of them.
   const double t0 = now();
-  Run u = start(train_args(f, f.root + "/u1.avatar", f.root + "/u1.ckpt"), f.root + "/u1.log");
+  Child u = start(train_args(f, f.root + "/u1.avatar", f.root + "/u1.ckpt"), f.root + "/u1.log");
   ASSERT_TRUE(succeeded(finish(u))) << slurp(u.log);
   const double T = now() - t0;
   u = start(train_args(f, f.root + "/u2.avatar", f.root + "/u2.ckpt"), f.root + "/u2.log");
@@ -222,7 +222,7 @@ TEST(KillSafe, SigkillAnywhereThenResumeEqualsUninterrupted) {
     const State before = state_of(ckpt);
     const bool had_avatar = fs::exists(avatar);
     const bool hook = p != "random" && p != "end";
-    const Run r = start(train_args(f, avatar, ckpt), out + "/run" + std::to_string(k) + ".log",
+    const Child r = start(train_args(f, avatar, ckpt), out + "/run" + std::to_string(k) + ".log",
                         hook ? "SKIRT_TEST_KILL_IN_WRITE=" + p : "");
     int st;
     if (p == "random") {
@@ -298,7 +298,7 @@ TEST(KillSafe, VanishedOrReplacedCheckpointFolderGivesClearError) {
   for (const std::string how : {"replaced", "deleted"}) {
     const std::string out = f.root + "/" + how, ckpt = out + "/ckpt";
     fs::create_directories(out);
-    const Run r = start(train_args(f, out + "/x.avatar", ckpt), out + "/run.log");
+    const Child r = start(train_args(f, out + "/x.avatar", ckpt), out + "/run.log");
     const double t0 = now();
     int st = 0;
     while (!fs::exists(ckpt + "/coarse.ckpt") && ::waitpid(r.pid, &st, WNOHANG) == 0 && now() - t0 < 120)
@@ -325,7 +325,7 @@ TEST(KillSafe, VanishedOrReplacedCheckpointFolderGivesClearError) {
       // Put back, the folder resumes from it (after its stale temp file, if any, is cleaned).
       fs::remove(ckpt);
       fs::rename(out + "/moved", ckpt);
-      const Run again = start(train_args(f, out + "/x.avatar", ckpt), out + "/again.log");
+      const Child again = start(train_args(f, out + "/x.avatar", ckpt), out + "/again.log");
       ASSERT_TRUE(succeeded(finish(again))) << slurp(again.log);
       const model::Avatar a = model::Avatar::load(out + "/x.avatar");
       ASSERT_FALSE(a.meta["history"]["resumed"].empty());

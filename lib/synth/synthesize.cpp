@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "runtime/error.hpp"
+#include "runtime/fsutil.hpp"
 #include "synth/dataset.hpp"
 
 namespace skirt::synth {
@@ -18,6 +19,8 @@ SynthesizeReport synthesize_dataset(const std::string& root, const SynthOptions&
   require(test_frames >= 1 && test_frames <= kMaxSynthFrames, ErrorCode::kInvalidArgument,
           "synthesize_dataset: test_frames = " + std::to_string(test_frames) + " is outside [1, " +
               std::to_string(kMaxSynthFrames) + "]");
+  // An unusable output folder (a regular file, or under one) is refused before the expensive part.
+  if (!make_dirs(root)) fail(ErrorCode::kIo, root + ": cannot create the dataset folder");
   const body::BodyModel model = body::make_procedural_body(bp);
   const int total = options.frames + test_frames;
   SequenceSynth synth(model, options);
