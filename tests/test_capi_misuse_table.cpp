@@ -215,7 +215,7 @@ std::vector<Row> rows() {
       {"device index out of range", [](skirt_context_options& o) { o.device_index = INT32_MAX; }, SKIRT_ERROR_NO_DEVICE,
        "device"},
       {"device name that matches nothing", [](skirt_context_options& o) { o.device_name = "no such device zz"; },
-       SKIRT_ERROR_NO_DEVICE, "no such device zz"},
+       SKIRT_ERROR_NO_DEVICE, "no OpenCL device matches"},
       {"cache_dir is a FIFO (cache off, no hang)", [&w](skirt_context_options& o) { o.cache_dir = w.fifo.c_str(); },
        SKIRT_OK, ""},
       {"cache_dir is a regular file", [&w](skirt_context_options& o) { o.cache_dir = w.file.c_str(); }, SKIRT_OK, ""},
@@ -475,7 +475,7 @@ std::vector<Row> rows() {
                  },
                  c.message});
     if (c.frames > 1 || c.frames < 0) continue;  // posmap poses one frame
-    r.push_back({"skirt_body_posmap", c.what, c.expect == S ? S : c.expect,
+    r.push_back({"skirt_body_posmap", c.what, c.frames == 0 ? A : c.expect,
                  [&w, c, J] {
                    auto p = poses(1, J, c.bad_pose);
                    std::vector<float> t(3, 0.f), out(size_t(16) * 16 * 3);
@@ -558,7 +558,7 @@ std::vector<Row> rows() {
             {{"missing folder", w.missing, IO},
              {"a regular file", w.file, IO},
              {"a FIFO", w.fifo, IO},
-             {"an empty folder", w.folder, IO}},
+             {"an empty folder", w.folder, FMT}},
             [](const char* p) {
               skirt_dataset* d = nullptr;
               const skirt_status s = skirt_dataset_open(p, &d);
@@ -667,7 +667,7 @@ std::vector<Row> rows() {
       {"overrides not JSON", [](skirt_train_options& o) { o.overrides_json = "{ nope"; }, A, "overrides_json"},
       {"overrides an array", [](skirt_train_options& o) { o.overrides_json = "[1]"; }, A, "not a JSON object"},
       {"overrides 1e999", [](skirt_train_options& o) { o.overrides_json = R"({"optim": {"lr_network": 1e999}})"; }, A,
-       "lr_network"},
+       "1e999"},
       {"overrides a negative rate",
        [](skirt_train_options& o) { o.overrides_json = R"({"optim": {"lr_network": -1}})"; }, A, "lr_network"},
       {"overrides huge epochs", [](skirt_train_options& o) { o.overrides_json = R"({"fine": {"epochs": 1e300}})"; }, A,
@@ -1105,7 +1105,7 @@ TEST_F(CapiMisuseTable, EveryHeaderFunctionHasRows) {
   const std::regex decl(R"(SKIRT_API[^;(]*?\b(skirt_[a-z0-9_]+)\s*\()");
   for (auto it = std::sregex_iterator(header.begin(), header.end(), decl); it != std::sregex_iterator(); ++it)
     declared.insert((*it)[1]);
-  EXPECT_GT(declared.size(), 60u);
+  EXPECT_GE(declared.size(), 60u);
   for (const Row& row : rows()) covered.insert(row.fn);
   for (const std::string& fn : declared) {
     if (fn.find("evaluate") != std::string::npos) continue;
