@@ -173,8 +173,8 @@ const Fixture& fixture() {
                "geom_map_res": 16, "lbs_width": 32, "lbs_warmup_steps": 5},
       "field": {"res_xy": 24, "res_z": 10}, "batch": 2})";
     const Child r = start({"skirt", "synth", x.data, "--outfit", "short_skirt", "--train-frames", "4", "--test-frames",
-                         "1", "--scan-points", "3000", "--no-bvh"},
-                        x.root + "/synth.log");
+                           "1", "--scan-points", "3000", "--no-bvh"},
+                          x.root + "/synth.log");
     const int st = finish(r);
     EXPECT_TRUE(succeeded(st)) << slurp(r.log);
     return x;
@@ -223,7 +223,7 @@ TEST(KillSafe, SigkillAnywhereThenResumeEqualsUninterrupted) {
     const bool had_avatar = fs::exists(avatar);
     const bool hook = p != "random" && p != "end";
     const Child r = start(train_args(f, avatar, ckpt), out + "/run" + std::to_string(k) + ".log",
-                        hook ? "SKIRT_TEST_KILL_IN_WRITE=" + p : "");
+                          hook ? "SKIRT_TEST_KILL_IN_WRITE=" + p : "");
     int st;
     if (p == "random") {
       const double delay = when(rng) * T;
