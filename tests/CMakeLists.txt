@@ -69,16 +69,17 @@ if(SKIRT_PYTHON3)
   set_tests_properties(example_minimal_python PROPERTIES PASS_REGULAR_EXPRESSION "points [1-9][0-9]*\nbbox min")
 endif()
 
-# test_capi_avatar owns cl_mem buffers for skirt_avatar_animate_cl, as a host application would.
+# The misuse table checks that every function of skirt.h has rows.
 if(TARGET test_capi_misuse_table)
   target_compile_definitions(test_capi_misuse_table PRIVATE SKIRT_HEADER="${PROJECT_SOURCE_DIR}/lib/capi/skirt.h")
 endif()
 
+# test_capi_avatar owns cl_mem buffers for skirt_avatar_animate_cl, as a host application would.
 if(TARGET test_capi_avatar)
   target_link_libraries(test_capi_avatar PRIVATE OpenCL::OpenCL)
 endif()
 
-# The command line: every subcommand on tiny inputs (tests/cli/test_cli.sh).
+# The kill-safe training test runs the skirt command; without it, it is not built.
 if(TARGET skirt_cli AND TARGET test_model_killsafe)
   target_compile_definitions(test_model_killsafe PRIVATE SKIRT_CLI="$<TARGET_FILE:skirt_cli>")
   add_dependencies(test_model_killsafe skirt_cli)
@@ -87,6 +88,7 @@ elseif(TARGET test_model_killsafe)
   set_tests_properties(test_model_killsafe PROPERTIES DISABLED ON)
 endif()
 
+# The command line: every subcommand on tiny inputs (tests/cli/test_cli.sh).
 if(TARGET skirt_cli)
   add_test(NAME cli_subcommands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:skirt_cli>
     ${CMAKE_CURRENT_BINARY_DIR}/cli-scratch)

@@ -4,6 +4,7 @@
 // Each row expects a status (and, for failures, a message holding a fragment); a crash or a hang fails
 // the suite. A last test parses skirt.h and fails for any function that has no row here. Linked like a
 // host application (public library only); fast and leak-free so that it runs under ASan + UBSan.
+#include <dlfcn.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -1077,6 +1078,18 @@ std::vector<Row> rows() {
                    return skirt_motion_load(w.body, w.garbage.c_str(), stride, 0, nullptr, nullptr, 0, &f);
                  },
                  "stride"});
+
+  // Functions newer than this file's rows, looked up at run time so the file builds either way (the
+  // body-region metrics landed on main beside this branch): called with NULL / out-of-range arguments.
+  if (auto* init = reinterpret_cast<void (*)(void*)>(::dlsym(RTLD_DEFAULT, "skirt_region_metrics_init")))
+    r.push_back({"skirt_region_metrics_init", "NULL", SKIRT_OK, ok([init] { init(nullptr); })});
+  if (auto* name = reinterpret_cast<const char* (*)(int32_t)>(::dlsym(RTLD_DEFAULT, "skirt_region_name")))
+    r.push_back({"skirt_region_name", "out-of-range regions", SKIRT_OK, ok([name] {
+                   for (const int32_t v : {-1, 64, INT32_MAX, INT32_MIN}) {
+                     const char* n = name(v);
+                     if (n) EXPECT_NE(std::strlen(n), 0u) << v;  // NULL or a real name, never garbage
+                   }
+                 })});
   return r;
 }
 
