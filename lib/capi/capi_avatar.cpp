@@ -37,8 +37,8 @@ skirt::model::ModelConfig config_from(const skirt_train_options* o) {
 void copy_poses(const skirt_avatar* a, const skirt_body* body, const float* poses, const float* trans, int32_t frames,
                 std::vector<float>& p, std::vector<float>& t) {
   const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
-  need_finite(poses, size_t(frames) * J * 3, "poses");
-  if (trans) need_finite(trans, size_t(frames) * 3, "trans");
+  need_finite(poses, size_t(frames) * J * 3, "poses", J * 3);
+  if (trans) need_finite(trans, size_t(frames) * 3, "trans", 3);
   p.assign(poses, poses + size_t(frames) * J * 3);
   if (trans) t.assign(trans, trans + size_t(frames) * 3);
 }

@@ -92,8 +92,8 @@ SKIRT_API skirt_status skirt_body_pose(skirt_context* ctx, const skirt_body* bod
     if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
     const auto& m = body->model;
     need_capacity(capacity, size_t(frames) * m.num_vertices * 3, "skirt_body_pose");
-    need_finite(poses, size_t(frames) * m.num_joints * 3, "poses");
-    if (trans) need_finite(trans, size_t(frames) * 3, "trans");
+    need_finite(poses, size_t(frames) * m.num_joints * 3, "poses", size_t(m.num_joints) * 3);
+    if (trans) need_finite(trans, size_t(frames) * 3, "trans", 3);
     skirt::body::PoseBatch pb;
     pb.frames = frames;
     pb.poses.assign(poses, poses + size_t(frames) * m.num_joints * 3);
