@@ -108,6 +108,19 @@ TEST(AvatarLoad, WronglyTypedBodySectionsAreFormatErrors) {
       ErrorCode::kFormat, {"'fine' must be an object"});
 }
 
+// field.blend (metres) is optional in stored configs: avatars and checkpoints written before the key keep
+// the old fixed smoother fidelity (blend 0); a value beyond a metre is refused.
+TEST(ConfigKeys, FieldBlendIsOptionalInStoredConfigsAndRangeChecked) {
+  const ModelConfig c = make_config("quick", "skirt", {{"field", {{"blend", 0.03}}}}, "o.json");
+  EXPECT_FLOAT_EQ(c.field.blend, 0.03f);
+  nlohmann::json j = to_json(c);
+  ASSERT_TRUE(j["field"].contains("blend"));
+  j["field"].erase("blend");
+  EXPECT_EQ(config_from_json(j, "old.avatar", ErrorCode::kFormat).field.blend, 0.f);
+  expect_error([] { make_config("quick", "skirt", {{"field", {{"blend", 2.0}}}}, "o.json"); },
+               ErrorCode::kInvalidArgument, {"o.json", "field.blend"});
+}
+
 TEST(JsonNumbers, OutOfRangeNumbersAreFormatOrArgumentErrors) {
   // nlohmann throws out_of_range for 1e999, which escaped as SKIRT_ERROR_INTERNAL.
   expect_error([] { io::parse_json(R"({"a": {"b": [1, 1e999]}})", "t.json"); }, ErrorCode::kFormat,

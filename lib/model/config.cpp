@@ -94,7 +94,8 @@ json to_json(const ModelConfig& c) {
   j["field"] = {{"res_xy", c.field.res_xy},
                 {"res_z", c.field.res_z},
                 {"xy_extent", c.field.xy_extent},
-                {"z_extent", c.field.z_extent}};
+                {"z_extent", c.field.z_extent},
+                {"blend", c.field.blend}};
   return j;
 }
 
@@ -181,6 +182,8 @@ ModelConfig config_from_json(const json& j, const std::string& where, ErrorCode 
   c.field.res_z = i32(jfl, "field", "res_z", 4, 512);
   c.field.xy_extent = f32(jfl, "field", "xy_extent", 1e-3, 100.0);
   c.field.z_extent = f32(jfl, "field", "z_extent", 1e-3, 100.0);
+  // Absent from avatars and checkpoints written before the key: the old fixed fidelity (blend 0).
+  c.field.blend = jfl.is_object() && !jfl.contains("blend") ? 0.f : f32(jfl, "field", "blend", 0.0, 1.0);
 
   check_range(c.fine.posmap_res % 128 == 0, where,
               "fine.posmap_res must be a multiple of 128 (the UNet halves it 7 times)", code);

@@ -45,6 +45,11 @@ struct LossConfig {
 struct FieldSettings {
   int res_xy = 128, res_z = 51;
   float xy_extent = 1.f, z_extent = 0.4f;
+  // The smoother's blending length across the nearest-surface field's jumps (between the legs, under the
+  // arms), in metres, so one value means the same on every grid (field/smoother.hpp gives the relation
+  // to its fidelity). 0: the fixed fidelity 0.1 of avatars written before this key (4.7 cm on the
+  // reference grid, 9.3 cm on the quick preset's, which blends the trouser legs).
+  float blend = 0.f;
 };
 
 struct ModelConfig {

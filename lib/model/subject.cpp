@@ -81,6 +81,13 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
   fc.grid.lo = {-cfg.field.xy_extent, -cfg.field.xy_extent, -cfg.field.z_extent};
   fc.grid.hi = {cfg.field.xy_extent, cfg.field.xy_extent, cfg.field.z_extent};
   fc.grid.n = {cfg.field.res_xy, cfg.field.res_xy, cfg.field.res_z};
+  if (cfg.field.blend > 0) {
+    // smoother.hpp: the blending length is L = h sqrt(1.008 (1 - beta) / beta), so beta follows from L in
+    // metres and the grid's spacing h (the finest axis).
+    const float h = std::min({fc.grid.spacing(0), fc.grid.spacing(1), fc.grid.spacing(2)});
+    const float L = cfg.field.blend, a = 1.008f * h * h;
+    fc.smoother.fidelity = std::min(0.999f, a / (L * L + a));
+  }
   return field::LbsField::build(rt, body, fc);
 }
 
