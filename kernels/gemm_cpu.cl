@@ -28,6 +28,15 @@
 #endif
 #define MR (16 * MV)
 
+// __builtin_prefetch is a clang builtin, not OpenCL C: compilers that go through SPIR-V (Mesa's Rusticl)
+// cannot translate llvm.prefetch (Mesa 22.3's translator then exits the host process), so it is used
+// only on native targets such as PoCL's.
+#if defined(__SPIR__) || defined(__SPIR64__) || defined(__SPIRV__)
+#define SKIRT_GEMM_PREFETCH(p) ((void)0)
+#else
+#define SKIRT_GEMM_PREFETCH(p) __builtin_prefetch(p)
+#endif
+
 // float16 with 4-byte alignment: one unaligned 512-bit load/store (PoCL's vstore16 splits into three).
 typedef float float16u __attribute__((ext_vector_type(16), aligned(4)));
 typedef float float4u __attribute__((ext_vector_type(4), aligned(4)));
@@ -94,7 +103,7 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][
     _Pragma("unroll") for (int j = 0; j < NR; ++j) _Pragma("unroll") for (int v = 0; v < MV; ++v)              \
         acc[v][j] = (float16)(0.0f);                                                                           \
     for (uint l = 0; l < kc; ++l) {                                                                            \
-      if (PF) __builtin_prefetch(pf + (size_t)l * pf_ld);                                                      \
+      if (PF) SKIRT_GEMM_PREFETCH(pf + (size_t)l * pf_ld);                                                    \
       float16 av[MV];                                                                                          \
       _Pragma("unroll") for (int v = 0; v < MV; ++v) av[v] = vload16(v, ap);                                   \
       _Pragma("unroll") for (int j = 0; j < NR; ++j) {                                                         \

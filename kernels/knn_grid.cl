@@ -77,7 +77,8 @@ __kernel void skirt_knn_grid_params(__global const float* partial, const uint gr
   const bool finite_box = isfinite(lo[0]) && isfinite(lo[1]) && isfinite(lo[2]) && isfinite(maxe);
   if (finite_box && maxe > 0.f) {
     // Drop axes thinner than the cell size and re-solve over the rest (planes, lines).
-    bool active[3] = {true, true, true};
+    // int, not bool: Mesa 22.3's Rusticl crashes in its NIR passes on a private bool array.
+    int active[3] = {1, 1, 1};
     for (int it = 0; it < 3; ++it) {
       float prod = 1.f;
       int k = 0;
@@ -91,7 +92,7 @@ __kernel void skirt_knn_grid_params(__global const float* partial, const uint gr
       bool changed = false;
       for (int c = 0; c < 3; ++c)
         if (active[c] && ext[c] <= h) {
-          active[c] = false;
+          active[c] = 0;
           changed = true;
         }
       if (!changed) break;

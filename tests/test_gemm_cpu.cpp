@@ -91,7 +91,13 @@ double tol(size_t k, float alpha, float beta) {
 
 class GemmCpu : public ::testing::Test {
  protected:
-  void SetUp() override { gemm_set_cpu_kernel(GemmCpuKernel::kAlways); }
+  void SetUp() override {
+    const DeviceInfo& d = test::runtime().info();
+    if (d.platform_name.find("rusticl") != std::string::npos)
+      GTEST_SKIP() << "the CPU GEMM kernel is PoCL's: on Rusticl (" << d.driver_version
+                   << ") it gives wrong results (self-test max rel. error 0.24), so gemm() takes CLBlast there";
+    gemm_set_cpu_kernel(GemmCpuKernel::kAlways);
+  }
   void TearDown() override { gemm_set_cpu_kernel(GemmCpuKernel::kAuto); }
 };
 
@@ -200,7 +206,8 @@ TEST_F(GemmCpu, PathsAndOverrides) {
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 3, 256), "skinny");
   gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
-  const bool cpu = (rt.info().type & CL_DEVICE_TYPE_CPU) != 0;
+  const bool cpu = (rt.info().type & CL_DEVICE_TYPE_CPU) &&
+                   rt.info().platform_name.find("Portable Computing Language") != std::string::npos;
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), cpu ? "cpu" : "clblast");
   gemm_force_clblast(true);
   gemm_set_cpu_kernel(GemmCpuKernel::kAlways);

@@ -2,6 +2,8 @@
 // build-failure logs), launches with explicit uniform work-groups, buffers and atomic files.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -109,6 +111,36 @@ TEST(Device, EnvironmentOverridesSelection) {
     ScopedEnv pl("SKIRT_PLATFORM", std::to_string(all[0].platform_index).c_str());
     ScopedEnv dv("SKIRT_DEVICE", all[0].device_name.substr(0, 4).c_str());
     EXPECT_EQ(select_device(DeviceSelector{}).platform_index, all[0].platform_index);
+  }
+}
+
+TEST(Device, PlatformSelectedByName) {
+  const auto all = enumerate_devices();
+  ASSERT_FALSE(all.empty());
+  ScopedEnv dv("SKIRT_DEVICE", nullptr);
+  for (const auto& d : all) {
+    // A case-insensitive substring of the name selects that platform (e.g. SKIRT_PLATFORM=rusticl).
+    std::string part = d.platform_name.substr(0, std::min<size_t>(d.platform_name.size(), 8));
+    for (auto& c : part) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    ScopedEnv pl("SKIRT_PLATFORM", part.c_str());
+    const DeviceInfo chosen = select_device(DeviceSelector{});
+    EXPECT_NE(chosen.platform_name.find(d.platform_name.substr(0, part.size())), std::string::npos)
+        << "SKIRT_PLATFORM=" << part << " chose " << chosen.platform_name;
+  }
+}
+
+TEST(Device, UnknownPlatformNameIsAClearError) {
+  const auto all = enumerate_devices();
+  ASSERT_FALSE(all.empty());
+  ScopedEnv pl("SKIRT_PLATFORM", "no-such-platform-xyz"), dv("SKIRT_DEVICE", nullptr);
+  try {
+    select_device(DeviceSelector{});
+    FAIL() << "a platform name that matches nothing was accepted";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(e.code(), ErrorCode::kNoDevice);
+    EXPECT_NE(msg.find("no OpenCL platform matches SKIRT_PLATFORM=no-such-platform-xyz"), std::string::npos) << msg;
+    for (const auto& d : all) EXPECT_NE(msg.find(d.platform_name), std::string::npos) << msg;  // lists what exists
   }
 }
 

@@ -142,6 +142,11 @@ DeviceInfo select_device(const DeviceSelector& sel) {
   }
   if (ok.empty()) {
     std::string why = all.empty() ? describe(all) : "no OpenCL device matches the request";
+    if (env_p && *env_p && !all.empty() && std::none_of(all.begin(), all.end(), [&](const DeviceInfo& d) {
+          return env_matches(env_p, d.platform_name, d.platform_index);
+        }))
+      why = std::string("no OpenCL platform matches SKIRT_PLATFORM=") + env_p +
+            " (an index or a case-insensitive substring of the platform name)";
     if (env_p || env_d)
       why += std::string(" (SKIRT_PLATFORM=") + (env_p ? env_p : "") + ", SKIRT_DEVICE=" + (env_d ? env_d : "") + ")";
     if (!all.empty()) why += "; " + describe(all);

@@ -212,9 +212,13 @@ const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, si
   // On PoCL the CPU kernel beat tuned CLBlast at every op(A)=A shape measured, from 128 x 32 -> 32 to
   // 50,048 x 256 -> 256 and the weight gradient over 191,744 points, and the skinny kernels 4-15x at
   // the 256 -> 3 heads and the small UNet's 16- and 72-column products (bench/NOTES-gemm.md).
+  // Only PoCL's CPU devices by default: the kernel is shaped for PoCL's one-work-item work-groups.
+  // Mesa's llvmpipe (Rusticl) is a CPU device too, but runs work-items as SIMD lanes: there the
+  // kernel ran 5x slower than CLBlast and gave wrong results (Mesa 22.3.6, max rel. error 0.24).
   const GemmCpuKernel mode = cpu_kernel_mode();
-  const bool cpu_device =
-      mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || (device.type & CL_DEVICE_TYPE_CPU));
+  const bool pocl_cpu = (device.type & CL_DEVICE_TYPE_CPU) &&
+                        device.platform_name.find("Portable Computing Language") != std::string::npos;
+  const bool cpu_device = mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || pocl_cpu);
   const bool skinny = ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax);
   // Transposed A only where the k-outer driver runs (the smaller of m and n is small: weight gradients).
   const bool swap = swap_operands(ta, tb, m, n, 1);
@@ -233,6 +237,7 @@ const char* gemm_path(const Runtime& rt, Trans ta, Trans tb, size_t m, size_t n,
 const char* gemm_path(Trans ta, Trans tb, size_t m, size_t n, size_t k) {
   DeviceInfo cpu;
   cpu.type = CL_DEVICE_TYPE_CPU;
+  cpu.platform_name = "Portable Computing Language";
   cpu.local_mem_bytes = 512 * 1024;  // PoCL's CPU devices
   return gemm_path(cpu, ta, tb, m, n, k);
 }

@@ -2,7 +2,7 @@
 //   C[b] = alpha * op(A[b]) * op(B[b]) + beta * C[b],   b < batch,
 // op(A) is m x k, op(B) is k x n, C is m x n, all column-major with leading dimensions and element
 // offsets. Three routes: skinny shapes (n <= 16 or k <= 16 with op(A)=A) go to our own kernel (CLBlast
-// runs those at ~2 GFLOP/s); on CPU devices (PoCL) op(A)=A goes to our CPU GEMM kernel
+// runs those at ~2 GFLOP/s); on PoCL CPU devices op(A)=A goes to our CPU GEMM kernel
 // (kernels/gemm_cpu.cl, 2-4x tuned CLBlast there, bench/NOTES-gemm.md); the rest goes to CLBlast.
 //
 // The fast layout for point MLPs (stack.md, pitfall 2): activations channel-first X[K][M] (A, lda=M,
@@ -42,13 +42,13 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
 // driver shrinks its rows per work-item to fit, 512 KiB on PoCL holds them all).
 const char* gemm_path(const Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k);
 const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, size_t n, size_t k);
-// The same for a CPU device (kept for callers without a Runtime at hand).
+// The same for a PoCL CPU device (kept for callers without a Runtime at hand).
 const char* gemm_path(Trans ta, Trans tb, size_t m, size_t n, size_t k);
 
 // Forces CLBlast for every shape (benchmarks compare the paths); overrides gemm_set_cpu_kernel.
 void gemm_force_clblast(bool on);
 
-// The CPU kernel route: kAuto (default) takes it on CPU devices for op(A)=A; kNever keeps CLBlast;
+// The CPU kernel route: kAuto (default) takes it on PoCL CPU devices for op(A)=A; kNever keeps CLBlast;
 // kAlways takes it for op(A)=A on any device (tests). The SKIRT_GEMM_CPU environment variable sets the
 // initial mode: 0/off = kNever, 1/on/always = kAlways.
 enum class GemmCpuKernel { kAuto, kNever, kAlways };
