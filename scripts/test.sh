@@ -6,3 +6,5 @@ cd "$(dirname "$0")/.."
 bash scripts/build.sh -DSKIRT_BUILD_TESTS=ON -DSKIRT_ROOMS="runtime;io;nn;geometry;body;field;model;synth;render" -DSKIRT_TEST_FILTER=""
 cd build
 ctest --output-on-failure -j2 --timeout 1200
+# A second OpenCL platform: the device tests on Mesa's Rusticl (llvmpipe); skips where it offers no device.
+(cd .. && bash scripts/test_rusticl.sh)
