@@ -37,7 +37,7 @@ start=$(date +%s)
 status=0
 (cd build && ctest -R "^(${tests})\$" --output-on-failure --timeout 600) || status=$?
 # Skips are reasons, not silence: list each skipped test with its message.
-grep -h -A1 ': Skipped$' build/Testing/Temporary/LastTest.log 2>/dev/null | grep -v '^--$' | sed 's/^/[rusticl] /' ||
-  true
+grep -h -A1 ': Skipped$' build/Testing/Temporary/LastTest.log 2>/dev/null | grep -v '^--$' | awk '!seen[$0]++' |
+  sed 's/^/[rusticl] /' || true
 echo "[rusticl] $(($(date +%s) - start)) s"
 exit "$status"
