@@ -17,6 +17,10 @@ if(OpenMP_CXX_FOUND)
   target_link_libraries(skirt_core PUBLIC OpenMP::OpenMP_CXX)
 endif()
 target_compile_options(skirt_core PRIVATE -Wall -Wextra -Wno-unused-parameter -Wno-ignored-attributes)
+if(SKIRT_BUILD_FUZZ)
+  # Coverage for libFuzzer in the library; only the fuzz targets link the fuzzer's main (-fsanitize=fuzzer).
+  target_compile_options(skirt_core PRIVATE -fsanitize=fuzzer-no-link)
+endif()
 
 file(GLOB SKIRT_CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/capi/*.cpp)
 add_library(skirt SHARED ${SKIRT_CAPI_SOURCES})

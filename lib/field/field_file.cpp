@@ -60,10 +60,14 @@ void write_field_file(const std::string& path, const FieldFile& f) {
 
 FieldFile read_field_file(const std::string& path) {
   const std::vector<unsigned char> bytes = read_file(path);
-  require(bytes.size() >= sizeof(Header), ErrorCode::kFormat,
-          path + ": header: file is " + std::to_string(bytes.size()) + " bytes, shorter than the 128-byte header");
+  return parse_field_file(bytes.data(), bytes.size(), path);
+}
+
+FieldFile parse_field_file(const unsigned char* data, size_t n, const std::string& path) {
+  require(n >= sizeof(Header), ErrorCode::kFormat,
+          path + ": header: file is " + std::to_string(n) + " bytes, shorter than the 128-byte header");
   Header h;
-  std::memcpy(&h, bytes.data(), sizeof(Header));
+  std::memcpy(&h, data, sizeof(Header));
   require(std::memcmp(h.magic, kMagic, 8) == 0, ErrorCode::kFormat, path + ": magic: not an LBS-field file");
   if (h.version > kVersion) {
     fail(ErrorCode::kVersion, path + ": version: file version " + std::to_string(h.version) +
@@ -82,11 +86,11 @@ FieldFile read_field_file(const std::string& path) {
     fail(ErrorCode::kFormat, path + ": " + e.what());
   }
   const size_t count = f.grid.voxels() * f.num_joints;
-  require(bytes.size() == sizeof(Header) + count * sizeof(float), ErrorCode::kFormat,
+  require(n == sizeof(Header) + count * sizeof(float), ErrorCode::kFormat,
           path + ": payload: expected " + std::to_string(count * sizeof(float)) + " bytes of weights, found " +
-              std::to_string(bytes.size() - sizeof(Header)));
+              std::to_string(n - sizeof(Header)));
   f.weights.resize(count);
-  std::memcpy(f.weights.data(), bytes.data() + sizeof(Header), count * sizeof(float));
+  std::memcpy(f.weights.data(), data + sizeof(Header), count * sizeof(float));
   require(field_checksum(f.weights.data(), count) == h.checksum, ErrorCode::kFormat,
           path + ": checksum: payload is damaged");
   f.key.assign(h.key, strnlen(h.key, sizeof(h.key)));

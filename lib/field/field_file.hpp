@@ -25,6 +25,8 @@ void write_field_file(const std::string& path, const FieldFile& f);
 // Reads and checks magic, version, sizes, grid and checksum; throws kIo (cannot read), kVersion
 // (newer file) or kFormat (damaged) naming the path and the field that failed.
 FieldFile read_field_file(const std::string& path);
+// The same from the file's bytes in memory; `where` names it in errors.
+FieldFile parse_field_file(const unsigned char* bytes, size_t n, const std::string& where);
 
 // The payload checksum (exposed for tests).
 uint64_t field_checksum(const float* data, size_t count);

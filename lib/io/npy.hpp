@@ -66,6 +66,9 @@ void write_npy(const std::string& path, const NpyArray& array);  // atomic (temp
 // Non-numeric arrays (objects/pickles such as SMPL-X's joint2num, strings such as bs_style) and entries that
 // are not .npy files are skipped; their names go to *skipped if given.
 std::map<std::string, NpyArray> read_npz(const std::string& path, std::vector<std::string>* skipped = nullptr);
+// The same from the archive's bytes in memory; `where` names it in errors.
+std::map<std::string, NpyArray> parse_npz(const unsigned char* bytes, size_t n, const std::string& where,
+                                          std::vector<std::string>* skipped = nullptr);
 // Writes arrays as `<key>.npy` entries, deflated when `compress` (np.savez_compressed) else stored
 // (np.savez). Atomic.
 void write_npz(const std::string& path, const std::map<std::string, NpyArray>& arrays, bool compress);

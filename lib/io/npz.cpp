@@ -11,8 +11,13 @@ namespace skirt::io {
 
 std::map<std::string, NpyArray> read_npz(const std::string& path, std::vector<std::string>* skipped) {
   const std::vector<unsigned char> bytes = read_file(path);
+  return parse_npz(bytes.data(), bytes.size(), path, skipped);
+}
+
+std::map<std::string, NpyArray> parse_npz(const unsigned char* bytes, size_t n, const std::string& path,
+                                          std::vector<std::string>* skipped) {
   std::map<std::string, NpyArray> out;
-  for_each_zip_entry(bytes.data(), bytes.size(), path, [&](const std::string& name, std::vector<unsigned char>& data) {
+  for_each_zip_entry(bytes, n, path, [&](const std::string& name, std::vector<unsigned char>& data) {
     const bool is_npy = name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0;
     const std::string key = is_npy ? name.substr(0, name.size() - 4) : name;
     if (!is_npy) {

@@ -108,12 +108,16 @@ void write_png(const std::string& path, int width, int height, int channels, con
 
 PngImage read_png(const std::string& path) {
   const std::vector<unsigned char> bytes = read_file(path);
-  if (bytes.size() < 8 || png_sig_cmp(bytes.data(), 0, 8) != 0) {
+  return decode_png(bytes.data(), bytes.size(), path);
+}
+
+PngImage decode_png(const unsigned char* bytes, size_t n, const std::string& path) {
+  if (n < 8 || png_sig_cmp(bytes, 0, 8) != 0) {
     fail(ErrorCode::kFormat, path + ": not a PNG file (bad signature)");
   }
   PngContext ctx;
-  ctx.in = bytes.data();
-  ctx.in_size = bytes.size();
+  ctx.in = bytes;
+  ctx.in_size = n;
   PngImage img;
   if (!decode(ctx, img)) fail(ErrorCode::kFormat, path + ": " + ctx.message);
   return img;

@@ -19,5 +19,7 @@ void write_png(const std::string& path, int width, int height, int channels, con
 
 // Throws kIo if unreadable and kFormat for a damaged or non-PNG file.
 PngImage read_png(const std::string& path);
+// The same from the file's bytes in memory; `where` names it in errors.
+PngImage decode_png(const unsigned char* bytes, size_t n, const std::string& where);
 
 }  // namespace skirt::io

@@ -78,8 +78,10 @@ void Avatar::save(const std::string& path) const {
   w.save(path, kAvatarMagic, kAvatarVersion);
 }
 
-Avatar Avatar::load(const std::string& path) {
-  BinReader r(path, kAvatarMagic, kAvatarVersion, "avatar");
+Avatar Avatar::load(const std::string& path) { return parse(read_file(path), path); }
+
+Avatar Avatar::parse(std::vector<unsigned char> bytes, const std::string& path) {
+  BinReader r(std::move(bytes), path, kAvatarMagic, kAvatarVersion, "avatar");
   Avatar a;
   try {
     // Stored sections are checked like user input: types, ranges and sizes before anything is built.

@@ -45,6 +45,8 @@ struct Avatar {
   void save(const std::string& path) const;
   // Throws kIo, kFormat (damaged) or kVersion (newer file).
   static Avatar load(const std::string& path);
+  // The same from the file's bytes in memory; `where` names it in errors.
+  static Avatar parse(std::vector<unsigned char> bytes, const std::string& where);
   int num_points() const { return static_cast<int>(query_face.size()); }
 };
 

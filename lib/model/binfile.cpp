@@ -50,8 +50,11 @@ void BinWriter::save(const std::string& path, const char magic[8], uint32_t vers
 }
 
 BinReader::BinReader(const std::string& path, const char magic[8], uint32_t max_version, const char* what)
+    : BinReader(read_file(path), path, magic, max_version, what) {}
+
+BinReader::BinReader(std::vector<unsigned char> buf, const std::string& path, const char magic[8], uint32_t max_version,
+                     const char* what)
     : path_(path) {
-  auto buf = read_file(path);
   const std::string w = path + ": ";
   size_t pos = 0;
   if (buf.size() >= 16 && std::memcmp(buf.data(), magic, 8) == 0) {

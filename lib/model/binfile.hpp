@@ -28,6 +28,9 @@ class BinReader {
  public:
   // Reads and verifies the whole file; max_version is the newest format this build understands.
   BinReader(const std::string& path, const char magic[8], uint32_t max_version, const char* what);
+  // The same from the file's bytes in memory; `where` names it in errors.
+  BinReader(std::vector<unsigned char> bytes, const std::string& where, const char magic[8], uint32_t max_version,
+            const char* what);
   uint32_t version() const { return version_; }
   bool has(const std::string& tag) const { return sections_.count(tag) != 0; }
   const std::vector<unsigned char>& bytes(const std::string& tag) const;

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# test_sanitize.sh: the sanitizer stage: builds build-san (clang-14, ASan + UBSan, scripts/san_build.sh)
+# and runs the fast tests that matter for memory safety under it: the io readers, the C API (misuse,
+# core, the C tests), the model loaders' checks, the fuzz reproducers and the NaN-safety of the kernels.
+# Any sanitizer report fails the test that raised it. Driver leaks (PoCL, ocl-icd, CLBlast, the LLVM
+# inside PoCL) are suppressed by tests/sanitize/lsan.supp, which says why for each.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+TESTS=(test_io_npy test_io_mesh test_io_bvh test_io_config test_io_reader_edges test_capi_misuse test_capi_core
+  test_model_load_checks test_kernels_nan test_fuzz_regressions ctest_capi ctest_capi_handles)
+bash scripts/san_build.sh "${TESTS[@]}"
+export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=1:detect_odr_violation=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
+export LSAN_OPTIONS="suppressions=$root/tests/sanitize/lsan.supp:print_suppressions=0"
+regex="^($(IFS='|'; echo "${TESTS[*]}"))\$"
+cd build-san
+ctest --output-on-failure -j2 --timeout 900 -R "$regex"
