@@ -71,6 +71,16 @@ TEST(Json, LoadWithCommentsAndSyntaxErrors) {
   expect_error([] { load_json("/nonexistent/skirt/c.json"); }, ErrorCode::kIo, {"/nonexistent/skirt/c.json"});
 }
 
+// Nesting is bounded at parse time: printing or copying a 10^5-deep value overflowed the stack (fuzzing).
+TEST(Json, NestingDepthIsBounded) {
+  auto nested = [](int depth) { return std::string(depth, '[') + std::string(depth, ']'); };
+  EXPECT_TRUE(parse_json(nested(kMaxJsonDepth), "ok.json").is_array());
+  expect_error([&] { parse_json("{\"a\": " + nested(kMaxJsonDepth) + "}", "deep.json"); }, ErrorCode::kFormat,
+               {"deep.json", "nested deeper than 256"});
+  expect_error([&] { parse_json(nested(200000), "overrides", ErrorCode::kInvalidArgument); },
+               ErrorCode::kInvalidArgument, {"overrides", "nested deeper"});
+}
+
 TEST(Json, MergeOverridesStrictly) {
   const json defaults = json::parse(R"({"name": "skirt", "optim": {"lr": 0.001, "steps": 100, "betas": [0.9, 0.999]},
                                         "seed": null, "verbose": false})");

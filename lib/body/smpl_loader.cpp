@@ -112,10 +112,12 @@ std::vector<float> read_regressor(const Reader& r, size_t J, size_t V) {
   if (indptr.front() != 0 || indptr.back() != static_cast<int64_t>(data.size()))
     fail(ErrorCode::kFormat,
          r.where(key + "_indptr") + ": must start at 0 and end at nnz = " + std::to_string(data.size()));
-  std::vector<float> dense(J * V, 0.f);
-  for (size_t o = 0; o < outer; ++o) {
+  // The whole of indptr is checked before any of it is used as a range into indices and data.
+  for (size_t o = 0; o < outer; ++o)
     if (indptr[o + 1] < indptr[o])
       fail(ErrorCode::kFormat, r.where(key + "_indptr") + ": decreasing at " + std::to_string(o));
+  std::vector<float> dense(J * V, 0.f);
+  for (size_t o = 0; o < outer; ++o) {
     for (int64_t k = indptr[o]; k < indptr[o + 1]; ++k) {
       if (indices[k] < 0 || static_cast<size_t>(indices[k]) >= inner)
         fail(ErrorCode::kInvalidValue, r.where(key + "_indices") + ": index " + std::to_string(indices[k]) +

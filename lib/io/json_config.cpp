@@ -93,8 +93,14 @@ std::string json_string(const json& v, const std::string& what, ErrorCode code) 
 
 json parse_json(const std::string& text, const std::string& where, ErrorCode code) {
   json out;
+  // Copying, comparing and printing a json value recurse per level: bound the nesting at parse time.
+  const json::parser_callback_t depth_guard = [&](int depth, json::parse_event_t, json&) {
+    if (depth > kMaxJsonDepth)
+      fail(code, where + ": nested deeper than " + std::to_string(kMaxJsonDepth) + " levels of arrays or objects");
+    return true;
+  };
   try {
-    out = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    out = json::parse(text, depth_guard, /*allow_exceptions=*/true, /*ignore_comments=*/true);
   } catch (const json::parse_error& e) {
     // e.byte is the 1-based offset just past the offending character; turn it into line and column.
     const size_t at = std::min(text.size(), e.byte > 0 ? static_cast<size_t>(e.byte - 1) : size_t(0));

@@ -11,8 +11,13 @@ namespace skirt::io {
 
 using json = nlohmann::json;
 
+// The deepest nesting of arrays and objects parse_json accepts (json values are copied, compared and
+// printed recursively, so a file of 10^5 '[' would overflow the stack).
+constexpr int kMaxJsonDepth = 256;
+
 // Reads and parses a JSON file (// and /* */ comments allowed). Throws kIo if unreadable and kFormat
-// ("train.json line 4, column 12: ...") for a syntax error or a number out of range (1e999).
+// ("train.json line 4, column 12: ...") for a syntax error, a number out of range (1e999) or nesting
+// deeper than kMaxJsonDepth.
 json load_json(const std::string& path);
 // Parses JSON text; `where` names it in errors. `code` is the status of a malformed text (kFormat for a
 // file, kInvalidArgument for a caller's string).

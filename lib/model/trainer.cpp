@@ -9,6 +9,7 @@
 #include <random>
 
 #include "field/lbs_field.hpp"
+#include "io/json_config.hpp"
 #include "model/binfile.hpp"
 #include "model/networks.hpp"
 #include "model/stage.hpp"
@@ -77,7 +78,11 @@ bool load_ckpt(const std::string& path, const std::string& config_hash, Checkpoi
   c.params = r.floats("params");
   c.state = r.floats("state");
   c.adam = r.floats("adam");
-  c.history = nlohmann::json::parse(r.text("history"), nullptr, false);
+  try {  // a damaged history is dropped, not fatal; parse_json bounds its nesting (it is dumped again on save)
+    c.history = io::parse_json(r.text("history"), path + ": history");
+  } catch (const Error&) {
+    c.history = nlohmann::json();
+  }
   return true;
 }
 
