@@ -94,8 +94,10 @@ std::string json_string(const json& v, const std::string& what, ErrorCode code) 
 json parse_json(const std::string& text, const std::string& where, ErrorCode code) {
   json out;
   // Copying, comparing and printing a json value recurse per level: bound the nesting at parse time.
-  const json::parser_callback_t depth_guard = [&](int depth, json::parse_event_t, json&) {
-    if (depth > kMaxJsonDepth)
+  // depth counts the containers around the one being opened: at most kMaxJsonDepth levels in all.
+  const json::parser_callback_t depth_guard = [&](int depth, json::parse_event_t event, json&) {
+    const bool opens = event == json::parse_event_t::object_start || event == json::parse_event_t::array_start;
+    if (opens && depth >= kMaxJsonDepth)
       fail(code, where + ": nested deeper than " + std::to_string(kMaxJsonDepth) + " levels of arrays or objects");
     return true;
   };
