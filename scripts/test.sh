@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # test.sh: the whole test suite: installs dependencies, builds everything, runs ctest (C++, C and
-# Python tests) on the default OpenCL device (PoCL's CPU device on a machine without a GPU).
+# Python tests) on the default OpenCL device (PoCL's CPU device on a machine without a GPU), then the
+# sanitizer stage (ASan + UBSan) and the fuzz smoke run.
+# Usage: scripts/test.sh [--sanitize]   (--sanitize: only the sanitizer stage, scripts/test_sanitize.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+if [ "${1:-}" = "--sanitize" ]; then
+  exec bash scripts/test_sanitize.sh
+fi
 bash scripts/build.sh -DSKIRT_BUILD_TESTS=ON -DSKIRT_ROOMS="runtime;io;nn;geometry;body;field;model;synth;render" -DSKIRT_TEST_FILTER=""
-cd build
-ctest --output-on-failure -j2 --timeout 1200
+(cd build && ctest --output-on-failure -j2 --timeout 1200)
 # A second OpenCL platform: the device tests on Mesa's Rusticl (llvmpipe); skips where it offers no device.
-(cd .. && bash scripts/test_rusticl.sh)
+bash scripts/test_rusticl.sh

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "field/lbs_field.hpp"
+#include "io/json_config.hpp"
 #include "model/binfile.hpp"
 #include "model/networks.hpp"
 #include "model/stage.hpp"
@@ -81,7 +82,11 @@ Checkpoint read_ckpt(const std::string& path, const std::string& config_hash) {
   for (const auto* v : {&c.params, &c.state, &c.adam})
     for (float x : *v)
       if (!std::isfinite(x)) fail(ErrorCode::kFormat, path + ": holds NaN/Inf values" + fix);
-  c.history = nlohmann::json::parse(r.text("history"), nullptr, false);
+  try {  // parse_json bounds the nesting (the history is dumped again on the next save)
+    c.history = io::parse_json(r.text("history"), path + ": history");
+  } catch (const Error&) {
+    c.history = nlohmann::json();
+  }
   if (!c.history.is_object()) fail(ErrorCode::kFormat, path + ": damaged history section" + fix);
   return c;
 }
