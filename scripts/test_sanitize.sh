@@ -12,6 +12,10 @@ TESTS=(test_io_npy test_io_mesh test_io_bvh test_io_config test_io_reader_edges 
 bash scripts/san_build.sh "${TESTS[@]}"
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=1:detect_odr_violation=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
+# PoCL only: Mesa's Rusticl (tested in its own stage) runs Rust threads with their own signal stacks,
+# which ASan's thread teardown cannot unmap ("failed to deallocate"), and leaks a context at exit.
+pocl_icd=$(grep -l pocl /etc/OpenCL/vendors/*.icd 2>/dev/null | head -1 || true)
+[ -n "$pocl_icd" ] && export OCL_ICD_VENDORS="$pocl_icd"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitize/lsan.supp:print_suppressions=0"
 regex="^($(IFS='|'; echo "${TESTS[*]}"))\$"
 cd build-san

@@ -132,10 +132,10 @@ TEST(CapiMisuse, EnumIntegersOutOfRangeAreRefused) {
   skirt_context* c = nullptr;
   EXPECT_EQ(skirt_context_create(&co, &c), SKIRT_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(std::string(skirt_last_error()).find("99"), std::string::npos) << skirt_last_error();
-  skirt_status s;
-  const int32_t bad_status = 12345;
-  std::memcpy(&s, &bad_status, sizeof s);
-  EXPECT_STREQ(skirt_status_string(s), "unknown status");
+  // A C caller may pass any integer; calling through an int-typed pointer keeps this C++ test from
+  // loading an out-of-range enum value itself (UBSan's -fsanitize=enum).
+  const auto status_string_of_int = reinterpret_cast<const char* (*)(int32_t)>(&skirt_status_string);
+  EXPECT_STREQ(status_string_of_int(12345), "unknown status");
 }
 
 // INT32_MAX train frames once built 2^31 frames of motion before any check.

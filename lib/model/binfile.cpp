@@ -125,7 +125,7 @@ std::vector<float> BinReader::floats(const std::string& tag) const {
   const auto& b = bytes(tag);
   if (b.size() % 4) fail(ErrorCode::kFormat, path_ + ": section '" + tag + "' has a partial float");
   std::vector<float> v(b.size() / 4);
-  std::memcpy(v.data(), b.data(), b.size());
+  if (!b.empty()) std::memcpy(v.data(), b.data(), b.size());  // an empty vector's data() may be null
   return v;
 }
 
@@ -133,7 +133,7 @@ std::vector<int> BinReader::ints(const std::string& tag) const {
   const auto& b = bytes(tag);
   if (b.size() % 4) fail(ErrorCode::kFormat, path_ + ": section '" + tag + "' has a partial int");
   std::vector<int> v(b.size() / 4);
-  std::memcpy(v.data(), b.data(), b.size());
+  if (!b.empty()) std::memcpy(v.data(), b.data(), b.size());  // an empty vector's data() may be null
   return v;
 }
 
