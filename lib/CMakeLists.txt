@@ -1,7 +1,11 @@
 # lib/: skirt_core (every internal room, static, hidden symbols) and libskirt (the C API only).
 include(${PROJECT_SOURCE_DIR}/cmake/EmbedKernels.cmake)
 # SKIRT_ROOMS (developer option) limits the build to some rooms, e.g. "runtime" while others are mid-edit.
-set(SKIRT_ROOMS "runtime;io;nn;geometry;body;field;model;synth;render" CACHE STRING "lib/ rooms to build")
+set(SKIRT_ROOMS "runtime;io;nn;geometry;body;field;mesh;model;synth;render" CACHE STRING "lib/ rooms to build")
+# mesh (Poisson reconstruction) is built whenever its rooms body and field are: the C API calls it.
+if("body" IN_LIST SKIRT_ROOMS AND "field" IN_LIST SKIRT_ROOMS AND NOT "mesh" IN_LIST SKIRT_ROOMS)
+  list(APPEND SKIRT_ROOMS mesh)
+endif()
 set(SKIRT_CORE_SOURCES "")
 foreach(room ${SKIRT_ROOMS})
   file(GLOB_RECURSE room_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.cpp)

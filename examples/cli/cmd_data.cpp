@@ -52,11 +52,14 @@ void add_render(CLI::App& root, std::function<int()>& run) {
   app->add_option("--yaw", o.yaw_degrees, "camera yaw in degrees (0 = front)");
   app->add_option("--turntable", turntable, "render N views around the vertical axis");
   app->add_flag("--lambert", lambert, "Lambert shading instead of normal colours");
+  static bool local = false;
+  app->add_flag("--local-spacing", local, "splats at each point's own spacing (kNN radius)");
   app->callback([&run] {
     run = [] {
       std::vector<float> pts, nrm;
       skirt::read_ply(in, pts, nrm);
       o.lambert = lambert ? 1 : 0;
+      o.local_spacing = local ? 1 : 0;
       if (turntable <= 0) {
         skirt::render_png(out, pts, nrm, o);
         std::printf("wrote %s (%zu points)\n", out.c_str(), pts.size() / 3);

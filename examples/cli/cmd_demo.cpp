@@ -17,6 +17,7 @@ double now() { return std::chrono::duration<double>(std::chrono::steady_clock::n
 
 struct MethodResult {
   std::string name, label;
+  bool mesh = false;  // the report shows a mesh of its predictions (images/<name>_mesh_frame_XXXX_<view>.png)
   skirt::Metrics m;
   double train_seconds = 0;
 };
@@ -54,12 +55,15 @@ void write_reports(const std::string& dir, const std::string& outfit, const std:
   html << "</table><p>CD is the reference's hybrid Chamfer (s2m + point-to-plane m2s), NML the normal L1; both "
           "averaged over the test frames. Lower is better.</p><h2>Test frames (front and side views)</h2><table><tr>"
           "<th>frame</th><th>ground truth</th>";
-  for (const auto& r : res) html << "<th>" << r.label << "</th>";
+  for (const auto& r : res) {
+    html << "<th>" << r.label << "</th>";
+    if (r.mesh) html << "<th>" << r.label << " mesh</th>";
+  }
   html << "</tr>";
   md << "| frame | ground truth |";
-  for (const auto& r : res) md << " " << r.label << " |";
+  for (const auto& r : res) md << " " << r.label << " |" << (r.mesh ? " " + r.label + " mesh |" : "");
   md << "\n|---|---|";
-  for (size_t i = 0; i < res.size(); ++i) md << "---|";
+  for (const auto& r : res) md << (r.mesh ? "---|---|" : "---|");
   md << "\n";
   for (int f : shown) {
     for (const char* view : {"front", "side"}) {
@@ -70,14 +74,22 @@ void write_reports(const std::string& dir, const std::string& outfit, const std:
       for (const auto& r : res) {
         md << " ![" << r.name << "](images/" << r.name << "_" << name << ") |";
         html << "<td><img src=\"images/" << r.name << "_" << name << "\"></td>";
+        if (r.mesh) {
+          md << " ![" << r.name << " mesh](images/" << r.name << "_mesh_" << name << ") |";
+          html << "<td><img src=\"images/" << r.name << "_mesh_" << name << "\"></td>";
+        }
       }
       md << "\n";
       html << "</tr>";
     }
   }
-  md << "\nPredicted point clouds of every test frame: `ply/<method>/frame_XXXX.ply` (binary, normals, coloured "
+  md << "\nPoints are drawn as splats at each point's own spacing (its kNN radius). Meshes: screened Poisson "
+        "reconstruction of the predicted points (5 mm grid), `ply/<method>/frame_XXXX_mesh.ply` for the frames shown."
+        "\n\nPredicted point clouds of every test frame: `ply/<method>/frame_XXXX.ply` (binary, normals, coloured "
         "by normal).\n";
-  html << "</table><p>Predicted point clouds of every test frame: <code>ply/&lt;method&gt;/frame_XXXX.ply</code> "
+  html << "</table><p>Points are drawn as splats at each point's own spacing (its kNN radius). Meshes: screened "
+          "Poisson reconstruction of the predicted points (5 mm grid), <code>ply/&lt;method&gt;/frame_XXXX_mesh.ply"
+          "</code> for the frames shown.</p><p>Predicted point clouds of every test frame: <code>ply/&lt;method&gt;/frame_XXXX.ply</code> "
           "(binary, normals, coloured by normal).</p></body></html>\n";
   md.close();
   html.close();
@@ -196,6 +208,7 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
       const std::vector<int> shown = {0, T / 2, T - 1};
       skirt::RenderOptions front, side;
       side.yaw_degrees = 90;
+      front.local_spacing = side.local_spacing = 1;
       for (int f : shown) {
         std::vector<float> gp, gn;
         ds.scan(SKIRT_SPLIT_TEST, f, gp, gn);
@@ -219,6 +232,10 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
           if (f == shown[0] || f == shown[1] || f == shown[2]) {
             skirt::render_png(out + "/images/" + methods[i] + "_" + name + "_front.png", fp, fn, front);
             skirt::render_png(out + "/images/" + methods[i] + "_" + name + "_side.png", fp, fn, side);
+            const auto mesh = skirt::Mesh::from_points(ctx, fp, fn);
+            mesh.write(dir + "/" + name + "_mesh.ply");
+            mesh.render_png(out + "/images/" + methods[i] + "_mesh_" + name + "_front.png", front);
+            mesh.render_png(out + "/images/" + methods[i] + "_mesh_" + name + "_side.png", side);
           }
         }
       }
@@ -236,6 +253,7 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
           skirt::render_png(out + "/images/pop_up_" + name + "_side.png", up[0], un[0], side);
         }
       }
+      for (auto& r : results) r.mesh = r.name != "pop_up";
       write_metrics_json(out, outfit, results, ds.frames(SKIRT_SPLIT_TRAIN), T, device);
       write_reports(out, outfit, results, shown, ds.frames(SKIRT_SPLIT_TRAIN), T, now() - t0, device);
       std::printf("\nreport: %s/report.html (and report.md), %.0f s in all\n", out.c_str(), now() - t0);

@@ -63,7 +63,9 @@ void add_animate(CLI::App& root, std::function<int()>& run) {
   static std::string avatar, motion, out, data;
   static int stride = 1, max_frames = 0, up_loops = 0, up_samples = 0;
   static bool png = false;
+  static MeshFlags mesh;
   flags.add(*app);
+  mesh.add(*app, true);
   app->add_option("avatar", avatar, "avatar file")->required();
   app->add_option("output", out, "output folder")->required();
   app->add_option("--motion", motion, "BVH clip (retargeted) or pose-sequence .npz");
@@ -125,12 +127,13 @@ void add_animate(CLI::App& root, std::function<int()>& run) {
           std::snprintf(name, sizeof name, "/frame_%04d", f0 + k);
           skirt::write_ply(out + name + ".ply", fp, fn);
           if (png) skirt::render_png(out + name + ".png", fp, fn);
+          if (mesh.enabled) skirt::Mesh::from_points(ctx, fp, fn, mesh.options).write(out + name + "_mesh.ply");
         }
         bar.update(double(f0 + c) / frames, std::to_string(f0 + c) + "/" + std::to_string(frames) + " frames");
       }
       bar.done("");
-      std::printf("wrote %d frames of %d points%s to %s\n", frames, N, up_loops > 0 ? " (plus upsampled points)" : "",
-                  out.c_str());
+      std::printf("wrote %d frames of %d points%s%s to %s\n", frames, N, up_loops > 0 ? " (plus upsampled points)" : "",
+                  mesh.enabled ? " and a mesh each" : "", out.c_str());
       return 0;
     };
   });

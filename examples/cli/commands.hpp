@@ -19,6 +19,13 @@ struct DeviceFlags {
   skirt::ContextOptions options() const;
 };
 
+// Mesh options (skirt mesh, animate --mesh): the C API's options plus, for animate, the switch.
+struct MeshFlags {
+  bool enabled = false;
+  skirt::MeshOptions options;
+  void add(CLI::App& app, bool with_switch);
+};
+
 // Each registers a subcommand whose callback sets `run` (returning the process exit code).
 void add_info(CLI::App& root, std::function<int()>& run);
 void add_tune(CLI::App& root, std::function<int()>& run);
@@ -28,6 +35,7 @@ void add_animate(CLI::App& root, std::function<int()>& run);
 void add_eval(CLI::App& root, std::function<int()>& run);
 void add_render(CLI::App& root, std::function<int()>& run);
 void add_demo(CLI::App& root, std::function<int()>& run);
+void add_mesh(CLI::App& root, std::function<int()>& run);
 
 // Progress callback for the C API that drives a ProgressBar passed as `user`.
 int progress_to_bar(const char* stage, double fraction, const char* message, void* user);

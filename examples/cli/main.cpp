@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   cli::add_animate(app, run);
   cli::add_eval(app, run);
   cli::add_render(app, run);
+  cli::add_mesh(app, run);
   cli::add_demo(app, run);
   try {
     app.parse(argc, argv);

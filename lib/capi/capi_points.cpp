@@ -1,4 +1,5 @@
 // capi_points.cpp: rendering points to RGBA/PNG and writing PLY files through the C API.
+#include <cstddef>
 #include <cstring>
 
 #include "capi_internal.hpp"
@@ -16,16 +17,19 @@ skirt::render::Image render(const float* pts, const float* nrm, size_t n, const 
   if (n == 0) skirt::fail(ErrorCode::kInvalidSize, "no points to render");
   int w = 512, h = 512;
   float yaw = 0;
-  bool lambert = false;
+  bool lambert = false, local = false;
   if (o) {
-    check_struct(o->struct_size, sizeof(skirt_render_options), "skirt_render_options");
+    check_struct(o->struct_size, offsetof(skirt_render_options, local_spacing), "skirt_render_options");
     w = o->width, h = o->height, yaw = o->yaw_degrees, lambert = o->lambert != 0;
+    if (o->struct_size >= offsetof(skirt_render_options, local_spacing) + sizeof(int32_t))
+      local = o->local_spacing != 0;
   }
   if (w < 8 || h < 8 || w > 8192 || h > 8192)
     skirt::fail(ErrorCode::kInvalidArgument, "image size must be in [8, 8192]");
   const auto cam = skirt::render::frame_points(pts, n, yaw, w, h);
   skirt::render::RenderOptions ro;
   ro.shading = lambert ? skirt::render::RenderOptions::kLambert : skirt::render::RenderOptions::kNormalColor;
+  ro.local_spacing = local;
   return skirt::render::render_points(pts, nrm, n, cam, ro);
 }
 }  // namespace

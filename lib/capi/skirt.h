@@ -380,6 +380,9 @@ typedef struct skirt_render_options {
   int32_t width, height; /* default 512 x 512 */
   float yaw_degrees;     /* camera yaw around the vertical axis, 0 = from the front (+z) */
   int32_t lambert;       /* 0 (default): colour by normal; 1: Lambert shading */
+  int32_t local_spacing; /* 1: each splat at its point's own spacing (kNN radius), so sparse regions do not
+                            set the size everywhere; 0 (default): one radius from the set's typical spacing.
+                            (Added in 0.1; a struct_size without it reads as 0.) */
 } skirt_render_options;
 
 SKIRT_API void skirt_render_options_init(skirt_render_options* options);
@@ -399,6 +402,41 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_ply_read(const char* path, float* p
 /* Binary PLY with normals, coloured by normal as the SkiRT/POP reference writes them (normals may be NULL). */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_ply_write(const char* path, const float* points, const float* normals,
                                                        size_t count);
+
+/* ---- Meshes: screened Poisson reconstruction of oriented points ------------------------------------
+ * On the context's device: normals splatted on a grid fitted to the cloud, the screened Poisson equation
+ * solved coarse-to-fine for an indicator, its level set at the samples' mean extracted by marching
+ * cubes. Untrimmed meshes are closed (every edge in two faces) and oriented outward (normals must point
+ * out of the surface). */
+typedef struct skirt_mesh skirt_mesh;
+typedef struct skirt_mesh_options {
+  uint32_t struct_size;
+  float cell;         /* fine grid spacing in the points' units; default 0.005 (5 mm on a person in metres) */
+  int32_t resolution; /* > 0: cells along the cloud's longest side instead of `cell`; default 0 */
+  float screening;    /* how strongly the surface keeps to the samples (>= 0); default 4 */
+  float trim;         /* in [0, 1): > 0 drops faces where the sample density is below trim * its median
+                         (opens holes where there were no samples); default 0 */
+} skirt_mesh_options;
+
+SKIRT_API void skirt_mesh_options_init(skirt_mesh_options* options);
+/* Reconstructs a mesh from count points (points and normals count*3 floats each) into *mesh (destroy
+ * with skirt_mesh_destroy). Fewer than 4 points, NULL normals, all points equal, or a zero normal give
+ * SKIRT_ERROR_INVALID_ARGUMENT, NaN/Inf SKIRT_ERROR_INVALID_VALUE, with the reason in the message. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_points_to_mesh(skirt_context* ctx, const float* points,
+                                                            const float* normals, size_t count,
+                                                            const skirt_mesh_options* options, skirt_mesh** mesh);
+SKIRT_API void skirt_mesh_destroy(skirt_mesh* mesh);
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_mesh_size(const skirt_mesh* mesh, size_t* vertices, size_t* faces);
+/* Copies vertices*3 positions and vertex normals (either may be NULL); capacity in floats. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_mesh_vertices(const skirt_mesh* mesh, float* positions, float* normals,
+                                                           size_t capacity);
+/* Copies faces*3 vertex indices (0-based, counter-clockwise seen from outside); capacity in indices. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_mesh_faces(const skirt_mesh* mesh, int32_t* indices, size_t capacity);
+/* Writes binary PLY or OBJ by the path's extension (.ply / .obj), through a temp file and a rename. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_mesh_write(const skirt_mesh* mesh, const char* path);
+/* Renders the mesh (framed as skirt_render_points frames its vertices; options may be NULL) to a PNG. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_mesh_render_png(const skirt_mesh* mesh, const skirt_render_options* options,
+                                                             const char* path);
 
 /* ---- Motion ------------------------------------------------------------------------------------ */
 /* A pose sequence for a body: read from a BVH clip (e.g. CMU motion capture, retargeted to the body's

@@ -335,6 +335,52 @@ inline void render_png(const std::string& path, const std::vector<float>& points
   detail::check(
       skirt_render_png(points.data(), normals.empty() ? nullptr : normals.data(), points.size() / 3, &o, path.c_str()));
 }
+struct MeshOptions : skirt_mesh_options {
+  MeshOptions() { skirt_mesh_options_init(this); }
+};
+
+// A triangle mesh from skirt_points_to_mesh, copied out on construction.
+class Mesh : public detail::Handle<skirt_mesh, skirt_mesh_destroy> {
+ public:
+  // Screened Poisson reconstruction of oriented points (points and normals n*3 floats).
+  static Mesh from_points(Context& ctx, const std::vector<float>& points, const std::vector<float>& normals,
+                          const MeshOptions& o = MeshOptions()) {
+    skirt_mesh* m = nullptr;
+    ctx.check(skirt_points_to_mesh(ctx.get(), points.data(), normals.empty() ? nullptr : normals.data(),
+                                   points.size() / 3, &o, &m));
+    return Mesh(m);
+  }
+  std::vector<float> vertices() const {
+    std::vector<float> v(num_vertices() * 3);
+    detail::check(skirt_mesh_vertices(p_, v.data(), nullptr, v.size()));
+    return v;
+  }
+  std::vector<float> normals() const {
+    std::vector<float> n(num_vertices() * 3);
+    detail::check(skirt_mesh_vertices(p_, nullptr, n.data(), n.size()));
+    return n;
+  }
+  std::vector<int32_t> faces() const {
+    size_t f = 0;
+    detail::check(skirt_mesh_size(p_, nullptr, &f));
+    std::vector<int32_t> idx(f * 3);
+    detail::check(skirt_mesh_faces(p_, idx.data(), idx.size()));
+    return idx;
+  }
+  size_t num_vertices() const {
+    size_t v = 0;
+    detail::check(skirt_mesh_size(p_, &v, nullptr));
+    return v;
+  }
+  void write(const std::string& path) const { detail::check(skirt_mesh_write(p_, path.c_str())); }
+  void render_png(const std::string& path, const RenderOptions& o = RenderOptions()) const {
+    detail::check(skirt_mesh_render_png(p_, &o, path.c_str()));
+  }
+
+ private:
+  explicit Mesh(skirt_mesh* m) : Handle(m) {}
+};
+
 inline std::string config_json(const TrainOptions& o) {
   size_t need = 0;
   detail::check(skirt_config_json(&o, nullptr, 0, &need));

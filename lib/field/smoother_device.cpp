@@ -3,6 +3,7 @@
 
 #include <algorithm>
 
+#include "runtime/error.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 
@@ -32,16 +33,27 @@ std::vector<float> unpad_rows(const std::vector<float>& f, int nx) {
   return out;
 }
 
-void DeviceRelaxer::begin(const GridSpec& g, const std::vector<float>& anchor, const std::vector<float>& keep,
-                          const std::vector<float>& start) {
+void DeviceRelaxer::allocate(const GridSpec& g, const std::vector<float>& start) {
   g_ = g;
   nvox_ = static_cast<int>(g.voxels());
   npad_ = (g.n[0] + 4) * g.n[1] * g.n[2];
   const size_t bytes = static_cast<size_t>(npad_) * J_ * sizeof(float);
   cur_ = Buffer::from(rt_, pad_rows(start, g.n[0]));
   oth_ = Buffer(rt_, bytes);
+  gx_ = static_cast<int>(div_up(g.n[0], kTileX));
+  gy_ = static_cast<int>(div_up(g.n[1], kTileY));
+  groups_ = div_up(static_cast<size_t>(g.n[1]) * g.n[2] * J_, kRowsPerItem);
+  tmp_ = Buffer(rt_, g.voxels() * J_ * sizeof(float));
+  gmax_ = Buffer(rt_, groups_ * sizeof(float));
+  egroups_ = div_up(g.voxels(), 256);
+  esum_ = Buffer(rt_, egroups_ * sizeof(float));
+}
+
+void DeviceRelaxer::begin(const GridSpec& g, const std::vector<float>& anchor, const std::vector<float>& keep,
+                          const std::vector<float>& start) {
+  allocate(g, start);
   if (anchor.empty()) {
-    anchor_ = Buffer(rt_, bytes);
+    anchor_ = Buffer(rt_, static_cast<size_t>(npad_) * J_ * sizeof(float));
     anchor_.fill(rt_, 0.f);
   } else {
     anchor_ = Buffer::from(rt_, pad_rows(anchor, g.n[0]));
@@ -52,13 +64,15 @@ void DeviceRelaxer::begin(const GridSpec& g, const std::vector<float>& anchor, c
   } else {
     keep_ = Buffer::from(rt_, pad_rows(keep, g.n[0]));
   }
-  gx_ = static_cast<int>(div_up(g.n[0], kTileX));
-  gy_ = static_cast<int>(div_up(g.n[1], kTileY));
-  groups_ = div_up(static_cast<size_t>(g.n[1]) * g.n[2] * J_, kRowsPerItem);
-  tmp_ = Buffer(rt_, g.voxels() * J_ * sizeof(float));
-  gmax_ = Buffer(rt_, groups_ * sizeof(float));
-  egroups_ = div_up(g.voxels(), 256);
-  esum_ = Buffer(rt_, egroups_ * sizeof(float));
+}
+
+void DeviceRelaxer::begin_device(const GridSpec& g, Buffer anchor_padded, Buffer keep_padded,
+                                 const std::vector<float>& start) {
+  allocate(g, start);
+  require(anchor_padded.floats() >= static_cast<size_t>(npad_) * J_ && keep_padded.floats() >= size_t(npad_),
+          ErrorCode::kInvalidSize, "DeviceRelaxer::begin_device: anchor or keep buffer smaller than the padded grid");
+  anchor_ = std::move(anchor_padded);
+  keep_ = std::move(keep_padded);
 }
 
 void DeviceRelaxer::restart(const std::vector<float>& start) {

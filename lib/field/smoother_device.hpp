@@ -1,6 +1,7 @@
 // smoother_device.hpp: DeviceRelaxer, the device half of the smoother (kernels/field_smooth.cl): one
 // level's fields in the padded-row layout (rows of nx + 4, two replicated voxels each side), relaxation
-// passes, projection and the paper's energy. Used by smooth_field() and the benchmark.
+// passes, projection and the paper's energy. Used by smooth_field(), the benchmark and the Poisson
+// reconstruction of lib/mesh (one channel, inputs built on the device).
 #pragma once
 
 #include <vector>
@@ -25,6 +26,9 @@ class DeviceRelaxer {
   // Uploads one level: anchor = beta * W_nn [J][voxels], keep = 1 - beta [voxels] (empty: zeros), start [J][voxels].
   void begin(const GridSpec& g, const std::vector<float>& anchor, const std::vector<float>& keep,
              const std::vector<float>& start);
+  // The same with anchor and keep already on the device in the padded layout (rows of nx + 4, the
+  // replicated columns filled); takes ownership of both buffers.
+  void begin_device(const GridSpec& g, Buffer anchor_padded, Buffer keep_padded, const std::vector<float>& start);
   // Replaces the current field (same grid and inputs).
   void restart(const std::vector<float>& start);
   // Enqueues one relaxation pass (cur -> other, then swap) without reading anything back.
@@ -38,6 +42,7 @@ class DeviceRelaxer {
   size_t bytes_per_pass() const;
 
  private:
+  void allocate(const GridSpec& g, const std::vector<float>& start);
   void box(int mode);  // 0: relax cur -> oth and swap; 1: Laplacian of cur -> oth
   Runtime& rt_;
   int J_;

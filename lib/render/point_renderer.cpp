@@ -9,6 +9,7 @@
 #include <string>
 
 #include "render/frame_buffers.hpp"
+#include "render/local_spacing.hpp"
 #include "render/point_spacing.hpp"
 #include "runtime/error.hpp"
 
@@ -171,11 +172,16 @@ Image render_points(const float* xyz, const float* normals, size_t n, const Came
   const float max_dz = radius, blend = options.blend_depth * radius;
 
   // 1. Project every point (independent per point); r_px = 0 marks the ones skipped.
+  std::vector<float> local;
+  if (options.local_spacing) {
+    local = local_point_spacing(xyz, n);
+    for (float& r : local) r = options.radius_scale * std::clamp(r, 0.25f * spacing, 4.f * spacing);
+  }
   std::vector<Splat> projected(n);
   const long ln = static_cast<long>(n);
 #pragma omp parallel for schedule(static)
   for (long i = 0; i < ln; ++i) {
-    projected[i] = make_splat(view, xyz + 3 * i, normals ? normals + 3 * i : nullptr, radius);
+    projected[i] = make_splat(view, xyz + 3 * i, normals ? normals + 3 * i : nullptr, local.empty() ? radius : local[i]);
   }
 
   // Bin copies of the splats by the tiles they touch (counting sort), so that each tile reads its

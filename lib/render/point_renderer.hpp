@@ -3,7 +3,8 @@
 // point spacing, depth-tested in a z-buffer, shaded by normal colour or Lambert.
 //
 // How a frame is made:
-//  1. Project the points; a splat's pixel radius is focal * radius / depth (at least 0.75 px so each
+//  1. Project the points; a splat's pixel radius is focal * radius / depth (radius per point with
+//     local_spacing) (at least 0.75 px so each
 //     point covers the pixel it falls in; at most 1/8 of the image so a point at the camera cannot
 //     flood it). With normals a splat's depth follows its tangent plane (clamped to +-radius), so
 //     neighbouring splats of one surface meet at about the surface depth.
@@ -42,6 +43,10 @@ struct RenderOptions {
   // Nearest-neighbour spacing of the points; 0 estimates it (estimate_point_spacing). Pass the same
   // value to several renders of one set (a turntable) to save the estimate.
   float point_spacing = 0.f;
+  // Splats at each point's own spacing: radius = radius_scale * (the point's kNN radius, mean distance
+  // to its 4 nearest; local_spacing.hpp), clamped to [0.25, 4] x point_spacing, so dense regions keep
+  // their detail and sparse ones are drawn at their own (larger) spacing.
+  bool local_spacing = false;
   // Splats within blend_depth * radius behind the front-most one at a pixel are blended into it.
   float blend_depth = 1.f;
   // Fill pixels that see a farther surface or the background through a small gap between splats

@@ -16,6 +16,7 @@ from .avatar import Avatar, Metrics, config, metrics
 from .body import Body
 from .context import Context, Device, devices
 from .dataset import Dataset, Split
+from .mesh import Mesh
 from .points import load_motion, read_ply, render, render_png, write_ply
 
 __version__ = "0.1.0"
@@ -31,6 +32,6 @@ def status_string(status):
     return _lib.skirt_status_string(int(status)).decode()
 
 
-__all__ = ["Avatar", "Body", "Context", "Dataset", "Device", "Metrics", "SkirtError", "Split", "Status", "config",
+__all__ = ["Avatar", "Body", "Context", "Dataset", "Device", "Mesh", "Metrics", "SkirtError", "Split", "Status", "config",
            "devices", "library_version", "load_motion", "metrics", "read_ply", "render", "render_png",
            "status_string", "write_ply"]

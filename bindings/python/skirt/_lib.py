@@ -66,7 +66,7 @@ class UpsampleOptions(Structure):
 
 class RenderOptions(Structure):
     _fields_ = [("struct_size", c_uint32), ("width", c_int32), ("height", c_int32), ("yaw_degrees", c_float),
-                ("lambert", c_int32)]
+                ("lambert", c_int32), ("local_spacing", c_int32)]
 
 
 # ---- Loading ---------------------------------------------------------------------------------------

@@ -9,7 +9,7 @@ from ._lib import RenderOptions, lib
 from ._util import cstr, points_array, ptr
 
 
-def _render_args(points, normals, width, height, yaw_degrees, lambert):
+def _render_args(points, normals, width, height, yaw_degrees, lambert, local_spacing=False):
     p = points_array(points, "points")
     n = None
     if normals is not None:
@@ -19,21 +19,24 @@ def _render_args(points, normals, width, height, yaw_degrees, lambert):
     o = RenderOptions()
     lib.skirt_render_options_init(ctypes.byref(o))
     o.width, o.height, o.yaw_degrees, o.lambert = width, height, yaw_degrees, int(bool(lambert))
+    o.local_spacing = int(bool(local_spacing))
     return p, n, o
 
 
-def render(points, normals=None, width=512, height=512, yaw_degrees=0.0, lambert=False):
-    """Renders (N, 3) points into a (height, width, 4) uint8 RGBA image (coloured by normal, or Lambert)."""
-    p, n, o = _render_args(points, normals, width, height, yaw_degrees, lambert)
+def render(points, normals=None, width=512, height=512, yaw_degrees=0.0, lambert=False, local_spacing=False):
+    """Renders (N, 3) points into a (height, width, 4) uint8 RGBA image (coloured by normal, or Lambert);
+    local_spacing: each splat at its point's own kNN radius."""
+    p, n, o = _render_args(points, normals, width, height, yaw_degrees, lambert, local_spacing)
     img = np.empty((max(height, 0), max(width, 0), 4), np.uint8)
     check(lib.skirt_render_points(ptr(p), ptr(n), len(p), ctypes.byref(o),
                                   img.ctypes.data_as(ctypes.POINTER(ctypes.c_uint8)), img.size))
     return img
 
 
-def render_png(path, points, normals=None, width=512, height=512, yaw_degrees=0.0, lambert=False):
+def render_png(path, points, normals=None, width=512, height=512, yaw_degrees=0.0, lambert=False,
+               local_spacing=False):
     """The same written to a PNG file (atomically)."""
-    p, n, o = _render_args(points, normals, width, height, yaw_degrees, lambert)
+    p, n, o = _render_args(points, normals, width, height, yaw_degrees, lambert, local_spacing)
     check(lib.skirt_render_png(ptr(p), ptr(n), len(p), ctypes.byref(o), cstr(str(path))))
 
 

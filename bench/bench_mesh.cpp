@@ -1,0 +1,87 @@
+// bench_mesh.cpp: screened Poisson reconstruction (mesh::poisson_reconstruct) on a person-sized cloud:
+// the PLY in SKIRT_BENCH_MESH_PLY (points with normals; bench/bench_mesh_vs_open3d.py passes a built-in
+// long-dress scan frame and a sparser subset of it), else one long-dress scan synthesised here. One
+// benchmark per grid cell (SKIRT_BENCH_MESH_CELLS, metres, comma-separated; default 0.005,0.0075),
+// timed manually around the whole call (input checks to marching cubes); counters give the mesh size,
+// the solve/extract split and the passes on the fine level. With SKIRT_BENCH_MESH_OUT set, the mesh of
+// the last iteration is written there as mesh_<cell in mm>mm.ply for the distance measurements.
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "body/procedural_body.hpp"
+#include "io/ply.hpp"
+#include "mesh/mesh_file.hpp"
+#include "mesh/poisson.hpp"
+#include "synth/sequence.hpp"
+
+namespace {
+
+using namespace skirt;
+
+const io::PlyData& cloud() {
+  static const io::PlyData d = [] {
+    if (const char* path = std::getenv("SKIRT_BENCH_MESH_PLY")) return io::read_ply(path);
+    const body::BodyModel model = body::make_procedural_body();
+    synth::SynthOptions o;
+    o.outfit = synth::OutfitKind::kLongDress;
+    o.frames = 1;
+    io::PlyData out;
+    synth::SequenceSynth s(model, o);
+    s.run(synth::Split::kTrain, [&](const synth::FrameState& st) {
+      out.positions = st.scan.points;
+      out.normals = st.scan.normals;
+    });
+    return out;
+  }();
+  return d;
+}
+
+void BM_poisson(benchmark::State& state, float cell) {
+  const io::PlyData& d = cloud();
+  mesh::PoissonConfig cfg;
+  cfg.cell = cell;
+  mesh::PoissonReport rep;
+  body::TriMesh m;
+  for (auto _ : state) {
+    const auto t0 = bench::Clock::now();
+    m = mesh::poisson_reconstruct(bench::rt(), d.positions.data(), d.normals.data(), d.num_points(), cfg, &rep);
+    state.SetIterationTime(bench::seconds_since(t0));
+  }
+  state.counters["points"] = static_cast<double>(d.num_points());
+  state.counters["vertices"] = m.num_vertices();
+  state.counters["faces"] = m.num_faces();
+  state.counters["solve_s"] = rep.seconds_solve;
+  state.counters["extract_s"] = rep.seconds_extract;
+  state.counters["fine_passes"] = rep.levels.back().passes;
+  const auto& g = rep.levels.back().grid;
+  state.counters["fine_voxels"] = static_cast<double>(g.voxels());
+  if (const char* out = std::getenv("SKIRT_BENCH_MESH_OUT")) {
+    char name[64];
+    std::snprintf(name, sizeof name, "/mesh_%gmm.ply", cell * 1000.f);
+    mesh::write_mesh(out + std::string(name), m);
+  }
+}
+
+int register_all() {
+  const char* e = std::getenv("SKIRT_BENCH_MESH_CELLS");
+  std::stringstream ss(e ? e : "0.005,0.0075");
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const float cell = std::stof(item);
+    benchmark::RegisterBenchmark(("BM_poisson/cell_mm:" + std::to_string(cell * 1000.f).substr(0, 4)).c_str(),
+                                 [cell](benchmark::State& s) { BM_poisson(s, cell); })
+        ->UseManualTime()
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(0.5);
+  }
+  return 0;
+}
+const int registered = register_all();
+
+}  // namespace

@@ -1,0 +1,183 @@
+// poisson_splat.cpp: the grid inputs of the Poisson reconstruction: input checks and the fitted grid,
+// sorting points by cell, the trilinear splat and the relaxation's right-hand side (device launches of
+// kernels/mesh_poisson.cl and their plain C++ references).
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "mesh/poisson.hpp"
+#include "mesh/poisson_device.hpp"
+#include "runtime/error.hpp"
+#include "runtime/launch.hpp"
+#include "runtime/runtime.hpp"
+
+namespace skirt::mesh {
+
+field::GridSpec poisson_fine_grid(const float* xyz, const float* normals, size_t n, const PoissonConfig& cfg) {
+  require(n >= 4, ErrorCode::kInvalidArgument, "poisson: need at least 4 points, got " + std::to_string(n));
+  require(xyz != nullptr, ErrorCode::kInvalidArgument, "poisson: no point positions");
+  require(normals != nullptr, ErrorCode::kInvalidArgument,
+          "poisson: the points have no normals (oriented points are required; estimate normals first)");
+  require(std::isfinite(cfg.cell) && (cfg.cell > 0.f || cfg.resolution > 0), ErrorCode::kInvalidArgument,
+          "poisson: cell must be finite and > 0 (or resolution > 0)");
+  require(cfg.resolution >= 0 && cfg.resolution <= 4096, ErrorCode::kInvalidArgument,
+          "poisson: resolution must be in [0, 4096]");
+  require(std::isfinite(cfg.screening) && cfg.screening >= 0.f, ErrorCode::kInvalidArgument,
+          "poisson: screening must be finite and >= 0");
+  require(cfg.margin >= 3 && cfg.margin <= 64, ErrorCode::kInvalidArgument, "poisson: margin must be in [3, 64]");
+  require(cfg.levels >= 0 && cfg.levels <= 8, ErrorCode::kInvalidArgument, "poisson: levels must be in [0, 8]");
+  require(std::isfinite(cfg.tolerance) && cfg.tolerance >= 0.f && cfg.max_passes >= 1 && cfg.check_every >= 1,
+          ErrorCode::kInvalidArgument, "poisson: tolerance >= 0, max_passes >= 1 and check_every >= 1 required");
+  require(std::isfinite(cfg.trim) && cfg.trim >= 0.f && cfg.trim < 1.f, ErrorCode::kInvalidArgument,
+          "poisson: trim must be in [0, 1)");
+  float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t i = 0; i < n; ++i) {
+    const float* p = xyz + 3 * i;
+    const float* q = normals + 3 * i;
+    for (int k = 0; k < 3; ++k)
+      require(std::isfinite(p[k]) && std::isfinite(q[k]), ErrorCode::kInvalidValue,
+              "poisson: point " + std::to_string(i) + " has a non-finite position or normal");
+    const float len2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+    require(len2 > 1e-12f, ErrorCode::kInvalidArgument, "poisson: point " + std::to_string(i) + " has a zero normal");
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[k]);
+      hi[k] = std::max(hi[k], p[k]);
+    }
+  }
+  const float ext = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  require(ext > 0.f, ErrorCode::kInvalidArgument, "poisson: all points are equal (the cloud has no extent)");
+  const float h = cfg.resolution > 0 ? ext / static_cast<float>(cfg.resolution) : cfg.cell;
+  field::GridSpec g;
+  double voxels = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    const int cells = static_cast<int>(std::ceil((hi[k] - lo[k]) / h - 1e-4f)) + 2 * cfg.margin;
+    g.n[k] = std::max(cells, 1) + 1;
+    voxels *= g.n[k];
+    const float c = 0.5f * (lo[k] + hi[k]), half = 0.5f * h * static_cast<float>(g.n[k] - 1);
+    g.lo[k] = c - half;
+    g.hi[k] = c + half;
+  }
+  require(voxels <= static_cast<double>(cfg.max_voxels), ErrorCode::kInvalidArgument,
+          "poisson: a " + std::to_string(g.n[0]) + "x" + std::to_string(g.n[1]) + "x" + std::to_string(g.n[2]) +
+              " grid exceeds max_voxels (" + std::to_string(cfg.max_voxels) + "): use a larger cell");
+  return g;
+}
+
+CellSort sort_into_cells(const field::GridSpec& g, const float* xyz, const float* normals, size_t n) {
+  const int cx = g.n[0] - 1, cy = g.n[1] - 1, cz = g.n[2] - 1;
+  const size_t cells = static_cast<size_t>(cx) * cy * cz;
+  std::vector<int> cell_of(n);
+  CellSort s;
+  s.cell_start.assign(cells + 1, 0);
+  for (size_t i = 0; i < n; ++i) {
+    int c[3];
+    const int m[3] = {cx, cy, cz};
+    for (int k = 0; k < 3; ++k) {
+      const float u = (xyz[3 * i + k] - g.lo[k]) / g.spacing(k);
+      c[k] = std::clamp(static_cast<int>(std::floor(u)), 0, m[k] - 1);
+    }
+    cell_of[i] = (c[2] * cy + c[1]) * cx + c[0];
+    ++s.cell_start[cell_of[i] + 1];
+  }
+  for (size_t c = 0; c < cells; ++c) {
+    s.occupied += s.cell_start[c + 1] > 0;
+    s.cell_start[c + 1] += s.cell_start[c];
+  }
+  std::vector<int> fill(s.cell_start.begin(), s.cell_start.end() - 1);
+  s.pts.resize(6 * n);
+  for (size_t i = 0; i < n; ++i) {
+    float* d = s.pts.data() + 6 * static_cast<size_t>(fill[cell_of[i]]++);
+    const float* q = normals + 3 * i;
+    const float inv = 1.f / std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+    for (int k = 0; k < 3; ++k) {
+      d[k] = xyz[3 * i + k];
+      d[3 + k] = q[k] * inv;
+    }
+  }
+  return s;
+}
+
+std::vector<float> splat_host(const field::GridSpec& g, const CellSort& s) {
+  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  const size_t nvox = g.voxels();
+  std::vector<float> out(4 * nvox, 0.f);
+  const int npts = static_cast<int>(s.pts.size() / 6);
+  for (int i = 0; i < npts; ++i) {
+    const float* q = s.pts.data() + 6 * i;
+    float u[3];
+    int c[3];
+    const int m[3] = {nx - 1, ny - 1, nz - 1};
+    for (int k = 0; k < 3; ++k) {
+      u[k] = (q[k] - g.lo[k]) * (1.f / g.spacing(k));
+      c[k] = std::clamp(static_cast<int>(std::floor(u[k])), 0, m[k] - 1);
+    }
+    for (int corner = 0; corner < 8; ++corner) {
+      int v[3];
+      float w = 1.f;
+      for (int k = 0; k < 3; ++k) {
+        v[k] = c[k] + ((corner >> k) & 1);
+        w *= std::max(1.f - std::fabs(u[k] - static_cast<float>(v[k])), 0.f);
+      }
+      const size_t idx = g.index(v[0], v[1], v[2]);
+      for (int k = 0; k < 3; ++k) out[k * nvox + idx] += w * q[3 + k];
+      out[3 * nvox + idx] += w;
+    }
+  }
+  return out;
+}
+
+void poisson_rhs_host(const field::GridSpec& g, const std::vector<float>& splat, float lap_scale, float screen,
+                      std::vector<float>& anchor, std::vector<float>& keep) {
+  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  const size_t nvox = g.voxels();
+  anchor.resize(nvox);
+  keep.resize(nvox);
+  const float is[3] = {1.f / g.spacing(0), 1.f / g.spacing(1), 1.f / g.spacing(2)};
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        const int c[3] = {x, y, z};
+        float div = 0.f;
+        for (int k = 0; k < 3; ++k) {
+          int a[3] = {x, y, z}, b[3] = {x, y, z};
+          a[k] = std::max(c[k] - 1, 0);
+          b[k] = std::min(c[k] + 1, g.n[k] - 1);
+          div += (splat[k * nvox + g.index(b[0], b[1], b[2])] - splat[k * nvox + g.index(a[0], a[1], a[2])]) * is[k] /
+                 static_cast<float>(b[k] - a[k]);
+        }
+        const size_t v = g.index(x, y, z);
+        const float kv = 1.f / (1.f + screen * splat[3 * nvox + v]);
+        keep[v] = kv;
+        anchor[v] = -kv * lap_scale * div;
+      }
+}
+
+Buffer splat_device_buffer(Runtime& rt, const field::GridSpec& g, const CellSort& s) {
+  const size_t nvox = g.voxels();
+  Buffer pts = Buffer::from(rt, s.pts);
+  Buffer starts(rt, s.cell_start.size() * sizeof(int));
+  starts.write(rt, s.cell_start.data(), s.cell_start.size() * sizeof(int));
+  Buffer out(rt, 4 * nvox * sizeof(float));
+  cl_kernel k = rt.kernel("mesh_poisson", "skirt_mesh_splat");
+  set_args(k, pts, starts, g.lo[0], g.lo[1], g.lo[2], 1.f / g.spacing(0), 1.f / g.spacing(1), 1.f / g.spacing(2),
+           g.n[0], g.n[1], g.n[2], out);
+  launch3d(rt, k, {round_up(g.n[0], 16), round_up(g.n[1], 4), size_t(g.n[2])}, {16, 4, 1});
+  return out;
+}
+
+std::vector<float> splat_device(Runtime& rt, const field::GridSpec& g, const CellSort& s) {
+  return splat_device_buffer(rt, g, s).to_vector(rt);
+}
+
+void poisson_rhs_device(Runtime& rt, const field::GridSpec& g, const Buffer& splat, float lap_scale, float screen,
+                        Buffer& anchor_padded, Buffer& keep_padded) {
+  const size_t npad = static_cast<size_t>(g.n[0] + 4) * g.n[1] * g.n[2];
+  anchor_padded = Buffer(rt, npad * sizeof(float));
+  keep_padded = Buffer(rt, npad * sizeof(float));
+  cl_kernel k = rt.kernel("mesh_poisson", "skirt_mesh_rhs");
+  set_args(k, splat, g.n[0], g.n[1], g.n[2], 1.f / g.spacing(0), 1.f / g.spacing(1), 1.f / g.spacing(2), lap_scale,
+           screen, anchor_padded, keep_padded);
+  launch3d(rt, k, {round_up(g.n[0] + 4, 16), round_up(g.n[1], 4), size_t(g.n[2])}, {16, 4, 1});
+}
+
+}  // namespace skirt::mesh

@@ -1,0 +1,267 @@
+// test_mesh_poisson.cpp: screened Poisson reconstruction (lib/mesh). The splat and right-hand-side
+// kernels against their plain C++ references; the whole device schedule against its host twin; a
+// sphere and a torus sampled with normals reconstruct near the analytic surface, closed, edge-manifold
+// and outward; the density trim; bad input refused with a clear message.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "body/mesh_topology.hpp"
+#include "field/smoother_device.hpp"
+#include "mesh/poisson.hpp"
+#include "mesh/poisson_device.hpp"
+#include "runtime/error.hpp"
+#include "runtime/runtime.hpp"
+#include "test_support.hpp"
+
+namespace skirt::mesh {
+namespace {
+
+struct Cloud {
+  std::vector<float> p, n;
+  size_t size() const { return p.size() / 3; }
+};
+
+// Fibonacci points on a sphere of radius r at c, normals outward.
+Cloud sphere(int count, float r, float cx = 0.f, float cy = 0.f, float cz = 0.f) {
+  Cloud c;
+  const double ga = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < count; ++i) {
+    const double y = 1.0 - 2.0 * (i + 0.5) / count, rr = std::sqrt(1.0 - y * y), t = ga * i;
+    const float n[3] = {float(rr * std::cos(t)), float(y), float(rr * std::sin(t))};
+    c.p.insert(c.p.end(), {cx + r * n[0], cy + r * n[1], cz + r * n[2]});
+    c.n.insert(c.n.end(), n, n + 3);
+  }
+  return c;
+}
+
+// Random points on a torus (major R about the y axis, minor r), area-uniform, normals outward.
+Cloud torus(int count, float R, float r, uint32_t seed = 5) {
+  Cloud c;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  while (static_cast<int>(c.size()) < count) {
+    const float a = 2.f * float(M_PI) * u(rng), b = 2.f * float(M_PI) * u(rng);
+    if (u(rng) * (R + r) > R + r * std::cos(b)) continue;  // area element (R + r cos b)
+    const float n[3] = {std::cos(b) * std::cos(a), std::sin(b), std::cos(b) * std::sin(a)};
+    c.p.insert(c.p.end(), {(R + r * std::cos(b)) * std::cos(a), r * std::sin(b), (R + r * std::cos(b)) * std::sin(a)});
+    c.n.insert(c.n.end(), n, n + 3);
+  }
+  return c;
+}
+
+double signed_volume(const body::TriMesh& m) {
+  double v = 0.0;
+  for (int t = 0; t < m.num_faces(); ++t) {
+    const float* a = m.v.data() + 3 * m.f[3 * t];
+    const float* b = m.v.data() + 3 * m.f[3 * t + 1];
+    const float* c = m.v.data() + 3 * m.f[3 * t + 2];
+    v += (a[0] * (double(b[1]) * c[2] - double(b[2]) * c[1]) - a[1] * (double(b[0]) * c[2] - double(b[2]) * c[0]) +
+          a[2] * (double(b[0]) * c[1] - double(b[1]) * c[0])) /
+         6.0;
+  }
+  return v;
+}
+
+// Fraction of faces whose normal agrees (positive dot) with the outward direction given at its centroid.
+template <class F>
+double outward_fraction(const body::TriMesh& m, F outward) {
+  int good = 0;
+  for (int t = 0; t < m.num_faces(); ++t) {
+    const float* a = m.v.data() + 3 * m.f[3 * t];
+    const float* b = m.v.data() + 3 * m.f[3 * t + 1];
+    const float* c = m.v.data() + 3 * m.f[3 * t + 2];
+    const float e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const float nrm[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    const float cen[3] = {(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
+    float o[3];
+    outward(cen, o);
+    good += nrm[0] * o[0] + nrm[1] * o[1] + nrm[2] * o[2] > 0.f;
+  }
+  return double(good) / std::max(m.num_faces(), 1);
+}
+
+void expect_watertight(const body::TriMesh& m, int euler) {
+  const body::MeshTopology t = body::analyse_topology(m.f, m.num_vertices());
+  EXPECT_GT(t.num_faces, 100);
+  EXPECT_EQ(t.boundary_edges, 0);  // every edge in exactly two faces
+  EXPECT_EQ(t.nonmanifold_edges, 0);
+  EXPECT_EQ(t.misoriented_edges, 0);
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.euler, euler);
+}
+
+TEST(MeshPoisson, SplatKernelMatchesHost) {
+  const Cloud c = torus(3000, 0.6f, 0.25f);
+  PoissonConfig cfg;
+  cfg.resolution = 23;
+  const field::GridSpec g = poisson_fine_grid(c.p.data(), c.n.data(), c.size(), cfg);
+  const CellSort s = sort_into_cells(g, c.p.data(), c.n.data(), c.size());
+  EXPECT_EQ(s.cell_start.back(), 3000);
+  const std::vector<float> dev = splat_device(test::runtime(), g, s), host = splat_host(g, s);
+  ASSERT_EQ(dev.size(), host.size());
+  double total = 0.0, maxd = 0.0;
+  for (size_t i = 0; i < dev.size(); ++i) maxd = std::max(maxd, double(std::fabs(dev[i] - host[i])));
+  for (size_t i = 3 * g.voxels(); i < host.size(); ++i) total += host[i];
+  EXPECT_LT(maxd, 1e-4);
+  EXPECT_NEAR(total, 3000.0, 0.05);  // trilinear weights of a point sum to 1
+}
+
+TEST(MeshPoisson, RhsKernelMatchesHost) {
+  const Cloud c = sphere(2000, 0.5f);
+  PoissonConfig cfg;
+  cfg.resolution = 19;
+  Runtime& rt = test::runtime();
+  const field::GridSpec g = poisson_fine_grid(c.p.data(), c.n.data(), c.size(), cfg);
+  const CellSort s = sort_into_cells(g, c.p.data(), c.n.data(), c.size());
+  Buffer splat = splat_device_buffer(rt, g, s);
+  Buffer anchor, keep;
+  poisson_rhs_device(rt, g, splat, 0.37f, 2.5f, anchor, keep);
+  const std::vector<float> da = field::unpad_rows(anchor.to_vector(rt), g.n[0]);
+  const std::vector<float> dk = field::unpad_rows(keep.to_vector(rt), g.n[0]);
+  // The replicated columns hold copies of the border voxels.
+  const std::vector<float> pk = keep.to_vector(rt);
+  EXPECT_EQ(pk[0], pk[2]);
+  EXPECT_EQ(pk[g.n[0] + 3], pk[g.n[0] + 1]);
+  std::vector<float> ha, hk;
+  poisson_rhs_host(g, splat.to_vector(rt), 0.37f, 2.5f, ha, hk);
+  double maxa = 0.0, maxk = 0.0, amax = 0.0;
+  for (size_t v = 0; v < ha.size(); ++v) {
+    maxa = std::max(maxa, double(std::fabs(da[v] - ha[v])));
+    maxk = std::max(maxk, double(std::fabs(dk[v] - hk[v])));
+    amax = std::max(amax, double(std::fabs(ha[v])));
+  }
+  EXPECT_GT(amax, 1e-3);
+  EXPECT_LT(maxa, 1e-5 * std::max(1.0, amax));
+  EXPECT_LT(maxk, 1e-6);
+}
+
+TEST(MeshPoisson, DeviceScheduleMatchesHost) {
+  const Cloud c = sphere(1500, 0.5f);
+  PoissonConfig cfg;
+  cfg.resolution = 10;
+  cfg.margin = 3;
+  PoissonReport rd, rh;
+  const body::TriMesh md = poisson_reconstruct(test::runtime(), c.p.data(), c.n.data(), c.size(), cfg, &rd);
+  const body::TriMesh mh = poisson_reconstruct_host(c.p.data(), c.n.data(), c.size(), cfg, &rh);
+  for (size_t l = 0; l < rd.levels.size(); ++l)
+    std::printf("level %zu: %dx%dx%d, passes device %d host %d, %.2f / %.2f s\n", l, rd.levels[l].grid.n[0],
+                rd.levels[l].grid.n[1], rd.levels[l].grid.n[2], rd.levels[l].passes, rh.levels[l].passes,
+                rd.levels[l].seconds, rh.levels[l].seconds);
+  ASSERT_EQ(rd.levels.size(), rh.levels.size());
+  for (size_t l = 0; l < rd.levels.size(); ++l) EXPECT_NEAR(rd.levels[l].passes, rh.levels[l].passes, 8);
+  EXPECT_NEAR(rd.iso, rh.iso, 1e-3);
+  EXPECT_EQ(md.num_faces(), mh.num_faces());
+  EXPECT_NEAR(signed_volume(md), signed_volume(mh), 1e-3 * signed_volume(mh));
+}
+
+TEST(MeshPoisson, SphereIsCloseWatertightAndOutward) {
+  const float r = 0.3f;
+  const Cloud c = sphere(6000, r, 0.1f, 1.0f, -0.2f);
+  PoissonConfig cfg;
+  cfg.cell = 0.015f;  // 40 cells across
+  PoissonReport rep;
+  const body::TriMesh m = poisson_reconstruct(test::runtime(), c.p.data(), c.n.data(), c.size(), cfg, &rep);
+  expect_watertight(m, 2);
+  double maxd = 0.0, sumd = 0.0;
+  for (int i = 0; i < m.num_vertices(); ++i) {
+    const float* v = m.v.data() + 3 * i;
+    const double d = std::fabs(std::hypot(v[0] - 0.1, v[1] - 1.0, v[2] + 0.2) - r);
+    maxd = std::max(maxd, d);
+    sumd += d;
+  }
+  std::printf("sphere: %d faces, max %.4f mean %.4f (cells), volume %.4f of exact, %.2f s\n", m.num_faces(),
+              maxd / cfg.cell, sumd / m.num_vertices() / cfg.cell, signed_volume(m) / (4.0 / 3.0 * M_PI * r * r * r),
+              rep.seconds);
+  // Stated bound: every vertex within 0.4 cells of the sphere, 0.15 cells on average.
+  EXPECT_LT(maxd, 0.4 * cfg.cell) << "mean " << sumd / m.num_vertices();
+  EXPECT_LT(sumd / m.num_vertices(), 0.15 * cfg.cell);
+  const double vol = signed_volume(m), exact = 4.0 / 3.0 * M_PI * r * r * r;
+  EXPECT_GT(vol, 0.0);
+  EXPECT_NEAR(vol, exact, 0.03 * exact);
+  EXPECT_EQ(outward_fraction(m,
+                             [](const float* p, float* o) {
+                               o[0] = p[0] - 0.1f;
+                               o[1] = p[1] - 1.0f;
+                               o[2] = p[2] + 0.2f;
+                             }),
+            1.0);
+}
+
+TEST(MeshPoisson, TorusIsCloseWatertightAndOutward) {
+  const float R = 0.5f, r = 0.2f;
+  const Cloud c = torus(12000, R, r);
+  PoissonConfig cfg;
+  cfg.cell = 0.02f;
+  const body::TriMesh m = poisson_reconstruct(test::runtime(), c.p.data(), c.n.data(), c.size(), cfg);
+  expect_watertight(m, 0);  // genus 1
+  double maxd = 0.0;
+  for (int i = 0; i < m.num_vertices(); ++i) {
+    const float* v = m.v.data() + 3 * i;
+    const double d = std::fabs(std::hypot(std::hypot(v[0], v[2]) - R, v[1]) - r);
+    maxd = std::max(maxd, d);
+  }
+  std::printf("torus: %d faces, max %.4f cells\n", m.num_faces(), maxd / cfg.cell);
+  EXPECT_LT(maxd, 0.5 * cfg.cell);  // stated bound: half a cell (random, not blue-noise, samples)
+  EXPECT_GT(signed_volume(m), 0.0);
+  EXPECT_EQ(outward_fraction(m,
+                             [&](const float* p, float* o) {
+                               const float rho = std::hypot(p[0], p[2]);
+                               o[0] = p[0] - R * p[0] / rho;
+                               o[1] = p[1];
+                               o[2] = p[2] - R * p[2] / rho;
+                             }),
+            1.0);
+}
+
+TEST(MeshPoisson, TrimDropsFacesAwayFromTheSamples) {
+  Cloud c = sphere(6000, 0.3f), half;
+  for (size_t i = 0; i < c.size(); ++i)
+    if (c.p[3 * i + 1] > 0.f) {
+      half.p.insert(half.p.end(), c.p.begin() + 3 * i, c.p.begin() + 3 * i + 3);
+      half.n.insert(half.n.end(), c.n.begin() + 3 * i, c.n.begin() + 3 * i + 3);
+    }
+  PoissonConfig cfg;
+  cfg.cell = 0.015f;
+  const body::TriMesh full = poisson_reconstruct(test::runtime(), half.p.data(), half.n.data(), half.size(), cfg);
+  float ymin_full = 1e9f;
+  for (int i = 0; i < full.num_vertices(); ++i) ymin_full = std::min(ymin_full, full.v[3 * i + 1]);
+  cfg.trim = 0.2f;
+  PoissonReport rep;
+  const body::TriMesh m = poisson_reconstruct(test::runtime(), half.p.data(), half.n.data(), half.size(), cfg, &rep);
+  EXPECT_GT(rep.trimmed_faces, 0);
+  EXPECT_EQ(rep.trimmed_faces, full.num_faces() - m.num_faces());
+  float ymin = 1e9f;
+  for (int i = 0; i < m.num_vertices(); ++i) ymin = std::min(ymin, m.v[3 * i + 1]);
+  EXPECT_LT(ymin_full, -0.05f);  // untrimmed: the open side is closed by a made-up cap
+  EXPECT_GT(ymin, -0.03f);       // trimmed: the cap far from samples is gone
+  EXPECT_GT(body::analyse_topology(m.f, m.num_vertices()).boundary_edges, 0);
+}
+
+TEST(MeshPoisson, BadInputIsRefused) {
+  Runtime& rt = test::runtime();
+  const Cloud c = sphere(100, 1.f);
+  PoissonConfig cfg;
+  cfg.resolution = 8;
+  auto run = [&](const std::vector<float>& p, const float* n, size_t count) {
+    return [&, p, n, count]() { poisson_reconstruct(rt, p.data(), n, count, cfg); };
+  };
+  test::expect_error(run(c.p, c.n.data(), 3), ErrorCode::kInvalidArgument, {"at least 4 points", "got 3"});
+  test::expect_error(run(c.p, nullptr, c.size()), ErrorCode::kInvalidArgument, {"no normals"});
+  std::vector<float> nan = c.p;
+  nan[3 * 7 + 1] = NAN;
+  test::expect_error(run(nan, c.n.data(), c.size()), ErrorCode::kInvalidValue, {"point 7", "non-finite"});
+  std::vector<float> nn = c.n;
+  nn[3 * 9] = nn[3 * 9 + 1] = nn[3 * 9 + 2] = 0.f;
+  test::expect_error(run(c.p, nn.data(), c.size()), ErrorCode::kInvalidArgument, {"point 9", "zero normal"});
+  const std::vector<float> same(3 * 10, 0.25f);
+  test::expect_error(run(same, c.n.data(), 10), ErrorCode::kInvalidArgument, {"all points are equal"});
+  cfg.resolution = 0;
+  cfg.cell = 1e-4f;
+  test::expect_error(run(c.p, c.n.data(), c.size()), ErrorCode::kInvalidArgument, {"max_voxels", "larger cell"});
+}
+
+}  // namespace
+}  // namespace skirt::mesh
