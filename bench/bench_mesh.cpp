@@ -5,6 +5,7 @@
 // timed manually around the whole call (input checks to marching cubes); counters give the mesh size,
 // the solve/extract split and the passes on the fine level. With SKIRT_BENCH_MESH_OUT set, the mesh of
 // the last iteration is written there as mesh_<cell in mm>mm.ply for the distance measurements.
+// SKIRT_BENCH_MESH_PASSES and SKIRT_BENCH_MESH_TOLERANCE override fine_passes and tolerance (to study them).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -46,6 +47,8 @@ void BM_poisson(benchmark::State& state, float cell) {
   const io::PlyData& d = cloud();
   mesh::PoissonConfig cfg;
   cfg.cell = cell;
+  if (const char* e = std::getenv("SKIRT_BENCH_MESH_PASSES")) cfg.fine_passes = std::atoi(e);
+  if (const char* e = std::getenv("SKIRT_BENCH_MESH_TOLERANCE")) cfg.tolerance = std::stof(e);
   mesh::PoissonReport rep;
   body::TriMesh m;
   for (auto _ : state) {
@@ -59,6 +62,10 @@ void BM_poisson(benchmark::State& state, float cell) {
   state.counters["solve_s"] = rep.seconds_solve;
   state.counters["extract_s"] = rep.seconds_extract;
   state.counters["fine_passes"] = rep.levels.back().passes;
+  int passes = 0;
+  for (const auto& l : rep.levels) passes += l.passes;
+  state.counters["all_passes"] = passes;
+  state.counters["fine_s"] = rep.levels.back().seconds;
   const auto& g = rep.levels.back().grid;
   state.counters["fine_voxels"] = static_cast<double>(g.voxels());
   if (const char* out = std::getenv("SKIRT_BENCH_MESH_OUT")) {
@@ -85,3 +92,4 @@ int register_all() {
 const int registered = register_all();
 
 }  // namespace
+BENCHMARK_MAIN();

@@ -33,8 +33,8 @@ if ! "$py" -m pip install --quiet "$pkg" numpy; then
     echo "mesh_venv: no $pkg wheel for $("$py" --version) on PyPI; try PYTHON=<another python> $0 $venv" >&2
     exit 1
 fi
-# Open3D's Linux wheels load libGL/libgomp at import time (rendering module), even for headless use.
+# Open3D's Linux wheels load libusb (its sensor module), libGL and libgomp at import time, even headless.
 if ! "$py" -c "import open3d" 2>/dev/null && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgl1 libgomp1 >/dev/null
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0 libgl1 libgomp1 >/dev/null
 fi
 "$py" -c "import open3d, numpy; print('mesh_venv: open3d', open3d.__version__)"

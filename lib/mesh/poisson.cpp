@@ -91,10 +91,15 @@ body::TriMesh run(const float* xyz, const float* normals, size_t n, const Poisso
     be.begin(g, sorts[l], lap_scale, screen, start, last && cfg.trim > 0.f ? &density : nullptr);
     PoissonLevel lv;
     lv.grid = g;
+    int cap = cfg.max_passes;
+    if (cfg.fine_passes > 0) {
+      const int up = static_cast<int>(std::min<size_t>(grids.size() - 1 - l, 20));
+      cap = static_cast<int>(std::min<long long>(cap, static_cast<long long>(cfg.fine_passes) << up));
+    }
     int p = 0;
-    while (p < cfg.max_passes) {
+    while (p < cap) {
       ++p;
-      const bool check = p % cfg.check_every == 0 || p == cfg.max_passes;
+      const bool check = p % cfg.check_every == 0 || p == cap;
       const float c = be.pass(check);
       if (check) lv.last_change = c;
       if (check && c < cfg.tolerance) break;

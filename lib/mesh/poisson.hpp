@@ -29,9 +29,13 @@ struct PoissonConfig {
   int margin = 6;           // empty cells around the cloud's bounding box on each side (>= 3)
   int levels = 0;           // grids in the coarse-to-fine chain; 0: until the coarsest is about 16 cells long
   float tolerance = 2e-4f;  // a level stops when no chi changed by more than this (chi jumps by ~1)
-  int max_passes = 400;     // per level
-  int check_every = 8;      // measure the change every this many passes
-  float trim = 0.f;         // > 0: drop faces with a vertex whose density is below trim * the median's
+  int max_passes = 400;     // per level, at most
+  // The finest level relaxes at most this many passes, each coarser one twice as many as the next finer
+  // (capped by max_passes): nested iteration leaves only errors at the finest scales to the fine grid,
+  // and a fine pass costs 8 coarser ones. 0 (default, what the tests check): max_passes everywhere.
+  int fine_passes = 0;
+  int check_every = 8;                  // measure the change every this many passes
+  float trim = 0.f;                     // > 0: drop faces with a vertex whose density is below trim * the median's
   size_t max_voxels = size_t(1) << 27;  // refuse finer grids (memory) with a message
 };
 

@@ -26,8 +26,10 @@ field::GridSpec poisson_fine_grid(const float* xyz, const float* normals, size_t
           "poisson: screening must be finite and >= 0");
   require(cfg.margin >= 3 && cfg.margin <= 64, ErrorCode::kInvalidArgument, "poisson: margin must be in [3, 64]");
   require(cfg.levels >= 0 && cfg.levels <= 8, ErrorCode::kInvalidArgument, "poisson: levels must be in [0, 8]");
-  require(std::isfinite(cfg.tolerance) && cfg.tolerance >= 0.f && cfg.max_passes >= 1 && cfg.check_every >= 1,
-          ErrorCode::kInvalidArgument, "poisson: tolerance >= 0, max_passes >= 1 and check_every >= 1 required");
+  require(std::isfinite(cfg.tolerance) && cfg.tolerance >= 0.f && cfg.max_passes >= 1 && cfg.check_every >= 1 &&
+              cfg.fine_passes >= 0,
+          ErrorCode::kInvalidArgument,
+          "poisson: tolerance >= 0, max_passes >= 1, check_every >= 1 and fine_passes >= 0 required");
   require(std::isfinite(cfg.trim) && cfg.trim >= 0.f && cfg.trim < 1.f, ErrorCode::kInvalidArgument,
           "poisson: trim must be in [0, 1)");
   float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
