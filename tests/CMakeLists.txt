@@ -67,6 +67,11 @@ if(SKIRT_PYTHON3)
   set_tests_properties(python_pytest example_minimal_python PROPERTIES FIXTURES_REQUIRED skirt_python
     ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 600)
   set_tests_properties(example_minimal_python PROPERTIES PASS_REGULAR_EXPRESSION "points [1-9][0-9]*\nbbox min")
+  # `import skirt` in a fresh venv against an installed prefix, SKIRT_LIBRARY unset (tests/package/python_import.sh).
+  add_test(NAME python_import_installed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/python_import.sh
+    ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/bindings/python)
+  set_tests_properties(python_import_installed PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 600
+    PASS_REGULAR_EXPRESSION "python import test passed")
 endif()
 
 # test_capi_avatar owns cl_mem buffers for skirt_avatar_animate_cl, as a host application would.
@@ -79,4 +84,9 @@ if(TARGET skirt_cli)
   add_test(NAME cli_subcommands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:skirt_cli>
     ${CMAKE_CURRENT_BINARY_DIR}/cli-scratch)
   set_tests_properties(cli_subcommands PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 1200)
+  # Progress on a non-terminal: one estimate per line, few lines, eval's frames (tests/cli/test_cli_progress.sh).
+  add_test(NAME cli_progress COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli_progress.sh $<TARGET_FILE:skirt_cli>
+    ${CMAKE_CURRENT_BINARY_DIR}/cli-progress-scratch)
+  set_tests_properties(cli_progress PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 900
+    PASS_REGULAR_EXPRESSION "test_cli_progress: passed")
 endif()

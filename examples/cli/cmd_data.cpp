@@ -98,14 +98,23 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
       std::printf("|---|---|---|---|---|---|\n");
       for (const auto& path : avatars) {
         auto av = skirt::Avatar::load(path);
-        const auto m = av.evaluate(ctx, ds, sp);
+        skirt::EvaluateOptions eo;
+        eo.progress = progress_to_bar;
+        ProgressBar bar("eval");
+        eo.user = &bar;
+        const auto m = av.evaluate(ctx, ds, sp, eo);
+        bar.done(path);
         std::printf("| %s | %d | %.3f | %.3f | %.2f | %.2f |\n", path.c_str(), m.frames, m.cd * 1e4, m.nml * 10,
                     m.radius_mean * 1e3, m.radius_std * 1e3);
         if (up_loops > 0) {
           skirt::UpsampleOptions uo;
           uo.loops = up_loops;
           uo.samples = up_samples;
-          const auto u = av.evaluate_upsampled(ctx, ds, sp, uo);
+          ProgressBar ubar("eval up");
+          eo.user = &ubar;
+          eo.upsample = &uo;
+          const auto u = av.evaluate(ctx, ds, sp, eo);
+          ubar.done(path + " + adpt. up.");
           std::printf("| %s + adpt. up. | %d | %.3f | %.3f | %.2f | %.2f |\n", path.c_str(), u.frames, u.cd * 1e4,
                       u.nml * 10, u.radius_mean * 1e3, u.radius_std * 1e3);
         }

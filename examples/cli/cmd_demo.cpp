@@ -3,6 +3,7 @@
 // up."), animate the held-out poses, evaluate, and write a report
 // folder (HTML + Markdown with the metrics table and PNG renders of prediction against ground truth
 // for several frames and both methods, plus a PLY per predicted frame).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -168,7 +169,12 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
         r.train_seconds = now() - ts;
         bar.done("");
         avatars.back().save(out + "/" + m + ".avatar");
-        r.m = avatars.back().evaluate(ctx, ds, SKIRT_SPLIT_TEST);
+        skirt::EvaluateOptions eo;
+        eo.progress = progress_to_bar;
+        ProgressBar ebar("eval " + m);
+        eo.user = &ebar;
+        r.m = avatars.back().evaluate(ctx, ds, SKIRT_SPLIT_TEST, eo);
+        ebar.done("");
         std::printf("%-10s CD %.3f x1e-4 m^2, NML %.3f x1e-1 on %d test frames\n", r.label.c_str(), r.m.cd * 1e4,
                     r.m.nml * 10, r.m.frames);
         results.push_back(r);
@@ -176,7 +182,12 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
           MethodResult u = r;
           u.name = "pop_up";
           u.label = "POP + adpt. up.";
-          u.m = avatars.back().evaluate_upsampled(ctx, ds, SKIRT_SPLIT_TEST, skirt::UpsampleOptions());
+          const skirt::UpsampleOptions uo;
+          ProgressBar ubar("eval pop_up");
+          eo.user = &ubar;
+          eo.upsample = &uo;
+          u.m = avatars.back().evaluate(ctx, ds, SKIRT_SPLIT_TEST, eo);
+          ubar.done("");
           std::printf("%-10s CD %.3f x1e-4 m^2, NML %.3f x1e-1, kNN radius std %.2f -> %.2f mm\n", u.label.c_str(),
                       u.m.cd * 1e4, u.m.nml * 10, r.m.radius_std * 1e3, u.m.radius_std * 1e3);
           results.push_back(u);
@@ -196,6 +207,8 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
       const std::vector<int> shown = {0, T / 2, T - 1};
       skirt::RenderOptions front, side;
       side.yaw_degrees = 90;
+      ProgressBar rbar("render gt");
+      int rendered = 0;
       for (int f : shown) {
         std::vector<float> gp, gn;
         ds.scan(SKIRT_SPLIT_TEST, f, gp, gn);
@@ -203,16 +216,26 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
         std::snprintf(name, sizeof name, "frame_%04d", f);
         skirt::render_png(out + "/images/gt_" + name + "_front.png", gp, gn, front);
         skirt::render_png(out + "/images/gt_" + name + "_side.png", gp, gn, side);
+        rbar.update(double(++rendered) / shown.size(), "ground-truth frame " + std::to_string(f));
       }
+      rbar.done("");
+      ProgressBar abar("animate");
+      const size_t J3 = size_t(body.num_joints()) * 3;
       for (size_t i = 0; i < methods.size(); ++i) {
         const std::string dir = out + "/ply/" + methods[i];
         make_folder(dir);
         std::vector<float> pts, nrm;
-        avatars[i].animate(ctx, poses, trans, T, pts, nrm, &body);
         const int N = avatars[i].num_points();
         for (int f = 0; f < T; ++f) {
-          std::vector<float> fp(pts.begin() + size_t(f) * N * 3, pts.begin() + size_t(f + 1) * N * 3);
-          std::vector<float> fn(nrm.begin() + size_t(f) * N * 3, nrm.begin() + size_t(f + 1) * N * 3);
+          const int chunk = 8, k = f % chunk;  // animated 8 frames per call, for progress
+          if (k == 0) {
+            const int c = std::min(chunk, T - f);
+            const std::vector<float> p(poses.begin() + f * J3, poses.begin() + (f + c) * J3);
+            const std::vector<float> t(trans.begin() + size_t(f) * 3, trans.begin() + size_t(f + c) * 3);
+            avatars[i].animate(ctx, p, t, c, pts, nrm, &body);
+          }
+          std::vector<float> fp(pts.begin() + size_t(k) * N * 3, pts.begin() + size_t(k + 1) * N * 3);
+          std::vector<float> fn(nrm.begin() + size_t(k) * N * 3, nrm.begin() + size_t(k + 1) * N * 3);
           char name[64];
           std::snprintf(name, sizeof name, "frame_%04d", f);
           skirt::write_ply(dir + "/" + name + ".ply", fp, fn);
@@ -220,10 +243,15 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
             skirt::render_png(out + "/images/" + methods[i] + "_" + name + "_front.png", fp, fn, front);
             skirt::render_png(out + "/images/" + methods[i] + "_" + name + "_side.png", fp, fn, side);
           }
+          abar.update(double(i * T + f + 1) / (methods.size() * T),
+                      methods[i] + " frame " + std::to_string(f + 1) + "/" + std::to_string(T));
         }
       }
+      abar.done(out + "/ply");
       for (size_t i = 0; i < methods.size(); ++i) {
         if (methods[i] != "pop") continue;
+        ProgressBar ubar("upsample");
+        int grown = 0;
         for (int f : shown) {
           std::vector<float> p(poses.begin() + size_t(f) * body.num_joints() * 3,
                                poses.begin() + size_t(f + 1) * body.num_joints() * 3);
@@ -234,7 +262,9 @@ void add_demo(CLI::App& root, std::function<int()>& run) {
           std::snprintf(name, sizeof name, "frame_%04d", f);
           skirt::render_png(out + "/images/pop_up_" + name + "_front.png", up[0], un[0], front);
           skirt::render_png(out + "/images/pop_up_" + name + "_side.png", up[0], un[0], side);
+          ubar.update(double(++grown) / shown.size(), "pop_up frame " + std::to_string(f));
         }
+        ubar.done("");
       }
       write_metrics_json(out, outfit, results, ds.frames(SKIRT_SPLIT_TRAIN), T, device);
       write_reports(out, outfit, results, shown, ds.frames(SKIRT_SPLIT_TRAIN), T, now() - t0, device);

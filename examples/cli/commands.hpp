@@ -34,16 +34,21 @@ int progress_to_bar(const char* stage, double fraction, const char* message, voi
 // Creates a folder (and parents); throws std::runtime_error with the path when it cannot.
 void make_folder(const std::string& path);
 
-// A one-line progress bar with ETA on stderr (redrawn in place on a terminal).
+// Progress on stderr with one time estimate: the ETA is elapsed * (1 - f) / f, so callers pass the
+// share of the job's time done (training's fraction already is one, over all its stages). On a
+// terminal, a bar redrawn in place (at most 10 times a second); elsewhere (logs, CI) plain lines:
+// one per 10 % of progress, per change of `stage`, or per 30 s, whichever comes first.
 class ProgressBar {
  public:
   explicit ProgressBar(std::string label);
-  void update(double fraction, const std::string& message);
+  void update(double fraction, const std::string& message, const std::string& stage = "");
   void done(const std::string& message);
 
  private:
-  std::string label_;
-  double start_;
+  std::string label_, stage_;
+  double start_, last_draw_ = -1, last_line_ = -1;
+  int last_decile_ = -1;
+  bool tty_;
 };
 
 }  // namespace cli

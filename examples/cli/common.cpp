@@ -1,6 +1,7 @@
 // common.cpp: device flags and the progress bar shared by the CLI's subcommands.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -36,35 +37,44 @@ skirt::ContextOptions DeviceFlags::options() const {
   return o;
 }
 
-ProgressBar::ProgressBar(std::string label) : label_(std::move(label)), start_(now()) {}
+ProgressBar::ProgressBar(std::string label) : label_(std::move(label)), start_(now()), tty_(isatty(2) != 0) {}
 
-void ProgressBar::update(double f, const std::string& message) {
+void ProgressBar::update(double f, const std::string& message, const std::string& stage) {
   f = f < 0 ? 0 : f > 1 ? 1 : f;
-  const double el = now() - start_;
-  // Not a terminal (CI logs): one line every 5 % at most.
-  static thread_local double last_logged = -1;
-  if (!isatty(2)) {
-    if (f < 1.0 && f >= last_logged && f - last_logged < 0.05 && last_logged >= 0) return;
-    last_logged = f;
+  const double t = now(), el = t - start_;
+  const int decile = static_cast<int>(f * 10 + 1e-9);
+  if (tty_) {
+    if (last_draw_ >= 0 && t - last_draw_ < 0.1 && f < 1) return;
+    last_draw_ = t;
+  } else {
+    const bool first = last_line_<0, new_stage = stage != stage_, new_decile = decile> last_decile_;
+    if (!first && !new_stage && !new_decile && t - last_line_ < 30) return;
+    last_line_ = t;
   }
-  const int width = 30, fill = static_cast<int>(f * width + 0.5);
-  std::string bar(fill, '#');
-  bar.resize(width, '.');
+  last_decile_ = std::max(last_decile_, decile);
+  stage_ = stage;
   char eta[32] = "--";
-  if (f > 0.01) std::snprintf(eta, sizeof eta, "%.0fs", el / f * (1 - f));
-  std::fprintf(stderr, "%s%-10s [%s] %5.1f%%  ETA %-6s %s", isatty(2) ? "\r\033[K" : "", label_.c_str(), bar.c_str(),
-               100 * f, eta, message.c_str());
-  if (!isatty(2)) std::fprintf(stderr, "\n");
+  if (f >= 0.01 && f < 1) std::snprintf(eta, sizeof eta, "%.0fs", el / f * (1 - f));
+  if (f >= 1) std::snprintf(eta, sizeof eta, "0s");
+  if (tty_) {
+    const int width = 24, fill = static_cast<int>(f * width + 0.5);
+    std::string bar(fill, '#');
+    bar.resize(width, '.');
+    std::fprintf(stderr, "\r\033[K%-12s [%s] %5.1f%%  %.0fs, ETA %s  %s", label_.c_str(), bar.c_str(), 100 * f, el, eta,
+                 message.c_str());
+  } else {
+    std::fprintf(stderr, "%-12s %5.1f%%  %.0fs, ETA %s  %s\n", label_.c_str(), 100 * f, el, eta, message.c_str());
+  }
   std::fflush(stderr);
 }
 
 void ProgressBar::done(const std::string& message) {
-  std::fprintf(stderr, "%s%-10s done in %.1fs  %s\n", isatty(2) ? "\r\033[K" : "", label_.c_str(), now() - start_,
+  std::fprintf(stderr, "%s%-12s done in %.1fs  %s\n", tty_ ? "\r\033[K" : "", label_.c_str(), now() - start_,
                message.c_str());
 }
 
 int progress_to_bar(const char* stage, double fraction, const char* message, void* user) {
-  static_cast<ProgressBar*>(user)->update(fraction, std::string(stage) + " " + message);
+  static_cast<ProgressBar*>(user)->update(fraction, std::string(stage) + " " + message, stage);
   return 0;
 }
 

@@ -1,6 +1,8 @@
 // capi_avatar.cpp: training, avatar files, animation (host buffers or the caller's cl_mem) and
 // evaluation through the C API.
+#include <cstdio>
 #include <cstring>
+#include <functional>
 
 #include "capi_internal.hpp"
 #include "geometry/metrics.hpp"
@@ -96,9 +98,11 @@ void check_animate_args(const skirt_context* ctx, const skirt_avatar* a, const f
   if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
 }
 
-// skirt_avatar_evaluate(_upsampled): the metrics of a split, of upsampled clouds when u is not null.
+// skirt_avatar_evaluate(_upsampled, _ex): the metrics of a split, of upsampled clouds when u is not
+// null; fn (may be null) gets the progress and may cancel.
 void evaluate_split(skirt_context* ctx, skirt_avatar* a, const skirt_body* body, const skirt_dataset* ds,
-                    skirt_split split, const skirt::model::UpsampleOptions* u, skirt_metrics* out) {
+                    skirt_split split, const skirt::model::UpsampleOptions* u, skirt_metrics* out,
+                    skirt_progress_fn fn = nullptr, void* user = nullptr) {
   need_ctx(ctx);
   need_avatar(a);
   need(ds, "dataset");
@@ -107,7 +111,14 @@ void evaluate_split(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
   const auto& cap = ds->split(checked_split(split));
   if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
   auto& an = animator_for(ctx, a, body);
-  const auto r = an.evaluate(cap.frames, 1 << 30, nullptr, nullptr, u);
+  std::function<bool(int, int)> progress;
+  if (fn)
+    progress = [fn, user](int done, int total) {
+      char msg[64];
+      std::snprintf(msg, sizeof msg, "frames %d/%d", done, total);
+      return fn("evaluate", double(done) / total, msg, user) == 0;
+    };
+  const auto r = an.evaluate(cap.frames, 1 << 30, nullptr, nullptr, u, progress);
   fill_metrics(r, static_cast<int32_t>(cap.frames.size()), out);
   clear(ctx);
 }
@@ -144,11 +155,14 @@ SKIRT_API skirt_status skirt_train(skirt_context* ctx, const skirt_dataset* ds, 
       auto fn = o->progress;
       void* user = o->user;
       to.progress = [fn, user](const skirt::model::TrainProgress& p) {
+        // The fraction is the job's time share (one estimate over all stages), so no ETA in the message.
         char msg[256];
-        std::snprintf(msg, sizeof msg, "epoch %d/%d step %d/%d loss %.4g eta %.0fs", p.epoch + 1, p.epochs, p.step + 1,
-                      p.steps, p.loss, p.eta_seconds);
-        const double f = (p.epoch + (p.step + 1.0) / p.steps) / p.epochs;
-        return fn(p.stage.c_str(), f, msg, user) == 0;
+        if (p.stage == "field")
+          std::snprintf(msg, sizeof msg, "%s", p.step == 0 ? "building the LBS field" : "LBS field ready");
+        else
+          std::snprintf(msg, sizeof msg, "epoch %d/%d step %d/%d loss %.4g", p.epoch + 1, p.epochs, p.step + 1, p.steps,
+                        p.loss);
+        return fn(p.stage.c_str(), p.fraction, msg, user) == 0;
       };
     }
     auto res = skirt::model::train(*ctx->rt, cfg, ds->train, ds->body_spec, to);
@@ -348,6 +362,24 @@ SKIRT_API skirt_status skirt_avatar_animate_upsampled(skirt_context* ctx, skirt_
       counts[f] = static_cast<int32_t>(xs[f].size() / 3);
     }
     clear(ctx);
+  });
+}
+
+SKIRT_API void skirt_evaluate_options_init(skirt_evaluate_options* o) {
+  if (!o) return;
+  std::memset(o, 0, sizeof(*o));
+  o->struct_size = sizeof(*o);
+}
+
+SKIRT_API skirt_status skirt_avatar_evaluate_ex(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
+                                                const skirt_dataset* ds, skirt_split split,
+                                                const skirt_evaluate_options* o, skirt_metrics* out) {
+  return guard(ctx, [&] {
+    if (o) check_struct(o->struct_size, sizeof(skirt_evaluate_options), "skirt_evaluate_options");
+    skirt::model::UpsampleOptions u;
+    const bool up = o && o->upsample;
+    if (up) u = upsample_from(o->upsample);
+    evaluate_split(ctx, a, body, ds, split, up ? &u : nullptr, out, o ? o->progress : nullptr, o ? o->user : nullptr);
   });
 }
 

@@ -286,7 +286,10 @@ typedef struct skirt_train_options {
   const char* overrides_json; /* JSON object of config overrides, or NULL; unknown keys are refused */
   const char* checkpoint_dir; /* NULL: no checkpoints */
   int32_t resume;             /* 1 (default): continue from checkpoints in checkpoint_dir */
-  skirt_progress_fn progress; /* stage "coarse"/"fine"; return nonzero to cancel */
+  /* stage "coarse", "field" (the LBS field and warm-up) or "fine"; fraction: the share of the whole
+   * job's estimated time done, so elapsed * (1 - fraction) / fraction is the estimated time left (one
+   * estimate over all stages); return nonzero to cancel */
+  skirt_progress_fn progress;
   void* user;
 } skirt_train_options;
 
@@ -373,6 +376,25 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_evaluate_upsampled(skirt_con
                                                                        const skirt_dataset* dataset, skirt_split split,
                                                                        const skirt_upsample_options* options,
                                                                        skirt_metrics* out);
+
+/* Options of skirt_avatar_evaluate_ex. */
+typedef struct skirt_evaluate_options {
+  uint32_t struct_size;
+  const skirt_upsample_options* upsample; /* NULL (default): the avatar's own points; else adaptive upsampling */
+  skirt_progress_fn progress;             /* stage "evaluate", fraction = frames done / frames; may be NULL */
+  void* user;
+} skirt_evaluate_options;
+
+SKIRT_API void skirt_evaluate_options_init(skirt_evaluate_options* options);
+/* skirt_avatar_evaluate, or with options->upsample skirt_avatar_evaluate_upsampled, with progress:
+ * the callback runs once the split's frames are loaded (fraction 0) and after each batch of frames
+ * (message "frames 8/16"); a nonzero return stops it with SKIRT_ERROR_CANCELLED (*out not written).
+ * options may be NULL for the defaults. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_evaluate_ex(skirt_context* ctx, skirt_avatar* avatar,
+                                                                const skirt_body* body, const skirt_dataset* dataset,
+                                                                skirt_split split,
+                                                                const skirt_evaluate_options* options,
+                                                                skirt_metrics* out);
 
 /* ---- Points: rendering and files ------------------------------------------------------------------- */
 typedef struct skirt_render_options {

@@ -125,6 +125,9 @@ struct RenderOptions : skirt_render_options {
 struct UpsampleOptions : skirt_upsample_options {
   UpsampleOptions() { skirt_upsample_options_init(this); }
 };
+struct EvaluateOptions : skirt_evaluate_options {
+  EvaluateOptions() { skirt_evaluate_options_init(this); }
+};
 struct Metrics : skirt_metrics {
   Metrics() { skirt_metrics_init(this); }
 };
@@ -270,6 +273,14 @@ class Avatar : public detail::Handle<skirt_avatar, skirt_avatar_destroy> {
   Metrics evaluate(Context& ctx, const Dataset& data, skirt_split split, const Body* body = nullptr) {
     Metrics m;
     ctx.check(skirt_avatar_evaluate(ctx.get(), p_, body ? body->get() : nullptr, data.get(), split, &m));
+    return m;
+  }
+  // With progress (o.progress, o.user; nonzero from it cancels: ApiError SKIRT_ERROR_CANCELLED) and,
+  // when o.upsample is set, of the adaptively upsampled clouds.
+  Metrics evaluate(Context& ctx, const Dataset& data, skirt_split split, const EvaluateOptions& o,
+                   const Body* body = nullptr) {
+    Metrics m;
+    ctx.check(skirt_avatar_evaluate_ex(ctx.get(), p_, body ? body->get() : nullptr, data.get(), split, &o, &m));
     return m;
   }
   // Animates with adaptive upsampling: one [n_f][3] points / normals vector per frame.

@@ -366,7 +366,8 @@ void Animator::animate_upsampled(const std::vector<float>& poses, const std::vec
 
 EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
                               std::vector<std::vector<float>>* points, std::vector<std::vector<float>>* normals,
-                              const UpsampleOptions* upsample) {
+                              const UpsampleOptions* upsample,
+                              const std::function<bool(int done, int total)>& progress) {
   const bool up = upsample && upsample->loops > 0;
   if (up) {
     validate(*upsample);
@@ -376,6 +377,12 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
   require(!frames.empty(), ErrorCode::kInvalidSize, "evaluate: no frames");
   const FrameStore st = make_frame_store(rt_, *subject_, frames, scan_points, 0, false, false);
   const int F = st.frames(), Q = num_points(), gpad = stage_->pred().pad;
+  auto report = [&](int done) {
+    if (progress && !progress(done, F))
+      fail(ErrorCode::kCancelled,
+           "evaluation cancelled after " + std::to_string(done) + " of " + std::to_string(F) + " frames");
+  };
+  report(0);
   geometry::Metrics total;
   geometry::PointGrid grid;
   Buffer radius;
@@ -445,6 +452,7 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
         }
       }
     }
+    report(first + count);
   }
   auto mean = [](const std::vector<double>& v) {
     double s = 0;

@@ -11,6 +11,7 @@
 
 #include <CL/cl.h>
 
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -99,10 +100,13 @@ class Animator {
                          std::vector<std::vector<float>>& normals);
   // Metrics (CD, NML) of the avatar on captured frames (scans and poses), one batch at a time; the
   // predictions are also returned per frame when `points` is not null. With `upsample`, the metrics
-  // and the uniformity are those of the upsampled clouds.
+  // and the uniformity are those of the upsampled clouds. progress(done, total) is called once the
+  // frames are loaded (done = 0) and after each batch, in frames; returning false cancels
+  // (Error(kCancelled)).
   EvalResult evaluate(const std::vector<CaptureFrame>& frames, int scan_points,
                       std::vector<std::vector<float>>* points = nullptr,
-                      std::vector<std::vector<float>>* normals = nullptr, const UpsampleOptions* upsample = nullptr);
+                      std::vector<std::vector<float>>* normals = nullptr, const UpsampleOptions* upsample = nullptr,
+                      const std::function<bool(int done, int total)>& progress = {});
 
  private:
   void bind_queries(bool own);

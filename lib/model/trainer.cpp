@@ -10,9 +10,11 @@
 
 #include "field/lbs_field.hpp"
 #include "model/binfile.hpp"
+#include "model/job_estimate.hpp"
 #include "model/networks.hpp"
 #include "model/stage.hpp"
 #include "model/subject.hpp"
+#include "model/train_cost.hpp"
 #include "nn/adam.hpp"
 #include "runtime/fsutil.hpp"
 #include "runtime/runtime.hpp"
@@ -88,13 +90,27 @@ struct StageRun {
   Stage* stage = nullptr;
   nn::ParameterStore* store = nullptr;
   size_t code_off = 0, code_n = 0;
+  int phase = 0;  // its index in the JobEstimate
 };
 
 class Loop {
  public:
   Loop(Runtime& rt, const ModelConfig& cfg, const FrameStore& st, const TrainOptions& opt, std::string hash,
-       int total_epochs)
-      : rt_(rt), cfg_(cfg), st_(st), opt_(opt), hash_(std::move(hash)), total_epochs_(total_epochs) {}
+       JobEstimate& estimate)
+      : rt_(rt), cfg_(cfg), st_(st), opt_(opt), hash_(std::move(hash)), est_(estimate) {}
+
+  // Reports a one-unit phase between the stages (the field): done = 0 at its start, 1 at its end.
+  void report_phase(const std::string& name, int phase, int done) {
+    if (done == 0)
+      est_.begin(phase, now());
+    else
+      est_.update(done, now());
+    if (!opt_.progress) return;
+    TrainProgress p;
+    p.stage = name, p.epochs = 1, p.step = done, p.steps = 1;
+    fill_times(p);
+    if (!opt_.progress(p)) fail(ErrorCode::kCancelled, "training cancelled before the fine stage (" + name + ")");
+  }
 
   // Runs (or resumes) a stage; returns false when stopped by stop_after_epochs.
   bool run(const StageRun& s, nlohmann::json& history) {
@@ -111,13 +127,13 @@ class Loop {
     }
     const int F = st_.frames(), B = s.stage->frames();
     const int nb = (F + B - 1) / B;
+    est_.begin(s.phase, now(), double(start) * nb);
     for (int epoch = start; epoch < s.epochs; ++epoch) {
       if (opt_.stop_after_epochs >= 0 && epochs_run_ >= opt_.stop_after_epochs) return false;
       const auto order = epoch_order(F, cfg_.seed, s.name, epoch);
       std::map<std::string, double> sums;
       double total = 0;
       for (int b = 0; b < nb; ++b) {
-        const double t0 = now();
         std::vector<int> idx(B);
         for (int k = 0; k < B; ++k) idx[k] = order[(b * B + k) % F];  // the last batch wraps around
         const StepLosses l =
@@ -127,15 +143,12 @@ class Loop {
                                              ": the loss became NaN/Inf (learning rate too high for this data?)");
         total += l.total;
         for (const auto& [k, v] : l.terms) sums[k] += v;
-        step_time_ = step_time_ == 0 ? now() - t0 : 0.9 * step_time_ + 0.1 * (now() - t0);
-        ++steps_done_;
+        est_.update(double(epoch) * nb + b + 1, now());
         if (opt_.progress) {
           TrainProgress p;
           p.stage = s.name, p.epoch = epoch, p.epochs = s.epochs, p.step = b, p.steps = nb;
           p.loss = l.total, p.terms = l.terms;
-          p.elapsed_seconds = now() - start_time_;
-          const double left = double(total_epochs_) * nb - double(steps_done_ + skipped_steps(s, start, nb));
-          p.eta_seconds = std::max(0.0, left) * step_time_;
+          fill_times(p);
           if (!opt_.progress(p)) {
             if (!path.empty() && epoch > start) save(path, s, adam, epoch, history);
             fail(ErrorCode::kCancelled,
@@ -150,13 +163,14 @@ class Loop {
       const bool last = epoch + 1 == s.epochs;
       if (!path.empty() && (last || (epoch + 1) % cfg_.checkpoint_every == 0)) save(path, s, adam, epoch + 1, history);
     }
-    done_epochs_ += s.epochs;
     return true;
   }
 
  private:
-  long skipped_steps(const StageRun& s, int start, int nb) const {
-    return static_cast<long>(done_epochs_ + start) * nb;
+  void fill_times(TrainProgress& p) const {
+    p.elapsed_seconds = est_.elapsed();
+    p.eta_seconds = est_.remaining();
+    p.fraction = est_.fraction();
   }
   void save(const std::string& path, const StageRun& s, nn::Adam& adam, int epochs_done,
             const nlohmann::json& history) {
@@ -174,10 +188,8 @@ class Loop {
   const FrameStore& st_;
   const TrainOptions& opt_;
   std::string hash_;
-  int total_epochs_;
-  int epochs_run_ = 0, done_epochs_ = 0;
-  long steps_done_ = 0;
-  double step_time_ = 0, start_time_ = now();
+  JobEstimate& est_;
+  int epochs_run_ = 0;
 };
 
 // A hash of everything training depends on: the config, the body and the frames.
@@ -197,6 +209,7 @@ std::string training_hash(const ModelConfig& cfg, const Capture& cap) {
 
 TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const nlohmann::json& body_spec,
                   const TrainOptions& opt) {
+  const double start_time = now();  // the estimate's elapsed time includes the setup below
   validate_capture(cap, "training data");
   if (!opt.checkpoint_dir.empty() && !make_dirs(opt.checkpoint_dir))
     fail(ErrorCode::kIo, "cannot create the checkpoint folder " + opt.checkpoint_dir);
@@ -211,7 +224,14 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
       make_frame_store(rt, subject, cap.frames, cfg.scan_points, cfg.seed, cfg.needs_coarse(), reproj);
   const std::string hash = training_hash(cfg, cap);
   TrainResult result;
-  Loop loop(rt, cfg, st, opt, hash, (cfg.needs_coarse() ? cfg.coarse.epochs : 0) + cfg.fine.epochs);
+  const auto phases = training_phases(cfg, st.frames(), qc.Q, qf.Q, J);
+  auto phase_of = [&](const std::string& name) {
+    for (size_t i = 0; i < phases.size(); ++i)
+      if (phases[i].name == name) return static_cast<int>(i);
+    return -1;
+  };
+  JobEstimate estimate(phases, start_time);
+  Loop loop(rt, cfg, st, opt, hash, estimate);
 
   // Coarse stage: x = b + s R_body r over the coarse queries, then canonical points at the fine queries.
   std::vector<float> coarse_points, coarse_params, coarse_state;
@@ -220,7 +240,9 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
     cn.allocate(rt);
     cn.bind(rt, qc, B);
     Stage stage(rt, cfg, subject, qc, B, coarse_stage_net(rt, cn), qc.d_bhat, &qc.d_w_body, nullptr, true);
-    if (!loop.run({"coarse", cfg.coarse.epochs, &stage, &cn.store(), cn.code_offset(), cn.code_size()}, result.history))
+    if (!loop.run(
+            {"coarse", cfg.coarse.epochs, &stage, &cn.store(), cn.code_offset(), cn.code_size(), phase_of("coarse")},
+            result.history))
       return result;
     cn.bind(rt, qf, 1);
     cn.forward(rt, false);
@@ -236,6 +258,8 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   const bool need_field = cfg.lbs_weights == LbsWeights::kField || (cfg.predicts_weights() && cfg.loss.lbs > 0);
   Buffer w_field;
   std::vector<float> w_field_host;
+  const int field_phase = phase_of("field");
+  if (field_phase >= 0) loop.report_phase("field", field_phase, 0);
   if (need_field) {
     const field::LbsField fld = build_field(rt, cap.body, cfg);
     w_field = Buffer(rt, static_cast<size_t>(J) * qf.Q * 4);
@@ -254,8 +278,10 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
     const double rmse = fn.warmup_lbs(rt, w_field, cfg.fine.lbs_warmup_steps, 1e-3f);
     result.history["lbs_warmup_rmse"] = rmse;
   }
+  if (field_phase >= 0) loop.report_phase("field", field_phase, 1);
   Stage stage(rt, cfg, subject, qf, B, fine_stage_net(rt, fn), base, w_fixed, need_field ? &w_field : nullptr, false);
-  if (!loop.run({"fine", cfg.fine.epochs, &stage, &fn.store(), fn.code_offset(), fn.code_size()}, result.history))
+  if (!loop.run({"fine", cfg.fine.epochs, &stage, &fn.store(), fn.code_offset(), fn.code_size(), phase_of("fine")},
+                result.history))
     return result;
 
   Avatar& a = result.avatar;

@@ -21,11 +21,13 @@ class Runtime;
 namespace skirt::model {
 
 struct TrainProgress {
-  std::string stage;  // "coarse" or "fine"
+  std::string stage;  // "coarse", "field" (the LBS field and warm-up, one step) or "fine"
   int epoch = 0, epochs = 0, step = 0, steps = 0;
   double loss = 0;                      // weighted total of the last step
   std::map<std::string, double> terms;  // unweighted terms of the last step
-  double elapsed_seconds = 0, eta_seconds = 0;
+  // The one estimate of the whole job (all stages, job_estimate.hpp): seconds since train() started,
+  // seconds left (< 0 until something is measured) and the share of the job's time done.
+  double elapsed_seconds = 0, eta_seconds = 0, fraction = 0;
 };
 
 struct TrainOptions {

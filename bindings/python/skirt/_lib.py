@@ -1,11 +1,9 @@
 """_lib.py: loads libskirt and declares the C API (skirt.h) for ctypes: structs, callback type and
 the argument/return types of every function. Mirrors skirt.h exactly; nothing here is public."""
-import ctypes
-import ctypes.util
-import os
 from ctypes import (CFUNCTYPE, POINTER, Structure, c_char, c_char_p, c_double, c_float, c_int, c_int32, c_size_t,
                     c_uint8, c_uint32, c_uint64, c_void_p)
-from pathlib import Path
+
+from . import _find
 
 # ---- Structs (same field order and types as skirt.h) -------------------------------------------------
 
@@ -64,46 +62,19 @@ class UpsampleOptions(Structure):
     _fields_ = [("struct_size", c_uint32), ("loops", c_int32), ("samples", c_int32), ("seed", c_uint32)]
 
 
+class EvaluateOptions(Structure):
+    _fields_ = [("struct_size", c_uint32), ("upsample", POINTER(UpsampleOptions)), ("progress", PROGRESS_FN),
+                ("user", c_void_p)]
+
+
 class RenderOptions(Structure):
     _fields_ = [("struct_size", c_uint32), ("width", c_int32), ("height", c_int32), ("yaw_degrees", c_float),
                 ("lambert", c_int32)]
 
 
-# ---- Loading ---------------------------------------------------------------------------------------
+# ---- Loading (see _find.py for where the library is looked for) ------------------------------------
 
-
-def _candidates():
-    env = os.environ.get("SKIRT_LIBRARY")
-    if env:
-        yield env
-        return  # an explicit choice is never silently replaced by another library
-    # A build tree above the package (running from the source tree or an editable install).
-    for parent in Path(__file__).resolve().parents:
-        # A venv inside a build folder (as ctest makes): that build's own library first.
-        if (parent / "CMakeCache.txt").exists() and (parent / "lib" / "libskirt.so").exists():
-            yield str(parent / "lib" / "libskirt.so")
-        for build in sorted(parent.glob("build*/lib/libskirt.so")):
-            yield str(build)
-        if (parent / ".git").exists():
-            break
-    found = ctypes.util.find_library("skirt")
-    if found:
-        yield found
-    yield "libskirt.so.0"
-
-
-def _load():
-    errors = []
-    for path in _candidates():
-        try:
-            return ctypes.CDLL(path)
-        except OSError as e:
-            errors.append(f"{path}: {e}")
-    raise ImportError("skirt: cannot load libskirt (set SKIRT_LIBRARY to the path of libskirt.so); tried:\n  " +
-                      "\n  ".join(errors))
-
-
-lib = _load()
+lib = _find.load()
 
 _S = c_int  # skirt_status
 _P = c_void_p
@@ -168,6 +139,8 @@ _PROTOTYPES = {
     "skirt_avatar_animate_upsampled": (_S, [_P, _P, _P, _FP, _FP, _I, POINTER(UpsampleOptions), _FP, _FP, _SZ,
                                             POINTER(_I)]),
     "skirt_avatar_evaluate_upsampled": (_S, [_P, _P, _P, _P, c_int, POINTER(UpsampleOptions), POINTER(Metrics)]),
+    "skirt_evaluate_options_init": (None, [POINTER(EvaluateOptions)]),
+    "skirt_avatar_evaluate_ex": (_S, [_P, _P, _P, _P, c_int, POINTER(EvaluateOptions), POINTER(Metrics)]),
     "skirt_render_options_init": (None, [POINTER(RenderOptions)]),
     "skirt_render_points": (_S, [_FP, _FP, _SZ, POINTER(RenderOptions), POINTER(c_uint8), _SZ]),
     "skirt_render_png": (_S, [_FP, _FP, _SZ, POINTER(RenderOptions), c_char_p]),

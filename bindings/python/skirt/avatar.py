@@ -9,7 +9,7 @@ import numpy as np
 from ._errors import SkirtError, Status, check
 from ._handle import Handle
 from ._lib import Metrics as _CMetrics
-from ._lib import TrainOptions, UpsampleOptions, lib
+from ._lib import EvaluateOptions, TrainOptions, UpsampleOptions, lib
 from ._util import Progress, cstr, json_arg, points_array, poses_array, ptr, read_string, split_value, trans_array
 from .body import Body
 
@@ -159,16 +159,19 @@ class Avatar(Handle):
                                                      counts.ctypes.data_as(ctypes.POINTER(ctypes.c_int32))))
         return [(pts[f, :counts[f]].copy(), nrm[f, :counts[f]].copy()) for f in range(frames)]
 
-    def evaluate(self, ctx, dataset, split="test", body=None, upsample_loops=0, upsample_samples=0):
+    def evaluate(self, ctx, dataset, split="test", body=None, upsample_loops=0, upsample_samples=0, progress=None):
         """Metrics of the avatar on a dataset split (its poses in, its scans as ground truth); with
-        upsample_loops > 0, of its adaptively upsampled clouds."""
+        upsample_loops > 0, of its adaptively upsampled clouds. progress(stage, fraction, message) is
+        called as frames are evaluated (fraction = frames done / frames); returning True cancels
+        (SkirtError with Status.CANCELLED)."""
         m = _c_metrics()
-        b = body.handle if body else None
+        o = EvaluateOptions()
+        lib.skirt_evaluate_options_init(ctypes.byref(o))
         if upsample_loops > 0:
-            o = _upsample_options(upsample_loops, upsample_samples, 0)
-            ctx.check(lib.skirt_avatar_evaluate_upsampled(ctx.handle, self.handle, b, dataset.handle,
-                                                          split_value(split), ctypes.byref(o), ctypes.byref(m)))
-        else:
-            ctx.check(lib.skirt_avatar_evaluate(ctx.handle, self.handle, b, dataset.handle, split_value(split),
-                                                ctypes.byref(m)))
+            u = _upsample_options(upsample_loops, upsample_samples, 0)
+            o.upsample = ctypes.pointer(u)
+        p = Progress(progress)
+        o.progress = p.c_fn
+        p.finish(lib.skirt_avatar_evaluate_ex(ctx.handle, self.handle, body.handle if body else None, dataset.handle,
+                                              split_value(split), ctypes.byref(o), ctypes.byref(m)), ctx.handle)
         return Metrics._from(m)
