@@ -1,14 +1,18 @@
 // train_cost.cpp: prior costs of the training phases (train_cost.hpp), in seconds-like units.
 #include "model/train_cost.hpp"
 
+#include <cmath>
+
 namespace skirt::model {
 
 namespace {
 // Multiply-adds per point of the eight-layer shape decoder of width w over `in` input channels.
 double decoder_flops(double in, double w) { return 2 * (in * w + 4 * w * w + (in + w) * w + 4 * w * w + 2 * w * 3); }
-// Fitted coefficients (see the header): per point-FLOP of the MLPs (forward + backward), per query and
-// scan point of the nearest-neighbour searches and losses, per UNet pixel-channel^2, per field cell.
-constexpr double kMlp = 1e-10, kPoint = 1e-6, kUnet = 1e-7, kField = 1e-5, kStep = 2e-2;
+// Coefficients fitted to a quick-preset run on PoCL's CPU device (README, "Training progress"): per
+// MLP FLOP (forward + backward), per query and scan point (nearest neighbours, losses), per step
+// (launches), per UNet pixel x channels^1.5 (small convolutions are bound by memory more than FLOPs;
+// checked against the paper preset's step time), per field cell (the diffusion solve), per warm-up step.
+constexpr double kMlp = 1e-10, kPoint = 1e-6, kStep = 2e-2, kUnet = 2.0e-6, kField = 1.3e-4, kWarmupStep = 5e-3;
 }  // namespace
 
 std::vector<JobEstimate::Phase> training_phases(const ModelConfig& cfg, int frames, int Qc, int Qf, int J) {
@@ -28,11 +32,12 @@ std::vector<JobEstimate::Phase> training_phases(const ModelConfig& cfg, int fram
                                : 0;
   if (need_field) {
     const double cells = double(cfg.field.res_xy) * cfg.field.res_xy * cfg.field.res_z;
-    const double warmup = cfg.predicts_weights() ? cfg.fine.lbs_warmup_steps * Qf * lbs_flops * kMlp : 0;
+    const double warmup =
+        cfg.predicts_weights() ? cfg.fine.lbs_warmup_steps * (kWarmupStep + Qf * lbs_flops * kMlp) : 0;
     phases.push_back({"field", 1, cells * kField + warmup});
   }
   const double in = cfg.fine.pose_feat + cfg.fine.geom_feat + 2 + 3;
-  const double unet = B * double(cfg.fine.posmap_res) * cfg.fine.posmap_res * cfg.fine.unet_nf * cfg.fine.unet_nf;
+  const double unet = B * double(cfg.fine.posmap_res) * cfg.fine.posmap_res * std::pow(cfg.fine.unet_nf, 1.5);
   const double step =
       kStep + B * Qf * (decoder_flops(in, cfg.fine.width) + lbs_flops) * kMlp + unet * kUnet + B * (Qf + S) * kPoint;
   phases.push_back({"fine", nb * cfg.fine.epochs, step});
