@@ -35,7 +35,7 @@ fi
 # 2. Installed into the venv's prefix: found with no environment variable.
 cmake --install "$build" --prefix "$venv" > /dev/null
 lib=$(ls "$venv"/lib*/libskirt.so | head -1)
-out=$("$py" -c "import skirt, skirt._lib as l; print(skirt.library_version(), l.lib._name)")
+out=$("$py" -c "import sys, skirt; print(skirt.library_version(), sys.modules['skirt._lib'].lib._name)")
 [ "$out" = "$(sed -n 's/.*SKIRT_VERSION_STRING "\(.*\)"/\1/p' "$venv/include/skirt.h") $lib" ] ||
   fail "import from the install prefix: '$out' (expected the version and $lib)"
 
@@ -48,6 +48,6 @@ grep -q "$work/nowhere/libskirt.so (SKIRT_LIBRARY)" "$work/err.txt" || fail "wro
 # 4. The package's own folder wins over the prefix (a wheel that bundles the library).
 cp "$lib" "$site/skirt/libskirt.so"
 rm -f "$venv"/lib*/libskirt.so*
-out=$("$py" -c "import skirt._lib as l; print(l.lib._name)")
+out=$("$py" -c "import sys, skirt; print(sys.modules['skirt._lib'].lib._name)")
 [ "$out" = "$site/skirt/libskirt.so" ] || fail "package folder: loaded '$out'"
 echo "python import test passed"
