@@ -28,6 +28,8 @@ int main(void) {
   CHECK(strcmp(skirt_version_string(), SKIRT_VERSION_STRING) == 0);
   CHECK(strcmp(skirt_status_string(SKIRT_OK), "success") == 0);
   for (i = 0; i <= 13; ++i) CHECK(skirt_status_string((skirt_status)i)[0] != '\0');
+  /* Any integer a C caller passes (C++ may not even form such a value, so this lives in C). */
+  CHECK(strcmp(skirt_status_string((skirt_status)12345), "unknown status") == 0);
 
   CHECK(skirt_device_count(NULL) == SKIRT_ERROR_INVALID_ARGUMENT);
   CHECK(strstr(skirt_last_error(), "count") != NULL);

@@ -132,10 +132,8 @@ TEST(CapiMisuse, EnumIntegersOutOfRangeAreRefused) {
   skirt_context* c = nullptr;
   EXPECT_EQ(skirt_context_create(&co, &c), SKIRT_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(std::string(skirt_last_error()).find("99"), std::string::npos) << skirt_last_error();
-  // A C caller may pass any integer; calling through an int-typed pointer keeps this C++ test from
-  // loading an out-of-range enum value itself (UBSan's -fsanitize=enum).
-  const auto status_string_of_int = reinterpret_cast<const char* (*)(int32_t)>(&skirt_status_string);
-  EXPECT_STREQ(status_string_of_int(12345), "unknown status");
+  // An unknown status (any integer a C caller passes) is checked in ctest_capi.c: C++ cannot form one
+  // without undefined behaviour.
 }
 
 // INT32_MAX train frames once built 2^31 frames of motion before any check.

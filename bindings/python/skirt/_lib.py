@@ -1,7 +1,7 @@
 """_lib.py: loads libskirt and declares the C API (skirt.h) for ctypes: structs, callback type and
 the argument/return types of every function. Mirrors skirt.h exactly; nothing here is public."""
-from ctypes import (CFUNCTYPE, POINTER, Structure, c_char, c_char_p, c_double, c_float, c_int, c_int32, c_size_t,
-                    c_uint8, c_uint32, c_uint64, c_void_p)
+from ctypes import (CFUNCTYPE, POINTER, Structure, c_char, c_char_p, c_double, c_float, c_int, c_int32, c_int64,
+                    c_size_t, c_uint8, c_uint32, c_uint64, c_void_p)
 
 from . import _find
 
@@ -63,7 +63,7 @@ REGION_COUNT = 5  # SKIRT_REGION_COUNT
 
 class RegionMetrics(Structure):
     _fields_ = [("struct_size", c_uint32), ("frames", c_int32), ("cd", c_double), ("nml", c_double),
-                ("scan_points", ctypes.c_int64 * REGION_COUNT), ("pred_points", ctypes.c_int64 * REGION_COUNT),
+                ("scan_points", c_int64 * REGION_COUNT), ("pred_points", c_int64 * REGION_COUNT),
                 ("s2m", c_double * REGION_COUNT), ("m2s", c_double * REGION_COUNT),
                 ("region_nml", c_double * REGION_COUNT), ("cd_share", c_double * REGION_COUNT)]
 
