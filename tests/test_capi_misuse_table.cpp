@@ -11,6 +11,7 @@
 
 #include <climits>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -945,8 +946,10 @@ std::vector<Row> rows() {
   };
   const std::vector<RenderCase> render_cases = {
       {"struct_size 0", [](skirt_render_options& o) { o.struct_size = 0; }, 50, 0, 0, A, "struct_size"},
-      {"struct_size too small", [](skirt_render_options& o) { o.struct_size = sizeof(skirt_render_options) - 1; }, 50,
-       0, 0, A, "struct_size"},
+      // Callers built before local_spacing pass the older, shorter size: below that is too small.
+      {"struct_size too small",
+       [](skirt_render_options& o) { o.struct_size = offsetof(skirt_render_options, local_spacing) - 1; }, 50, 0, 0, A,
+       "struct_size"},
       {"width 0", [](skirt_render_options& o) { o.width = 0; }, 50, 0, 0, A, "image size"},
       {"huge height", [](skirt_render_options& o) { o.height = INT32_MAX; }, 50, 0, 0, A, "image size"},
       {"NaN yaw", [](skirt_render_options& o) { o.yaw_degrees = kNaN; }, 50, 0, 0, A, "yaw"},
@@ -1090,6 +1093,48 @@ std::vector<Row> rows() {
                      if (n) EXPECT_NE(std::strlen(n), 0u) << v;  // NULL or a real name, never garbage
                    }
                  })});
+  // Meshes (skirt_points_to_mesh and its handle): NULL handles and outputs, too few or NaN points.
+  r.push_back({"skirt_mesh_options_init", "NULL", SKIRT_OK, ok([] { skirt_mesh_options_init(nullptr); })});
+  r.push_back({"skirt_mesh_destroy", "NULL", SKIRT_OK, ok([] { skirt_mesh_destroy(nullptr); })});
+  {
+    static const std::vector<float> pts = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1};
+    static const std::vector<float> nrm = {0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0};
+    r.push_back({"skirt_points_to_mesh", "NULL context", A, [] {
+                   skirt_mesh* m = nullptr;
+                   return skirt_points_to_mesh(nullptr, pts.data(), nrm.data(), 5, nullptr, &m);
+                 }});
+    r.push_back({"skirt_points_to_mesh", "NULL out", A,
+                 [&w] { return skirt_points_to_mesh(w.ctx, pts.data(), nrm.data(), 5, nullptr, nullptr); }});
+    r.push_back({"skirt_points_to_mesh", "NULL normals", A, [&w] {
+                   skirt_mesh* m = nullptr;
+                   return skirt_points_to_mesh(w.ctx, pts.data(), nullptr, 5, nullptr, &m);
+                 }});
+    r.push_back({"skirt_points_to_mesh", "3 points", A, [&w] {
+                   skirt_mesh* m = nullptr;
+                   return skirt_points_to_mesh(w.ctx, pts.data(), nrm.data(), 3, nullptr, &m);
+                 }});
+    r.push_back({"skirt_points_to_mesh", "NaN point", VAL, [&w] {
+                   std::vector<float> p = pts;
+                   p[4] = kNaN;
+                   skirt_mesh* m = nullptr;
+                   return skirt_points_to_mesh(w.ctx, p.data(), nrm.data(), 5, nullptr, &m);
+                 }});
+  }
+  r.push_back({"skirt_mesh_size", "NULL mesh", A, [] {
+                 size_t v = 0, f = 0;
+                 return skirt_mesh_size(nullptr, &v, &f);
+               }});
+  r.push_back({"skirt_mesh_vertices", "NULL mesh", A, [] {
+                 float p[3], n[3];
+                 return skirt_mesh_vertices(nullptr, p, n, 3);
+               }});
+  r.push_back({"skirt_mesh_faces", "NULL mesh", A, [] {
+                 int32_t f[3];
+                 return skirt_mesh_faces(nullptr, f, 3);
+               }});
+  r.push_back({"skirt_mesh_write", "NULL mesh", A, [] { return skirt_mesh_write(nullptr, "/tmp/x.ply"); }});
+  r.push_back(
+      {"skirt_mesh_render_png", "NULL mesh", A, [] { return skirt_mesh_render_png(nullptr, nullptr, "/tmp/x.png"); }});
   return r;
 }
 
