@@ -18,6 +18,7 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="ray is not installed (run_tests.sh cluster installs it from PyPI)")
 import skirt  # noqa: E402
+import skirt.cluster  # noqa: E402
 
 TINY = {"scan_points": 1500, "checkpoint_every": 1,
         "coarse": {"query_res": 32, "epochs": 2, "code_dim": 16, "width": 32},
@@ -123,9 +124,10 @@ def test_three_subjects_one_killed_resumes(cluster, tmp_path):
     starts = [x for x in a if "pid" in x]
     assert len(starts) == 2 and starts[0]["pid"] == killed and starts[1]["pid"] != killed, a
     assert "fine.ckpt" in starts[1]["checkpoints"], a
-    firsts = [x for x in a if x.get("attempt") == 2 and "first_stage" in x]
-    assert firsts and firsts[0]["first_stage"] == "fine" and firsts[0]["first_fraction"] >= 1.0 / TINY["fine"][
-        "epochs"], a
+    # Its second attempt never reported the (finished) coarse stage, and its fine stage began past epoch 1.
+    second = {x["first_of_stage"]: x for x in a if x.get("attempt") == 2 and "first_of_stage" in x}
+    assert "coarse" not in second and "fine" in second, a
+    assert skirt.cluster.first_epoch(second["fine"]["message"]) >= 2, a
     assert rows["alice"]["attempts"] == 2 and rows["alice"]["resumed"] is True, rows["alice"]
     for name in ("bob", "carol"):
         assert rows[name]["attempts"] == 1 and rows[name]["resumed"] is False, rows[name]

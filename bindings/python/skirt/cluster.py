@@ -12,6 +12,7 @@ prints progress read from each subject's progress.json. Ray (PyPI `ray`) is need
 import argparse
 import json
 import os
+import re
 import socket
 import sys
 import tempfile
@@ -77,6 +78,12 @@ def attempts_of(folder):
     return out
 
 
+def first_epoch(message):
+    """The epoch number (1-based) in a training progress message ("epoch 3/10 step ..."), else 0."""
+    m = re.match(r"epoch (\d+)/", message or "")
+    return int(m.group(1)) if m else 0
+
+
 def train_subject(dataset, folder, preset, method, overrides):
     """One subject's whole job: train (resuming from its checkpoints), evaluate on the test split, save.
     Runs inside a Ray worker (or directly); returns the summary row."""
@@ -93,13 +100,14 @@ def train_subject(dataset, folder, preset, method, overrides):
     _append_line(att_path, {"attempt": attempt, "pid": os.getpid(), "host": socket.gethostname(),
                             "start": time.time(), "checkpoints": found})
     t0 = earlier[0]["start"] if earlier else time.time()  # "seconds": since the first attempt began
-    first = {}
+    first = {}  # stage -> (fraction, message) of this attempt's first progress report in it
     last_write = [0.0]
 
     def progress(stage, fraction, message):
-        if not first:
-            first.update(stage=stage, fraction=fraction)
-            _append_line(att_path, {"attempt": attempt, "first_stage": stage, "first_fraction": fraction})
+        if stage not in first:
+            first[stage] = (fraction, message)
+            _append_line(att_path, {"attempt": attempt, "first_of_stage": stage, "fraction": fraction,
+                                    "message": message})
         now = time.time()
         if now - last_write[0] > 1.0:
             last_write[0] = now
@@ -117,7 +125,8 @@ def train_subject(dataset, folder, preset, method, overrides):
             avatar.save(avatar_path)
         with avatar:
             m = avatar.evaluate(ctx, data, "test")
-    resumed = bool(found) and bool(first) and (first["stage"] != "coarse" or first["fraction"] > 0.0)
+    # Resumed: checkpoints were there and the run skipped epochs (the coarse stage, or its first epoch).
+    resumed = bool(found) and bool(first) and ("coarse" not in first or first_epoch(first["coarse"][1]) > 1)
     return {"subject": os.path.basename(folder), "status": "done", "attempts": attempt, "resumed": resumed,
             "epochs": cfg.get("fine", {}).get("epochs"), "cd_1e4": m.cd * 1e4, "nml_1e1": m.nml * 10,
             "seconds": round(time.time() - t0, 1), "message": ""}
