@@ -5,20 +5,8 @@
 # Usage: scripts/san_build.sh <cmake --build target>...
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh >/dev/null
-PKGS=(clang-14 libclang-rt-14-dev libomp-14-dev)
-missing=()
-for p in "${PKGS[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "[san_build] installing: ${missing[*]}"
-  SUDO=""
-  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+# clang-14 with its sanitizer runtimes, and OpenMP's headers for clang (lib/field/diffusion.cpp).
+bash scripts/setup.sh clang-14 libclang-rt-14-dev libomp-14-dev >/dev/null
 launcher=()
 command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 # Only the tests the sanitizer stage runs are configured (scripts/test_sanitize.sh lists them).

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # setup.sh: installs skirt's build and test dependencies from Debian's archive, idempotently and
 # non-interactively. Safe to run repeatedly; does nothing when everything is already present.
+# Usage: setup.sh [extra Debian packages...] (the sanitizer and Rusticl stages add theirs this way)
 set -euo pipefail
 
 PKGS=(
@@ -12,6 +13,7 @@ PKGS=(
   nlohmann-json3-dev libcli11-dev libfmt-dev libpng-dev zlib1g-dev
   assimp-testmodels
   python3 python3-venv python3-pip
+  "$@"
 )
 
 missing=()

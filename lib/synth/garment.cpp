@@ -320,52 +320,45 @@ Garment offset_garment(const BuildBody& bb, const std::string& name, const std::
   return g;
 }
 
-// The T-shirt: short sleeves, close to the body, the hem above the hips.
-Garment tshirt_garment(const BuildBody& bb, const Landmarks& L) {
-  const float hem_y = L.hip_y - 0.06f, top_y = L.shoulder_y + 0.15f;  // the neck hole and head mask cut the top
-  const float sleeve_x = L.shoulder_x + 0.45f * (L.elbow_x - L.shoulder_x);
-  return offset_garment(
-      bb, "tshirt",
-      [&](const float* p) {
-        const float r = std::hypot(p[0], p[2] - L.neck_z);
-        const bool neck_hole = p[1] > L.neck_y - 0.06f && r < 0.085f;
-        return p[1] >= hem_y && p[1] <= top_y && std::abs(p[0]) <= sleeve_x && !neck_hole;
-      },
-      [&](const float* p) {
-        const float sleeve = clamp01((std::abs(p[0]) - L.shoulder_x) / 0.08f);
-        const float down = clamp01((L.shoulder_y + 0.04f - p[1]) / 0.15f);
-        const float hem = clamp01((L.chest_y - p[1]) / (L.chest_y - hem_y));
-        return 0.008f + (1.f - sleeve) * (0.012f * down + 0.025f * hem) + sleeve * 0.02f;
-      },
-      [&](const float* p, const float* n) {
-        return n[1] > 0.55f && p[1] > L.shoulder_y - 0.02f && std::abs(p[0]) < L.shoulder_x + 0.03f;
-      },
-      0.006f);
-}
+// A top (offset of the torso and upper arms): where it ends and how far it stands off the body.
+struct TopSpec {
+  const char* name;
+  float hem_drop;      // hem height below the hip joints (m)
+  float sleeve_reach;  // sleeve end as a fraction of the shoulder -> elbow span
+  float neck_drop, neck_radius;
+  float base, down, hem, sleeve;  // offsets (m): everywhere, below the shoulders, towards the hem, on sleeves
+  bool hem_quadratic;             // the hem offset grows with the square of the way down (a flare)
+  float thickness;
+};
 
+// The T-shirt: short sleeves, close to the body, the hem above the hips.
+constexpr TopSpec kTshirt = {"tshirt", 0.06f, 0.45f, 0.06f, 0.085f, 0.008f, 0.012f, 0.025f, 0.02f, false, 0.006f};
 // The loose jacket: sleeves past the elbow, a wide neck, standing off the chest by 3 cm and flaring to
 // 7 cm at a hem 8 cm below the hip joints (just above the legs' branch point), so it hangs over the
 // buttocks and the tops of both thighs.
-Garment jacket_garment(const BuildBody& bb, const Landmarks& L) {
-  const float hem_y = L.hip_y - 0.08f, top_y = L.shoulder_y + 0.15f;
-  const float sleeve_x = L.shoulder_x + 1.25f * (L.elbow_x - L.shoulder_x);
+constexpr TopSpec kJacket = {"jacket", 0.08f, 1.25f, 0.08f, 0.1f, 0.01f, 0.02f, 0.04f, 0.028f, true, 0.007f};
+
+Garment top_garment(const BuildBody& bb, const Landmarks& L, const TopSpec& t) {
+  const float hem_y = L.hip_y - t.hem_drop, top_y = L.shoulder_y + 0.15f;  // the neck hole and head mask cut the top
+  const float sleeve_x = L.shoulder_x + t.sleeve_reach * (L.elbow_x - L.shoulder_x);
   return offset_garment(
-      bb, "jacket",
+      bb, t.name,
       [&](const float* p) {
         const float r = std::hypot(p[0], p[2] - L.neck_z);
-        const bool neck_hole = p[1] > L.neck_y - 0.08f && r < 0.1f;
+        const bool neck_hole = p[1] > L.neck_y - t.neck_drop && r < t.neck_radius;
         return p[1] >= hem_y && p[1] <= top_y && std::abs(p[0]) <= sleeve_x && !neck_hole;
       },
       [&](const float* p) {
         const float sleeve = clamp01((std::abs(p[0]) - L.shoulder_x) / 0.08f);
         const float down = clamp01((L.shoulder_y + 0.04f - p[1]) / 0.15f);
         const float hem = clamp01((L.chest_y - p[1]) / (L.chest_y - hem_y));
-        return 0.01f + (1.f - sleeve) * (0.02f * down + 0.04f * hem * hem) + sleeve * 0.028f;
+        return t.base + (1.f - sleeve) * (t.down * down + t.hem * (t.hem_quadratic ? hem * hem : hem)) +
+               sleeve * t.sleeve;
       },
       [&](const float* p, const float* n) {
         return n[1] > 0.55f && p[1] > L.shoulder_y - 0.02f && std::abs(p[0]) < L.shoulder_x + 0.03f;
       },
-      0.007f);
+      t.thickness);
 }
 
 }  // namespace
@@ -455,7 +448,7 @@ Outfit make_outfit(const body::BodyModel& m, OutfitKind kind, float res) {
                    0.018f * clamp01((L.hip_y - p[1]) / (L.hip_y - L.ankle_y));
           },
           [&](const float* p, const float*) { return p[1] > waist_y - 0.025f; }, 0.005f));
-      o.garments.push_back(jacket ? jacket_garment(bb, L) : tshirt_garment(bb, L));
+      o.garments.push_back(top_garment(bb, L, jacket ? kJacket : kTshirt));
       break;
     }
   }
