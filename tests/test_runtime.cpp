@@ -305,20 +305,23 @@ TEST(Runtime, WrapsAHostContextAndRetainsIt) {
   cl_context ctx = base.context();
   cl_command_queue q = base.queue();
   cl_uint before = 0, during = 0, after = 0;
+  const bool counts_exact = base.info().platform_name.find("Portable Computing Language") != std::string::npos;
   clGetContextInfo(ctx, CL_CONTEXT_REFERENCE_COUNT, sizeof(before), &before, nullptr);
   {
     RuntimeOptions o;
     o.apply_tuning = false;
     auto rt = Runtime::wrap(ctx, q, o);
     clGetContextInfo(ctx, CL_CONTEXT_REFERENCE_COUNT, sizeof(during), &during, nullptr);
-    EXPECT_EQ(during, before + 1);
+    // The spec calls the count "immediately stale"; PoCL's is exact, Rusticl's counts its own internal
+    // references too, so the exact checks are PoCL's (elsewhere the wrap must still work and release).
+    if (counts_exact) EXPECT_EQ(during, before + 1);
     EXPECT_EQ(rt->info().device, base.device());
     Buffer b(*rt, 16);
     b.fill(*rt, 3.f);
     EXPECT_EQ(b.to_vector(*rt)[3], 3.f);
   }
   clGetContextInfo(ctx, CL_CONTEXT_REFERENCE_COUNT, sizeof(after), &after, nullptr);
-  EXPECT_EQ(after, before);
+  if (counts_exact) EXPECT_EQ(after, before);
   EXPECT_THROW(Runtime::wrap(nullptr, q), Error);
 }
 
