@@ -13,9 +13,12 @@
 namespace skirt::test {
 
 Runtime& runtime() {
-  static std::unique_ptr<Runtime> rt;
+  // Never destroyed: releasing OpenCL objects from a static destructor runs after some drivers have torn
+  // down their own state (Mesa 22.3's Rusticl then hangs or double-frees at exit). Still reachable, so
+  // LeakSanitizer does not count it.
+  static Runtime* rt = nullptr;
   static std::once_flag once;
-  std::call_once(once, [] { rt = Runtime::create(DeviceSelector{}); });
+  std::call_once(once, [] { rt = Runtime::create(DeviceSelector{}).release(); });
   return *rt;
 }
 
