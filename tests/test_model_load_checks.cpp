@@ -117,8 +117,11 @@ TEST(ConfigKeys, FieldBlendIsOptionalInStoredConfigsAndRangeChecked) {
   ASSERT_TRUE(j["field"].contains("blend"));
   j["field"].erase("blend");
   EXPECT_EQ(config_from_json(j, "old.avatar", ErrorCode::kFormat).field.blend, 0.f);
-  expect_error([] { make_config("quick", "skirt", {{"field", {{"blend", 2.0}}}}, "o.json"); },
-               ErrorCode::kInvalidArgument, {"o.json", "field.blend"});
+  expect_error(
+      [] {
+        make_config("quick", "skirt", {{"field", {{"blend", 2.0}}}}, "o.json");
+      },
+      ErrorCode::kInvalidArgument, {"o.json", "field.blend"});
 }
 
 TEST(JsonNumbers, OutOfRangeNumbersAreFormatOrArgumentErrors) {

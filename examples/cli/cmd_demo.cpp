@@ -90,7 +90,8 @@ void write_reports(const std::string& dir, const std::string& outfit, const std:
         "by normal).\n";
   html << "</table><p>Points are drawn as splats at each point's own spacing (its kNN radius). Meshes: screened "
           "Poisson reconstruction of the predicted points (5 mm grid), <code>ply/&lt;method&gt;/frame_XXXX_mesh.ply"
-          "</code> for the frames shown.</p><p>Predicted point clouds of every test frame: <code>ply/&lt;method&gt;/frame_XXXX.ply</code> "
+          "</code> for the frames shown.</p><p>Predicted point clouds of every test frame: "
+          "<code>ply/&lt;method&gt;/frame_XXXX.ply</code> "
           "(binary, normals, coloured by normal).</p></body></html>\n";
   md.close();
   html.close();

@@ -90,10 +90,9 @@ inline void need(const void* p, const char* what) {
 inline void need_finite(const float* p, size_t n, const char* what, size_t per = 0) {
   for (size_t i = 0; i < n; ++i)
     if (!std::isfinite(p[i]))
-      skirt::fail(skirt::ErrorCode::kInvalidValue,
-                  per ? std::string(what) + ": frame " + std::to_string(i / per) + ", value " + std::to_string(i % per) +
-                            " is NaN/Inf"
-                      : std::string(what) + "[" + std::to_string(i) + "] is NaN/Inf");
+      skirt::fail(skirt::ErrorCode::kInvalidValue, per ? std::string(what) + ": frame " + std::to_string(i / per) +
+                                                             ", value " + std::to_string(i % per) + " is NaN/Inf"
+                                                       : std::string(what) + "[" + std::to_string(i) + "] is NaN/Inf");
 }
 
 // Throws kInvalidSize when a caller's point count is beyond any real cloud (so that 3 * n cannot wrap and

@@ -488,8 +488,8 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_mesh_faces(const skirt_mesh* mesh, 
 /* Writes binary PLY or OBJ by the path's extension (.ply / .obj), through a temp file and a rename. */
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_mesh_write(const skirt_mesh* mesh, const char* path);
 /* Renders the mesh (framed as skirt_render_points frames its vertices; options may be NULL) to a PNG. */
-SKIRT_API SKIRT_NODISCARD skirt_status skirt_mesh_render_png(const skirt_mesh* mesh, const skirt_render_options* options,
-                                                             const char* path);
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_mesh_render_png(const skirt_mesh* mesh,
+                                                             const skirt_render_options* options, const char* path);
 
 /* ---- Motion ------------------------------------------------------------------------------------ */
 /* A pose sequence for a body: read from a BVH clip (e.g. CMU motion capture, retargeted to the body's

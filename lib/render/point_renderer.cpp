@@ -181,7 +181,8 @@ Image render_points(const float* xyz, const float* normals, size_t n, const Came
   const long ln = static_cast<long>(n);
 #pragma omp parallel for schedule(static)
   for (long i = 0; i < ln; ++i) {
-    projected[i] = make_splat(view, xyz + 3 * i, normals ? normals + 3 * i : nullptr, local.empty() ? radius : local[i]);
+    projected[i] =
+        make_splat(view, xyz + 3 * i, normals ? normals + 3 * i : nullptr, local.empty() ? radius : local[i]);
   }
 
   // Bin copies of the splats by the tiles they touch (counting sort), so that each tile reads its
