@@ -43,7 +43,7 @@ const std::map<std::string, Run>& targets() {
                                                {"ply", skirt_fuzz::run_ply},
                                                {"png", skirt_fuzz::run_png},
                                                {"resynth", skirt_fuzz::run_resynth},
-                                               {"smpl", skirt_fuzz::run_smpl},
+                                               {"body_npz", skirt_fuzz::run_smpl},
                                                {"subject", skirt_fuzz::run_subject}};
   return t;
 }
