@@ -12,6 +12,6 @@ command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=cca
 # Only the tests the sanitizer stage runs are configured (scripts/test_sanitize.sh lists them).
 CC=clang-14 CXX=clang++-14 cmake -S . -B build-san -DCMAKE_BUILD_TYPE=Debug -DSKIRT_SANITIZE=ON -DSKIRT_BUILD_FUZZ=ON \
   -DSKIRT_BUILD_BENCH=OFF -DSKIRT_BUILD_EXAMPLES=OFF -DSKIRT_BUILD_TESTS=ON \
-  -DSKIRT_TEST_FILTER="^(test_io_|test_capi_misuse$|test_capi_core$|test_model_load_checks$|test_kernels_nan$|test_fuzz_regressions$)" \
+  -DSKIRT_TEST_FILTER="^(test_io_|test_capi_misuse$|test_capi_misuse_table$|test_capi_core$|test_model_load_checks$|test_kernels_nan$|test_fuzz_regressions$)" \
   "${launcher[@]}" >/dev/null
 cmake --build build-san -j"$(nproc)" --target "$@"

@@ -12,8 +12,8 @@ foreach(src ${SKIRT_TEST_SOURCES})
   endif()
   if(name MATCHES "^test_capi")
     # C API tests link the shared library like a host application: public headers only.
-    add_executable(${name} ${src})
-    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)  # header-only helpers
+    add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/support/raw_enums.c)
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)  # helpers
     target_link_libraries(${name} PRIVATE skirt GTest::gtest GTest::gtest_main)
   else()
     add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "file_bytes.hpp"
+#include "raw_enums.h"
 #include "skirt.h"
 
 namespace fs = std::filesystem;
@@ -237,13 +238,11 @@ TEST_F(CapiDatasetChecks, OutOfRangeSplitIntegersAreRefused) {
   ASSERT_EQ(skirt_dataset_frame_count(ds_, SKIRT_SPLIT_TRAIN, &frames), SKIRT_OK);
   EXPECT_EQ(frames, 2);
   for (const int32_t bad : {2, -1, 7}) {
-    skirt_split split;
-    std::memcpy(&split, &bad, sizeof split);
-    EXPECT_EQ(skirt_dataset_frame_count(ds_, split, &frames), SKIRT_ERROR_INVALID_ARGUMENT) << bad;
+    EXPECT_EQ(raw_dataset_frame_count(ds_, bad, &frames), SKIRT_ERROR_INVALID_ARGUMENT) << bad;
     EXPECT_NE(std::string(skirt_last_error()).find("unknown split " + std::to_string(bad)), std::string::npos)
         << skirt_last_error();
     size_t count = 0;
-    EXPECT_EQ(skirt_dataset_scan(ds_, split, 0, nullptr, nullptr, 0, &count), SKIRT_ERROR_INVALID_ARGUMENT) << bad;
+    EXPECT_EQ(raw_dataset_scan(ds_, bad, 0, nullptr, nullptr, 0, &count), SKIRT_ERROR_INVALID_ARGUMENT) << bad;
   }
 }
 

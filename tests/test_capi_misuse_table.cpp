@@ -4,7 +4,6 @@
 // Each row expects a status (and, for failures, a message holding a fragment); a crash or a hang fails
 // the suite. A last test parses skirt.h and fails for any function that has no row here. Linked like a
 // host application (public library only); fast and leak-free so that it runs under ASan + UBSan.
-#include <dlfcn.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -23,6 +22,7 @@
 #include <vector>
 
 #include "file_bytes.hpp"
+#include "raw_enums.h"
 #include "skirt.h"
 
 #ifndef SKIRT_HEADER
@@ -160,11 +160,8 @@ std::vector<Row> rows() {
   r.push_back({"skirt_version_patch", "plain", SKIRT_OK, ok([] { EXPECT_GE(skirt_version_patch(), 0); })});
   r.push_back({"skirt_version_string", "plain", SKIRT_OK, ok([] { EXPECT_NE(skirt_version_string(), nullptr); })});
   r.push_back({"skirt_status_string", "out-of-range integers", SKIRT_OK, ok([] {
-                 for (const int32_t v : {-1, 14, INT32_MAX, INT32_MIN}) {
-                   skirt_status s;
-                   std::memcpy(&s, &v, sizeof s);
-                   EXPECT_STREQ(skirt_status_string(s), "unknown status") << v;
-                 }
+                 for (const int32_t v : {-1, 14, INT32_MAX, INT32_MIN})
+                   EXPECT_STREQ(raw_status_string(v), "unknown status") << v;
                })});
   r.push_back({"skirt_last_error", "never NULL", SKIRT_OK, ok([] { EXPECT_NE(skirt_last_error(), nullptr); })});
   r.push_back({"skirt_device_info_init", "NULL", SKIRT_OK, ok([] { skirt_device_info_init(nullptr); })});
@@ -571,9 +568,7 @@ std::vector<Row> rows() {
   r.push_back({"skirt_dataset_open", "NULL out", A, [&w] { return skirt_dataset_open(w.folder.c_str(), nullptr); },
                "out is NULL"});
   r.push_back({"skirt_dataset_destroy", "NULL", SKIRT_OK, ok([] { skirt_dataset_destroy(nullptr); })});
-  skirt_split bad_split;
-  const int32_t bad_split_int = 5;
-  std::memcpy(&bad_split, &bad_split_int, sizeof bad_split);
+  const int32_t bad_split = 5;
   r.push_back({"skirt_dataset_frame_count", "NULL dataset", A,
                [] {
                  int32_t f = 0;
@@ -585,7 +580,7 @@ std::vector<Row> rows() {
   r.push_back({"skirt_dataset_frame_count", "split out of range", A,
                [&w, bad_split] {
                  int32_t f = 0;
-                 return skirt_dataset_frame_count(w.ds, bad_split, &f);
+                 return raw_dataset_frame_count(w.ds, bad_split, &f);
                },
                "unknown split"});
   r.push_back({"skirt_dataset_scan", "NULL count", A,
@@ -614,7 +609,7 @@ std::vector<Row> rows() {
   r.push_back({"skirt_dataset_scan", "split out of range", A,
                [&w, bad_split] {
                  size_t c = 0;
-                 return skirt_dataset_scan(w.ds, bad_split, 0, nullptr, nullptr, 0, &c);
+                 return raw_dataset_scan(w.ds, bad_split, 0, nullptr, nullptr, 0, &c);
                },
                "unknown split"});
   r.push_back({"skirt_dataset_joint_count", "NULL dataset", A,
@@ -1082,17 +1077,13 @@ std::vector<Row> rows() {
                  },
                  "stride"});
 
-  // Functions newer than this file's rows, looked up at run time so the file builds either way (the
-  // body-region metrics landed on main beside this branch): called with NULL / out-of-range arguments.
-  if (auto* init = reinterpret_cast<void (*)(void*)>(::dlsym(RTLD_DEFAULT, "skirt_region_metrics_init")))
-    r.push_back({"skirt_region_metrics_init", "NULL", SKIRT_OK, ok([init] { init(nullptr); })});
-  if (auto* name = reinterpret_cast<const char* (*)(int32_t)>(::dlsym(RTLD_DEFAULT, "skirt_region_name")))
-    r.push_back({"skirt_region_name", "out-of-range regions", SKIRT_OK, ok([name] {
-                   for (const int32_t v : {-1, 64, INT32_MAX, INT32_MIN}) {
-                     const char* n = name(v);
-                     if (n) EXPECT_NE(std::strlen(n), 0u) << v;  // NULL or a real name, never garbage
-                   }
-                 })});
+  // Body-region metrics: the init with NULL, names of out-of-range regions.
+  r.push_back({"skirt_region_metrics_init", "NULL", SKIRT_OK, ok([] { skirt_region_metrics_init(nullptr); })});
+  r.push_back({"skirt_region_name", "out-of-range regions", SKIRT_OK, ok([] {
+                 for (const int32_t v : {-1, SKIRT_REGION_COUNT, 64, INT32_MAX, INT32_MIN})
+                   EXPECT_EQ(skirt_region_name(v), nullptr) << v;  // the header's promise
+                 EXPECT_STREQ(skirt_region_name(0), "torso");
+               })});
   // Meshes (skirt_points_to_mesh and its handle): NULL handles and outputs, too few or NaN points.
   r.push_back({"skirt_mesh_options_init", "NULL", SKIRT_OK, ok([] { skirt_mesh_options_init(nullptr); })});
   r.push_back({"skirt_mesh_destroy", "NULL", SKIRT_OK, ok([] { skirt_mesh_destroy(nullptr); })});

@@ -103,7 +103,7 @@ void check_animate_args(const skirt_context* ctx, const skirt_avatar* a, const f
 // skirt_avatar_evaluate(_upsampled, _ex): the metrics of a split, of upsampled clouds when u is not
 // null; fn (may be null) gets the progress and may cancel.
 void evaluate_split(skirt_context* ctx, skirt_avatar* a, const skirt_body* body, const skirt_dataset* ds,
-                    skirt_split split, const skirt::model::UpsampleOptions* u, skirt_metrics* out,
+                    const skirt_split& split, const skirt::model::UpsampleOptions* u, skirt_metrics* out,
                     skirt_progress_fn fn = nullptr, void* user = nullptr) {
   need_ctx(ctx);
   need_avatar(a);

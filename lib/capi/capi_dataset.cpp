@@ -61,7 +61,9 @@ void need_ds(const skirt_dataset* d) {
   if (!d) skirt::fail(ErrorCode::kInvalidArgument, "dataset handle is NULL");
 }
 
-const skirt::model::CaptureFrame& frame_of(const skirt_dataset* d, skirt_split split, int32_t frame) {
+// split by reference: a C caller's out-of-range value may not be loaded as the enum (checked_split
+// reads its bytes).
+const skirt::model::CaptureFrame& frame_of(const skirt_dataset* d, const skirt_split& split, int32_t frame) {
   need_ds(d);
   const auto& c = d->split(checked_split(split));
   if (frame < 0 || frame >= static_cast<int32_t>(c.frames.size()))

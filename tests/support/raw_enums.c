@@ -1,0 +1,13 @@
+/* raw_enums.c: forwards integers to the C API's enum parameters; see raw_enums.h for why this is C. */
+#include "raw_enums.h"
+
+const char* raw_status_string(int32_t status) { return skirt_status_string((skirt_status)status); }
+
+skirt_status raw_dataset_frame_count(const skirt_dataset* dataset, int32_t split, int32_t* frames) {
+  return skirt_dataset_frame_count(dataset, (skirt_split)split, frames);
+}
+
+skirt_status raw_dataset_scan(const skirt_dataset* dataset, int32_t split, int32_t frame, float* points, float* normals,
+                              size_t capacity, size_t* count) {
+  return skirt_dataset_scan(dataset, (skirt_split)split, frame, points, normals, capacity, count);
+}
