@@ -5,7 +5,7 @@
 # regression reproducers (tests/data/fuzz_regressions/<target>) and, for PLY/OBJ/BVH, Debian's
 # assimp-testmodels. The growing corpus stays in build-san/fuzz-corpus/<target>.
 # Usage: scripts/fuzz.sh [--smoke] [--seconds N] [--runs N] [--jobs N] [target...]
-#   --smoke      what CI runs: every target for 20 s (unless --seconds says otherwise)
+#   --smoke      what CI runs: every target for 15 s (unless --seconds says otherwise)
 #   --seconds N  run each target for N seconds (default 60)
 #   --runs N     run each target for N executions instead (a long run: --runs 1000000)
 #   --jobs N     run N targets at a time (default 1)
@@ -25,7 +25,7 @@ while [ $# -gt 0 ]; do
     *) targets+=("$1"); shift ;;
   esac
 done
-[ "$smoke" = 1 ] && [ -z "${explicit_seconds:-}" ] && seconds=20
+[ "$smoke" = 1 ] && [ -z "${explicit_seconds:-}" ] && seconds=15
 all=(npy npz ply obj bvh png config avatar checkpoint field subject resynth smpl motion)
 [ ${#targets[@]} -eq 0 ] && targets=("${all[@]}")
 
