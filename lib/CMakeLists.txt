@@ -6,6 +6,10 @@ set(SKIRT_ROOMS "runtime;io;nn;geometry;body;field;mesh;model;synth;render" CACH
 if("body" IN_LIST SKIRT_ROOMS AND "field" IN_LIST SKIRT_ROOMS AND NOT "mesh" IN_LIST SKIRT_ROOMS)
   list(APPEND SKIRT_ROOMS mesh)
 endif()
+# base (errors, files, checksums, the clock, the portable RNG) is the ground floor every room stands on.
+if(NOT "base" IN_LIST SKIRT_ROOMS)
+  list(PREPEND SKIRT_ROOMS base)
+endif()
 set(SKIRT_CORE_SOURCES "")
 foreach(room ${SKIRT_ROOMS})
   file(GLOB_RECURSE room_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.cpp)

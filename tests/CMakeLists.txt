@@ -43,6 +43,9 @@ endforeach()
 add_test(NAME exported_symbols COMMAND ${CMAKE_COMMAND} -DLIB=$<TARGET_FILE:skirt> -DNM=${CMAKE_NM}
   -P ${PROJECT_SOURCE_DIR}/cmake/check_exports.cmake)
 
+# Every room of lib/ includes only the rooms docs/architecture.md's floor table lets it stand on.
+add_test(NAME include_floors COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_floors.cmake)
+
 # The minimal embedding examples (examples/c, examples/cpp) run end to end on a tiny dataset and config.
 if(TARGET skirt_minimal_c)
   foreach(lang c cpp)

@@ -6,10 +6,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "base/error.hpp"
 #include "body/posing.hpp"
 #include "body/procedural_body.hpp"
 #include "runtime/buffer.hpp"
-#include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "test_body_chain.hpp"
 #include "test_support.hpp"

@@ -7,10 +7,10 @@
 #include <cmath>
 #include <iostream>
 
+#include "base/error.hpp"
 #include "body/posing.hpp"
 #include "body/posmap.hpp"
 #include "body/procedural_body.hpp"
-#include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "test_body_chain.hpp"
 #include "test_support.hpp"

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "base/error.hpp"
 #include "body/mesh_marching_cubes.hpp"
 #include "body/mesh_normals.hpp"
 #include "body/mesh_ops.hpp"
@@ -22,7 +23,6 @@
 #include "body/mesh_uv_pack.hpp"
 #include "body/procedural_body.hpp"
 #include "body/procedural_shape.hpp"
-#include "runtime/error.hpp"
 #include "test_support.hpp"
 
 namespace skirt::body {

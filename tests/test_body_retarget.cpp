@@ -8,12 +8,12 @@
 #include <filesystem>
 #include <iostream>
 
+#include "base/error.hpp"
 #include "body/posing.hpp"
 #include "body/procedural_body.hpp"
 #include "body/retarget.hpp"
 #include "io/bvh.hpp"
 #include "io/npy.hpp"
-#include "runtime/error.hpp"
 #include "test_support.hpp"
 
 namespace skirt::body {

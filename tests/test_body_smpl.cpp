@@ -8,12 +8,12 @@
 #include <fstream>
 #include <functional>
 
+#include "base/error.hpp"
 #include "body/posing.hpp"
 #include "body/smpl_loader.hpp"
 #include "io/npy.hpp"
 #include "io/obj.hpp"
 #include "io/zip.hpp"
-#include "runtime/error.hpp"
 #include "test_body_chain.hpp"
 #include "test_support.hpp"
 

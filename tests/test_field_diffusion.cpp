@@ -6,12 +6,12 @@
 #include <cmath>
 #include <random>
 
+#include "base/error.hpp"
 #include "body/procedural_body.hpp"
 #include "field/closest_point.hpp"
 #include "field/diffusion.hpp"
 #include "field/inside_mask.hpp"
 #include "field/triangle_bvh.hpp"
-#include "runtime/error.hpp"
 #include "test_field_support.hpp"
 #include "test_support.hpp"
 

@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "field/field_file.hpp"
 #include "field/lbs_field.hpp"
 #include "runtime/buffer.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 #include "runtime/runtime.hpp"
 #include "test_field_support.hpp"
 #include "test_support.hpp"

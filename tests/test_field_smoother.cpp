@@ -7,12 +7,12 @@
 #include <cmath>
 #include <random>
 
+#include "base/error.hpp"
 #include "body/procedural_body.hpp"
 #include "field/diffusion.hpp"
 #include "field/field_query.hpp"
 #include "field/smoother.hpp"
 #include "field/smoother_device.hpp"
-#include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "test_field_support.hpp"
 #include "test_support.hpp"

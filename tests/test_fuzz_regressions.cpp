@@ -9,6 +9,7 @@
 #include "test_support.hpp"
 
 #define SKIRT_FUZZ_NO_MAIN
+#include "base/fsutil.hpp"
 #include "fuzz/fuzz_avatar.cpp"
 #include "fuzz/fuzz_bvh.cpp"
 #include "fuzz/fuzz_checkpoint.cpp"
@@ -23,7 +24,6 @@
 #include "fuzz/fuzz_resynth.cpp"
 #include "fuzz/fuzz_smpl.cpp"
 #include "fuzz/fuzz_subject.cpp"
-#include "runtime/fsutil.hpp"
 
 namespace fs = std::filesystem;
 

@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "base/error.hpp"
 #include "geometry/adaptive_weights.hpp"
 #include "geometry/loss_reference.hpp"
 #include "geometry/losses.hpp"
@@ -16,7 +17,6 @@
 #include "geometry/nn_grid.hpp"
 #include "geometry/nn_reference.hpp"
 #include "geometry/point_batch.hpp"
-#include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "test_support.hpp"
 

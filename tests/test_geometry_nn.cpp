@@ -7,10 +7,10 @@
 #include <random>
 #include <vector>
 
+#include "base/error.hpp"
 #include "geometry/nn_grid.hpp"
 #include "geometry/nn_reference.hpp"
 #include "geometry/point_batch.hpp"
-#include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "test_support.hpp"
 

@@ -9,9 +9,9 @@
 #include <initializer_list>
 #include <sstream>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/bvh.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 #include "test_support.hpp"
 
 namespace skirt::io {

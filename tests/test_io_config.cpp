@@ -4,10 +4,10 @@
 
 #include <initializer_list>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/json_config.hpp"
 #include "io/png.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 #include "test_support.hpp"
 
 namespace skirt::io {

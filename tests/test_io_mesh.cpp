@@ -11,10 +11,10 @@
 #include <initializer_list>
 #include <sstream>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/obj.hpp"
 #include "io/ply.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 #include "test_support.hpp"
 
 namespace skirt::io {

@@ -8,10 +8,10 @@
 #include <fstream>
 #include <initializer_list>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/npy.hpp"
 #include "io/zip.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 #include "test_support.hpp"
 
 namespace skirt::io {

@@ -15,11 +15,11 @@
 #include <thread>
 #include <vector>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/npy.hpp"
 #include "io/ply.hpp"
 #include "io/zip.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 #include "test_support.hpp"
 
 namespace skirt::io {

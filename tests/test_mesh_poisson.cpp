@@ -8,11 +8,11 @@
 #include <cstdio>
 #include <random>
 
+#include "base/error.hpp"
 #include "body/mesh_topology.hpp"
 #include "field/smoother_device.hpp"
 #include "mesh/poisson.hpp"
 #include "mesh/poisson_device.hpp"
-#include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "test_support.hpp"
 

@@ -11,6 +11,8 @@
 #include <limits>
 #include <string>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "body/procedural_body.hpp"
 #include "body/smpl_loader.hpp"
 #include "bounded_child.hpp"
@@ -19,8 +21,6 @@
 #include "model/binfile.hpp"
 #include "model/config.hpp"
 #include "model/trainer.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 #include "test_support.hpp"
 
 namespace skirt::model {

@@ -14,6 +14,7 @@
 #include <omp.h>
 #endif
 
+#include "base/error.hpp"
 #include "geometry/nn_reference.hpp"
 #include "io/png.hpp"
 #include "render/camera.hpp"
@@ -21,7 +22,6 @@
 #include "render/point_renderer.hpp"
 #include "render/point_spacing.hpp"
 #include "render/turntable.hpp"
-#include "runtime/error.hpp"
 #include "test_support.hpp"
 
 namespace {

@@ -5,12 +5,12 @@
 
 #include <cmath>
 
+#include "base/error.hpp"
 #include "body/mesh_marching_cubes.hpp"
 #include "render/camera.hpp"
 #include "render/local_spacing.hpp"
 #include "render/mesh_renderer.hpp"
 #include "render/point_renderer.hpp"
-#include "runtime/error.hpp"
 #include "test_support.hpp"
 
 namespace skirt::render {

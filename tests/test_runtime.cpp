@@ -8,14 +8,14 @@
 #include <filesystem>
 #include <fstream>
 
+#include "base/fsutil.hpp"
+#include "base/sha256.hpp"
 #include "runtime/buffer.hpp"
 #include "runtime/device.hpp"
 #include "runtime/embedded_kernels.hpp"
-#include "runtime/fsutil.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/program_cache.hpp"
 #include "runtime/runtime.hpp"
-#include "runtime/sha256.hpp"
 #include "runtime/tuning.hpp"
 #include "test_support.hpp"
 

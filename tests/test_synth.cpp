@@ -11,11 +11,11 @@
 #include <map>
 #include <memory>
 
+#include "base/error.hpp"
 #include "body/posing.hpp"
 #include "body/procedural_body.hpp"
 #include "io/npy.hpp"
 #include "io/ply.hpp"
-#include "runtime/error.hpp"
 #include "synth/collider.hpp"
 #include "synth/dataset.hpp"
 #include "synth/metrics.hpp"

@@ -7,7 +7,7 @@
 #include <array>
 #include <string>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 
 namespace skirt::body {
 namespace {

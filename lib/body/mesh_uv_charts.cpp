@@ -13,8 +13,8 @@
 #include <string>
 #include <tuple>
 
+#include "base/error.hpp"
 #include "body/mesh_uv_pack.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::body {
 namespace {

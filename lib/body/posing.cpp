@@ -6,8 +6,8 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.hpp"
 #include "body/mesh_normals.hpp"
-#include "runtime/error.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 

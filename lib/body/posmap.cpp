@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 

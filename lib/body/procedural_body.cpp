@@ -4,11 +4,11 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.hpp"
 #include "body/procedural_mesh.hpp"
 #include "body/procedural_shape.hpp"
 #include "body/procedural_skinning.hpp"
 #include "body/procedural_uv.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::body {
 namespace {

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.hpp"
 #include "body/mesh_ops.hpp"
 #include "body/mesh_topology.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::body {
 namespace {

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.hpp"
 #include "body/mesh_ops.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::body {
 namespace {

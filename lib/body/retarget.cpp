@@ -7,8 +7,8 @@
 #include <map>
 #include <string>
 
+#include "base/error.hpp"
 #include "io/npy.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::body {
 

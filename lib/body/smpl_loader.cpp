@@ -7,11 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/npy.hpp"
 #include "io/obj.hpp"
 #include "io/zip.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 
 namespace skirt::body {
 

@@ -2,13 +2,13 @@
 #include <cmath>
 #include <cstring>
 
+#include "base/fsutil.hpp"
+#include "base/sha256.hpp"
 #include "body/posing.hpp"
 #include "body/posmap.hpp"
 #include "body/procedural_body.hpp"
 #include "body/smpl_loader.hpp"
 #include "capi_internal.hpp"
-#include "runtime/fsutil.hpp"
-#include "runtime/sha256.hpp"
 
 using namespace skirt::capi;
 using skirt::ErrorCode;

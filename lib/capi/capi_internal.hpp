@@ -10,10 +10,10 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "base/error.hpp"
 #include "body/body_model.hpp"
 #include "model/avatar.hpp"
 #include "model/capture.hpp"
-#include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "skirt.h"
 

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.hpp"
 #include "field/inside_mask.hpp"
 #include "field/triangle_bvh.hpp"
-#include "runtime/error.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>

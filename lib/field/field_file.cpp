@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <cstring>
 
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 
 namespace skirt::field {
 namespace {

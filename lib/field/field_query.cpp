@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 

@@ -1,22 +1,20 @@
 // lbs_field.cpp: LbsField build (diffusion + smoother), cache lookup and store, save/load, queries.
 #include "field/lbs_field.hpp"
 
-#include <chrono>
 #include <filesystem>
 
+#include "base/clock.hpp"
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
+#include "base/sha256.hpp"
 #include "field/diffusion.hpp"
 #include "field/field_file.hpp"
 #include "field/field_query.hpp"
 #include "runtime/buffer.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 #include "runtime/runtime.hpp"
-#include "runtime/sha256.hpp"
 
 namespace skirt::field {
 namespace {
-
-double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 template <class T>
 void hash_vec(Sha256& h, const std::vector<T>& v) {
@@ -65,7 +63,7 @@ std::string LbsField::cache_key(const body::BodyModel& body, const FieldConfig& 
 }
 
 LbsField LbsField::build(Runtime& rt, const body::BodyModel& body, const FieldConfig& cfg, FieldBuildReport* report) {
-  const double t0 = now_s();
+  const double t0 = now_seconds();
   cfg.grid.validate("LbsField::build");
   FieldBuildReport rep;
   const std::string key = cache_key(body, cfg);
@@ -77,7 +75,7 @@ LbsField LbsField::build(Runtime& rt, const body::BodyModel& body, const FieldCo
         LbsField f = load(rep.cache_path);
         if (f.key_ == key && f.num_joints_ == body.num_joints && f.grid_.n == cfg.grid.n) {
           rep.from_cache = true;
-          rep.total_seconds = now_s() - t0;
+          rep.total_seconds = now_seconds() - t0;
           if (report) *report = rep;
           return f;
         }
@@ -89,17 +87,17 @@ LbsField LbsField::build(Runtime& rt, const body::BodyModel& body, const FieldCo
       rep.cache_note = "no cached file";
     }
   }
-  const double td = now_s();
+  const double td = now_seconds();
   DiffusedField nn = diffuse_weights(body, cfg.grid, ClosestSearch::kBvh, cfg.threads);
-  rep.diffusion_seconds = now_s() - td;
+  rep.diffusion_seconds = now_seconds() - td;
   LbsField f;
   f.grid_ = cfg.grid;
   f.num_joints_ = body.num_joints;
   f.key_ = key;
   if (cfg.smooth) {
-    const double ts = now_s();
+    const double ts = now_seconds();
     f.weights_ = smooth_field(rt, nn, cfg.smoother, &rep.smoother);
-    rep.smoothing_seconds = now_s() - ts;
+    rep.smoothing_seconds = now_seconds() - ts;
   } else {
     f.weights_ = std::move(nn.weights);
   }
@@ -111,7 +109,7 @@ LbsField LbsField::build(Runtime& rt, const body::BodyModel& body, const FieldCo
       rep.cache_note += std::string("; could not store: ") + e.what();  // a read-only cache is not fatal
     }
   }
-  rep.total_seconds = now_s() - t0;
+  rep.total_seconds = now_seconds() - t0;
   if (report) *report = rep;
   return f;
 }

@@ -3,22 +3,20 @@
 #include "field/smoother.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <functional>
 #include <string>
 
+#include "base/clock.hpp"
+#include "base/error.hpp"
 #include "field/field_query.hpp"
 #include "field/smoother_device.hpp"
 #include "runtime/buffer.hpp"
-#include "runtime/error.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 
 namespace skirt::field {
 namespace {
-
-double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 // Trilinear sample of a scalar grid field at every voxel of dst (no renormalisation).
 std::vector<float> resample_scalar(const GridSpec& src, const std::vector<float>& f, const GridSpec& dst) {
@@ -104,7 +102,7 @@ struct Backend {
 std::vector<float> run_schedule(const DiffusedField& nn, const SmootherConfig& cfg, Backend& be,
                                 SmootherReport* report) {
   check_config(nn, cfg);
-  const double t0 = now_s();
+  const double t0 = now_seconds();
   const int J = nn.num_joints;
   const std::vector<GridSpec> grids = smoother_grids(nn.grid, cfg.levels);
   std::vector<float> inside_f(nn.grid.voxels(), 0.f);
@@ -114,7 +112,7 @@ std::vector<float> run_schedule(const DiffusedField& nn, const SmootherConfig& c
   std::vector<float> w;
   GridSpec prev;
   for (size_t l = 0; l < grids.size(); ++l) {
-    const double tl = now_s();
+    const double tl = now_seconds();
     const GridSpec& g = grids[l];
     const bool fine = l + 1 == grids.size();
     // Coarse levels see the fine W_nn, distances and inside mask sampled at their voxels, and a band at
@@ -154,11 +152,11 @@ std::vector<float> run_schedule(const DiffusedField& nn, const SmootherConfig& c
     lv.last_change = change;
     w = be.result();
     prev = g;
-    lv.seconds = now_s() - tl;
+    lv.seconds = now_seconds() - tl;
     rep.levels.push_back(std::move(lv));
   }
   rep.energy_after = rep.levels.back().energy.back().second;
-  rep.seconds = now_s() - t0;
+  rep.seconds = now_seconds() - t0;
   if (report) *report = std::move(rep);
   return w;
 }

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <string>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 
 namespace skirt::field {
 namespace {

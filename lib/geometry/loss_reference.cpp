@@ -4,8 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.hpp"
 #include "geometry/nn_reference.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::geometry {
 

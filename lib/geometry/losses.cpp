@@ -3,8 +3,8 @@
 
 #include <string>
 
+#include "base/error.hpp"
 #include "geometry/loss_launch.hpp"
-#include "runtime/error.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 

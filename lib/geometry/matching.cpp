@@ -1,7 +1,7 @@
 // matching.cpp: the two-way nearest-neighbour matching of a Chamfer step.
 #include "geometry/matching.hpp"
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 
 namespace skirt::geometry {
 

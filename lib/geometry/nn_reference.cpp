@@ -8,7 +8,7 @@
 #include <string>
 #include <utility>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 
 namespace skirt::geometry {
 

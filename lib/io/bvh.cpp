@@ -6,9 +6,9 @@
 #include <cmath>
 #include <string_view>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/text_parse.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 
 namespace skirt::io {
 namespace {

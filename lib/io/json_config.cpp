@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <sstream>
 
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 
 namespace skirt::io {
 namespace {

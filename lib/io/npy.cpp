@@ -6,9 +6,9 @@
 #include <cstring>
 #include <limits>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/byte_order.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 
 namespace skirt::io {
 namespace {

@@ -2,10 +2,10 @@
 // with object arrays skipped, and written atomically.
 #include <utility>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/npy.hpp"
 #include "io/zip.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 
 namespace skirt::io {
 

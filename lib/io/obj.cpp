@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <string_view>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/text_parse.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 
 namespace skirt::io {
 namespace {

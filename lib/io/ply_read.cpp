@@ -5,11 +5,11 @@
 #include <cstdint>
 #include <string_view>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/byte_order.hpp"
 #include "io/ply.hpp"
 #include "io/text_parse.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 
 namespace skirt::io {
 namespace {

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <cstdint>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/byte_order.hpp"
 #include "io/ply.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 
 namespace skirt::io {
 namespace {

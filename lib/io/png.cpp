@@ -8,8 +8,8 @@
 #include <csetjmp>
 #include <cstring>
 
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 
 namespace skirt::io {
 namespace {

@@ -10,8 +10,9 @@
 #include <cstdio>
 #include <set>
 
+#include "base/crc32.hpp"
+#include "base/error.hpp"
 #include "io/byte_order.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::io {
 namespace {
@@ -46,17 +47,6 @@ class Cursor {
   size_t n_;
   const std::string& where_;
 };
-
-uint32_t crc32_of(const unsigned char* p, size_t n) {
-  uLong c = crc32(0L, Z_NULL, 0);
-  while (n > 0) {
-    const uInt chunk = static_cast<uInt>(std::min<size_t>(n, UINT_MAX));
-    c = crc32(c, p, chunk);
-    p += chunk;
-    n -= chunk;
-  }
-  return static_cast<uint32_t>(c);
-}
 
 // Inflates raw deflate data into `out`, whose size the central directory declared; zlib windows are uInt,
 // so large entries are fed in chunks.
@@ -250,7 +240,7 @@ void for_each_zip_entry(const unsigned char* bytes, size_t n, const std::string&
     } else {
       inflate_raw(c.at(data), static_cast<size_t>(csize), out, what);
     }
-    const uint32_t got = crc32_of(out.data(), out.size());
+    const uint32_t got = skirt::crc32(out.data(), out.size());
     if (got != crc) {
       fail(ErrorCode::kFormat,
            what + ": CRC-32 mismatch (stored " + hex32(crc) + ", computed " + hex32(got) + "): the archive is damaged");
@@ -263,7 +253,7 @@ std::vector<unsigned char> write_zip(const std::vector<ZipEntry>& entries, bool 
   Builder out, cd;
   for (const ZipEntry& e : entries) {
     if (e.name.empty() || e.name.size() > 65535) fail(ErrorCode::kInvalidArgument, "zip: bad entry name length");
-    const uint32_t crc = crc32_of(e.data.data(), e.data.size());
+    const uint32_t crc = skirt::crc32(e.data.data(), e.data.size());
     std::vector<unsigned char> packed;
     if (compress) packed = deflate_raw(e.data);
     const std::vector<unsigned char>& body = compress ? packed : e.data;

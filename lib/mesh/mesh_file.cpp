@@ -4,10 +4,10 @@
 #include <algorithm>
 #include <cctype>
 
+#include "base/error.hpp"
 #include "body/mesh_normals.hpp"
 #include "io/obj.hpp"
 #include "io/ply.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::mesh {
 

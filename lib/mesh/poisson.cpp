@@ -5,22 +5,20 @@
 #include "mesh/poisson.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <functional>
 #include <unordered_set>
 
+#include "base/clock.hpp"
+#include "base/error.hpp"
 #include "field/field_query.hpp"
 #include "field/smoother.hpp"
 #include "field/smoother_device.hpp"
 #include "mesh/poisson_device.hpp"
-#include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 
 namespace skirt::mesh {
 namespace {
-
-double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 // 1.008 h^2: (mean of the 124 neighbours) - centre ~ 1.008 h^2 lap (field/smoother.hpp).
 constexpr float kBoxLap = 1.008f;
@@ -57,7 +55,7 @@ struct Backend {
 
 body::TriMesh run(const float* xyz, const float* normals, size_t n, const PoissonConfig& cfg, Backend& be,
                   PoissonReport* report) {
-  const double t0 = now_s();
+  const double t0 = now_seconds();
   const field::GridSpec fine = poisson_fine_grid(xyz, normals, n, cfg);
   int levels = cfg.levels;
   if (levels == 0) {
@@ -80,7 +78,7 @@ body::TriMesh run(const float* xyz, const float* normals, size_t n, const Poisso
   }
   std::vector<float> chi, density;
   for (size_t l = 0; l < grids.size(); ++l) {
-    const double tl = now_s();
+    const double tl = now_seconds();
     const field::GridSpec& g = grids[l];
     const bool last = l + 1 == grids.size();
     const float h = level_h(g);
@@ -106,11 +104,11 @@ body::TriMesh run(const float* xyz, const float* normals, size_t n, const Poisso
     }
     lv.passes = p;
     chi = be.result();
-    lv.seconds = now_s() - tl;
+    lv.seconds = now_seconds() - tl;
     rep.levels.push_back(lv);
   }
-  rep.seconds_solve = now_s() - t0;
-  const double t1 = now_s();
+  rep.seconds_solve = now_seconds() - t0;
+  const double t1 = now_seconds();
   double iso = 0.0;
   for (size_t i = 0; i < n; ++i) iso += trilinear(fine, chi, xyz + 3 * i);
   rep.iso = static_cast<float>(iso / static_cast<double>(n));
@@ -129,8 +127,8 @@ body::TriMesh run(const float* xyz, const float* normals, size_t n, const Poisso
     for (int i = 0; i < mesh.num_vertices(); ++i) vd[i] = trilinear(fine, density, mesh.v.data() + 3 * i);
     rep.trimmed_faces = trim_by_density(mesh, vd, cfg.trim);
   }
-  rep.seconds_extract = now_s() - t1;
-  rep.seconds = now_s() - t0;
+  rep.seconds_extract = now_seconds() - t1;
+  rep.seconds = now_seconds() - t0;
   if (report) *report = std::move(rep);
   return mesh;
 }

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.hpp"
 #include "mesh/poisson.hpp"
 #include "mesh/poisson_device.hpp"
-#include "runtime/error.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 

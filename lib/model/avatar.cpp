@@ -5,6 +5,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "base/fsutil.hpp"
+#include "base/sha256.hpp"
 #include "body/procedural_body.hpp"
 #include "body/smpl_loader.hpp"
 #include "field/lbs_field.hpp"
@@ -16,9 +18,7 @@
 #include "model/networks.hpp"
 #include "model/stage.hpp"
 #include "model/subject.hpp"
-#include "runtime/fsutil.hpp"
 #include "runtime/runtime.hpp"
-#include "runtime/sha256.hpp"
 
 namespace skirt::model {
 

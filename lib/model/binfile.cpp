@@ -3,12 +3,11 @@
 // Little-endian hosts only (x86/ARM).
 #include "model/binfile.hpp"
 
-#include <zlib.h>
-
 #include <cstring>
 
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
+#include "base/crc32.hpp"
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 
 namespace skirt::model {
 
@@ -17,15 +16,6 @@ template <class T>
 void put(std::vector<unsigned char>& out, T v) {
   const auto* p = reinterpret_cast<const unsigned char*>(&v);
   out.insert(out.end(), p, p + sizeof(T));
-}
-uint32_t crc(const unsigned char* p, size_t n) {
-  uLong c = crc32(0L, Z_NULL, 0);
-  while (n > 0) {
-    const uInt take = static_cast<uInt>(std::min<size_t>(n, 1u << 30));
-    c = crc32(c, p, take);
-    p += take, n -= take;
-  }
-  return static_cast<uint32_t>(c);
 }
 }  // namespace
 
@@ -42,10 +32,10 @@ void BinWriter::save(const std::string& path, const char magic[8], uint32_t vers
     put<uint32_t>(out, static_cast<uint32_t>(tag.size()));
     out.insert(out.end(), tag.begin(), tag.end());
     put<uint64_t>(out, data.size());
-    put<uint32_t>(out, crc(data.data(), data.size()));
+    put<uint32_t>(out, skirt::crc32(data.data(), data.size()));
     out.insert(out.end(), data.begin(), data.end());
   }
-  put<uint32_t>(out, crc(out.data(), out.size()));  // trailer: any damage, headers included, is caught
+  put<uint32_t>(out, skirt::crc32(out.data(), out.size()));  // trailer: any damage, headers included, is caught
   write_file_atomic(path, out.data(), out.size());
 }
 
@@ -66,7 +56,7 @@ BinReader::BinReader(std::vector<unsigned char> buf, const std::string& path, co
                                     std::to_string(max_version) + "): upgrade skirt");
     uint32_t trailer;
     std::memcpy(&trailer, &buf[buf.size() - 4], 4);
-    if (crc(buf.data(), buf.size() - 4) != trailer)
+    if (skirt::crc32(buf.data(), buf.size() - 4) != trailer)
       fail(ErrorCode::kFormat, w + "fails its CRC check (truncated or modified): the file is damaged");
     buf.resize(buf.size() - 4);
   }
@@ -103,7 +93,7 @@ BinReader::BinReader(std::vector<unsigned char> buf, const std::string& path, co
     const uint32_t c = get32("section '" + tag + "' header");
     if (size > buf.size() - pos)
       fail(ErrorCode::kFormat, w + "section '" + tag + "' is truncated: the file is damaged");
-    if (crc(&buf[pos], size) != c)
+    if (skirt::crc32(&buf[pos], size) != c)
       fail(ErrorCode::kFormat, w + "section '" + tag + "' fails its CRC check: the file is damaged");
     sections_[tag].assign(buf.begin() + pos, buf.begin() + pos + size);
     pos += size;

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 
 namespace skirt::model {
 

@@ -6,8 +6,8 @@
 #include <climits>
 #include <cstdint>
 
+#include "base/error.hpp"
 #include "io/json_config.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::model {
 

@@ -6,11 +6,11 @@
 #include <cmath>
 #include <cstdint>
 
+#include "base/error.hpp"
 #include "body/posing.hpp"
 #include "geometry/nn_grid.hpp"
 #include "geometry/point_batch.hpp"
 #include "model/avatar.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::model {
 namespace {

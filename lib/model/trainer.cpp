@@ -2,12 +2,14 @@
 #include "model/trainer.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <numeric>
 #include <random>
 
+#include "base/clock.hpp"
+#include "base/fsutil.hpp"
+#include "base/sha256.hpp"
 #include "field/lbs_field.hpp"
 #include "io/json_config.hpp"
 #include "model/binfile.hpp"
@@ -17,9 +19,7 @@
 #include "model/subject.hpp"
 #include "model/train_cost.hpp"
 #include "nn/adam.hpp"
-#include "runtime/fsutil.hpp"
 #include "runtime/runtime.hpp"
-#include "runtime/sha256.hpp"
 
 namespace skirt::model {
 
@@ -27,8 +27,6 @@ namespace {
 
 constexpr char kCkptMagic[8] = {'S', 'K', 'I', 'R', 'T', 'C', 'K', 'P'};
 constexpr uint32_t kCkptVersion = 1;
-
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 // The frame order of an epoch: a pure function of (seed, stage, epoch), so resumed runs see the same.
 std::vector<int> epoch_order(int frames, int seed, const std::string& stage, int epoch) {
@@ -121,9 +119,9 @@ class Loop {
   // Reports a one-unit phase between the stages (the field): done = 0 at its start, 1 at its end.
   void report_phase(const std::string& name, int phase, int done) {
     if (done == 0)
-      est_.begin(phase, now());
+      est_.begin(phase, now_seconds());
     else
-      est_.update(done, now());
+      est_.update(done, now_seconds());
     if (!opt_.progress) return;
     TrainProgress p;
     p.stage = name, p.epochs = 1, p.step = done, p.steps = 1;
@@ -158,7 +156,7 @@ class Loop {
     }
     const int F = st_.frames(), B = s.stage->frames();
     const int nb = (F + B - 1) / B;
-    est_.begin(s.phase, now(), double(start) * nb);
+    est_.begin(s.phase, now_seconds(), double(start) * nb);
     for (int epoch = start; epoch < s.epochs; ++epoch) {
       if (opt_.stop_after_epochs >= 0 && epochs_run_ >= opt_.stop_after_epochs) return false;
       const auto order = epoch_order(F, cfg_.seed, s.name, epoch);
@@ -174,7 +172,7 @@ class Loop {
                                              ": the loss became NaN/Inf (learning rate too high for this data?)");
         total += l.total;
         for (const auto& [k, v] : l.terms) sums[k] += v;
-        est_.update(double(epoch) * nb + b + 1, now());
+        est_.update(double(epoch) * nb + b + 1, now_seconds());
         if (opt_.progress) {
           TrainProgress p;
           p.stage = s.name, p.epoch = epoch, p.epochs = s.epochs, p.step = b, p.steps = nb;
@@ -264,7 +262,7 @@ CheckpointInfo inspect_checkpoint(const std::string& path) {
 
 TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const nlohmann::json& body_spec,
                   const TrainOptions& opt) {
-  const double start_time = now();  // the estimate's elapsed time includes the setup below
+  const double start_time = now_seconds();  // the estimate's elapsed time includes the setup below
   validate_capture(cap, "training data");
   if (!opt.checkpoint_dir.empty() && !make_dirs(opt.checkpoint_dir))
     fail(ErrorCode::kIo, "cannot create the checkpoint folder " + opt.checkpoint_dir);

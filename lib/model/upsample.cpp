@@ -6,7 +6,7 @@
 #include <random>
 #include <string>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 
 namespace skirt::model {
 

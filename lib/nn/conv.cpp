@@ -5,9 +5,9 @@
 
 #include <cmath>
 
+#include "base/error.hpp"
 #include "nn/ops.hpp"
 #include "nn/wgrad.hpp"
-#include "runtime/error.hpp"
 #include "runtime/gemm.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"

@@ -3,8 +3,8 @@
 
 #include <algorithm>
 
+#include "base/error.hpp"
 #include "nn/ops.hpp"
-#include "runtime/error.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 

@@ -1,7 +1,7 @@
 // lbs_net.cpp: LbsNet assembly, forward and backward.
 #include "nn/lbs_net.hpp"
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 
 namespace skirt::nn {
 

@@ -1,8 +1,8 @@
 // shape_decoder.cpp: ShapeDecoder assembly, forward and backward.
 #include "nn/shape_decoder.hpp"
 
+#include "base/error.hpp"
 #include "nn/ops.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::nn {
 

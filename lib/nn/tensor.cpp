@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <string>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 #include "runtime/runtime.hpp"
 
 namespace skirt::nn {

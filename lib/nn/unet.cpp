@@ -4,8 +4,8 @@
 
 #include <algorithm>
 
+#include "base/error.hpp"
 #include "nn/ops.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::nn {
 

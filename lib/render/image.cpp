@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cstring>
 
+#include "base/error.hpp"
 #include "io/png.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::render {
 

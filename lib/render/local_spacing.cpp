@@ -7,8 +7,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "base/error.hpp"
 #include "render/vec3.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::render {
 

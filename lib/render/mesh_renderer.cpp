@@ -8,7 +8,7 @@
 #include <limits>
 #include <string>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 
 namespace skirt::render {
 namespace {

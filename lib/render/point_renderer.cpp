@@ -8,10 +8,10 @@
 #include <limits>
 #include <string>
 
+#include "base/error.hpp"
 #include "render/frame_buffers.hpp"
 #include "render/local_spacing.hpp"
 #include "render/point_spacing.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::render {
 

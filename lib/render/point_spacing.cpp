@@ -9,8 +9,8 @@
 #include <limits>
 #include <vector>
 
+#include "base/error.hpp"
 #include "render/vec3.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::render {
 

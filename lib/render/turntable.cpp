@@ -1,8 +1,8 @@
 // turntable.cpp: turntable rendering on top of turntable_cameras and render_points.
 #include "render/turntable.hpp"
 
+#include "base/error.hpp"
 #include "render/point_spacing.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::render {
 

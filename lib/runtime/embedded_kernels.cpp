@@ -3,8 +3,8 @@
 
 #include <cstdlib>
 
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 
 namespace skirt {
 

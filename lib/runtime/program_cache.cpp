@@ -4,10 +4,10 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
+#include "base/sha256.hpp"
 #include "runtime/device.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
-#include "runtime/sha256.hpp"
 
 namespace skirt {
 

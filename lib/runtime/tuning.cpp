@@ -6,10 +6,10 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
+#include "base/sha256.hpp"
 #include "runtime/device.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
-#include "runtime/sha256.hpp"
 
 namespace skirt {
 

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <map>
 
+#include "base/error.hpp"
 #include "body/mesh_normals.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::synth {
 

@@ -10,11 +10,11 @@
 #include <filesystem>
 #include <set>
 
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "io/json_config.hpp"
 #include "io/npy.hpp"
 #include "io/ply.hpp"
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
 
 namespace skirt::synth {
 

@@ -11,9 +11,9 @@
 #include <map>
 #include <numeric>
 
+#include "base/error.hpp"
 #include "body/mesh_normals.hpp"
 #include "body/posing.hpp"
-#include "runtime/error.hpp"
 #include "synth/motion.hpp"
 
 namespace skirt::synth {

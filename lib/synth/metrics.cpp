@@ -5,7 +5,7 @@
 #include <cmath>
 #include <map>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 #include "synth/collider.hpp"
 #include "synth/scan.hpp"
 

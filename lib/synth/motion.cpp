@@ -10,11 +10,11 @@
 #include <filesystem>
 #include <map>
 
+#include "base/error.hpp"
+#include "base/rng.hpp"
 #include "body/posing.hpp"
 #include "body/retarget.hpp"
 #include "io/bvh.hpp"
-#include "runtime/error.hpp"
-#include "synth/rng.hpp"
 
 namespace skirt::synth {
 

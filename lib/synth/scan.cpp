@@ -5,10 +5,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "base/error.hpp"
+#include "base/rng.hpp"
 #include "body/mesh_normals.hpp"
-#include "runtime/error.hpp"
 #include "synth/collider.hpp"
-#include "synth/rng.hpp"
 
 namespace skirt::synth {
 

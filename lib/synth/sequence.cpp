@@ -2,18 +2,16 @@
 // each colliding with the body and the layers inside it) -> per-frame scans and body parameters.
 #include "synth/sequence.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <memory>
 
+#include "base/clock.hpp"
+#include "base/error.hpp"
 #include "body/posing.hpp"
-#include "runtime/error.hpp"
 
 namespace skirt::synth {
 
 namespace {
-
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 // Skinned pin positions of garment g at frame f: Σ_j w_j A_j [x; 1].
 void pin_positions(const Garment& g, const body::JointTransforms& jt, int f, const float* offset,
@@ -112,7 +110,7 @@ void SequenceSynth::run(Split split, const std::function<void(const FrameState&)
   }
   MeshCollider body_col(0.02f);
   for (int f = 0; f < F; ++f) {
-    const double t_start = now();
+    const double t_start = now_seconds();
     std::vector<float> body_cur(posed.vertices.begin() + f * V3, posed.vertices.begin() + (f + 1) * V3);
     // Only body faces near some garment enter the contact grid.
     float roi[6] = {1e30f, 1e30f, 1e30f, -1e30f, -1e30f, -1e30f};
@@ -144,8 +142,8 @@ void SequenceSynth::run(Split split, const std::function<void(const FrameState&)
     st.trans.assign(motion_.trans.begin() + m * 3, motion_.trans.begin() + m * 3 + 3);
     st.body_vertices = std::move(body_cur);
     st.garment_vertices = garment_prev;
-    st.seconds_sim = now() - t_start;
-    const double t_scan = now();
+    st.seconds_sim = now_seconds() - t_start;
+    const double t_scan = now_seconds();
     if (o.make_scans) {
       ScanMesh bm{&st.body_vertices, &model_.faces};
       st.scan = sample_scan(bm, outfit_.garments, st.garment_vertices, o.scan,
@@ -162,7 +160,7 @@ void SequenceSynth::run(Split split, const std::function<void(const FrameState&)
       st.pose[0] = st.pose[1] = st.pose[2] = 0.f;
       st.trans = {0.f, 0.f, 0.f};
     }
-    st.seconds_scan = now() - t_scan;
+    st.seconds_scan = now_seconds() - t_scan;
     on_frame(st);
   }
 }

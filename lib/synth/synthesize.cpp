@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <chrono>
 
-#include "runtime/error.hpp"
-#include "runtime/fsutil.hpp"
+#include "base/error.hpp"
+#include "base/fsutil.hpp"
 #include "synth/dataset.hpp"
 
 namespace skirt::synth {

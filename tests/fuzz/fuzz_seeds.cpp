@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "base/fsutil.hpp"
 #include "body/retarget.hpp"
 #include "field/field_file.hpp"
 #include "fuzz_dataset_frames.hpp"
@@ -16,7 +17,6 @@
 #include "model/avatar.hpp"
 #include "model/binfile.hpp"
 #include "model/config.hpp"
-#include "runtime/fsutil.hpp"
 
 namespace {
 

@@ -1,10 +1,11 @@
 // rng.hpp: a small deterministic random generator (PCG32) with float helpers whose results do not
-// depend on the standard library's distribution implementations (same seed -> same numbers everywhere).
+// depend on the standard library's distribution implementations (same seed -> same numbers everywhere,
+// whatever the compiler and its standard library).
 #pragma once
 
 #include <cstdint>
 
-namespace skirt::synth {
+namespace skirt {
 
 class Rng {
  public:
@@ -29,4 +30,4 @@ class Rng {
   uint64_t state_, inc_;
 };
 
-}  // namespace skirt::synth
+}  // namespace skirt

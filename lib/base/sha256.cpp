@@ -1,5 +1,5 @@
 // sha256.cpp: a compact SHA-256 written from the FIPS 180-4 description.
-#include "runtime/sha256.hpp"
+#include "base/sha256.hpp"
 
 #include <cstring>
 

@@ -1,6 +1,6 @@
 // fsutil.cpp: whole-file reads of regular files only, atomic writes (temp file + fsync + rename) and the
 // clean-up of temp files left by killed writers.
-#include "runtime/fsutil.hpp"
+#include "base/fsutil.hpp"
 
 #include <dirent.h>
 #include <fcntl.h>
@@ -16,7 +16,7 @@
 #include <cstring>
 #include <filesystem>
 
-#include "runtime/error.hpp"
+#include "base/error.hpp"
 
 namespace skirt {
 
