@@ -114,6 +114,20 @@ TEST(FieldLbs, FileFormatErrorsAreNamed) {
   const uint32_t v = 99;
   std::memcpy(newer.data() + 8, &v, 4);
   expect(newer, ErrorCode::kVersion, "newer version");
+  std::vector<unsigned char> v1(128, 0);  // the format before the shared container: refused, named
+  std::memcpy(v1.data(), "SKRTFLD", 8);
+  v1[8] = 1;
+  write_file_atomic(path, v1.data(), v1.size());
+  try {
+    read_field_file(path);
+    ADD_FAILURE() << "format 1 accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kFormat);
+    EXPECT_NE(std::string(e.what()).find("format 1"), std::string::npos) << e.what();
+  }
+  std::vector<unsigned char> flipped = bytes;  // one weight bit: the section CRC catches it
+  flipped[flipped.size() - 10] ^= 4;
+  expect(flipped, ErrorCode::kFormat, "damaged weights");
   EXPECT_THROW(read_field_file(test::temp_dir() + "/missing.bin"), Error);
 }
 

@@ -18,7 +18,7 @@
 #include "bounded_child.hpp"
 #include "io/json_config.hpp"
 #include "model/avatar.hpp"
-#include "model/binfile.hpp"
+#include "base/container.hpp"
 #include "model/config.hpp"
 #include "model/trainer.hpp"
 #include "test_support.hpp"

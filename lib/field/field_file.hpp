@@ -1,8 +1,6 @@
-// field_file.hpp: the LBS-field file, a small versioned binary (host byte order, little-endian on
-// every supported machine). Layout: a 128-byte header, then J * nx * ny * nz float32 weights laid out
-// [J][nz][ny][nx]. Header: magic "SKRTFLD\0", u32 version (1), u32 header bytes (128), u32 J, nx, ny,
-// nz, f32 lo[3], hi[3], char key[64] (hex SHA-256 of the inputs, see LbsField::cache_key), u64
-// checksum of the payload (64-bit FNV-1a over its 32-bit words).
+// field_file.hpp: the LBS-field cache file: skirt's container (base/container.hpp, magic "SKRTFLD\0",
+// format 2) with the grid (joints, cells, bounds), the key (hex SHA-256 of the inputs, see
+// LbsField::cache_key) and the weights, float32 laid out [J][nz][ny][nx].
 #pragma once
 
 #include <string>
@@ -27,8 +25,5 @@ void write_field_file(const std::string& path, const FieldFile& f);
 FieldFile read_field_file(const std::string& path);
 // The same from the file's bytes in memory; `where` names it in errors.
 FieldFile parse_field_file(const unsigned char* bytes, size_t n, const std::string& where);
-
-// The payload checksum (exposed for tests).
-uint64_t field_checksum(const float* data, size_t count);
 
 }  // namespace skirt::field

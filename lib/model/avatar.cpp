@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "base/container.hpp"
 #include "base/fsutil.hpp"
 #include "base/sha256.hpp"
 #include "body/procedural_body.hpp"
@@ -13,7 +14,6 @@
 #include "geometry/nn_grid.hpp"
 #include "geometry/point_batch.hpp"
 #include "io/json_config.hpp"
-#include "model/binfile.hpp"
 #include "model/compose.hpp"
 #include "model/networks.hpp"
 #include "model/stage.hpp"

@@ -1,5 +1,5 @@
 // avatar.hpp: a trained avatar and what animates it.
-// Avatar: one versioned binary file (binfile.hpp, magic "SKIRTAVT") holding the config, how to rebuild
+// Avatar: one versioned binary file (base/container.hpp, magic "SKIRTAVT") holding the config, how to rebuild
 // the body (a procedural spec, or a user model file named by path and SHA-256: licence-gated models
 // are never copied in), the fine network's weights, codes and BN running statistics, the canonical
 // coarse points and the coarse network (to evaluate the coarse shape at other surface points), the

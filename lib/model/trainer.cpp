@@ -8,11 +8,11 @@
 #include <random>
 
 #include "base/clock.hpp"
+#include "base/container.hpp"
 #include "base/fsutil.hpp"
 #include "base/sha256.hpp"
 #include "field/lbs_field.hpp"
 #include "io/json_config.hpp"
-#include "model/binfile.hpp"
 #include "model/job_estimate.hpp"
 #include "model/networks.hpp"
 #include "model/stage.hpp"

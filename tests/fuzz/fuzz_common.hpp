@@ -81,7 +81,7 @@ inline uint32_t crc32_of(const unsigned char* p, size_t n) {
   return static_cast<uint32_t>(crc32(crc32(0L, Z_NULL, 0), p, static_cast<uInt>(n)));
 }
 
-// Rewrites the per-section and trailer CRC-32s of a skirt binary file (model/binfile.cpp: magic[8] u32
+// Rewrites the per-section and trailer CRC-32s of a skirt binary file (base/container.cpp: magic[8] u32
 // version u32 count, per section u32 tag length, tag, u64 size, u32 crc, bytes; u32 trailer CRC) where
 // the layout allows, so the fuzzer reaches the section parsers instead of the checksum test. The
 // first input byte chooses: odd = fix up, even = leave as is (so damaged CRCs are still fuzzed).

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "base/container.hpp"
 #include "base/fsutil.hpp"
 #include "body/retarget.hpp"
 #include "field/field_file.hpp"
@@ -15,7 +16,6 @@
 #include "io/ply.hpp"
 #include "io/png.hpp"
 #include "model/avatar.hpp"
-#include "model/binfile.hpp"
 #include "model/config.hpp"
 
 namespace {
@@ -110,7 +110,7 @@ void configs_and_binfiles() {
   a.coarse_state = {3.f};
   a.save(tmp);
   put_binfile_seed("avatar", "avatar_npz.skirt", tmp);
-  skirt::model::BinWriter w;
+  skirt::BinWriter w;
   w.add("config_hash", std::string("abc"));
   w.add("meta", std::vector<int>{3, 120});
   w.add("params", std::vector<float>{1.f, 2.f});
@@ -125,7 +125,8 @@ void configs_and_binfiles() {
   f.num_joints = 2;
   f.key = std::string(64, 'a');
   f.weights.assign(2 * 12, 0.5f);
-  skirt::field::write_field_file(dir("field") + "/field.bin", f);
+  skirt::field::write_field_file(tmp, f);
+  put_binfile_seed("field", "field.bin", tmp);
 }
 
 void datasets() {

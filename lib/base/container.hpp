@@ -1,6 +1,6 @@
-// binfile.hpp: the container of skirt's versioned binary files (avatars, checkpoints): an 8-byte
-// magic, a format version, then tagged sections each with its size and CRC-32. Readers refuse a
-// newer version (kVersion) and any damage (kFormat: bad magic, truncation, CRC mismatch) with a
+// container.hpp: the one container of skirt's versioned binary files (avatars, checkpoints, the LBS-field
+// cache): an 8-byte magic, a format version, then tagged sections each with its size and CRC-32. Readers
+// refuse a newer version (kVersion) and any damage (kFormat: bad magic, truncation, CRC mismatch) with a
 // message naming the file and the section. Writers go through write_file_atomic.
 #pragma once
 
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace skirt::model {
+namespace skirt {
 
 class BinWriter {
  public:
@@ -44,4 +44,4 @@ class BinReader {
   std::map<std::string, std::vector<unsigned char>> sections_;
 };
 
-}  // namespace skirt::model
+}  // namespace skirt

@@ -1,7 +1,7 @@
-// binfile.cpp: the tagged-section container (layout: magic[8] u32 version u32 count, then per
+// container.cpp: the tagged-section container (layout: magic[8] u32 version u32 count, then per
 // section: u32 tag length, tag, u64 size, u32 crc32, bytes; then a u32 CRC-32 of everything before it).
 // Little-endian hosts only (x86/ARM).
-#include "model/binfile.hpp"
+#include "base/container.hpp"
 
 #include <cstring>
 
@@ -9,7 +9,7 @@
 #include "base/error.hpp"
 #include "base/fsutil.hpp"
 
-namespace skirt::model {
+namespace skirt {
 
 namespace {
 template <class T>
@@ -127,4 +127,4 @@ std::vector<int> BinReader::ints(const std::string& tag) const {
   return v;
 }
 
-}  // namespace skirt::model
+}  // namespace skirt
