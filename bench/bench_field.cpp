@@ -8,6 +8,7 @@
 #include <chrono>
 #include <ctime>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "bench_support.hpp"
@@ -39,6 +40,26 @@ const DiffusedField& diffused() {
 double cpu_s() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
+// A STREAM triad (a = b + s * c), built here from source: a bench-only kernel stays out of the library.
+cl_kernel triad_kernel() {
+  static const char* src =
+      "__kernel void triad(__global float* a, __global const float* b, __global const float* c, const float s,\n"
+      "                    const int n) {\n"
+      "  const int i = get_global_id(0);\n"
+      "  if (i < n) a[i] = b[i] + s * c[i];\n"
+      "}\n";
+  static cl_kernel k = [] {
+    cl_int err = CL_SUCCESS;
+    cl_device_id dev = rt().device();
+    cl_program p = clCreateProgramWithSource(rt().context(), 1, &src, nullptr, &err);
+    if (err == CL_SUCCESS) err = clBuildProgram(p, 1, &dev, "", nullptr, nullptr);
+    cl_kernel kk = err == CL_SUCCESS ? clCreateKernel(p, "triad", &err) : nullptr;
+    if (err != CL_SUCCESS) throw std::runtime_error("bench_field: the triad kernel does not build");
+    return kk;  // program and kernel live as long as the process
+  }();
+  return k;
+}
+
 // Device STREAM triad over 3 x 64 MiB, median of 5 (GB/s counting 12 bytes per element).
 double triad_gbs() {
   static const double gbs = [] {
@@ -46,7 +67,7 @@ double triad_gbs() {
     Buffer a(rt(), n * 4ull), b(rt(), n * 4ull), c(rt(), n * 4ull);
     b.fill(rt(), 1.f);
     c.fill(rt(), 2.f);
-    cl_kernel k = rt().kernel("field_bench", "skirt_field_triad");
+    cl_kernel k = triad_kernel();
     set_args(k, a, b, c, 3.f, n);
     launch1d(rt(), k, n, 256);
     rt().finish();

@@ -1,19 +1,10 @@
-// util.cl: tiny runtime utilities (buffer fill, strided copy).
+// util.cl: tiny runtime utilities (buffer fill, the reduction of split-k GEMM slices).
 
 // x[off + i] = value for i < n.
 __kernel void skirt_util_fill(__global float* x, const uint off, const uint n, const float value) {
   const uint i = get_global_id(0);
   SKIRT_GUARD(i, n);
   x[off + i] = value;
-}
-
-// dst[r*dst_ld + dst_off + c] = src[r*src_ld + src_off + c] for r < rows, c < cols (2-D copy of a block).
-__kernel void skirt_util_copy2d(__global const float* src, const uint src_off, const uint src_ld,
-                                __global float* dst, const uint dst_off, const uint dst_ld, const uint rows,
-                                const uint cols) {
-  const uint c = get_global_id(0), r = get_global_id(1);
-  if (c >= cols || r >= rows) return;
-  dst[dst_off + r * dst_ld + c] = src[src_off + r * src_ld + c];
 }
 
 // C(i, j) = alpha * sum_s T_s(i, j) + beta * C(i, j), C column-major at c[c_off + i + j*ldc]: the

@@ -180,15 +180,6 @@ std::vector<GridSpec> smoother_grids(const GridSpec& fine, int levels) {
   return grids;
 }
 
-std::vector<float> anchor_beta(const DiffusedField& nn, const SmootherConfig& cfg) {
-  std::vector<float> beta(nn.distance.size());
-  for (size_t v = 0; v < beta.size(); ++v) {
-    const bool pin = nn.distance[v] <= cfg.anchor_distance || (cfg.anchor_inside && nn.inside[v]);
-    beta[v] = pin ? 1.f : cfg.fidelity;
-  }
-  return beta;
-}
-
 // ---- plain C++ reference -------------------------------------------------------------------------
 
 namespace {

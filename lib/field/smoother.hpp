@@ -64,9 +64,6 @@ struct SmootherReport {
   double seconds = 0.0;
 };
 
-// Per-voxel beta of the fine grid from the distance field (exposed for tests and the host reference).
-std::vector<float> anchor_beta(const DiffusedField& nn, const SmootherConfig& cfg);
-
 // Device smoother: returns the smoothed field [J][nz][ny][nx].
 std::vector<float> smooth_field(Runtime& rt, const DiffusedField& nn, const SmootherConfig& cfg,
                                 SmootherReport* report = nullptr);

@@ -22,7 +22,6 @@ class Adam {
   // One update from the store's gradients (the caller zeroes them between steps).
   void step(Runtime& rt);
   long steps() const { return t_; }
-  void set_lr(int group, float lr) { opt_.lr[group] = lr; }
   // Moment buffers (checkpointing).
   std::vector<float> get_state(Runtime& rt) const;
   void set_state(Runtime& rt, const std::vector<float>& mv, long steps);
