@@ -6,6 +6,9 @@
 // - GemmForms: the three GEMM forms a 256 -> 256 layer uses (forward, dX, dW) at the same size.
 // - UNet/Forward, UNet/ForwardBackward: UnetNoCond7DS (nf 32, 3 -> 64) at batch 4 x 128^2, in pixels/s
 //   and GFLOP/s.
+// - ConvLayer/i: one UNet layer alone (batch 4, nf 32) forward and backward with dx, GFLOP/s and ms of
+//   each: 0 upconvC7 (3x3, 64 -> 64 at 128^2), 1 upconvC6 (3x3, 128 -> 32 at 64^2), 2 upconvC5 (3x3,
+//   256 -> 64 at 32^2), 3 conv2 (4x4 s2, 32 -> 64, 64^2 in), 4 upconv4 (transposed 4x4 s2, 512 -> 128, 8^2 in).
 // Times are wall clock around rt.finish() (manual time), medians over repetitions.
 #include <benchmark/benchmark.h>
 
@@ -16,6 +19,7 @@
 
 #include "bench_support.hpp"
 #include "nn/batchnorm.hpp"
+#include "nn/conv.hpp"
 #include "nn/linear.hpp"
 #include "nn/ops.hpp"
 #include "nn/shape_decoder.hpp"
@@ -222,6 +226,65 @@ void run_unet(benchmark::State& state, bool backward) {
   state.counters["GFLOP_per_s"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+void BM_ConvLayer(benchmark::State& state) {
+  struct L {
+    size_t cin, cout, size;
+    int ks, st, pd;
+    bool transposed, bias;
+  };
+  const L layers[] = {{64, 64, 128, 3, 1, 1, false, true},
+                      {128, 32, 64, 3, 1, 1, false, true},
+                      {256, 64, 32, 3, 1, 1, false, true},
+                      {32, 64, 64, 4, 2, 1, false, false},
+                      {512, 128, 8, 4, 2, 1, true, false}};
+  const L& l = layers[state.range(0)];
+  const size_t B = 4;
+  ParameterStore store(3);
+  std::unique_ptr<Conv2d> conv;
+  std::unique_ptr<ConvTranspose2d> convt;
+  size_t out = 0;
+  if (l.transposed) {
+    convt = std::make_unique<ConvTranspose2d>(store, "c", l.cin, l.cout, l.ks, l.st, l.pd, l.bias);
+    out = convt->out_size(l.size);
+  } else {
+    conv = std::make_unique<Conv2d>(store, "c", l.cin, l.cout, l.ks, l.st, l.pd, l.bias);
+    out = conv->out_size(l.size);
+  }
+  store.allocate(rt());
+  MapTensor x(rt(), B, l.cin, l.size, l.size), dx(rt(), B, l.cin, l.size, l.size);
+  MapTensor y(rt(), B, l.cout, out, out), dy(rt(), B, l.cout, out, out);
+  x.buf.fill(rt(), 0.5f);
+  dy.buf.fill(rt(), 1e-3f);
+  const MapView dxv = dx.view();
+  auto fwd = [&] { conv ? conv->forward(rt(), x.view(), y.view()) : convt->forward(rt(), x.view(), y.view()); };
+  auto bwd = [&] {
+    conv ? conv->backward(rt(), x.view(), dy.view(), &dxv) : convt->backward(rt(), x.view(), dy.view(), &dxv);
+  };
+  fwd();
+  bwd();
+  rt().finish();
+  double tf = 0, tb = 0;
+  for (auto _ : state) {
+    auto t0 = Clock::now();
+    fwd();
+    rt().finish();
+    const double a = seconds_since(t0);
+    auto t1 = Clock::now();
+    bwd();
+    rt().finish();
+    const double b = seconds_since(t1);
+    tf += a;
+    tb += b;
+    state.SetIterationTime(a + b);
+  }
+  const double it = double(state.iterations());
+  const double flops = conv ? double(conv->flops(B, out, out)) : double(convt->flops(B, l.size, l.size));
+  state.counters["fwd_ms"] = 1e3 * tf / it;
+  state.counters["bwd_ms"] = 1e3 * tb / it;
+  state.counters["fwd_GFLOP_per_s"] = 1e-9 * flops * it / tf;
+  state.counters["bwd_GFLOP_per_s"] = 2e-9 * flops * it / tb;
+}
+
 void BM_UNetForward(benchmark::State& s) { run_unet(s, false); }
 void BM_UNetForwardBackward(benchmark::State& s) { run_unet(s, true); }
 
@@ -239,6 +302,7 @@ BENCHMARK(BM_GemmForms)
     ->Iterations(3);
 BENCHMARK(BM_DecoderForward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_DecoderForwardBackward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_ConvLayer)->DenseRange(0, 4)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_UNetForward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_UNetForwardBackward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK_MAIN();

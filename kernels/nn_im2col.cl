@@ -91,3 +91,24 @@ __kernel void skirt_nn_rows_to_map(__global const float* rows, uint ld, __global
   size_t mi = m_off + (size_t)b * m_bs + (size_t)c * hw + i;
   m[mi] = accumulate ? m[mi] + v : v;
 }
+
+// Tap-flipped transpose of a weight-shaped tensor: dst[j][i][T-1-t] (+)= src[i][j][t], src [R][S][T]
+// row-major (T = KS*KS taps). It turns a stride-1 conv's weight [co][ci][t] into the weight of its
+// data-gradient conv [ci][co][t'] (that conv runs over dy with the kernel flipped), and that conv's
+// weight gradient back into the layer's. Launch (T, S, R).
+__kernel void skirt_nn_flip_weights(__global const float* src, uint s_off, uint R, uint S, __global float* dst,
+                                    uint d_off, int accumulate) {
+  uint t = get_global_id(0), j = get_global_id(1), i = get_global_id(2);
+  if (t >= KS * KS || j >= S || i >= R) return;
+  const float v = src[s_off + ((size_t)i * S + j) * (KS * KS) + t];
+  const size_t di = d_off + ((size_t)j * R + i) * (KS * KS) + (KS * KS - 1 - t);
+  dst[di] = accumulate ? dst[di] + v : v;
+}
+
+// map[b][c][i] = bias[c] (the start of a GEMM that adds the product with beta = 1); launch (hw, C, B).
+__kernel void skirt_nn_map_fill_bias(__global float* m, uint m_off, uint m_bs, uint hw, uint C, uint B,
+                                     __global const float* bias, uint b_off) {
+  uint i = get_global_id(0), c = get_global_id(1), b = get_global_id(2);
+  if (i >= hw || c >= C || b >= B) return;
+  m[m_off + (size_t)b * m_bs + (size_t)c * hw + i] = bias[b_off + c];
+}

@@ -422,7 +422,10 @@ TEST(NnLayers, Conv2dStride2AndConv3x3WithBias) {
     int k, s, p;
     bool bias;
   };
-  for (Case cs : {Case{3, 4, 8, 4, 2, 1, false}, Case{5, 3, 6, 3, 1, 1, true}, Case{4, 2, 2, 4, 2, 1, false}}) {
+  // Stride-1 convs take the flipped-kernel backward; maps of >= 256 output pixels per frame are
+  // written by one GEMM per frame (16 x 16, 18 x 18 with no padding), smaller ones through rows.
+  for (Case cs : {Case{3, 4, 8, 4, 2, 1, false}, Case{5, 3, 6, 3, 1, 1, true}, Case{4, 2, 2, 4, 2, 1, false},
+                  Case{3, 4, 16, 3, 1, 1, true}, Case{2, 3, 18, 3, 1, 0, true}, Case{2, 3, 7, 5, 1, 2, false}}) {
     const size_t B = 2;
     ParameterStore store(3);
     Conv2d conv(store, "c", cs.ci, cs.co, cs.k, cs.s, cs.p, cs.bias);
@@ -448,8 +451,13 @@ TEST(NnLayers, Conv2dStride2AndConv3x3WithBias) {
     upload(rt, dyt.view(), rv);
     const MapView dx = dxt.view();
     conv.backward(rt, x, dyt.view(), &dx);
-    check_fd(fx, to_d(xv), to_d(rv), download(rt, dx), 1e-3);
+    const std::vector<float> dx1 = download(rt, dx);
+    check_fd(fx, to_d(xv), to_d(rv), dx1, 1e-3);
     std::vector<float> g = store.get_grads(rt);
+    // accumulate_dx adds the same gradient again (the weight gradients accumulate too; g is taken).
+    conv.backward(rt, x, dyt.view(), &dx, true);
+    const std::vector<float> dx2 = download(rt, dx);
+    for (size_t i = 0; i < dx1.size(); ++i) ASSERT_NEAR(dx2[i], 2 * dx1[i], 1e-5 * (1 + std::fabs(dx1[i]))) << i;
     Vec wb = wv;
     std::vector<float> gw(g.begin() + wo, g.begin() + wo + wn);
     if (cs.bias) {

@@ -91,6 +91,55 @@ void map_bias_grad(Runtime& rt, const MapView& dy, cl_mem g, size_t off) {
   launch1d(rt, k, dy.c * ls, ls);
 }
 
+// Output pixels per frame from which a product writes its map directly (one GEMM per frame, C addressed
+// in the map layout); smaller maps merge the batch into one GEMM whose rows are then copied.
+constexpr size_t kDirectMinHw = 256;
+
+// dst (s's output map: c_out channels, ho x wo) (+)= col (ld x K) * W-as-stored (+ bias).
+void product_to_map(Runtime& rt, const ConvShape& s, cl_mem col, cl_mem w, size_t w_off, const MapView& dst, bool acc,
+                    cl_mem bias, size_t b_off) {
+  const size_t hw = s.ho * s.wo;
+  if (hw < kDirectMinHw || (acc && bias)) {
+    rows_to_map(rt, conv_product(rt, s, col, w, w_off), s.ld(), dst, acc, bias, b_off);
+    return;
+  }
+  if (bias) {
+    cl_kernel k = rt.kernel(kIm2col, "skirt_nn_map_fill_bias");
+    set_args(k, dst.mem, u32(dst.off), u32(dst.bs), u32(hw), u32(s.c_out), u32(s.B), bias, u32(b_off));
+    launch3d(rt, k, {hw, s.c_out, s.B}, {std::min<size_t>(64, round_up(hw, 8)), 1, 1});
+  }
+  gemm(rt, Trans::kNo, Trans::kNo, hw, s.c_out, s.K(), 1.f, col, 0, s.ld(), w, w_off, s.K(), acc || bias ? 1.f : 0.f,
+       dst.mem, dst.off, hw, GemmBatch{s.B, hw, 0, dst.bs});
+}
+
+// dst[j][i][T-1-t] (+)= src[i][j][t] over R x S x T (T = ks*ks taps).
+void flip_weights(Runtime& rt, int ks, cl_mem src, size_t s_off, size_t R, size_t S, cl_mem dst, size_t d_off,
+                  bool acc) {
+  cl_kernel k = rt.kernel(kIm2col, "skirt_nn_flip_weights", "-DKS=" + std::to_string(ks) + " -DST=1 -DPD=0");
+  set_args(k, src, u32(s_off), u32(R), u32(S), dst, u32(d_off), cl_int{acc});
+  launch3d(rt, k, {size_t(ks * ks), S, R}, {1, 1, 1});
+}
+
+// A stride-1 conv's backward as one more stride-1 conv: dx = conv(dy, flipped W^T, padding ks-1-pd), so
+// one im2col of dy serves both gradients, the data gradient is the forward's product form written
+// straight into dx, and the weight gradient dW[co][ci][t] = sum_q x[ci][q] col_dy[co][8-t][q] (for 3x3).
+void backward_stride1(Runtime& rt, const ConvShape& s, const MapView& x, const MapView& dy, const MapView* dx, bool acc,
+                      ParameterStore& store, size_t w_off, long b_off) {
+  const ConvShape f{s.B, s.c_out, s.ho, s.wo, s.c_in, s.hi, s.wi, s.ks, 1, s.ks - 1 - s.pd};
+  const size_t T = size_t(s.ks) * s.ks, wn = s.c_out * s.c_in * T;
+  cl_mem col = im2col(rt, f, dy);
+  Buffer& g = rt.scratch(kScratchConvWgrad, wn * sizeof(float));
+  g.fill(rt, 0.f, wn * sizeof(float));
+  outer_accumulate(rt, PointView{map_to_rows(rt, x, f.ld()), 0, s.c_in, f.P(), f.ld()},
+                   PointView{col, 0, f.K(), f.P(), f.ld()}, g.mem(), 0);
+  flip_weights(rt, s.ks, g.mem(), 0, s.c_in, s.c_out, store.grads(), w_off, true);
+  if (b_off >= 0) map_bias_grad(rt, dy, store.grads(), size_t(b_off));
+  if (!dx) return;
+  Buffer& wf = rt.scratch(kScratchConvWeight, wn * sizeof(float));
+  flip_weights(rt, s.ks, store.params(), w_off, s.c_out, s.c_in, wf.mem(), 0, false);
+  product_to_map(rt, f, col, wf.mem(), 0, *dx, acc, nullptr, 0);
+}
+
 void check_map(const MapView& v, size_t b, size_t c, size_t h, size_t w, const char* what) {
   require(v.b == b && v.c == c && v.h == h && v.w == w, ErrorCode::kInvalidSize,
           std::string(what) + ": map " + std::to_string(v.b) + "x" + std::to_string(v.c) + "x" + std::to_string(v.h) +
@@ -123,21 +172,23 @@ void Conv2d::forward(Runtime& rt, const MapView& x, const MapView& y) const {
   check_map(x, x.b, cin_, x.h, x.w, "Conv2d::forward input");
   check_map(y, x.b, cout_, out_size(x.h), out_size(x.w), "Conv2d::forward output");
   const ConvShape s = shape(x);
-  cl_mem r = conv_product(rt, s, im2col(rt, s, x), store_->params(), w_off_);
-  rows_to_map(rt, r, s.ld(), y, false, bias_ ? store_->params() : nullptr, b_off_);
+  product_to_map(rt, s, im2col(rt, s, x), store_->params(), w_off_, y, false, bias_ ? store_->params() : nullptr,
+                 b_off_);
 }
 
 void Conv2d::backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx) const {
   check_map(dy, x.b, cout_, out_size(x.h), out_size(x.w), "Conv2d::backward dy");
   const ConvShape s = shape(x);
+  if (dx) check_map(*dx, x.b, cin_, x.h, x.w, "Conv2d::backward dx");
+  if (stride_ == 1 && pad_ <= ks_ - 1) {
+    backward_stride1(rt, s, x, dy, dx, accumulate_dx, *store_, w_off_, bias_ ? long(b_off_) : -1);
+    return;
+  }
   // dy's rows serve both the weight gradient and the data gradient.
   cl_mem r = map_to_rows(rt, dy, s.ld());
   conv_weight_grad(rt, s, r, im2col(rt, s, x), store_->grads(), w_off_);
   if (bias_) map_bias_grad(rt, dy, store_->grads(), b_off_);
-  if (dx) {
-    check_map(*dx, x.b, cin_, x.h, x.w, "Conv2d::backward dx");
-    col2im(rt, s, conv_adjoint_product(rt, s, r, store_->params(), w_off_), *dx, accumulate_dx, nullptr, 0);
-  }
+  if (dx) col2im(rt, s, conv_adjoint_product(rt, s, r, store_->params(), w_off_), *dx, accumulate_dx, nullptr, 0);
 }
 
 ConvTranspose2d::ConvTranspose2d(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks,
@@ -175,7 +226,7 @@ void ConvTranspose2d::backward(Runtime& rt, const MapView& x, const MapView& dy,
   if (bias_) map_bias_grad(rt, dy, store_->grads(), b_off_);
   if (dx) {
     check_map(*dx, x.b, cin_, x.h, x.w, "ConvTranspose2d::backward dx");
-    rows_to_map(rt, conv_product(rt, s, col, store_->params(), w_off_), s.ld(), *dx, accumulate_dx, nullptr, 0);
+    product_to_map(rt, s, col, store_->params(), w_off_, *dx, accumulate_dx, nullptr, 0);
   }
 }
 

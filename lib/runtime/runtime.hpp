@@ -27,6 +27,8 @@ enum ScratchSlot : int {
   kScratchWgradT = 6,       // nn::outer_accumulate: the padded product before it is added
   kScratchConvCol = 7,      // nn convolutions: im2col columns (or their gradient)
   kScratchConvRows = 8,     // nn convolutions: a map as channel rows over the merged batch
+  kScratchConvWeight = 9,   // nn stride-1 convolutions: the tap-flipped weight of the data gradient
+  kScratchConvWgrad = 10,   // nn stride-1 convolutions: the weight gradient before it is flipped back
 };
 struct TuningEntry;
 
