@@ -135,9 +135,10 @@ TEST(NnIm2col, OuterAccumulateMatchesTheReference) {
     size_t r1, r2, n;
   };
   // Narrow kernel (r2 <= 16), the GEMM path (rows padded to its tile where CLBlast takes it), a long point
-  // axis, and r2 too wide for the k-outer driver's m (the swapped orientation on CPUs).
+  // axis, r2 too wide for the k-outer driver's m (the swapped orientation on CPUs), and few points with
+  // a wide r2 (on CPUs a point-major copy of P2 and the streaming driver: n <= 512 padded points).
   for (Case cs : {Case{20, 3, 300}, Case{20, 16, 300}, Case{37, 40, 300}, Case{144, 256, 1000}, Case{48, 32, 9000},
-                  Case{48, 1500, 5000}, Case{30, 1100, 300}}) {
+                  Case{48, 1500, 5000}, Case{30, 1100, 300}, Case{70, 2050, 20}}) {
     PointTensor a(rt, cs.r1 + 1, cs.n), b(rt, cs.r2, cs.n);
     const PointView p1 = a.rows(1, cs.r1), p2 = b.view();
     const std::vector<float> av = random_floats(cs.r1 * cs.n, 21), bv = random_floats(cs.r2 * cs.n, 22);

@@ -20,7 +20,9 @@ struct ConvShape {
   int ks, st, pd;
   size_t K() const { return c_in * ks * ks; }
   size_t P() const { return B * ho * wo; }
-  size_t ld() const { return round_up(P(), kGemmPointPad); }
+  // Small maps (the UNet's inner levels: 4 to 64 pixels) pad to 16 only: the CPU GEMM takes any ld,
+  // and 128 would multiply their weight-gradient work by up to 32.
+  size_t ld() const { return P() < kGemmPointPad ? round_up(P(), 16) : round_up(P(), kGemmPointPad); }
 };
 
 class Conv2d {

@@ -13,6 +13,7 @@ namespace skirt::nn {
 
 namespace {
 constexpr size_t kNarrowMax = 16;
+constexpr size_t kFewPoints = 512;
 
 // dst [cols_pad][rows_pad] = transpose of the view's [c][ld], zero outside.
 void transpose(Runtime& rt, const PointView& src, cl_mem dst, size_t rows_pad, size_t cols_pad) {
@@ -35,6 +36,16 @@ void outer_accumulate(Runtime& rt, const PointView& p1, const PointView& p2, cl_
     set_args(k, p1.mem, u32(p1.off), u32(p1.ld), p2.mem, u32(p2.off), u32(p2.ld), u32(m), g, u32(g_off),
              LocalMem{ls * sizeof(float)});
     launch1d(rt, k, r1 * ls, ls);
+    return;
+  }
+  // Few points (the UNet's inner levels, 16 to 512 pixels): the k-outer driver would run a 4096 x 512
+  // product over 16 points on a few work-items, then write it back transposed. A point-major copy of
+  // P2 (small at this m) lets the streaming driver add G = P2T * P1 in place instead.
+  if (m <= kFewPoints && std::string(gemm_path(rt, Trans::kNo, Trans::kNo, r2, r1, m)) == "cpu") {
+    const size_t r2p = round_up(r2, 16), mp = round_up(m, 16);
+    Buffer& a = rt.scratch(kScratchWgradA, mp * r2p * sizeof(float));
+    transpose(rt, p2, a.mem(), r2p, mp);
+    gemm(rt, Trans::kNo, Trans::kNo, r2, r1, m, 1.f, a.mem(), 0, r2p, p1.mem, p1.off, p1.ld, 1.f, g, g_off, r2);
     return;
   }
   // Our CPU kernel reads the channel-first operands directly (transposed A in its k-outer driver):

@@ -3,7 +3,8 @@
 //   G[i][j] += sum_m P1[i][m] * P2[j][m],   P1 [r1][ld], P2 [r2][ld], G row-major [r1][r2],
 // Linear (P1 = input, P2 = output gradient, G = W[in][out]) and the convolutions (P1 = output
 // gradient rows, P2 = im2col columns, G = W[co][ci*k*k]) alike. On CPU devices the library GEMM's
-// own kernel reads both operands as they are (gemm(A^T, B) with the long axis inner, k-split); elsewhere
+// own kernel reads both operands as they are (gemm(A^T, B) with the long axis inner, k-split), except
+// over few points (ld <= 512), where P2 is copied point-major and the streaming driver adds the product; elsewhere
 // (CLBlast) both are transposed to point-major and padded, so the product runs as CLBlast's fast form,
 // then is added into G. Narrow outputs (r2 <= 16, the 256 -> 3 heads) use a direct kernel.
 #pragma once

@@ -66,6 +66,9 @@ CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t 
     p.rows = std::min(round_up(std::min<size_t>(m, 512), p.mr()), fit_rows);
     const size_t row_tasks = div_up(m, p.rows), want = 8 * cu;
     p.slices = std::clamp<size_t>(div_up(want, row_tasks), 1, std::max<size_t>(1, std::min<size_t>(k / 2048, 64)));
+    // Too short a k to split (the small maps' weight gradients, 512 x 4096 over 16 pixels): fewer rows
+    // per work-item instead, or one work-item would run the whole product on one core.
+    if (row_tasks * p.slices < want) p.rows = std::max(p.mr(), round_up(div_up(m, div_up(want, p.slices)), p.mr()));
   } else {
     // k blocks of at most 128, of even size: a thin last block (k = 144 as 128 + 16) ran at 2/3 speed.
     p.kc = round_up(div_up(k, div_up(k, 128)), 16);  // multiples of 16: at most 8 programs
