@@ -9,6 +9,8 @@
 // - ConvLayer/i: one UNet layer alone (batch 4, nf 32) forward and backward with dx, GFLOP/s and ms of
 //   each: 0 upconvC7 (3x3, 64 -> 64 at 128^2), 1 upconvC6 (3x3, 128 -> 32 at 64^2), 2 upconvC5 (3x3,
 //   256 -> 64 at 32^2), 3 conv2 (4x4 s2, 32 -> 64, 64^2 in), 4 upconv4 (transposed 4x4 s2, 512 -> 128, 8^2 in).
+// - ConvGemms: upconvC7's two big products, interleaved in each iteration so their ratio comes from the
+//   same moments: the forward (65,536 x 576 -> 64) and the weight gradient (64 x 576 over 65,536 pixels).
 // Times are wall clock around rt.finish() (manual time), medians over repetitions.
 #include <benchmark/benchmark.h>
 
@@ -285,6 +287,42 @@ void BM_ConvLayer(benchmark::State& state) {
   state.counters["bwd_GFLOP_per_s"] = 2e-9 * flops * it / tb;
 }
 
+void BM_ConvGemms(benchmark::State& state) {
+  const size_t P = 4 * 128 * 128, K = 576, co = 64;
+  PointTensor col(rt(), K, P), rows(rt(), co, P), y(rt(), co, P);
+  col.buf.fill(rt(), 0.01f);
+  rows.buf.fill(rt(), 0.01f);
+  Buffer w(rt(), K * co * sizeof(float));
+  w.fill(rt(), 0.01f);
+  auto fwd = [&] {
+    gemm(rt(), Trans::kNo, Trans::kNo, col.ld, co, K, 1.f, col.buf.mem(), 0, col.ld, w.mem(), 0, K, 0.f, y.buf.mem(), 0,
+         y.ld);
+    rt().finish();
+  };
+  auto wgrad = [&] {
+    outer_accumulate(rt(), rows.view(), col.view(), w.mem(), 0);
+    rt().finish();
+  };
+  fwd();
+  wgrad();
+  double tf = 0, tw = 0;
+  for (auto _ : state) {
+    auto t0 = Clock::now();
+    fwd();
+    const double a = seconds_since(t0);
+    auto t1 = Clock::now();
+    wgrad();
+    const double b = seconds_since(t1);
+    tf += a;
+    tw += b;
+    state.SetIterationTime(a + b);
+  }
+  const double fl = 2.0 * double(P) * K * co * double(state.iterations());
+  state.counters["fwd_GFLOP_per_s"] = 1e-9 * fl / tf;
+  state.counters["wgrad_GFLOP_per_s"] = 1e-9 * fl / tw;
+  state.counters["wgrad_over_fwd_rate"] = tf / tw;
+}
+
 void BM_UNetForward(benchmark::State& s) { run_unet(s, false); }
 void BM_UNetForwardBackward(benchmark::State& s) { run_unet(s, true); }
 
@@ -303,6 +341,7 @@ BENCHMARK(BM_GemmForms)
 BENCHMARK(BM_DecoderForward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_DecoderForwardBackward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_ConvLayer)->DenseRange(0, 4)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_ConvGemms)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK(BM_UNetForward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_UNetForwardBackward)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK_MAIN();

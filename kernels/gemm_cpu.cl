@@ -175,8 +175,17 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_a(__global const 
 #define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE) \
   for (uint l = 0; l < kc; ++l) _Pragma("unroll") for (int j = 0; j < NR; ++j) dst[l * NR + j] = B_AT(kb + l, j0 + j);
 #else
-#define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE) \
-  _Pragma("unroll") for (int j = 0; j < NR; ++j) for (uint l = 0; l < kc; ++l) dst[l * NR + j] = B_AT(kb + l, j0 + j);
+// Columns of B are contiguous along l: float4 loads of four l from each of the NR columns, stored as four
+// rows of the panel (a scalar column-by-column copy cost the k-outer weight gradients about half their rate).
+#define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE)                                                                    \
+  uint l = 0;                                                                                                 \
+  for (; l + 4 <= kc; l += 4) {                                                                               \
+    float4 v[NR];                                                                                             \
+    _Pragma("unroll") for (int j = 0; j < NR; ++j) v[j] = *(__global const float4u*)(&B_AT(kb + l, j0 + j)); \
+    _Pragma("unroll") for (int u = 0; u < 4; ++u) _Pragma("unroll") for (int j = 0; j < NR; ++j)            \
+        dst[(l + u) * NR + j] = v[j][u];                                                                      \
+  }                                                                                                           \
+  for (; l < kc; ++l) _Pragma("unroll") for (int j = 0; j < NR; ++j) dst[l * NR + j] = B_AT(kb + l, j0 + j);
 #endif
 SKIRT_GEMM_CPU_PACK_B(skirt_gemm_cpu_pack_b_g, __global)
 SKIRT_GEMM_CPU_PACK_B(skirt_gemm_cpu_pack_b_l, __local)

@@ -13,21 +13,31 @@
 #define PD 0
 #endif
 
-// col [C*KS*KS][ld] from x for columns < B*Ho*Wo; launch (Ho, C*KS*KS, B), each work-item one output
-// row oy of one col row and frame: a strided copy of an input row with zeros at the borders (the inner
-// loop is what LLVM vectorises; per-element work-items ran at ~1 GB/s). Pad columns: skirt_nn_im2col_pad.
+// col [C*KS*KS][ld] from x for columns < B*Ho*Wo; launch (C*KS*KS, B), local (1, 1): each work-item one
+// col row of one frame, row by row with the border columns split off, so the inner loop is a plain
+// (for ST = 1, contiguous) copy LLVM vectorises. One work-item per output row (and, before that, per
+// element) paid PoCL's per-work-item cost on 128-float rows. Pad columns: skirt_nn_im2col_pad.
 __kernel void skirt_nn_im2col(__global const float* x, uint x_off, uint x_bs, uint hi, uint wi, uint ho, uint wo,
                               uint B, __global float* col, uint ld) {
-  uint oy = get_global_id(0), r = get_global_id(1), b = get_global_id(2);
-  if (oy >= ho || b >= B) return;
+  uint r = get_global_id(0), b = get_global_id(1);
+  if (b >= B) return;
   int c = r / (KS * KS), t = r - c * (KS * KS), ky = t / KS, kx = t - ky * KS;
-  int iy = (int)oy * ST - PD + ky;
-  __global float* cp = col + (size_t)r * ld + ((size_t)b * ho + oy) * wo;
-  const bool row_ok = iy >= 0 && iy < (int)hi;
-  __global const float* xr = x + x_off + (size_t)b * x_bs + ((size_t)c * hi + (row_ok ? iy : 0)) * wi;
-  for (uint ox = 0; ox < wo; ++ox) {
-    int ix = (int)ox * ST - PD + kx;
-    cp[ox] = row_ok && ix >= 0 && ix < (int)wi ? xr[ix] : 0.f;
+  // Output columns ox whose input column ox*ST - PD + kx lies in [0, wi): [lo, hi1).
+  const int lo = min((int)wo, PD - kx > 0 ? (PD - kx + ST - 1) / ST : 0);
+  const int last = (int)wi - 1 + PD - kx;
+  const int hi1 = max(lo, min((int)wo, last < 0 ? 0 : last / ST + 1));
+  __global float* cp = col + (size_t)r * ld + (size_t)b * ho * wo;
+  __global const float* xc = x + x_off + (size_t)b * x_bs + (size_t)c * hi * wi + kx - PD;
+  for (uint oy = 0; oy < ho; ++oy, cp += wo) {
+    const int iy = (int)oy * ST - PD + ky;
+    if (iy < 0 || iy >= (int)hi) {
+      for (uint ox = 0; ox < wo; ++ox) cp[ox] = 0.f;
+      continue;
+    }
+    __global const float* xr = xc + (size_t)iy * wi;
+    for (int ox = 0; ox < lo; ++ox) cp[ox] = 0.f;
+    for (int ox = lo; ox < hi1; ++ox) cp[ox] = xr[ox * ST];
+    for (int ox = hi1; ox < (int)wo; ++ox) cp[ox] = 0.f;
   }
 }
 

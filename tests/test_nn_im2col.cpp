@@ -50,6 +50,8 @@ const ConvShape kShapes[] = {
     {3, 5, 16, 16, 4, 8, 8, 4, 2, 1},  // a down conv: 4x4 s2, P = 192 (ld 256)
     {2, 3, 9, 7, 2, 9, 7, 3, 1, 1},    // a 3x3 conv on a non-square map
     {2, 6, 2, 2, 3, 1, 1, 4, 2, 1},    // the innermost level: 2x2 -> 1x1
+    {2, 2, 6, 5, 3, 8, 7, 3, 1, 2},    // padding 2 (a 3x3 unpadded conv's data gradient)
+    {1, 2, 3, 3, 2, 1, 1, 5, 1, 1},    // a kernel wider than the padded map's interior
 };
 
 }  // namespace
@@ -69,7 +71,7 @@ TEST(NnIm2col, Im2colAndCol2imMatchTheReferenceAndAreAdjoint) {
         "-DKS=" + std::to_string(s.ks) + " -DST=" + std::to_string(s.st) + " -DPD=" + std::to_string(s.pd);
     cl_kernel k = rt.kernel("nn_im2col", "skirt_nn_im2col", geo);
     set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), col.mem(), u32(ld));
-    launch3d(rt, k, {s.ho, K, s.B}, {std::min<size_t>(8, s.ho), 1, 1});
+    launch2d(rt, k, K, s.B, 1, 1);
     cl_kernel kp = rt.kernel("nn_im2col", "skirt_nn_im2col_pad");
     set_args(kp, col.mem(), u32(s.P()), u32(ld));
     launch2d(rt, kp, ld - s.P(), K, 64, 1);
@@ -127,6 +129,49 @@ TEST(NnIm2col, MapRowsRoundTripWithBiasAndAccumulation) {
   launch3d(rt, k2, {hw, C, B}, {8, 1, 1});
   const std::vector<float> got = download(rt, m);
   for (size_t i = 0; i < got.size(); ++i) ASSERT_NEAR(got[i], base[i] + mv[i] + bias[(i / hw) % C], 1e-6) << i;
+}
+
+TEST(NnIm2col, FlipWeightsAndMapFillBias) {
+  Runtime& rt = runtime();
+  // dst[j][i][T-1-t] (+)= src[i][j][t] for a 3x3 and a 4x4 kernel, at offsets in both buffers.
+  for (int ks : {3, 4}) {
+    const size_t R = 5, S = 3, T = size_t(ks) * ks, n = R * S * T, so = 2, dof = 3;
+    const std::vector<float> sv = random_floats(so + n, 31), dv = random_floats(dof + n, 32);
+    Buffer src = Buffer::from(rt, sv);
+    const std::string geo = "-DKS=" + std::to_string(ks) + " -DST=1 -DPD=0";
+    for (int acc : {0, 1}) {
+      Buffer dst = Buffer::from(rt, dv);
+      cl_kernel k = rt.kernel("nn_im2col", "skirt_nn_flip_weights", geo);
+      set_args(k, src.mem(), u32(so), u32(R), u32(S), dst.mem(), u32(dof), cl_int{acc});
+      launch3d(rt, k, {T, S, R}, {1, 1, 1});
+      const std::vector<float> got = dst.to_vector(rt);
+      for (size_t i = 0; i < dof; ++i) ASSERT_EQ(got[i], dv[i]);
+      for (size_t i = 0; i < R; ++i)
+        for (size_t j = 0; j < S; ++j)
+          for (size_t t = 0; t < T; ++t) {
+            const size_t di = dof + (j * R + i) * T + (T - 1 - t);
+            const float want = (acc ? dv[di] : 0.f) + sv[so + (i * S + j) * T + t];
+            ASSERT_EQ(got[di], want) << ks << " " << i << "," << j << "," << t;
+          }
+    }
+  }
+  // map_fill_bias writes bias[c] over a channel range of a map and nothing else.
+  const size_t B = 2, C = 3, H = 4, W = 5, hw = H * W;
+  MapTensor mt(rt, B, C + 2, H, W);
+  mt.buf.fill(rt, 9.f);
+  const MapView m = mt.view().channels(1, C);
+  const std::vector<float> bias = random_floats(C + 1, 33);
+  Buffer bb = Buffer::from(rt, bias);
+  cl_kernel k = rt.kernel("nn_im2col", "skirt_nn_map_fill_bias");
+  set_args(k, m.mem, u32(m.off), u32(m.bs), u32(hw), u32(C), u32(B), bb.mem(), u32(1));
+  launch3d(rt, k, {hw, C, B}, {4, 1, 1});
+  const std::vector<float> got = mt.buf.to_vector(rt);
+  for (size_t b = 0; b < B; ++b)
+    for (size_t c = 0; c < C + 2; ++c)
+      for (size_t i = 0; i < hw; ++i) {
+        const float want = c >= 1 && c <= C ? bias[c] : 9.f;
+        ASSERT_EQ(got[(b * (C + 2) + c) * hw + i], want) << b << "," << c << "," << i;
+      }
 }
 
 TEST(NnIm2col, OuterAccumulateMatchesTheReference) {

@@ -29,7 +29,7 @@ cl_mem im2col(Runtime& rt, const ConvShape& s, const MapView& x) {
   cl_kernel k = rt.kernel(kIm2col, "skirt_nn_im2col", geometry_defines(s));
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(s.hi), u32(s.wi), u32(s.ho), u32(s.wo), u32(s.B), col.mem(),
            u32(s.ld()));
-  launch3d(rt, k, {s.ho, s.K(), s.B}, {std::min<size_t>(8, s.ho), 1, 1});
+  launch2d(rt, k, s.K(), s.B, 1, 1);
   if (s.ld() > s.P()) {
     cl_kernel kp = rt.kernel(kIm2col, "skirt_nn_im2col_pad");
     set_args(kp, col.mem(), u32(s.P()), u32(s.ld()));
