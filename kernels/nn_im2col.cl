@@ -7,6 +7,9 @@
 // Maps are views: element (b, c, i) at off + b*bs + c*hw + i.
 // The conv geometry is compiled in (-DKS=<kernel size> -DST=<stride> -DPD=<padding>), so the tap
 // arithmetic has constant divisors and unrolled loops.
+// float16 with 4-byte alignment: one unaligned 512-bit load or store where the target has them.
+typedef float float16u __attribute__((ext_vector_type(16), aligned(4)));
+
 #ifndef KS
 #define KS 1
 #define ST 1
@@ -31,12 +34,20 @@ __kernel void skirt_nn_im2col(__global const float* x, uint x_off, uint x_bs, ui
   for (uint oy = 0; oy < ho; ++oy, cp += wo) {
     const int iy = (int)oy * ST - PD + ky;
     if (iy < 0 || iy >= (int)hi) {
-      for (uint ox = 0; ox < wo; ++ox) cp[ox] = 0.f;
+      uint ox = 0;
+      for (; ox + 16 <= wo; ox += 16) *(__global float16u*)(cp + ox) = (float16)(0.f);
+      for (; ox < wo; ++ox) cp[ox] = 0.f;
       continue;
     }
     __global const float* xr = xc + (size_t)iy * wi;
     for (int ox = 0; ox < lo; ++ox) cp[ox] = 0.f;
+#if ST == 1
+    int ox = lo;
+    for (; ox + 16 <= hi1; ox += 16) *(__global float16u*)(cp + ox) = *(__global const float16u*)(xr + ox);
+    for (; ox < hi1; ++ox) cp[ox] = xr[ox];
+#else
     for (int ox = lo; ox < hi1; ++ox) cp[ox] = xr[ox * ST];
+#endif
     for (int ox = hi1; ox < (int)wo; ++ox) cp[ox] = 0.f;
   }
 }
@@ -78,17 +89,23 @@ __kernel void skirt_nn_col2im(__global const float* col, uint ld, uint ho, uint 
   }
 }
 
-// rows[c][b*hw + i] = map[b][c][i], zero for columns >= B*hw; launch (ld, C).
+// rows[c][b*hw + i] = map[b][c][i], zero for columns >= B*hw; launch (B + 1, C), local (1, 1): work-item
+// (b, c) copies one contiguous plane, b = B zeroes the pad columns (per-element work-items with a
+// division each ran this layout move at a fraction of the memory rate).
 __kernel void skirt_nn_map_to_rows(__global const float* m, uint m_off, uint m_bs, uint hw, uint B,
                                    __global float* rows, uint ld) {
-  uint p = get_global_id(0), c = get_global_id(1);
-  if (p >= ld) return;
-  float v = 0.f;
-  if (p < B * hw) {
-    uint b = p / hw;
-    v = m[m_off + (size_t)b * m_bs + (size_t)c * hw + (p - b * hw)];
+  uint b = get_global_id(0), c = get_global_id(1);
+  if (b > B) return;
+  __global float* r = rows + (size_t)c * ld;
+  if (b == B) {
+    for (uint p = B * hw; p < ld; ++p) r[p] = 0.f;
+    return;
   }
-  rows[(size_t)c * ld + p] = v;
+  __global const float* src = m + m_off + (size_t)b * m_bs + (size_t)c * hw;
+  r += (size_t)b * hw;
+  uint i = 0;
+  for (; i + 16 <= hw; i += 16) *(__global float16u*)(r + i) = *(__global const float16u*)(src + i);
+  for (; i < hw; ++i) r[i] = src[i];
 }
 
 // map[b][c][i] = (accumulate ? map : 0) + rows[c][b*hw + i] (+ bias[c] when given); launch (hw, C, B).

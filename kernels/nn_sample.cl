@@ -3,60 +3,62 @@
 // map at per-point UVs (grid_sample, align_corners=True, zero padding) into channel-first point
 // features, with its backward to the map (float atomic adds through atomic_cmpxchg).
 
-// Source coordinate and taps of output index o for x2 upsampling of an axis of length n.
-__attribute__((always_inline)) inline void up2_taps(int o, int n, int* i0, int* i1, float* l1) {
-  float src = fmax(((float)o + 0.5f) * 0.5f - 0.5f, 0.f);
-  int a = (int)src;
-  *i0 = a;
-  *i1 = a < n - 1 ? a + 1 : a;
-  *l1 = src - (float)a;
-}
+// The x2 stencil of align_corners=False (source (o + 0.5) / 2 - 0.5, clamped at 0) in closed form: output 2i reads 0.75 x[i] + 0.25 x[i-1], output
+// 2i+1 reads 0.75 x[i] + 0.25 x[i+1], the outside tap clamped to the border (so the border outputs
+// copy it). Both kernels below take one row per work-item: per-element work-items with up2_weight's
+// 16 tap tests ran the backward at a few hundred MB/s.
 
-// Weight of input index i in output index o (0 when o does not read i).
-__attribute__((always_inline)) inline float up2_weight(int o, int i, int n) {
-  int i0, i1;
-  float l1;
-  up2_taps(o, n, &i0, &i1, &l1);
-  return (i0 == i ? 1.f - l1 : 0.f) + (i1 == i ? l1 : 0.f);
-}
-
-// y (2H x 2W) = upsample(x); launch (2W, 2H, C), every frame per work-item (no per-element division;
-// helpers forced inline so PoCL vectorises along dimension 0).
+// y (2H x 2W) = upsample(x); launch (2H, C), local (1, 1): output row oy of channel c in every frame.
 __kernel void skirt_nn_upsample2_forward(__global const float* x, uint x_off, uint x_bs, uint h, uint w,
                                          __global float* y, uint y_off, uint y_bs, uint C, uint B) {
-  uint ox = get_global_id(0), oy = get_global_id(1), c = get_global_id(2);
-  uint ho = 2 * h, wo = 2 * w;
-  if (ox >= wo || oy >= ho || c >= C) return;
-  int y0, y1, x0, x1;
-  float ly, lx;
-  up2_taps(oy, h, &y0, &y1, &ly);
-  up2_taps(ox, w, &x0, &x1, &lx);
+  uint oy = get_global_id(0), c = get_global_id(1);
+  if (oy >= 2 * h || c >= C) return;
+  const int i = oy / 2, j = (oy & 1) ? min(i + 1, (int)h - 1) : max(i - 1, 0);
+  const uint wo = 2 * w;
   for (uint b = 0; b < B; ++b) {
-    __global const float* xc = x + x_off + (size_t)b * x_bs + (size_t)c * h * w;
-    float v = (1.f - ly) * ((1.f - lx) * xc[y0 * w + x0] + lx * xc[y0 * w + x1]) +
-              ly * ((1.f - lx) * xc[y1 * w + x0] + lx * xc[y1 * w + x1]);
-    y[y_off + (size_t)b * y_bs + ((size_t)c * ho + oy) * wo + ox] = v;
+    __global const float* xa = x + x_off + (size_t)b * x_bs + ((size_t)c * h + i) * w;
+    __global const float* xb = x + x_off + (size_t)b * x_bs + ((size_t)c * h + j) * w;
+    __global float* yr = y + y_off + (size_t)b * y_bs + ((size_t)c * 2 * h + oy) * wo;
+    for (int ix = 0; ix < (int)w; ++ix) {
+      const int l = max(ix - 1, 0), r = min(ix + 1, (int)w - 1);
+      const float vm = 0.75f * xa[ix] + 0.25f * xb[ix];
+      const float vl = 0.75f * xa[l] + 0.25f * xb[l], vr = 0.75f * xa[r] + 0.25f * xb[r];
+      yr[2 * ix] = 0.75f * vm + 0.25f * vl;
+      yr[2 * ix + 1] = 0.75f * vm + 0.25f * vr;
+    }
   }
 }
 
-// dx[iy][ix] (+)= sum over the output pixels 2i-1 .. 2i+2 per axis that read it; launch (W, H, C).
+// The adjoint along one axis at input index i of n: output weights of 2i-1, 2i, 2i+1, 2i+2.
+__attribute__((always_inline)) inline float4 up2_adjoint_weights(int i, int n) {
+  return (float4)(i >= 1 ? 0.25f : 0.f, i == 0 ? 1.f : 0.75f, i == n - 1 ? 1.f : 0.75f, i <= n - 2 ? 0.25f : 0.f);
+}
+
+// Row of the horizontal adjoint at input column ix of w (d: an output row of 2w).
+__attribute__((always_inline)) inline float up2_adjoint_row(__global const float* d, int ix, int w) {
+  const float4 k = up2_adjoint_weights(ix, w);
+  return k.x * d[max(2 * ix - 1, 0)] + k.y * d[2 * ix] + k.z * d[2 * ix + 1] + k.w * d[min(2 * ix + 2, 2 * w - 1)];
+}
+
+// dx[iy][ix] (+)= sum over the output pixels 2i-1 .. 2i+2 per axis that read it; launch (H, C), local
+// (1, 1): input row iy of channel c in every frame.
 __kernel void skirt_nn_upsample2_backward(__global const float* dy, uint dy_off, uint dy_bs, __global float* dx,
                                           uint dx_off, uint dx_bs, uint h, uint w, uint C, uint B, int accumulate) {
-  uint ix = get_global_id(0), iy = get_global_id(1), c = get_global_id(2);
-  if (ix >= w || iy >= h || c >= C) return;
-  int ho = 2 * h, wo = 2 * w;
-  int oy0 = max(0, 2 * (int)iy - 1), oy1 = min(ho - 1, 2 * (int)iy + 2);
-  int ox0 = max(0, 2 * (int)ix - 1), ox1 = min(wo - 1, 2 * (int)ix + 2);
+  uint iy = get_global_id(0), c = get_global_id(1);
+  if (iy >= h || c >= C) return;
+  const uint wo = 2 * w;
+  const float4 kv = up2_adjoint_weights(iy, h);
+  const int r0 = max(2 * (int)iy - 1, 0), r3 = min(2 * (int)iy + 2, 2 * (int)h - 1);
   for (uint b = 0; b < B; ++b) {
-    __global const float* dc = dy + dy_off + (size_t)b * dy_bs + (size_t)c * ho * wo;
-    float acc = 0.f;
-    for (int oy = oy0; oy <= oy1; ++oy) {
-      float wy = up2_weight(oy, iy, h), row = 0.f;
-      for (int ox = ox0; ox <= ox1; ++ox) row += up2_weight(ox, ix, w) * dc[oy * wo + ox];
-      acc += wy * row;
+    __global const float* dc = dy + dy_off + (size_t)b * dy_bs + (size_t)c * 2 * h * wo;
+    __global const float *d0 = dc + (size_t)r0 * wo, *d1 = dc + (size_t)(2 * iy) * wo,
+                         *d2 = dc + (size_t)(2 * iy + 1) * wo, *d3 = dc + (size_t)r3 * wo;
+    __global float* xr = dx + dx_off + (size_t)b * dx_bs + ((size_t)c * h + iy) * w;
+    for (int ix = 0; ix < (int)w; ++ix) {
+      const float acc = kv.x * up2_adjoint_row(d0, ix, w) + kv.y * up2_adjoint_row(d1, ix, w) +
+                        kv.z * up2_adjoint_row(d2, ix, w) + kv.w * up2_adjoint_row(d3, ix, w);
+      xr[ix] = accumulate ? xr[ix] + acc : acc;
     }
-    size_t o = dx_off + (size_t)b * dx_bs + ((size_t)c * h + iy) * w + ix;
-    dx[o] = accumulate ? dx[o] + acc : acc;
   }
 }
 

@@ -502,17 +502,29 @@ TEST(NnLayers, ConvTranspose2d) {
 
 TEST(NnLayers, BilinearUpsample2) {
   Runtime& rt = runtime();
-  const size_t B = 2, C = 3, h = 5, w = 4;
-  MapTensor x(rt, B, C, h, w), y(rt, B, C, 2 * h, 2 * w), dy(rt, B, C, 2 * h, 2 * w), dx(rt, B, C, h, w);
-  std::vector<float> xv = random_floats(B * C * h * w, 24);
-  upload(rt, x.view(), xv);
-  upsample2_forward(rt, x.view(), y.view());
-  auto f = [&](const Vec& xx) { return ref_up2(xx, B, C, h, w); };
-  expect_close(download(rt, y.view()), f(to_d(xv)), 1e-6, "upsample forward");
-  std::vector<float> rv = random_floats(B * C * 4 * h * w, 25);
-  upload(rt, dy.view(), rv);
-  upsample2_backward(rt, dy.view(), dx.view());
-  check_fd(f, to_d(xv), to_d(rv), download(rt, dx.view()), 1e-3, 200);
+  // A non-square map, single-pixel axes (both border rules at once) and a map of one channel range of a
+  // bigger buffer; the backward checked by finite differences and in accumulate mode.
+  struct Case {
+    size_t h, w;
+  };
+  for (Case cs : {Case{5, 4}, Case{1, 3}, Case{2, 1}}) {
+    const size_t B = 2, C = 3, h = cs.h, w = cs.w;
+    MapTensor xt(rt, B, C + 1, h, w), y(rt, B, C, 2 * h, 2 * w), dy(rt, B, C, 2 * h, 2 * w), dxt(rt, B, C + 2, h, w);
+    const MapView x = xt.view().channels(1, C), dx = dxt.view().channels(2, C);
+    std::vector<float> xv = random_floats(B * C * h * w, 24);
+    upload(rt, x, xv);
+    upsample2_forward(rt, x, y.view());
+    auto f = [&](const Vec& xx) { return ref_up2(xx, B, C, h, w); };
+    expect_close(download(rt, y.view()), f(to_d(xv)), 1e-6, "upsample forward");
+    std::vector<float> rv = random_floats(B * C * 4 * h * w, 25);
+    upload(rt, dy.view(), rv);
+    upsample2_backward(rt, dy.view(), dx);
+    const std::vector<float> g1 = download(rt, dx);
+    check_fd(f, to_d(xv), to_d(rv), g1, 1e-3, 200);
+    upsample2_backward(rt, dy.view(), dx, true);
+    const std::vector<float> g2 = download(rt, dx);
+    for (size_t i = 0; i < g1.size(); ++i) ASSERT_NEAR(g2[i], 2 * g1[i], 1e-5) << i;
+  }
 }
 
 TEST(NnLayers, GridSampleAlignCornersZeroPadding) {

@@ -112,7 +112,7 @@ TEST(NnIm2col, MapRowsRoundTripWithBiasAndAccumulation) {
   rows.fill(rt, 3.f);
   cl_kernel k = rt.kernel("nn_im2col", "skirt_nn_map_to_rows");
   set_args(k, m.mem, u32(m.off), u32(m.bs), u32(hw), u32(B), rows.mem(), u32(ld));
-  launch2d(rt, k, ld, C, 64, 1);
+  launch2d(rt, k, B + 1, C, 1, 1);
   const std::vector<float> r = rows.to_vector(rt);
   for (size_t c = 0; c < C; ++c)
     for (size_t p = 0; p < ld; ++p) {

@@ -51,7 +51,7 @@ cl_mem map_to_rows(Runtime& rt, const MapView& m, size_t ld) {
   Buffer& rows = rt.scratch(kScratchConvRows, m.c * ld * sizeof(float));
   cl_kernel k = rt.kernel(kIm2col, "skirt_nn_map_to_rows");
   set_args(k, m.mem, u32(m.off), u32(m.bs), u32(m.hw()), u32(m.b), rows.mem(), u32(ld));
-  launch2d(rt, k, ld, m.c, 64, 1);
+  launch2d(rt, k, m.b + 1, m.c, 1, 1);
   return rows.mem();
 }
 
@@ -117,7 +117,7 @@ void flip_weights(Runtime& rt, int ks, cl_mem src, size_t s_off, size_t R, size_
                   bool acc) {
   cl_kernel k = rt.kernel(kIm2col, "skirt_nn_flip_weights", "-DKS=" + std::to_string(ks) + " -DST=1 -DPD=0");
   set_args(k, src, u32(s_off), u32(R), u32(S), dst, u32(d_off), cl_int{acc});
-  launch3d(rt, k, {size_t(ks * ks), S, R}, {1, 1, 1});
+  launch3d(rt, k, {size_t(ks * ks), S, R}, {size_t(ks * ks), std::min<size_t>(S, 16), 1});
 }
 
 // A stride-1 conv's backward as one more stride-1 conv: dx = conv(dy, flipped W^T, padding ks-1-pd), so
@@ -234,7 +234,7 @@ void upsample2_forward(Runtime& rt, const MapView& x, const MapView& y) {
   check_map(y, x.b, x.c, 2 * x.h, 2 * x.w, "upsample2_forward output");
   cl_kernel k = rt.kernel("nn_sample", "skirt_nn_upsample2_forward");
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.h), u32(x.w), y.mem, u32(y.off), u32(y.bs), u32(x.c), u32(x.b));
-  launch3d(rt, k, {y.w, y.h, y.c}, {std::min<size_t>(64, round_up(y.w, 8)), 1, 1});
+  launch2d(rt, k, y.h, y.c, 1, 1);
 }
 
 void upsample2_backward(Runtime& rt, const MapView& dy, const MapView& dx, bool accumulate) {
@@ -242,7 +242,7 @@ void upsample2_backward(Runtime& rt, const MapView& dy, const MapView& dx, bool 
   cl_kernel k = rt.kernel("nn_sample", "skirt_nn_upsample2_backward");
   set_args(k, dy.mem, u32(dy.off), u32(dy.bs), dx.mem, u32(dx.off), u32(dx.bs), u32(dx.h), u32(dx.w), u32(dx.c),
            u32(dx.b), cl_int{accumulate});
-  launch3d(rt, k, {dx.w, dx.h, dx.c}, {std::min<size_t>(64, round_up(dx.w, 8)), 1, 1});
+  launch2d(rt, k, dx.h, dx.c, 1, 1);
 }
 
 }  // namespace skirt::nn

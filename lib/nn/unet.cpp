@@ -10,10 +10,16 @@
 namespace skirt::nn {
 
 namespace {
+// A map whose frames follow each other (a whole tensor, not a channel range) is one point view of
+// b*c rows: one launch instead of one per frame.
+bool whole(const MapView& m) { return m.bs == m.c * m.hw(); }
+PointView all_rows(const MapView& m) { return PointView{m.mem, m.off, m.b * m.c, m.hw(), m.hw()}; }
 void map_act(Runtime& rt, const Activation& a, const MapView& x, const MapView& y) {
+  if (whole(x) && whole(y)) return act_forward(rt, a, all_rows(x), all_rows(y));
   for (size_t b = 0; b < x.b; ++b) act_forward(rt, a, as_points(x, b), as_points(y, b));
 }
 void map_act_backward(Runtime& rt, const Activation& a, const MapView& x, const MapView& dy, const MapView& dx) {
+  if (whole(x) && whole(dy) && whole(dx)) return act_backward(rt, a, all_rows(x), all_rows(dy), all_rows(dx));
   for (size_t b = 0; b < x.b; ++b) act_backward(rt, a, as_points(x, b), as_points(dy, b), as_points(dx, b));
 }
 const Activation kLeaky = Activation::leaky_relu(0.2f);
