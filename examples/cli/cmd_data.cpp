@@ -81,13 +81,14 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
   auto* app = root.add_subcommand("eval", "metrics (CD, NML, point uniformity) of avatars on a dataset split");
   static DeviceFlags flags;
   static std::vector<std::string> avatars;
-  static std::string data, split = "test";
+  static std::string data, split = "test", outfit;
   static int up_loops = 0, up_samples = 0;
   static bool regions = false;
   flags.add(*app);
   app->add_option("dataset", data, "dataset folder")->required();
   app->add_option("avatars", avatars, "one or more avatar files")->required();
   app->add_option("--split", split, "train or test")->check(CLI::IsMember({"train", "test"}));
+  app->add_option("--outfit", outfit, "the outfit of each avatar to evaluate (default: its first)");
   app->add_option("--upsample", up_loops, "also evaluate with adaptive upsampling (loops; 0 = off)")
       ->check(CLI::Range(0, 8));
   app->add_option("--upsample-samples", up_samples,
@@ -104,6 +105,7 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
       std::printf("|---|---|---|---|---|---|\n");
       for (const auto& path : avatars) {
         auto av = skirt::Avatar::load(path);
+        if (!outfit.empty()) av.select_outfit(outfit);
         skirt::EvaluateOptions eo;
         eo.progress = progress_to_bar;
         ProgressBar bar("eval");
@@ -131,6 +133,7 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
             "| share of CD |\n|---|---|---|---|---|---|---|---|\n");
         for (const auto& path : avatars) {
           auto av = skirt::Avatar::load(path);
+          if (!outfit.empty()) av.select_outfit(outfit);
           const auto r = av.evaluate_regions(ctx, ds, sp);
           for (int k = 0; k < SKIRT_REGION_COUNT; ++k)
             std::printf("| %s | %s | %lld | %lld | %.3f | %.3f | %.3f | %.1f %% |\n", path.c_str(),

@@ -1,5 +1,5 @@
-// cmd_model.cpp: `skirt train` (dataset -> avatar file) and `skirt animate` (avatar + poses or a BVH
-// clip -> one PLY per frame, optionally PNG renders).
+// cmd_model.cpp: `skirt train` (datasets -> avatar file, one outfit per dataset) and `skirt animate`
+// (avatar + poses or a BVH clip -> one PLY per frame, optionally PNG renders).
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -9,13 +9,19 @@
 namespace cli {
 
 void add_train(CLI::App& root, std::function<int()>& run) {
-  auto* app = root.add_subcommand("train", "train an avatar (SkiRT, POP or an ablation) on a dataset's train split");
+  auto* app = root.add_subcommand(
+      "train",
+      "train an avatar (SkiRT, POP or an ablation) on the train splits of one or more datasets of one body "
+      "(one outfit each: shared networks, one code per outfit)");
   static DeviceFlags flags;
-  static std::string data, out, preset = "quick", method = "skirt", config, ckpt;
+  static std::vector<std::string> paths, names;
+  static std::string preset = "quick", method = "skirt", config, ckpt;
   static bool print_config = false, fresh = false;
   flags.add(*app);
-  app->add_option("dataset", data, "dataset folder")->required();
-  app->add_option("avatar", out, "output avatar file")->required();
+  app->add_option("paths", paths, "dataset folder(s), then the output avatar file")->required()->expected(2, -1);
+  app->add_option("--names", names,
+                  "the outfits' names, one per dataset (default: subject.json's outfit, else the folder's name)")
+      ->delimiter(',');
   app->add_option("--preset", preset, "quick (2 CPU cores) or paper (the reference's sizes)")
       ->check(CLI::IsMember({"quick", "paper"}));
   app->add_option("--method", method, "skirt, pop, ablation_a, ablation_b or ablation_c");
@@ -43,15 +49,23 @@ void add_train(CLI::App& root, std::function<int()>& run) {
       }
       if (!ckpt.empty()) o.checkpoint_dir = ckpt.c_str();
       o.resume = fresh ? 0 : 1;
+      const std::string out = paths.back();
+      if (!names.empty() && names.size() + 1 != paths.size())
+        throw std::runtime_error("--names needs one name per dataset (" + std::to_string(paths.size() - 1) + ")");
       skirt::Context ctx(flags.options());
-      auto ds = skirt::Dataset::open(data);
+      std::vector<skirt::Dataset> ds;
+      for (size_t k = 0; k + 1 < paths.size(); ++k) ds.push_back(skirt::Dataset::open(paths[k]));
+      std::vector<const skirt::Dataset*> dp;
+      for (const auto& d : ds) dp.push_back(&d);
       ProgressBar bar(method);
       o.progress = progress_to_bar;
       o.user = &bar;
-      auto av = skirt::Avatar::train(ctx, ds, o);
+      auto av = skirt::Avatar::train(ctx, dp, names, o);
       bar.done("");
       av.save(out);
-      std::printf("wrote avatar %s (%d points per frame)\n", out.c_str(), av.num_points());
+      std::string list;
+      for (const auto& n : av.outfits()) list += (list.empty() ? "" : ", ") + n;
+      std::printf("wrote avatar %s (%d points per frame; outfits: %s)\n", out.c_str(), av.num_points(), list.c_str());
       return 0;
     };
   });
@@ -60,7 +74,7 @@ void add_train(CLI::App& root, std::function<int()>& run) {
 void add_animate(CLI::App& root, std::function<int()>& run) {
   auto* app = root.add_subcommand("animate", "animate an avatar with new poses: one PLY (and PNG) per frame");
   static DeviceFlags flags;
-  static std::string avatar, motion, out, data;
+  static std::string avatar, motion, out, data, outfit;
   static int stride = 1, max_frames = 0, up_loops = 0, up_samples = 0;
   static bool png = false;
   static MeshFlags mesh;
@@ -70,6 +84,7 @@ void add_animate(CLI::App& root, std::function<int()>& run) {
   app->add_option("output", out, "output folder")->required();
   app->add_option("--motion", motion, "BVH clip (retargeted) or pose-sequence .npz");
   app->add_option("--dataset", data, "use the poses of a dataset's test split instead");
+  app->add_option("--outfit", outfit, "the avatar's outfit to animate (default: its first)");
   app->add_option("--stride", stride, "keep every N-th motion frame");
   app->add_option("--max-frames", max_frames, "at most this many frames");
   app->add_flag("--png", png, "also render each frame to PNG");
@@ -82,6 +97,7 @@ void add_animate(CLI::App& root, std::function<int()>& run) {
       if (motion.empty() == data.empty()) throw std::runtime_error("give exactly one of --motion or --dataset");
       skirt::Context ctx(flags.options());
       auto av = skirt::Avatar::load(avatar);
+      if (!outfit.empty()) av.select_outfit(outfit);
       auto body = av.body();
       std::vector<float> poses, trans;
       int frames = 0;

@@ -36,6 +36,8 @@ void add_eval(CLI::App& root, std::function<int()>& run);
 void add_render(CLI::App& root, std::function<int()>& run);
 void add_demo(CLI::App& root, std::function<int()>& run);
 void add_mesh(CLI::App& root, std::function<int()>& run);
+void add_fit(CLI::App& root, std::function<int()>& run);
+void add_outfits(CLI::App& root, std::function<int()>& run);
 
 // Progress callback for the C API that drives a ProgressBar passed as `user`.
 int progress_to_bar(const char* stage, double fraction, const char* message, void* user);

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   cli::add_synth(app, run);
   cli::add_train(app, run);
   cli::add_animate(app, run);
+  cli::add_fit(app, run);
+  cli::add_outfits(app, run);
   cli::add_eval(app, run);
   cli::add_render(app, run);
   cli::add_mesh(app, run);

@@ -68,6 +68,29 @@ skirt::model::UpsampleOptions upsample_from(const skirt_upsample_options* o) {
 }  // namespace
 
 namespace skirt::capi {
+skirt::model::ModelConfig train_config_from(const skirt_train_options* o) { return config_from(o); }
+
+skirt::model::TrainOptions train_options_from(const skirt_train_options* o) {
+  skirt::model::TrainOptions to;
+  if (o && o->checkpoint_dir) to.checkpoint_dir = o->checkpoint_dir;
+  to.resume = !o || o->resume != 0;
+  if (o && o->progress) {
+    auto fn = o->progress;
+    void* user = o->user;
+    to.progress = [fn, user](const skirt::model::TrainProgress& p) {
+      // The fraction is the job's time share (one estimate over all stages), so no ETA in the message.
+      char msg[256];
+      if (p.stage == "field")
+        std::snprintf(msg, sizeof msg, "%s", p.step == 0 ? "building the LBS field" : "LBS field ready");
+      else
+        std::snprintf(msg, sizeof msg, "epoch %d/%d step %d/%d loss %.4g", p.epoch + 1, p.epochs, p.step + 1, p.steps,
+                      p.loss);
+      return fn(p.stage.c_str(), p.fraction, msg, user) == 0;
+    };
+  }
+  return to;
+}
+
 skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const skirt_body* body) {
   const skirt::body::BodyModel* model = nullptr;
   if (body) {
@@ -144,36 +167,7 @@ SKIRT_API skirt_status skirt_config_json(const skirt_train_options* o, char* buf
 
 SKIRT_API skirt_status skirt_train(skirt_context* ctx, const skirt_dataset* ds, const skirt_train_options* o,
                                    skirt_avatar** out) {
-  return guard(ctx, [&] {
-    if (out) *out = nullptr;  // cleared on every failure, a NULL context included
-    need_ctx(ctx);
-    need(out, "out");
-    need(ds, "dataset");
-    const auto cfg = config_from(o);
-    skirt::model::TrainOptions to;
-    if (o && o->checkpoint_dir) to.checkpoint_dir = o->checkpoint_dir;
-    to.resume = !o || o->resume != 0;
-    if (o && o->progress) {
-      auto fn = o->progress;
-      void* user = o->user;
-      to.progress = [fn, user](const skirt::model::TrainProgress& p) {
-        // The fraction is the job's time share (one estimate over all stages), so no ETA in the message.
-        char msg[256];
-        if (p.stage == "field")
-          std::snprintf(msg, sizeof msg, "%s", p.step == 0 ? "building the LBS field" : "LBS field ready");
-        else
-          std::snprintf(msg, sizeof msg, "epoch %d/%d step %d/%d loss %.4g", p.epoch + 1, p.epochs, p.step + 1, p.steps,
-                        p.loss);
-        return fn(p.stage.c_str(), p.fraction, msg, user) == 0;
-      };
-    }
-    auto res = skirt::model::train(*ctx->rt, cfg, ds->train, ds->body_spec, to);
-    if (!res.finished) skirt::fail(ErrorCode::kCancelled, "training stopped before the end");
-    auto a = std::make_unique<skirt_avatar>();
-    a->avatar = std::move(res.avatar);
-    *out = a.release();
-    clear(ctx);
-  });
+  return skirt_train_outfits(ctx, &ds, nullptr, 1, o, out);
 }
 
 SKIRT_API skirt_status skirt_avatar_save(const skirt_avatar* a, const char* path) {

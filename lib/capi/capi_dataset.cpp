@@ -1,8 +1,11 @@
 // capi_dataset.cpp: datasets through the C API: synthesis (lib/synth) into a dataset folder, and
 // opening a folder (ours or ReSynth/CAPE-style npz frames) into training captures.
+#include <cctype>
 #include <cstring>
+#include <filesystem>
 
 #include "capi_internal.hpp"
+#include "model/outfits.hpp"
 #include "synth/dataset.hpp"
 #include "synth/synthesize.hpp"
 
@@ -28,10 +31,27 @@ nlohmann::json body_spec_of(const skirt::synth::SubjectInfo& info, const std::st
                                       "' needs body_model.params.model_path (the user's SMPL-family .npz)");
 }
 
+// A valid outfit name from a folder's last component (other characters as '_').
+std::string folder_outfit_name(std::string folder) {
+  while (folder.size() > 1 && folder.back() == '/') folder.pop_back();
+  std::string n = std::filesystem::path(folder).filename().string();
+  for (char& c : n)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-' && c != '.') c = '_';
+  if (n.size() > 64) n.resize(64);
+  return n.empty() || n == "." || n == ".." ? "default" : n;
+}
+
 std::unique_ptr<skirt_dataset> load(const std::string& folder) {
   const auto ds = skirt::synth::open_dataset(folder);
   auto out = std::make_unique<skirt_dataset>();
   out->folder = folder;
+  out->folder_name = folder_outfit_name(folder);
+  out->outfit_name = out->folder_name;
+  try {
+    skirt::model::check_outfit_name(ds.info.outfit, "outfit");
+    out->outfit_name = ds.info.outfit;
+  } catch (const skirt::Error&) {  // free text: the folder's name instead
+  }
   out->body_spec = body_spec_of(ds.info, folder);
   out->body = skirt::model::body_from_spec(out->body_spec);
   if (out->body.num_joints != ds.info.joints && ds.layout == skirt::synth::DatasetLayout::kSkirt)

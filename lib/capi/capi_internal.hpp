@@ -13,6 +13,7 @@
 #include "body/body_model.hpp"
 #include "model/avatar.hpp"
 #include "model/capture.hpp"
+#include "model/trainer.hpp"
 #include "runtime/error.hpp"
 #include "runtime/runtime.hpp"
 #include "skirt.h"
@@ -38,6 +39,7 @@ struct skirt_body {
 
 struct skirt_dataset {
   std::string folder;
+  std::string outfit_name, folder_name;  // subject.json's outfit when a valid name, else the folder's; the folder's
   nlohmann::json body_spec;
   skirt::body::BodyModel body;
   skirt::model::Capture train, test;  // each holds the body too (shared data is small)
@@ -76,6 +78,10 @@ skirt_status guard(skirt_context* ctx, F&& f) noexcept {
     return record(ctx, SKIRT_ERROR_INTERNAL, "internal error: unknown exception");
   }
 }
+
+// The training config and options of a caller's skirt_train_options (NULL: the defaults).
+skirt::model::ModelConfig train_config_from(const skirt_train_options* o);
+skirt::model::TrainOptions train_options_from(const skirt_train_options* o);
 
 // The avatar's animator for (ctx, body or the avatar's own body), created on demand.
 skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const skirt_body* body);

@@ -302,6 +302,55 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_config_json(const skirt_train_optio
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_train(skirt_context* ctx, const skirt_dataset* dataset,
                                                    const skirt_train_options* options, skirt_avatar** out);
 /* Avatar files are versioned; a newer or damaged file gives SKIRT_ERROR_VERSION / SKIRT_ERROR_FORMAT. */
+/* ---- Several outfits in one avatar ---------------------------------------------------------------
+ * An avatar holds one or more outfits of one body: shared networks and one code per outfit (SkiRT's
+ * n_outfits). Animation and evaluation use the selected outfit (the first after training or loading a
+ * file). Avatar files from before this API hold one outfit, named by the dataset or "default". */
+
+/* Trains one avatar on `count` datasets of the same body and shape, one outfit each, on their train
+ * splits. names: `count` outfit names (1-64 characters of A-Z a-z 0-9 _ . -), or NULL for each
+ * dataset's own: subject.json's "outfit" when it is a valid name, else the folder's name (the folders'
+ * names for all when those clash). skirt_train is this with one dataset. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_train_outfits(skirt_context* ctx, const skirt_dataset* const* datasets,
+                                                           const char* const* names, int32_t count,
+                                                           const skirt_train_options* options, skirt_avatar** out);
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_outfit_count(const skirt_avatar* avatar, int32_t* count);
+/* Outfit `index`'s name (in training order) into buf (as skirt_context_info_json); *selected (may be
+ * NULL) gets 1 when it is the selected outfit. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_outfit_name(const skirt_avatar* avatar, int32_t index, char* buf,
+                                                                size_t capacity, size_t* needed, int32_t* selected);
+/* Selects the outfit that animation and evaluation use (SKIRT_ERROR_INVALID_ARGUMENT, listing the
+ * outfits, for an unknown name); skirt_avatar_save stores the selection. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_select_outfit(skirt_avatar* avatar, const char* name);
+
+/* A new outfit from one posed scan: the networks stay frozen, only a new code (initialised as the
+ * reference, N(0, 0.01)) is optimised with the training losses against the scan and its body pose:
+ * z_coarse (coarse_steps Adam steps), then z_fine (fine_steps). The outfit is added, not selected. */
+typedef struct skirt_fit_options {
+  uint32_t struct_size;
+  const char* name;           /* the new outfit's name (required; must not be taken) */
+  int32_t coarse_steps;       /* default 150; 0..100000 */
+  int32_t fine_steps;         /* default 300; 0..100000 */
+  float lr;                   /* the codes' Adam learning rate, default 5e-3; (0, 1] */
+  uint32_t seed;              /* the initial codes' seed, default 1 */
+  skirt_progress_fn progress; /* stage "coarse" or "fine"; return nonzero to cancel (the avatar is unchanged) */
+  void* user;
+} skirt_fit_options;
+SKIRT_API void skirt_fit_options_init(skirt_fit_options* options);
+/* The scan as count points and unit normals (count*3 floats each), the body pose as pose_count floats
+ * (J*3 axis-angle of the avatar's body) and trans (3 floats, or NULL for 0). body: the avatar's body,
+ * or NULL to rebuild it from the avatar. */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_fit(skirt_context* ctx, skirt_avatar* avatar,
+                                                        const skirt_body* body, const float* scan_points,
+                                                        const float* scan_normals, size_t count, const float* pose,
+                                                        size_t pose_count, const float* trans,
+                                                        const skirt_fit_options* options);
+/* The same from a dataset frame's two files: scan_ply (x y z nx ny nz per vertex) and pose_npz (poses
+ * [J*3], trans [3], betas [S] as the avatar's body has). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_fit_files(skirt_context* ctx, skirt_avatar* avatar,
+                                                              const char* scan_ply, const char* pose_npz,
+                                                              const skirt_fit_options* options);
+
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_save(const skirt_avatar* avatar, const char* path);
 SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_load(const char* path, skirt_avatar** out);
 SKIRT_API void skirt_avatar_destroy(skirt_avatar* avatar);

@@ -119,6 +119,9 @@ struct SynthOptions : skirt_synth_options {
 struct TrainOptions : skirt_train_options {
   TrainOptions() { skirt_train_options_init(this); }
 };
+struct FitOptions : skirt_fit_options {
+  FitOptions() { skirt_fit_options_init(this); }
+};
 struct RenderOptions : skirt_render_options {
   RenderOptions() { skirt_render_options_init(this); }
 };
@@ -247,6 +250,18 @@ class Avatar : public detail::Handle<skirt_avatar, skirt_avatar_destroy> {
     ctx.check(skirt_train(ctx.get(), data.get(), &o, &a));
     return Avatar(a);
   }
+  // One avatar over several datasets of one body, one outfit each; names empty: the datasets' own.
+  static Avatar train(Context& ctx, const std::vector<const Dataset*>& data, const std::vector<std::string>& names = {},
+                      const TrainOptions& o = TrainOptions()) {
+    std::vector<const skirt_dataset*> ds;
+    for (const Dataset* d : data) ds.push_back(d ? d->get() : nullptr);
+    std::vector<const char*> n;
+    for (const auto& s : names) n.push_back(s.c_str());
+    skirt_avatar* a = nullptr;
+    ctx.check(skirt_train_outfits(ctx.get(), ds.data(), names.empty() ? nullptr : n.data(),
+                                  static_cast<int32_t>(ds.size()), &o, &a));
+    return Avatar(a);
+  }
   static Avatar load(const std::string& path) {
     skirt_avatar* a = nullptr;
     detail::check(skirt_avatar_load(path.c_str(), &a));
@@ -263,6 +278,47 @@ class Avatar : public detail::Handle<skirt_avatar, skirt_avatar_destroy> {
     int32_t n = 0;
     detail::check(skirt_avatar_num_points(p_, &n));
     return n;
+  }
+  // The outfits in training order, and which one animation and evaluation use.
+  std::vector<std::string> outfits() const {
+    int32_t n = 0;
+    detail::check(skirt_avatar_outfit_count(p_, &n));
+    std::vector<std::string> names;
+    for (int32_t i = 0; i < n; ++i) {
+      size_t need = 0;
+      detail::check(skirt_avatar_outfit_name(p_, i, nullptr, 0, &need, nullptr));
+      std::string s(need, '\0');
+      detail::check(skirt_avatar_outfit_name(p_, i, &s[0], s.size(), &need, nullptr));
+      s.resize(need ? need - 1 : 0);
+      names.push_back(s);
+    }
+    return names;
+  }
+  std::string selected_outfit() const {
+    const auto names = outfits();
+    for (size_t i = 0; i < names.size(); ++i) {
+      size_t need = 0;
+      int32_t sel = 0;
+      std::string s(names[i].size() + 1, '\0');
+      detail::check(skirt_avatar_outfit_name(p_, static_cast<int32_t>(i), &s[0], s.size(), &need, &sel));
+      if (sel) return names[i];
+    }
+    return names.empty() ? std::string() : names[0];
+  }
+  void select_outfit(const std::string& name) { detail::check(skirt_avatar_select_outfit(p_, name.c_str())); }
+  // A new outfit (o.name) fitted to one scan (points and normals N*3) in its body pose (J*3, trans 3 or empty).
+  void fit(Context& ctx, const std::vector<float>& scan_points, const std::vector<float>& scan_normals,
+           const std::vector<float>& pose, const std::vector<float>& trans, const FitOptions& o,
+           const Body* body = nullptr) {
+    if (scan_normals.size() != scan_points.size())
+      throw ApiError(SKIRT_ERROR_INVALID_SIZE, "scan_points and scan_normals differ in size");
+    ctx.check(skirt_avatar_fit(ctx.get(), p_, body ? body->get() : nullptr, scan_points.data(), scan_normals.data(),
+                               scan_points.size() / 3, pose.data(), pose.size(), trans.empty() ? nullptr : trans.data(),
+                               &o));
+  }
+  // The same from a dataset frame's files (scan .ply, pose .npz).
+  void fit(Context& ctx, const std::string& scan_ply, const std::string& pose_npz, const FitOptions& o) {
+    ctx.check(skirt_avatar_fit_files(ctx.get(), p_, scan_ply.c_str(), pose_npz.c_str(), &o));
   }
   // Animates frames = poses.size() / (3 * joints); points and normals get frames*N*3 floats.
   void animate(Context& ctx, const std::vector<float>& poses, const std::vector<float>& trans, int frames,

@@ -14,6 +14,7 @@
 #include "model/binfile.hpp"
 #include "model/compose.hpp"
 #include "model/networks.hpp"
+#include "model/outfit_file.hpp"
 #include "model/stage.hpp"
 #include "model/subject.hpp"
 #include "runtime/fsutil.hpp"
@@ -76,6 +77,7 @@ void Avatar::save(const std::string& path) const {
   w.add("query_face", query_face);
   w.add("query_bary", query_bary);
   w.add("meta", meta.dump());
+  if (!outfits.empty()) save_outfits(w, *this);
   {  // temp files of this path left by a writer killed mid-write
     const std::filesystem::path p(path);
     remove_stale_temp_files(p.has_parent_path() ? p.parent_path().string() : ".", p.filename().string());
@@ -119,6 +121,7 @@ Avatar Avatar::parse(std::vector<unsigned char> bytes, const std::string& path) 
   const size_t Q = a.query_face.size();
   if (Q == 0 || a.query_bary.size() != 3 * Q || (!a.coarse_points.empty() && a.coarse_points.size() != 3 * Q))
     fail(ErrorCode::kFormat, path + ": inconsistent section sizes: the file is damaged");
+  if (r.has("outfits")) load_outfits(r, path, a);  // optional: files from before multi-outfit training lack it
   return a;
 }
 

@@ -32,6 +32,19 @@ namespace skirt::model {
 
 constexpr uint32_t kAvatarVersion = 1;
 
+// One outfit of a multi-outfit avatar (outfits.hpp): its codes and what depends on them.
+struct Outfit {
+  std::string name;
+  std::vector<float> z_fine, z_coarse;  // z_coarse empty without a coarse stage
+  std::vector<float> coarse_points;     // [3][Q] (empty when base_points = body)
+  std::vector<float> w_field;           // [J][Q] (empty when unused)
+};
+
+// Where the codes lie in the fine and coarse network stores (floats).
+struct CodeLayout {
+  size_t fine_off = 0, fine_n = 0, coarse_off = 0, coarse_n = 0;
+};
+
 struct Avatar {
   ModelConfig config;
   nlohmann::json body_spec;                        // {"kind": "procedural", ...} or {"kind": "npz", "path", "sha256"}
@@ -42,6 +55,11 @@ struct Avatar {
   std::vector<int> query_face;                     // [Q]
   std::vector<float> query_bary;                   // [Q*3]
   nlohmann::json meta;                             // training summary (epochs, final losses, timings)
+  // Every outfit (outfits.hpp); empty in files from before multi-outfit training (one outfit, in the
+  // stores). The selected outfit's codes, coarse points and field weights are those above.
+  std::vector<Outfit> outfits;
+  int outfit = 0;  // the selected one
+  CodeLayout code_layout;
 
   void save(const std::string& path) const;
   // Throws kIo, kFormat (damaged) or kVersion (newer file).

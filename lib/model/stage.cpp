@@ -47,11 +47,16 @@ Stage::Stage(Runtime& rt, const ModelConfig& cfg, const Subject& s, const QueryD
   const size_t n = static_cast<size_t>(Q) * frames;
   dr_ = nn::PointTensor(rt, 3, n), dnh_ = nn::PointTensor(rt, 3, n);
   if (predicted) dw_ = nn::PointTensor(rt, J_, n);
-  if (lbs_loss_) {
-    w_target_geo_ = zeros(rt, gJ);
-    to_geometry(rt, Q, frames, J_, {w_target_->mem(), 0, static_cast<unsigned>(Q)}, gpad, w_target_geo_.mem());
-  }
+  if (lbs_loss_) w_target_geo_ = zeros(rt, gJ);
+  refresh_lbs_target(rt);
   ws_ = std::make_unique<geometry::LossWorkspace>(rt, kNumSlots);
+}
+
+void Stage::refresh_lbs_target(Runtime& rt) {
+  if (!lbs_loss_) return;
+  const int Q = q_.Q;
+  to_geometry(rt, Q, frames_, J_, {w_target_->mem(), 0, static_cast<unsigned>(Q)}, static_cast<int>(pred_.pad),
+              w_target_geo_.mem());
 }
 
 void Stage::load(Runtime& rt, const FrameStore& st, const std::vector<int>& idx) {

@@ -53,6 +53,8 @@ class Stage {
   // Copies joint transforms (and posmaps) of frames [first, first + count), count <= frames(), for
   // inference only (slots past count keep their previous contents).
   void load_poses(Runtime& rt, const PosedFrames& posed, int first, int count);
+  // Re-reads the L_LBS target after the caller changed w_target's contents (another outfit's).
+  void refresh_lbs_target(Runtime& rt);
   // Forward + compose (points, normals in geometry layout).
   void forward(Runtime& rt, bool training);
   // Losses and backward (after forward(training=true)); returns the loss values (one host read).

@@ -13,6 +13,7 @@
 #include "model/binfile.hpp"
 #include "model/job_estimate.hpp"
 #include "model/networks.hpp"
+#include "model/outfits.hpp"
 #include "model/stage.hpp"
 #include "model/subject.hpp"
 #include "model/train_cost.hpp"
@@ -30,11 +31,14 @@ constexpr uint32_t kCkptVersion = 1;
 
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
-// The frame order of an epoch: a pure function of (seed, stage, epoch), so resumed runs see the same.
-std::vector<int> epoch_order(int frames, int seed, const std::string& stage, int epoch) {
+// The frame order of an epoch: a pure function of (seed, stage, epoch, salt), so resumed runs see the
+// same (salt: the outfit; 0 gives the single-outfit order of earlier versions).
+std::vector<int> epoch_order(int frames, int seed, const std::string& stage, int epoch, int salt = 0) {
   std::vector<int> o(frames);
   std::iota(o.begin(), o.end(), 0);
-  std::seed_seq seq{seed, epoch, static_cast<int>(stage.size()), static_cast<int>(stage[0])};
+  std::vector<int> key{seed, epoch, static_cast<int>(stage.size()), static_cast<int>(stage[0])};
+  if (salt) key.push_back(salt);
+  std::seed_seq seq(key.begin(), key.end());
   std::mt19937 g(seq);
   std::shuffle(o.begin(), o.end(), g);
   return o;
@@ -45,6 +49,8 @@ struct Checkpoint {
   std::vector<float> params, state, adam;
   long adam_steps = 0;
   nlohmann::json history;
+  std::vector<float> bank;  // multi-outfit runs: every outfit's code and moments (CodeBank::pack)
+  int bank_active = 0;
 };
 
 std::string ckpt_path(const TrainOptions& o, const std::string& stage) {
@@ -60,6 +66,10 @@ void save_ckpt(const std::string& path, const std::string& config_hash, const Ch
   w.add("state", c.state);
   w.add("adam", c.adam);
   w.add("history", c.history.dump());
+  if (!c.bank.empty()) {
+    w.add("outfit_bank", c.bank);
+    w.add("outfit_active", std::vector<int>{c.bank_active});
+  }
   w.save(path, kCkptMagic, kCkptVersion);
 }
 
@@ -90,6 +100,14 @@ Checkpoint read_ckpt(const std::string& path, const std::string& config_hash) {
     c.history = nlohmann::json();
   }
   if (!c.history.is_object()) fail(ErrorCode::kFormat, path + ": damaged history section" + fix);
+  if (r.has("outfit_bank")) {
+    c.bank = r.floats("outfit_bank");
+    const auto act = r.ints("outfit_active");
+    if (act.size() != 1 || act[0] < 0) fail(ErrorCode::kFormat, path + ": damaged outfit section" + fix);
+    c.bank_active = act[0];
+    for (float x : c.bank)
+      if (!std::isfinite(x)) fail(ErrorCode::kFormat, path + ": holds NaN/Inf values" + fix);
+  }
   return c;
 }
 
@@ -109,13 +127,15 @@ struct StageRun {
   Stage* stage = nullptr;
   nn::ParameterStore* store = nullptr;
   size_t code_off = 0, code_n = 0;
-  int phase = 0;  // its index in the JobEstimate
+  int phase = 0;                         // its index in the JobEstimate
+  CodeBank* bank = nullptr;              // one code per outfit (null: one outfit)
+  std::function<void(int)> outfit_data;  // puts outfit k's per-outfit stage inputs in place (or empty)
 };
 
 class Loop {
  public:
-  Loop(Runtime& rt, const ModelConfig& cfg, const FrameStore& st, const TrainOptions& opt, std::string hash,
-       JobEstimate& estimate)
+  Loop(Runtime& rt, const ModelConfig& cfg, const std::vector<FrameStore>& st, const TrainOptions& opt,
+       std::string hash, JobEstimate& estimate)
       : rt_(rt), cfg_(cfg), st_(st), opt_(opt), hash_(std::move(hash)), est_(estimate) {}
 
   // Reports a one-unit phase between the stages (the field): done = 0 at its start, 1 at its end.
@@ -145,6 +165,10 @@ class Loop {
         s.store->set(rt_, ck.params);
         s.store->set_state(rt_, ck.state);
         adam.set_state(rt_, ck.adam, ck.adam_steps);
+        if (s.bank) {
+          if (ck.bank.empty()) fail(ErrorCode::kInvalidSize, "the checkpoint holds no outfit codes");
+          s.bank->unpack(ck.bank, ck.bank_active);
+        }
       } catch (const Error& e) {
         if (e.code() != ErrorCode::kInvalidSize) throw;
         fail(ErrorCode::kFormat, path + ": its sizes do not fit this config (" + e.what() + ")" + fix);
@@ -156,19 +180,40 @@ class Loop {
       if (start < s.epochs || s.name == "fine") history["resumed"].push_back({{"stage", s.name}, {"epoch", start}});
       last_saved_ = {s.name, start};
     }
-    const int F = st_.frames(), B = s.stage->frames();
-    const int nb = (F + B - 1) / B;
+    const int B = s.stage->frames(), outfits = static_cast<int>(st_.size());
+    int nb = 0;
+    for (const auto& st : st_) nb += (st.frames() + B - 1) / B;
+    int current = s.bank ? s.bank->active() : 0;
+    if (s.outfit_data) s.outfit_data(current);
     est_.begin(s.phase, now(), double(start) * nb);
     for (int epoch = start; epoch < s.epochs; ++epoch) {
       if (opt_.stop_after_epochs >= 0 && epochs_run_ >= opt_.stop_after_epochs) return false;
-      const auto order = epoch_order(F, cfg_.seed, s.name, epoch);
+      // Batches hold frames of one outfit (its code in the store); the outfits' batches are shuffled together.
+      std::vector<std::vector<int>> order(outfits);
+      std::vector<std::pair<int, int>> batches;  // (outfit, batch)
+      for (int o = 0; o < outfits; ++o) {
+        order[o] = epoch_order(st_[o].frames(), cfg_.seed, s.name, epoch, o);
+        for (int b = 0; b < (st_[o].frames() + B - 1) / B; ++b) batches.push_back({o, b});
+      }
+      if (outfits > 1) {
+        std::seed_seq seq{cfg_.seed, epoch, 0x5eed, static_cast<int>(s.name[0])};
+        std::mt19937 g(seq);
+        std::shuffle(batches.begin(), batches.end(), g);
+      }
       std::map<std::string, double> sums;
       double total = 0;
       for (int b = 0; b < nb; ++b) {
+        const auto [o, ob] = batches[b];
+        if (o != current) {
+          if (s.bank) s.bank->activate(rt_, adam, o);
+          if (s.outfit_data) s.outfit_data(o);
+          current = o;
+        }
+        const int F = st_[o].frames();
         std::vector<int> idx(B);
-        for (int k = 0; k < B; ++k) idx[k] = order[(b * B + k) % F];  // the last batch wraps around
+        for (int k = 0; k < B; ++k) idx[k] = order[o][(ob * B + k) % F];  // the last batch wraps around
         const StepLosses l =
-            train_step(rt_, *s.stage, st_, idx, epoch, adam, *s.store, s.code_off, s.code_n, cfg_.loss.latent);
+            train_step(rt_, *s.stage, st_[o], idx, epoch, adam, *s.store, s.code_off, s.code_n, cfg_.loss.latent);
         if (!std::isfinite(l.total))
           fail(ErrorCode::kInvalidValue, s.name + " stage, epoch " + std::to_string(epoch) +
                                              ": the loss became NaN/Inf (learning rate too high for this data?)");
@@ -194,6 +239,7 @@ class Loop {
       const bool last = epoch + 1 == s.epochs;
       if (!path.empty() && (last || (epoch + 1) % cfg_.checkpoint_every == 0)) save(path, s, adam, epoch + 1, history);
     }
+    if (s.bank) s.bank->sync(rt_, adam);  // the bank holds every outfit's final code
     return true;
   }
 
@@ -212,6 +258,11 @@ class Loop {
     c.adam = adam.get_state(rt_);
     c.adam_steps = adam.steps();
     c.history = history;
+    if (s.bank) {
+      s.bank->sync(rt_, adam);
+      c.bank = s.bank->pack();
+      c.bank_active = s.bank->active();
+    }
     try {
       save_ckpt(path, hash_, c);
     } catch (const Error& e) {
@@ -231,7 +282,7 @@ class Loop {
   }
   Runtime& rt_;
   const ModelConfig& cfg_;
-  const FrameStore& st_;
+  const std::vector<FrameStore>& st_;
   const TrainOptions& opt_;
   std::string hash_;
   JobEstimate& est_;
@@ -239,17 +290,33 @@ class Loop {
   std::pair<std::string, int> last_saved_;  // stage and epochs of the newest checkpoint on disk
 };
 
-// A hash of everything training depends on: the config, the body and the frames.
-std::string training_hash(const ModelConfig& cfg, const Capture& cap) {
+// A hash of everything training depends on: the config, the body and the frames (and, with several
+// outfits, their names and frames; one outfit hashes as before multi-outfit training).
+std::string training_hash(const ModelConfig& cfg, const std::vector<Capture>& caps,
+                          const std::vector<std::string>& names) {
   Sha256 h;
   h.update(to_json(cfg).dump());
-  h.update(cap.body.vertices.data(), cap.body.vertices.size() * 4);
-  h.update(cap.body.weights.data(), cap.body.weights.size() * 4);
-  for (const auto& f : cap.frames) {
-    h.update(f.pose.data(), f.pose.size() * 4);
-    h.update(f.scan_points.data(), f.scan_points.size() * 4);
+  h.update(caps[0].body.vertices.data(), caps[0].body.vertices.size() * 4);
+  h.update(caps[0].body.weights.data(), caps[0].body.weights.size() * 4);
+  for (size_t k = 0; k < caps.size(); ++k) {
+    if (caps.size() > 1) h.update(names[k]);
+    for (const auto& f : caps[k].frames) {
+      h.update(f.pose.data(), f.pose.size() * 4);
+      h.update(f.scan_points.data(), f.scan_points.size() * 4);
+    }
   }
   return h.hex();
+}
+
+// Initial codes of outfits 1..n-1 drawn as the first's (N(0, 0.01), the reference's init of z_fine
+// and z_coarse), each from its own seed; outfit 0 keeps the store's initial code.
+std::vector<std::vector<float>> initial_codes(Runtime& rt, const nn::ParameterStore& store, size_t off, size_t n,
+                                              int outfits, int seed) {
+  const auto p = store.get(rt);
+  std::vector<std::vector<float>> c(outfits);
+  c[0].assign(p.begin() + off, p.begin() + off + n);
+  for (int k = 1; k < outfits; ++k) c[k] = random_code(n, static_cast<uint32_t>(seed) * 7919u + k);
+  return c;
 }
 
 }  // namespace
@@ -263,9 +330,31 @@ CheckpointInfo inspect_checkpoint(const std::string& path) {
 }
 
 TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const nlohmann::json& body_spec,
-                  const TrainOptions& opt) {
+                  const TrainOptions& opt, const std::string& outfit) {
+  return train_outfits(rt, cfg, {cap}, {outfit}, body_spec, opt);
+}
+
+TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector<Capture>& caps,
+                          const std::vector<std::string>& names, const nlohmann::json& body_spec,
+                          const TrainOptions& opt) {
   const double start_time = now();  // the estimate's elapsed time includes the setup below
-  validate_capture(cap, "training data");
+  require(!caps.empty() && caps.size() == names.size(), ErrorCode::kInvalidArgument,
+          "training needs at least one dataset and one outfit name per dataset");
+  require(caps.size() <= 1000, ErrorCode::kInvalidArgument, "at most 1000 outfits");
+  const int n_out = static_cast<int>(caps.size());
+  for (int k = 0; k < n_out; ++k) {
+    validate_capture(caps[k], "training data");
+    check_outfit_name(names[k], "outfit");
+    for (int i = 0; i < k; ++i)
+      require(names[i] != names[k], ErrorCode::kInvalidArgument,
+              "two datasets have the outfit name '" + names[k] + "': outfit names must differ");
+    require(caps[k].body.vertices == caps[0].body.vertices && caps[k].body.weights == caps[0].body.weights &&
+                caps[k].betas == caps[0].betas,
+            ErrorCode::kInvalidArgument,
+            "outfit '" + names[k] + "' is of another body or shape than outfit '" + names[0] +
+                "': the outfits of one avatar share one body");
+  }
+  const Capture& cap = caps[0];
   if (!opt.checkpoint_dir.empty() && !make_dirs(opt.checkpoint_dir))
     fail(ErrorCode::kIo, "cannot create the checkpoint folder " + opt.checkpoint_dir);
   // A run killed while writing a checkpoint leaves its temp file (<stage>.ckpt.tmp.<pid>.<n>) behind.
@@ -275,11 +364,16 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   const QueryData& qf = subject.fine();
   const int J = subject.joints(), B = cfg.batch;
   const bool reproj = cfg.predicts_weights() && cfg.loss.reproj > 0;  // the fine stage's L_reproj needs b-hat
-  const FrameStore st =
-      make_frame_store(rt, subject, cap.frames, cfg.scan_points, cfg.seed, cfg.needs_coarse(), reproj);
-  const std::string hash = training_hash(cfg, cap);
+  std::vector<FrameStore> st;
+  int total_frames = 0;
+  for (int k = 0; k < n_out; ++k) {
+    st.push_back(
+        make_frame_store(rt, subject, caps[k].frames, cfg.scan_points, cfg.seed + k, cfg.needs_coarse(), reproj));
+    total_frames += st.back().frames();
+  }
+  const std::string hash = training_hash(cfg, caps, names);
   TrainResult result;
-  const auto phases = training_phases(cfg, st.frames(), qc.Q, qf.Q, J);
+  const auto phases = training_phases(cfg, total_frames, qc.Q, qf.Q, J);
   auto phase_of = [&](const std::string& name) {
     for (size_t i = 0; i < phases.size(); ++i)
       if (phases[i].name == name) return static_cast<int>(i);
@@ -287,57 +381,92 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   };
   JobEstimate estimate(phases, start_time);
   Loop loop(rt, cfg, st, opt, hash, estimate);
+  std::vector<Outfit> outfits(n_out);
+  for (int k = 0; k < n_out; ++k) outfits[k].name = names[k];
+  CodeLayout layout;
 
   // Coarse stage: x = b + s R_body r over the coarse queries, then canonical points at the fine queries.
-  std::vector<float> coarse_points, coarse_params, coarse_state;
+  // One coarse network for all outfits, one z_coarse per outfit; each outfit's coarse points from its code.
+  std::vector<float> coarse_params, coarse_state;
   if (cfg.needs_coarse()) {
     CoarseNet cn(cfg);
     cn.allocate(rt);
     cn.bind(rt, qc, B);
+    layout.coarse_off = cn.code_offset(), layout.coarse_n = cn.code_size();
+    CodeBank bank(rt, cn.store(), cn.code_offset(), cn.code_size(),
+                  initial_codes(rt, cn.store(), cn.code_offset(), cn.code_size(), n_out, cfg.seed));
     Stage stage(rt, cfg, subject, qc, B, coarse_stage_net(rt, cn), qc.d_bhat, &qc.d_w_body, nullptr, true);
-    if (!loop.run(
-            {"coarse", cfg.coarse.epochs, &stage, &cn.store(), cn.code_offset(), cn.code_size(), phase_of("coarse")},
-            result.history))
-      return result;
+    StageRun run{"coarse",       cfg.coarse.epochs,  &stage,  &cn.store(), cn.code_offset(),
+                 cn.code_size(), phase_of("coarse"), nullptr, {}};
+    if (n_out > 1) run.bank = &bank;
+    if (!loop.run(run, result.history)) return result;
     cn.bind(rt, qf, 1);
-    cn.forward(rt, false);
-    const auto r = nn::download(rt, cn.coord());  // [3][Qf]
-    coarse_points.resize(3 * static_cast<size_t>(qf.Q));
-    for (size_t i = 0; i < coarse_points.size(); ++i) coarse_points[i] = qf.bhat[i] + cfg.transf_scaling * r[i];
+    for (int k = n_out - 1; k >= 0; --k) {  // ends with outfit 0's code in the store
+      if (n_out > 1) bank.load_code(rt, k);
+      cn.forward(rt, false);
+      const auto r = nn::download(rt, cn.coord());  // [3][Qf]
+      auto& cp = outfits[k].coarse_points;
+      cp.resize(3 * static_cast<size_t>(qf.Q));
+      for (size_t i = 0; i < cp.size(); ++i) cp[i] = qf.bhat[i] + cfg.transf_scaling * r[i];
+      const auto p = cn.store().get(rt);
+      outfits[k].z_coarse.assign(p.begin() + cn.code_offset(), p.begin() + cn.code_offset() + cn.code_size());
+    }
     coarse_params = cn.store().get(rt);  // kept so the coarse shape can be queried at new surface points
     coarse_state = cn.store().get_state(rt);
   }
-  Buffer base = coarse_points.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, coarse_points);
+  const auto& base0 = outfits[0].coarse_points;
+  Buffer base = base0.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, base0);
 
-  // The pre-diffused field: fixed weights (ablation b) or the L_LBS target at the base points.
+  // The pre-diffused field: fixed weights (ablation b) or the L_LBS target at each outfit's base points.
   const bool need_field = cfg.lbs_weights == LbsWeights::kField || (cfg.predicts_weights() && cfg.loss.lbs > 0);
   Buffer w_field;
-  std::vector<float> w_field_host;
   const int field_phase = phase_of("field");
   if (field_phase >= 0) loop.report_phase("field", field_phase, 0);
   if (need_field) {
     const field::LbsField fld = build_field(rt, cap.body, cfg);
     w_field = Buffer(rt, static_cast<size_t>(J) * qf.Q * 4);
-    fld.query(rt, base.mem(), qf.Q, qf.Q, w_field.mem());
-    w_field_host = w_field.to_vector(rt);
+    for (int k = n_out - 1; k >= 0; --k) {  // ends with outfit 0's weights in w_field
+      if (!outfits[k].coarse_points.empty()) base.write(rt, outfits[k].coarse_points.data(), base.bytes());
+      fld.query(rt, base.mem(), qf.Q, qf.Q, w_field.mem());
+      outfits[k].w_field = w_field.to_vector(rt);
+    }
   }
 
-  // Fine stage.
+  // Fine stage: shared UNet, decoder and LBS network, one z_fine per outfit.
   FineNet fn(cfg, J);
   fn.allocate(rt);
   fn.bind(rt, qf, B);
+  layout.fine_off = fn.code_offset(), layout.fine_n = fn.code_size();
+  CodeBank bank(rt, fn.store(), fn.code_offset(), fn.code_size(),
+                initial_codes(rt, fn.store(), fn.code_offset(), fn.code_size(), n_out, cfg.seed + 1));
   const Buffer* w_fixed = cfg.lbs_weights == LbsWeights::kBody    ? &qf.d_w_body
                           : cfg.lbs_weights == LbsWeights::kField ? &w_field
                                                                   : nullptr;
-  if (cfg.predicts_weights() && need_field && cfg.fine.lbs_warmup_steps > 0) {
+  if (cfg.predicts_weights() && need_field && cfg.fine.lbs_warmup_steps > 0) {  // on outfit 0's code
     const double rmse = fn.warmup_lbs(rt, w_field, cfg.fine.lbs_warmup_steps, 1e-3f);
     result.history["lbs_warmup_rmse"] = rmse;
   }
   if (field_phase >= 0) loop.report_phase("field", field_phase, 1);
   Stage stage(rt, cfg, subject, qf, B, fine_stage_net(rt, fn), base, w_fixed, need_field ? &w_field : nullptr, false);
-  if (!loop.run({"fine", cfg.fine.epochs, &stage, &fn.store(), fn.code_offset(), fn.code_size(), phase_of("fine")},
-                result.history))
-    return result;
+  StageRun run{"fine",         cfg.fine.epochs,  &stage,  &fn.store(), fn.code_offset(),
+               fn.code_size(), phase_of("fine"), nullptr, {}};
+  if (n_out > 1) {
+    run.bank = &bank;
+    run.outfit_data = [&](int k) {
+      const Outfit& o = outfits[k];
+      if (!o.coarse_points.empty()) base.write(rt, o.coarse_points.data(), base.bytes());
+      if (need_field) {
+        w_field.write(rt, o.w_field.data(), w_field.bytes());
+        stage.refresh_lbs_target(rt);
+      }
+    };
+  }
+  if (!loop.run(run, result.history)) return result;
+  for (int k = n_out - 1; k >= 0; --k) {
+    if (n_out > 1) bank.load_code(rt, k);
+    const auto p = fn.store().get(rt);
+    outfits[k].z_fine.assign(p.begin() + fn.code_offset(), p.begin() + fn.code_offset() + fn.code_size());
+  }
 
   Avatar& a = result.avatar;
   a.config = cfg;
@@ -345,14 +474,22 @@ TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const
   if (!cap.betas.empty()) a.body_spec["betas"] = cap.betas;
   a.params = fn.store().get(rt);
   a.state = fn.store().get_state(rt);
-  a.coarse_points = coarse_points;
+  a.coarse_points = outfits[0].coarse_points;
   a.coarse_params = coarse_params;
   a.coarse_state = coarse_state;
-  a.w_field = w_field_host;
+  a.w_field = outfits[0].w_field;
   a.query_face = qf.set.face;
   a.query_bary = qf.set.bary;
-  a.meta = {
-      {"history", result.history}, {"train_frames", cap.frames.size()}, {"queries", qf.Q}, {"coarse_queries", qc.Q}};
+  a.outfits = std::move(outfits);
+  a.outfit = 0;
+  a.code_layout = layout;
+  nlohmann::json frames = nlohmann::json::object();
+  for (int k = 0; k < n_out; ++k) frames[names[k]] = caps[k].frames.size();
+  a.meta = {{"history", result.history},
+            {"train_frames", total_frames},
+            {"outfit_train_frames", frames},
+            {"queries", qf.Q},
+            {"coarse_queries", qc.Q}};
   result.finished = true;
   return result;
 }

@@ -54,7 +54,18 @@ struct CheckpointInfo {
 CheckpointInfo inspect_checkpoint(const std::string& path);
 
 // body_spec says how to rebuild the body later ({"kind": "procedural", ...}); it goes into the avatar.
+// The avatar has one outfit, named `outfit`.
 TrainResult train(Runtime& rt, const ModelConfig& cfg, const Capture& capture, const nlohmann::json& body_spec,
-                  const TrainOptions& options = {});
+                  const TrainOptions& options = {}, const std::string& outfit = "default");
+
+// Several outfits of one body (POP/SkiRT's n_outfits): captures[k] is outfit k (all of the same body
+// and shape, else kInvalidArgument), names[k] its name (unique, check_outfit_name). One coarse network
+// with a z_coarse per outfit and one fine network (UNet, decoder, LBS network) with a z_fine per
+// outfit; each batch holds frames of one outfit, the outfits' batches shuffled together per epoch;
+// each outfit's canonical coarse points (and field weights there) come from its own z_coarse; the
+// LBS warm-up runs on outfit 0. With one capture it is train() exactly.
+TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector<Capture>& captures,
+                          const std::vector<std::string>& names, const nlohmann::json& body_spec,
+                          const TrainOptions& options = {});
 
 }  // namespace skirt::model

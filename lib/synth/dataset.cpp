@@ -275,6 +275,8 @@ Dataset open_dataset(const std::string& path) {
   return open_resynth(root);
 }
 
+CaptureFrame read_frame_files(const FrameFiles& ff, const SubjectInfo& info) { return read_skirt_frame(ff, info); }
+
 CaptureFrame load_frame(const Dataset& d, const std::string& split, int index) {
   auto it = d.splits.find(split);
   require(it != d.splits.end(), ErrorCode::kInvalidArgument, d.root + ": no split '" + split + "'");

@@ -105,6 +105,9 @@ CaptureFrame load_frame(const Dataset& dataset, const std::string& split, int in
 
 // Reads one ReSynth/CAPE-style .npz frame; `joints` = J expected (0 = accept any J*3 pose).
 CaptureFrame read_resynth_frame(const std::string& path, int joints = 0);
+// One skirt-layout frame from its two files (ff.ply, ff.npz), checked as open_dataset checks frames:
+// info.joints and info.shape_coefficients give the expected sizes of poses and betas.
+CaptureFrame read_frame_files(const FrameFiles& ff, const SubjectInfo& info);
 
 // Writes a dataset folder: frames as they come, subject.json (frame lists) on finish(). Frame names
 // are frame_%04d by position in the split. Throws kIo when the folder cannot be written and

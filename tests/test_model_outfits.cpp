@@ -1,0 +1,258 @@
+// test_model_outfits.cpp: several outfits in one avatar (shared networks, one code per outfit) and a
+// new outfit fitted to a single scan with the networks frozen. On tiny synthetic outfits of the
+// procedural body: a two-outfit run animates each outfit by name (each closer to its own scans than
+// the other outfit is), the outfit list survives the file and old single-outfit files still load; a
+// held-out outfit fitted from one frame beats the naked body on that outfit's held-out poses and
+// comes within a stated factor of the outfit trained on its whole sequence; malformed fits are refused.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "body/mesh_normals.hpp"
+#include "body/procedural_body.hpp"
+#include "geometry/metrics.hpp"
+#include "geometry/point_batch.hpp"
+#include "model/avatar.hpp"
+#include "model/fit.hpp"
+#include "model/outfits.hpp"
+#include "model/trainer.hpp"
+#include "runtime/runtime.hpp"
+#include "synth/sequence.hpp"
+#include "test_support.hpp"
+
+using namespace skirt;
+using namespace skirt::model;
+
+namespace {
+
+const body::BodyModel& test_body() {
+  static const body::BodyModel b = body::make_procedural_body();
+  return b;
+}
+
+const nlohmann::json kSpec = {{"kind", "procedural"}};
+
+struct OutfitData {
+  Capture train;
+  std::vector<CaptureFrame> test;               // held-out poses
+  std::vector<std::vector<float>> test_bodies;  // the posed naked body of each
+};
+
+// A synthetic outfit: `frames` training frames and every 4th frame of the test split (unseen poses).
+OutfitData synth_outfit(synth::OutfitKind kind, int frames, int points) {
+  synth::SynthOptions so;
+  so.outfit = kind;
+  so.frames = frames;
+  so.scan.points = points;
+  so.settle_frames = 10;
+  synth::SequenceSynth sy(test_body(), so);
+  OutfitData d;
+  d.train.body = test_body();
+  for (const auto split : {synth::Split::kTrain, synth::Split::kTest}) {
+    sy.run(split, [&](const synth::FrameState& st) {
+      CaptureFrame f;
+      f.name = "f" + std::to_string(st.index);
+      f.scan_points = st.scan.points;
+      f.scan_normals = st.scan.normals;
+      f.pose = st.pose;
+      f.trans = st.trans;
+      if (split == synth::Split::kTrain) {
+        d.train.frames.push_back(f);
+      } else if (st.index % 4 == 0) {
+        d.test.push_back(f);
+        d.test_bodies.push_back(st.body_vertices);
+      }
+    });
+  }
+  return d;
+}
+
+const OutfitData& outfit(synth::OutfitKind kind) {
+  static std::map<synth::OutfitKind, OutfitData> cache;
+  auto it = cache.find(kind);
+  if (it == cache.end()) it = cache.emplace(kind, synth_outfit(kind, 8, 3000)).first;
+  return it->second;
+}
+
+ModelConfig tiny_config(int epochs) {
+  const nlohmann::json o = {{"batch", 2},
+                            {"scan_points", 2000},
+                            {"coarse", {{"query_res", 32}, {"epochs", epochs}, {"code_dim", 16}, {"width", 48}}},
+                            {"fine",
+                             {{"query_res", 48},
+                              {"epochs", epochs},
+                              {"width", 48},
+                              {"unet_nf", 4},
+                              {"pose_feat", 8},
+                              {"geom_feat", 8},
+                              {"geom_map_res", 16},
+                              {"lbs_width", 32},
+                              {"lbs_warmup_steps", 40}}},
+                            {"loss", {{"normal_start_epoch", epochs / 2}, {"adaptive_start_epoch", 2}}},
+                            {"field", {{"res_xy", 32}, {"res_z", 13}}}};
+  return make_config("quick", "skirt", o, "test");
+}
+
+// Mean CD of the posed naked body against the held-out scans.
+double naked_cd(Runtime& rt, const OutfitData& d) {
+  double cd = 0;
+  for (size_t i = 0; i < d.test.size(); ++i) {
+    std::vector<float> vn;
+    body::compute_vertex_normals(d.test_bodies[i], test_body().faces, vn);
+    const auto pb = geometry::PointBatch::upload(rt, {d.test_bodies[i]});
+    const auto sb = geometry::PointBatch::upload(rt, {d.test[i].scan_points});
+    cd += geometry::evaluate_metrics(rt, pb, geometry::upload_field(rt, pb, {vn}, 3), sb,
+                                     geometry::upload_field(rt, sb, {d.test[i].scan_normals}, 3))
+              .cd /
+          d.test.size();
+  }
+  return cd;
+}
+
+// Held-out CD of one outfit of an avatar.
+double outfit_cd(Runtime& rt, Avatar av, const std::string& name, const OutfitData& d) {
+  select_outfit(av, name);
+  Animator an(rt, av, test_body(), 2);
+  return an.evaluate(d.test, 3000).metrics.cd;
+}
+
+const TrainResult& two_outfits() {
+  static const TrainResult r =
+      train_outfits(test::runtime(), tiny_config(6),
+                    {outfit(synth::OutfitKind::kTshirtTrousers).train, outfit(synth::OutfitKind::kLongSkirt).train},
+                    {"tshirt", "long_skirt"}, kSpec, {});
+  return r;
+}
+
+}  // namespace
+
+TEST(Outfits, TwoOutfitsTrainAndAnimateEachByName) {
+  Runtime& rt = test::runtime();
+  const TrainResult& r = two_outfits();
+  ASSERT_TRUE(r.finished);
+  const Avatar& av = r.avatar;
+  ASSERT_EQ(outfit_names(av), (std::vector<std::string>{"tshirt", "long_skirt"}));
+  EXPECT_NE(av.outfits[0].z_fine, av.outfits[1].z_fine);
+  EXPECT_NE(av.outfits[0].z_coarse, av.outfits[1].z_coarse);
+  EXPECT_NE(av.outfits[0].coarse_points, av.outfits[1].coarse_points);
+  const auto& shirt = outfit(synth::OutfitKind::kTshirtTrousers);
+  const auto& skirt = outfit(synth::OutfitKind::kLongSkirt);
+  const double ss = outfit_cd(rt, av, "tshirt", shirt), sk = outfit_cd(rt, av, "long_skirt", skirt);
+  const double cross_ss = outfit_cd(rt, av, "long_skirt", shirt), cross_sk = outfit_cd(rt, av, "tshirt", skirt);
+  std::printf(
+      "held-out CD x1e-4: tshirt %.2f (as long_skirt %.2f, naked %.2f), long_skirt %.2f (as tshirt %.2f, "
+      "naked %.2f)\n",
+      1e4 * ss, 1e4 * cross_ss, 1e4 * naked_cd(rt, shirt), 1e4 * sk, 1e4 * cross_sk, 1e4 * naked_cd(rt, skirt));
+  // Each outfit's code animates its own garment: closer to its own scans than the other outfit's code.
+  EXPECT_LT(ss, cross_ss);
+  EXPECT_LT(sk, cross_sk);
+  EXPECT_THROW(
+      {
+        Avatar a = av;
+        select_outfit(a, "jacket");
+      },
+      Error);
+
+  // The file keeps every outfit and the selection; animating a selected outfit after loading is the same.
+  const std::string path = test::temp_dir() + "/outfits.avatar";
+  Avatar sel = av;
+  select_outfit(sel, "long_skirt");
+  sel.save(path);
+  const Avatar back = Avatar::load(path);
+  EXPECT_EQ(outfit_names(back), outfit_names(av));
+  EXPECT_EQ(back.outfit, 1);
+  EXPECT_EQ(back.params, sel.params);
+  EXPECT_EQ(back.coarse_points, sel.coarse_points);
+}
+
+TEST(Outfits, OldSingleOutfitFilesLoadAsOneOutfit) {
+  Runtime& rt = test::runtime();
+  const TrainResult& r = two_outfits();
+  Avatar old = r.avatar;  // what a file from before multi-outfit training holds: no outfit list
+  old.outfits.clear();
+  old.outfit = 0;
+  const std::string path = test::temp_dir() + "/old.avatar";
+  old.save(path);
+  Avatar back = Avatar::load(path);
+  EXPECT_TRUE(back.outfits.empty());
+  EXPECT_EQ(outfit_names(back), std::vector<std::string>{"default"});
+  select_outfit(back, "default");
+  EXPECT_EQ(back.params, r.avatar.params);
+  Animator an(rt, back, test_body(), 1);
+  std::vector<float> p, n;
+  an.animate(outfit(synth::OutfitKind::kTshirtTrousers).test[0].pose, {}, 1, p, n);
+  EXPECT_EQ(p.size(), size_t(back.num_points()) * 3);
+  // Fitting onto it gives it an outfit list: its own outfit first, then the new one.
+  FitOptions fo;
+  fo.name = "refit";
+  fo.coarse_steps = 2, fo.fine_steps = 2;
+  fit_outfit(rt, back, test_body(), outfit(synth::OutfitKind::kLongSkirt).train.frames[0], fo);
+  EXPECT_EQ(outfit_names(back), (std::vector<std::string>{"default", "refit"}));
+  EXPECT_EQ(back.outfits[0].z_fine, r.avatar.outfits[0].z_fine);
+}
+
+TEST(Outfits, HeldOutOutfitFittedFromOneScan) {
+  Runtime& rt = test::runtime();
+  const auto& held = outfit(synth::OutfitKind::kShortSkirt);
+  Avatar av = two_outfits().avatar;
+  FitOptions fo;
+  fo.name = "short_skirt";
+  fo.coarse_steps = 100, fo.fine_steps = 150;
+  const FitResult fr = fit_outfit(rt, av, test_body(), held.train.frames[0], fo);
+  EXPECT_LT(fr.fine_last, fr.fine_first);
+  ASSERT_EQ(outfit_names(av).back(), "short_skirt");
+  const double fitted = outfit_cd(rt, av, "short_skirt", held);
+  // The yardsticks: the naked body, and the outfit trained on its whole sequence with the same config.
+  const TrainResult full = train(rt, tiny_config(6), held.train, kSpec, {}, "short_skirt");
+  const double trained = outfit_cd(rt, full.avatar, "short_skirt", held);
+  const double naked = naked_cd(rt, held);
+  std::printf(
+      "short skirt held-out CD x1e-4: fitted from 1 scan %.2f, trained on %zu frames %.2f, naked %.2f "
+      "(fit loss %.4g -> %.4g)\n",
+      1e4 * fitted, held.train.frames.size(), 1e4 * trained, 1e4 * naked, fr.fine_first, fr.fine_last);
+  EXPECT_LT(fitted, 0.8 * naked);
+  EXPECT_LT(fitted, 3.0 * trained);
+}
+
+TEST(Outfits, MalformedFitsAreRefused) {
+  Runtime& rt = test::runtime();
+  Avatar av = two_outfits().avatar;
+  const Avatar before = av;
+  CaptureFrame f = outfit(synth::OutfitKind::kShortSkirt).train.frames[0];
+  FitOptions fo;
+  fo.name = "tshirt";  // taken
+  auto code_of = [&](const CaptureFrame& fr, const FitOptions& o) {
+    try {
+      fit_outfit(rt, av, test_body(), fr, o);
+    } catch (const Error& e) {
+      return std::make_pair(e.code(), std::string(e.what()));
+    }
+    return std::make_pair(ErrorCode::kOk, std::string());
+  };
+  auto e = code_of(f, fo);
+  EXPECT_EQ(e.first, ErrorCode::kInvalidArgument);
+  EXPECT_NE(e.second.find("already has an outfit named 'tshirt'"), std::string::npos) << e.second;
+  fo.name = "bad name!";
+  EXPECT_EQ(code_of(f, fo).first, ErrorCode::kInvalidArgument);
+  fo.name = "new";
+  fo.fine_steps = -1;
+  EXPECT_EQ(code_of(f, fo).first, ErrorCode::kInvalidArgument);
+  fo.fine_steps = 1;
+  CaptureFrame nan_pose = f;
+  nan_pose.pose[5] = std::nanf("");
+  e = code_of(nan_pose, fo);
+  EXPECT_EQ(e.first, ErrorCode::kInvalidValue) << e.second;
+  CaptureFrame short_pose = f;
+  short_pose.pose.resize(6);
+  EXPECT_EQ(code_of(short_pose, fo).first, ErrorCode::kInvalidSize);
+  CaptureFrame odd = f;
+  odd.scan_normals.resize(odd.scan_normals.size() - 3);  // one normal fewer than points
+  EXPECT_EQ(code_of(odd, fo).first, ErrorCode::kInvalidSize);
+  CaptureFrame empty = f;
+  empty.scan_points.clear(), empty.scan_normals.clear();
+  EXPECT_NE(code_of(empty, fo).first, ErrorCode::kOk);
+  // Nothing was added by the refused calls.
+  EXPECT_EQ(outfit_names(av), outfit_names(before));
+  EXPECT_EQ(av.params, before.params);
+}
