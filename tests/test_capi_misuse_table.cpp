@@ -735,6 +735,222 @@ std::vector<Row> rows() {
                "dataset is NULL"});
   r.push_back(
       {"skirt_train", "NULL out", A, [&w] { return skirt_train(w.ctx, w.ds, nullptr, nullptr); }, "out is NULL"});
+  // ---- several outfits (skirt_train_outfits, the outfit list, fitting a new outfit to one scan)
+  r.push_back({"skirt_train_outfits", "NULL context", A,
+               [&w] {
+                 skirt_avatar* a = nullptr;
+                 const skirt_dataset* d[] = {w.ds};
+                 return skirt_train_outfits(nullptr, d, nullptr, 1, nullptr, &a);
+               },
+               "context"});
+  r.push_back({"skirt_train_outfits", "NULL datasets", A,
+               [&w] {
+                 skirt_avatar* a = nullptr;
+                 return skirt_train_outfits(w.ctx, nullptr, nullptr, 1, nullptr, &a);
+               },
+               "datasets is NULL"});
+  r.push_back({"skirt_train_outfits", "a NULL dataset in the list", A,
+               [&w] {
+                 skirt_avatar* a = nullptr;
+                 const skirt_dataset* d[] = {w.ds, nullptr};
+                 return skirt_train_outfits(w.ctx, d, nullptr, 2, nullptr, &a);
+               },
+               "dataset handle is NULL"});
+  for (const int32_t count : {0, -1, 1001})
+    r.push_back({"skirt_train_outfits", "count out of range", A,
+                 [&w, count] {
+                   skirt_avatar* a = nullptr;
+                   const skirt_dataset* d[] = {w.ds};
+                   return skirt_train_outfits(w.ctx, d, nullptr, count, nullptr, &a);
+                 },
+                 "count must be"});
+  r.push_back({"skirt_train_outfits", "two outfits of one name", A,
+               [&w] {
+                 skirt_avatar* a = nullptr;
+                 const skirt_dataset* d[] = {w.ds, w.ds};
+                 const char* n[] = {"same", "same"};
+                 skirt_train_options o;
+                 skirt_train_options_init(&o);
+                 o.overrides_json = kTiny;
+                 return skirt_train_outfits(w.ctx, d, n, 2, &o, &a);
+               },
+               "outfit names must differ"});
+  r.push_back({"skirt_train_outfits", "an invalid outfit name", A,
+               [&w] {
+                 skirt_avatar* a = nullptr;
+                 const skirt_dataset* d[] = {w.ds};
+                 const char* n[] = {"no spaces allowed"};
+                 skirt_train_options o;
+                 skirt_train_options_init(&o);
+                 o.overrides_json = kTiny;
+                 return skirt_train_outfits(w.ctx, d, n, 1, &o, &a);
+               },
+               "not a valid outfit name"});
+  r.push_back({"skirt_train_outfits", "a NULL name", A,
+               [&w] {
+                 skirt_avatar* a = nullptr;
+                 const skirt_dataset* d[] = {w.ds};
+                 const char* n[] = {nullptr};
+                 return skirt_train_outfits(w.ctx, d, n, 1, nullptr, &a);
+               },
+               "names[k] is NULL"});
+  r.push_back({"skirt_train_outfits", "NULL out", A,
+               [&w] {
+                 const skirt_dataset* d[] = {w.ds};
+                 return skirt_train_outfits(w.ctx, d, nullptr, 1, nullptr, nullptr);
+               },
+               "out is NULL"});
+  r.push_back({"skirt_avatar_outfit_count", "NULL avatar", A,
+               [] {
+                 int32_t n = 0;
+                 return skirt_avatar_outfit_count(nullptr, &n);
+               },
+               "avatar"});
+  r.push_back({"skirt_avatar_outfit_count", "NULL count", A,
+               [&w] { return skirt_avatar_outfit_count(w.avatar, nullptr); }, "count is NULL"});
+  r.push_back({"skirt_avatar_outfit_name", "NULL avatar", A,
+               [] {
+                 size_t n = 0;
+                 return skirt_avatar_outfit_name(nullptr, 0, nullptr, 0, &n, nullptr);
+               },
+               "avatar"});
+  for (const int32_t index : {-1, 1000})
+    r.push_back({"skirt_avatar_outfit_name", "index out of range", A,
+                 [&w, index] {
+                   char buf[64];
+                   return skirt_avatar_outfit_name(w.avatar, index, buf, sizeof buf, nullptr, nullptr);
+                 },
+                 "out of range"});
+  r.push_back({"skirt_avatar_outfit_name", "too-small buffer", S,
+               [&w] {
+                 char buf[2];
+                 size_t need = 0;
+                 const skirt_status s = skirt_avatar_outfit_name(w.avatar, 0, buf, sizeof buf, &need, nullptr);
+                 EXPECT_EQ(need, std::strlen("short_skirt") + 1);
+                 return s;
+               },
+               "buffer too small"});
+  r.push_back({"skirt_avatar_outfit_name", "NULL buffer with a capacity", A,
+               [&w] { return skirt_avatar_outfit_name(w.avatar, 0, nullptr, 8, nullptr, nullptr); }, "buf"});
+  r.push_back({"skirt_avatar_select_outfit", "NULL avatar", A, [] { return skirt_avatar_select_outfit(nullptr, "x"); },
+               "avatar"});
+  r.push_back({"skirt_avatar_select_outfit", "NULL name", A,
+               [&w] { return skirt_avatar_select_outfit(w.avatar, nullptr); }, "name is NULL"});
+  r.push_back({"skirt_avatar_select_outfit", "unknown outfit", A,
+               [&w] { return skirt_avatar_select_outfit(w.avatar, "jacket"); }, "its outfits: short_skirt"});
+  r.push_back({"skirt_avatar_select_outfit", "its own outfit", SKIRT_OK,
+               [&w] { return skirt_avatar_select_outfit(w.avatar, "short_skirt"); }});
+  r.push_back({"skirt_fit_options_init", "NULL", SKIRT_OK, ok([] { skirt_fit_options_init(nullptr); })});
+  {
+    struct FitCase {
+      const char* what;
+      bool ctx, avatar, points, normals, pose, options;
+      size_t count, pose_count;
+      float bad_point, bad_pose;
+      const char* name;
+      uint32_t struct_size;  // 0: the init's
+      int32_t fine_steps;
+      float lr;
+      skirt_status expect;
+      const char* message;
+    };
+    const size_t P = 100, Pc = size_t(J) * 3;
+    const std::vector<FitCase> cases = {
+        {"NULL context", false, true, true, true, true, true, P, Pc, 0, 0, "n", 0, 1, 5e-3f, A, "context"},
+        {"NULL avatar", true, false, true, true, true, true, P, Pc, 0, 0, "n", 0, 1, 5e-3f, A, "avatar"},
+        {"NULL scan_points", true, true, false, true, true, true, P, Pc, 0, 0, "n", 0, 1, 5e-3f, A, "scan_points"},
+        {"NULL scan_normals", true, true, true, false, true, true, P, Pc, 0, 0, "n", 0, 1, 5e-3f, A, "scan_normals"},
+        {"NULL pose", true, true, true, true, false, true, P, Pc, 0, 0, "n", 0, 1, 5e-3f, A, "pose is NULL"},
+        {"NULL options", true, true, true, true, true, false, P, Pc, 0, 0, "n", 0, 1, 5e-3f, A, "options is NULL"},
+        {"0 points", true, true, true, true, true, true, 0, Pc, 0, 0, "n", 0, 1, 5e-3f, S, "no points"},
+        {"10 points", true, true, true, true, true, true, 10, Pc, 0, 0, "n", 0, 1, 5e-3f, S, "at least 16"},
+        {"huge count", true, true, true, true, true, true, size_t(1) << 40, Pc, 0, 0, "n", 0, 1, 5e-3f, S, "too many"},
+        {"pose of 6 values", true, true, true, true, true, true, P, 6, 0, 0, "n", 0, 1, 5e-3f, S, "the body needs"},
+        {"0 pose values", true, true, true, true, true, true, P, 0, 0, 0, "n", 0, 1, 5e-3f, S, "pose_count"},
+        {"NaN point", true, true, true, true, true, true, P, Pc, kNaN, 0, "n", 0, 1, 5e-3f, VAL, "NaN"},
+        {"NaN pose", true, true, true, true, true, true, P, Pc, 0, kNaN, "n", 0, 1, 5e-3f, VAL, "NaN"},
+        {"Inf pose", true, true, true, true, true, true, P, Pc, 0, kInf, "n", 0, 1, 5e-3f, VAL, "NaN"},
+        {"NULL name", true, true, true, true, true, true, P, Pc, 0, 0, nullptr, 0, 1, 5e-3f, A, "name is NULL"},
+        {"invalid name", true, true, true, true, true, true, P, Pc, 0, 0, "a/b", 0, 1, 5e-3f, A, "valid outfit name"},
+        {"name taken", true, true, true, true, true, true, P, Pc, 0, 0, "short_skirt", 0, 1, 5e-3f, A,
+         "already has an outfit named 'short_skirt'"},
+        {"struct_size 0", true, true, true, true, true, true, P, Pc, 0, 0, "n", 1, 1, 5e-3f, A, "struct_size"},
+        {"negative steps", true, true, true, true, true, true, P, Pc, 0, 0, "n", 0, -1, 5e-3f, A, "steps"},
+        {"huge steps", true, true, true, true, true, true, P, Pc, 0, 0, "n", 0, 1 << 30, 5e-3f, A, "steps"},
+        {"NaN lr", true, true, true, true, true, true, P, Pc, 0, 0, "n", 0, 1, kNaN, A, "learning rate"},
+        {"0 lr", true, true, true, true, true, true, P, Pc, 0, 0, "n", 0, 1, 0.f, A, "learning rate"},
+    };
+    for (const auto& c : cases)
+      r.push_back({"skirt_avatar_fit", c.what, c.expect,
+                   [&w, c, J] {
+                     skirt_fit_options o;
+                     skirt_fit_options_init(&o);
+                     o.name = c.name;
+                     if (c.struct_size) o.struct_size = 0;
+                     o.coarse_steps = 1, o.fine_steps = c.fine_steps, o.lr = c.lr;
+                     const size_t n = std::min<size_t>(c.count, 1000);
+                     auto p = cloud(std::max<size_t>(n, 1), c.bad_point);
+                     auto nr = normals(std::max<size_t>(n, 1));
+                     auto po = poses(1, J, c.bad_pose);
+                     po.resize(std::max<size_t>(po.size(), c.pose_count));
+                     return skirt_avatar_fit(c.ctx ? w.ctx : nullptr, c.avatar ? w.avatar : nullptr, nullptr,
+                                             c.points ? p.data() : nullptr, c.normals ? nr.data() : nullptr, c.count,
+                                             c.pose ? po.data() : nullptr, c.pose_count, nullptr,
+                                             c.options ? &o : nullptr);
+                   },
+                   c.message});
+    // The files: missing, a directory, a FIFO, a device, garbage.
+    const std::string frame = (w.dir / "data" / "frames" / "train" / "frame_0000").string();
+    struct FileCase {
+      const char* what;
+      std::string ply, npz;
+      skirt_status expect;
+      const char* message;
+    };
+    const std::vector<FileCase> files = {
+        {"missing scan", w.missing, frame + ".npz", IO, "no such file (the scan to fit)"},
+        {"missing pose", frame + ".ply", w.missing, IO, "no such file (the pose to fit)"},
+        {"scan is a directory", w.folder, frame + ".npz", IO, "no such file"},
+        {"scan is a FIFO", w.fifo, frame + ".npz", IO, "no such file"},
+        {"scan is a device", w.dev_zero, frame + ".npz", IO, "no such file"},
+        {"scan is garbage", w.garbage, frame + ".npz", FMT, ""},
+        {"pose is garbage", frame + ".ply", w.garbage, FMT, ""},
+    };
+    for (const auto& c : files)
+      r.push_back({"skirt_avatar_fit_files", c.what, c.expect,
+                   [&w, c] {
+                     skirt_fit_options o;
+                     skirt_fit_options_init(&o);
+                     o.name = "from_files";
+                     return skirt_avatar_fit_files(w.ctx, w.avatar, c.ply.c_str(), c.npz.c_str(), &o);
+                   },
+                   c.message});
+    r.push_back({"skirt_avatar_fit_files", "NULL context", A,
+                 [&w] { return skirt_avatar_fit_files(nullptr, w.avatar, "a", "b", nullptr); }, "context"});
+    r.push_back({"skirt_avatar_fit_files", "NULL avatar", A,
+                 [&w] { return skirt_avatar_fit_files(w.ctx, nullptr, "a", "b", nullptr); }, "avatar"});
+    r.push_back({"skirt_avatar_fit_files", "NULL scan_ply", A,
+                 [&w] { return skirt_avatar_fit_files(w.ctx, w.avatar, nullptr, "b", nullptr); }, "scan_ply"});
+    r.push_back({"skirt_avatar_fit_files", "NULL options", A,
+                 [&w, frame] {
+                   return skirt_avatar_fit_files(w.ctx, w.avatar, (frame + ".ply").c_str(), (frame + ".npz").c_str(),
+                                                 nullptr);
+                 },
+                 "options is NULL"});
+    // A valid fit of one step each: the outfit is added (and a second one of that name is refused).
+    r.push_back({"skirt_avatar_fit_files", "one step each", SKIRT_OK, [&w, frame] {
+                   skirt_fit_options o;
+                   skirt_fit_options_init(&o);
+                   o.name = "fitted_here";
+                   o.coarse_steps = 1, o.fine_steps = 1;
+                   const skirt_status s =
+                       skirt_avatar_fit_files(w.ctx, w.avatar, (frame + ".ply").c_str(), (frame + ".npz").c_str(), &o);
+                   int32_t n = 0;
+                   EXPECT_EQ(skirt_avatar_outfit_count(w.avatar, &n), SKIRT_OK);
+                   EXPECT_EQ(n, 2);
+                   return s;
+                 }});
+  }
   // Writers: a directory, a path under a regular file, a FIFO's folder.
   const std::vector<PathCase> bad_outputs = {
       {"path is a directory", w.folder, IO},

@@ -75,6 +75,11 @@ const OutfitData& outfit(synth::OutfitKind kind) {
   return it->second;
 }
 
+int test_epochs() {
+  const char* e = std::getenv("SKIRT_TEST_OUTFIT_EPOCHS");
+  return e ? std::atoi(e) : 12;
+}
+
 ModelConfig tiny_config(int epochs) {
   const nlohmann::json o = {{"batch", 2},
                             {"scan_points", 2000},
@@ -88,7 +93,7 @@ ModelConfig tiny_config(int epochs) {
                               {"geom_feat", 8},
                               {"geom_map_res", 16},
                               {"lbs_width", 32},
-                              {"lbs_warmup_steps", 40}}},
+                              {"lbs_warmup_steps", 300}}},
                             {"loss", {{"normal_start_epoch", epochs / 2}, {"adaptive_start_epoch", 2}}},
                             {"field", {{"res_xy", 32}, {"res_z", 13}}}};
   return make_config("quick", "skirt", o, "test");
@@ -119,9 +124,9 @@ double outfit_cd(Runtime& rt, Avatar av, const std::string& name, const OutfitDa
 
 const TrainResult& two_outfits() {
   static const TrainResult r =
-      train_outfits(test::runtime(), tiny_config(6),
-                    {outfit(synth::OutfitKind::kTshirtTrousers).train, outfit(synth::OutfitKind::kLongSkirt).train},
-                    {"tshirt", "long_skirt"}, kSpec, {});
+      train_outfits(test::runtime(), tiny_config(test_epochs()),
+                    {outfit(synth::OutfitKind::kTshirtTrousers).train, outfit(synth::OutfitKind::kLongDress).train},
+                    {"tshirt", "long_dress"}, kSpec, {});
   return r;
 }
 
@@ -132,16 +137,18 @@ TEST(Outfits, TwoOutfitsTrainAndAnimateEachByName) {
   const TrainResult& r = two_outfits();
   ASSERT_TRUE(r.finished);
   const Avatar& av = r.avatar;
-  ASSERT_EQ(outfit_names(av), (std::vector<std::string>{"tshirt", "long_skirt"}));
+  for (const char* st : {"coarse", "fine"})
+    std::printf("%s: first %s\nlast %s\n", st, r.history[st].front().dump().c_str(), r.history[st].back().dump().c_str());
+  ASSERT_EQ(outfit_names(av), (std::vector<std::string>{"tshirt", "long_dress"}));
   EXPECT_NE(av.outfits[0].z_fine, av.outfits[1].z_fine);
   EXPECT_NE(av.outfits[0].z_coarse, av.outfits[1].z_coarse);
   EXPECT_NE(av.outfits[0].coarse_points, av.outfits[1].coarse_points);
   const auto& shirt = outfit(synth::OutfitKind::kTshirtTrousers);
-  const auto& skirt = outfit(synth::OutfitKind::kLongSkirt);
-  const double ss = outfit_cd(rt, av, "tshirt", shirt), sk = outfit_cd(rt, av, "long_skirt", skirt);
-  const double cross_ss = outfit_cd(rt, av, "long_skirt", shirt), cross_sk = outfit_cd(rt, av, "tshirt", skirt);
+  const auto& skirt = outfit(synth::OutfitKind::kLongDress);
+  const double ss = outfit_cd(rt, av, "tshirt", shirt), sk = outfit_cd(rt, av, "long_dress", skirt);
+  const double cross_ss = outfit_cd(rt, av, "long_dress", shirt), cross_sk = outfit_cd(rt, av, "tshirt", skirt);
   std::printf(
-      "held-out CD x1e-4: tshirt %.2f (as long_skirt %.2f, naked %.2f), long_skirt %.2f (as tshirt %.2f, "
+      "held-out CD x1e-4: tshirt %.2f (as long_dress %.2f, naked %.2f), long_dress %.2f (as tshirt %.2f, "
       "naked %.2f)\n",
       1e4 * ss, 1e4 * cross_ss, 1e4 * naked_cd(rt, shirt), 1e4 * sk, 1e4 * cross_sk, 1e4 * naked_cd(rt, skirt));
   // Each outfit's code animates its own garment: closer to its own scans than the other outfit's code.
@@ -157,7 +164,7 @@ TEST(Outfits, TwoOutfitsTrainAndAnimateEachByName) {
   // The file keeps every outfit and the selection; animating a selected outfit after loading is the same.
   const std::string path = test::temp_dir() + "/outfits.avatar";
   Avatar sel = av;
-  select_outfit(sel, "long_skirt");
+  select_outfit(sel, "long_dress");
   sel.save(path);
   const Avatar back = Avatar::load(path);
   EXPECT_EQ(outfit_names(back), outfit_names(av));
@@ -187,39 +194,43 @@ TEST(Outfits, OldSingleOutfitFilesLoadAsOneOutfit) {
   FitOptions fo;
   fo.name = "refit";
   fo.coarse_steps = 2, fo.fine_steps = 2;
-  fit_outfit(rt, back, test_body(), outfit(synth::OutfitKind::kLongSkirt).train.frames[0], fo);
+  fit_outfit(rt, back, test_body(), outfit(synth::OutfitKind::kLongDress).train.frames[0], fo);
   EXPECT_EQ(outfit_names(back), (std::vector<std::string>{"default", "refit"}));
   EXPECT_EQ(back.outfits[0].z_fine, r.avatar.outfits[0].z_fine);
 }
 
 TEST(Outfits, HeldOutOutfitFittedFromOneScan) {
   Runtime& rt = test::runtime();
-  const auto& held = outfit(synth::OutfitKind::kShortSkirt);
+  const auto& held = outfit(synth::OutfitKind::kLongSkirt);
   Avatar av = two_outfits().avatar;
   FitOptions fo;
-  fo.name = "short_skirt";
+  fo.name = "long_skirt";
   fo.coarse_steps = 100, fo.fine_steps = 150;
   const FitResult fr = fit_outfit(rt, av, test_body(), held.train.frames[0], fo);
   EXPECT_LT(fr.fine_last, fr.fine_first);
-  ASSERT_EQ(outfit_names(av).back(), "short_skirt");
-  const double fitted = outfit_cd(rt, av, "short_skirt", held);
+  ASSERT_EQ(outfit_names(av).back(), "long_skirt");
+  const double fitted = outfit_cd(rt, av, "long_skirt", held);
   // The yardsticks: the naked body, and the outfit trained on its whole sequence with the same config.
-  const TrainResult full = train(rt, tiny_config(6), held.train, kSpec, {}, "short_skirt");
-  const double trained = outfit_cd(rt, full.avatar, "short_skirt", held);
+  const TrainResult full = train(rt, tiny_config(test_epochs()), held.train, kSpec, {}, "long_skirt");
+  const double trained = outfit_cd(rt, full.avatar, "long_skirt", held);
   const double naked = naked_cd(rt, held);
   std::printf(
-      "short skirt held-out CD x1e-4: fitted from 1 scan %.2f, trained on %zu frames %.2f, naked %.2f "
+      "long skirt held-out CD x1e-4: fitted from 1 scan %.2f, trained on %zu frames %.2f, naked %.2f "
       "(fit loss %.4g -> %.4g)\n",
       1e4 * fitted, held.train.frames.size(), 1e4 * trained, 1e4 * naked, fr.fine_first, fr.fine_last);
-  EXPECT_LT(fitted, 0.8 * naked);
-  EXPECT_LT(fitted, 3.0 * trained);
+  // Measured here (12 epochs): fitted 41.7, trained 52.2, naked 106.8 (x1e-4 m^2). One scan shows the
+  // outfit in one pose only, so a fitted code may fall short of one trained on the whole sequence; the
+  // shared networks carry the pose dependence. Bounds: clearly below the naked body (which misses the
+  // skirt), and within 2x of the trained outfit (float-atomics noise, other devices).
+  EXPECT_LT(fitted, 0.6 * naked);
+  EXPECT_LT(fitted, 2.0 * trained);
 }
 
 TEST(Outfits, MalformedFitsAreRefused) {
   Runtime& rt = test::runtime();
   Avatar av = two_outfits().avatar;
   const Avatar before = av;
-  CaptureFrame f = outfit(synth::OutfitKind::kShortSkirt).train.frames[0];
+  CaptureFrame f = outfit(synth::OutfitKind::kLongSkirt).train.frames[0];
   FitOptions fo;
   fo.name = "tshirt";  // taken
   auto code_of = [&](const CaptureFrame& fr, const FitOptions& o) {

@@ -53,6 +53,11 @@ class TrainOptions(Structure):
                 ("progress", PROGRESS_FN), ("user", c_void_p)]
 
 
+class FitOptions(Structure):
+    _fields_ = [("struct_size", c_uint32), ("name", c_char_p), ("coarse_steps", c_int32), ("fine_steps", c_int32),
+                ("lr", c_float), ("seed", c_uint32), ("progress", PROGRESS_FN), ("user", c_void_p)]
+
+
 class Metrics(Structure):
     _fields_ = [("struct_size", c_uint32), ("cd", c_double), ("s2m", c_double), ("m2s", c_double),
                 ("nml", c_double), ("radius_mean", c_double), ("radius_std", c_double), ("frames", c_int32)]
@@ -134,6 +139,13 @@ _PROTOTYPES = {
     "skirt_train_options_init": (None, [POINTER(TrainOptions)]),
     "skirt_config_json": (_S, [POINTER(TrainOptions), c_char_p, _SZ, POINTER(_SZ)]),
     "skirt_train": (_S, [_P, _P, POINTER(TrainOptions), POINTER(_P)]),
+    "skirt_train_outfits": (_S, [_P, POINTER(_P), POINTER(c_char_p), _I, POINTER(TrainOptions), POINTER(_P)]),
+    "skirt_avatar_outfit_count": (_S, [_P, POINTER(_I)]),
+    "skirt_avatar_outfit_name": (_S, [_P, _I, c_char_p, _SZ, POINTER(_SZ), POINTER(_I)]),
+    "skirt_avatar_select_outfit": (_S, [_P, c_char_p]),
+    "skirt_fit_options_init": (None, [POINTER(FitOptions)]),
+    "skirt_avatar_fit": (_S, [_P, _P, _P, _FP, _FP, _SZ, _FP, _SZ, _FP, POINTER(FitOptions)]),
+    "skirt_avatar_fit_files": (_S, [_P, _P, c_char_p, c_char_p, POINTER(FitOptions)]),
     "skirt_avatar_save": (_S, [_P, c_char_p]),
     "skirt_avatar_load": (_S, [c_char_p, POINTER(_P)]),
     "skirt_avatar_destroy": (None, [_P]),

@@ -1,5 +1,6 @@
-"""avatar.py: training, avatar files, animation (numpy out, or into a host's cl_mem buffers),
-evaluation, metrics and the resolved training configuration."""
+"""avatar.py: training (one or several outfits), avatar files, the outfit list, fitting a new outfit to
+one scan, animation (numpy out, or into a host's cl_mem buffers), evaluation, metrics and the resolved
+training configuration."""
 import ctypes
 import json
 from dataclasses import dataclass
@@ -11,7 +12,7 @@ from ._handle import Handle
 from ._lib import REGION_COUNT
 from ._lib import Metrics as _CMetrics
 from ._lib import RegionMetrics as _CRegionMetrics
-from ._lib import EvaluateOptions, TrainOptions, UpsampleOptions, lib
+from ._lib import EvaluateOptions, FitOptions, TrainOptions, UpsampleOptions, lib
 from ._util import Progress, cstr, json_arg, points_array, poses_array, ptr, read_string, split_value, trans_array
 from .body import Body
 
@@ -122,6 +123,90 @@ class Avatar(Handle):
         h = ctypes.c_void_p()
         p.finish(lib.skirt_train(ctx.handle, dataset.handle, ctypes.byref(o), ctypes.byref(h)), ctx.handle)
         return cls(h)
+
+    @classmethod
+    def train_outfits(cls, ctx, datasets, names=None, preset="quick", method="skirt", overrides=None,
+                      checkpoint_dir=None, resume=True, progress=None):
+        """One avatar over several datasets of one body, one outfit each (shared networks, one code per
+        outfit). names: one per dataset, or None for the datasets' own (subject.json's outfit, else the
+        folder's name)."""
+        datasets = list(datasets)
+        o, _keep = _train_options(preset, method, overrides, checkpoint_dir, resume)
+        p = Progress(progress)
+        o.progress = p.c_fn
+        ds = (ctypes.c_void_p * max(1, len(datasets)))(*[d.handle for d in datasets])
+        nm = None
+        if names is not None:
+            names = [cstr(str(n)) for n in names]
+            if len(names) != len(datasets):
+                raise SkirtError(Status.INVALID_ARGUMENT, "train_outfits: one name per dataset")
+            nm = (ctypes.c_char_p * len(names))(*names)
+        h = ctypes.c_void_p()
+        p.finish(lib.skirt_train_outfits(ctx.handle, ds, nm, len(datasets), ctypes.byref(o), ctypes.byref(h)),
+                 ctx.handle)
+        return cls(h)
+
+    @property
+    def outfits(self):
+        """The outfit names in training order."""
+        n = ctypes.c_int32()
+        check(lib.skirt_avatar_outfit_count(self.handle, ctypes.byref(n)))
+        return [read_string(self._outfit_name, i) for i in range(n.value)]
+
+    def _outfit_name(self, i, buf, cap, needed):
+        return lib.skirt_avatar_outfit_name(self.handle, i, buf, cap, needed, None)
+
+    @property
+    def outfit(self):
+        """The selected outfit (the one animation and evaluation use)."""
+        for i, name in enumerate(self.outfits):
+            sel = ctypes.c_int32()
+            buf = ctypes.create_string_buffer(len(name.encode()) + 1)
+            check(lib.skirt_avatar_outfit_name(self.handle, i, buf, len(buf), None, ctypes.byref(sel)))
+            if sel.value:
+                return name
+        return None
+
+    def select_outfit(self, name):
+        check(lib.skirt_avatar_select_outfit(self.handle, cstr(str(name))))
+
+    def fit(self, ctx, name, scan_points=None, scan_normals=None, pose=None, trans=None, scan_ply=None,
+            pose_npz=None, coarse_steps=None, fine_steps=None, lr=None, seed=None, body=None, progress=None):
+        """Adds outfit `name` fitted to one posed scan, the networks frozen: either arrays (points and
+        normals (N, 3), pose (J*3,), trans (3,) or None) or a dataset frame's files (scan_ply, pose_npz).
+        progress(stage, fraction, message) returning True cancels (the avatar is unchanged)."""
+        o = FitOptions()
+        lib.skirt_fit_options_init(ctypes.byref(o))
+        keep = cstr(str(name))
+        o.name = keep
+        if coarse_steps is not None:
+            o.coarse_steps = int(coarse_steps)
+        if fine_steps is not None:
+            o.fine_steps = int(fine_steps)
+        if lr is not None:
+            o.lr = float(lr)
+        if seed is not None:
+            o.seed = int(seed)
+        p = Progress(progress)
+        o.progress = p.c_fn
+        if scan_ply is not None or pose_npz is not None:
+            if scan_ply is None or pose_npz is None or scan_points is not None:
+                raise SkirtError(Status.INVALID_ARGUMENT, "fit: give scan_ply and pose_npz, or the arrays")
+            p.finish(lib.skirt_avatar_fit_files(ctx.handle, self.handle, cstr(str(scan_ply)), cstr(str(pose_npz)),
+                                                ctypes.byref(o)), ctx.handle)
+            return
+        if scan_points is None or scan_normals is None or pose is None:
+            raise SkirtError(Status.INVALID_ARGUMENT, "fit: scan_points, scan_normals and pose are required")
+        sp, sn = points_array(scan_points, "scan_points"), points_array(scan_normals, "scan_normals")
+        if sp.shape != sn.shape:
+            raise SkirtError(Status.INVALID_SIZE, "fit: scan_points and scan_normals differ in shape")
+        po = np.ascontiguousarray(np.asarray(pose, dtype=np.float32).reshape(-1))
+        tr = None if trans is None else np.ascontiguousarray(np.asarray(trans, dtype=np.float32).reshape(-1))
+        if tr is not None and tr.size != 3:
+            raise SkirtError(Status.INVALID_SIZE, "fit: trans must have 3 values")
+        p.finish(lib.skirt_avatar_fit(ctx.handle, self.handle, None if body is None else body.handle, ptr(sp), ptr(sn),
+                                      len(sp), ptr(po), po.size, None if tr is None else ptr(tr), ctypes.byref(o)),
+                 ctx.handle)
 
     @classmethod
     def load(cls, path):
