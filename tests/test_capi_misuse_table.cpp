@@ -755,7 +755,7 @@ std::vector<Row> rows() {
                  const skirt_dataset* d[] = {w.ds, nullptr};
                  return skirt_train_outfits(w.ctx, d, nullptr, 2, nullptr, &a);
                },
-               "dataset handle is NULL"});
+               "datasets[1]: dataset is NULL"});
   for (const int32_t count : {0, -1, 1001})
     r.push_back({"skirt_train_outfits", "count out of range", A,
                  [&w, count] {

@@ -85,7 +85,8 @@ SKIRT_API skirt_status skirt_train_outfits(skirt_context* ctx, const skirt_datas
     if (count < 1 || count > 1000) skirt::fail(ErrorCode::kInvalidArgument, "count must be in [1, 1000]");
     std::vector<skirt::model::Capture> caps;
     for (int32_t k = 0; k < count; ++k) {
-      if (!datasets[k]) skirt::fail(ErrorCode::kInvalidArgument, "dataset handle is NULL");
+      if (!datasets[k])
+        skirt::fail(ErrorCode::kInvalidArgument, "datasets[" + std::to_string(k) + "]: dataset is NULL");
       caps.push_back(datasets[k]->train);
     }
     for (int32_t k = 1; k < count; ++k)

@@ -12,7 +12,7 @@ TINY='{"scan_points": 1500, "coarse": {"query_res": 32, "epochs": 1, "code_dim":
 echo "$TINY" > "$T/tiny.json"
 
 "$SKIRT" --help > "$T/help.txt"
-for sub in info tune synth train animate eval render demo; do
+for sub in info tune synth train animate fit outfits eval render demo; do
   grep -q "$sub" "$T/help.txt" || fail "--help does not list $sub"
   "$SKIRT" "$sub" --help > /dev/null || fail "$sub --help"
 done
@@ -52,6 +52,31 @@ fi
 [ "$(grep -c '\.avatar |' "$T/eval.md")" = 2 ] || fail "eval rows: $(cat "$T/eval.md")"
 "$SKIRT" eval "$T/data" "$T/pop.avatar" --upsample 1 > "$T/eval_up.md"
 grep -q "pop.avatar + adpt. up. |" "$T/eval_up.md" || fail "eval --upsample row: $(cat "$T/eval_up.md")"
+
+# Several outfits in one avatar, and a new outfit fitted to one scan.
+"$SKIRT" synth "$T/dress" --outfit long_dress --train-frames 2 --test-frames 1 --scan-points 3000 --no-bvh
+"$SKIRT" train "$T/data" "$T/dress" "$T/two.avatar" --config "$T/tiny.json" > "$T/two.txt"
+grep -q "outfits: short_skirt, long_dress" "$T/two.txt" || fail "multi-outfit train: $(cat "$T/two.txt")"
+"$SKIRT" outfits "$T/two.avatar" > "$T/outfits.txt"
+[ "$(cat "$T/outfits.txt")" = "$(printf 'short_skirt *\nlong_dress')" ] || fail "outfits: $(cat "$T/outfits.txt")"
+"$SKIRT" animate "$T/two.avatar" "$T/anim_dress" --dataset "$T/dress" --outfit long_dress
+[ -f "$T/anim_dress/frame_0000.ply" ] || fail "animate --outfit"
+if "$SKIRT" animate "$T/two.avatar" "$T/x" --dataset "$T/dress" --outfit jacket 2> "$T/err.txt"; then
+  fail "unknown outfit accepted"
+fi
+grep -q "no outfit 'jacket' (its outfits: short_skirt, long_dress)" "$T/err.txt" || fail "outfit message: $(cat "$T/err.txt")"
+"$SKIRT" eval "$T/dress" "$T/two.avatar" --outfit long_dress | grep -q "two.avatar |" || fail "eval --outfit"
+if "$SKIRT" train "$T/data" "$T/dress" "$T/x.avatar" --names a 2> "$T/err.txt"; then fail "--names count accepted"; fi
+F="$T/dress/frames/train/frame_0000"
+"$SKIRT" fit "$T/a.avatar" "$F.ply" "$F.npz" "$T/fit.avatar" --name dress --coarse-steps 3 --fine-steps 3 > "$T/fit.txt"
+grep -q "outfits: short_skirt, dress" "$T/fit.txt" || fail "fit: $(cat "$T/fit.txt")"
+"$SKIRT" animate "$T/fit.avatar" "$T/anim_fit" --dataset "$T/dress" --outfit dress
+[ -f "$T/anim_fit/frame_0000.ply" ] || fail "animate a fitted outfit"
+if "$SKIRT" fit "$T/fit.avatar" "$F.ply" "$F.npz" "$T/x.avatar" --name dress 2> "$T/err.txt"; then fail "fit name clash"; fi
+grep -q "already has an outfit named 'dress'" "$T/err.txt" || fail "fit clash message: $(cat "$T/err.txt")"
+if "$SKIRT" fit "$T/a.avatar" "$T/none.ply" "$F.npz" "$T/x.avatar" 2> "$T/err.txt"; then fail "fit missing scan"; fi
+grep -q "none.ply: no such file (the scan to fit)" "$T/err.txt" || fail "fit missing message: $(cat "$T/err.txt")"
+if "$SKIRT" fit "$T/a.avatar" "$F.ply" "$T/bad.json" "$T/x.avatar" 2> "$T/err.txt"; then fail "fit bad pose file"; fi
 
 "$SKIRT" render "$T/anim/frame_0000.ply" "$T/r.png" --width 128 --height 96
 [ -s "$T/r.png" ] || fail "render wrote nothing"
