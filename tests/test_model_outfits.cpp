@@ -138,7 +138,8 @@ TEST(Outfits, TwoOutfitsTrainAndAnimateEachByName) {
   ASSERT_TRUE(r.finished);
   const Avatar& av = r.avatar;
   for (const char* st : {"coarse", "fine"})
-    std::printf("%s: first %s\nlast %s\n", st, r.history[st].front().dump().c_str(), r.history[st].back().dump().c_str());
+    std::printf("%s: first %s\nlast %s\n", st, r.history[st].front().dump().c_str(),
+                r.history[st].back().dump().c_str());
   ASSERT_EQ(outfit_names(av), (std::vector<std::string>{"tshirt", "long_dress"}));
   EXPECT_NE(av.outfits[0].z_fine, av.outfits[1].z_fine);
   EXPECT_NE(av.outfits[0].z_coarse, av.outfits[1].z_coarse);
@@ -266,4 +267,59 @@ TEST(Outfits, MalformedFitsAreRefused) {
   // Nothing was added by the refused calls.
   EXPECT_EQ(outfit_names(av), outfit_names(before));
   EXPECT_EQ(av.params, before.params);
+}
+
+// A multi-outfit run interrupted in the fine stage resumes with every outfit's code and Adam moments
+// (the checkpoint's outfit bank) and ends where an uninterrupted run does, up to float-atomics noise.
+TEST(Outfits, ResumedMultiOutfitRunEqualsUninterrupted) {
+  Runtime& rt = test::runtime();
+  std::vector<Capture> caps;
+  for (const auto k : {synth::OutfitKind::kTshirtTrousers, synth::OutfitKind::kLongDress}) {
+    Capture c = outfit(k).train;
+    c.frames.resize(2);
+    caps.push_back(c);
+  }
+  const nlohmann::json o = {{"batch", 2},
+                            {"scan_points", 1000},
+                            {"checkpoint_every", 1},
+                            {"coarse", {{"query_res", 32}, {"epochs", 2}, {"code_dim", 8}, {"width", 32}}},
+                            {"fine",
+                             {{"query_res", 32},
+                              {"epochs", 3},
+                              {"width", 32},
+                              {"unet_nf", 4},
+                              {"pose_feat", 8},
+                              {"geom_feat", 8},
+                              {"geom_map_res", 16},
+                              {"lbs_width", 32},
+                              {"lbs_warmup_steps", 5}}},
+                            {"field", {{"res_xy", 16}, {"res_z", 8}}}};
+  const ModelConfig cfg = make_config("quick", "skirt", o, "test");
+  const std::vector<std::string> names = {"a", "b"};
+  const TrainResult u = train_outfits(rt, cfg, caps, names, kSpec, {});
+  const TrainResult u2 = train_outfits(rt, cfg, caps, names, kSpec, {});
+  TrainOptions part;
+  part.checkpoint_dir = test::temp_dir() + "/multi_ckpt";
+  part.stop_after_epochs = 3;  // 2 coarse epochs + 1 fine epoch, then "interrupted"
+  EXPECT_FALSE(train_outfits(rt, cfg, caps, names, kSpec, part).finished);
+  part.stop_after_epochs = -1;
+  const TrainResult r = train_outfits(rt, cfg, caps, names, kSpec, part);
+  ASSERT_TRUE(r.finished);
+  ASSERT_EQ(r.history["resumed"].size(), 1u);
+  auto max_diff = [](const std::vector<float>& a, const std::vector<float>& b) {
+    double w = 0;
+    for (size_t i = 0; i < a.size(); ++i) w = std::max(w, double(std::abs(a[i] - b[i])));
+    return w;
+  };
+  for (int k = 0; k < 2; ++k) {
+    const double noise = max_diff(u.avatar.outfits[k].z_fine, u2.avatar.outfits[k].z_fine);
+    const double resumed = max_diff(u.avatar.outfits[k].z_fine, r.avatar.outfits[k].z_fine);
+    // Codes that restarted from their initial values or lost their moments differ by far more.
+    EXPECT_LE(resumed, std::max(5e-4, 10 * noise)) << "outfit " << k << ", noise floor " << noise;
+    std::printf("outfit %d: z_fine resumed vs uninterrupted %.3g (two uninterrupted runs %.3g)\n", k, resumed, noise);
+    EXPECT_LE(max_diff(u.avatar.outfits[k].z_coarse, r.avatar.outfits[k].z_coarse),
+              std::max(5e-4, 10 * max_diff(u.avatar.outfits[k].z_coarse, u2.avatar.outfits[k].z_coarse)));
+  }
+  EXPECT_LE(max_diff(u.avatar.params, r.avatar.params),
+            std::max(2e-2, 10 * max_diff(u.avatar.params, u2.avatar.params)));
 }
