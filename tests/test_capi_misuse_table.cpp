@@ -840,6 +840,27 @@ std::vector<Row> rows() {
                [&w] { return skirt_avatar_select_outfit(w.avatar, "jacket"); }, "its outfits: short_skirt"});
   r.push_back({"skirt_avatar_select_outfit", "its own outfit", SKIRT_OK,
                [&w] { return skirt_avatar_select_outfit(w.avatar, "short_skirt"); }});
+  {
+    auto eval_naked = [&w](bool ctx, bool ds, bool out, int32_t split, uint32_t size) {
+      return [&w, ctx, ds, out, split, size] {
+        skirt_metrics m;
+        skirt_metrics_init(&m);
+        if (size != 1) m.struct_size = size;
+        skirt_split sp;
+        std::memcpy(&sp, &split, sizeof sp);
+        const skirt_status s =
+            skirt_body_evaluate(ctx ? w.ctx : nullptr, nullptr, ds ? w.ds : nullptr, sp, out ? &m : nullptr);
+        if (s == SKIRT_OK) EXPECT_GT(m.cd, 0.0);
+        return s;
+      };
+    };
+    r.push_back({"skirt_body_evaluate", "NULL context", A, eval_naked(false, true, true, 1, 1), "context"});
+    r.push_back({"skirt_body_evaluate", "NULL dataset", A, eval_naked(true, false, true, 1, 1), "dataset is NULL"});
+    r.push_back({"skirt_body_evaluate", "NULL out", A, eval_naked(true, true, false, 1, 1), "out is NULL"});
+    r.push_back({"skirt_body_evaluate", "split 7", A, eval_naked(true, true, true, 7, 1), "unknown split"});
+    r.push_back({"skirt_body_evaluate", "struct_size 0", A, eval_naked(true, true, true, 1, 0), "struct_size"});
+    r.push_back({"skirt_body_evaluate", "the test split", SKIRT_OK, eval_naked(true, true, true, 1, 1)});
+  }
   r.push_back({"skirt_fit_options_init", "NULL", SKIRT_OK, ok([] { skirt_fit_options_init(nullptr); })});
   {
     struct FitCase {

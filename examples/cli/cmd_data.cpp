@@ -83,7 +83,7 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
   static std::vector<std::string> avatars;
   static std::string data, split = "test", outfit;
   static int up_loops = 0, up_samples = 0;
-  static bool regions = false;
+  static bool regions = false, naked = false;
   flags.add(*app);
   app->add_option("dataset", data, "dataset folder")->required();
   app->add_option("avatars", avatars, "one or more avatar files")->required();
@@ -94,6 +94,7 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
   app->add_option("--upsample-samples", up_samples,
                   "points the first upsampling loop adds (0: 5000 per 47,911 points, as the reference)")
       ->check(CLI::Range(0, 1000000));
+  app->add_flag("--naked", naked, "also a row for the posed naked body (the yardstick of clothed avatars)");
   app->add_flag("--regions", regions,
                 "also split the metrics by body region (torso, arms, upper/lower legs, head): where the error lives");
   app->callback([&run] {
@@ -126,6 +127,10 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
           std::printf("| %s + adpt. up. | %d | %.3f | %.3f | %.2f | %.2f |\n", path.c_str(), u.frames, u.cd * 1e4,
                       u.nml * 10, u.radius_mean * 1e3, u.radius_std * 1e3);
         }
+      }
+      if (naked) {
+        const auto m = skirt::evaluate_naked_body(ctx, ds, sp);
+        std::printf("| naked body | %d | %.3f | %.3f | - | - |\n", m.frames, m.cd * 1e4, m.nml * 10);
       }
       if (regions) {
         std::printf(

@@ -427,6 +427,12 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_avatar_evaluate_upsampled(skirt_con
                                                                        const skirt_upsample_options* options,
                                                                        skirt_metrics* out);
 
+/* The posed naked body (body, or NULL for the dataset's) as the prediction on a dataset split: the
+ * yardstick of a clothed avatar (radius_mean and radius_std are 0). */
+SKIRT_API SKIRT_NODISCARD skirt_status skirt_body_evaluate(skirt_context* ctx, const skirt_body* body,
+                                                           const skirt_dataset* dataset, skirt_split split,
+                                                           skirt_metrics* out);
+
 /* Options of skirt_avatar_evaluate_ex. */
 typedef struct skirt_evaluate_options {
   uint32_t struct_size;

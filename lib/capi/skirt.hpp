@@ -379,6 +379,13 @@ class Avatar : public detail::Handle<skirt_avatar, skirt_avatar_destroy> {
   explicit Avatar(skirt_avatar* a) : Handle(a) {}
 };
 
+// The posed naked body as the prediction on a dataset split (the yardstick of clothed avatars).
+inline Metrics evaluate_naked_body(Context& ctx, const Dataset& data, skirt_split split, const Body* body = nullptr) {
+  Metrics m;
+  ctx.check(skirt_body_evaluate(ctx.get(), body ? body->get() : nullptr, data.get(), split, &m));
+  return m;
+}
+
 // A pose sequence (BVH retargeted to the body, or a pose-sequence .npz): frames*J*3 poses, frames*3 trans.
 inline int load_motion(const Body& body, const std::string& path, std::vector<float>& poses, std::vector<float>& trans,
                        int stride = 1, int max_frames = 0) {

@@ -66,6 +66,7 @@ if "$SKIRT" animate "$T/two.avatar" "$T/x" --dataset "$T/dress" --outfit jacket 
 fi
 grep -q "no outfit 'jacket' (its outfits: short_skirt, long_dress)" "$T/err.txt" || fail "outfit message: $(cat "$T/err.txt")"
 "$SKIRT" eval "$T/dress" "$T/two.avatar" --outfit long_dress | grep -q "two.avatar |" || fail "eval --outfit"
+"$SKIRT" eval "$T/dress" "$T/two.avatar" --naked | grep -q "| naked body | 1 |" || fail "eval --naked"
 if "$SKIRT" train "$T/data" "$T/dress" "$T/x.avatar" --names a 2> "$T/err.txt"; then fail "--names count accepted"; fi
 F="$T/dress/frames/train/frame_0000"
 "$SKIRT" fit "$T/a.avatar" "$F.ply" "$F.npz" "$T/fit.avatar" --name dress --coarse-steps 3 --fine-steps 3 > "$T/fit.txt"
