@@ -81,18 +81,20 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
   auto* app = root.add_subcommand("eval", "metrics (CD, NML, point uniformity) of avatars on a dataset split");
   static DeviceFlags flags;
   static std::vector<std::string> avatars;
-  static std::string data, split = "test";
+  static std::string data, split = "test", outfit;
   static int up_loops = 0, up_samples = 0;
-  static bool regions = false;
+  static bool regions = false, naked = false;
   flags.add(*app);
   app->add_option("dataset", data, "dataset folder")->required();
   app->add_option("avatars", avatars, "one or more avatar files")->required();
   app->add_option("--split", split, "train or test")->check(CLI::IsMember({"train", "test"}));
+  app->add_option("--outfit", outfit, "the outfit of each avatar to evaluate (default: its first)");
   app->add_option("--upsample", up_loops, "also evaluate with adaptive upsampling (loops; 0 = off)")
       ->check(CLI::Range(0, 8));
   app->add_option("--upsample-samples", up_samples,
                   "points the first upsampling loop adds (0: 5000 per 47,911 points, as the reference)")
       ->check(CLI::Range(0, 1000000));
+  app->add_flag("--naked", naked, "also a row for the posed naked body (the yardstick of clothed avatars)");
   app->add_flag("--regions", regions,
                 "also split the metrics by body region (torso, arms, upper/lower legs, head): where the error lives");
   app->callback([&run] {
@@ -104,6 +106,7 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
       std::printf("|---|---|---|---|---|---|\n");
       for (const auto& path : avatars) {
         auto av = skirt::Avatar::load(path);
+        if (!outfit.empty()) av.select_outfit(outfit);
         skirt::EvaluateOptions eo;
         eo.progress = progress_to_bar;
         ProgressBar bar("eval");
@@ -125,12 +128,17 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
                       u.nml * 10, u.radius_mean * 1e3, u.radius_std * 1e3);
         }
       }
+      if (naked) {
+        const auto m = skirt::evaluate_naked_body(ctx, ds, sp);
+        std::printf("| naked body | %d | %.3f | %.3f | - | - |\n", m.frames, m.cd * 1e4, m.nml * 10);
+      }
       if (regions) {
         std::printf(
             "\n| avatar | region | scan points | predicted points | s2m (x1e-4) | m2s (x1e-4) | NML (x1e-1) "
             "| share of CD |\n|---|---|---|---|---|---|---|---|\n");
         for (const auto& path : avatars) {
           auto av = skirt::Avatar::load(path);
+          if (!outfit.empty()) av.select_outfit(outfit);
           const auto r = av.evaluate_regions(ctx, ds, sp);
           for (int k = 0; k < SKIRT_REGION_COUNT; ++k)
             std::printf("| %s | %s | %lld | %lld | %.3f | %.3f | %.3f | %.1f %% |\n", path.c_str(),
