@@ -72,7 +72,7 @@ TEST_F(CapiMesh, SphereAccessorsAndFiles) {
   std::vector<float> v(3 * nv), n(3 * nv);
   std::vector<int32_t> f(3 * nf);
   EXPECT_EQ(skirt_mesh_vertices(m, v.data(), n.data(), v.size() - 1), SKIRT_ERROR_INVALID_SIZE);
-  EXPECT_NE(std::string(skirt_last_error()).find("the mesh needs"), std::string::npos);
+  EXPECT_NE(std::string(skirt_last_error()).find("the call needs"), std::string::npos);
   ASSERT_EQ(skirt_mesh_vertices(m, v.data(), n.data(), v.size()), SKIRT_OK);
   EXPECT_EQ(skirt_mesh_faces(m, f.data(), f.size() - 1), SKIRT_ERROR_INVALID_SIZE);
   EXPECT_EQ(skirt_mesh_faces(m, nullptr, f.size()), SKIRT_ERROR_INVALID_ARGUMENT);

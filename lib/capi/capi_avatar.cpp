@@ -145,7 +145,6 @@ void evaluate_split(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
     };
   const auto r = an.evaluate(cap.frames, 1 << 30, nullptr, nullptr, u, progress);
   fill_metrics(r, static_cast<int32_t>(cap.frames.size()), out);
-  clear(ctx);
 }
 }  // namespace
 
@@ -159,10 +158,7 @@ SKIRT_API void skirt_train_options_init(skirt_train_options* o) {
 }
 
 SKIRT_API skirt_status skirt_config_json(const skirt_train_options* o, char* buf, size_t capacity, size_t* needed) {
-  return guard(nullptr, [&] {
-    copy_out(skirt::model::to_json(config_from(o)).dump(2), buf, capacity, needed);
-    clear(nullptr);
-  });
+  return guard(nullptr, [&] { copy_out(skirt::model::to_json(config_from(o)).dump(2), buf, capacity, needed); });
 }
 
 SKIRT_API skirt_status skirt_train(skirt_context* ctx, const skirt_dataset* ds, const skirt_train_options* o,
@@ -175,7 +171,6 @@ SKIRT_API skirt_status skirt_avatar_save(const skirt_avatar* a, const char* path
     need_avatar(a);
     need(path, "path");
     a->avatar.save(path);
-    clear(nullptr);
   });
 }
 
@@ -187,7 +182,6 @@ SKIRT_API skirt_status skirt_avatar_load(const char* path, skirt_avatar** out) {
     auto a = std::make_unique<skirt_avatar>();
     a->avatar = skirt::model::Avatar::load(path);
     *out = a.release();
-    clear(nullptr);
   });
 }
 
@@ -202,7 +196,6 @@ SKIRT_API skirt_status skirt_avatar_body(const skirt_avatar* a, skirt_body** out
     b->model = skirt::model::body_from_spec(a->avatar.body_spec);
     b->spec = a->avatar.body_spec;
     *out = b.release();
-    clear(nullptr);
   });
 }
 
@@ -211,7 +204,6 @@ SKIRT_API skirt_status skirt_avatar_num_points(const skirt_avatar* a, int32_t* c
     need_avatar(a);
     need(count, "count");
     *count = a->avatar.num_points();
-    clear(nullptr);
   });
 }
 
@@ -221,9 +213,7 @@ SKIRT_API skirt_status skirt_avatar_animate(skirt_context* ctx, skirt_avatar* a,
   return guard(ctx, [&] {
     check_animate_args(ctx, a, poses, points, normals, frames, "points", "normals");
     const size_t floats = size_t(frames) * a->avatar.num_points() * 3;
-    if (capacity < floats)
-      skirt::fail(ErrorCode::kInvalidSize, "skirt_avatar_animate: buffers hold " + std::to_string(capacity) +
-                                               " floats, the call writes " + std::to_string(floats));
+    need_capacity(capacity, floats, "skirt_avatar_animate: buffers hold");
     auto& an = animator_for(ctx, a, body);
     std::vector<float> p, t;
     copy_poses(a, body, poses, trans, frames, p, t);
@@ -231,7 +221,6 @@ SKIRT_API skirt_status skirt_avatar_animate(skirt_context* ctx, skirt_avatar* a,
     an.animate(p, t, frames, xs, ns);
     std::memcpy(points, xs.data(), floats * sizeof(float));
     std::memcpy(normals, ns.data(), floats * sizeof(float));
-    clear(ctx);
   });
 }
 
@@ -258,7 +247,6 @@ SKIRT_API skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar*
     std::vector<float> p, t;
     copy_poses(a, body, poses, trans, frames, p, t);
     an.animate_device(p, t, frames, static_cast<cl_mem>(cl_points), static_cast<cl_mem>(cl_normals));
-    clear(ctx);
   });
 }
 
@@ -305,7 +293,6 @@ SKIRT_API skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pp
       out->radius_mean = s / np;
       out->radius_std = np > 1 ? std::sqrt(std::max(0.0, (q - s * s / np) / (np - 1))) : 0;
     }
-    clear(ctx);
   });
 }
 
@@ -331,7 +318,6 @@ SKIRT_API skirt_status skirt_avatar_upsampled_max_points(const skirt_avatar* a, 
     need(count, "count");
     const auto u = upsample_from(o);
     *count = skirt::model::upsampled_max_points(a->avatar.num_points(), u);
-    clear(nullptr);
   });
 }
 
@@ -345,9 +331,7 @@ SKIRT_API skirt_status skirt_avatar_animate_upsampled(skirt_context* ctx, skirt_
     const auto u = upsample_from(o);
     const size_t M = static_cast<size_t>(skirt::model::upsampled_max_points(a->avatar.num_points(), u));
     const size_t floats = size_t(frames) * M * 3;
-    if (capacity < floats)
-      skirt::fail(ErrorCode::kInvalidSize, "skirt_avatar_animate_upsampled: buffers hold " + std::to_string(capacity) +
-                                               " floats, the call writes " + std::to_string(floats));
+    need_capacity(capacity, floats, "skirt_avatar_animate_upsampled: buffers hold");
     auto& an = animator_for(ctx, a, body);
     std::vector<float> p, t;
     copy_poses(a, body, poses, trans, frames, p, t);
@@ -360,7 +344,6 @@ SKIRT_API skirt_status skirt_avatar_animate_upsampled(skirt_context* ctx, skirt_
       std::memcpy(normals + f * M * 3, ns[f].data(), ns[f].size() * sizeof(float));
       counts[f] = static_cast<int32_t>(xs[f].size() / 3);
     }
-    clear(ctx);
   });
 }
 

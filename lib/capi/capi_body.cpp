@@ -17,11 +17,6 @@ namespace {
 void need_body(const skirt_body* b) {
   if (!b) skirt::fail(ErrorCode::kInvalidArgument, "body handle is NULL");
 }
-void need_capacity(size_t capacity, size_t floats, const char* what) {
-  if (capacity < floats)
-    skirt::fail(ErrorCode::kInvalidSize, std::string(what) + ": buffer holds " + std::to_string(capacity) +
-                                             " floats, the call writes " + std::to_string(floats));
-}
 }  // namespace
 
 extern "C" {
@@ -50,7 +45,6 @@ SKIRT_API skirt_status skirt_body_create_procedural(const skirt_procedural_optio
                {"hips", p.hips},
                {"target_vertices", p.target_vertices}};
     *out = b.release();
-    clear(nullptr);
   });
 }
 
@@ -66,7 +60,6 @@ SKIRT_API skirt_status skirt_body_load_npz(const char* path, skirt_body** out) {
     h.update(bytes.data(), bytes.size());
     b->spec = {{"kind", "npz"}, {"path", path}, {"sha256", h.hex()}};
     *out = b.release();
-    clear(nullptr);
   });
 }
 
@@ -78,7 +71,6 @@ SKIRT_API skirt_status skirt_body_info(const skirt_body* body, int32_t* nv, int3
     if (nv) *nv = body->model.num_vertices;
     if (nj) *nj = body->model.num_joints;
     if (nf) *nf = body->model.num_faces();
-    clear(nullptr);
   });
 }
 
@@ -91,7 +83,7 @@ SKIRT_API skirt_status skirt_body_pose(skirt_context* ctx, const skirt_body* bod
     need(vertices, "vertices");
     if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
     const auto& m = body->model;
-    need_capacity(capacity, size_t(frames) * m.num_vertices * 3, "skirt_body_pose");
+    need_capacity(capacity, size_t(frames) * m.num_vertices * 3, "skirt_body_pose: vertices buffer holds");
     need_finite(poses, size_t(frames) * m.num_joints * 3, "poses", size_t(m.num_joints) * 3);
     if (trans) need_finite(trans, size_t(frames) * 3, "trans", 3);
     skirt::body::PoseBatch pb;
@@ -101,7 +93,6 @@ SKIRT_API skirt_status skirt_body_pose(skirt_context* ctx, const skirt_body* bod
     skirt::body::BodyPoser poser(*ctx->rt, m);
     const auto out = poser.pose_to_host(pb);
     std::memcpy(vertices, out.vertices.data(), out.vertices.size() * sizeof(float));
-    clear(ctx);
   });
 }
 
@@ -114,7 +105,7 @@ SKIRT_API skirt_status skirt_body_posmap(skirt_context* ctx, const skirt_body* b
     need(out, "out");
     if (resolution < 8 || resolution > 2048)
       skirt::fail(ErrorCode::kInvalidArgument, "resolution must be in [8, 2048]");
-    need_capacity(capacity, size_t(resolution) * resolution * 3, "skirt_body_posmap");
+    need_capacity(capacity, size_t(resolution) * resolution * 3, "skirt_body_posmap: out buffer holds");
     const auto& m = body->model;
     need_finite(pose, size_t(m.num_joints) * 3, "pose");
     if (trans) need_finite(trans, 3, "trans");
@@ -126,7 +117,6 @@ SKIRT_API skirt_status skirt_body_posmap(skirt_context* ctx, const skirt_body* b
     const auto raster = skirt::body::rasterize_uv_cpu(m, resolution);
     const auto pm = skirt::body::posmap_cpu(m, raster, posed.vertices.data());
     std::memcpy(out, pm.data(), pm.size() * sizeof(float));
-    clear(ctx);
   });
 }
 

@@ -87,7 +87,6 @@ SKIRT_API skirt_status skirt_context_create(const skirt_context_options* options
     auto ctx = std::make_unique<skirt_context>();
     ctx->rt = skirt::Runtime::create(selector_from(options), runtime_options_from(options));
     *out = ctx.release();
-    clear(nullptr);
   });
 }
 
@@ -103,7 +102,6 @@ SKIRT_API skirt_status skirt_context_create_from_cl(void* cl_ctx, void* cl_queue
     ctx->rt = skirt::Runtime::wrap(static_cast<cl_context>(cl_ctx), static_cast<cl_command_queue>(cl_queue),
                                    runtime_options_from(options));
     *out = ctx.release();
-    clear(nullptr);
   });
 }
 
@@ -124,7 +122,6 @@ SKIRT_API skirt_status skirt_context_device_info(skirt_context* ctx, skirt_devic
     need_ctx(ctx);
     need(info, "info");
     fill_device_info(ctx->rt->info(), info);
-    clear(ctx);
   });
 }
 
@@ -135,7 +132,6 @@ SKIRT_API skirt_status skirt_context_cl_handles(skirt_context* ctx, void** cl_ct
     need(cl_queue, "cl_command_queue");
     *cl_ctx = ctx->rt->context();
     *cl_queue = ctx->rt->queue();
-    clear(ctx);
   });
 }
 
@@ -177,7 +173,6 @@ SKIRT_API skirt_status skirt_context_info_json(skirt_context* ctx, char* buf, si
     j["kernel_programs"] = skirt::kernel_program_names();
     ctx->scratch = j.dump(2);
     copy_out(ctx->scratch, buf, capacity, needed);
-    clear(ctx);
   });
 }
 
@@ -185,7 +180,6 @@ SKIRT_API skirt_status skirt_context_warmup(skirt_context* ctx) {
   return guard(ctx, [&] {
     need_ctx(ctx);
     ctx->rt->build_all_programs();
-    clear(ctx);
   });
 }
 
@@ -212,7 +206,6 @@ SKIRT_API skirt_status skirt_context_gemm_selftest(skirt_context* ctx, uint64_t 
     report->seconds = g.median_seconds;
     report->max_rel_error = g.max_rel_error;
     copy_str(report->path, g.path);
-    clear(ctx);
   });
 }
 
@@ -244,7 +237,6 @@ SKIRT_API skirt_status skirt_context_tune(skirt_context* ctx, const skirt_tune_o
     }
     check_gemm_shape(*ctx->rt, o.m, o.n, o.k, "tuning");
     skirt::tune_device(*ctx->rt, o);
-    clear(ctx);
   });
 }
 

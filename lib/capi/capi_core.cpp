@@ -108,7 +108,6 @@ SKIRT_API skirt_status skirt_device_count(size_t* count) {
   return guard(nullptr, [&] {
     need(count, "count");
     *count = skirt::enumerate_devices().size();
-    clear(nullptr);
   });
 }
 
@@ -145,6 +144,5 @@ extern "C" SKIRT_API skirt_status skirt_device_get(size_t index, skirt_device_in
       skirt::fail(skirt::ErrorCode::kInvalidArgument, "device index " + std::to_string(index) + " out of range (" +
                                                           std::to_string(all.size()) + " devices)");
     fill_device_info(all[index], info);
-    clear(nullptr);
   });
 }

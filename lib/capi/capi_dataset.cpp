@@ -138,7 +138,6 @@ SKIRT_API skirt_status skirt_dataset_synthesize(skirt_context* ctx, const char* 
     so.frames = o->train_frames;
     synthesize_dataset(folder, so, skirt::body::ProceduralBodyParams{}, ds);
     *out = load(folder).release();
-    clear(ctx);
   });
 }
 
@@ -148,7 +147,6 @@ SKIRT_API skirt_status skirt_dataset_open(const char* folder, skirt_dataset** ou
     need(out, "out");
     *out = nullptr;
     *out = load(folder).release();
-    clear(nullptr);
   });
 }
 
@@ -159,7 +157,6 @@ SKIRT_API skirt_status skirt_dataset_frame_count(const skirt_dataset* d, skirt_s
     need_ds(d);
     need(frames, "frames");
     *frames = static_cast<int32_t>(d->split(checked_split(split)).frames.size());
-    clear(nullptr);
   });
 }
 
@@ -170,13 +167,10 @@ SKIRT_API skirt_status skirt_dataset_scan(const skirt_dataset* d, skirt_split sp
     const auto& f = frame_of(d, split, frame);
     *count = f.scan_points.size() / 3;
     if (points || normals) {
-      if (capacity < f.scan_points.size())
-        skirt::fail(ErrorCode::kInvalidSize, "skirt_dataset_scan: buffers hold " + std::to_string(capacity) +
-                                                 " floats, the scan has " + std::to_string(f.scan_points.size()));
+      need_capacity(capacity, f.scan_points.size(), "skirt_dataset_scan: buffers hold");
       if (points) std::memcpy(points, f.scan_points.data(), f.scan_points.size() * sizeof(float));
       if (normals) std::memcpy(normals, f.scan_normals.data(), f.scan_normals.size() * sizeof(float));
     }
-    clear(nullptr);
   });
 }
 
@@ -185,7 +179,6 @@ SKIRT_API skirt_status skirt_dataset_joint_count(const skirt_dataset* d, int32_t
     if (!d) skirt::fail(ErrorCode::kInvalidArgument, "dataset handle is NULL");
     need(joints, "joints");
     *joints = d->body.num_joints;
-    clear(nullptr);
   });
 }
 
@@ -195,12 +188,9 @@ SKIRT_API skirt_status skirt_dataset_pose(const skirt_dataset* d, skirt_split sp
     need(pose, "pose");
     need(trans, "trans");
     const auto& f = frame_of(d, split, frame);
-    if (capacity < f.pose.size())
-      skirt::fail(ErrorCode::kInvalidSize, "skirt_dataset_pose: pose holds " + std::to_string(capacity) +
-                                               " floats, the frame has " + std::to_string(f.pose.size()));
+    need_capacity(capacity, f.pose.size(), "skirt_dataset_pose: pose holds");
     std::memcpy(pose, f.pose.data(), f.pose.size() * sizeof(float));
     for (int i = 0; i < 3; ++i) trans[i] = f.trans.size() == 3 ? f.trans[i] : 0.f;
-    clear(nullptr);
   });
 }
 

@@ -59,14 +59,16 @@ namespace skirt::capi {
 
 // Records a failure on the thread (and on ctx, when given) and returns its status.
 skirt_status record(skirt_context* ctx, skirt_status s, const std::string& message);
-// Clears the thread's and ctx's last error (called on success of a fallible call).
+// Clears the thread's and ctx's last error (guard does it when a call succeeds).
 void clear(skirt_context* ctx);
 
-// Runs f(); maps skirt::Error / std::bad_alloc / anything else to a status with its message.
+// Runs f(); on success clears the last error (the thread's and ctx's) and returns SKIRT_OK; maps
+// skirt::Error / std::bad_alloc / anything else to a status with its message.
 template <class F>
 skirt_status guard(skirt_context* ctx, F&& f) noexcept {
   try {
     f();
+    clear(ctx);
     return SKIRT_OK;
   } catch (const skirt::Error& e) {
     return record(ctx, static_cast<skirt_status>(e.code()), e.what());
@@ -85,6 +87,14 @@ skirt::model::TrainOptions train_options_from(const skirt_train_options* o);
 
 // The avatar's animator for (ctx, body or the avatar's own body), created on demand.
 skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const skirt_body* body);
+
+// Throws kInvalidSize when a caller's buffer of `capacity` elements is smaller than the `need` the call
+// writes; `what` names the call and the buffer with its verb ("skirt_dataset_scan: buffers hold").
+inline void need_capacity(size_t capacity, size_t need, const char* what, const char* unit = "floats") {
+  if (capacity < need)
+    skirt::fail(skirt::ErrorCode::kInvalidSize, std::string(what) + " " + std::to_string(capacity) + " " + unit +
+                                                    ", the call needs " + std::to_string(need));
+}
 
 // Throws kInvalidArgument naming `what` when p is NULL.
 inline void need(const void* p, const char* what) {

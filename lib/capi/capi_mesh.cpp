@@ -59,7 +59,6 @@ SKIRT_API skirt_status skirt_points_to_mesh(skirt_context* ctx, const float* poi
     m->mesh = skirt::mesh::poisson_reconstruct(*ctx->rt, points, normals, count, cfg);
     skirt::body::compute_vertex_normals(m->mesh.v, m->mesh.f, m->normals);
     *out = m.release();
-    clear(ctx);
   });
 }
 
@@ -70,19 +69,15 @@ SKIRT_API skirt_status skirt_mesh_size(const skirt_mesh* m, size_t* vertices, si
     const skirt_mesh& x = live(m);
     if (vertices) *vertices = x.mesh.v.size() / 3;
     if (faces) *faces = x.mesh.f.size() / 3;
-    clear(nullptr);
   });
 }
 
 SKIRT_API skirt_status skirt_mesh_vertices(const skirt_mesh* m, float* positions, float* normals, size_t capacity) {
   return guard(nullptr, [&] {
     const skirt_mesh& x = live(m);
-    if (capacity < x.mesh.v.size())
-      skirt::fail(ErrorCode::kInvalidSize, "buffers hold " + std::to_string(capacity) + " floats, the mesh needs " +
-                                               std::to_string(x.mesh.v.size()));
+    need_capacity(capacity, x.mesh.v.size(), "skirt_mesh_vertices: buffers hold");
     if (positions) std::memcpy(positions, x.mesh.v.data(), x.mesh.v.size() * sizeof(float));
     if (normals) std::memcpy(normals, x.normals.data(), x.normals.size() * sizeof(float));
-    clear(nullptr);
   });
 }
 
@@ -90,11 +85,8 @@ SKIRT_API skirt_status skirt_mesh_faces(const skirt_mesh* m, int32_t* indices, s
   return guard(nullptr, [&] {
     const skirt_mesh& x = live(m);
     need(indices, "indices");
-    if (capacity < x.mesh.f.size())
-      skirt::fail(ErrorCode::kInvalidSize, "indices holds " + std::to_string(capacity) + " entries, the mesh needs " +
-                                               std::to_string(x.mesh.f.size()));
+    need_capacity(capacity, x.mesh.f.size(), "skirt_mesh_faces: indices hold", "entries");
     for (size_t i = 0; i < x.mesh.f.size(); ++i) indices[i] = x.mesh.f[i];
-    clear(nullptr);
   });
 }
 
@@ -103,7 +95,6 @@ SKIRT_API skirt_status skirt_mesh_write(const skirt_mesh* m, const char* path) {
     const skirt_mesh& x = live(m);
     need(path, "path");
     skirt::mesh::write_mesh(path, x.mesh, x.normals);
-    clear(nullptr);
   });
 }
 
@@ -125,7 +116,6 @@ SKIRT_API skirt_status skirt_mesh_render_png(const skirt_mesh* m, const skirt_re
     skirt::render::RenderOptions ro;
     ro.shading = lambert ? skirt::render::RenderOptions::kLambert : skirt::render::RenderOptions::kNormalColor;
     skirt::render::save_png(path, skirt::render::render_mesh(x.mesh.v, x.mesh.f, x.normals, cam, ro));
-    clear(nullptr);
   });
 }
 

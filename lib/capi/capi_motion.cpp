@@ -45,12 +45,11 @@ extern "C" SKIRT_API skirt_status skirt_motion_load(const skirt_body* body, cons
     *frames = F;
     if (poses || trans) {
       const size_t need_floats = size_t(F) * seq.joints * 3;
-      if (!poses || !trans || capacity < need_floats)
-        skirt::fail(ErrorCode::kInvalidSize,
-                    "skirt_motion_load: poses needs " + std::to_string(need_floats) + " floats (and trans frames*3)");
+      if (!poses || !trans)
+        skirt::fail(ErrorCode::kInvalidSize, "skirt_motion_load: poses and trans are both needed (or both NULL)");
+      need_capacity(capacity, need_floats, "skirt_motion_load: poses hold");
       std::memcpy(poses, seq.poses.data(), need_floats * sizeof(float));
       std::memcpy(trans, seq.trans.data(), size_t(F) * 3 * sizeof(float));
     }
-    clear(nullptr);
   });
 }

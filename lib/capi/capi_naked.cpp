@@ -47,7 +47,6 @@ SKIRT_API skirt_status skirt_body_evaluate(skirt_context* ctx, const skirt_body*
     out->cd = cd / n, out->s2m = s2m / n, out->m2s = m2s / n, out->nml = nml / n;
     out->radius_mean = out->radius_std = 0;
     out->frames = static_cast<int32_t>(cap.frames.size());
-    clear(ctx);
   });
 }
 

@@ -102,7 +102,6 @@ SKIRT_API skirt_status skirt_train_outfits(skirt_context* ctx, const skirt_datas
     auto a = std::make_unique<skirt_avatar>();
     a->avatar = std::move(res.avatar);
     *out = a.release();
-    clear(ctx);
   });
 }
 
@@ -111,7 +110,6 @@ SKIRT_API skirt_status skirt_avatar_outfit_count(const skirt_avatar* a, int32_t*
     need_avatar(a);
     need(count, "count");
     *count = static_cast<int32_t>(skirt::model::outfit_names(a->avatar).size());
-    clear(nullptr);
   });
 }
 
@@ -125,7 +123,6 @@ SKIRT_API skirt_status skirt_avatar_outfit_name(const skirt_avatar* a, int32_t i
                                                    std::to_string(names.size()) + " outfits)");
     copy_out(names[index], buf, capacity, needed);
     if (selected) *selected = index == a->avatar.outfit ? 1 : 0;
-    clear(nullptr);
   });
 }
 
@@ -135,7 +132,6 @@ SKIRT_API skirt_status skirt_avatar_select_outfit(skirt_avatar* a, const char* n
     need(name, "name");
     skirt::model::select_outfit(a->avatar, name);
     a->animator.reset();  // it holds the previous outfit's codes
-    clear(nullptr);
   });
 }
 
@@ -174,7 +170,6 @@ SKIRT_API skirt_status skirt_avatar_fit(skirt_context* ctx, skirt_avatar* a, con
     f.pose.assign(pose, pose + pose_count);
     if (trans) f.trans.assign(trans, trans + 3);
     fit_into(ctx, a, body, f, o);
-    clear(ctx);
   });
 }
 
@@ -208,7 +203,6 @@ SKIRT_API skirt_status skirt_avatar_fit_files(skirt_context* ctx, skirt_avatar* 
     f.pose = std::move(s.poses);
     f.trans = std::move(s.trans);
     fit_into(ctx, a, nullptr, f, o);
-    clear(ctx);
   });
 }
 

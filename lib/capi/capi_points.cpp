@@ -51,11 +51,8 @@ SKIRT_API skirt_status skirt_render_points(const float* pts, const float* nrm, s
   return guard(nullptr, [&] {
     need(rgba, "rgba");
     const auto img = render(pts, nrm, n, o);
-    if (capacity < img.rgba.size())
-      skirt::fail(ErrorCode::kInvalidSize, "rgba buffer holds " + std::to_string(capacity) +
-                                               " bytes, the image needs " + std::to_string(img.rgba.size()));
+    need_capacity(capacity, img.rgba.size(), "skirt_render_points: rgba buffer holds", "bytes");
     std::memcpy(rgba, img.rgba.data(), img.rgba.size());
-    clear(nullptr);
   });
 }
 
@@ -64,7 +61,6 @@ SKIRT_API skirt_status skirt_render_png(const float* pts, const float* nrm, size
   return guard(nullptr, [&] {
     need(path, "path");
     skirt::render::save_png(path, render(pts, nrm, n, o));
-    clear(nullptr);
   });
 }
 
@@ -77,9 +73,7 @@ SKIRT_API skirt_status skirt_ply_read(const char* path, float* pts, float* nrm, 
     *count = d.num_points();
     if (has_normals) *has_normals = d.has_normals ? 1 : 0;  // the header's declaration, also for 0 points
     if (pts || nrm) {
-      if (capacity < d.positions.size())
-        skirt::fail(ErrorCode::kInvalidSize, "skirt_ply_read: buffers hold " + std::to_string(capacity) +
-                                                 " floats, the file has " + std::to_string(d.positions.size()));
+      need_capacity(capacity, d.positions.size(), "skirt_ply_read: buffers hold");
       if (pts) std::memcpy(pts, d.positions.data(), d.positions.size() * sizeof(float));
       if (nrm) {
         if (d.normals.empty())
@@ -88,7 +82,6 @@ SKIRT_API skirt_status skirt_ply_read(const char* path, float* pts, float* nrm, 
           std::memcpy(nrm, d.normals.data(), d.normals.size() * sizeof(float));
       }
     }
-    clear(nullptr);
   });
 }
 
@@ -106,7 +99,6 @@ SKIRT_API skirt_status skirt_ply_write(const char* path, const float* pts, const
       d.colors = skirt::io::normal_colors(d.normals);
     }
     skirt::io::write_ply(path, d);
-    clear(nullptr);
   });
 }
 

@@ -41,7 +41,6 @@ SKIRT_API skirt_status skirt_avatar_evaluate_regions(skirt_context* ctx, skirt_a
       out->scan_points[k] = row.scan_points, out->pred_points[k] = row.pred_points;
       out->s2m[k] = row.s2m, out->m2s[k] = row.m2s, out->region_nml[k] = row.nml, out->cd_share[k] = row.cd_share;
     }
-    clear(ctx);
   });
 }
 
