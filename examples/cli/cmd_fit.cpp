@@ -1,5 +1,4 @@
-// cmd_fit.cpp: `skirt fit` (a new outfit from one posed scan, networks frozen, added to a copy of the
-// avatar) and `skirt outfits` (an avatar's outfit list).
+// cmd_fit.cpp: `skirt fit`: a new outfit fitted to one scan, added to an avatar.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -51,21 +50,6 @@ void add_fit(CLI::App& root, std::function<int()>& run) {
       std::string list;
       for (const auto& n : av.outfits()) list += (list.empty() ? "" : ", ") + n;
       std::printf("wrote avatar %s with outfit '%s' (outfits: %s)\n", out.c_str(), name.c_str(), list.c_str());
-      return 0;
-    };
-  });
-}
-
-void add_outfits(CLI::App& root, std::function<int()>& run) {
-  auto* app = root.add_subcommand("outfits", "list an avatar's outfits (the selected one marked *)");
-  static std::string avatar;
-  app->add_option("avatar", avatar, "avatar file")->required();
-  app->callback([&run] {
-    run = [] {
-      auto av = skirt::Avatar::load(avatar);
-      const auto names = av.outfits();
-      const std::string sel = av.selected_outfit();
-      for (const auto& n : names) std::printf("%s%s\n", n.c_str(), n == sel ? " *" : "");
       return 0;
     };
   });

@@ -1,81 +1,9 @@
-// cmd_data.cpp: `skirt synth` (make a synthetic dataset folder), `skirt render` (points -> PNG) and
-// `skirt eval` (metrics of an avatar on a dataset split).
+// cmd_eval.cpp: `skirt eval`: metrics of avatars (or the naked body) on a dataset split.
 #include <cstdio>
 
 #include "commands.hpp"
 
 namespace cli {
-
-void add_synth(CLI::App& root, std::function<int()>& run) {
-  auto* app = root.add_subcommand("synth", "synthesise a dataset: the procedural body in a simulated outfit");
-  static DeviceFlags flags;
-  static std::string out, outfit = "long_dress";
-  static skirt::SynthOptions o;
-  static bool raw = false, no_bvh = false;
-  flags.add(*app);
-  app->add_option("folder", out, "output dataset folder")->required();
-  app->add_option("--outfit", outfit, "short_skirt, long_skirt, long_dress, tshirt_trousers or jacket_trousers");
-  app->add_option("--train-frames", o.train_frames, "frames in the train split");
-  app->add_option("--test-frames", o.test_frames, "frames in the test split (unseen poses)");
-  app->add_option("--scan-points", o.scan_points, "points per scan");
-  app->add_option("--seed", o.seed, "random seed (everything is deterministic from it)");
-  app->add_flag("--raw-scan", raw, "cut scanner-like holes (regions no viewpoint sees, missing patches)");
-  app->add_flag("--no-bvh", no_bvh, "use the built-in procedural motion instead of CMU mocap");
-  app->callback([&run] {
-    run = [] {
-      skirt::Context ctx(flags.options());
-      o.outfit = outfit.c_str();
-      o.raw_scan = raw ? 1 : 0;
-      o.use_bvh = no_bvh ? 0 : 1;
-      ProgressBar bar("synth");
-      o.progress = progress_to_bar;
-      o.user = &bar;
-      auto ds = skirt::Dataset::synthesize(ctx, out, o);
-      bar.done("");
-      std::printf("dataset %s: %d train and %d test frames\n", out.c_str(), ds.frames(SKIRT_SPLIT_TRAIN),
-                  ds.frames(SKIRT_SPLIT_TEST));
-      return 0;
-    };
-  });
-}
-
-void add_render(CLI::App& root, std::function<int()>& run) {
-  auto* app = root.add_subcommand("render", "render a point cloud (PLY with normals) to a PNG");
-  static std::string in, out;
-  static skirt::RenderOptions o;
-  static bool lambert = false;
-  static int turntable = 0;
-  app->add_option("input", in, "PLY point cloud (normals optional) or a dataset folder with --frame")->required();
-  app->add_option("output", out, "PNG file (with --turntable N: a prefix, frames <prefix>_00.png...)")->required();
-  app->add_option("--width", o.width, "image width");
-  app->add_option("--height", o.height, "image height");
-  app->add_option("--yaw", o.yaw_degrees, "camera yaw in degrees (0 = front)");
-  app->add_option("--turntable", turntable, "render N views around the vertical axis");
-  app->add_flag("--lambert", lambert, "Lambert shading instead of normal colours");
-  static bool local = false;
-  app->add_flag("--local-spacing", local, "splats at each point's own spacing (kNN radius)");
-  app->callback([&run] {
-    run = [] {
-      std::vector<float> pts, nrm;
-      skirt::read_ply(in, pts, nrm);
-      o.lambert = lambert ? 1 : 0;
-      o.local_spacing = local ? 1 : 0;
-      if (turntable <= 0) {
-        skirt::render_png(out, pts, nrm, o);
-        std::printf("wrote %s (%zu points)\n", out.c_str(), pts.size() / 3);
-        return 0;
-      }
-      for (int i = 0; i < turntable; ++i) {
-        o.yaw_degrees = 360.f * i / turntable;
-        char name[32];
-        std::snprintf(name, sizeof name, "_%02d.png", i);
-        skirt::render_png(out + name, pts, nrm, o);
-      }
-      std::printf("wrote %d views %s_00.png ...\n", turntable, out.c_str());
-      return 0;
-    };
-  });
-}
 
 void add_eval(CLI::App& root, std::function<int()>& run) {
   auto* app = root.add_subcommand("eval", "metrics (CD, NML, point uniformity) of avatars on a dataset split");
