@@ -55,7 +55,7 @@ TEST(FieldLbs, CachesByInputsAndRefusesDamagedFiles) {
   report_only.smoother.energy_every = 3;
   EXPECT_EQ(LbsField::cache_key(body, report_only), a.key());
 
-  // Flip one payload byte: the checksum refuses the file and build() recomputes (and rewrites it).
+  // Flip one payload byte: the CRC check refuses the file and build() recomputes (and rewrites it).
   std::vector<unsigned char> bytes = read_file(r1.cache_path);
   bytes[bytes.size() / 2] ^= 0x40;
   write_file_atomic(r1.cache_path, bytes.data(), bytes.size());
@@ -64,11 +64,11 @@ TEST(FieldLbs, CachesByInputsAndRefusesDamagedFiles) {
     FAIL() << "a damaged file must not load";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kFormat);
-    EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("CRC"), std::string::npos) << e.what();
   }
   const LbsField c = LbsField::build(rt, body, cfg, &r3);
   EXPECT_FALSE(r3.from_cache);
-  EXPECT_NE(r3.cache_note.find("checksum"), std::string::npos) << r3.cache_note;
+  EXPECT_NE(r3.cache_note.find("CRC"), std::string::npos) << r3.cache_note;
   EXPECT_EQ(c.weights(), a.weights());
   const LbsField d = LbsField::build(rt, body, cfg, &r4);
   EXPECT_TRUE(r4.from_cache);
