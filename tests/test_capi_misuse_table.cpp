@@ -841,10 +841,8 @@ std::vector<Row> rows() {
         skirt_metrics m;
         skirt_metrics_init(&m);
         if (size != 1) m.struct_size = size;
-        skirt_split sp;
-        std::memcpy(&sp, &split, sizeof sp);
         const skirt_status s =
-            skirt_body_evaluate(ctx ? w.ctx : nullptr, nullptr, ds ? w.ds : nullptr, sp, out ? &m : nullptr);
+            raw_body_evaluate(ctx ? w.ctx : nullptr, nullptr, ds ? w.ds : nullptr, split, out ? &m : nullptr);
         if (s == SKIRT_OK) EXPECT_GT(m.cd, 0.0);
         return s;
       };

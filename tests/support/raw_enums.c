@@ -11,3 +11,8 @@ skirt_status raw_dataset_scan(const skirt_dataset* dataset, int32_t split, int32
                               size_t capacity, size_t* count) {
   return skirt_dataset_scan(dataset, (skirt_split)split, frame, points, normals, capacity, count);
 }
+
+skirt_status raw_body_evaluate(skirt_context* ctx, const skirt_body* body, const skirt_dataset* dataset, int32_t split,
+                               skirt_metrics* out) {
+  return skirt_body_evaluate(ctx, body, dataset, (skirt_split)split, out);
+}

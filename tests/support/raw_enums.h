@@ -15,6 +15,8 @@ const char* raw_status_string(int32_t status);
 skirt_status raw_dataset_frame_count(const skirt_dataset* dataset, int32_t split, int32_t* frames);
 skirt_status raw_dataset_scan(const skirt_dataset* dataset, int32_t split, int32_t frame, float* points, float* normals,
                               size_t capacity, size_t* count);
+skirt_status raw_body_evaluate(skirt_context* ctx, const skirt_body* body, const skirt_dataset* dataset, int32_t split,
+                               skirt_metrics* out);
 #ifdef __cplusplus
 }
 #endif
