@@ -11,6 +11,7 @@
 #include <limits>
 #include <string>
 
+#include "base/container.hpp"
 #include "base/error.hpp"
 #include "base/fsutil.hpp"
 #include "body/procedural_body.hpp"
@@ -18,7 +19,6 @@
 #include "bounded_child.hpp"
 #include "io/json_config.hpp"
 #include "model/avatar.hpp"
-#include "base/container.hpp"
 #include "model/config.hpp"
 #include "model/trainer.hpp"
 #include "test_support.hpp"
