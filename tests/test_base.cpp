@@ -3,6 +3,8 @@
 // Python from the algorithm's definition), and the monotonic clock.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -50,6 +52,31 @@ TEST(BaseRng, UniformAndBelowStayInRange) {
   }
   EXPECT_NEAR(sum / 20000, 0.5, 0.01);
   EXPECT_GT(differ, 19900);
+}
+
+TEST(BaseRng, NormalHasUnitMomentsAndShuffleIsAPermutation) {
+  skirt::Rng g(99);
+  double s1 = 0, s2 = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double x = g.normal();
+    ASSERT_TRUE(std::isfinite(x));
+    s1 += x, s2 += x * x;
+  }
+  EXPECT_NEAR(s1 / n, 0.0, 0.01);
+  EXPECT_NEAR(s2 / n, 1.0, 0.02);
+  std::vector<int> v(1000), w;
+  for (int i = 0; i < 1000; ++i) v[i] = i;
+  w = v;
+  skirt::Rng a(5), b(5);
+  a.shuffle(v);
+  b.shuffle(w);
+  EXPECT_EQ(v, w);  // the same seed, the same order
+  int moved = 0;
+  for (int i = 0; i < 1000; ++i) moved += v[i] != i;
+  EXPECT_GT(moved, 950);
+  std::sort(v.begin(), v.end());
+  for (int i = 0; i < 1000; ++i) ASSERT_EQ(v[i], i);
 }
 
 TEST(BaseClock, IsMonotonic) {

@@ -3,7 +3,10 @@
 // whatever the compiler and its standard library).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
+#include <utility>
+#include <vector>
 
 namespace skirt {
 
@@ -25,6 +28,17 @@ class Rng {
   float uniform() { return static_cast<float>(next() >> 8) * (1.f / 16777216.f); }
   // Uniform integer in [0, n) (n > 0), by multiply-shift.
   uint32_t below(uint32_t n) { return static_cast<uint32_t>((static_cast<uint64_t>(next()) * n) >> 32); }
+  // Standard normal (Box-Muller on two uniforms, the first moved into (0, 1] so its log is finite).
+  float normal() {
+    const double u1 = (static_cast<double>(next() >> 8) + 1.0) * (1.0 / 16777216.0);
+    const double u2 = static_cast<double>(next() >> 8) * (1.0 / 16777216.0);
+    return static_cast<float>(std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2));
+  }
+  // Fisher-Yates shuffle (std::shuffle's sequence differs between standard libraries; this one does not).
+  template <class T>
+  void shuffle(std::vector<T>& v) {
+    for (size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[below(static_cast<uint32_t>(i))]);
+  }
 
  private:
   uint64_t state_, inc_;

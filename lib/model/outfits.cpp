@@ -2,9 +2,10 @@
 #include "model/outfits.hpp"
 
 #include <algorithm>
-#include <random>
 
 #include "base/error.hpp"
+#include "base/rng.hpp"
+#include "model/subject.hpp"
 #include "runtime/runtime.hpp"
 
 namespace skirt::model {
@@ -67,41 +68,39 @@ void add_outfit(Avatar& a, Outfit o) {
 }
 
 std::vector<float> random_code(size_t n, uint32_t seed) {
-  std::mt19937 g(seed);
-  std::normal_distribution<float> d(0.f, 0.01f);
+  Rng g(seed);
   std::vector<float> c(n);
-  for (auto& x : c) x = d(g);
+  for (auto& x : c) x = 0.01f * g.normal();
   return c;
 }
 
-void CodeBank::load_code(Runtime& rt, int k) {
-  require(k >= 0 && k < size(), ErrorCode::kInvalidArgument, "CodeBank::load_code: no such outfit");
+CodeBank::CodeBank(Runtime& rt, nn::ParameterStore& store, size_t off, size_t n,
+                   const std::vector<std::vector<float>>& codes)
+    : store_(store), off_(off), n_(n), k_(static_cast<int>(codes.size())) {
+  require(!codes.empty(), ErrorCode::kInvalidArgument, "CodeBank: no codes");
+  std::vector<float> all(codes.size() * 3 * n, 0.f);  // moments start at zero
+  for (size_t k = 0; k < codes.size(); ++k) {
+    require(codes[k].size() == n, ErrorCode::kInvalidSize, "CodeBank: code size");
+    std::copy(codes[k].begin(), codes[k].end(), all.begin() + k * 3 * n);
+  }
   if (n_ == 0) return;
-  auto p = store_.get(rt);
-  std::copy(codes_[k].begin(), codes_[k].end(), p.begin() + off_);
-  store_.set(rt, p);
+  bank_ = Buffer::from(rt, all);
+  move(rt, store_.params(), 0, 0, false);
 }
 
-CodeBank::CodeBank(Runtime& rt, nn::ParameterStore& store, size_t off, size_t n, std::vector<std::vector<float>> codes)
-    : store_(store), off_(off), n_(n), codes_(std::move(codes)) {
-  require(!codes_.empty(), ErrorCode::kInvalidArgument, "CodeBank: no codes");
-  for (const auto& c : codes_) require(c.size() == n, ErrorCode::kInvalidSize, "CodeBank: code size");
-  m_.assign(codes_.size(), std::vector<float>(n, 0.f));
-  v_ = m_;
-  if (n_ == 0) return;
-  auto p = store_.get(rt);
-  std::copy(codes_[0].begin(), codes_[0].end(), p.begin() + off_);
-  store_.set(rt, p);
+void CodeBank::move(Runtime& rt, cl_mem mem, int k, int part, bool to_bank) {
+  const size_t slot = (static_cast<size_t>(k) * 3 + part) * n_ * sizeof(float), at = off_ * sizeof(float);
+  if (to_bank)
+    copy_device(rt, mem, at, bank_.mem(), slot, n_ * sizeof(float));
+  else
+    copy_device(rt, bank_.mem(), slot, mem, at, n_ * sizeof(float));
 }
 
 void CodeBank::sync(Runtime& rt, nn::Adam& adam) {
   if (n_ == 0) return;
-  const auto p = store_.get(rt);
-  const auto mv = adam.get_state(rt);
-  const size_t P = p.size();
-  std::copy(p.begin() + off_, p.begin() + off_ + n_, codes_[active_].begin());
-  std::copy(mv.begin() + off_, mv.begin() + off_ + n_, m_[active_].begin());
-  std::copy(mv.begin() + P + off_, mv.begin() + P + off_ + n_, v_[active_].begin());
+  move(rt, store_.params(), active_, 0, true);
+  move(rt, adam.first_moment(), active_, 1, true);
+  move(rt, adam.second_moment(), active_, 2, true);
 }
 
 void CodeBank::activate(Runtime& rt, nn::Adam& adam, int k) {
@@ -111,33 +110,23 @@ void CodeBank::activate(Runtime& rt, nn::Adam& adam, int k) {
     return;
   }
   sync(rt, adam);
-  auto p = store_.get(rt);
-  auto mv = adam.get_state(rt);
-  const size_t P = p.size();
-  std::copy(codes_[k].begin(), codes_[k].end(), p.begin() + off_);
-  std::copy(m_[k].begin(), m_[k].end(), mv.begin() + off_);
-  std::copy(v_[k].begin(), v_[k].end(), mv.begin() + P + off_);
-  store_.set(rt, p);
-  adam.set_state(rt, mv, adam.steps());
+  move(rt, store_.params(), k, 0, false);
+  move(rt, adam.first_moment(), k, 1, false);
+  move(rt, adam.second_moment(), k, 2, false);
   active_ = k;
 }
 
-std::vector<float> CodeBank::pack() const {
-  std::vector<float> out;
-  for (size_t k = 0; k < codes_.size(); ++k)
-    for (const auto* v : {&codes_[k], &m_[k], &v_[k]}) out.insert(out.end(), v->begin(), v->end());
-  return out;
+void CodeBank::load_code(Runtime& rt, int k) {
+  require(k >= 0 && k < size(), ErrorCode::kInvalidArgument, "CodeBank::load_code: no such outfit");
+  if (n_ > 0) move(rt, store_.params(), k, 0, false);
 }
 
-void CodeBank::unpack(const std::vector<float>& v, int active) {
-  require(v.size() == codes_.size() * 3 * n_ && active >= 0 && active < size(), ErrorCode::kInvalidSize,
+std::vector<float> CodeBank::pack(Runtime& rt) const { return n_ > 0 ? bank_.to_vector(rt) : std::vector<float>(); }
+
+void CodeBank::unpack(Runtime& rt, const std::vector<float>& v, int active) {
+  require(v.size() == static_cast<size_t>(k_) * 3 * n_ && active >= 0 && active < size(), ErrorCode::kInvalidSize,
           "CodeBank::unpack: size");
-  size_t at = 0;
-  for (size_t k = 0; k < codes_.size(); ++k)
-    for (auto* d : {&codes_[k], &m_[k], &v_[k]}) {
-      std::copy(v.begin() + at, v.begin() + at + n_, d->begin());
-      at += n_;
-    }
+  if (n_ > 0) bank_.write(rt, v.data(), v.size() * sizeof(float));
   active_ = active;
 }
 

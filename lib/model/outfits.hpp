@@ -34,30 +34,31 @@ Outfit current_outfit(const Avatar& a);
 std::vector<float> random_code(size_t n, uint32_t seed);
 
 // The codes of several outfits in one network store: outfit k's code range [off, off + n) and its
-// Adam moments live in the store only while it is active; activate() swaps them through the host.
+// Adam moments live in the store only while it is active; the others wait in a device buffer, so
+// switching outfits is six device-to-device copies (no host round-trip inside the training loop).
 class CodeBank {
  public:
   // codes: one initial code per outfit (n floats each); outfit 0 is put in the store's range.
-  CodeBank(Runtime& rt, nn::ParameterStore& store, size_t off, size_t n, std::vector<std::vector<float>> codes);
-  int size() const { return static_cast<int>(codes_.size()); }
+  CodeBank(Runtime& rt, nn::ParameterStore& store, size_t off, size_t n, const std::vector<std::vector<float>>& codes);
+  int size() const { return k_; }
   int active() const { return active_; }
-  // Saves the active outfit's code and moments from the device and loads outfit k's.
+  // Parks the active outfit's code and moments in the bank and brings outfit k's into the store.
   void activate(Runtime& rt, nn::Adam& adam, int k);
-  // Copies the active outfit's code and moments from the device into the bank (before a checkpoint).
+  // Parks the active outfit's code and moments in the bank (before a checkpoint; they stay active).
   void sync(Runtime& rt, nn::Adam& adam);
   // Writes outfit k's code into the store (no moments), for inference after training.
   void load_code(Runtime& rt, int k);
-  // The code of outfit k (call sync first for the active one).
-  const std::vector<float>& code(int k) const { return codes_[k]; }
-  // Everything as one float vector ([codes][m][v] per outfit) and back, for checkpoints.
-  std::vector<float> pack() const;
-  void unpack(const std::vector<float>& v, int active);
+  // Everything as one float vector ([code][m][v] per outfit) and back, for checkpoints.
+  std::vector<float> pack(Runtime& rt) const;
+  void unpack(Runtime& rt, const std::vector<float>& v, int active);
 
  private:
+  // Copies outfit k's slot part (0 code, 1 m, 2 v) to (to_bank) or from the store / Adam buffer `mem`.
+  void move(Runtime& rt, cl_mem mem, int k, int part, bool to_bank);
   nn::ParameterStore& store_;
   size_t off_, n_;
-  int active_ = 0;
-  std::vector<std::vector<float>> codes_, m_, v_;
+  int k_ = 0, active_ = 0;
+  Buffer bank_;  // [k][code | m | v], n floats each
 };
 
 }  // namespace skirt::model

@@ -10,6 +10,7 @@
 #include "base/clock.hpp"
 #include "base/container.hpp"
 #include "base/fsutil.hpp"
+#include "base/rng.hpp"
 #include "base/sha256.hpp"
 #include "field/lbs_field.hpp"
 #include "io/json_config.hpp"
@@ -165,7 +166,7 @@ class Loop {
         adam.set_state(rt_, ck.adam, ck.adam_steps);
         if (s.bank) {
           if (ck.bank.empty()) fail(ErrorCode::kInvalidSize, "the checkpoint holds no outfit codes");
-          s.bank->unpack(ck.bank, ck.bank_active);
+          s.bank->unpack(rt_, ck.bank, ck.bank_active);
         }
       } catch (const Error& e) {
         if (e.code() != ErrorCode::kInvalidSize) throw;
@@ -193,10 +194,10 @@ class Loop {
         order[o] = epoch_order(st_[o].frames(), cfg_.seed, s.name, epoch, o);
         for (int b = 0; b < (st_[o].frames() + B - 1) / B; ++b) batches.push_back({o, b});
       }
-      if (outfits > 1) {
-        std::seed_seq seq{cfg_.seed, epoch, 0x5eed, static_cast<int>(s.name[0])};
-        std::mt19937 g(seq);
-        std::shuffle(batches.begin(), batches.end(), g);
+      if (outfits > 1) {  // the portable RNG: the same interleaving with every standard library
+        Rng g((static_cast<uint64_t>(cfg_.seed) << 32) ^ (static_cast<uint64_t>(epoch) << 8) ^
+              static_cast<uint64_t>(s.name[0]));
+        g.shuffle(batches);
       }
       std::map<std::string, double> sums;
       double total = 0;
@@ -258,7 +259,7 @@ class Loop {
     c.history = history;
     if (s.bank) {
       s.bank->sync(rt_, adam);
-      c.bank = s.bank->pack();
+      c.bank = s.bank->pack(rt_);
       c.bank_active = s.bank->active();
     }
     try {
@@ -448,13 +449,18 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   Stage stage(rt, cfg, subject, qf, B, fine_stage_net(rt, fn), base, w_fixed, need_field ? &w_field : nullptr, false);
   StageRun run{"fine",         cfg.fine.epochs,  &stage,  &fn.store(), fn.code_offset(),
                fn.code_size(), phase_of("fine"), nullptr, {}};
+  // Every outfit's base points and field weights stay on the device; an outfit change copies them there.
+  std::vector<Buffer> outfit_base, outfit_field;
   if (n_out > 1) {
+    for (const Outfit& o : outfits) {
+      outfit_base.push_back(o.coarse_points.empty() ? Buffer() : Buffer::from(rt, o.coarse_points));
+      outfit_field.push_back(need_field ? Buffer::from(rt, o.w_field) : Buffer());
+    }
     run.bank = &bank;
     run.outfit_data = [&](int k) {
-      const Outfit& o = outfits[k];
-      if (!o.coarse_points.empty()) base.write(rt, o.coarse_points.data(), base.bytes());
+      if (outfit_base[k]) copy_device(rt, outfit_base[k].mem(), 0, base.mem(), 0, base.bytes());
       if (need_field) {
-        w_field.write(rt, o.w_field.data(), w_field.bytes());
+        copy_device(rt, outfit_field[k].mem(), 0, w_field.mem(), 0, w_field.bytes());
         stage.refresh_lbs_target(rt);
       }
     };

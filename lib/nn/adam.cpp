@@ -36,6 +36,7 @@ void Adam::step(Runtime& rt) {
     auto it = opt_.lr.find(s.group);
     require(it != opt_.lr.end(), ErrorCode::kInvalidArgument,
             "Adam: no learning rate for parameter group " + std::to_string(s.group));
+    if (it->second == 0.f) continue;  // a frozen group (fitting codes only): no update, its moments unused
     const float step_size = static_cast<float>(it->second / bc1);
     const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bc2));
     set_args(k, store_->params(), store_->grads(), m_, v_, u32(s.off), u32(s.count), opt_.beta1, opt_.beta2, opt_.eps,

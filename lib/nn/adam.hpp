@@ -1,7 +1,7 @@
 // adam.hpp: Adam (torch.optim.Adam: betas 0.9/0.999, eps 1e-8, no weight decay) over a
 // ParameterStore, with a learning rate per parameter group (the reference: 3e-4 for network
 // weights, 5e-4 for latent codes). Moments live on the device; one launch per run of consecutive
-// tensors of the same group.
+// tensors of the same group. A group whose rate is 0 is frozen: skipped (neither it nor its moments change).
 #pragma once
 
 #include <map>
@@ -24,6 +24,9 @@ class Adam {
   long steps() const { return t_; }
   // Moment buffers (checkpointing).
   std::vector<float> get_state(Runtime& rt) const;
+  // The device moment buffers, laid out like the store's params (for device-side swaps of code moments).
+  cl_mem first_moment() const { return m_.mem(); }
+  cl_mem second_moment() const { return v_.mem(); }
   void set_state(Runtime& rt, const std::vector<float>& mv, long steps);
 
  private:
