@@ -15,10 +15,12 @@
 #include "geometry/point_batch.hpp"
 #include "model/avatar.hpp"
 #include "model/fit.hpp"
+#include "model/naked.hpp"
 #include "model/outfits.hpp"
 #include "model/trainer.hpp"
 #include "runtime/runtime.hpp"
 #include "synth/sequence.hpp"
+#include "synth_capture.hpp"
 #include "test_support.hpp"
 
 using namespace skirt;
@@ -33,45 +35,12 @@ const body::BodyModel& test_body() {
 
 const nlohmann::json kSpec = {{"kind", "procedural"}};
 
-struct OutfitData {
-  Capture train;
-  std::vector<CaptureFrame> test;               // held-out poses
-  std::vector<std::vector<float>> test_bodies;  // the posed naked body of each
-};
-
-// A synthetic outfit: `frames` training frames and every 4th frame of the test split (unseen poses).
-OutfitData synth_outfit(synth::OutfitKind kind, int frames, int points) {
-  synth::SynthOptions so;
-  so.outfit = kind;
-  so.frames = frames;
-  so.scan.points = points;
-  so.settle_frames = 10;
-  synth::SequenceSynth sy(test_body(), so);
-  OutfitData d;
-  d.train.body = test_body();
-  for (const auto split : {synth::Split::kTrain, synth::Split::kTest}) {
-    sy.run(split, [&](const synth::FrameState& st) {
-      CaptureFrame f;
-      f.name = "f" + std::to_string(st.index);
-      f.scan_points = st.scan.points;
-      f.scan_normals = st.scan.normals;
-      f.pose = st.pose;
-      f.trans = st.trans;
-      if (split == synth::Split::kTrain) {
-        d.train.frames.push_back(f);
-      } else if (st.index % 4 == 0) {
-        d.test.push_back(f);
-        d.test_bodies.push_back(st.body_vertices);
-      }
-    });
-  }
-  return d;
-}
+using OutfitData = test::SynthCapture;
 
 const OutfitData& outfit(synth::OutfitKind kind) {
   static std::map<synth::OutfitKind, OutfitData> cache;
   auto it = cache.find(kind);
-  if (it == cache.end()) it = cache.emplace(kind, synth_outfit(kind, 8, 3000)).first;
+  if (it == cache.end()) it = cache.emplace(kind, test::synth_capture(test_body(), kind, 8, 3000, true)).first;
   return it->second;
 }
 
@@ -100,19 +69,24 @@ ModelConfig tiny_config(int epochs) {
 }
 
 // Mean CD of the posed naked body against the held-out scans.
+// The naked body's held-out CD, from the library (model::evaluate_naked_body, what `skirt eval --naked`
+// reports); checked against the same metric of the synthesiser's own posed bodies (an independent
+// posing of the same body: forward kinematics in the simulator, vertex normals from the mesh).
 double naked_cd(Runtime& rt, const OutfitData& d) {
-  double cd = 0;
+  const double lib = evaluate_naked_body(rt, test_body(), d.test, {}).metrics.cd;
+  double ref = 0;
   for (size_t i = 0; i < d.test.size(); ++i) {
     std::vector<float> vn;
     body::compute_vertex_normals(d.test_bodies[i], test_body().faces, vn);
     const auto pb = geometry::PointBatch::upload(rt, {d.test_bodies[i]});
     const auto sb = geometry::PointBatch::upload(rt, {d.test[i].scan_points});
-    cd += geometry::evaluate_metrics(rt, pb, geometry::upload_field(rt, pb, {vn}, 3), sb,
-                                     geometry::upload_field(rt, sb, {d.test[i].scan_normals}, 3))
-              .cd /
-          d.test.size();
+    ref += geometry::evaluate_metrics(rt, pb, geometry::upload_field(rt, pb, {vn}, 3), sb,
+                                      geometry::upload_field(rt, sb, {d.test[i].scan_normals}, 3))
+               .cd /
+           d.test.size();
   }
-  return cd;
+  EXPECT_NEAR(lib, ref, 0.02 * ref) << "the library's naked-body CD against the synthesiser's posed bodies";
+  return lib;
 }
 
 // Held-out CD of one outfit of an avatar.

@@ -24,6 +24,7 @@
 #include "model/upsample.hpp"
 #include "runtime/runtime.hpp"
 #include "synth/sequence.hpp"
+#include "synth_capture.hpp"
 #include "test_support.hpp"
 
 using namespace skirt;
@@ -124,36 +125,15 @@ Capture tiny_capture(int frames) {
 
 const nlohmann::json kSpec = {{"kind", "procedural"}};
 
-// A synthetic short-skirt capture of `frames` training frames; with `test`, every 4th frame of the
+// A synthetic short-skirt capture of `frames` training frames; with `held_out`, every 4th frame of the
 // test split (unseen poses) and the posed naked body of each.
-Capture synth_short_skirt(int frames, int points, std::vector<CaptureFrame>* test = nullptr,
+Capture synth_short_skirt(int frames, int points, std::vector<CaptureFrame>* held_out = nullptr,
                           std::vector<std::vector<float>>* test_body_vertices = nullptr) {
-  synth::SynthOptions so;
-  so.outfit = synth::OutfitKind::kShortSkirt;
-  so.frames = frames;
-  so.scan.points = points;
-  so.settle_frames = 10;
-  synth::SequenceSynth sy(test_body(), so);
-  Capture cap;
-  cap.body = test_body();
-  for (const auto split : {synth::Split::kTrain, synth::Split::kTest}) {
-    if (split == synth::Split::kTest && !test) break;
-    sy.run(split, [&](const synth::FrameState& st) {
-      CaptureFrame f;
-      f.name = "f" + std::to_string(st.index);
-      f.scan_points = st.scan.points;
-      f.scan_normals = st.scan.normals;
-      f.pose = st.pose;
-      f.trans = st.trans;
-      if (split == synth::Split::kTrain) {
-        cap.frames.push_back(f);
-      } else if (st.index % 4 == 0) {
-        test->push_back(f);
-        if (test_body_vertices) test_body_vertices->push_back(st.body_vertices);
-      }
-    });
-  }
-  return cap;
+  test::SynthCapture d =
+      test::synth_capture(test_body(), synth::OutfitKind::kShortSkirt, frames, points, held_out != nullptr);
+  if (held_out) *held_out = std::move(d.test);
+  if (test_body_vertices) *test_body_vertices = std::move(d.test_bodies);
+  return std::move(d.train);
 }
 
 // Animating at a subset of the avatar's own queries (the path adaptive upsampling takes: coarse

@@ -14,10 +14,6 @@ using skirt::ErrorCode;
 
 namespace {
 
-void need_avatar(const skirt_avatar* a) {
-  if (!a) skirt::fail(ErrorCode::kInvalidArgument, "avatar handle is NULL");
-}
-
 skirt::model::ModelConfig config_from(const skirt_train_options* o) {
   std::string preset = "quick", method = "skirt";
   nlohmann::json overrides = nlohmann::json::object();
@@ -46,12 +42,6 @@ void copy_poses(const skirt_avatar* a, const skirt_body* body, const float* pose
 }
 
 // An evaluation's figures into the caller's skirt_metrics.
-void fill_metrics(const skirt::model::EvalResult& r, int32_t frames, skirt_metrics* out) {
-  out->cd = r.metrics.cd, out->s2m = r.metrics.s2m, out->m2s = r.metrics.m2s, out->nml = r.metrics.nml;
-  out->radius_mean = r.radius_mean, out->radius_std = r.radius_std;
-  out->frames = frames;
-}
-
 // NULL gives the defaults; out-of-range values are refused (kInvalidArgument).
 skirt::model::UpsampleOptions upsample_from(const skirt_upsample_options* o) {
   skirt::model::UpsampleOptions u;

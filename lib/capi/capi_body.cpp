@@ -13,12 +13,6 @@
 using namespace skirt::capi;
 using skirt::ErrorCode;
 
-namespace {
-void need_body(const skirt_body* b) {
-  if (!b) skirt::fail(ErrorCode::kInvalidArgument, "body handle is NULL");
-}
-}  // namespace
-
 extern "C" {
 
 SKIRT_API void skirt_procedural_options_init(skirt_procedural_options* o) {

@@ -77,10 +77,6 @@ std::unique_ptr<skirt_dataset> load(const std::string& folder) {
   return out;
 }
 
-void need_ds(const skirt_dataset* d) {
-  if (!d) skirt::fail(ErrorCode::kInvalidArgument, "dataset handle is NULL");
-}
-
 // split by reference: a C caller's out-of-range value may not be loaded as the enum (checked_split
 // reads its bytes).
 const skirt::model::CaptureFrame& frame_of(const skirt_dataset* d, const skirt_split& split, int32_t frame) {
@@ -176,7 +172,7 @@ SKIRT_API skirt_status skirt_dataset_scan(const skirt_dataset* d, skirt_split sp
 
 SKIRT_API skirt_status skirt_dataset_joint_count(const skirt_dataset* d, int32_t* joints) {
   return guard(nullptr, [&] {
-    if (!d) skirt::fail(ErrorCode::kInvalidArgument, "dataset handle is NULL");
+    need_ds(d);
     need(joints, "joints");
     *joints = d->body.num_joints;
   });

@@ -157,6 +157,22 @@ void fill_device_info(const skirt::DeviceInfo& d, skirt_device_info* info);
 inline void need_ctx(const skirt_context* ctx) {
   if (!ctx || !ctx->rt) skirt::fail(skirt::ErrorCode::kInvalidArgument, "context handle is NULL");
 }
+// Throw kInvalidArgument naming the handle when it is NULL.
+inline void need_avatar(const skirt_avatar* a) {
+  if (!a) skirt::fail(skirt::ErrorCode::kInvalidArgument, "avatar handle is NULL");
+}
+inline void need_body(const skirt_body* b) {
+  if (!b) skirt::fail(skirt::ErrorCode::kInvalidArgument, "body handle is NULL");
+}
+inline void need_ds(const skirt_dataset* d) {
+  if (!d) skirt::fail(skirt::ErrorCode::kInvalidArgument, "dataset handle is NULL");
+}
+// An evaluation's metrics into the caller's skirt_metrics (its struct_size checked by the caller).
+inline void fill_metrics(const skirt::model::EvalResult& r, int32_t frames, skirt_metrics* out) {
+  out->cd = r.metrics.cd, out->s2m = r.metrics.s2m, out->m2s = r.metrics.m2s, out->nml = r.metrics.nml;
+  out->radius_mean = r.radius_mean, out->radius_std = r.radius_std;
+  out->frames = frames;
+}
 // Copies a string into a caller buffer (capacity bytes with NUL); *needed gets the full size.
 void copy_out(const std::string& s, char* buf, size_t capacity, size_t* needed);
 

@@ -12,7 +12,7 @@ extern "C" SKIRT_API skirt_status skirt_motion_load(const skirt_body* body, cons
                                                     int32_t max_frames, float* poses, float* trans, size_t capacity,
                                                     int32_t* frames) {
   return guard(nullptr, [&] {
-    if (!body) skirt::fail(ErrorCode::kInvalidArgument, "body handle is NULL");
+    need_body(body);
     need(path, "path");
     need(frames, "frames");
     if (stride < 1) skirt::fail(ErrorCode::kInvalidArgument, "stride must be >= 1");

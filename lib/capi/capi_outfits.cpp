@@ -14,10 +14,6 @@ using skirt::ErrorCode;
 
 namespace {
 
-void need_avatar(const skirt_avatar* a) {
-  if (!a) skirt::fail(ErrorCode::kInvalidArgument, "avatar handle is NULL");
-}
-
 // The caller's names, or the datasets' own (their folders' when those clash).
 std::vector<std::string> outfit_names_of(const skirt_dataset* const* ds, const char* const* names, int32_t count) {
   std::vector<std::string> n;

@@ -25,7 +25,7 @@ SKIRT_API skirt_status skirt_avatar_evaluate_regions(skirt_context* ctx, skirt_a
                                                      skirt_region_metrics* out) {
   return guard(ctx, [&] {
     need_ctx(ctx);
-    if (!a) skirt::fail(ErrorCode::kInvalidArgument, "avatar handle is NULL");
+    need_avatar(a);
     need(ds, "dataset");
     need(out, "out");
     check_struct(out->struct_size, sizeof(skirt_region_metrics), "skirt_region_metrics");

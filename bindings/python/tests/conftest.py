@@ -34,12 +34,18 @@ def body():
         yield b
 
 
+def tiny_dataset(ctx, tmp_path_factory, name, outfit):
+    """A tiny synthetic dataset (2 training frames, 1 test frame); .folder is where it lives."""
+    folder = tmp_path_factory.mktemp("data") / name
+    d = skirt.Dataset.synthesize(ctx, folder, outfit=outfit, train_frames=2, test_frames=1, scan_points=2000,
+                                 use_bvh=False)
+    d.folder = folder
+    return d
+
+
 @pytest.fixture(scope="session")
 def dataset(ctx, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("data") / "tiny"
-    with skirt.Dataset.synthesize(ctx, folder, outfit="short_skirt", train_frames=2, test_frames=1, scan_points=2000,
-                                  use_bvh=False) as d:
-        d.folder = folder
+    with tiny_dataset(ctx, tmp_path_factory, "tiny", "short_skirt") as d:
         yield d
 
 

@@ -7,14 +7,12 @@ import numpy as np
 import pytest
 
 import skirt
+from conftest import tiny_dataset
 
 
 @pytest.fixture(scope="module")
 def second(ctx, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("data") / "dress"
-    with skirt.Dataset.synthesize(ctx, folder, outfit="long_dress", train_frames=2, test_frames=1, scan_points=2000,
-                                  use_bvh=False) as d:
-        d.folder = folder
+    with tiny_dataset(ctx, tmp_path_factory, "dress", "long_dress") as d:
         yield d
 
 
