@@ -123,7 +123,7 @@ TEST(FieldLbs, FileFormatErrorsAreNamed) {
     ADD_FAILURE() << "format 1 accepted";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kFormat);
-    EXPECT_NE(std::string(e.what()).find("format 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("format version 1 is older"), std::string::npos) << e.what();
   }
   std::vector<unsigned char> flipped = bytes;  // one weight bit: the section CRC catches it
   flipped[flipped.size() - 10] ^= 4;

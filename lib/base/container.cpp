@@ -39,11 +39,12 @@ void BinWriter::save(const std::string& path, const char magic[8], uint32_t vers
   write_file_atomic(path, out.data(), out.size());
 }
 
-BinReader::BinReader(const std::string& path, const char magic[8], uint32_t max_version, const char* what)
-    : BinReader(read_file(path), path, magic, max_version, what) {}
+BinReader::BinReader(const std::string& path, const char magic[8], uint32_t max_version, const char* what,
+                     uint32_t min_version)
+    : BinReader(read_file(path), path, magic, max_version, what, min_version) {}
 
 BinReader::BinReader(std::vector<unsigned char> buf, const std::string& path, const char magic[8], uint32_t max_version,
-                     const char* what)
+                     const char* what, uint32_t min_version)
     : path_(path) {
   const std::string w = path + ": ";
   size_t pos = 0;
@@ -54,6 +55,10 @@ BinReader::BinReader(std::vector<unsigned char> buf, const std::string& path, co
       fail(ErrorCode::kVersion, w + std::string(what) + " format version " + std::to_string(version) +
                                     " was written by a newer skirt (this build reads up to version " +
                                     std::to_string(max_version) + "): upgrade skirt");
+    if (version < min_version)
+      fail(ErrorCode::kFormat, w + std::string(what) + " format version " + std::to_string(version) +
+                                   " is older than this build reads (versions " + std::to_string(min_version) + " to " +
+                                   std::to_string(max_version) + ")");
     uint32_t trailer;
     std::memcpy(&trailer, &buf[buf.size() - 4], 4);
     if (skirt::crc32(buf.data(), buf.size() - 4) != trailer)

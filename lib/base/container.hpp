@@ -26,11 +26,13 @@ class BinWriter {
 
 class BinReader {
  public:
-  // Reads and verifies the whole file; max_version is the newest format this build understands.
-  BinReader(const std::string& path, const char magic[8], uint32_t max_version, const char* what);
+  // Reads and verifies the whole file; the formats this build understands are min_version..max_version
+  // (an older one is refused as kFormat naming its version, before anything else is read).
+  BinReader(const std::string& path, const char magic[8], uint32_t max_version, const char* what,
+            uint32_t min_version = 1);
   // The same from the file's bytes in memory; `where` names it in errors.
   BinReader(std::vector<unsigned char> bytes, const std::string& where, const char magic[8], uint32_t max_version,
-            const char* what);
+            const char* what, uint32_t min_version = 1);
   uint32_t version() const { return version_; }
   bool has(const std::string& tag) const { return sections_.count(tag) != 0; }
   const std::vector<unsigned char>& bytes(const std::string& tag) const;

@@ -48,12 +48,8 @@ FieldFile read_field_file(const std::string& path) {
 }
 
 FieldFile parse_field_file(const unsigned char* data, size_t n, const std::string& path) {
-  uint32_t version = 0;
-  if (n >= 12 && std::memcmp(data, kMagic, 8) == 0) std::memcpy(&version, data + 8, 4);
-  if (version == 1)
-    fail(ErrorCode::kFormat, path + ": version: LBS-field format 1 (older than this skirt's, " +
-                                 std::to_string(kVersion) + "): a cache file, rebuild it");
-  const BinReader r(std::vector<unsigned char>(data, data + n), path, kMagic, kVersion, "LBS-field");
+  // Format 1 (before the container) is refused by its version; the cache then rebuilds the field.
+  const BinReader r(std::vector<unsigned char>(data, data + n), path, kMagic, kVersion, "LBS-field", kVersion);
   const std::vector<unsigned char>& gb = r.bytes("grid");
   require(gb.size() == sizeof(GridSection), ErrorCode::kFormat,
           path + ": grid: " + std::to_string(gb.size()) + " bytes, expected " + std::to_string(sizeof(GridSection)));
