@@ -9,7 +9,8 @@
 #   --seconds N  run each target for N seconds (default 60)
 #   --runs N     run each target for N executions instead (a long run: --runs 1000000)
 #   --jobs N     run N targets at a time (default 1)
-#   target       npy npz ply obj bvh png config avatar checkpoint field subject resynth smpl motion (default all)
+#   target       npy npz ply obj bvh png config avatar checkpoint field subject resynth smpl motion tuning
+#                (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
@@ -20,13 +21,13 @@ while [ $# -gt 0 ]; do
     --seconds) seconds=$2; explicit_seconds=1; shift 2 ;;
     --runs) runs=$2; shift 2 ;;
     --jobs) jobs=$2; shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
 done
 [ "$smoke" = 1 ] && [ -z "${explicit_seconds:-}" ] && seconds=15
-all=(npy npz ply obj bvh png config avatar checkpoint field subject resynth smpl motion)
+all=(npy npz ply obj bvh png config avatar checkpoint field subject resynth smpl motion tuning)
 [ ${#targets[@]} -eq 0 ] && targets=("${all[@]}")
 
 bins=(fuzz_seeds)

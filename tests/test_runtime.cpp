@@ -341,6 +341,29 @@ TEST(Tuning, BuiltInEntryForPoclAndUserFileWins) {
   // A damaged file falls back to the built-in entry.
   std::ofstream(tuning_file_path(dir, rt.info())) << "{not json";
   EXPECT_EQ(resolve_tuning(dir, rt.info()).source, builtin.source);
+  // The parser names what is wrong (kFormat) for each kind of damage, and reads a good file.
+  auto bytes = [](const std::string& t) { return std::vector<unsigned char>(t.begin(), t.end()); };
+  const std::string head = R"({"format": "skirt-tuning-v1", "device": "dev", "kernels": )";
+  const TuningEntry ok = parse_tuning(bytes(head + R"({"Xgemm": {"MWG": 64}}})"), "dev", "f.json");
+  EXPECT_EQ(ok.kernels.at("Xgemm").at("MWG"), 64u);
+  for (const auto& [text, part] : std::vector<std::pair<std::string, std::string>>{
+           {"{not json", "not JSON"},
+           {"[1, 2]", "not a skirt tuning file"},
+           {R"({"format": 7})", "not a skirt tuning file"},
+           {R"({"format": "skirt-tuning-v1", "device": "other", "kernels": {}})", "another device"},
+           {head + "[]}", "no kernels object"},
+           {head + R"({"Xgemm": 3}})", "not an object"},
+           {head + R"({"Xgemm": {"MWG": -1}}})", "not a small integer"},
+           {head + R"({"Xgemm": {"MWG": 1e300}}})", "not a small integer"},
+           {head + R"({"Xgemm": {"MWG": "64"}}})", "not a small integer"}}) {
+    try {
+      parse_tuning(bytes(text), "dev", "f.json");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kFormat) << text;
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Tuning, AppliedParametersAreInForce) {

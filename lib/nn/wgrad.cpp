@@ -1,6 +1,7 @@
 // wgrad.cpp: outer_accumulate (see wgrad.hpp) through transposes + gemm(), or a direct narrow kernel.
 #include "nn/wgrad.hpp"
 
+#include <cstring>
 #include <string>
 
 #include "base/error.hpp"
@@ -41,7 +42,7 @@ void outer_accumulate(Runtime& rt, const PointView& p1, const PointView& p2, cl_
   // Few points (the UNet's inner levels, 16 to 512 pixels): the k-outer driver would run a 4096 x 512
   // product over 16 points on a few work-items, then write it back transposed. A point-major copy of
   // P2 (small at this m) lets the streaming driver add G = P2T * P1 in place instead.
-  if (m <= kFewPoints && std::string(gemm_path(rt, Trans::kNo, Trans::kNo, r2, r1, m)) == "cpu") {
+  if (m <= kFewPoints && std::strcmp(gemm_path(rt, Trans::kNo, Trans::kNo, r2, r1, m), "cpu") == 0) {
     const size_t r2p = round_up(r2, 16), mp = round_up(m, 16);
     Buffer& a = rt.scratch(kScratchWgradA, mp * r2p * sizeof(float));
     transpose(rt, p2, a.mem(), r2p, mp);
@@ -50,7 +51,7 @@ void outer_accumulate(Runtime& rt, const PointView& p1, const PointView& p2, cl_
   }
   // Our CPU kernel reads the channel-first operands directly (transposed A in its k-outer driver):
   // G (column-major r2 x r1, i.e. row-major [r1][r2]) += P2 (as A^T) * P1.
-  if (std::string(gemm_path(rt, Trans::kYes, Trans::kNo, r2, r1, m)) == "cpu") {
+  if (std::strcmp(gemm_path(rt, Trans::kYes, Trans::kNo, r2, r1, m), "cpu") == 0) {
     gemm(rt, Trans::kYes, Trans::kNo, r2, r1, m, 1.f, p2.mem, p2.off, p2.ld, p1.mem, p1.off, p1.ld, 1.f, g, g_off, r2);
     return;
   }

@@ -81,6 +81,7 @@ DeviceInfo query_device(cl_platform_id platform, cl_device_id device) {
   i.platform = platform;
   i.device = device;
   i.platform_name = platform_str(platform, CL_PLATFORM_NAME);
+  i.pocl = i.platform_name.find("Portable Computing Language") != std::string::npos;
   i.platform_vendor = platform_str(platform, CL_PLATFORM_VENDOR);
   i.platform_version = platform_str(platform, CL_PLATFORM_VERSION);
   i.device_name = device_str(device, CL_DEVICE_NAME);

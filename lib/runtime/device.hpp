@@ -22,6 +22,7 @@ struct DeviceInfo {
   cl_ulong global_mem_bytes = 0, local_mem_bytes = 0, max_alloc_bytes = 0;
   cl_uint preferred_vector_width_float = 0;
   bool fp64 = false;
+  bool pocl = false;              // the platform is PoCL (its name, read once at enumeration; hot paths test this)
   std::string type_name() const;  // "GPU", "CPU", "accelerator", "other"
 };
 

@@ -219,8 +219,7 @@ const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, si
   // Mesa's llvmpipe (Rusticl) is a CPU device too, but runs work-items as SIMD lanes: there the
   // kernel ran 5x slower than CLBlast and gave wrong results (Mesa 22.3.6, max rel. error 0.24).
   const GemmCpuKernel mode = cpu_kernel_mode();
-  const bool pocl_cpu = (device.type & CL_DEVICE_TYPE_CPU) &&
-                        device.platform_name.find("Portable Computing Language") != std::string::npos;
+  const bool pocl_cpu = (device.type & CL_DEVICE_TYPE_CPU) && device.pocl;
   const bool cpu_device = mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || pocl_cpu);
   const bool skinny = ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax);
   // Transposed A only where the k-outer driver runs (the smaller of m and n is small: weight gradients).
@@ -241,6 +240,7 @@ const char* gemm_path(Trans ta, Trans tb, size_t m, size_t n, size_t k) {
   DeviceInfo cpu;
   cpu.type = CL_DEVICE_TYPE_CPU;
   cpu.platform_name = "Portable Computing Language";
+  cpu.pocl = true;
   cpu.local_mem_bytes = 512 * 1024;  // PoCL's CPU devices
   return gemm_path(cpu, ta, tb, m, n, k);
 }

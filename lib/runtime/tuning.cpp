@@ -81,23 +81,42 @@ std::string tuning_file_path(const std::string& cache_dir, const DeviceInfo& d) 
   return cache_dir + "/tuning/" + device_key(d) + ".json";
 }
 
+TuningEntry parse_tuning(const std::vector<unsigned char>& bytes, const std::string& device_name,
+                         const std::string& source) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(bytes.begin(), bytes.end());
+  } catch (const nlohmann::json::exception& e) {
+    fail(ErrorCode::kFormat, source + ": not JSON (" + e.what() + ")");
+  }
+  auto text = [&](const char* key) {
+    const auto it = j.is_object() ? j.find(key) : j.end();
+    return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
+  };
+  if (text("format") != kTuningFormat)
+    fail(ErrorCode::kFormat, source + ": not a skirt tuning file (format " + std::string(kTuningFormat) + ")");
+  if (text("device") != device_name) fail(ErrorCode::kFormat, source + ": tuned for another device");
+  const auto kernels = j.find("kernels");
+  if (kernels == j.end() || !kernels->is_object()) fail(ErrorCode::kFormat, source + ": no kernels object");
+  TuningEntry e{device_name, "tuned: " + source, {}};
+  for (const auto& [kname, params] : kernels->items()) {
+    if (!params.is_object()) fail(ErrorCode::kFormat, source + ": kernel " + kname + ": not an object");
+    for (const auto& [p, v] : params.items()) {
+      // Only small non-negative integers (a float or 1e300 would be UB to convert).
+      if (!v.is_number_unsigned() || v.get<uint64_t>() > (1u << 20))
+        fail(ErrorCode::kFormat, source + ": kernel " + kname + ": parameter " + p + " is not a small integer");
+      e.kernels[kname][p] = v.get<size_t>();
+    }
+  }
+  return e;
+}
+
 TuningEntry resolve_tuning(const std::string& cache_dir, const DeviceInfo& d) {
   if (!cache_dir.empty()) {
     const std::string path = tuning_file_path(cache_dir, d);
     try {
-      const auto bytes = read_file(path, 1 << 20);
-      const auto j = nlohmann::json::parse(bytes.begin(), bytes.end());
-      if (j.at("format") == kTuningFormat && j.at("device") == d.device_name) {
-        TuningEntry e{d.device_name, "tuned: " + path, {}};
-        for (const auto& [kname, params] : j.at("kernels").items())
-          for (const auto& [p, v] : params.items()) {
-            // Only small non-negative integers (a float or 1e300 would be UB to convert).
-            if (!v.is_number_unsigned() || v.get<uint64_t>() > (1u << 20)) throw std::runtime_error("bad value");
-            e.kernels[kname][p] = v.get<size_t>();
-          }
-        return e;
-      }
-    } catch (const std::exception&) {
+      return parse_tuning(read_file(path, 1 << 20), d.device_name, path);
+    } catch (const Error&) {
       // Absent, not a regular file, damaged or foreign: the built-in entry (the file is left for inspection).
     }
   }

@@ -6,6 +6,7 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 namespace skirt {
 
@@ -24,6 +25,12 @@ TuningEntry builtin_tuning(const DeviceInfo& device);
 
 // Path of the user tuning file for this device inside cache_dir (keyed by a hash of the device).
 std::string tuning_file_path(const std::string& cache_dir, const DeviceInfo& device);
+
+// A user tuning file's bytes as an entry for the device named device_name (`source` names the file in
+// errors). Throws kFormat when the bytes are not a skirt tuning file, are for another device, or hold a
+// parameter that is not a small non-negative integer.
+TuningEntry parse_tuning(const std::vector<unsigned char>& bytes, const std::string& device_name,
+                         const std::string& source);
 
 // The tuning to use: the user file when present and valid, else the built-in entry.
 TuningEntry resolve_tuning(const std::string& cache_dir, const DeviceInfo& device);

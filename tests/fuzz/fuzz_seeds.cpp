@@ -85,6 +85,10 @@ void meshes() {
   skirt::io::write_obj(dir("obj") + "/mesh.obj", m);
   put_text("obj", "polygons.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0 1\nvt 0 0\nf 1/1 2/1 3/1 4/1\nf -1 -2 -3\n");
   put_text("bvh", "clip.bvh", kBvh);
+  put_text(
+      "tuning", "tuned.json",
+      R"({"format": "skirt-tuning-v1", "device": "fuzz-device", "platform": "p", "driver": "1", )"
+      R"("kernels": {"Xgemm": {"KWG": 16, "MWG": 64, "VWM": 8}, "GemmRoutine": {"XGEMM_MIN_INDIRECT_SIZE": 200}}})");
   skirt::io::write_png(dir("png") + "/rgb.png", 2, 2, 3, std::vector<unsigned char>(12, 200));
   skirt::io::write_png(dir("png") + "/rgba.png", 3, 1, 4, std::vector<unsigned char>(12, 7));
 }
@@ -110,6 +114,13 @@ void configs_and_binfiles() {
   a.coarse_state = {3.f};
   a.save(tmp);
   put_binfile_seed("avatar", "avatar_npz.skirt", tmp);
+  // Two outfits (the optional outfit sections: list, codes, coarse points, field weights).
+  a.code_layout = {1, 2, 0, 1};
+  a.outfits = {{"dress", {0.2f, 0.3f}, {1.f}, a.coarse_points, {}},
+               {"skirt", {0.4f, 0.5f}, {2.f}, a.coarse_points, {}}};
+  a.save(tmp);
+  put_binfile_seed("avatar", "avatar_outfits.skirt", tmp);
+  a.outfits.clear();
   skirt::BinWriter w;
   w.add("config_hash", std::string("abc"));
   w.add("meta", std::vector<int>{3, 120});
