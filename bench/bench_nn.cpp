@@ -29,6 +29,7 @@
 #include "nn/wgrad.hpp"
 #include "runtime/gemm.hpp"
 #include "runtime/launch.hpp"
+#include "runtime/phase_log.hpp"
 #include "runtime/runtime.hpp"
 
 using namespace skirt;
@@ -125,6 +126,16 @@ void run_decoder(benchmark::State& state, bool backward) {
   state.counters["ratio_full_to_gemm"] = full / gemm_only;
   // The bound: 1x (forward) or 3x (forward + backward) the forward GEMM-only time.
   state.counters["ratio_to_fwd_gemm_bound"] = full / ((backward ? 3.0 : 1.0) * fwd_gemm_only);
+  // SKIRT_BENCH_KERNELS=1: one more pass with every launch timed alone, as a table on stderr.
+  if (std::getenv("SKIRT_BENCH_KERNELS")) {
+    KernelLog log;
+    rt().set_kernel_log(&log);
+    b.dec.forward(rt(), true);
+    if (backward) b.dec.backward(rt(), b.dc.view(), b.dn.view(), true);
+    rt().set_kernel_log(nullptr);
+    std::fprintf(stderr, "%s per kernel:\n%s", backward ? "decoder forward+backward" : "decoder forward",
+                 log.table().c_str());
+  }
 }
 
 void BM_DecoderForward(benchmark::State& s) { run_decoder(s, false); }

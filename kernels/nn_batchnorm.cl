@@ -102,12 +102,14 @@ __kernel void skirt_nn_bn_apply(__global const float* x, uint x_off, uint x_bs, 
 }
 
 // Backward partial sums per (chunk p, channel c): part[(c*P + p)*2] = sum dz, [+1] = sum dz * xhat,
-// where dz = dy * act'(z); same layout and launch as skirt_nn_bn_partial.
+// where dz = dy * act'(z); same layout and launch as skirt_nn_bn_partial. With write_dz, dz is also
+// stored to dz_out (which may alias dy), so the apply pass need not evaluate act' a second time.
 __kernel void skirt_nn_bn_grad_partial(__global const float* x, uint x_off, uint x_bs, uint x_cs,
                                        __global const float* dy, uint dy_off, uint dy_bs, uint dy_cs, uint L, uint B,
                                        uint C, uint P, __global const float* bias, uint b_off, int has_bias,
                                        __global const float* stats, __global const float* params, uint g_off,
-                                       uint be_off, int affine, int act, float p0, float p1, __global float* part) {
+                                       uint be_off, int affine, int act, float p0, float p1, __global float* part,
+                                       __global float* dz_out, uint dz_off, uint dz_bs, uint dz_cs, int write_dz) {
   uint p = get_global_id(0), c = get_global_id(1);
   if (p >= P || c >= C) return;
   const float rstd = stats[C + c];
@@ -119,16 +121,19 @@ __kernel void skirt_nn_bn_grad_partial(__global const float* x, uint x_off, uint
   for (uint b = 0; b < B; ++b) {
     __global const float* xb = x + x_off + (size_t)b * x_bs + (size_t)c * x_cs;
     __global const float* gb = dy + dy_off + (size_t)b * dy_bs + (size_t)c * dy_cs;
+    __global float* zb = dz_out + dz_off + (size_t)b * dz_bs + (size_t)c * dz_cs;
     uint i = i0;
     for (; i + 16 <= i1; i += 16) {
       float16 xh = mad(vload16(0, xb + i), (float16)(rstd), (float16)(xsh));
       float16 dz = vload16(0, gb + i) * nn_act_grad(act, mad(xh, (float16)(gam), (float16)(bet)), p0, p1);
+      if (write_dz) vstore16(dz, 0, zb + i);
       v1 += dz;
       v2 = mad(dz, xh, v2);
     }
     for (; i < i1; ++i) {
       float xh = mad(xb[i], rstd, xsh);
       float dz = gb[i] * nn_act_grad(act, mad(xh, gam, bet), p0, p1);
+      if (write_dz) zb[i] = dz;
       s1 += dz;
       s2 = mad(dz, xh, s2);
     }

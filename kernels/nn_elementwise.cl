@@ -14,40 +14,66 @@ __kernel void skirt_nn_bias_add(__global float* y, uint y_off, uint ld, __global
   y[y_off + r * ld + j] += bias[b_off + r];
 }
 
-// grad[r] += sum_{j<n} dy[r][j]: one work-group per row, local size LS (power of two, <= 256).
-__kernel void skirt_nn_row_sum(__global const float* dy, uint dy_off, uint ld, uint n, __global float* grad,
-                               uint g_off, __local float* scratch) {
-  uint r = get_group_id(0), lid = get_local_id(0), ls = get_local_size(0);
+// Row sums in two barrier-free passes (PoCL runs local-memory tree reductions slowly):
+// skirt_nn_row_partial: work-item (p, r) sums columns [p*chunk, (p+1)*chunk) of row r as float16 with a
+// scalar tail; launch (P, rows), local (1, 1); part[r*P + p].
+__kernel void skirt_nn_row_partial(__global const float* dy, uint dy_off, uint ld, uint n, uint rows, uint P,
+                                   uint chunk, __global float* part) {
+  uint p = get_global_id(0), r = get_global_id(1);
+  if (p >= P || r >= rows) return;
   __global const float* row = dy + dy_off + (size_t)r * ld;
+  uint j0 = min(n, p * chunk), j1 = min(n, j0 + chunk), j = j0;
+  float16 v = 0.f;
+  for (; j + 16 <= j1; j += 16) v += vload16(0, row + j);
   float s = 0.f;
-  uint chunk = (n + ls - 1) / ls, j0 = min(n, lid * chunk), j1 = min(n, j0 + chunk);  // contiguous per work-item
-  for (uint j = j0; j < j1; ++j) s += row[j];
-  scratch[lid] = s;
-  barrier(CLK_LOCAL_MEM_FENCE);
-  for (uint h = ls / 2; h > 0; h >>= 1) {
-    if (lid < h) scratch[lid] += scratch[lid + h];
-    barrier(CLK_LOCAL_MEM_FENCE);
-  }
-  if (lid == 0) grad[g_off + r] += scratch[0];
+  for (; j < j1; ++j) s += row[j];
+  float8 h = v.lo + v.hi;
+  float4 q = h.lo + h.hi;
+  part[(size_t)r * P + p] = s + ((q.x + q.y) + (q.z + q.w));
 }
 
-// y = act(x) elementwise over valid columns (x and y may alias).
+// grad[g_off + r] += sum_p part[r*P + p]; launch (rows).
+__kernel void skirt_nn_row_finish(__global const float* part, uint rows, uint P, __global float* grad, uint g_off) {
+  uint r = get_global_id(0);
+  if (r >= rows) return;
+  float s = 0.f;
+  for (uint p = 0; p < P; ++p) s += part[(size_t)r * P + p];
+  grad[g_off + r] += s;
+}
+
+// y = act(x) over valid columns, 16 consecutive columns per work-item (float16 and a scalar tail:
+// PoCL leaves the per-element form scalar); launch (ceil(n/16), rows). x and y may alias.
 __kernel void skirt_nn_act_forward(int kind, float p0, float p1, __global const float* x, uint x_off, uint x_ld,
                                    __global float* y, uint y_off, uint y_ld, uint n, uint rows) {
-  uint j = get_global_id(0), r = get_global_id(1);
+  uint j = get_global_id(0) * 16, r = get_global_id(1);
   if (j >= n || r >= rows) return;
-  y[y_off + r * y_ld + j] = nn_act(kind, x[x_off + r * x_ld + j], p0, p1);
+  __global const float* xp = x + x_off + (size_t)r * x_ld + j;
+  __global float* yp = y + y_off + (size_t)r * y_ld + j;
+  if (j + 16 <= n) {
+    vstore16(nn_act(kind, vload16(0, xp), p0, p1), 0, yp);
+  } else {
+    for (uint i = 0; i < n - j; ++i) yp[i] = nn_act(kind, xp[i], p0, p1);
+  }
 }
 
-// dx = dy * act'(x) (dx may alias dy); with accumulate != 0, dx += instead.
+// dx = dy * act'(x) (dx may alias dy); with accumulate != 0, dx += instead. Same launch as above.
 __kernel void skirt_nn_act_backward(int kind, float p0, float p1, __global const float* x, uint x_off, uint x_ld,
                                     __global const float* dy, uint dy_off, uint dy_ld, __global float* dx,
                                     uint dx_off, uint dx_ld, uint n, uint rows, int accumulate) {
-  uint j = get_global_id(0), r = get_global_id(1);
+  uint j = get_global_id(0) * 16, r = get_global_id(1);
   if (j >= n || r >= rows) return;
-  float g = dy[dy_off + r * dy_ld + j] * nn_act_grad(kind, x[x_off + r * x_ld + j], p0, p1);
-  uint o = dx_off + r * dx_ld + j;
-  dx[o] = accumulate ? dx[o] + g : g;
+  __global const float* xp = x + x_off + (size_t)r * x_ld + j;
+  __global const float* gp = dy + dy_off + (size_t)r * dy_ld + j;
+  __global float* dp = dx + dx_off + (size_t)r * dx_ld + j;
+  if (j + 16 <= n) {
+    float16 g = vload16(0, gp) * nn_act_grad(kind, vload16(0, xp), p0, p1);
+    vstore16(accumulate ? vload16(0, dp) + g : g, 0, dp);
+  } else {
+    for (uint i = 0; i < n - j; ++i) {
+      float g = gp[i] * nn_act_grad(kind, xp[i], p0, p1);
+      dp[i] = accumulate ? dp[i] + g : g;
+    }
+  }
 }
 
 // dst[r][j] (+)= alpha * src[r][j]: copies a block of rows (concatenation and its backward split).

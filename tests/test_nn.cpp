@@ -122,6 +122,35 @@ TEST(NnOps, BiasAddRowSumCopyRows) {
   }
 }
 
+// The two-pass reductions (bias gradient, narrow weight gradient) over several chunks with a ragged
+// last one, against double sums; padding columns hold junk that must not enter the sums.
+TEST(NnOps, TwoPassReductionsOverManyChunks) {
+  Runtime& rt = runtime();
+  const size_t c = 5, n = 9001;
+  ASSERT_GT(reduction_chunks(n).count, 2u);
+  std::vector<float> xv = random_floats(c * n, 21), gv = random_floats(16 * n, 22);
+  PointTensor x = make_points(rt, c, n, xv, 7.f), g = make_points(rt, 16, n, gv, -3.f);
+  ParameterStore store;
+  const size_t boff = store.add("b", c), w3 = store.add("w3", c * 3), w16 = store.add("w16", c * 16);
+  store.allocate(rt);
+  bias_grad(rt, x.view(), store.grads(), boff);
+  outer_accumulate(rt, x.view(), g.rows(0, 3), store.grads(), w3);
+  outer_accumulate(rt, x.view(), g.view(), store.grads(), w16);
+  outer_accumulate(rt, x.view(), g.view(), store.grads(), w16);  // accumulates
+  const std::vector<float> got = store.get_grads(rt);
+  for (size_t r = 0; r < c; ++r) {
+    double s = 0;
+    for (size_t j = 0; j < n; ++j) s += xv[r * n + j];
+    ASSERT_NEAR(got[boff + r], s, 1e-3 * (1 + std::fabs(s)));
+    for (size_t o = 0; o < 16; ++o) {
+      double d = 0;
+      for (size_t j = 0; j < n; ++j) d += double(xv[r * n + j]) * gv[o * n + j];
+      if (o < 3) ASSERT_NEAR(got[w3 + r * 3 + o], d, 1e-3 * (1 + std::fabs(d))) << r << " " << o;
+      ASSERT_NEAR(got[w16 + r * 16 + o], 2 * d, 2e-3 * (1 + std::fabs(d))) << r << " " << o;
+    }
+  }
+}
+
 TEST(NnOps, PositionalEncoding) {
   Runtime& rt = runtime();
   const size_t d = 3, n = 150, L = 6;

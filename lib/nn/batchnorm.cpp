@@ -95,19 +95,25 @@ void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, co
   // The channel sums are needed for the training-mode correction and for gamma/beta gradients.
   const size_t P = partial_count(L * B);
   if (part_.floats() < 2 * P * c_) part_ = Buffer(rt, 2 * P * c_ * sizeof(float));
+  // With an activation, the partial pass stores dz = dy * act'(z) into dx and the apply pass reads it
+  // back as an activation-free gradient: act' (an exp and a division per element) is evaluated once.
+  const bool write_dz = act.kind != ActKind::kNone;
   cl_kernel kp = rt.kernel(kProg, "skirt_nn_bn_grad_partial");
   set_args(kp, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), u32(L), u32(B),
            u32(c_), u32(P), store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_),
-           cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, part_);
+           cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, part_, dx.mem, u32(dx.off), u32(dx.bs),
+           u32(dx.cs), cl_int{write_dz});
   launch2d(rt, kp, P, c_, 1, 1);
+  const Layout& g = write_dz ? dx : dy;
+  const Activation apply_act = write_dz ? Activation::none() : act;
   cl_kernel ks = rt.kernel(kProg, "skirt_nn_bn_grad_stats");
   set_args(ks, u32(c_), u32(P), part_, red_, cl_int{affine_}, store_->grads(), u32(g_off_), u32(b_off_));
   launch1d(rt, ks, c_, 64);
   cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_apply_backward");
-  set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), dx.mem, u32(dx.off),
+  set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), g.mem, u32(g.off), u32(g.bs), u32(g.cs), dx.mem, u32(dx.off),
            u32(dx.bs), u32(dx.cs), u32(L), u32(c_), u32(B), store_->params(), boff, has_bias, stats_, store_->params(),
-           u32(g_off_), u32(b_off_), cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, red_,
-           cl_int{training});
+           u32(g_off_), u32(b_off_), cl_int{affine_}, static_cast<cl_int>(apply_act.kind), apply_act.p0, apply_act.p1,
+           red_, cl_int{training});
   launch3d(rt, k, {div_up(L, 16), c_, B}, {std::min<size_t>(16, round_up(div_up(L, 16), 4)), 1, 1});
 }
 

@@ -1,6 +1,7 @@
 // ops.cpp: host launchers for kernels/nn_elementwise.cl.
 #include "nn/ops.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -22,6 +23,17 @@ void same_shape(const PointView& a, const PointView& b, const char* what) {
 }
 }  // namespace
 
+ReductionChunks reduction_chunks(size_t n) {
+  const size_t want = std::max<size_t>(1, std::min<size_t>(256, n / 2048));
+  const size_t chunk = round_up(div_up(n, want), 16);
+  return {div_up(n, chunk), chunk};
+}
+
+void launch_vec16(Runtime& rt, cl_kernel k, size_t n, size_t rows) {
+  const size_t groups = div_up(n, 16);
+  launch2d(rt, k, groups, rows, std::min<size_t>(16, round_up(groups, 4)), 1);
+}
+
 cl_uint u32(size_t v) {
   require(v <= 0xffffffffu, ErrorCode::kInvalidSize, "nn: size " + std::to_string(v) + " exceeds 32 bits");
   return static_cast<cl_uint>(v);
@@ -35,11 +47,15 @@ void bias_add(Runtime& rt, const PointView& y, cl_mem params, size_t b_off) {
 }
 
 void bias_grad(Runtime& rt, const PointView& dy, cl_mem grads, size_t g_off) {
-  if (!dy.c) return;
-  cl_kernel k = rt.kernel(kProg, "skirt_nn_row_sum");
-  const size_t ls = 256;
-  set_args(k, dy.mem, u32(dy.off), u32(dy.ld), u32(dy.n), grads, u32(g_off), LocalMem{ls * sizeof(float)});
-  launch1d(rt, k, dy.c * ls, ls);
+  if (!dy.c || !dy.n) return;
+  const ReductionChunks rc = reduction_chunks(dy.n);
+  Buffer& part = rt.scratch(kScratchRowPartials, rc.count * dy.c * sizeof(float));
+  cl_kernel k = rt.kernel(kProg, "skirt_nn_row_partial");
+  set_args(k, dy.mem, u32(dy.off), u32(dy.ld), u32(dy.n), u32(dy.c), u32(rc.count), u32(rc.chunk), part);
+  launch2d(rt, k, rc.count, dy.c, 1, 1);
+  cl_kernel kf = rt.kernel(kProg, "skirt_nn_row_finish");
+  set_args(kf, part, u32(dy.c), u32(rc.count), grads, u32(g_off));
+  launch1d(rt, kf, dy.c, 64);
 }
 
 void act_forward(Runtime& rt, const Activation& a, const PointView& x, const PointView& y) {
@@ -48,7 +64,7 @@ void act_forward(Runtime& rt, const Activation& a, const PointView& x, const Poi
   cl_kernel k = rt.kernel(kProg, "skirt_nn_act_forward");
   set_args(k, static_cast<cl_int>(a.kind), a.p0, a.p1, x.mem, u32(x.off), u32(x.ld), y.mem, u32(y.off), u32(y.ld),
            u32(x.n), u32(x.c));
-  launch2d(rt, k, x.n, x.c, kL0, kL1);
+  launch_vec16(rt, k, x.n, x.c);
 }
 
 void act_backward(Runtime& rt, const Activation& a, const PointView& x, const PointView& dy, const PointView& dx,
@@ -59,7 +75,7 @@ void act_backward(Runtime& rt, const Activation& a, const PointView& x, const Po
   cl_kernel k = rt.kernel(kProg, "skirt_nn_act_backward");
   set_args(k, static_cast<cl_int>(a.kind), a.p0, a.p1, x.mem, u32(x.off), u32(x.ld), dy.mem, u32(dy.off), u32(dy.ld),
            dx.mem, u32(dx.off), u32(dx.ld), u32(x.n), u32(x.c), static_cast<cl_int>(accumulate));
-  launch2d(rt, k, x.n, x.c, kL0, kL1);
+  launch_vec16(rt, k, x.n, x.c);
 }
 
 void copy_rows(Runtime& rt, const PointView& src, const PointView& dst, bool accumulate) {

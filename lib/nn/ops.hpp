@@ -26,6 +26,15 @@ struct Activation {
 // Checked narrowing for kernel arguments.
 cl_uint u32(size_t v);
 
+// Chunks of a two-pass reduction over n elements: about 2048 each, at most 256, each a multiple of 16
+// elements (float16 loads) except the last.
+struct ReductionChunks {
+  size_t count, chunk;
+};
+ReductionChunks reduction_chunks(size_t n);
+// Launches a kernel that handles 16 consecutive columns per work-item: (ceil(n/16), rows).
+void launch_vec16(Runtime& rt, cl_kernel k, size_t n, size_t rows);
+
 // y[r][j] += bias[r] (bias at element offset b_off of `params`).
 void bias_add(Runtime& rt, const PointView& y, cl_mem params, size_t b_off);
 // grad[r] += sum_j dy[r][j].

@@ -32,11 +32,16 @@ void outer_accumulate(Runtime& rt, const PointView& p1, const PointView& p2, cl_
   const size_t m = p1.ld, r1 = p1.c, r2 = p2.c;
   if (!p1.n || !r1 || !r2) return;
   if (r2 <= kNarrowMax) {
-    cl_kernel k = rt.kernel("nn_wgrad", "skirt_nn_wgrad_narrow", "-DOUT=" + std::to_string(r2));
-    const size_t ls = 256;
-    set_args(k, p1.mem, u32(p1.off), u32(p1.ld), p2.mem, u32(p2.off), u32(p2.ld), u32(m), g, u32(g_off),
-             LocalMem{ls * sizeof(float)});
-    launch1d(rt, k, r1 * ls, ls);
+    const std::string out = "-DOUT=" + std::to_string(r2);
+    const ReductionChunks rc = reduction_chunks(p1.n);
+    Buffer& part = rt.scratch(kScratchRowPartials, rc.count * r1 * r2 * sizeof(float));
+    cl_kernel k = rt.kernel("nn_wgrad", "skirt_nn_wgrad_narrow_partial", out);
+    set_args(k, p1.mem, u32(p1.off), u32(p1.ld), p2.mem, u32(p2.off), u32(p2.ld), u32(p1.n), u32(r1), u32(rc.count),
+             u32(rc.chunk), part);
+    launch2d(rt, k, rc.count, r1, 1, 1);
+    cl_kernel kf = rt.kernel("nn_wgrad", "skirt_nn_wgrad_narrow_finish", out);
+    set_args(kf, part, u32(r1), u32(rc.count), g, u32(g_off));
+    launch1d(rt, kf, r1 * r2, 64);
     return;
   }
   // Few points (the UNet's inner levels, 16 to 512 pixels): the k-outer driver would run a 4096 x 512

@@ -17,6 +17,17 @@ struct PhaseLog {
   void clear() { ms.clear(); }
 };
 
+struct KernelLog {
+  struct Entry {
+    double ms = 0;
+    long calls = 0;
+  };
+  std::map<std::string, Entry> kernels;  // by kernel function name
+  void clear() { kernels.clear(); }
+  // "name calls ms share" lines, longest first.
+  std::string table() const;
+};
+
 class PhaseScope {
  public:
   PhaseScope(Runtime& rt, const char* name);

@@ -16,19 +16,21 @@ namespace skirt {
 
 class ProgramCache;
 struct PhaseLog;
+struct KernelLog;
 
 // Runtime::scratch slots, one per purpose, named here so no two users share one by accident.
 enum ScratchSlot : int {
-  kScratchGemmSlices = 1,   // gemm(): partial products of a split inner dimension
-  kScratchDummy = 2,        // a 64-byte buffer bound to absent optional kernel arguments
-  kScratchGemmPackedB = 3,  // gemm(): op(B) packed into panels for the CPU kernel
-  kScratchWgradA = 4,       // nn::outer_accumulate: point-major copy of the second operand
-  kScratchWgradB = 5,       // nn::outer_accumulate: point-major copy of the first operand
-  kScratchWgradT = 6,       // nn::outer_accumulate: the padded product before it is added
-  kScratchConvCol = 7,      // nn convolutions: im2col columns (or their gradient)
-  kScratchConvRows = 8,     // nn convolutions: a map as channel rows over the merged batch
-  kScratchConvWeight = 9,   // nn stride-1 convolutions: the tap-flipped weight of the data gradient
-  kScratchConvWgrad = 10,   // nn stride-1 convolutions: the weight gradient before it is flipped back
+  kScratchGemmSlices = 1,    // gemm(): partial products of a split inner dimension
+  kScratchDummy = 2,         // a 64-byte buffer bound to absent optional kernel arguments
+  kScratchGemmPackedB = 3,   // gemm(): op(B) packed into panels for the CPU kernel
+  kScratchWgradA = 4,        // nn::outer_accumulate: point-major copy of the second operand
+  kScratchWgradB = 5,        // nn::outer_accumulate: point-major copy of the first operand
+  kScratchWgradT = 6,        // nn::outer_accumulate: the padded product before it is added
+  kScratchConvCol = 7,       // nn convolutions: im2col columns (or their gradient)
+  kScratchConvRows = 8,      // nn convolutions: a map as channel rows over the merged batch
+  kScratchConvWeight = 9,    // nn stride-1 convolutions: the tap-flipped weight of the data gradient
+  kScratchConvWgrad = 10,    // nn stride-1 convolutions: the weight gradient before it is flipped back
+  kScratchRowPartials = 11,  // nn two-pass reductions: per-chunk partial sums (bias and narrow weight grads)
 };
 struct TuningEntry;
 
@@ -85,6 +87,9 @@ class Runtime {
   // Per-phase timing of benchmarks (runtime/phase_log.hpp); null (the default) turns it off.
   void set_phase_log(PhaseLog* log) { phase_log_ = log; }
   PhaseLog* phase_log() const { return phase_log_; }
+  // Per-kernel timing (runtime/phase_log.hpp); null (the default) turns it off.
+  void set_kernel_log(KernelLog* log) { kernel_log_ = log; }
+  KernelLog* kernel_log() const { return kernel_log_; }
 
  private:
   Runtime() = default;
@@ -99,6 +104,7 @@ class Runtime {
   std::unique_ptr<TuningEntry> tuning_;
   std::map<std::string, cl_program> programs_;  // key: program + '\n' + defines
   PhaseLog* phase_log_ = nullptr;
+  KernelLog* kernel_log_ = nullptr;
   std::map<std::string, cl_kernel> kernels_;  // key: program + '\n' + defines + '\n' + kernel
   std::map<int, std::unique_ptr<Buffer>> scratch_;
 };
