@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -135,6 +136,17 @@ void run_steps(benchmark::State& state, StepFn step, const PhaseFlops& fl) {
     logs.push_back(log);
   }
   report(state, step_ms, logs, fl);
+  // SKIRT_BENCH_KERNELS=1: one more step with every launch timed alone, as a table on stderr.
+  if (std::getenv("SKIRT_BENCH_KERNELS")) {
+    KernelLog klog;
+    rt().set_kernel_log(&klog);
+    const auto t0 = Clock::now();
+    step();
+    rt().finish();
+    const double wall = ms_since(t0);
+    rt().set_kernel_log(nullptr);
+    std::fprintf(stderr, "step per kernel (the step took %.1f ms):\n%s", wall, klog.table().c_str());
+  }
 }
 
 void sizes(benchmark::State& state, const ModelConfig& cfg, const Subject& s, int Q, const FrameStore& st) {

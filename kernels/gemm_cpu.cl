@@ -119,6 +119,7 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][
 SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_g, __global, 0)
 SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_gpf, __global, 1)
 SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_l, __local, 0)
+SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_lpf, __local, 1)
 
 // Element (i, l) of A: column-major, or with TRANS_A (kouter only) the transpose of a column-major
 // k x m matrix, i.e. rows of A contiguous along l (the channel-first operands of weight gradients).
@@ -133,7 +134,27 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_a(__global const 
                                                                  const uint kc, const uint mv,
                                                                  __local float* dst) {
 #ifdef TRANS_A
-  for (uint i = 0; i < MR; ++i) {
+  // Rows of A^T are contiguous along l: 4 x 4 blocks as four float4 loads transposed in registers into
+  // four float4 stores (scalar copies cost the weight gradients a quarter of their time).
+  const uint mv4 = mv / 4 * 4, kc4 = kc / 4 * 4;
+  for (uint i = 0; i < mv4; i += 4) {
+    __global const float* r0 = as + (size_t)i * lda;
+    __global const float* r1 = r0 + lda;
+    __global const float* r2 = r1 + lda;
+    __global const float* r3 = r2 + lda;
+    uint l = 0;
+    for (; l < kc4; l += 4) {
+      const float4 v0 = *(__global const float4u*)(r0 + l), v1 = *(__global const float4u*)(r1 + l);
+      const float4 v2 = *(__global const float4u*)(r2 + l), v3 = *(__global const float4u*)(r3 + l);
+      *(__local float4u*)(dst + (l + 0) * MR + i) = (float4)(v0.x, v1.x, v2.x, v3.x);
+      *(__local float4u*)(dst + (l + 1) * MR + i) = (float4)(v0.y, v1.y, v2.y, v3.y);
+      *(__local float4u*)(dst + (l + 2) * MR + i) = (float4)(v0.z, v1.z, v2.z, v3.z);
+      *(__local float4u*)(dst + (l + 3) * MR + i) = (float4)(v0.w, v1.w, v2.w, v3.w);
+    }
+    for (; l < kc; ++l)
+      for (uint u = 0; u < 4; ++u) dst[l * MR + i + u] = as[(size_t)(i + u) * lda + l];
+  }
+  for (uint i = mv4; i < MR; ++i) {
     if (i < mv) {
       __global const float* row = as + (size_t)i * lda;
       for (uint l = 0; l < kc; ++l) dst[l * MR + i] = row[l];
@@ -243,6 +264,45 @@ __kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uin
   }
 }
 
+// Prefetch jobs of the k-outer driver for the block at k = nkb (kc steps each, stride *pf_ld): the A block
+// (rows x kc) then the B block (kc x nc). A run contiguous along k (A^T rows, B columns) gives a job per
+// line of 16 k steps per group of kc runs; a run contiguous along rows/columns a job per 16 of them.
+#ifdef TRANS_A
+#define SKIRT_KO_AJOBS(rows, kc) (((rows) + (kc)-1) / (kc) * (((kc) + 15) / 16))
+#else
+#define SKIRT_KO_AJOBS(rows, kc) (((rows) + 15) / 16)
+#endif
+#ifdef TRANS_B
+#define SKIRT_KO_BJOBS(nc, kc) (((nc) + 15) / 16)
+#else
+#define SKIRT_KO_BJOBS(nc, kc) (((nc) + (kc)-1) / (kc) * (((kc) + 15) / 16))
+#endif
+inline uint skirt_gemm_cpu_kouter_jobs(const uint rows, const uint nc, const uint kc) {
+  return SKIRT_KO_AJOBS(rows, kc) + SKIRT_KO_BJOBS(nc, kc);
+}
+inline __global const float* skirt_gemm_cpu_kouter_job(uint u, __global const float* a, const uint lda,
+                                                       __global const float* b, const uint ldb, const uint r0,
+                                                       const uint rows, const uint jb, const uint nc,
+                                                       const uint nkb, const uint kc, uint* pf_ld) {
+  const uint lines = (kc + 15) / 16;
+  const uint aj = SKIRT_KO_AJOBS(rows, kc);
+  if (u < aj) {
+    *pf_ld = lda;
+#ifdef TRANS_A
+    return a + (size_t)(r0 + u / lines * kc) * lda + nkb + 16 * (u % lines);
+#else
+    return a + r0 + 16 * u + (size_t)nkb * lda;
+#endif
+  }
+  u -= aj;
+  *pf_ld = ldb;
+#ifdef TRANS_B
+  return b + jb + 16 * u + (size_t)nkb * ldb;
+#else
+  return b + (size_t)(jb + u / lines * kc) * ldb + nkb + 16 * (u % lines);
+#endif
+}
+
 // Small m, long k: work-item (t, z) updates rows [t*rows, (t+1)*rows) of C[z] over k = klen (klast for
 // the last z); per k block it packs op(B)[kb:kb+kc, jb:jb+nc_max] (bpack: KC * nc_max floats, nc_max a
 // multiple of NR) and A[r0:r1, kb:kb+kc] (apack: KC * rows floats), then updates every tile of the block.
@@ -269,12 +329,27 @@ __kernel void skirt_gemm_cpu_kouter(const uint m, const uint n, const uint klen,
         skirt_gemm_cpu_pack_b_l(b, ldb, n, kb, kc, jb + jt * NR, bpack + jt * kc * NR);
       for (uint i0 = r0; i0 < r1; i0 += MR)
         skirt_gemm_cpu_pack_a(a + A_OFF(i0, kb), lda, kc, min((uint)MR, r1 - i0), apack + (i0 - r0) * kc);
+      // The packs read hundreds of short strided runs (rows of A^T, columns of B), too many streams for the
+      // hardware prefetcher: while the tiles of this block run, the first tiles prefetch the next block,
+      // one cache line per k step, as "jobs" of kc lines each (kouter_prefetch below).
+      const uint nkb = kb + KC;
+      const uint pjobs = nkb < k ? skirt_gemm_cpu_kouter_jobs(r1 - r0, min(nc_max, n - jb), kc) : 0;
+      uint tile = 0;
       for (uint i0 = r0; i0 < r1; i0 += MR) {
         const uint mv = min((uint)MR, r1 - i0);
-        for (uint jt = 0; jt < ntn; ++jt) {
+        for (uint jt = 0; jt < ntn; ++jt, ++tile) {
           const uint j0 = jb + jt * NR;
-          skirt_gemm_cpu_tile_l(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, c + i0 + (size_t)j0 * ldc, ldc,
-                                alpha, beta, kb == 0, mv, min((uint)NR, n - j0), a, 0);
+          __global float* cp = c + i0 + (size_t)j0 * ldc;
+          if (tile < pjobs) {
+            uint pf_ld;
+            __global const float* pf =
+                skirt_gemm_cpu_kouter_job(tile, a, lda, b, ldb, r0, r1 - r0, jb, min(nc_max, n - jb), nkb, kc, &pf_ld);
+            skirt_gemm_cpu_tile_lpf(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, cp, ldc, alpha, beta, kb == 0,
+                                    mv, min((uint)NR, n - j0), pf, pf_ld);
+          } else {
+            skirt_gemm_cpu_tile_l(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, cp, ldc, alpha, beta, kb == 0,
+                                  mv, min((uint)NR, n - j0), a, 0);
+          }
         }
       }
     }

@@ -1,7 +1,7 @@
 // nn_sample.cl: resampling ops on NCHW maps: bilinear x2 upsampling (PyTorch nn.Upsample, bilinear,
 // align_corners=False) forward and backward (gather form, no atomics), and bilinear sampling of a
 // map at per-point UVs (grid_sample, align_corners=True, zero padding) into channel-first point
-// features, with its backward to the map (float atomic adds through atomic_cmpxchg).
+// features, with its backward to the map (a gather over a host-built texel -> point plan).
 
 // The x2 stencil of align_corners=False (source (o + 0.5) / 2 - 0.5, clamped at 0) in closed form: output 2i reads 0.75 x[i] + 0.25 x[i-1], output
 // 2i+1 reads 0.75 x[i] + 0.25 x[i+1], the outside tap clamped to the border (so the border outputs
@@ -103,25 +103,28 @@ __kernel void skirt_nn_grid_sample_forward(__global const float* map, uint m_off
   }
 }
 
-// dmap += scatter of dout[c][j] with the forward's bilinear weights (no gradient to uv).
-__kernel void skirt_nn_grid_sample_backward(__global float* dmap, uint m_off, uint C, uint h, uint w,
-                                            __global const float* uv, uint uv_off, uint uv_ld,
-                                            __global const int* frame_map, uint ppf, __global const float* dout,
-                                            uint o_off, uint o_ld, uint n) {
-  uint j = get_global_id(0);
-  if (j >= n) return;
-  int x0, y0;
-  float fx, fy;
-  gs_taps(uv[uv_off + j], uv[uv_off + uv_ld + j], w, h, &x0, &y0, &fx, &fy);
-  int mi = frame_map[j / ppf];
-  float wt[4] = {(1.f - fx) * (1.f - fy), fx * (1.f - fy), (1.f - fx) * fy, fx * fy};
-  __global float* mb = dmap + m_off + (size_t)mi * C * h * w;
-  for (int k = 0; k < 4; ++k) {
-    int xx = x0 + (k & 1), yy = y0 + (k >> 1);
-    if (xx < 0 || xx >= (int)w || yy < 0 || yy >= (int)h || wt[k] == 0.f) continue;
-    for (uint c = 0; c < C; ++c) {
-      float g = dout[o_off + c * o_ld + j] * wt[k];
-      if (g != 0.f) skirt_atomic_add_f(mb + (size_t)c * h * w + yy * w + xx, g);
-    }
+// dmap += the adjoint of the sampling, gathered (no gradient to uv): work-item (key, cb), key = map *
+// hw + texel, sums weight[e] * dout[c][point[e]] over the plan's entries e in [start[key], start[key+1])
+// for the GS_CB channels of block cb. Launch (keys, ceil(C / GS_CB)).
+#define GS_CB 16
+__kernel void skirt_nn_grid_sample_gather(__global float* dmap, uint m_off, uint C, uint hw, uint keys,
+                                          __global const int* start, __global const int* point,
+                                          __global const float* weight, __global const float* dout, uint o_off,
+                                          uint o_ld) {
+  uint key = get_global_id(0), c0 = get_global_id(1) * GS_CB;
+  if (key >= keys || c0 >= C) return;
+  const int e0 = start[key], e1 = start[key + 1];
+  if (e0 == e1) return;
+  const uint cn = min((uint)GS_CB, C - c0);
+  float acc[GS_CB];
+  for (int q = 0; q < GS_CB; ++q) acc[q] = 0.f;
+  __global const float* d = dout + o_off + (size_t)c0 * o_ld;
+  for (int e = e0; e < e1; ++e) {
+    const int j = point[e];
+    const float wt = weight[e];
+    for (uint q = 0; q < cn; ++q) acc[q] += wt * d[(size_t)q * o_ld + j];
   }
+  const uint mi = key / hw, t = key - mi * hw;
+  __global float* out = dmap + m_off + ((size_t)mi * C + c0) * hw + t;
+  for (uint q = 0; q < cn; ++q) out[(size_t)q * hw] += acc[q];
 }

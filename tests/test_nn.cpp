@@ -558,7 +558,7 @@ TEST(NnLayers, BilinearUpsample2) {
 
 TEST(NnLayers, GridSampleAlignCornersZeroPadding) {
   Runtime& rt = runtime();
-  const size_t M = 2, C = 5, H = 6, W = 7, N = 60, F = 2;  // 2 maps, 2 frames of 60 points
+  const size_t M = 2, C = 18, H = 6, W = 7, N = 60, F = 2;  // 2 maps, 2 frames of 60 points, 2 channel blocks
   MapTensor map(rt, M, C, H, W), dmap(rt, M, C, H, W);
   std::vector<float> mv = random_floats(M * C * H * W, 26);
   upload(rt, map.view(), mv);
@@ -588,6 +588,17 @@ TEST(NnLayers, GridSampleAlignCornersZeroPadding) {
   expect_close(out.download(rt), f(to_d(mv)), 1e-5, "grid_sample forward");
   std::vector<float> rv = random_floats(C * N * F, 28);
   dout.upload(rt, rv);
+  gs.backward(rt, dmap.view(), uv.view(), dout.view());
+  const std::vector<float> g1 = download(rt, dmap.view());
+  check_fd(f, to_d(mv), to_d(rv), g1, 1e-3, 400);
+  // Same UVs again (the cached gather plan): the gradient accumulates.
+  gs.backward(rt, dmap.view(), uv.view(), dout.view());
+  const std::vector<float> g2 = download(rt, dmap.view());
+  for (size_t i = 0; i < g1.size(); ++i) ASSERT_NEAR(g2[i], 2 * g1[i], 1e-5);
+  // New UVs in the same buffer: the plan is rebuilt.
+  uvv = random_floats(2 * N * F, 29, -1.05f, 1.05f);
+  uv.upload(rt, uvv);
+  upload(rt, dmap.view(), std::vector<float>(M * C * H * W, 0.f));
   gs.backward(rt, dmap.view(), uv.view(), dout.view());
   check_fd(f, to_d(mv), to_d(rv), download(rt, dmap.view()), 1e-3, 400);
   // Bad frame maps are errors, not crashes.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "nn/tensor.hpp"
+#include "runtime/buffer.hpp"
 
 namespace skirt::nn {
 
@@ -22,9 +23,18 @@ class GridSampler {
   void backward(Runtime& rt, const MapView& dmap, const PointView& uv, const PointView& dout) const;
 
  private:
+  // The texel -> (point, weight) lists for one set of UVs and map size (CSR over key = map * h*w + texel).
+  struct GatherPlan {
+    std::vector<float> uv;  // the UVs it was built for, rows u then v
+    size_t n = 0, maps = 0, h = 0, w = 0;
+    Buffer start, point, weight;  // start: keys + 1 ints; point (int) and weight (float) per entry
+  };
+  const GatherPlan& plan(Runtime& rt, const MapView& dmap, const PointView& uv) const;
+
   Buffer frame_map_;
   std::vector<int> host_map_;
   size_t ppf_;
+  mutable GatherPlan plan_;
 };
 
 }  // namespace skirt::nn

@@ -56,8 +56,9 @@ struct CpuPlan {
 // and where not even one micro-tile fits the plan is not k-outer (the caller then falls back).
 CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t k, size_t batch, bool trans_a = false) {
   CpuPlan p;
-  // 32 x 12 tiles (24 zmm accumulators) unless 48 x 8 pads n less (n = 64, 32, 128, 256 + 8, ...).
-  if (round_up(n, 8) < round_up(n, 12)) p.mv = 3, p.nr = 8;
+  // 32 x 12 tiles (24 zmm accumulators) unless 48 x 8 pads the m x n product less (n = 64, 32, 128 over
+  // many rows; not the 256 x 256 weight gradients, where 48 rows would pad m by 12 %).
+  if (round_up(m, 48) * round_up(n, 8) < round_up(m, 32) * round_up(n, 12)) p.mv = 3, p.nr = 8;
   const size_t cu = std::max<size_t>(1, compute_units);
   const size_t fit_rows = local / p.kc > p.nr ? (local / p.kc - p.nr) / p.mr() * p.mr() : 0;
   // Transposed A (weight gradients of any pixel count) only has the k-outer driver.
