@@ -15,6 +15,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <memory>
 #include <vector>
@@ -43,6 +44,17 @@ namespace {
 size_t bench_points() {
   const char* e = std::getenv("SKIRT_BENCH_NN_POINTS");  // override for quick runs
   return e ? std::strtoul(e, nullptr, 10) : 4 * 47911;
+}
+
+// SKIRT_BENCH_KERNELS=1: runs `pass` once more with every launch timed alone, as a table on stderr.
+template <class Fn>
+void kernel_table(const char* what, Fn pass) {
+  if (!std::getenv("SKIRT_BENCH_KERNELS")) return;
+  KernelLog log;
+  rt().set_kernel_log(&log);
+  pass();
+  rt().set_kernel_log(nullptr);
+  std::fprintf(stderr, "%s per kernel:\n%s", what, log.table().c_str());
 }
 
 // The decoder and a GEMM-only replica of its calls (same shapes, same call forms as Linear).
@@ -126,16 +138,10 @@ void run_decoder(benchmark::State& state, bool backward) {
   state.counters["ratio_full_to_gemm"] = full / gemm_only;
   // The bound: 1x (forward) or 3x (forward + backward) the forward GEMM-only time.
   state.counters["ratio_to_fwd_gemm_bound"] = full / ((backward ? 3.0 : 1.0) * fwd_gemm_only);
-  // SKIRT_BENCH_KERNELS=1: one more pass with every launch timed alone, as a table on stderr.
-  if (std::getenv("SKIRT_BENCH_KERNELS")) {
-    KernelLog log;
-    rt().set_kernel_log(&log);
+  kernel_table(backward ? "decoder forward+backward" : "decoder forward", [&] {
     b.dec.forward(rt(), true);
     if (backward) b.dec.backward(rt(), b.dc.view(), b.dn.view(), true);
-    rt().set_kernel_log(nullptr);
-    std::fprintf(stderr, "%s per kernel:\n%s", backward ? "decoder forward+backward" : "decoder forward",
-                 log.table().c_str());
-  }
+  });
 }
 
 void BM_DecoderForward(benchmark::State& s) { run_decoder(s, false); }
@@ -237,6 +243,7 @@ void run_unet(benchmark::State& state, bool backward) {
   state.counters["pixels_per_s"] =
       benchmark::Counter(double(B * 128 * 128), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["GFLOP_per_s"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  kernel_table(backward ? "UNet forward+backward" : "UNet forward", pass);
 }
 
 void BM_ConvLayer(benchmark::State& state) {

@@ -1,10 +1,15 @@
 // util.cl: tiny runtime utilities (buffer fill, the reduction of split-k GEMM slices).
 
-// x[off + i] = value for i < n.
+// x[off + i] = value for i < n; 16 consecutive floats per work-item (float16 and a scalar tail: the
+// per-element form ran at a few GB/s on PoCL, and the training step zeroes its 50 MB gradient store).
 __kernel void skirt_util_fill(__global float* x, const uint off, const uint n, const float value) {
-  const uint i = get_global_id(0);
+  const uint i = 16 * get_global_id(0);
   SKIRT_GUARD(i, n);
-  x[off + i] = value;
+  if (i + 16 <= n) {
+    vstore16((float16)(value), 0, x + off + i);
+    return;
+  }
+  for (uint j = i; j < n; ++j) x[off + j] = value;
 }
 
 // C(i, j) = alpha * sum_s T_s(i, j) + beta * C(i, j), C column-major at c[c_off + i + j*ldc]: the

@@ -536,7 +536,7 @@ TEST(NnLayers, BilinearUpsample2) {
   struct Case {
     size_t h, w;
   };
-  for (Case cs : {Case{5, 4}, Case{1, 3}, Case{2, 1}}) {
+  for (Case cs : {Case{5, 4}, Case{1, 3}, Case{2, 1}, Case{3, 21}}) {  // w = 21: the 8-wide interior path
     const size_t B = 2, C = 3, h = cs.h, w = cs.w;
     MapTensor xt(rt, B, C + 1, h, w), y(rt, B, C, 2 * h, 2 * w), dy(rt, B, C, 2 * h, 2 * w), dxt(rt, B, C + 2, h, w);
     const MapView x = xt.view().channels(1, C), dx = dxt.view().channels(2, C);

@@ -283,6 +283,12 @@ TEST(Buffer, CopiesFillsAndBoundsChecks) {
   EXPECT_EQ(b.to_vector(rt), v);
   b.fill(rt, 7.f, 8, 4);
   EXPECT_EQ(b.to_vector(rt), (std::vector<float>{1, 7, 7, 4, 5}));
+  // A fill of whole 16-float blocks and a ragged tail at an unaligned offset.
+  Buffer c(rt, 1000 * 4);
+  c.fill(rt, 0.f);
+  c.fill(rt, 2.f, 981 * 4, 7 * 4);
+  const auto cv = c.to_vector(rt);
+  for (size_t i = 0; i < cv.size(); ++i) ASSERT_EQ(cv[i], (i >= 7 && i < 988) ? 2.f : 0.f) << i;
   float x[10];
   EXPECT_THROW(b.read(rt, x, 40), Error);
   Buffer moved = std::move(b);

@@ -32,7 +32,7 @@ void zero_rows(Runtime& rt, const PointView& v) {
   cl_kernel k = rt.kernel("util", "skirt_util_fill");
   const size_t count = v.c * v.ld;
   set_args(k, v.mem, nn::u32(v.off), nn::u32(count), 0.f);
-  launch1d(rt, k, count, 256);
+  launch1d(rt, k, (count + 15) / 16, 64);  // 16 floats per work-item
 }
 
 // ---- CoarseNet ---------------------------------------------------------------------------------

@@ -66,7 +66,7 @@ void Buffer::fill(Runtime& rt, float value, size_t bytes, size_t offset) {
   cl_kernel k = rt.kernel("util", "skirt_util_fill");
   const cl_uint n = static_cast<cl_uint>(bytes / 4), off = static_cast<cl_uint>(offset / 4);
   set_args(k, *this, off, n, value);
-  launch1d(rt, k, n, 256);
+  launch1d(rt, k, (n + 15) / 16, 64);  // 16 floats per work-item
 }
 
 Buffer Buffer::from(Runtime& rt, const std::vector<float>& v) {
