@@ -291,7 +291,14 @@ TEST(NnNets, UNetShapesAndGradientsReachEveryParameter) {
       ASSERT_TRUE(std::isfinite(g[i])) << e.name;
       m = std::max(m, double(std::fabs(g[i])));
     }
-    EXPECT_GT(m, 0.0) << "no gradient reaches " << e.name;
+    // The biases of the 3x3 convs before a training-mode BN are folded into its mean: their gradient
+    // is exactly zero (it was rounding noise when they were added and subtracted again).
+    const bool folded =
+        e.name.find("upconvC5.bias") != std::string::npos || e.name.find("upconvC6.bias") != std::string::npos;
+    if (folded)
+      EXPECT_EQ(m, 0.0) << e.name;
+    else
+      EXPECT_GT(m, 0.0) << "no gradient reaches " << e.name;
     ++tensors;
   }
   // 7 down convs + 4 transposed convs + 3 (weight + bias) 3x3 convs; BN is affine=False.

@@ -168,26 +168,29 @@ ConvShape Conv2d::shape(const MapView& x) const {
   return {x.b, cin_, x.h, x.w, cout_, out_size(x.h), out_size(x.w), ks_, stride_, pad_};
 }
 
-void Conv2d::forward(Runtime& rt, const MapView& x, const MapView& y) const {
+void Conv2d::forward(Runtime& rt, const MapView& x, const MapView& y, bool add_bias) const {
   check_map(x, x.b, cin_, x.h, x.w, "Conv2d::forward input");
   check_map(y, x.b, cout_, out_size(x.h), out_size(x.w), "Conv2d::forward output");
   const ConvShape s = shape(x);
-  product_to_map(rt, s, im2col(rt, s, x), store_->params(), w_off_, y, false, bias_ ? store_->params() : nullptr,
+  const bool bias = bias_ && add_bias;
+  product_to_map(rt, s, im2col(rt, s, x), store_->params(), w_off_, y, false, bias ? store_->params() : nullptr,
                  b_off_);
 }
 
-void Conv2d::backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx) const {
+void Conv2d::backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx,
+                      bool with_bias) const {
   check_map(dy, x.b, cout_, out_size(x.h), out_size(x.w), "Conv2d::backward dy");
   const ConvShape s = shape(x);
   if (dx) check_map(*dx, x.b, cin_, x.h, x.w, "Conv2d::backward dx");
+  const bool bias = bias_ && with_bias;
   if (stride_ == 1 && pad_ <= ks_ - 1) {
-    backward_stride1(rt, s, x, dy, dx, accumulate_dx, *store_, w_off_, bias_ ? long(b_off_) : -1);
+    backward_stride1(rt, s, x, dy, dx, accumulate_dx, *store_, w_off_, bias ? long(b_off_) : -1);
     return;
   }
   // dy's rows serve both the weight gradient and the data gradient.
   cl_mem r = map_to_rows(rt, dy, s.ld());
   conv_weight_grad(rt, s, r, im2col(rt, s, x), store_->grads(), w_off_);
-  if (bias_) map_bias_grad(rt, dy, store_->grads(), b_off_);
+  if (bias) map_bias_grad(rt, dy, store_->grads(), b_off_);
   if (dx) col2im(rt, s, conv_adjoint_product(rt, s, r, store_->params(), w_off_), *dx, accumulate_dx, nullptr, 0);
 }
 

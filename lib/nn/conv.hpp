@@ -30,11 +30,14 @@ class Conv2d {
   Conv2d(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks, int stride, int pad,
          bool bias);
   size_t out_size(size_t in) const { return (in + 2 * pad_ - ks_) / stride_ + 1; }
-  void forward(Runtime& rt, const MapView& x, const MapView& y) const;
-  // Weight (and bias) gradients accumulate into the store; dx (+)= when given.
-  void backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx = false) const;
+  // With add_bias false a bias is left to the caller (a following BatchNorm folds it into its mean).
+  void forward(Runtime& rt, const MapView& x, const MapView& y, bool add_bias = true) const;
+  // Weight (and, with with_bias, bias) gradients accumulate into the store; dx (+)= when given.
+  void backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx = false,
+                bool with_bias = true) const;
   size_t flops(size_t batch, size_t ho, size_t wo) const { return 2 * batch * ho * wo * cout_ * cin_ * ks_ * ks_; }
   size_t weight_offset() const { return w_off_; }
+  long bias_offset() const { return bias_ ? long(b_off_) : -1; }  // -1: no bias
   ConvShape shape(const MapView& x) const;
 
  private:

@@ -90,6 +90,7 @@ void UNet::resize(Runtime& rt, size_t batch) {
 
 MapView UNet::skip(int i) const { return cat_[5 - i].view().channels(up_ch_[5 - i], ch_down_[i]); }
 MapView UNet::skip_grad(int i) const { return dcat_[5 - i].view().channels(up_ch_[5 - i], ch_down_[i]); }
+long UNet::up_bias(int j) const { return j >= 4 && j < 6 ? upc_[j - 4]->bias_offset() : -1; }
 MapView UNet::up(int j) const { return cat_[j].view().channels(0, up_ch_[j]); }
 MapView UNet::up_grad(int j) const { return dcat_[j].view().channels(0, up_ch_[j]); }
 
@@ -115,9 +116,10 @@ void UNet::forward(Runtime& rt, bool training) {
       upconv_[j]->forward(rt, relu_[j - 1].view(), dst);
     } else {
       upsample2_forward(rt, relu_[j - 1].view(), ups_[j - 4].view());
-      upc_[j - 4]->forward(rt, ups_[j - 4].view(), dst);
+      // Before a BN (j < 6) the conv's bias is folded into the BN's mean instead of added.
+      upc_[j - 4]->forward(rt, ups_[j - 4].view(), dst, /*add_bias=*/j == 6);
     }
-    if (j < 6) up_bn_[j]->forward(rt, cup_[j].view(), up(j), training);
+    if (j < 6) up_bn_[j]->forward(rt, cup_[j].view(), up(j), training, Activation::none(), up_bias(j));
   }
 }
 
@@ -140,7 +142,7 @@ void UNet::backward(Runtime& rt, const MapView& d_output) {
   for (int j = 6; j >= 1; --j) {
     MapView dsrc = d_output;
     if (j < 6) {
-      up_bn_[j]->backward(rt, cup_[j].view(), up_grad(j), dcup_[j].view(), tr);
+      up_bn_[j]->backward(rt, cup_[j].view(), up_grad(j), dcup_[j].view(), tr, Activation::none(), up_bias(j));
       dsrc = dcup_[j].view();
     }
     const MapView drelu = drelu_[j - 1].view();
@@ -148,7 +150,8 @@ void UNet::backward(Runtime& rt, const MapView& d_output) {
       upconv_[j]->backward(rt, relu_[j - 1].view(), dsrc, &drelu);
     } else {
       const MapView dups = dups_[j - 4].view();
-      upc_[j - 4]->backward(rt, ups_[j - 4].view(), dsrc, &dups);
+      // A bias folded into a training-mode BN has a zero gradient (the BN gradient sums to zero).
+      upc_[j - 4]->backward(rt, ups_[j - 4].view(), dsrc, &dups, false, /*with_bias=*/j == 6 || !tr);
       upsample2_backward(rt, dups, drelu);
     }
     map_act_backward(rt, kRelu, relu_[j - 1].view(), drelu, dcat_[j - 1].view());

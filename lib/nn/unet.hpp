@@ -41,6 +41,7 @@ class UNet {
   MapView skip_grad(int i) const;
   MapView up(int j) const;  // up part of concat buffer j
   MapView up_grad(int j) const;
+  long up_bias(int j) const;  // the bias a BN of up block j folds in (its 3x3 conv's), -1 if none
 
   UNetConfig cfg_;
   size_t ch_down_[7], up_ch_[7];
