@@ -3,9 +3,12 @@
 // long-dress scan frame and a sparser subset of it), else one long-dress scan synthesised here. One
 // benchmark per grid cell (SKIRT_BENCH_MESH_CELLS, metres, comma-separated; default 0.005,0.0075),
 // timed manually around the whole call (input checks to marching cubes); counters give the mesh size,
-// the solve/extract split and the passes on the fine level. With SKIRT_BENCH_MESH_OUT set, the mesh of
-// the last iteration is written there as mesh_<cell in mm>mm.ply for the distance measurements.
-// SKIRT_BENCH_MESH_PASSES and SKIRT_BENCH_MESH_TOLERANCE override fine_passes and tolerance (to study them).
+// the solve/extract split, the V-cycles and passes on the fine level and the time of each phase (the last
+// iteration is run with PoissonConfig::profile, which waits for the device after every step). With
+// SKIRT_BENCH_MESH_OUT set, the mesh of the last iteration is written there as mesh_<cell in mm>mm.ply for
+// the distance measurements. SKIRT_BENCH_MESH_RTOL, SKIRT_BENCH_MESH_SMOOTH, SKIRT_BENCH_MESH_CYCLES,
+// SKIRT_BENCH_MESH_LEVELS and SKIRT_BENCH_MESH_SCREENING override residual_tolerance, smooth_passes,
+// max_cycles, levels and screening (to study them).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -47,8 +50,11 @@ void BM_poisson(benchmark::State& state, float cell) {
   const io::PlyData& d = cloud();
   mesh::PoissonConfig cfg;
   cfg.cell = cell;
-  if (const char* e = std::getenv("SKIRT_BENCH_MESH_PASSES")) cfg.fine_passes = std::atoi(e);
-  if (const char* e = std::getenv("SKIRT_BENCH_MESH_TOLERANCE")) cfg.tolerance = std::stof(e);
+  if (const char* e = std::getenv("SKIRT_BENCH_MESH_RTOL")) cfg.residual_tolerance = std::stof(e);
+  if (const char* e = std::getenv("SKIRT_BENCH_MESH_SMOOTH")) cfg.smooth_passes = std::atoi(e);
+  if (const char* e = std::getenv("SKIRT_BENCH_MESH_CYCLES")) cfg.max_cycles = std::atoi(e);
+  if (const char* e = std::getenv("SKIRT_BENCH_MESH_LEVELS")) cfg.levels = std::atoi(e);
+  if (const char* e = std::getenv("SKIRT_BENCH_MESH_SCREENING")) cfg.screening = std::stof(e);
   mesh::PoissonReport rep;
   body::TriMesh m;
   for (auto _ : state) {
@@ -56,6 +62,8 @@ void BM_poisson(benchmark::State& state, float cell) {
     m = mesh::poisson_reconstruct(bench::rt(), d.positions.data(), d.normals.data(), d.num_points(), cfg, &rep);
     state.SetIterationTime(bench::seconds_since(t0));
   }
+  cfg.profile = true;  // one more call, outside the timing, for the phase split
+  m = mesh::poisson_reconstruct(bench::rt(), d.positions.data(), d.normals.data(), d.num_points(), cfg, &rep);
   state.counters["points"] = static_cast<double>(d.num_points());
   state.counters["vertices"] = m.num_vertices();
   state.counters["faces"] = m.num_faces();
@@ -66,6 +74,18 @@ void BM_poisson(benchmark::State& state, float cell) {
   for (const auto& l : rep.levels) passes += l.passes;
   state.counters["all_passes"] = passes;
   state.counters["fine_s"] = rep.levels.back().seconds;
+  state.counters["fine_cycles"] = rep.levels.back().cycles;
+  state.counters["fine_residual"] = rep.levels.back().residual;
+  state.counters["levels"] = static_cast<double>(rep.levels.size());
+  state.counters["sort_s"] = rep.seconds_sort;
+  state.counters["inputs_s"] = rep.seconds_inputs;
+  state.counters["relax_s"] = rep.seconds_relax;
+  state.counters["transfer_s"] = rep.seconds_transfer;
+  state.counters["read_s"] = rep.seconds_read;
+  state.counters["marching_s"] = rep.seconds_marching;
+  for (const auto& l : rep.levels)
+    std::fprintf(stderr, "level %dx%dx%d: %d cycles, %d passes, residual %.2e, %.3f s\n", l.grid.n[0], l.grid.n[1],
+                 l.grid.n[2], l.cycles, l.passes, l.residual, l.seconds);
   const auto& g = rep.levels.back().grid;
   state.counters["fine_voxels"] = static_cast<double>(g.voxels());
   if (const char* out = std::getenv("SKIRT_BENCH_MESH_OUT")) {

@@ -31,16 +31,21 @@ def read_cloud(path):
     return pc
 
 
-def distances(mesh, scan_pts, samples=100000):
+def distances(mesh, scan_pts):
+    """Distances in mm between a mesh and the ground-truth scan points, both ways:
+    scan -> mesh: each scan point's distance to the mesh surface (RaycastingScene, exact);
+    mesh -> scan: each mesh vertex's distance to the nearest scan point (KD-tree).
+    Returns mean and 90th percentile of each, and their symmetric mean."""
     t = o3d.t.geometry.TriangleMesh.from_legacy(mesh)
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(t)
     s2m = scene.compute_distance(o3d.core.Tensor(scan_pts.astype(np.float32))).numpy()
-    sampled = mesh.sample_points_uniformly(number_of_points=samples, seed=1) if "seed" in \
-        mesh.sample_points_uniformly.__doc__ else mesh.sample_points_uniformly(number_of_points=samples)
     scan = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(scan_pts))
-    m2s = np.asarray(sampled.compute_point_cloud_distance(scan))
-    return 1e3 * float(s2m.mean()), 1e3 * float(m2s.mean()), 1e3 * float(np.percentile(s2m, 99))
+    verts = o3d.geometry.PointCloud(mesh.vertices)
+    m2s = np.asarray(verts.compute_point_cloud_distance(scan))
+    return {"scan_to_mesh_mm": 1e3 * float(s2m.mean()), "scan_to_mesh_p90_mm": 1e3 * float(np.percentile(s2m, 90)),
+            "mesh_to_scan_mm": 1e3 * float(m2s.mean()), "mesh_to_scan_p90_mm": 1e3 * float(np.percentile(m2s, 90)),
+            "symmetric_mm": 0.5e3 * float(s2m.mean() + m2s.mean())}
 
 
 def watertight(mesh):

@@ -7,7 +7,8 @@
 //   mean  = (S - W) / 124                            (the mean of the other 124 taps)
 //   W'    = keep * mean + anchor                     (keep = 1 - beta per voxel, anchor = beta * W_nn)
 // then skirt_field_halo refreshes the replicated columns; skirt_field_change measures |W' - W| on demand. mode 1 writes the paper's Laplacian
-// (W - mean) = (125 W - S) / 124 instead (for the energy). Work-item bodies are straight-line code
+// (W - mean) = (125 W - S) / 124 instead (for the energy), mode 2 the update W' - W (keep times the
+// residual of the linear system, for the Poisson reconstruction's multigrid). Work-item bodies are straight-line code
 // (no loops) so PoCL vectorises them across x.
 
 // One work-item per voxel: gid = (x, y, z + nz * j). T is unpadded [J][nz][ny][nx].
@@ -43,7 +44,7 @@ __kernel void skirt_field_relax_z(__global const float* t, __global const float*
   const size_t gv = (size_t)j * nz * ny * (nx + 4) + pv;
   const float wc = w[gv];
   const float mean = (sum - wc) * (1.f / 124.f);
-  out[gv] = mode == 0 ? keep[pv] * mean + anchor[gv] : wc - mean;
+  out[gv] = mode == 0 ? keep[pv] * mean + anchor[gv] : mode == 1 ? wc - mean : keep[pv] * mean + anchor[gv] - wc;
 }
 
 // Largest |a - b| over groups of `rows_per_item` padded rows (interior columns): one value per work-item.

@@ -68,6 +68,32 @@ TEST(FieldSmoother, DevicePassesMatchDenseHostLoops) {
   EXPECT_NEAR(dev.energy(), laplacian_energy_host(g, J, host), 1e-5);
 }
 
+// update() (mode 2 of skirt_field_relax_z, the Poisson multigrid's residual) is one host pass minus the
+// field, and leaves the field as it was; an empty start is a zero field.
+TEST(FieldSmoother, DeviceUpdateIsOnePassMinusTheField) {
+  Runtime& rt = test::runtime();
+  const GridSpec g = small_grid();
+  const int J = 3;
+  std::vector<float> w, anchor, keep, next;
+  random_level(g, J, w, anchor, keep);
+  DeviceRelaxer dev(rt, J);
+  dev.begin(g, anchor, keep, w);
+  relax_pass_host(g, J, w, anchor, keep, next);
+  const std::vector<float> upd = unpad_rows(dev.update().to_vector(rt), g.n[0]);
+  ASSERT_EQ(upd.size(), w.size());
+  double big = 0.0;
+  for (size_t i = 0; i < w.size(); ++i) {
+    ASSERT_NEAR(upd[i], next[i] - w[i], 1e-5f) << i;
+    big = std::max(big, double(std::fabs(upd[i])));
+  }
+  EXPECT_GT(big, 0.05);  // the pass does change the random field
+  const std::vector<float> after = dev.result();
+  for (size_t i = 0; i < w.size(); ++i) ASSERT_EQ(after[i], w[i]) << i;
+  DeviceRelaxer zero(rt, 1);
+  zero.begin(g, {}, {}, {});
+  for (float x : zero.result()) ASSERT_EQ(x, 0.f);
+}
+
 TEST(FieldSmoother, ScheduleMatchesHostTwin) {
   Runtime& rt = test::runtime();
   const body::BodyModel body = test::two_leg_body();

@@ -1,5 +1,6 @@
-// test_mesh_poisson.cpp: screened Poisson reconstruction (lib/mesh). The splat and right-hand-side
-// kernels against their plain C++ references; the whole device schedule against its host twin; a
+// test_mesh_poisson.cpp: screened Poisson reconstruction (lib/mesh). The splat, right-hand-side and
+// multigrid transfer kernels against their plain C++ references (and the references against exact
+// cases); the multigrid's convergence per V-cycle; the whole device schedule against its host twin; a
 // sphere and a torus sampled with normals reconstruct near the analytic surface, closed, edge-manifold
 // and outward; the density trim; bad input refused with a clear message.
 #include <gtest/gtest.h>
@@ -138,22 +139,160 @@ TEST(MeshPoisson, RhsKernelMatchesHost) {
   EXPECT_LT(maxk, 1e-6);
 }
 
+// Two nested grids with odd sizes (partial work-groups), 20x12x8 fine cells.
+field::GridSpec nested_fine() {
+  field::GridSpec g;
+  g.lo = {-0.5f, -0.3f, -0.2f};
+  g.hi = {0.5f, 0.3f, 0.2f};
+  g.n = {21, 13, 9};
+  return g;
+}
+
+std::vector<float> positive_floats(size_t n, uint32_t seed) { return test::random_floats(n, seed, 0.2f, 1.f); }
+
+float max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  float m = 0.f;
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) m = std::max(m, std::fabs(a[i] - b[i]));
+  return m;
+}
+
+TEST(MeshPoisson, GridsNest) {
+  const Cloud c = sphere(500, 0.5f);
+  PoissonConfig cfg;
+  cfg.resolution = 50;
+  int levels = 0;
+  const field::GridSpec g = poisson_fine_grid(c.p.data(), c.n.data(), c.size(), cfg, &levels);
+  EXPECT_EQ(levels, 3);  // 62 cells: the coarsest is at least 8 cells thin
+  const std::vector<field::GridSpec> grids = poisson_grids(g, levels);
+  ASSERT_EQ(grids.size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ((g.n[k] - 1) % 4, 0);
+    EXPECT_EQ(grids[0].n[k] - 1, (g.n[k] - 1) / 4);
+    EXPECT_NEAR(grids[0].spacing(k), 4.f * g.spacing(k), 1e-6f);
+    EXPECT_EQ(grids[0].lo[k], g.lo[k]);
+  }
+}
+
+TEST(MeshPoisson, TransferReferencesAreExactOnSimpleFields) {
+  const field::GridSpec f = nested_fine(), c = poisson_grids(f, 2)[0];
+  // Trilinear prolongation reproduces a linear field.
+  std::vector<float> lin(c.voxels()), up;
+  for (int z = 0; z < c.n[2]; ++z)
+    for (int y = 0; y < c.n[1]; ++y)
+      for (int x = 0; x < c.n[0]; ++x) lin[c.index(x, y, z)] = 0.3f * x - 0.2f * y + 0.7f * z;
+  prolong_host(c, lin, f, up, false);
+  for (int z = 0; z < f.n[2]; ++z)
+    for (int y = 0; y < f.n[1]; ++y)
+      for (int x = 0; x < f.n[0]; ++x)
+        ASSERT_NEAR(up[f.index(x, y, z)], 0.15f * x - 0.1f * y + 0.35f * z, 1e-5f) << x << " " << y << " " << z;
+  prolong_host(c, lin, f, up, true);  // add: twice the field
+  EXPECT_NEAR(up[f.index(7, 5, 3)], 2.f * (1.05f - 0.5f + 1.05f), 1e-5f);
+  // A constant residual restricts to keep_c * scale * r everywhere, borders included.
+  const std::vector<float> keep_f = positive_floats(f.voxels(), 3), keep_c = positive_floats(c.voxels(), 4);
+  std::vector<float> upd(f.voxels());
+  for (size_t v = 0; v < upd.size(); ++v) upd[v] = 0.5f * keep_f[v];  // r = 0.5
+  const std::vector<float> a = restrict_residual_host(f, upd, keep_f, c, keep_c, 4.f);
+  for (size_t v = 0; v < a.size(); ++v) ASSERT_NEAR(a[v], 2.f * keep_c[v], 1e-5f) << v;
+  EXPECT_THROW(prolong_host(f, up, c, lin, false), Error);  // not nested
+}
+
+TEST(MeshPoisson, RestrictKernelMatchesHost) {
+  Runtime& rt = test::runtime();
+  const field::GridSpec f = nested_fine(), c = poisson_grids(f, 2)[0];
+  const std::vector<float> upd = test::random_floats(f.voxels(), 11), keep_f = positive_floats(f.voxels(), 12),
+                           keep_c = positive_floats(c.voxels(), 13);
+  Buffer du = Buffer::from(rt, field::pad_rows(upd, f.n[0])), dkf = Buffer::from(rt, field::pad_rows(keep_f, f.n[0])),
+         dkc = Buffer::from(rt, field::pad_rows(keep_c, c.n[0]));
+  Buffer da(rt, (c.n[0] + 4) * c.n[1] * c.n[2] * sizeof(float));
+  restrict_residual_device(rt, f, du, dkf, c, dkc, 4.f, da);
+  const std::vector<float> padded = da.to_vector(rt), host = restrict_residual_host(f, upd, keep_f, c, keep_c, 4.f);
+  EXPECT_LT(max_abs_diff(field::unpad_rows(padded, c.n[0]), host), 1e-5f);
+  const std::vector<float> hp = field::pad_rows(host, c.n[0]);
+  EXPECT_LT(max_abs_diff(padded, hp), 1e-5f);  // the replicated columns too
+  float big = 0.f;
+  for (float x : host) big = std::max(big, std::fabs(x));
+  EXPECT_GT(big, 0.1f);
+}
+
+TEST(MeshPoisson, ProlongKernelMatchesHost) {
+  Runtime& rt = test::runtime();
+  const field::GridSpec f = nested_fine(), c = poisson_grids(f, 2)[0];
+  const std::vector<float> e = test::random_floats(c.voxels(), 21), base = test::random_floats(f.voxels(), 22);
+  Buffer de = Buffer::from(rt, field::pad_rows(e, c.n[0]));
+  for (bool add : {false, true}) {
+    std::vector<float> host = base;
+    prolong_host(c, e, f, host, add);
+    Buffer dc = Buffer::from(rt, field::pad_rows(base, f.n[0]));
+    prolong_device(rt, c, de, f, dc, add);
+    EXPECT_LT(max_abs_diff(dc.to_vector(rt), field::pad_rows(host, f.n[0])), 1e-5f) << "add " << add;
+    EXPECT_GT(max_abs_diff(host, base), 0.1f);
+  }
+}
+
+TEST(MeshPoisson, SumSquaresKernelMatchesHost) {
+  Runtime& rt = test::runtime();
+  const field::GridSpec f = nested_fine();
+  const std::vector<float> a = test::random_floats(f.voxels(), 31), k = positive_floats(f.voxels(), 32);
+  double host = 0.0;
+  for (size_t v = 0; v < a.size(); ++v) host += double(a[v] / k[v]) * (a[v] / k[v]);
+  std::vector<float> pa = field::pad_rows(a, f.n[0]);
+  for (size_t r = 0; r < pa.size() / (f.n[0] + 4); ++r) pa[r * (f.n[0] + 4)] = 1e6f;  // padding is not counted
+  const double dev = sum_squares_device(rt, f, Buffer::from(rt, pa), Buffer::from(rt, field::pad_rows(k, f.n[0])));
+  EXPECT_GT(host, 100.0);
+  EXPECT_NEAR(dev, host, 1e-5 * host);
+}
+
+// FMG with V-cycles: the residual falls by a stated factor per cycle on every level but the coarsest
+// (slowest on the small grids, where the 5^3 stencil spans a quarter of the grid: 2.8x per cycle at 19^3,
+// 8x on the fine 73^3).
+TEST(MeshPoisson, VCyclesReduceTheResidual) {
+  const Cloud c = sphere(6000, 0.3f);
+  PoissonConfig cfg;
+  cfg.cell = 0.01f;  // 73^3 voxels, 4 levels
+  cfg.residual_tolerance = 0.f;
+  std::vector<PoissonReport> reps;
+  for (int cycles : {1, 3}) {
+    cfg.max_cycles = cycles;
+    reps.emplace_back();
+    poisson_reconstruct(test::runtime(), c.p.data(), c.n.data(), c.size(), cfg, &reps.back());
+  }
+  ASSERT_EQ(reps[0].levels.size(), 4u);
+  for (size_t l = 1; l < reps[0].levels.size(); ++l) {
+    const float r1 = reps[0].levels[l].residual, r3 = reps[1].levels[l].residual;
+    std::printf("level %zu: residual after 1 cycle %.2e, after 3 %.2e\n", l, r1, r3);
+    EXPECT_EQ(reps[1].levels[l].cycles, 3);
+    EXPECT_LT(r3, r1 / 4.f);  // at least 2x per cycle
+  }
+  // On the fine grid one cycle after the interpolated coarse solution already meets the default tolerance
+  // within a factor of 2, and each further cycle divides the residual by 5 or more.
+  EXPECT_LT(reps[0].levels.back().residual, 2.f * PoissonConfig{}.residual_tolerance);
+  EXPECT_LT(reps[1].levels.back().residual, reps[0].levels.back().residual / 25.f);
+}
+
 TEST(MeshPoisson, DeviceScheduleMatchesHost) {
   const Cloud c = sphere(1500, 0.5f);
   PoissonConfig cfg;
-  cfg.resolution = 10;
+  cfg.resolution = 26;
   cfg.margin = 3;
+  cfg.levels = 3;
   PoissonReport rd, rh;
   const body::TriMesh md = poisson_reconstruct(test::runtime(), c.p.data(), c.n.data(), c.size(), cfg, &rd);
   const body::TriMesh mh = poisson_reconstruct_host(c.p.data(), c.n.data(), c.size(), cfg, &rh);
   for (size_t l = 0; l < rd.levels.size(); ++l)
-    std::printf("level %zu: %dx%dx%d, passes device %d host %d, %.2f / %.2f s\n", l, rd.levels[l].grid.n[0],
-                rd.levels[l].grid.n[1], rd.levels[l].grid.n[2], rd.levels[l].passes, rh.levels[l].passes,
-                rd.levels[l].seconds, rh.levels[l].seconds);
+    std::printf("level %zu: %dx%dx%d, cycles device %d host %d, passes %d / %d, residual %.2e / %.2e\n", l,
+                rd.levels[l].grid.n[0], rd.levels[l].grid.n[1], rd.levels[l].grid.n[2], rd.levels[l].cycles,
+                rh.levels[l].cycles, rd.levels[l].passes, rh.levels[l].passes, rd.levels[l].residual,
+                rh.levels[l].residual);
+  ASSERT_EQ(rd.levels.size(), 3u);
   ASSERT_EQ(rd.levels.size(), rh.levels.size());
-  for (size_t l = 0; l < rd.levels.size(); ++l) EXPECT_NEAR(rd.levels[l].passes, rh.levels[l].passes, 8);
+  for (size_t l = 0; l < rd.levels.size(); ++l) {
+    EXPECT_EQ(rd.levels[l].cycles, rh.levels[l].cycles);
+    EXPECT_NEAR(rd.levels[l].residual, rh.levels[l].residual, 0.05f * rh.levels[l].residual + 1e-6f);
+  }
+  EXPECT_GE(rd.levels.back().cycles, 1);
   EXPECT_NEAR(rd.iso, rh.iso, 1e-3);
-  EXPECT_EQ(md.num_faces(), mh.num_faces());
+  EXPECT_NEAR(md.num_faces(), mh.num_faces(), 0.002 * mh.num_faces());
   EXPECT_NEAR(signed_volume(md), signed_volume(mh), 1e-3 * signed_volume(mh));
 }
 

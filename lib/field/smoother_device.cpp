@@ -38,7 +38,12 @@ void DeviceRelaxer::allocate(const GridSpec& g, const std::vector<float>& start)
   nvox_ = static_cast<int>(g.voxels());
   npad_ = (g.n[0] + 4) * g.n[1] * g.n[2];
   const size_t bytes = static_cast<size_t>(npad_) * J_ * sizeof(float);
-  cur_ = Buffer::from(rt_, pad_rows(start, g.n[0]));
+  if (start.empty()) {
+    cur_ = Buffer(rt_, bytes);
+    cur_.fill(rt_, 0.f);
+  } else {
+    cur_ = Buffer::from(rt_, pad_rows(start, g.n[0]));
+  }
   oth_ = Buffer(rt_, bytes);
   gx_ = static_cast<int>(div_up(g.n[0], kTileX));
   gy_ = static_cast<int>(div_up(g.n[1], kTileY));
@@ -91,7 +96,7 @@ void DeviceRelaxer::box(int mode) {
     set_args(kz, tmp_, cur_, oth_, anchor_, keep_, nx, ny, nz, j, mode);
     launch3d(rt_, kz, {size_t(gx_) * kTileX, size_t(gy_) * kTileY, size_t(nz)}, {size_t(kTileX), size_t(kTileY), 1});
   }
-  if (mode != 0) return;  // the Laplacian is read at interior columns only
+  if (mode != 0) return;  // the Laplacian and the update are read at interior columns only
   cl_kernel kh = rt_.kernel("field_smooth", "skirt_field_halo");
   const int rows = ny * nz * J_;
   set_args(kh, oth_, nx, rows);
@@ -117,6 +122,11 @@ void DeviceRelaxer::project() {
   cl_kernel k = rt_.kernel("field_smooth", "skirt_field_project");
   set_args(k, cur_, npad_, J_);
   launch1d(rt_, k, static_cast<size_t>(npad_), 256);
+}
+
+const Buffer& DeviceRelaxer::update() {
+  box(2);
+  return oth_;
 }
 
 double DeviceRelaxer::energy() {

@@ -23,7 +23,8 @@ class DeviceRelaxer {
  public:
   DeviceRelaxer(Runtime& rt, int num_joints) : rt_(rt), J_(num_joints) {}
 
-  // Uploads one level: anchor = beta * W_nn [J][voxels], keep = 1 - beta [voxels] (empty: zeros), start [J][voxels].
+  // Uploads one level: anchor = beta * W_nn [J][voxels], keep = 1 - beta [voxels] (empty: zeros), start [J][voxels]
+  // (empty: zeros, filled on the device).
   void begin(const GridSpec& g, const std::vector<float>& anchor, const std::vector<float>& keep,
              const std::vector<float>& start);
   // The same with anchor and keep already on the device in the padded layout (rows of nx + 4, the
@@ -36,6 +37,15 @@ class DeviceRelaxer {
   // One pass; returns the largest weight change (a reduction kernel, then a read-back).
   float pass();
   void project();
+  // The update one pass would make, keep * mean124(W) + anchor - W, in the padded layout (interior
+  // columns only are written); valid until the next call on this relaxer. The field is left as it is.
+  const Buffer& update();
+  // The level's buffers in the padded layout, for transfers between grids (lib/mesh's multigrid): the
+  // current field, the anchor (writable: a correction level's right-hand side) and keep.
+  Buffer& field() { return cur_; }
+  Buffer& anchor() { return anchor_; }
+  const Buffer& keep() const { return keep_; }
+  const GridSpec& grid() const { return g_; }
   double energy();              // the paper's energy of the current field
   std::vector<float> result();  // current field [J][voxels]
   // Bytes one relaxation pass must move at least: read W, anchor, keep; write W' (a fused ideal).
@@ -43,7 +53,7 @@ class DeviceRelaxer {
 
  private:
   void allocate(const GridSpec& g, const std::vector<float>& start);
-  void box(int mode);  // 0: relax cur -> oth and swap; 1: Laplacian of cur -> oth
+  void box(int mode);  // 0: relax cur -> oth and swap; 1: Laplacian of cur -> oth; 2: update of cur -> oth
   Runtime& rt_;
   int J_;
   GridSpec g_;

@@ -1,21 +1,15 @@
-// poisson.cpp: the coarse-to-fine schedule of the screened Poisson reconstruction (poisson.hpp), run by
-// the device (splat and right-hand side from kernels/mesh_poisson.cl, relaxation by field::DeviceRelaxer)
-// or by plain C++ (splat_host, poisson_rhs_host, field::relax_pass_host); then the iso-value, marching
+// poisson.cpp: the full-multigrid schedule of the screened Poisson reconstruction (poisson.hpp), run by
+// a PoissonBackend (poisson_backend.hpp: the device, or plain C++ for tests); then the iso-value, marching
 // cubes and the optional density trim, shared by both.
 #include "mesh/poisson.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <unordered_set>
 
 #include "base/clock.hpp"
 #include "base/error.hpp"
-#include "field/field_query.hpp"
-#include "field/smoother.hpp"
-#include "field/smoother_device.hpp"
-#include "mesh/poisson_device.hpp"
-#include "runtime/runtime.hpp"
+#include "mesh/poisson_backend.hpp"
 
 namespace skirt::mesh {
 namespace {
@@ -43,32 +37,26 @@ float trilinear(const field::GridSpec& g, const std::vector<float>& f, const flo
   return acc;
 }
 
-// One level's solve; returns chi. `splat` receives the level's splat when asked (the fine level's
-// weight sums give the trim densities).
-struct Backend {
-  std::function<void(const field::GridSpec&, const CellSort&, float lap_scale, float screen,
-                     const std::vector<float>& start, std::vector<float>* density)>
-      begin;
-  std::function<float(bool)> pass;
-  std::function<std::vector<float>()> result;
-};
-
-body::TriMesh run(const float* xyz, const float* normals, size_t n, const PoissonConfig& cfg, Backend& be,
+body::TriMesh run(const float* xyz, const float* normals, size_t n, const PoissonConfig& cfg, PoissonBackend& be,
                   PoissonReport* report) {
   const double t0 = now_seconds();
-  const field::GridSpec fine = poisson_fine_grid(xyz, normals, n, cfg);
-  int levels = cfg.levels;
-  if (levels == 0) {
-    const int longest = *std::max_element(fine.n.begin(), fine.n.end());
-    levels = 1;
-    while (levels < 8 && (longest >> (levels - 1)) > 16) ++levels;
-  }
-  const std::vector<field::GridSpec> grids = field::smoother_grids(fine, levels);
+  int levels = 1;
+  const field::GridSpec fine = poisson_fine_grid(xyz, normals, n, cfg, &levels);
+  const std::vector<field::GridSpec> grids = poisson_grids(fine, levels);
+  PoissonReport rep;
+  // Runs f and adds its time (device work included when profiling) to acc.
+  auto timed = [&](double& acc, auto&& f) {
+    const double t = now_seconds();
+    f();
+    if (cfg.profile) be.wait();
+    acc += now_seconds() - t;
+  };
   std::vector<CellSort> sorts;
-  for (const auto& g : grids) sorts.push_back(sort_into_cells(g, xyz, normals, n));
+  timed(rep.seconds_sort, [&] {
+    for (const auto& g : grids) sorts.push_back(sort_into_cells(g, xyz, normals, n));
+  });
   // Area per sample: occupied cells * h^2 / 1.5 (a plane crosses 1.5 cells per h^2 on average over
   // orientations), on the finest grid whose occupied cells hold 2 samples or more on average.
-  PoissonReport rep;
   {
     size_t l = 0;
     for (size_t k = 0; k < grids.size(); ++k)
@@ -76,56 +64,100 @@ body::TriMesh run(const float* xyz, const float* normals, size_t n, const Poisso
     const float h = level_h(grids[l]);
     rep.sample_area = static_cast<float>(sorts[l].occupied * double(h) * h / 1.5 / double(n));
   }
-  std::vector<float> chi, density;
+  std::vector<float> density;
+  timed(rep.seconds_inputs, [&] {
+    for (size_t l = 0; l < grids.size(); ++l) {
+      const float h = level_h(grids[l]);
+      be.setup(static_cast<int>(l), grids[l], sorts[l], kBoxLap * rep.sample_area / h,
+               kBoxLap * cfg.screening * rep.sample_area / h,
+               l + 1 == grids.size() && cfg.trim > 0.f ? &density : nullptr);
+    }
+  });
+  rep.levels.resize(grids.size());
+  for (size_t l = 0; l < grids.size(); ++l) rep.levels[l].grid = grids[l];
+  auto relax = [&](int l, int passes) {
+    timed(rep.seconds_relax, [&] { be.relax(l, passes); });
+    rep.levels[l].passes += passes;
+  };
+  // The coarsest grid: Jacobi passes until the change falls below the tolerance.
+  auto coarse_solve = [&] {
+    PoissonLevel& lv = rep.levels[0];
+    for (int p = 1; p <= cfg.max_passes; ++p) {
+      if (p % cfg.check_every != 0 && p != cfg.max_passes) {
+        relax(0, 1);
+        continue;
+      }
+      timed(rep.seconds_relax, [&] { lv.last_change = be.relax_checked(0); });
+      ++lv.passes;
+      if (lv.last_change < cfg.tolerance) break;
+    }
+  };
+  // Coarse grids scale the equation by their h^2 (the box Laplacian is 1.008 h^2 lap).
+  std::vector<float> scale(grids.size(), 1.f);
+  for (size_t l = 1; l < grids.size(); ++l) {
+    const float r = level_h(grids[l - 1]) / level_h(grids[l]);
+    scale[l] = r * r;
+  }
+  std::function<void(int)> vcycle = [&](int l) {
+    if (l == 0) return coarse_solve();
+    relax(l, cfg.smooth_passes);
+    timed(rep.seconds_transfer, [&] { be.restrict_to_coarser(l, scale[l]); });
+    vcycle(l - 1);
+    timed(rep.seconds_transfer, [&] { be.prolong_from_coarser(l, true); });
+    relax(l, cfg.smooth_passes);
+  };
+  auto relative_residual = [&](int l, double rhs) {
+    double r = 0.0;
+    timed(rep.seconds_transfer, [&] { r = be.residual_sq(l); });
+    return static_cast<float>(rhs > 0.0 ? std::sqrt(r / rhs) : 0.0);
+  };
   for (size_t l = 0; l < grids.size(); ++l) {
     const double tl = now_seconds();
-    const field::GridSpec& g = grids[l];
-    const bool last = l + 1 == grids.size();
-    const float h = level_h(g);
-    const float lap_scale = kBoxLap * rep.sample_area / h;
-    const float screen = kBoxLap * cfg.screening * rep.sample_area / h;
-    std::vector<float> start =
-        l == 0 ? std::vector<float>(g.voxels(), 0.f) : field::resample_field_host(grids[l - 1], 1, chi, g);
-    be.begin(g, sorts[l], lap_scale, screen, start, last && cfg.trim > 0.f ? &density : nullptr);
-    PoissonLevel lv;
-    lv.grid = g;
-    int cap = cfg.max_passes;
-    if (cfg.fine_passes > 0) {
-      const int up = static_cast<int>(std::min<size_t>(grids.size() - 1 - l, 20));
-      cap = static_cast<int>(std::min<long long>(cap, static_cast<long long>(cfg.fine_passes) << up));
+    const int li = static_cast<int>(l);
+    PoissonLevel& lv = rep.levels[l];
+    double rhs = 0.0;
+    timed(rep.seconds_transfer, [&] { rhs = be.rhs_sq(li); });
+    if (l == 0) {
+      coarse_solve();
+    } else {  // full multigrid: start from the coarser level's solution, then V-cycles
+      timed(rep.seconds_transfer, [&] { be.prolong_from_coarser(li, false); });
+      for (int c = 0; c < cfg.max_cycles; ++c) {
+        vcycle(li);
+        ++lv.cycles;
+        lv.residual = relative_residual(li, rhs);
+        if (lv.residual <= cfg.residual_tolerance) break;
+      }
     }
-    int p = 0;
-    while (p < cap) {
-      ++p;
-      const bool check = p % cfg.check_every == 0 || p == cap;
-      const float c = be.pass(check);
-      if (check) lv.last_change = c;
-      if (check && c < cfg.tolerance) break;
-    }
-    lv.passes = p;
-    chi = be.result();
+    if (l == 0) lv.residual = relative_residual(0, rhs);
+    be.wait();
     lv.seconds = now_seconds() - tl;
-    rep.levels.push_back(lv);
   }
+  std::vector<float> chi;
+  timed(rep.seconds_read, [&] { chi = be.result(levels - 1); });
   rep.seconds_solve = now_seconds() - t0;
   const double t1 = now_seconds();
-  double iso = 0.0;
-  for (size_t i = 0; i < n; ++i) iso += trilinear(fine, chi, xyz + 3 * i);
-  rep.iso = static_cast<float>(iso / static_cast<double>(n));
-  body::ScalarGrid sg;
-  sg.nx = fine.n[0];
-  sg.ny = fine.n[1];
-  sg.nz = fine.n[2];
-  for (int k = 0; k < 3; ++k) sg.origin[k] = fine.lo[k];
-  sg.h = fine.spacing(0);
-  sg.values.resize(chi.size());
-  for (size_t v = 0; v < chi.size(); ++v) sg.values[v] = chi[v] - rep.iso;
-  // The border voxels must be outside for a closed surface; a margin of empty cells keeps them so.
-  body::TriMesh mesh = body::marching_cubes(sg);
+  body::TriMesh mesh;
+  timed(rep.seconds_marching, [&] {
+    double iso = 0.0;
+    for (size_t i = 0; i < n; ++i) iso += trilinear(fine, chi, xyz + 3 * i);
+    rep.iso = static_cast<float>(iso / static_cast<double>(n));
+    body::ScalarGrid sg;
+    sg.nx = fine.n[0];
+    sg.ny = fine.n[1];
+    sg.nz = fine.n[2];
+    for (int k = 0; k < 3; ++k) sg.origin[k] = fine.lo[k];
+    sg.h = fine.spacing(0);
+    sg.values.resize(chi.size());
+    for (size_t v = 0; v < chi.size(); ++v) sg.values[v] = chi[v] - rep.iso;
+    // The border voxels must be outside for a closed surface; a margin of empty cells keeps them so.
+    mesh = body::marching_cubes(sg);
+  });
   if (cfg.trim > 0.f) {
-    std::vector<float> vd(mesh.num_vertices());
-    for (int i = 0; i < mesh.num_vertices(); ++i) vd[i] = trilinear(fine, density, mesh.v.data() + 3 * i);
-    rep.trimmed_faces = trim_by_density(mesh, vd, cfg.trim);
+    timed(rep.seconds_trim, [&] {
+      std::vector<float> vd(mesh.num_vertices());
+      for (int i = 0; i < mesh.num_vertices(); ++i) vd[i] = trilinear(fine, density, mesh.v.data() + 3 * i);
+      rep.trimmed_faces = trim_by_density(mesh, vd, cfg.trim);
+    });
   }
   rep.seconds_extract = now_seconds() - t1;
   rep.seconds = now_seconds() - t0;
@@ -163,48 +195,18 @@ int trim_by_density(body::TriMesh& m, const std::vector<float>& vertex_density, 
 
 body::TriMesh poisson_reconstruct(Runtime& rt, const float* xyz, const float* normals, size_t n,
                                   const PoissonConfig& cfg, PoissonReport* report) {
-  field::DeviceRelaxer relax(rt, 1);
-  Backend be;
-  be.begin = [&](const field::GridSpec& g, const CellSort& s, float lap_scale, float screen,
-                 const std::vector<float>& start, std::vector<float>* density) {
-    Buffer splat = splat_device_buffer(rt, g, s);
-    Buffer anchor, keep;
-    poisson_rhs_device(rt, g, splat, lap_scale, screen, anchor, keep);
-    relax.begin_device(g, std::move(anchor), std::move(keep), start);
-    if (density) {
-      density->resize(g.voxels());
-      splat.read(rt, density->data(), g.voxels() * sizeof(float), 3 * g.voxels() * sizeof(float));
-    }
-  };
-  be.pass = [&](bool check) {
-    if (check) return relax.pass();
-    relax.relax_async();
-    return -1.f;
-  };
-  be.result = [&]() { return relax.result(); };
-  return run(xyz, normals, n, cfg, be, report);
+  int levels = 1;
+  poisson_fine_grid(xyz, normals, n, cfg, &levels);
+  const std::unique_ptr<PoissonBackend> be = make_device_backend(rt, levels);
+  return run(xyz, normals, n, cfg, *be, report);
 }
 
 body::TriMesh poisson_reconstruct_host(const float* xyz, const float* normals, size_t n, const PoissonConfig& cfg,
                                        PoissonReport* report) {
-  field::GridSpec grid;
-  std::vector<float> anchor, keep, chi, tmp;
-  Backend be;
-  be.begin = [&](const field::GridSpec& g, const CellSort& s, float lap_scale, float screen,
-                 const std::vector<float>& start, std::vector<float>* density) {
-    grid = g;
-    const std::vector<float> splat = splat_host(g, s);
-    poisson_rhs_host(g, splat, lap_scale, screen, anchor, keep);
-    chi = start;
-    if (density) density->assign(splat.begin() + 3 * g.voxels(), splat.end());
-  };
-  be.pass = [&](bool) {
-    const float d = field::relax_pass_host(grid, 1, chi, anchor, keep, tmp);
-    chi.swap(tmp);
-    return d;
-  };
-  be.result = [&]() { return chi; };
-  return run(xyz, normals, n, cfg, be, report);
+  int levels = 1;
+  poisson_fine_grid(xyz, normals, n, cfg, &levels);
+  const std::unique_ptr<PoissonBackend> be = make_host_backend(levels);
+  return run(xyz, normals, n, cfg, *be, report);
 }
 
 }  // namespace skirt::mesh

@@ -13,7 +13,8 @@
 
 namespace skirt::mesh {
 
-field::GridSpec poisson_fine_grid(const float* xyz, const float* normals, size_t n, const PoissonConfig& cfg) {
+field::GridSpec poisson_fine_grid(const float* xyz, const float* normals, size_t n, const PoissonConfig& cfg,
+                                  int* level_count) {
   require(n >= 4, ErrorCode::kInvalidArgument, "poisson: need at least 4 points, got " + std::to_string(n));
   require(xyz != nullptr, ErrorCode::kInvalidArgument, "poisson: no point positions");
   require(normals != nullptr, ErrorCode::kInvalidArgument,
@@ -27,9 +28,11 @@ field::GridSpec poisson_fine_grid(const float* xyz, const float* normals, size_t
   require(cfg.margin >= 3 && cfg.margin <= 64, ErrorCode::kInvalidArgument, "poisson: margin must be in [3, 64]");
   require(cfg.levels >= 0 && cfg.levels <= 8, ErrorCode::kInvalidArgument, "poisson: levels must be in [0, 8]");
   require(std::isfinite(cfg.tolerance) && cfg.tolerance >= 0.f && cfg.max_passes >= 1 && cfg.check_every >= 1 &&
-              cfg.fine_passes >= 0,
+              std::isfinite(cfg.residual_tolerance) && cfg.residual_tolerance >= 0.f && cfg.max_cycles >= 1 &&
+              cfg.smooth_passes >= 1,
           ErrorCode::kInvalidArgument,
-          "poisson: tolerance >= 0, max_passes >= 1, check_every >= 1 and fine_passes >= 0 required");
+          "poisson: tolerance, residual_tolerance >= 0, max_passes, check_every, max_cycles, smooth_passes >= 1 "
+          "required");
   require(std::isfinite(cfg.trim) && cfg.trim >= 0.f && cfg.trim < 1.f, ErrorCode::kInvalidArgument,
           "poisson: trim must be in [0, 1)");
   float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -49,11 +52,27 @@ field::GridSpec poisson_fine_grid(const float* xyz, const float* normals, size_t
   const float ext = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
   require(ext > 0.f, ErrorCode::kInvalidArgument, "poisson: all points are equal (the cloud has no extent)");
   const float h = cfg.resolution > 0 ? ext / static_cast<float>(cfg.resolution) : cfg.cell;
+  int cells[3];
+  for (int k = 0; k < 3; ++k)
+    cells[k] = std::max(static_cast<int>(std::ceil((hi[k] - lo[k]) / h - 1e-4f)), 0) + 2 * cfg.margin;
+  int levels = cfg.levels;
+  if (levels == 0) {
+    const int longest = std::max({cells[0], cells[1], cells[2]});
+    levels = 1;
+    while (levels < 8 && (longest >> (levels - 1)) > 16) ++levels;
+    // Every axis of the coarsest grid keeps at least 8 cells, twice the 124-neighbour stencil's width: on
+    // coarser ones the replicated border dominates the stencil and the V-cycles stop converging (on a
+    // person at 5 mm, a 6x12x6 coarsest grid diverges, 11x23x11 converges by ~10x per cycle). Rounding
+    // the counts up then adds at most an eighth.
+    const int shortest = std::min({cells[0], cells[1], cells[2]});
+    while (levels > 1 && shortest < (8 << (levels - 1))) --levels;
+  }
+  if (level_count) *level_count = levels;
+  const int unit = 1 << (levels - 1);  // cells per axis are multiples of it, so the coarser grids nest
   field::GridSpec g;
   double voxels = 1.0;
   for (int k = 0; k < 3; ++k) {
-    const int cells = static_cast<int>(std::ceil((hi[k] - lo[k]) / h - 1e-4f)) + 2 * cfg.margin;
-    g.n[k] = std::max(cells, 1) + 1;
+    g.n[k] = (cells[k] + unit - 1) / unit * unit + 1;
     voxels *= g.n[k];
     const float c = 0.5f * (lo[k] + hi[k]), half = 0.5f * h * static_cast<float>(g.n[k] - 1);
     g.lo[k] = c - half;
