@@ -1,16 +1,18 @@
 // bench_mesh.cpp: screened Poisson reconstruction (mesh::poisson_reconstruct) on a person-sized cloud:
 // the PLY in SKIRT_BENCH_MESH_PLY (points with normals; bench/bench_mesh_vs_open3d.py passes a built-in
 // long-dress scan frame and a sparser subset of it), else one long-dress scan synthesised here. One
-// benchmark per grid cell (SKIRT_BENCH_MESH_CELLS, metres, comma-separated; default 0.005,0.0075),
-// timed manually around the whole call (input checks to marching cubes); counters give the mesh size,
-// the solve/extract split, the V-cycles and passes on the fine level and the time of each phase (the last
-// iteration is run with PoissonConfig::profile, which waits for the device after every step). With
-// SKIRT_BENCH_MESH_OUT set, the mesh of the last iteration is written there as mesh_<cell in mm>mm.ply for
-// the distance measurements. SKIRT_BENCH_MESH_RTOL, SKIRT_BENCH_MESH_SMOOTH, SKIRT_BENCH_MESH_CYCLES,
+// benchmark per grid cell (SKIRT_BENCH_MESH_CELLS, metres, comma-separated; default 0.004,0.005),
+// timed manually around the whole call (input checks to marching cubes) after an untimed warm-up on a
+// small part of the cloud (which builds the kernels); counters give the mesh size,
+// the solve/extract split, the V-cycles and passes on the fine level and the time of each phase (from
+// one more, untimed call with PoissonConfig::profile, which waits for the device after every step). With
+// SKIRT_BENCH_MESH_OUT set, the mesh of that call is written there as mesh_<cell in mm>mm.ply for the
+// distance measurements. SKIRT_BENCH_MESH_RTOL, SKIRT_BENCH_MESH_SMOOTH, SKIRT_BENCH_MESH_CYCLES,
 // SKIRT_BENCH_MESH_LEVELS and SKIRT_BENCH_MESH_SCREENING override residual_tolerance, smooth_passes,
 // max_cycles, levels and screening (to study them).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -57,6 +59,13 @@ void BM_poisson(benchmark::State& state, float cell) {
   if (const char* e = std::getenv("SKIRT_BENCH_MESH_SCREENING")) cfg.screening = std::stof(e);
   mesh::PoissonReport rep;
   body::TriMesh m;
+  {  // untimed warm-up on a small part of the cloud: the kernels are built (or loaded) on first use
+    mesh::PoissonConfig w = cfg;
+    w.cell = 0.f;
+    w.resolution = 32;
+    const size_t n = std::min<size_t>(d.num_points(), 2000);
+    mesh::poisson_reconstruct(bench::rt(), d.positions.data(), d.normals.data(), n, w);
+  }
   for (auto _ : state) {
     const auto t0 = bench::Clock::now();
     m = mesh::poisson_reconstruct(bench::rt(), d.positions.data(), d.normals.data(), d.num_points(), cfg, &rep);
@@ -97,7 +106,7 @@ void BM_poisson(benchmark::State& state, float cell) {
 
 int register_all() {
   const char* e = std::getenv("SKIRT_BENCH_MESH_CELLS");
-  std::stringstream ss(e ? e : "0.005,0.0075");
+  std::stringstream ss(e ? e : "0.004,0.005");
   std::string item;
   while (std::getline(ss, item, ',')) {
     const float cell = std::stof(item);

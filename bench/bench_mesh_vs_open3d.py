@@ -2,17 +2,23 @@
 """bench_mesh_vs_open3d.py: skirt's screened Poisson reconstruction against Open3D's
 create_from_point_cloud_poisson on the same clouds, in one run.
 
-Usage: bench_mesh_vs_open3d.py DATASET_FRAME.ply BENCH_MESH_BINARY OUT_DIR [--subset N]
+Usage: bench_mesh_vs_open3d.py DATASET_FRAME.ply BENCH_MESH_BINARY OUT_DIR [--subset N] [--runs R]
+       [--cells 0.004,0.005] [--depths 8,9]
 
 Clouds: the given scan frame (points with outward normals, e.g. a `skirt synth --outfit long_dress`
 frame) and a random subset of N of its points (default 10000: the density of a sparse prediction).
-For each cloud: skirt (bench_mesh, Google Benchmark JSON, at 5 and 7.5 mm cells) and Open3D (depth 8
-and 9, its defaults otherwise: width 0, scale 1.1, linear_fit off, all threads), each timed; then for
-every mesh the distances to the ground-truth scan points (always the full frame):
+Each cloud is reconstructed R times (default 3), the methods interleaved so that a change of machine load
+hits all of them: skirt (bench_mesh, one timed call per cell after an untimed warm-up; default 4 and 5 mm
+cells, skirt's other defaults) and Open3D (depth 8 and 9, its defaults otherwise: width 0, scale 1.1,
+linear_fit off, all threads); the table gives the median wall time. Then, for every mesh, the distances
+to the ground-truth scan points (always the full frame), in mm:
   scan -> mesh: each scan point's distance to the mesh surface (Open3D RaycastingScene, exact),
-  mesh -> scan: 100,000 points sampled uniformly on the mesh, each one's distance to the nearest scan point,
-and their mean (the symmetric distance), in mm. Needs open3d and numpy (bench/mesh_venv.sh).
-Writes OUT_DIR/bench_mesh_vs_open3d.json and prints a Markdown table.
+  mesh -> scan: each mesh vertex's distance to the nearest scan point,
+  mesh (area) -> scan: the same for 200,000 points sampled uniformly on the mesh's area (vertices follow
+    the tessellation: an adaptive one puts few of them where the surface is made up between samples),
+mean and 90th percentile of each, and the symmetric mean (scan -> mesh + mesh vertex -> scan) / 2.
+Needs open3d and numpy (bench/mesh_venv.sh). Writes OUT_DIR/bench_mesh_vs_open3d.json and prints a
+Markdown table.
 """
 import json
 import os
@@ -31,65 +37,56 @@ def read_cloud(path):
     return pc
 
 
-def distances(mesh, scan_pts):
-    """Distances in mm between a mesh and the ground-truth scan points, both ways:
-    scan -> mesh: each scan point's distance to the mesh surface (RaycastingScene, exact);
-    mesh -> scan: each mesh vertex's distance to the nearest scan point (KD-tree).
-    Returns mean and 90th percentile of each, and their symmetric mean."""
+def distances(mesh, scan_pts, area_samples=200000):
     t = o3d.t.geometry.TriangleMesh.from_legacy(mesh)
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(t)
     s2m = scene.compute_distance(o3d.core.Tensor(scan_pts.astype(np.float32))).numpy()
     scan = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(scan_pts))
-    verts = o3d.geometry.PointCloud(mesh.vertices)
-    m2s = np.asarray(verts.compute_point_cloud_distance(scan))
-    return {"scan_to_mesh_mm": 1e3 * float(s2m.mean()), "scan_to_mesh_p90_mm": 1e3 * float(np.percentile(s2m, 90)),
-            "mesh_to_scan_mm": 1e3 * float(m2s.mean()), "mesh_to_scan_p90_mm": 1e3 * float(np.percentile(m2s, 90)),
-            "symmetric_mm": 0.5e3 * float(s2m.mean() + m2s.mean())}
+    m2s = np.asarray(o3d.geometry.PointCloud(mesh.vertices).compute_point_cloud_distance(scan))
+    o3d.utility.random.seed(1)
+    area = np.asarray(mesh.sample_points_uniformly(number_of_points=area_samples).compute_point_cloud_distance(scan))
+    mm = lambda x: 1e3 * float(x)
+    return {"scan_to_mesh_mm": mm(s2m.mean()), "scan_to_mesh_p90_mm": mm(np.percentile(s2m, 90)),
+            "mesh_to_scan_mm": mm(m2s.mean()), "mesh_to_scan_p90_mm": mm(np.percentile(m2s, 90)),
+            "area_to_scan_mm": mm(area.mean()), "area_to_scan_p90_mm": mm(np.percentile(area, 90)),
+            "symmetric_mm": 0.5 * (mm(s2m.mean()) + mm(m2s.mean()))}
 
 
 def watertight(mesh):
     return bool(mesh.is_edge_manifold(allow_boundary_edges=False) and mesh.is_watertight())
 
 
-def run_skirt(binary, ply, out_dir, cells):
-    env = dict(os.environ, SKIRT_BENCH_MESH_PLY=ply, SKIRT_BENCH_MESH_OUT=out_dir,
-               SKIRT_BENCH_MESH_CELLS=",".join(str(c) for c in cells))
-    res = subprocess.run([binary, "--benchmark_format=json", "--benchmark_repetitions=3",
-                          "--benchmark_report_aggregates_only=true"], env=env, check=True, capture_output=True,
-                         text=True)
-    js = json.loads(res.stdout)
-    with open(os.path.join(out_dir, "bench_mesh.json"), "w") as f:
-        f.write(res.stdout)
-    rows = []
-    for c in cells:
-        tag = f"cell_mm:{str(c * 1000)[:4]}"
-        med = [b for b in js["benchmarks"] if tag in b["name"] and b.get("aggregate_name") == "median"]
-        if not med:
-            med = [b for b in js["benchmarks"] if tag in b["name"]]
-        b = med[0]
-        mesh = o3d.io.read_triangle_mesh(os.path.join(out_dir, f"mesh_{c * 1000:g}mm.ply"))
-        rows.append((f"skirt, {c * 1000:g} mm cells", b["real_time"] / 1e3, mesh))
-    return rows
+def run_skirt(binary, ply, out_dir, cell):
+    """One timed call of bench_mesh at `cell` (metres): (seconds, mesh, counters)."""
+    env = dict(os.environ, SKIRT_BENCH_MESH_PLY=ply, SKIRT_BENCH_MESH_OUT=out_dir, SKIRT_BENCH_MESH_CELLS=str(cell))
+    res = subprocess.run([binary, "--benchmark_format=json", "--benchmark_min_time=0"], env=env, check=True,
+                         capture_output=True, text=True)
+    b = json.loads(res.stdout)["benchmarks"][0]
+    mesh = o3d.io.read_triangle_mesh(os.path.join(out_dir, f"mesh_{cell * 1000:g}mm.ply"))
+    keep = ("fine_voxels", "levels", "fine_cycles", "fine_residual", "sort_s", "inputs_s", "relax_s", "transfer_s",
+            "read_s", "marching_s")
+    return b["real_time"] / 1e3, mesh, {k: b[k] for k in keep if k in b}
 
 
-def run_open3d(pc, depths, reps=3):
-    rows = []
-    for d in depths:
-        times = []
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            mesh, dens = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(pc, depth=d)
-            times.append(time.perf_counter() - t0)
-        rows.append((f"Open3D {o3d.__version__}, depth {d}", float(np.median(times)), mesh))
-    return rows
+def run_open3d(pc, depth):
+    t0 = time.perf_counter()
+    mesh, _ = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(pc, depth=depth)
+    return time.perf_counter() - t0, mesh
+
+
+def arg(name, default):
+    return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
 
 
 def main():
     if len(sys.argv) < 4:
         sys.exit(__doc__)
-    frame, binary, out = sys.argv[1], sys.argv[2], sys.argv[3]
-    subset = int(sys.argv[sys.argv.index("--subset") + 1]) if "--subset" in sys.argv else 10000
+    frame, binary, out = sys.argv[1], os.path.abspath(sys.argv[2]), sys.argv[3]
+    subset = int(arg("--subset", "10000"))
+    runs = int(arg("--runs", "3"))
+    cells = [float(c) for c in arg("--cells", "0.004,0.005").split(",")]
+    depths = [int(d) for d in arg("--depths", "8,9").split(",")]
     os.makedirs(out, exist_ok=True)
     full = read_cloud(frame)
     scan_pts = np.asarray(full.points)
@@ -103,21 +100,37 @@ def main():
                            (f"subset ({len(idx)} points)", sub, os.path.abspath(sub_path))]:
         cdir = os.path.join(out, "full" if pc is full else "subset")
         os.makedirs(cdir, exist_ok=True)
-        rows = run_skirt(os.path.abspath(binary), path, cdir, [0.005, 0.0075]) + run_open3d(pc, [8, 9])
-        for label, secs, mesh in rows:
-            s2m, m2s, p99 = distances(mesh, scan_pts)
-            results.append({"cloud": name, "method": label, "seconds": secs, "vertices": len(mesh.vertices),
-                            "faces": len(mesh.triangles), "scan_to_mesh_mm": s2m, "mesh_to_scan_mm": m2s,
-                            "symmetric_mm": 0.5 * (s2m + m2s), "scan_to_mesh_p99_mm": p99,
-                            "watertight": watertight(mesh)})
+        times, meshes, extra = {}, {}, {}
+        for r in range(runs):
+            for c in cells:
+                label = f"skirt, {c * 1000:g} mm cells"
+                secs, meshes[label], extra[label] = run_skirt(binary, path, cdir, c)
+                times.setdefault(label, []).append(secs)
+            for d in depths:
+                label = f"Open3D {o3d.__version__}, depth {d}"
+                secs, meshes[label] = run_open3d(pc, d)
+                times.setdefault(label, []).append(secs)
+            print(f"{name}, run {r + 1}/{runs}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items()),
+                  file=sys.stderr, flush=True)
+        for label, mesh in meshes.items():
+            row = {"cloud": name, "method": label, "seconds": float(np.median(times[label])),
+                   "seconds_runs": times[label], "vertices": len(mesh.vertices), "faces": len(mesh.triangles),
+                   "watertight": watertight(mesh)}
+            row.update(distances(mesh, scan_pts))
+            if label in extra:
+                row["skirt"] = extra[label]
+            results.append(row)
     with open(os.path.join(out, "bench_mesh_vs_open3d.json"), "w") as f:
-        json.dump({"open3d": o3d.__version__, "threads": os.cpu_count(), "results": results}, f, indent=1)
-    print("| cloud | method | time (s) | faces | scan->mesh (mm) | mesh->scan (mm) | symmetric (mm) | "
-          "scan->mesh p99 (mm) | watertight |")
-    print("|---|---|---|---|---|---|---|---|---|")
+        json.dump({"open3d": o3d.__version__, "threads": os.cpu_count(), "runs": runs, "results": results}, f,
+                  indent=1)
+    print(f"Median of {runs} runs (wall time); distances to the full scan in mm.\n")
+    print("| cloud | method | time (s) | faces | scan->mesh mean | p90 | mesh vertex->scan mean | p90 | "
+          "symmetric | mesh area->scan mean | p90 | watertight |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
-        print(f"| {r['cloud']} | {r['method']} | {r['seconds']:.2f} | {r['faces']} | {r['scan_to_mesh_mm']:.2f} | "
-              f"{r['mesh_to_scan_mm']:.2f} | {r['symmetric_mm']:.2f} | {r['scan_to_mesh_p99_mm']:.2f} | "
+        print(f"| {r['cloud']} | {r['method']} | {r['seconds']:.2f} | {r['faces']} | {r['scan_to_mesh_mm']:.3f} | "
+              f"{r['scan_to_mesh_p90_mm']:.3f} | {r['mesh_to_scan_mm']:.2f} | {r['mesh_to_scan_p90_mm']:.2f} | "
+              f"{r['symmetric_mm']:.3f} | {r['area_to_scan_mm']:.2f} | {r['area_to_scan_p90_mm']:.2f} | "
               f"{'yes' if r['watertight'] else 'no'} |")
 
 

@@ -1,40 +1,18 @@
 // mesh_poisson.cl: the grid inputs of the screened Poisson reconstruction (lib/mesh/poisson.cpp); the
 // solve itself is the field smoother's relaxation (field_smooth.cl) on one channel.
 // Grids are x fastest, voxel centres at lo + i * sp per axis; a cell (i, j, k) spans voxels i..i+1.
-// Points arrive sorted by cell (6 floats each: x y z nx ny nz) with cell_start[c] .. cell_start[c + 1].
 
-// Trilinear splat by gathering: one work-item per voxel sums w * (n, 1) over the points of the (up to)
-// 8 cells touching it, w the trilinear weight of the point at this voxel. out is [4][nvox]: the vector
-// field's x, y, z channels and the weight sum (sample density). Deterministic (no atomics).
-__kernel void skirt_mesh_splat(__global const float* pts, __global const int* cell_start, const float lox,
-                               const float loy, const float loz, const float isx, const float isy, const float isz,
-                               const int nx, const int ny, const int nz, __global float* out) {
-  const int x = get_global_id(0), y = get_global_id(1), z = get_global_id(2);
-  if (x >= nx || y >= ny || z >= nz) return;
-  const int cx = nx - 1, cy = ny - 1;
-  float vx = 0.f, vy = 0.f, vz = 0.f, d = 0.f;
-  for (int k = max(z - 1, 0); k <= min(z, nz - 2); ++k)
-    for (int j = max(y - 1, 0); j <= min(y, ny - 2); ++j)
-      for (int i = max(x - 1, 0); i <= min(x, nx - 2); ++i) {
-        const int c = (k * cy + j) * cx + i;
-        const int e = cell_start[c + 1];
-        for (int p = cell_start[c]; p < e; ++p) {
-          __global const float* q = pts + 6 * (size_t)p;
-          const float wx = fmax(1.f - fabs((q[0] - lox) * isx - (float)x), 0.f);
-          const float wy = fmax(1.f - fabs((q[1] - loy) * isy - (float)y), 0.f);
-          const float wz = fmax(1.f - fabs((q[2] - loz) * isz - (float)z), 0.f);
-          const float w = wx * wy * wz;
-          vx += w * q[3];
-          vy += w * q[4];
-          vz += w * q[5];
-          d += w;
-        }
-      }
-  const size_t nvox = (size_t)nx * ny * nz, v = ((size_t)z * ny + y) * nx + x;
-  out[v] = vx;
-  out[nvox + v] = vy;
-  out[2 * nvox + v] = vz;
-  out[3 * nvox + v] = d;
+// Scatters the splat's non-zero voxels (summed on the host, unique indices: no two work-items write one
+// voxel) into out [4][nvox], zeroed before: the vector field's x, y, z channels and the weight sum.
+__kernel void skirt_mesh_splat_scatter(__global const uint* voxel, __global const float* value, const int count,
+                                       const uint nvox, __global float* out) {
+  const int i = get_global_id(0);
+  SKIRT_GUARD(i, count);
+  const size_t v = voxel[i];
+  out[v] = value[4 * i];
+  out[nvox + v] = value[4 * i + 1];
+  out[2 * (size_t)nvox + v] = value[4 * i + 2];
+  out[3 * (size_t)nvox + v] = value[4 * i + 3];
 }
 
 // The relaxation's inputs for  lap(chi) = div(V) + a * chi  (the screened equation) in the smoother's

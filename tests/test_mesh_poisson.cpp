@@ -99,9 +99,12 @@ TEST(MeshPoisson, SplatKernelMatchesHost) {
   PoissonConfig cfg;
   cfg.resolution = 23;
   const field::GridSpec g = poisson_fine_grid(c.p.data(), c.n.data(), c.size(), cfg);
-  const CellSort s = sort_into_cells(g, c.p.data(), c.n.data(), c.size());
-  EXPECT_EQ(s.cell_start.back(), 3000);
-  const std::vector<float> dev = splat_device(test::runtime(), g, s), host = splat_host(g, s);
+  const SplatEntries e = splat_entries(g, c.p.data(), c.n.data(), c.size());
+  EXPECT_GT(e.occupied, 100);
+  EXPECT_LE(e.voxel.size(), 8u * 3000u);
+  for (size_t i = 1; i < e.voxel.size(); ++i) ASSERT_LT(e.voxel[i - 1], e.voxel[i]);
+  const std::vector<float> dev = splat_device(test::runtime(), g, e),
+                           host = splat_host(g, c.p.data(), c.n.data(), c.size());
   ASSERT_EQ(dev.size(), host.size());
   double total = 0.0, maxd = 0.0;
   for (size_t i = 0; i < dev.size(); ++i) maxd = std::max(maxd, double(std::fabs(dev[i] - host[i])));
@@ -116,8 +119,8 @@ TEST(MeshPoisson, RhsKernelMatchesHost) {
   cfg.resolution = 19;
   Runtime& rt = test::runtime();
   const field::GridSpec g = poisson_fine_grid(c.p.data(), c.n.data(), c.size(), cfg);
-  const CellSort s = sort_into_cells(g, c.p.data(), c.n.data(), c.size());
-  Buffer splat = splat_device_buffer(rt, g, s);
+  const SplatEntries e = splat_entries(g, c.p.data(), c.n.data(), c.size());
+  Buffer splat = splat_device_buffer(rt, g, e);
   Buffer anchor, keep;
   poisson_rhs_device(rt, g, splat, 0.37f, 2.5f, anchor, keep);
   const std::vector<float> da = field::unpad_rows(anchor.to_vector(rt), g.n[0]);

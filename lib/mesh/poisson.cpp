@@ -51,9 +51,9 @@ body::TriMesh run(const float* xyz, const float* normals, size_t n, const Poisso
     if (cfg.profile) be.wait();
     acc += now_seconds() - t;
   };
-  std::vector<CellSort> sorts;
+  std::vector<SplatEntries> sorts;
   timed(rep.seconds_sort, [&] {
-    for (const auto& g : grids) sorts.push_back(sort_into_cells(g, xyz, normals, n));
+    for (const auto& g : grids) sorts.push_back(splat_entries(g, xyz, normals, n));
   });
   // Area per sample: occupied cells * h^2 / 1.5 (a plane crosses 1.5 cells per h^2 on average over
   // orientations), on the finest grid whose occupied cells hold 2 samples or more on average.
@@ -68,7 +68,7 @@ body::TriMesh run(const float* xyz, const float* normals, size_t n, const Poisso
   timed(rep.seconds_inputs, [&] {
     for (size_t l = 0; l < grids.size(); ++l) {
       const float h = level_h(grids[l]);
-      be.setup(static_cast<int>(l), grids[l], sorts[l], kBoxLap * rep.sample_area / h,
+      be.setup(static_cast<int>(l), grids[l], sorts[l], xyz, normals, n, kBoxLap * rep.sample_area / h,
                kBoxLap * cfg.screening * rep.sample_area / h,
                l + 1 == grids.size() && cfg.trim > 0.f ? &density : nullptr);
     }

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "body/mesh_marching_cubes.hpp"
@@ -28,11 +29,11 @@ class Runtime;
 namespace skirt::mesh {
 
 struct PoissonConfig {
-  float cell = 0.005f;    // fine grid spacing in the points' units (metres on a person) ...
-  int resolution = 0;     // ... or, when > 0, the number of cells along the cloud's longest side
-  float screening = 4.f;  // alpha (>= 0): how strongly the surface is held to the samples
-  int margin = 6;         // empty cells around the cloud's bounding box on each side (>= 3)
-  int levels = 0;         // grids in the multigrid chain; 0: until the coarsest is about 16 cells long or 8 cells thin
+  float cell = 0.005f;     // fine grid spacing in the points' units (metres on a person) ...
+  int resolution = 0;      // ... or, when > 0, the number of cells along the cloud's longest side
+  float screening = 64.f;  // alpha (>= 0): how strongly the surface is held to the samples
+  int margin = 6;          // empty cells around the cloud's bounding box on each side (>= 3)
+  int levels = 0;          // grids in the multigrid chain; 0: until the coarsest is about 16 cells long or 8 cells thin
   float residual_tolerance = 2e-3f;  // a level's V-cycles stop at |r| <= this * |b| (L2 norms over voxels)
   int max_cycles = 8;                // V-cycles per level, at most
   int smooth_passes = 2;             // relaxation passes before and after each coarse-grid correction
@@ -58,9 +59,9 @@ struct PoissonReport {
   float iso = 0.f;                   // the level set extracted
   float sample_area = 0.f;           // area per sample used to normalise V
   double seconds_solve = 0.0, seconds_extract = 0.0, seconds = 0.0;
-  // Phases (with profile, device work is waited for in each): sorting the points into each grid's cells,
-  // splat and right-hand side of every level, relaxation passes, residuals and transfers between levels
-  // (restriction, prolongation, norms), reading chi back, iso-value and marching cubes, trim.
+  // Phases (with profile, device work is waited for in each): each grid's splat entries on the host,
+  // the splat's scatter and right-hand side of every level on the device, relaxation passes, residuals and transfers
+  // between levels (restriction, prolongation, norms), reading chi back, iso-value and marching cubes, trim.
   double seconds_sort = 0.0, seconds_inputs = 0.0, seconds_relax = 0.0, seconds_transfer = 0.0, seconds_read = 0.0,
          seconds_marching = 0.0, seconds_trim = 0.0;
   int trimmed_faces = 0;
@@ -88,17 +89,19 @@ field::GridSpec poisson_fine_grid(const float* xyz, const float* normals, size_t
 // next finer one and the same bounds (the fine cell counts must be multiples of 2^(levels - 1)).
 std::vector<field::GridSpec> poisson_grids(const field::GridSpec& fine, int levels);
 
-// Points sorted by the cell that holds them (6 floats each: position, normal), cell_start per cell + 1.
-struct CellSort {
-  std::vector<float> pts;
-  std::vector<int> cell_start;
+// The splat's non-zero voxels: ascending voxel indices and, 4 floats each, sum of w * unit normal (x, y,
+// z) and sum of w over the points whose trilinear weight w at the voxel is not 0 (summed in point order).
+struct SplatEntries {
+  std::vector<uint32_t> voxel;
+  std::vector<float> value;
   int occupied = 0;  // cells holding at least one point
 };
-CellSort sort_into_cells(const field::GridSpec& g, const float* xyz, const float* normals, size_t n);
+SplatEntries splat_entries(const field::GridSpec& g, const float* xyz, const float* normals, size_t n);
 
-// Splat [4][voxels] (V x, y, z, weight sum), device and host.
-std::vector<float> splat_device(Runtime& rt, const field::GridSpec& g, const CellSort& s);
-std::vector<float> splat_host(const field::GridSpec& g, const CellSort& s);
+// Splat [4][voxels] (V x, y, z, weight sum): the device's from the entries, the dense host reference
+// straight from the points.
+std::vector<float> splat_device(Runtime& rt, const field::GridSpec& g, const SplatEntries& e);
+std::vector<float> splat_host(const field::GridSpec& g, const float* xyz, const float* normals, size_t n);
 
 // Relaxation inputs (unpadded [voxels]) from a splat, as kernels/mesh_poisson.cl's skirt_mesh_rhs.
 void poisson_rhs_host(const field::GridSpec& g, const std::vector<float>& splat, float lap_scale, float screen,

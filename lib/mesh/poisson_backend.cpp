@@ -13,9 +13,9 @@ namespace {
 class DeviceBackend final : public PoissonBackend {
  public:
   DeviceBackend(Runtime& rt, int levels) : rt_(rt), lv_(levels) {}
-  void setup(int l, const field::GridSpec& g, const CellSort& s, float lap_scale, float screen,
-             std::vector<float>* density) override {
-    Buffer splat = splat_device_buffer(rt_, g, s);
+  void setup(int l, const field::GridSpec& g, const SplatEntries& e, const float*, const float*, size_t,
+             float lap_scale, float screen, std::vector<float>* density) override {
+    Buffer splat = splat_device_buffer(rt_, g, e);
     Buffer anchor, keep;
     poisson_rhs_device(rt_, g, splat, lap_scale, screen, anchor, keep);
     lv_[l] = std::make_unique<field::DeviceRelaxer>(rt_, 1);
@@ -52,11 +52,11 @@ class DeviceBackend final : public PoissonBackend {
 class HostBackend final : public PoissonBackend {
  public:
   explicit HostBackend(int levels) : lv_(levels) {}
-  void setup(int l, const field::GridSpec& g, const CellSort& s, float lap_scale, float screen,
-             std::vector<float>* density) override {
+  void setup(int l, const field::GridSpec& g, const SplatEntries&, const float* xyz, const float* normals, size_t n,
+             float lap_scale, float screen, std::vector<float>* density) override {
     Level& v = lv_[l];
     v.g = g;
-    const std::vector<float> splat = splat_host(g, s);
+    const std::vector<float> splat = splat_host(g, xyz, normals, n);
     poisson_rhs_host(g, splat, lap_scale, screen, v.anchor, v.keep);
     v.chi.assign(g.voxels(), 0.f);
     if (density) density->assign(splat.begin() + 3 * g.voxels(), splat.end());

@@ -18,9 +18,10 @@ namespace skirt::mesh {
 class PoissonBackend {
  public:
   virtual ~PoissonBackend() = default;
-  // Level l's splat, right-hand side and keep; its field starts at 0. density: the weight sums, when asked.
-  virtual void setup(int l, const field::GridSpec& g, const CellSort& s, float lap_scale, float screen,
-                     std::vector<float>* density) = 0;
+  // Level l's splat (the device scatters the entries, the host splats the points), right-hand side and
+  // keep; its field starts at 0. density: the weight sums, when asked.
+  virtual void setup(int l, const field::GridSpec& g, const SplatEntries& e, const float* xyz, const float* normals,
+                     size_t n, float lap_scale, float screen, std::vector<float>* density) = 0;
   virtual void relax(int l, int passes) = 0;
   virtual float relax_checked(int l) = 0;  // one pass; the largest change of chi
   virtual double residual_sq(int l) = 0;   // |r|^2 of level l's equation

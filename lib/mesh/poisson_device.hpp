@@ -10,7 +10,7 @@
 namespace skirt::mesh {
 
 // [4][voxels] splat on the device (see kernels/mesh_poisson.cl).
-Buffer splat_device_buffer(Runtime& rt, const field::GridSpec& g, const CellSort& s);
+Buffer splat_device_buffer(Runtime& rt, const field::GridSpec& g, const SplatEntries& e);
 
 // anchor and keep over padded rows (nx + 4), the layout field::DeviceRelaxer takes. Enqueues only.
 void poisson_rhs_device(Runtime& rt, const field::GridSpec& g, const Buffer& splat, float lap_scale, float screen,

@@ -1,9 +1,11 @@
 // poisson_splat.cpp: the grid inputs of the Poisson reconstruction: input checks and the fitted grid,
-// sorting points by cell, the trilinear splat and the relaxation's right-hand side (device launches of
-// kernels/mesh_poisson.cl and their plain C++ references).
+// the trilinear splat (its non-zero voxels summed on the host, scattered into the grid on the device) and
+// the relaxation's right-hand side (device launches of kernels/mesh_poisson.cl and plain C++ references).
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "base/error.hpp"
 #include "mesh/poisson.hpp"
@@ -84,64 +86,81 @@ field::GridSpec poisson_fine_grid(const float* xyz, const float* normals, size_t
   return g;
 }
 
-CellSort sort_into_cells(const field::GridSpec& g, const float* xyz, const float* normals, size_t n) {
-  const int cx = g.n[0] - 1, cy = g.n[1] - 1, cz = g.n[2] - 1;
-  const size_t cells = static_cast<size_t>(cx) * cy * cz;
-  std::vector<int> cell_of(n);
-  CellSort s;
-  s.cell_start.assign(cells + 1, 0);
-  for (size_t i = 0; i < n; ++i) {
-    int c[3];
-    const int m[3] = {cx, cy, cz};
+namespace {
+// The 8 trilinear corners of point i: voxel indices and weights (its cell clamped into the grid).
+void corners(const field::GridSpec& g, const float* p, size_t idx[8], float w[8]) {
+  const int m[3] = {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1};
+  float u[3];
+  int c[3];
+  for (int k = 0; k < 3; ++k) {
+    u[k] = (p[k] - g.lo[k]) * (1.f / g.spacing(k));
+    c[k] = std::clamp(static_cast<int>(std::floor(u[k])), 0, m[k] - 1);
+  }
+  for (int corner = 0; corner < 8; ++corner) {
+    int v[3];
+    float wc = 1.f;
     for (int k = 0; k < 3; ++k) {
-      const float u = (xyz[3 * i + k] - g.lo[k]) / g.spacing(k);
-      c[k] = std::clamp(static_cast<int>(std::floor(u)), 0, m[k] - 1);
+      v[k] = c[k] + ((corner >> k) & 1);
+      wc *= std::max(1.f - std::fabs(u[k] - static_cast<float>(v[k])), 0.f);
     }
-    cell_of[i] = (c[2] * cy + c[1]) * cx + c[0];
-    ++s.cell_start[cell_of[i] + 1];
+    idx[corner] = g.index(v[0], v[1], v[2]);
+    w[corner] = wc;
   }
-  for (size_t c = 0; c < cells; ++c) {
-    s.occupied += s.cell_start[c + 1] > 0;
-    s.cell_start[c + 1] += s.cell_start[c];
-  }
-  std::vector<int> fill(s.cell_start.begin(), s.cell_start.end() - 1);
-  s.pts.resize(6 * n);
-  for (size_t i = 0; i < n; ++i) {
-    float* d = s.pts.data() + 6 * static_cast<size_t>(fill[cell_of[i]]++);
-    const float* q = normals + 3 * i;
-    const float inv = 1.f / std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
-    for (int k = 0; k < 3; ++k) {
-      d[k] = xyz[3 * i + k];
-      d[3 + k] = q[k] * inv;
-    }
-  }
-  return s;
 }
 
-std::vector<float> splat_host(const field::GridSpec& g, const CellSort& s) {
-  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
+void unit_normal(const float* q, float* out) {
+  const float inv = 1.f / std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+  for (int k = 0; k < 3; ++k) out[k] = q[k] * inv;
+}
+}  // namespace
+
+SplatEntries splat_entries(const field::GridSpec& g, const float* xyz, const float* normals, size_t n) {
+  // (voxel, point * 8 + corner) pairs, sorted: each voxel's sum then runs in point order (deterministic).
+  std::vector<std::pair<size_t, uint32_t>> pairs(8 * n);
+  std::vector<float> weight(8 * n);
+  std::vector<size_t> cells(n);
+  const int cx = g.n[0] - 1, cy = g.n[1] - 1, cz = g.n[2] - 1;
+  for (size_t i = 0; i < n; ++i) {
+    size_t idx[8];
+    corners(g, xyz + 3 * i, idx, weight.data() + 8 * i);
+    for (int c = 0; c < 8; ++c) pairs[8 * i + c] = {idx[c], static_cast<uint32_t>(8 * i + c)};
+    int c3[3];
+    const int m[3] = {cx, cy, cz};
+    for (int k = 0; k < 3; ++k)
+      c3[k] = std::clamp(static_cast<int>(std::floor((xyz[3 * i + k] - g.lo[k]) / g.spacing(k))), 0, m[k] - 1);
+    cells[i] = (static_cast<size_t>(c3[2]) * cy + c3[1]) * cx + c3[0];
+  }
+  std::sort(pairs.begin(), pairs.end());
+  SplatEntries e;
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    if (k == 0 || pairs[k].first != pairs[k - 1].first) {
+      e.voxel.push_back(static_cast<uint32_t>(pairs[k].first));
+      e.value.insert(e.value.end(), 4, 0.f);
+    }
+    const uint32_t pc = pairs[k].second;
+    const float w = weight[pc];
+    float nrm[3];
+    unit_normal(normals + 3 * (pc / 8), nrm);
+    float* d = e.value.data() + e.value.size() - 4;
+    for (int c = 0; c < 3; ++c) d[c] += w * nrm[c];
+    d[3] += w;
+  }
+  std::sort(cells.begin(), cells.end());
+  e.occupied = static_cast<int>(std::unique(cells.begin(), cells.end()) - cells.begin());
+  return e;
+}
+
+std::vector<float> splat_host(const field::GridSpec& g, const float* xyz, const float* normals, size_t n) {
   const size_t nvox = g.voxels();
   std::vector<float> out(4 * nvox, 0.f);
-  const int npts = static_cast<int>(s.pts.size() / 6);
-  for (int i = 0; i < npts; ++i) {
-    const float* q = s.pts.data() + 6 * i;
-    float u[3];
-    int c[3];
-    const int m[3] = {nx - 1, ny - 1, nz - 1};
-    for (int k = 0; k < 3; ++k) {
-      u[k] = (q[k] - g.lo[k]) * (1.f / g.spacing(k));
-      c[k] = std::clamp(static_cast<int>(std::floor(u[k])), 0, m[k] - 1);
-    }
-    for (int corner = 0; corner < 8; ++corner) {
-      int v[3];
-      float w = 1.f;
-      for (int k = 0; k < 3; ++k) {
-        v[k] = c[k] + ((corner >> k) & 1);
-        w *= std::max(1.f - std::fabs(u[k] - static_cast<float>(v[k])), 0.f);
-      }
-      const size_t idx = g.index(v[0], v[1], v[2]);
-      for (int k = 0; k < 3; ++k) out[k * nvox + idx] += w * q[3 + k];
-      out[3 * nvox + idx] += w;
+  for (size_t i = 0; i < n; ++i) {
+    size_t idx[8];
+    float w[8], nrm[3];
+    corners(g, xyz + 3 * i, idx, w);
+    unit_normal(normals + 3 * i, nrm);
+    for (int c = 0; c < 8; ++c) {
+      for (int k = 0; k < 3; ++k) out[k * nvox + idx[c]] += w[c] * nrm[k];
+      out[3 * nvox + idx[c]] += w[c];
     }
   }
   return out;
@@ -173,21 +192,23 @@ void poisson_rhs_host(const field::GridSpec& g, const std::vector<float>& splat,
       }
 }
 
-Buffer splat_device_buffer(Runtime& rt, const field::GridSpec& g, const CellSort& s) {
+Buffer splat_device_buffer(Runtime& rt, const field::GridSpec& g, const SplatEntries& e) {
   const size_t nvox = g.voxels();
-  Buffer pts = Buffer::from(rt, s.pts);
-  Buffer starts(rt, s.cell_start.size() * sizeof(int));
-  starts.write(rt, s.cell_start.data(), s.cell_start.size() * sizeof(int));
   Buffer out(rt, 4 * nvox * sizeof(float));
-  cl_kernel k = rt.kernel("mesh_poisson", "skirt_mesh_splat");
-  set_args(k, pts, starts, g.lo[0], g.lo[1], g.lo[2], 1.f / g.spacing(0), 1.f / g.spacing(1), 1.f / g.spacing(2),
-           g.n[0], g.n[1], g.n[2], out);
-  launch3d(rt, k, {round_up(g.n[0], 16), round_up(g.n[1], 4), size_t(g.n[2])}, {16, 4, 1});
+  out.fill(rt, 0.f);
+  const int count = static_cast<int>(e.voxel.size());
+  if (count == 0) return out;
+  Buffer vox(rt, e.voxel.size() * sizeof(uint32_t));
+  vox.write(rt, e.voxel.data(), e.voxel.size() * sizeof(uint32_t));
+  Buffer val = Buffer::from(rt, e.value);
+  cl_kernel k = rt.kernel("mesh_poisson", "skirt_mesh_splat_scatter");
+  set_args(k, vox, val, count, static_cast<cl_uint>(nvox), out);
+  launch1d(rt, k, static_cast<size_t>(count), 64);
   return out;
 }
 
-std::vector<float> splat_device(Runtime& rt, const field::GridSpec& g, const CellSort& s) {
-  return splat_device_buffer(rt, g, s).to_vector(rt);
+std::vector<float> splat_device(Runtime& rt, const field::GridSpec& g, const SplatEntries& e) {
+  return splat_device_buffer(rt, g, e).to_vector(rt);
 }
 
 void poisson_rhs_device(Runtime& rt, const field::GridSpec& g, const Buffer& splat, float lap_scale, float screen,
