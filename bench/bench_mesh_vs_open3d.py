@@ -54,7 +54,9 @@ def distances(mesh, scan_pts, area_samples=200000):
 
 
 def watertight(mesh):
-    return bool(mesh.is_edge_manifold(allow_boundary_edges=False) and mesh.is_watertight())
+    # Every edge in exactly two faces and manifold vertices (Open3D's is_watertight also tests for
+    # self-intersections, all pairs of faces: minutes on a 500k-face mesh).
+    return bool(mesh.is_edge_manifold(allow_boundary_edges=False) and mesh.is_vertex_manifold())
 
 
 def run_skirt(binary, ply, out_dir, cell):
