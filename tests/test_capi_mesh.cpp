@@ -52,9 +52,9 @@ TEST_F(CapiMesh, OptionsDefaults) {
   skirt_mesh_options o;
   skirt_mesh_options_init(&o);
   EXPECT_EQ(o.struct_size, sizeof(o));
-  EXPECT_FLOAT_EQ(o.cell, 0.005f);
+  EXPECT_FLOAT_EQ(o.cell, 0.004f);
   EXPECT_EQ(o.resolution, 0);
-  EXPECT_FLOAT_EQ(o.screening, 4.f);
+  EXPECT_FLOAT_EQ(o.screening, 64.f);
   EXPECT_EQ(o.trim, 0.f);
   skirt_mesh_options_init(nullptr);  // harmless
 }

@@ -317,9 +317,10 @@ TEST(MeshPoisson, SphereIsCloseWatertightAndOutward) {
   std::printf("sphere: %d faces, max %.4f mean %.4f (cells), volume %.4f of exact, %.2f s\n", m.num_faces(),
               maxd / cfg.cell, sumd / m.num_vertices() / cfg.cell, signed_volume(m) / (4.0 / 3.0 * M_PI * r * r * r),
               rep.seconds);
-  // Stated bound: every vertex within 0.4 cells of the sphere, 0.15 cells on average.
-  EXPECT_LT(maxd, 0.4 * cfg.cell) << "mean " << sumd / m.num_vertices();
-  EXPECT_LT(sumd / m.num_vertices(), 0.15 * cfg.cell);
+  // Stated bound: every vertex within 0.2 cells of the sphere, 0.05 cells on average (multigrid solve,
+  // screening 64: 0.08 and 0.016 measured; the single-grid Jacobi schedule needed 0.4 and 0.15).
+  EXPECT_LT(maxd, 0.2 * cfg.cell) << "mean " << sumd / m.num_vertices();
+  EXPECT_LT(sumd / m.num_vertices(), 0.05 * cfg.cell);
   const double vol = signed_volume(m), exact = 4.0 / 3.0 * M_PI * r * r * r;
   EXPECT_GT(vol, 0.0);
   EXPECT_NEAR(vol, exact, 0.03 * exact);
@@ -339,14 +340,19 @@ TEST(MeshPoisson, TorusIsCloseWatertightAndOutward) {
   cfg.cell = 0.02f;
   const body::TriMesh m = poisson_reconstruct(test::runtime(), c.p.data(), c.n.data(), c.size(), cfg);
   expect_watertight(m, 0);  // genus 1
-  double maxd = 0.0;
+  double maxd = 0.0, sumd = 0.0;
   for (int i = 0; i < m.num_vertices(); ++i) {
     const float* v = m.v.data() + 3 * i;
     const double d = std::fabs(std::hypot(std::hypot(v[0], v[2]) - R, v[1]) - r);
     maxd = std::max(maxd, d);
+    sumd += d;
   }
-  std::printf("torus: %d faces, max %.4f cells\n", m.num_faces(), maxd / cfg.cell);
-  EXPECT_LT(maxd, 0.5 * cfg.cell);  // stated bound: half a cell (random, not blue-noise, samples)
+  std::printf("torus: %d faces, max %.4f mean %.4f cells\n", m.num_faces(), maxd / cfg.cell,
+              sumd / m.num_vertices() / cfg.cell);
+  // Stated bound: half a cell (random, not blue-noise, samples, about one per cell: the worst vertex sits
+  // where they leave a gap, and stays near 0.43 cells whatever the solver), 0.1 cells on average.
+  EXPECT_LT(maxd, 0.5 * cfg.cell);
+  EXPECT_LT(sumd / m.num_vertices(), 0.1 * cfg.cell);
   EXPECT_GT(signed_volume(m), 0.0);
   EXPECT_EQ(outward_fraction(m,
                              [&](const float* p, float* o) {

@@ -10,11 +10,11 @@ namespace cli {
 void MeshFlags::add(CLI::App& app, bool with_switch) {
   if (with_switch)
     app.add_flag("--mesh", enabled, "also write a mesh per frame (screened Poisson), frame_XXXX_mesh.ply");
-  app.add_option("--mesh-cell", options.cell, "mesh grid spacing in metres (default 0.005)")
+  app.add_option("--mesh-cell", options.cell, "mesh grid spacing in metres (default 0.004)")
       ->check(CLI::Range(1e-5, 10.0));
   app.add_option("--mesh-resolution", options.resolution, "cells along the longest side instead of --mesh-cell")
       ->check(CLI::Range(0, 4096));
-  app.add_option("--mesh-screening", options.screening, "screening weight (default 4; 0: plain Poisson)")
+  app.add_option("--mesh-screening", options.screening, "screening weight (default 64; 0: plain Poisson)")
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--mesh-trim", options.trim, "drop faces where the sample density < trim * median (0: watertight)")
       ->check(CLI::Range(0.0, 0.999));

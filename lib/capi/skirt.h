@@ -513,15 +513,15 @@ SKIRT_API SKIRT_NODISCARD skirt_status skirt_ply_write(const char* path, const f
 
 /* ---- Meshes: screened Poisson reconstruction of oriented points ------------------------------------
  * On the context's device: normals splatted on a grid fitted to the cloud, the screened Poisson equation
- * solved coarse-to-fine for an indicator, its level set at the samples' mean extracted by marching
+ * solved by full multigrid for an indicator, its level set at the samples' mean extracted by marching
  * cubes. Untrimmed meshes are closed (every edge in two faces) and oriented outward (normals must point
  * out of the surface). */
 typedef struct skirt_mesh skirt_mesh;
 typedef struct skirt_mesh_options {
   uint32_t struct_size;
-  float cell;         /* fine grid spacing in the points' units; default 0.005 (5 mm on a person in metres) */
+  float cell;         /* fine grid spacing in the points' units; default 0.004 (4 mm on a person in metres) */
   int32_t resolution; /* > 0: cells along the cloud's longest side instead of `cell`; default 0 */
-  float screening;    /* how strongly the surface keeps to the samples (>= 0); default 4 */
+  float screening;    /* how strongly the surface keeps to the samples (>= 0); default 64 */
   float trim;         /* in [0, 1): > 0 drops faces where the sample density is below trim * its median
                          (opens holes where there were no samples); default 0 */
 } skirt_mesh_options;

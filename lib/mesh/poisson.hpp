@@ -29,7 +29,7 @@ class Runtime;
 namespace skirt::mesh {
 
 struct PoissonConfig {
-  float cell = 0.005f;     // fine grid spacing in the points' units (metres on a person) ...
+  float cell = 0.004f;     // fine grid spacing in the points' units (metres on a person) ...
   int resolution = 0;      // ... or, when > 0, the number of cells along the cloud's longest side
   float screening = 64.f;  // alpha (>= 0): how strongly the surface is held to the samples
   int margin = 6;          // empty cells around the cloud's bounding box on each side (>= 3)

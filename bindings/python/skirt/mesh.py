@@ -39,9 +39,10 @@ class Mesh(Handle):
     _what = "mesh"
 
     @classmethod
-    def from_points(cls, ctx, points, normals, cell=0.005, resolution=0, screening=4.0, trim=0.0):
+    def from_points(cls, ctx, points, normals, cell=None, resolution=0, screening=None, trim=0.0):
         """Screened Poisson reconstruction of (N, 3) points with outward (N, 3) normals. cell: grid spacing in
-        the points' units (5 mm for people in metres), or resolution: cells along the longest side."""
+        the points' units (None: the library's default, for people in metres), or resolution: cells along the
+        longest side; screening: None for the library's default."""
         p = points_array(points, "points")
         if normals is None:
             raise SkirtError(Status.INVALID_ARGUMENT, "a mesh needs normals (oriented points)")
@@ -50,7 +51,11 @@ class Mesh(Handle):
             raise SkirtError(Status.INVALID_SIZE, f"normals: shape {n.shape}, points have {p.shape}")
         o = MeshOptions()
         lib.skirt_mesh_options_init(ctypes.byref(o))
-        o.cell, o.resolution, o.screening, o.trim = cell, resolution, screening, trim
+        if cell is not None:
+            o.cell = cell
+        if screening is not None:
+            o.screening = screening
+        o.resolution, o.trim = resolution, trim
         h = c_void_p()
         ctx.check(lib.skirt_points_to_mesh(ctx.handle, ptr(p), ptr(n), len(p), ctypes.byref(o), ctypes.byref(h)))
         return cls(h.value)
