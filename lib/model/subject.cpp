@@ -3,8 +3,8 @@
 
 #include <algorithm>
 #include <numeric>
-#include <random>
 
+#include "base/rng.hpp"
 #include "body/mesh_normals.hpp"
 #include "body/posing.hpp"
 #include "runtime/launch.hpp"
@@ -152,8 +152,7 @@ FrameStore make_frame_store(Runtime& rt, const Subject& s, const std::vector<Cap
     std::vector<int> order(n);
     std::iota(order.begin(), order.end(), 0);
     if (n > scan_points) {  // deterministic subsample: a seeded shuffle, first scan_points kept
-      std::mt19937 g(seed * 7919u + static_cast<uint32_t>(fi));
-      std::shuffle(order.begin(), order.end(), g);
+      Rng(uint64_t(seed) * 7919u + static_cast<uint32_t>(fi)).shuffle(order);
       order.resize(scan_points);
       std::sort(order.begin(), order.end());
     }

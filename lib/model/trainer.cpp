@@ -5,7 +5,6 @@
 #include <cmath>
 #include <filesystem>
 #include <numeric>
-#include <random>
 
 #include "base/clock.hpp"
 #include "base/container.hpp"
@@ -35,11 +34,11 @@ constexpr uint32_t kCkptVersion = 1;
 std::vector<int> epoch_order(int frames, int seed, const std::string& stage, int epoch, int salt = 0) {
   std::vector<int> o(frames);
   std::iota(o.begin(), o.end(), 0);
-  std::vector<int> key{seed, epoch, static_cast<int>(stage.size()), static_cast<int>(stage[0])};
-  if (salt) key.push_back(salt);
-  std::seed_seq seq(key.begin(), key.end());
-  std::mt19937 g(seq);
-  std::shuffle(o.begin(), o.end(), g);
+  // The portable RNG (std::shuffle's sequence differs between standard libraries), seeded from the key.
+  uint64_t h = 1469598103934665603ULL;
+  for (int v : {seed, epoch, static_cast<int>(stage.size()), static_cast<int>(stage[0]), salt})
+    h = (h ^ static_cast<uint32_t>(v)) * 1099511628211ULL;
+  Rng(h).shuffle(o);
   return o;
 }
 

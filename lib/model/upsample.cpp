@@ -3,10 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
+#include <numeric>
 #include <string>
 
 #include "base/error.hpp"
+#include "base/rng.hpp"
 
 namespace skirt::model {
 
@@ -77,15 +78,19 @@ SurfaceSamples sample_weighted_faces(const body::BodyModel& body, const std::vec
   }
   SurfaceSamples out;
   if (!(total > 0) || count <= 0) return out;
-  std::mt19937 g(seed);
-  std::discrete_distribution<int> pick(prob.begin(), prob.end());
-  std::uniform_real_distribution<float> u(0.f, 1.f);
+  // The portable RNG (std's distributions differ between standard libraries); faces by inverting the
+  // cumulative probabilities.
+  Rng g(seed);
+  std::vector<double> cum(prob.size());
+  std::partial_sum(prob.begin(), prob.end(), cum.begin());
   out.face.resize(count);
   out.bary.resize(3 * static_cast<size_t>(count));
   for (int s = 0; s < count; ++s) {
-    out.face[s] = pick(g);
+    const double t = double(g.uniform()) * cum.back();
+    const size_t f = std::upper_bound(cum.begin(), cum.end(), t) - cum.begin();
+    out.face[s] = static_cast<int>(std::min(f, cum.size() - 1));
     // Uniform in the triangle: fold the unit square's upper half back.
-    float r1 = u(g), r2 = u(g);
+    float r1 = g.uniform(), r2 = g.uniform();
     if (r1 + r2 > 1.f) r1 = 1.f - r1, r2 = 1.f - r2;
     out.bary[3 * s] = 1.f - r1 - r2;
     out.bary[3 * s + 1] = r1;

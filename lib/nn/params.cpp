@@ -26,13 +26,11 @@ size_t ParameterStore::add_state(const std::string& name, size_t count, float va
 }
 
 void ParameterStore::init_uniform(size_t offset, size_t count, float bound) {
-  std::uniform_real_distribution<float> d(-bound, bound);
-  for (size_t i = 0; i < count; ++i) host_[offset + i] = d(rng_);
+  for (size_t i = 0; i < count; ++i) host_[offset + i] = bound * (2.f * rng_.uniform() - 1.f);
 }
 
 void ParameterStore::init_normal(size_t offset, size_t count, float sigma) {
-  std::normal_distribution<float> d(0.f, sigma);
-  for (size_t i = 0; i < count; ++i) host_[offset + i] = d(rng_);
+  for (size_t i = 0; i < count; ++i) host_[offset + i] = sigma * rng_.normal();
 }
 
 void ParameterStore::allocate(Runtime& rt) {

@@ -5,10 +5,10 @@
 #pragma once
 
 #include <cstdint>
-#include <random>
 #include <string>
 #include <vector>
 
+#include "base/rng.hpp"
 #include "runtime/buffer.hpp"
 
 namespace skirt::nn {
@@ -36,7 +36,6 @@ class ParameterStore {
   // PyTorch's default Conv/Linear init: U(-1/sqrt(fan_in), 1/sqrt(fan_in)) (kaiming_uniform, a=sqrt(5)).
   void init_uniform(size_t offset, size_t count, float bound);
   void init_normal(size_t offset, size_t count, float sigma);
-  std::mt19937& rng() { return rng_; }
 
   // Creates the device buffers (params from the host values, grads zero, state from its values).
   void allocate(Runtime& rt);
@@ -60,7 +59,7 @@ class ParameterStore {
   void zero_grad(Runtime& rt);
 
  private:
-  std::mt19937 rng_;
+  Rng rng_;  // portable (PCG32): the same initial weights from every standard library
   std::vector<ParamEntry> entries_, state_entries_;
   std::vector<float> host_, state_host_;
   size_t host_size_ = 0;
