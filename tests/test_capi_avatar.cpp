@@ -255,7 +255,9 @@ TEST_F(CapiAvatar, AnimateUpsampled) {
     for (size_t i = size_t(counts[f]) * 3; i < size_t(M) * 3; ++i) ASSERT_EQ(p[i], 0.f);  // the slot's rest
     for (int i = N_; i < counts[f]; ++i) ASSERT_TRUE(std::isfinite(p[3 * i]));
   }
-  EXPECT_EQ(counts[0], counts[1]);  // same pose, different seeds per frame: same count, other samples
+  // Same pose, different seeds per frame: each loop adds its fixed count (30, then 15) unless its samples
+  // left no point above the radius threshold, when the next loop has nothing to add.
+  for (int f = 0; f < 2; ++f) EXPECT_TRUE(counts[f] == N_ + 30 || counts[f] == N_ + 45) << counts[f];
   skirt_metrics m;
   skirt_metrics_init(&m);
   ASSERT_EQ(skirt_avatar_evaluate_upsampled(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, &o, &m), SKIRT_OK)
