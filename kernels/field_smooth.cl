@@ -6,7 +6,7 @@
 //   S     = sum of T over the 5 planes z-2 .. z+2     (skirt_field_relax_z; with S the 5x5x5 box sum)
 //   mean  = (S - W) / 124                            (the mean of the other 124 taps)
 //   W'    = keep * mean + anchor                     (keep = 1 - beta per voxel, anchor = beta * W_nn)
-// then skirt_field_halo refreshes the replicated columns; skirt_field_change measures |W' - W| on demand. mode 1 writes the paper's Laplacian
+// then skirt_field_halo refreshes the replicated columns; skirt_field_padded_reduce measures |W' - W| on demand. mode 1 writes the paper's Laplacian
 // (W - mean) = (125 W - S) / 124 instead (for the energy), mode 2 the update W' - W (keep times the
 // residual of the linear system, for the Poisson reconstruction's multigrid). Work-item bodies are straight-line code
 // (no loops) so PoCL vectorises them across x.
@@ -47,10 +47,13 @@ __kernel void skirt_field_relax_z(__global const float* t, __global const float*
   out[gv] = mode == 0 ? keep[pv] * mean + anchor[gv] : mode == 1 ? wc - mean : keep[pv] * mean + anchor[gv] - wc;
 }
 
-// Largest |a - b| over groups of `rows_per_item` padded rows (interior columns): one value per work-item.
-// Explicit float16 loads, because PoCL does not vectorise a work-item that contains a loop.
-__kernel void skirt_field_change(__global const float* a, __global const float* b, const int nx, const int rows,
-                                 const int rows_per_item, __global float* item_max) {
+// One reduction over groups of `rows_per_item` padded rows (interior columns), one value per work-item:
+// op 0 the largest |a - b| (a relaxation pass's change), op 1 the sum of (a / b)^2 (the Poisson
+// multigrid's residual and right-hand-side norms, b = keep). Explicit float16 loads, because PoCL does
+// not vectorise a work-item that contains a loop; op is uniform, so the branch leaves the loop.
+__kernel void skirt_field_padded_reduce(__global const float* a, __global const float* b, const int nx,
+                                        const int rows, const int rows_per_item, const int op,
+                                        __global float* item_out) {
   const int i = get_global_id(0);
   const int r0 = i * rows_per_item;
   SKIRT_GUARD(r0, rows);
@@ -60,13 +63,31 @@ __kernel void skirt_field_change(__global const float* a, __global const float* 
   float m = 0.f;
   for (int r = r0; r < r1; ++r) {
     const size_t base = (size_t)r * (nx + 4) + 2;
-    for (int k = 0; k < nv; ++k) m16 = fmax(m16, fabs(vload16(0, a + base + 16 * k) - vload16(0, b + base + 16 * k)));
-    for (int x = nv * 16; x < nx; ++x) m = fmax(m, fabs(a[base + x] - b[base + x]));
+    for (int k = 0; k < nv; ++k) {
+      const float16 p = vload16(0, a + base + 16 * k), q = vload16(0, b + base + 16 * k);
+      if (op == 0) {
+        m16 = fmax(m16, fabs(p - q));
+      } else {
+        const float16 t = p / q;
+        m16 = mad(t, t, m16);
+      }
+    }
+    for (int x = nv * 16; x < nx; ++x) {
+      const float p = a[base + x], q = b[base + x];
+      m = op == 0 ? fmax(m, fabs(p - q)) : mad(p / q, p / q, m);
+    }
   }
-  const float8 h8 = fmax(m16.lo, m16.hi);
-  const float4 h4 = fmax(h8.lo, h8.hi);
-  const float2 h2 = fmax(h4.lo, h4.hi);
-  item_max[i] = fmax(m, fmax(h2.x, h2.y));
+  if (op == 0) {
+    const float8 h8 = fmax(m16.lo, m16.hi);
+    const float4 h4 = fmax(h8.lo, h8.hi);
+    const float2 h2 = fmax(h4.lo, h4.hi);
+    item_out[i] = fmax(m, fmax(h2.x, h2.y));
+  } else {
+    const float8 h8 = m16.lo + m16.hi;
+    const float4 h4 = h8.lo + h8.hi;
+    const float2 h2 = h4.lo + h4.hi;
+    item_out[i] = m + h2.x + h2.y;
+  }
 }
 
 // Refreshes the 2 replicated columns at both ends of every padded row (rows = ny * nz * J).

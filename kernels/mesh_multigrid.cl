@@ -57,32 +57,3 @@ __kernel void skirt_mesh_prolong(__global const float* e_c, const int nxc, const
   const size_t pv = ((size_t)z * nyf + y) * (nxf + 4) + px;
   chi_f[pv] = add ? chi_f[pv] + v : v;
 }
-
-// Per-work-item sums of (a / keep)^2 over groups of `rows_per_item` padded rows (interior columns): the
-// squared norms of the residual (a = upd) and of the right-hand side (a = anchor). Explicit float16 loads,
-// because PoCL does not vectorise a work-item that contains a loop.
-__kernel void skirt_mesh_sumsq(__global const float* a, __global const float* keep, const int nx, const int rows,
-                               const int rows_per_item, __global float* item_sum) {
-  const int i = get_global_id(0);
-  const int r0 = i * rows_per_item;
-  SKIRT_GUARD(r0, rows);
-  const int r1 = min(r0 + rows_per_item, rows);
-  const int nv = nx / 16;
-  float16 s16 = (float16)(0.f);
-  float s = 0.f;
-  for (int r = r0; r < r1; ++r) {
-    const size_t base = (size_t)r * (nx + 4) + 2;
-    for (int k = 0; k < nv; ++k) {
-      const float16 q = vload16(0, a + base + 16 * k) / vload16(0, keep + base + 16 * k);
-      s16 += q * q;
-    }
-    for (int x = nv * 16; x < nx; ++x) {
-      const float q = a[base + x] / keep[base + x];
-      s += q * q;
-    }
-  }
-  const float8 h8 = s16.lo + s16.hi;
-  const float4 h4 = h8.lo + h8.hi;
-  const float2 h2 = h4.lo + h4.hi;
-  item_sum[i] = s + h2.x + h2.y;
-}

@@ -143,8 +143,11 @@ __kernel void skirt_nn_bn_grad_partial(__global const float* x, uint x_off, uint
 }
 
 // red[c] = sum dz, red[C + c] = sum dz * xhat; with affine, grads[gamma] += sum dz*xhat, grads[beta] += sum dz.
+// A folded-in bias of the preceding layer is this BN's parameter too: in eval mode (bias_grad) its gradient
+// is sum dx = gamma * rstd * sum dz; in training mode it is exactly zero (the mean cancels it) and untouched.
 __kernel void skirt_nn_bn_grad_stats(uint C, uint P, __global const float* part, __global float* red, int affine,
-                                     __global float* grads, uint g_off, uint be_off) {
+                                     __global float* grads, uint g_off, uint be_off, __global const float* params,
+                                     __global const float* stats, uint b_off, int bias_grad) {
   uint c = get_global_id(0);
   if (c >= C) return;
   float s1 = 0.f, s2 = 0.f;
@@ -158,6 +161,7 @@ __kernel void skirt_nn_bn_grad_stats(uint C, uint P, __global const float* part,
     grads[g_off + c] += s2;
     grads[be_off + c] += s1;
   }
+  if (bias_grad) grads[b_off + c] += (affine ? params[g_off + c] : 1.f) * stats[C + c] * s1;
 }
 
 // dx = gamma * rstd * (dz - training * (sum dz + xhat * sum dz*xhat) / count); 3-D launch

@@ -1,7 +1,8 @@
 // nn_sample.cl: resampling ops on NCHW maps: bilinear x2 upsampling (PyTorch nn.Upsample, bilinear,
 // align_corners=False) forward and backward (gather form, no atomics), and bilinear sampling of a
 // map at per-point UVs (grid_sample, align_corners=True, zero padding) into channel-first point
-// features, with its backward to the map (a gather over a host-built texel -> point plan).
+// features, with its backward to the map (a gather over a texel -> point plan built once per set of UVs
+// from the taps written by skirt_nn_grid_sample_taps).
 
 // The x2 stencil of align_corners=False (source (o + 0.5) / 2 - 0.5, clamped at 0) in closed form: output 2i reads 0.75 x[i] + 0.25 x[i-1], output
 // 2i+1 reads 0.75 x[i] + 0.25 x[i+1], the outside tap clamped to the border (so the border outputs
@@ -100,6 +101,26 @@ __kernel void skirt_nn_grid_sample_forward(__global const float* map, uint m_off
   for (uint c = 0; c < C; ++c) {
     __global const float* mc = mb + (size_t)c * h * w;
     out[o_off + c * o_ld + j] = wt[0] * mc[idx[0]] + wt[1] * mc[idx[1]] + wt[2] * mc[idx[2]] + wt[3] * mc[idx[3]];
+  }
+}
+
+// The four taps of every point j < n, as the forward reads them: key[4j + k] = map * h*w + texel of
+// corner k (x0 + (k & 1), y0 + (k >> 1)) and its bilinear weight, or key -1 for a tap outside the map or
+// of weight 0. The host sorts them by key into the gather plan below. Launch (n).
+__kernel void skirt_nn_grid_sample_taps(__global const float* uv, uint uv_ld, __global const int* frame_map, uint ppf,
+                                        uint w, uint h, uint n, __global int* key, __global float* weight) {
+  uint j = get_global_id(0);
+  if (j >= n) return;
+  int x0, y0;
+  float fx, fy;
+  gs_taps(uv[j], uv[uv_ld + j], w, h, &x0, &y0, &fx, &fy);
+  const float wt[4] = {(1.f - fx) * (1.f - fy), fx * (1.f - fy), (1.f - fx) * fy, fx * fy};
+  const int base = frame_map[j / ppf] * (int)(h * w);
+  for (int k = 0; k < 4; ++k) {
+    const int xx = x0 + (k & 1), yy = y0 + (k >> 1);
+    const bool in = xx >= 0 && xx < (int)w && yy >= 0 && yy < (int)h && wt[k] != 0.f;
+    key[4 * j + k] = in ? base + yy * (int)w + xx : -1;
+    weight[4 * j + k] = in ? wt[k] : 0.f;
   }
 }
 

@@ -113,10 +113,9 @@ TEST(KernelsNan, GridSampleAtNonFiniteUvsReadsPaddingOnly) {
   std::vector<float> uv = test::random_floats(2 * N, 6, -0.9f, 0.9f);
   const float bad_u[4] = {kNan, kInf, -kInf, 3e38f};
   for (int k = 0; k < 4; ++k) uv[k] = bad_u[k], uv[N + k] = k == 3 ? -3e38f : 0.f;
-  PointTensor uvt(rt, 2, N), out(rt, C, N), dout(rt, C, N);
-  uvt.upload(rt, uv);
-  GridSampler gs(rt, {0}, N);
-  gs.forward(rt, map.view(), uvt.view(), out.view());
+  PointTensor out(rt, C, N), dout(rt, C, N);
+  GridSampler gs(rt, {0}, N, uv);
+  gs.forward(rt, map.view(), out.view());
   const std::vector<float> o = out.download(rt);
   for (size_t c = 0; c < C; ++c)
     for (size_t j = 0; j < N; ++j) {
@@ -128,11 +127,11 @@ TEST(KernelsNan, GridSampleAtNonFiniteUvsReadsPaddingOnly) {
   for (size_t c = 0; c < C; ++c)
     for (size_t j = 0; j < 4; ++j) d_good[c * N + j] = 0.f;
   dout.upload(rt, d);
-  gs.backward(rt, dmap.view(), uvt.view(), dout.view());
+  gs.backward(rt, dmap.view(), dout.view());
   const std::vector<float> all = download(rt, dmap.view());
   dmap.buf.fill(rt, 0.f);
   dout.upload(rt, d_good);
-  gs.backward(rt, dmap.view(), uvt.view(), dout.view());
+  gs.backward(rt, dmap.view(), dout.view());
   const std::vector<float> good = download(rt, dmap.view());
   for (size_t i = 0; i < all.size(); ++i) EXPECT_NEAR(all[i], good[i], 1e-6) << i;
 }

@@ -352,6 +352,14 @@ TEST(NnLayers, BatchNorm1dTrainEvalAndGradients) {
         return ref_bn(xd, 1, C, n, bias, gg, bb, act, training, rm_now, rv_now, 1e-5);
       };
       check_fd(fp, pg, to_d(rvv), pgf, 1e-4);
+      // The folded-in bias is the BN's parameter: exactly zero gradient in training, FD in eval.
+      std::vector<float> bg(g.begin() + boff, g.begin() + boff + C);
+      if (training) {
+        for (size_t c = 0; c < C; ++c) ASSERT_EQ(bg[c], 0.f) << c;
+      } else {
+        auto fb = [&](const Vec& bb) { return ref_bn(xd, 1, C, n, bb, gam, bet, act, false, rm_now, rv_now, 1e-5); };
+        check_fd(fb, bias, to_d(rvv), bg, 1e-4);
+      }
     }
   }
 }
@@ -565,10 +573,10 @@ TEST(NnLayers, GridSampleAlignCornersZeroPadding) {
   std::vector<float> uvv = random_floats(2 * N * F, 27, -1.15f, 1.15f);  // some outside [-1, 1]
   uvv[0] = -1.f, uvv[N * F] = -1.f;                                      // exact corners
   uvv[1] = 1.f, uvv[N * F + 1] = 1.f;
-  PointTensor uv = make_points(rt, 2, N * F, uvv), out(rt, C, N * F), dout(rt, C, N * F);
+  PointTensor out(rt, C, N * F), dout(rt, C, N * F);
   const std::vector<int> frame_map = {1, 0};
-  GridSampler gs(rt, frame_map, N);
-  gs.forward(rt, map.view(), uv.view(), out.view());
+  GridSampler gs(rt, frame_map, N, uvv);
+  gs.forward(rt, map.view(), out.view());
   auto f = [&](const Vec& mm) {
     Vec o(C * N * F, 0.0);
     for (size_t j = 0; j < N * F; ++j) {
@@ -588,21 +596,45 @@ TEST(NnLayers, GridSampleAlignCornersZeroPadding) {
   expect_close(out.download(rt), f(to_d(mv)), 1e-5, "grid_sample forward");
   std::vector<float> rv = random_floats(C * N * F, 28);
   dout.upload(rt, rv);
-  gs.backward(rt, dmap.view(), uv.view(), dout.view());
+  gs.backward(rt, dmap.view(), dout.view());
   const std::vector<float> g1 = download(rt, dmap.view());
   check_fd(f, to_d(mv), to_d(rv), g1, 1e-3, 400);
   // Same UVs again (the cached gather plan): the gradient accumulates.
-  gs.backward(rt, dmap.view(), uv.view(), dout.view());
+  gs.backward(rt, dmap.view(), dout.view());
   const std::vector<float> g2 = download(rt, dmap.view());
   for (size_t i = 0; i < g1.size(); ++i) ASSERT_NEAR(g2[i], 2 * g1[i], 1e-5);
-  // New UVs in the same buffer: the plan is rebuilt.
+  // New UVs: the plan is rebuilt, forward and backward both follow them.
   uvv = random_floats(2 * N * F, 29, -1.05f, 1.05f);
-  uv.upload(rt, uvv);
+  gs.set_uv(rt, uvv);
+  gs.forward(rt, map.view(), out.view());
+  expect_close(out.download(rt), f(to_d(mv)), 1e-5, "grid_sample forward, new UVs");
   upload(rt, dmap.view(), std::vector<float>(M * C * H * W, 0.f));
-  gs.backward(rt, dmap.view(), uv.view(), dout.view());
+  gs.backward(rt, dmap.view(), dout.view());
   check_fd(f, to_d(mv), to_d(rv), download(rt, dmap.view()), 1e-3, 400);
-  // Bad frame maps are errors, not crashes.
-  EXPECT_THROW(GridSampler(rt, {0, 5}, N).forward(rt, map.view(), uv.view(), out.view()), skirt::Error);
+  // Another map size: the plan follows it (a 1-map, 4 x 5 map for both frames).
+  GridSampler gs1(rt, {0, 0}, N, uvv);
+  MapTensor small(rt, 1, C, 4, 5), dsmall(rt, 1, C, 4, 5);
+  dsmall.buf.fill(rt, 0.f);
+  gs1.backward(rt, dmap.view(), dout.view());  // builds the plan for the 2-map 6 x 7 size first
+  gs1.backward(rt, dsmall.view(), dout.view());
+  std::vector<double> want(C * 4 * 5, 0.0);
+  for (size_t j = 0; j < N * F; ++j) {
+    double px = (uvv[j] + 1) / 2 * 4, py = (uvv[N * F + j] + 1) / 2 * 3;
+    long x0 = long(std::floor(px)), y0 = long(std::floor(py));
+    double fx = px - x0, fy = py - y0;
+    for (int k = 0; k < 4; ++k) {
+      long xx = x0 + (k & 1), yy = y0 + (k >> 1);
+      if (xx < 0 || yy < 0 || xx >= 5 || yy >= 4) continue;
+      double wt = ((k & 1) ? fx : 1 - fx) * ((k >> 1) ? fy : 1 - fy);
+      for (size_t c = 0; c < C; ++c) want[(c * 4 + yy) * 5 + xx] += wt * rv[c * N * F + j];
+    }
+  }
+  expect_close(download(rt, dsmall.view()), want, 1e-4, "grid_sample backward, second map size");
+  // Bad frame maps and sizes are errors, not crashes.
+  EXPECT_THROW(GridSampler(rt, {0, 5}, N, uvv).forward(rt, map.view(), out.view()), skirt::Error);
+  EXPECT_THROW(GridSampler(rt, {0}, N, uvv), skirt::Error);  // 2 frames of UVs, 1 frame
+  EXPECT_THROW(gs.set_uv(rt, std::vector<float>(3)), skirt::Error);
+  EXPECT_THROW(gs.forward(rt, map.view(), PointView{out.buf.mem(), 0, C, N, out.ld}), skirt::Error);  // N < 2N UVs
 }
 
 TEST(NnOptim, AdamMatchesPyTorchFormulaWithGroups) {

@@ -110,8 +110,8 @@ float DeviceRelaxer::pass() {
   box(0);
   // After the swap, oth_ holds the previous field.
   const int rows = g_.n[1] * g_.n[2] * J_;
-  cl_kernel k = rt_.kernel("field_smooth", "skirt_field_change");
-  set_args(k, cur_, oth_, g_.n[0], rows, kRowsPerItem, gmax_);
+  cl_kernel k = rt_.kernel("field_smooth", "skirt_field_padded_reduce");
+  set_args(k, cur_, oth_, g_.n[0], rows, kRowsPerItem, 0, gmax_);  // op 0: max |a - b|
   launch1d(rt_, k, groups_, 64);
   std::vector<float> m(groups_);
   gmax_.read(rt_, m.data(), groups_ * sizeof(float));

@@ -107,8 +107,8 @@ double sum_squares_device(Runtime& rt, const field::GridSpec& g, const Buffer& a
   const int rows = g.n[1] * g.n[2];
   const size_t items = div_up(static_cast<size_t>(rows), kRowsPerItem);
   Buffer sums(rt, items * sizeof(float));
-  cl_kernel k = rt.kernel("mesh_multigrid", "skirt_mesh_sumsq");
-  set_args(k, a, keep, g.n[0], rows, kRowsPerItem, sums);
+  cl_kernel k = rt.kernel("field_smooth", "skirt_field_padded_reduce");
+  set_args(k, a, keep, g.n[0], rows, kRowsPerItem, 1, sums);  // op 1: sum (a / keep)^2
   launch1d(rt, k, items, 64);
   std::vector<float> s(items);
   sums.read(rt, s.data(), items * sizeof(float));

@@ -1,6 +1,7 @@
 // networks.cpp: CoarseNet and FineNet: input assembly, forward and backward through the nn room.
 #include "model/networks.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "model/compose.hpp"
@@ -122,8 +123,11 @@ void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geome
   to_network(rt, Qu, frames, 3, {q.d_tnrm.mem(), 0, Qu}, nn::u32(in.ld), row0 + nn::u32(pf_ + gf_ + 2), in.mem);
   std::vector<int> per_frame(frames), shared(frames, 0);
   for (int f = 0; f < frames; ++f) per_frame[f] = f;
-  pose_sampler_ = std::make_unique<nn::GridSampler>(rt, per_frame, q.Q);
-  geom_sampler_ = std::make_unique<nn::GridSampler>(rt, shared, q.Q);
+  std::vector<float> uv(2 * n);  // the query UVs of every frame, as the decoder input holds them
+  for (size_t r = 0; r < 2; ++r)
+    for (int f = 0; f < frames; ++f) std::copy_n(q.uv.begin() + r * q.Q, q.Q, uv.begin() + r * n + size_t(f) * q.Q);
+  pose_sampler_ = std::make_unique<nn::GridSampler>(rt, per_frame, q.Q, uv);
+  geom_sampler_ = std::make_unique<nn::GridSampler>(rt, shared, q.Q, uv);
   d_unet_ = nn::MapTensor(rt, frames, pf_, cfg_.fine.posmap_res, cfg_.fine.posmap_res);
   if (lbs_) {
     lbs_->resize(rt, n);
@@ -141,21 +145,19 @@ void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geome
 
 void FineNet::sample_geometry(Runtime& rt) {
   const PointView in = dec_->input();
-  const PointView uv = in.rows(pf_ + gf_, 2);
-  geom_sampler_->forward(rt, z_map(store_.params()), uv, in.rows(pf_, gf_));
+  geom_sampler_->forward(rt, z_map(store_.params()), in.rows(pf_, gf_));
   if (lbs_) nn::copy_rows(rt, in.rows(pf_, gf_), lbs_->code());
 }
 
 void FineNet::forward(Runtime& rt, bool training) {
   const PointView in = dec_->input();
-  const PointView uv = in.rows(pf_ + gf_, 2);
   {
     PhaseScope ph(rt, "unet_fwd");
     unet_->forward(rt, training);
   }
   {
     PhaseScope ph(rt, "sample_fwd");
-    pose_sampler_->forward(rt, unet_->output(), uv, in.rows(0, pf_));
+    pose_sampler_->forward(rt, unet_->output(), in.rows(0, pf_));
     if (!cache_) sample_geometry(rt);
   }
   if (!cache_ && lbs_) {
@@ -168,7 +170,6 @@ void FineNet::forward(Runtime& rt, bool training) {
 
 void FineNet::backward(Runtime& rt, const PointView& dr, const PointView& dn, const PointView* dw) {
   require(!cache_, ErrorCode::kInvalidArgument, "FineNet::backward after an inference bind (cache_geometry)");
-  const PointView uv = dec_->input().rows(pf_ + gf_, 2);
   const nn::MapView dz = z_map(store_.grads());
   if (lbs_ && dw) {
     PhaseScope ph(rt, "lbs_bwd");
@@ -182,11 +183,11 @@ void FineNet::backward(Runtime& rt, const PointView& dr, const PointView& dn, co
     PhaseScope ph(rt, "sample_bwd");
     const PointView gin = dec_->input_grad();
     // Both consumers of the geometry feature (decoder, LBS network) add their gradients first, so the
-    // scatter into z_fine (float atomics, all frames on one map) runs once.
+    // gather into z_fine (all frames on one map) runs once.
     if (lbs_ && dw) nn::copy_rows(rt, lbs_->code_grad(), gin.rows(pf_, gf_), /*accumulate=*/true);
-    geom_sampler_->backward(rt, dz, uv, gin.rows(pf_, gf_));
+    geom_sampler_->backward(rt, dz, gin.rows(pf_, gf_));
     d_unet_.buf.fill(rt, 0.f);
-    pose_sampler_->backward(rt, d_unet_.view(), uv, gin.rows(0, pf_));
+    pose_sampler_->backward(rt, d_unet_.view(), gin.rows(0, pf_));
   }
   PhaseScope ph(rt, "unet_bwd");
   unet_->backward(rt, d_unet_.view());

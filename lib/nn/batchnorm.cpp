@@ -11,8 +11,8 @@ namespace skirt::nn {
 
 namespace {
 constexpr const char* kProg = "nn_batchnorm";
-// Chunks per channel of the two-pass reductions: about 2048 elements each, at most 256.
-size_t partial_count(size_t count) { return std::max<size_t>(1, std::min<size_t>(256, count / 2048)); }
+// Chunks per channel of the two-pass reductions (the kernels split the batch x L elements into P ranges).
+size_t partial_count(size_t count) { return reduction_chunks(count).count; }
 }  // namespace
 
 BatchNorm::BatchNorm(ParameterStore& store, const std::string& name, size_t channels, bool affine, float momentum,
@@ -107,7 +107,8 @@ void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, co
   const Layout& g = write_dz ? dx : dy;
   const Activation apply_act = write_dz ? Activation::none() : act;
   cl_kernel ks = rt.kernel(kProg, "skirt_nn_bn_grad_stats");
-  set_args(ks, u32(c_), u32(P), part_, red_, cl_int{affine_}, store_->grads(), u32(g_off_), u32(b_off_));
+  set_args(ks, u32(c_), u32(P), part_, red_, cl_int{affine_}, store_->grads(), u32(g_off_), u32(b_off_),
+           store_->params(), stats_, boff, cl_int{has_bias && !training});
   launch1d(rt, ks, c_, 64);
   cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_apply_backward");
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), g.mem, u32(g.off), u32(g.bs), u32(g.cs), dx.mem, u32(dx.off),

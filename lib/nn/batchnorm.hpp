@@ -20,11 +20,13 @@ class BatchNorm {
             float eps = 1e-5f);
 
   // y = act(BN(x + bias)); bias_off >= 0 names a per-channel bias in the store's params that the
-  // previous layer did not add (it cancels in training but enters the running mean). y may be x.
+  // previous layer neither adds nor differentiates: the BN owns it (in training it cancels but enters
+  // the running mean). y may be x.
   void forward(Runtime& rt, const PointView& x, const PointView& y, bool training, const Activation& act = {},
                long bias_off = -1);
-  // dx = d/dx of the forward (x is the forward's input, dy the gradient at its output); grads of gamma
-  // and beta accumulate into the store. dx may be dy.
+  // dx = d/dx of the forward (x is the forward's input, dy the gradient at its output); grads of gamma,
+  // beta and a folded-in bias accumulate into the store (the bias's is zero in training: left as it is).
+  // dx may be dy.
   void backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView& dx, bool training,
                 const Activation& act = {}, long bias_off = -1);
 

@@ -27,7 +27,8 @@ struct Activation {
 cl_uint u32(size_t v);
 
 // Chunks of a two-pass reduction over n elements: about 2048 each, at most 256, each a multiple of 16
-// elements (float16 loads) except the last.
+// elements (float16 loads) except the last. The one chunking policy of every two-pass reduction
+// (row sums, narrow weight gradients, BatchNorm statistics).
 struct ReductionChunks {
   size_t count, chunk;
 };

@@ -75,9 +75,7 @@ void ShapeDecoder::hidden_backward(Runtime& rt, Hidden& l, const PointView& x, c
                                    const PointView* dx, bool accumulate_dx, bool training) {
   const long boff = static_cast<long>(l.lin->bias_offset());
   l.bn->backward(rt, l.y.view(), dh, dy, training, act_, boff);
-  // The bias folded into a training-mode BN has a zero gradient (the BN gradient sums to zero over the
-  // batch), so its row sum is skipped; in eval mode it is the sum of dy.
-  l.lin->backward(rt, x, dy, dx, accumulate_dx, /*with_bias=*/!training);
+  l.lin->backward(rt, x, dy, dx, accumulate_dx, /*with_bias=*/false);  // the BN owns the bias
 }
 
 void ShapeDecoder::backward(Runtime& rt, const PointView& d_coord, const PointView& d_normal, bool want_input_grad) {

@@ -116,7 +116,7 @@ void UNet::forward(Runtime& rt, bool training) {
       upconv_[j]->forward(rt, relu_[j - 1].view(), dst);
     } else {
       upsample2_forward(rt, relu_[j - 1].view(), ups_[j - 4].view());
-      // Before a BN (j < 6) the conv's bias is folded into the BN's mean instead of added.
+      // Before a BN (j < 6) the conv's bias belongs to the BN (folded into its mean), not added here.
       upc_[j - 4]->forward(rt, ups_[j - 4].view(), dst, /*add_bias=*/j == 6);
     }
     if (j < 6) up_bn_[j]->forward(rt, cup_[j].view(), up(j), training, Activation::none(), up_bias(j));
@@ -150,8 +150,7 @@ void UNet::backward(Runtime& rt, const MapView& d_output) {
       upconv_[j]->backward(rt, relu_[j - 1].view(), dsrc, &drelu);
     } else {
       const MapView dups = dups_[j - 4].view();
-      // A bias folded into a training-mode BN has a zero gradient (the BN gradient sums to zero).
-      upc_[j - 4]->backward(rt, ups_[j - 4].view(), dsrc, &dups, false, /*with_bias=*/j == 6 || !tr);
+      upc_[j - 4]->backward(rt, ups_[j - 4].view(), dsrc, &dups, false, /*with_bias=*/j == 6);  // else the BN's
       upsample2_backward(rt, dups, drelu);
     }
     map_act_backward(rt, kRelu, relu_[j - 1].view(), drelu, dcat_[j - 1].view());
