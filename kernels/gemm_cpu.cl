@@ -51,11 +51,13 @@ typedef float float4u __attribute__((ext_vector_type(4), aligned(4)));
 #endif
 
 // C tile update for the MR x NR tile at cp = &C(i0, j0), of which mv rows and nv columns exist.
-// `first`: the first k block, which applies beta; later blocks add to C.
+// `first`: the first k block, which applies beta; later blocks add to C. bias (or 0): bias[j] added to
+// column j (pass it with the first block only).
 __attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][NR], __global float* cp,
                                                                 const uint ldc, const float alpha,
                                                                 const float beta, const int first,
-                                                                const uint mv, const uint nv) {
+                                                                const uint mv, const uint nv,
+                                                                __global const float* bias) {
   if (mv == MR) {
 #pragma unroll
     for (int j = 0; j < NR; ++j) {
@@ -64,6 +66,7 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][
         for (int v = 0; v < MV; ++v) {
           __global float* p = cp + v * 16 + (size_t)j * ldc;
           float16 r = alpha * acc[v][j];
+          if (bias) r += bias[j];
           if (!first)
             r += LOAD16(p);
           else if (beta != 0.0f)
@@ -81,6 +84,7 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][
       for (uint i = 0; i < mv; ++i) {
         __global float* p = cp + i + (size_t)j * ldc;
         float r = alpha * t[i];
+        if (bias) r += bias[j];
         if (!first)
           r += *p;
         else if (beta != 0.0f)
@@ -98,7 +102,8 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][
                                                   BSPACE const float* restrict bp, const uint kc,              \
                                                   __global float* cp, const uint ldc, const float alpha,     \
                                                   const float beta, const int first, const uint mv,          \
-                                                  const uint nv, __global const float* pf, const uint pf_ld) { \
+                                                  const uint nv, __global const float* pf, const uint pf_ld,   \
+                                                  __global const float* bias) {                                \
     float16 acc[MV][NR];                                                                                       \
     _Pragma("unroll") for (int j = 0; j < NR; ++j) _Pragma("unroll") for (int v = 0; v < MV; ++v)              \
         acc[v][j] = (float16)(0.0f);                                                                           \
@@ -113,7 +118,7 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][
       ap += MR;                                                                                                \
       bp += NR;                                                                                                \
     }                                                                                                          \
-    skirt_gemm_cpu_store(acc, cp, ldc, alpha, beta, first, mv, nv);                                            \
+    skirt_gemm_cpu_store(acc, cp, ldc, alpha, beta, first, mv, nv, bias);                                      \
   }
 
 SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_g, __global, 0)
@@ -255,9 +260,9 @@ __kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uin
         // (prefetches never fault, so rows past the block are harmless).
         if (ni < r1 && jt < MV)
           skirt_gemm_cpu_tile_gpf(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0),
-                                  pf + jt * 16, lda);
+                                  pf + jt * 16, lda, 0);
         else
-          skirt_gemm_cpu_tile_g(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0), pf, 0);
+          skirt_gemm_cpu_tile_g(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0), pf, 0, 0);
       }
       if (ni < r1) skirt_gemm_cpu_pack_a(a + ni + (size_t)nk * lda, lda, nkc, min((uint)MR, r1 - ni), apack);
     }
@@ -345,13 +350,126 @@ __kernel void skirt_gemm_cpu_kouter(const uint m, const uint n, const uint klen,
             __global const float* pf =
                 skirt_gemm_cpu_kouter_job(tile, a, lda, b, ldb, r0, r1 - r0, jb, min(nc_max, n - jb), nkb, kc, &pf_ld);
             skirt_gemm_cpu_tile_lpf(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, cp, ldc, alpha, beta, kb == 0,
-                                    mv, min((uint)NR, n - j0), pf, pf_ld);
+                                    mv, min((uint)NR, n - j0), pf, pf_ld, 0);
           } else {
             skirt_gemm_cpu_tile_l(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, cp, ldc, alpha, beta, kb == 0,
-                                  mv, min((uint)NR, n - j0), a, 0);
+                                  mv, min((uint)NR, n - j0), a, 0, 0);
           }
         }
       }
     }
   }
 }
+
+#ifdef CONV_KS
+// Implicit im2col for stride-1 convolutions (CONV_KS x CONV_KS taps, padding pd): C = A * op(B) with
+// A(i, l) = x[ci][oy + ky - pd][ox + kx - pd] (0 outside the map) for output pixel i = oy * wo + ox of
+// one frame and tap l = (ci * CONV_KS + ky) * CONV_KS + kx (nn_im2col.cl's row order), packed straight
+// from the map: no im2col matrix (K times the map's size) is written and read back.
+#define CONV_T (CONV_KS * CONV_KS)
+
+// Packs A[i0:i0+mv, kb:kb+kc] into dst as kc x MR (rows from mv on zero). The mv pixels are runs along
+// output rows; each run reads one input row, contiguous but for the padding at its ends.
+__attribute__((always_inline)) inline void skirt_gemm_cpu_pack_conv_runs(__global const float* x, const uint hi,
+                                                                         const uint wi, const uint wo, const int pd,
+                                                                         const uint i0, const uint mv, const uint kb,
+                                                                         const uint kc, __local float* dst) {
+  const uint oy0 = i0 / wo, ox0 = i0 - oy0 * wo;
+  for (uint l = 0; l < kc; ++l) {
+    const uint t = kb + l, ci = t / CONV_T, r = t - ci * CONV_T;
+    const int ky = (int)(r / CONV_KS), kx = (int)(r - (r / CONV_KS) * CONV_KS);
+    __global const float* xc = x + (size_t)ci * hi * wi;
+    __local float* d = dst + l * MR;
+    uint i = 0, oy = oy0, ox = ox0;
+    while (i < mv) {
+      const int len = (int)min(mv - i, wo - ox);
+      const int iy = (int)oy + ky - pd;
+      if (iy < 0 || iy >= (int)hi) {
+        for (int j = 0; j < len; ++j) d[i + j] = 0.0f;
+      } else {
+        __global const float* row = xc + (size_t)iy * wi;
+        const int sx = (int)ox + kx - pd;  // input column of the run's first pixel
+        const int ja = clamp(-sx, 0, len), jb = clamp((int)wi - sx, ja, len);
+        for (int j = 0; j < ja; ++j) d[i + j] = 0.0f;
+        for (int j = ja; j < jb; ++j) d[i + j] = row[sx + j];
+        for (int j = jb; j < len; ++j) d[i + j] = 0.0f;
+      }
+      i += (uint)len;
+      ox = 0;
+      ++oy;
+    }
+    for (; i < MR; ++i) d[i] = 0.0f;
+  }
+}
+
+// The same for a whole tile (mv == MR) of a map whose output rows are multiples of 16 pixels: each
+// 16-pixel chunk lies in one row, so a tap of a chunk is one unaligned float16 load (scalar only where
+// the chunk overhangs the map's left or right edge).
+__attribute__((always_inline)) inline void skirt_gemm_cpu_pack_conv_16(__global const float* x, const uint hi,
+                                                                       const uint wi, const uint wo, const int pd,
+                                                                       const uint i0, const uint kb, const uint kc,
+                                                                       __local float* dst) {
+  int cy[MV], cx[MV];
+#pragma unroll
+  for (int q = 0; q < MV; ++q) {
+    const uint p = i0 + 16 * q;
+    cy[q] = (int)(p / wo) - pd;
+    cx[q] = (int)(p - (p / wo) * wo) - pd;
+  }
+  for (uint l = 0; l < kc; ++l) {
+    const uint t = kb + l, ci = t / CONV_T, r = t - ci * CONV_T;
+    const int ky = (int)(r / CONV_KS), kx = (int)(r - (r / CONV_KS) * CONV_KS);
+    __global const float* xc = x + (size_t)ci * hi * wi;
+#pragma unroll
+    for (int q = 0; q < MV; ++q) {
+      const int iy = cy[q] + ky, sx = cx[q] + kx;
+      float16 v = (float16)(0.0f);
+      if (iy >= 0 && iy < (int)hi) {
+        __global const float* row = xc + (size_t)iy * wi;
+        if (sx >= 0 && sx + 16 <= (int)wi) {
+          v = LOAD16(row + sx);
+        } else {
+          float e[16];
+          for (int j = 0; j < 16; ++j) e[j] = sx + j >= 0 && sx + j < (int)wi ? row[sx + j] : 0.0f;
+          v = vload16(0, e);
+        }
+      }
+      LSTORE16(dst + l * MR + 16 * q, v);
+    }
+  }
+}
+
+// C[z] (m = ho*wo pixels x n, ldc) = [beta C[z] +] A[z] * op(B) (+ bias[j]) with A[z] the implicit im2col
+// of frame z of x (channel stride hi*wi, frame stride x_bs) and bp = skirt_gemm_cpu_pack_b's op(B) (k =
+// c_in * CONV_T, shared by the frames). Launch (tasks, batch), local (1, 1); apack: KC * MR floats.
+__kernel void skirt_gemm_cpu_conv(const uint m, const uint n, const uint k, const uint rows, __global const float* x,
+                                  const uint x_off, const uint x_bs, const uint hi, const uint wi, const uint wo,
+                                  const int pd, __global const float* bp, const float beta, __global float* c,
+                                  const uint c_off, const uint ldc, const uint c_zs, __global const float* bias,
+                                  const uint b_off, const int has_bias, __local float* apack) {
+  const uint t = get_global_id(0), z = get_global_id(1);
+  const uint r0 = t * rows;
+  if (r0 >= m) return;
+  const uint r1 = min(m, r0 + rows);
+  const uint ntn = (n + NR - 1) / NR;
+  x += x_off + (size_t)z * x_bs;
+  c += c_off + (size_t)z * c_zs;
+  for (uint i0 = r0; i0 < r1; i0 += MR) {
+    const uint mv = min((uint)MR, r1 - i0);
+    for (uint kb = 0; kb < k; kb += KC) {
+      const uint kc = min((uint)KC, k - kb);
+      if (mv == MR && wo % 16 == 0)
+        skirt_gemm_cpu_pack_conv_16(x, hi, wi, wo, pd, i0, kb, kc, apack);
+      else
+        skirt_gemm_cpu_pack_conv_runs(x, hi, wi, wo, pd, i0, mv, kb, kc, apack);
+      for (uint jt = 0; jt < ntn; ++jt) {
+        const uint j0 = jt * NR;
+        __global const float* bq = bp + ((size_t)jt * k + kb) * NR;
+        __global const float* bj = has_bias && kb == 0 ? bias + b_off + j0 : 0;
+        skirt_gemm_cpu_tile_g(apack, bq, kc, c + i0 + (size_t)j0 * ldc, ldc, 1.0f, beta, kb == 0, mv,
+                              min((uint)NR, n - j0), x, 0, bj);
+      }
+    }
+  }
+}
+#endif

@@ -3,6 +3,7 @@
 // channel offsets and batches whose merged pixel count is not a multiple of the GEMM padding.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 #include "nn/ops.hpp"
 #include "nn/tensor.hpp"
 #include "nn/wgrad.hpp"
+#include "runtime/gemm.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 #include "test_support.hpp"
@@ -202,5 +204,53 @@ TEST(NnIm2col, OuterAccumulateMatchesTheReference) {
             << cs.r1 << "x" << cs.r2 << " at " << i << "," << j;
       }
     EXPECT_EQ(got[0], g0[0]);  // nothing before the offset is touched
+  }
+}
+
+// The implicit-im2col product (gemm_implicit_conv): on PoCL it must run (the CPU GEMM kernel's device)
+// and match the conv computed from the host im2col: rows of output pixels longer and shorter than a
+// micro-tile, rows of 16 and 32 pixels (the whole-tile float16 pack) and others, several k blocks (K = 180,
+// 500), column tails (n = 13), frames in a channel range of a bigger buffer, C at an offset with a frame
+// stride, beta = 1 accumulation and a bias.
+TEST(NnIm2col, ImplicitConvGemmMatchesTheHostIm2col) {
+  Runtime& rt = runtime();
+  struct Case {
+    size_t B, c_in, hi, wi, ks, pd, n;
+    bool bias;
+    float beta;
+  };
+  for (Case cs : {Case{3, 20, 7, 70, 3, 1, 13, true, 0.f}, Case{2, 20, 9, 70, 5, 0, 13, false, 1.f},
+                  Case{2, 4, 19, 17, 3, 1, 8, true, 1.f}, Case{1, 20, 30, 16, 5, 2, 40, false, 0.f},
+                  Case{2, 6, 10, 32, 3, 1, 12, true, 1.f}}) {
+    const ConvShape s{
+        cs.B,       cs.c_in, cs.hi,     cs.wi, cs.n, cs.hi + 2 * cs.pd - cs.ks + 1, cs.wi + 2 * cs.pd - cs.ks + 1,
+        int(cs.ks), 1,       int(cs.pd)};
+    const size_t hw = s.hi * s.wi, m = s.ho * s.wo, K = s.K(), cpad = 3;  // x: channels [1, 1 + c_in) of c_in + 3
+    const size_t x_bs = (cs.c_in + cpad) * hw, c_zs = m * cs.n + 7, c_off = 5;
+    std::vector<float> xall = random_floats(cs.B * x_bs, 31), w = random_floats(K * cs.n, 32),
+                       bias = random_floats(cs.n + 2, 33), c0 = random_floats(c_off + cs.B * c_zs, 34);
+    std::vector<float> x(cs.B * cs.c_in * hw);  // the frames' channel range, packed, for the reference
+    for (size_t b = 0; b < cs.B; ++b)
+      std::copy_n(xall.begin() + b * x_bs + hw, cs.c_in * hw, x.begin() + b * cs.c_in * hw);
+    Buffer xb = Buffer::from(rt, xall), wb = Buffer::from(rt, w), bb = Buffer::from(rt, bias),
+           cb = Buffer::from(rt, c0);
+    const ImplicitConv cv{xb.mem(), hw, x_bs, cs.B, cs.c_in, cs.hi, cs.wi, cs.ks, cs.pd};
+    ASSERT_TRUE(
+        gemm_implicit_conv(rt, cv, cs.n, wb.mem(), 0, cs.beta, cb.mem(), c_off, c_zs, cs.bias ? bb.mem() : nullptr, 2))
+        << "the CPU kernel's device must take the implicit path";
+    const std::vector<float> got = cb.to_vector(rt), col = ref_im2col(x, s);
+    for (size_t b = 0; b < cs.B; ++b)
+      for (size_t j = 0; j < cs.n; ++j)
+        for (size_t i = 0; i < m; ++i) {
+          double want = cs.bias ? bias[2 + j] : 0.0;
+          for (size_t l = 0; l < K; ++l) want += double(col[l * s.ld() + b * m + i]) * w[l + j * K];
+          const size_t at = c_off + b * c_zs + i + j * m;
+          want += cs.beta * double(c0[at]);
+          ASSERT_NEAR(got[at], want, 1e-4 * (1 + std::fabs(want)))
+              << "case hi " << cs.hi << " b " << b << " j " << j << " i " << i;
+        }
+    // The frame-stride gaps of C are left alone.
+    for (size_t b = 0; b < cs.B; ++b)
+      for (size_t g = m * cs.n; g < c_zs; ++g) ASSERT_EQ(got[c_off + b * c_zs + g], c0[c_off + b * c_zs + g]);
   }
 }

@@ -173,8 +173,14 @@ void Conv2d::forward(Runtime& rt, const MapView& x, const MapView& y, bool add_b
   check_map(y, x.b, cout_, out_size(x.h), out_size(x.w), "Conv2d::forward output");
   const ConvShape s = shape(x);
   const bool bias = bias_ && add_bias;
-  product_to_map(rt, s, im2col(rt, s, x), store_->params(), w_off_, y, false, bias ? store_->params() : nullptr,
-                 b_off_);
+  cl_mem b = bias ? store_->params() : nullptr;
+  // Stride-1 convs over larger maps (the UNet's 3x3 up convs) skip the im2col matrix where the CPU GEMM
+  // kernel runs: it packs its A blocks from the map (9x the map's size written and read back otherwise).
+  if (stride_ == 1 && s.ho * s.wo >= kDirectMinHw &&
+      gemm_implicit_conv(rt, ImplicitConv{x.mem, x.off, x.bs, x.b, cin_, x.h, x.w, size_t(ks_), size_t(pad_)}, cout_,
+                         store_->params(), w_off_, 0.f, y.mem, y.off, y.bs, b, b_off_))
+    return;
+  product_to_map(rt, s, im2col(rt, s, x), store_->params(), w_off_, y, false, b, b_off_);
 }
 
 void Conv2d::backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx,

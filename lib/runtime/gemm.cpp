@@ -11,50 +11,14 @@
 #include <cstdlib>
 #include <string>
 
+#include "runtime/gemm_cpu_plan.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 
 namespace skirt {
 
-namespace {
-
-// Skinny shapes go to our kernel below this size (CLBlast's direct kernel is ~30x slower there).
-constexpr size_t kSkinnyMax = 16;
-std::atomic<bool> g_force_clblast{false};
-// GemmCpuKernel as an int; -1 until first read from SKIRT_GEMM_CPU.
-std::atomic<int> g_cpu_kernel{-1};
-
-GemmCpuKernel cpu_kernel_mode() {
-  int v = g_cpu_kernel.load();
-  if (v < 0) {
-    const char* e = std::getenv("SKIRT_GEMM_CPU");
-    const std::string s = e ? e : "";
-    v = int(s == "0" || s == "off"                   ? GemmCpuKernel::kNever
-            : s == "1" || s == "on" || s == "always" ? GemmCpuKernel::kAlways
-                                                     : GemmCpuKernel::kAuto);
-    int expected = -1;
-    g_cpu_kernel.compare_exchange_strong(expected, v);
-    v = g_cpu_kernel.load();
-  }
-  return GemmCpuKernel(v);
-}
-
-// The CPU kernel (gemm_cpu.cl) and how it is launched for one shape.
-struct CpuPlan {
-  size_t mv = 2, nr = 12, kc = 128;  // micro-tile 16*mv x nr, k block (a -D define: one program each)
-  bool kouter = false;               // small m, long k: k slices of skirt_gemm_cpu_kouter
-  size_t rows = 0;                   // rows of C per work-item
-  size_t slices = 1;                 // k slices (kouter only)
-  size_t mr() const { return 16 * mv; }
-  std::string defines(Trans ta, Trans tb) const {
-    return "-DMV=" + std::to_string(mv) + " -DNR=" + std::to_string(nr) + " -DKC=" + std::to_string(kc) +
-           (tb == Trans::kYes ? " -DTRANS_B" : "") + (ta == Trans::kYes ? " -DTRANS_A" : "");
-  }
-};
-
-// local: floats of local memory. The k-outer driver packs kc x (rows + nr) there: rows shrink to fit,
-// and where not even one micro-tile fits the plan is not k-outer (the caller then falls back).
-CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t k, size_t batch, bool trans_a = false) {
+namespace detail {
+CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t k, size_t batch, bool trans_a) {
   CpuPlan p;
   // 32 x 12 tiles (24 zmm accumulators) unless 48 x 8 pads the m x n product less (n = 64, 32, 128 over
   // many rows; not the 256 x 256 weight gradients, where 48 rows would pad m by 12 %).
@@ -79,10 +43,38 @@ CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t 
   return p;
 }
 
-// Whether a plan's local-memory packs fit (the streaming driver packs kc x mr of A per work-item).
 bool cpu_plan_fits(const CpuPlan& p, size_t local) { return p.kouter || p.kc * p.mr() <= local; }
 
 size_t local_floats(const DeviceInfo& d) { return d.local_mem_bytes / sizeof(float); }
+}  // namespace detail
+
+using detail::cpu_plan;
+using detail::cpu_plan_fits;
+using detail::CpuPlan;
+using detail::local_floats;
+
+namespace {
+
+// Skinny shapes go to our kernel below this size (CLBlast's direct kernel is ~30x slower there).
+constexpr size_t kSkinnyMax = 16;
+std::atomic<bool> g_force_clblast{false};
+// GemmCpuKernel as an int; -1 until first read from SKIRT_GEMM_CPU.
+std::atomic<int> g_cpu_kernel{-1};
+
+GemmCpuKernel cpu_kernel_mode() {
+  int v = g_cpu_kernel.load();
+  if (v < 0) {
+    const char* e = std::getenv("SKIRT_GEMM_CPU");
+    const std::string s = e ? e : "";
+    v = int(s == "0" || s == "off"                   ? GemmCpuKernel::kNever
+            : s == "1" || s == "on" || s == "always" ? GemmCpuKernel::kAlways
+                                                     : GemmCpuKernel::kAuto);
+    int expected = -1;
+    g_cpu_kernel.compare_exchange_strong(expected, v);
+    v = g_cpu_kernel.load();
+  }
+  return GemmCpuKernel(v);
+}
 
 bool fits_u32(size_t v) { return v < (size_t(1) << 32); }
 

@@ -36,6 +36,19 @@ void gemm(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, float a
           size_t lda, cl_mem b, size_t b_off, size_t ldb, float beta, cl_mem c, size_t c_off, size_t ldc,
           const GemmBatch& batch = {});
 
+// A stride-1 convolution's product without its im2col matrix (gemm_conv.cpp): for frames z < batch,
+//   C[z] (ho*wo x n, column-major, ld ho*wo, at c_off + z * c_zs) = [beta C[z] +] im2col(x[z]) * W (+ bias[j])
+// with x[z] the frame's c_in x hi x wi map (channel stride hi*wi, at x_off + z * x_bs), ks x ks taps,
+// zero padding pd (ho = hi + 2 pd - ks + 1), and W (K x n, ld K, K = c_in*ks*ks: a conv weight
+// [n][c_in][ks][ks] as stored). Only where gemm() would take the CPU kernel; returns false, having
+// enqueued nothing, elsewhere (the caller then runs im2col and gemm()).
+struct ImplicitConv {
+  cl_mem x = nullptr;
+  size_t x_off = 0, x_bs = 0, batch = 1, c_in = 0, hi = 0, wi = 0, ks = 3, pd = 1;
+};
+bool gemm_implicit_conv(Runtime& rt, const ImplicitConv& cv, size_t n, cl_mem w, size_t w_off, float beta, cl_mem c,
+                        size_t c_off, size_t c_zs, cl_mem bias = nullptr, size_t b_off = 0);
+
 // Which path gemm() takes for a shape on rt's device: "skinny", "cpu" or "clblast" (exposed for tests
 // and benchmarks). The "cpu" path falls back to CLBlast where an offset or stride is >= 2^32 elements or
 // the device's local memory cannot hold the kernel's packs (24 KiB for the streaming driver; the k-split

@@ -1,0 +1,34 @@
+// gemm_cpu_plan.hpp: internal to the GEMM room: how kernels/gemm_cpu.cl is launched for one shape
+// (micro-tile, k block, driver, rows per work-item), shared by gemm.cpp and gemm_conv.cpp.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+#include "runtime/gemm.hpp"
+
+namespace skirt {
+struct DeviceInfo;
+namespace detail {
+
+struct CpuPlan {
+  size_t mv = 2, nr = 12, kc = 128;  // micro-tile 16*mv x nr, k block (a -D define: one program each)
+  bool kouter = false;               // small m, long k: k slices of skirt_gemm_cpu_kouter
+  size_t rows = 0;                   // rows of C per work-item
+  size_t slices = 1;                 // k slices (kouter only)
+  size_t mr() const { return 16 * mv; }
+  std::string defines(Trans ta, Trans tb) const {
+    return "-DMV=" + std::to_string(mv) + " -DNR=" + std::to_string(nr) + " -DKC=" + std::to_string(kc) +
+           (tb == Trans::kYes ? " -DTRANS_B" : "") + (ta == Trans::kYes ? " -DTRANS_A" : "");
+  }
+};
+
+// local: floats of local memory. The k-outer driver packs kc x (rows + nr) there: rows shrink to fit,
+// and where not even one micro-tile fits the plan is not k-outer (the caller then falls back).
+CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t k, size_t batch, bool trans_a = false);
+// Whether a plan's local-memory packs fit (the streaming driver packs kc x mr of A per work-item).
+bool cpu_plan_fits(const CpuPlan& p, size_t local);
+size_t local_floats(const DeviceInfo& d);
+
+}  // namespace detail
+}  // namespace skirt
