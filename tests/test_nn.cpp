@@ -667,6 +667,22 @@ TEST(NnOptim, AdamMatchesPyTorchFormulaWithGroups) {
   std::vector<float> got = store.get(rt);
   for (const auto& e : store.entries())
     for (size_t i = e.offset; i < e.offset + e.count; ++i) ASSERT_NEAR(got[i], p[i], 1e-6) << e.name;
+  // A step that zeroes the gradients as it reads them: the same update, and every gradient zero after
+  // it, a frozen group's (no update) included.
+  AdamOptions frozen;
+  frozen.lr[kGroupCodes] = 0.f;
+  Adam a2(rt, store, frozen), a3(rt, store, frozen);
+  const std::vector<float> p0 = store.get(rt), g = random_floats(store.n_params(), 40);
+  store.set_grads(rt, g);
+  a2.step(rt);
+  const std::vector<float> want = store.get(rt);
+  store.set(rt, p0);
+  a3.step(rt, /*zero_grads=*/true);
+  EXPECT_EQ(store.get(rt), want);
+  for (float x : store.get_grads(rt)) ASSERT_EQ(x, 0.f);
+  for (const auto& e : store.entries())
+    if (e.group == kGroupCodes)
+      for (size_t i = e.offset; i < e.offset + e.count; ++i) ASSERT_EQ(want[i], p0[i]) << e.name << " is frozen";
 }
 
 TEST(NnParams, StoreLayoutGetSetAndErrors) {

@@ -296,6 +296,28 @@ TEST(Buffer, CopiesFillsAndBoundsChecks) {
   EXPECT_TRUE(moved);
 }
 
+// gather_blocks against a host loop: repeated and out-of-order frames, blocks of 16k + a ragged tail,
+// strides larger than the blocks and a destination offset; bad indices and ranges are errors.
+TEST(Buffer, GatherBlocksMatchesTheHostLoop) {
+  Runtime& rt = test::runtime();
+  const size_t frames = 7, len = 53, src_stride = 61, dst_stride = 70, dst_off = 9;
+  std::vector<float> src(frames * src_stride + 5);
+  for (size_t i = 0; i < src.size(); ++i) src[i] = float(i) * 0.5f - 3.f;
+  const std::vector<int> idx = {6, 0, 3, 3, 1};
+  Buffer s = Buffer::from(rt, src), id(rt, idx.size() * sizeof(int));
+  id.write(rt, idx.data(), idx.size() * sizeof(int));
+  const size_t dn = dst_off + idx.size() * dst_stride;
+  Buffer d = Buffer::from(rt, std::vector<float>(dn, -1.f));
+  gather_blocks(rt, s, d, {2, src_stride, dst_off, dst_stride, len}, idx, id);
+  std::vector<float> want(dn, -1.f);
+  for (size_t f = 0; f < idx.size(); ++f)
+    for (size_t i = 0; i < len; ++i) want[dst_off + f * dst_stride + i] = src[2 + idx[f] * src_stride + i];
+  EXPECT_EQ(d.to_vector(rt), want);
+  EXPECT_THROW(gather_blocks(rt, s, d, {2, src_stride, dst_off, dst_stride, len}, {7}, id), Error);
+  EXPECT_THROW(gather_blocks(rt, s, d, {0, src_stride, dst_off + 20, dst_stride, len}, idx, id), Error);
+  EXPECT_THROW(gather_blocks(rt, s, d, {0, src_stride, 0, 0, len}, {-1}, id), Error);
+}
+
 TEST(Buffer, HugeAllocationIsAnOutOfMemoryError) {
   Runtime& rt = test::runtime();
   try {

@@ -33,8 +33,7 @@ std::pair<double, double> optimise_code(Runtime& rt, Stage& stage, const FrameSt
       fail(ErrorCode::kInvalidValue, "fitting the " + name + " code: the loss became NaN/Inf at step " +
                                          std::to_string(s) + " (learning rate too high?)");
     latent_l2_grad(rt, store, off, n, 2.f * cfg.loss.latent / n);
-    adam.step(rt);
-    store.zero_grad(rt);
+    adam.step(rt, /*zero_grads=*/true);
     if (s == 0) first_last.first = l.total;
     first_last.second = l.total;
     if (o.progress) {

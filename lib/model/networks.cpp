@@ -210,8 +210,7 @@ double FineNet::warmup_lbs(Runtime& rt, const Buffer& target, int steps, float l
              2.f / float(n * J));
     launch1d(rt, k, n, 64);
     lbs_->backward(rt, dw.view());
-    adam.step(rt);
-    store_.zero_grad(rt);
+    adam.step(rt, /*zero_grads=*/true);
     // CLBlast allocates temporaries per transposed GEMM, freed only when the call completes: without a
     // sync the host runs hundreds of steps ahead and holds all of them (gigabytes).
     if (s % 8 == 7) rt.finish();

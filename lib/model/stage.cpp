@@ -72,20 +72,20 @@ void Stage::load(Runtime& rt, const FrameStore& st, const std::vector<int>& idx)
     scan_ = geometry::PointBatch::allocate(rt, counts, geometry::BatchLayout::kFrameMajor, st.spad);
     scan_n_ = zeros(rt, scan_.field_floats(3));
   }
-  for (int f = 0; f < frames_; ++f) {
-    const size_t s = static_cast<size_t>(idx[f]);
-    copy_device(rt, st.posed.A.mem(), s * J_ * 48, A_.mem(), f * J_ * 48, J_ * 48);
-    copy_device(rt, b_all.mem(), s * 3 * Q * 4, b_.mem(), f * 3 * Q * 4, 3 * Q * 4);
-    if (frame_bhat_) copy_device(rt, bhat_all.mem(), s * 3 * Q * 4, bhat_.mem(), f * 3 * Q * 4, 3 * Q * 4);
-    const size_t sb = 3 * static_cast<size_t>(st.spad) * 4;
-    copy_device(rt, st.scans.mem(), s * sb, scan_.xyz.mem(), f * sb, sb);
-    copy_device(rt, st.scan_normals.mem(), s * sb, scan_n_.mem(), f * sb, sb);
-    if (net_.unet_input) {
-      const nn::MapView in = net_.unet_input();
-      copy_device(rt, st.posed.posmaps.mem(), s * 3 * RR * 4, in.mem, (in.off + f * in.bs) * 4, 3 * RR * 4);
-    }
-    scan_.counts[f] = st.counts[s];
+  // One gather launch per field for the whole batch (idx_dev_ shared by them).
+  if (!idx_dev_) idx_dev_ = Buffer(rt, static_cast<size_t>(frames_) * sizeof(int));
+  idx_dev_.write(rt, idx.data(), idx.size() * sizeof(int));
+  const size_t J12 = static_cast<size_t>(J_) * 12, Q3 = 3 * Q, S3 = 3 * static_cast<size_t>(st.spad);
+  gather_blocks(rt, st.posed.A, A_, {0, J12, 0, J12, J12}, idx, idx_dev_);
+  gather_blocks(rt, b_all, b_, {0, Q3, 0, Q3, Q3}, idx, idx_dev_);
+  if (frame_bhat_) gather_blocks(rt, bhat_all, bhat_, {0, Q3, 0, Q3, Q3}, idx, idx_dev_);
+  gather_blocks(rt, st.scans, scan_.xyz, {0, S3, 0, S3, S3}, idx, idx_dev_);
+  gather_blocks(rt, st.scan_normals, scan_n_, {0, S3, 0, S3, S3}, idx, idx_dev_);
+  if (net_.unet_input) {
+    const nn::MapView in = net_.unet_input();
+    gather_blocks(rt, st.posed.posmaps, in.mem, {0, 3 * RR, in.off, in.bs, 3 * RR}, idx, idx_dev_);
   }
+  for (int f = 0; f < frames_; ++f) scan_.counts[f] = st.counts[static_cast<size_t>(idx[f])];
   scan_.counts_dev.write(rt, scan_.counts.data(), scan_.counts.size() * sizeof(int));
 }
 
@@ -204,8 +204,7 @@ StepLosses train_step(Runtime& rt, Stage& stage, const FrameStore& st, const std
   const StepLosses l = stage.losses_and_backward(rt, epoch);
   PhaseScope ph(rt, "adam");
   if (code_n) latent_l2_grad(rt, store, code_off, code_n, 2.f * latent / code_n);
-  adam.step(rt);
-  store.zero_grad(rt);
+  adam.step(rt, /*zero_grads=*/true);
   return l;
 }
 

@@ -82,6 +82,7 @@ class Stage {
   bool frame_bhat_ = false;  // bhat_ holds the batch's per-frame b-hat (else q_.d_bhat is shared)
   int J_;
   Buffer A_, b_, bhat_, w_target_geo_;
+  Buffer idx_dev_;  // the frame indices of the loaded batch (load's gathers)
   geometry::PointBatch pred_, scan_;
   Buffer n_, disp_, e_, w_geo_, scan_n_;
   Buffer dx_, dn_, ddisp_, de_, dw_geo_;

@@ -14,8 +14,11 @@ Adam::Adam(Runtime& rt, ParameterStore& store, const AdamOptions& options) : sto
   require(store.allocated(), ErrorCode::kInvalidArgument, "Adam: the parameter store is not allocated");
   for (const auto& e : store.entries()) {
     size_t end = e.offset + e.count;
+    // Segments tile the store, alignment gaps included (their gradients stay zero, so the step leaves
+    // them as they are), so that a step with zero_grads clears every gradient.
+    if (!segments_.empty()) segments_.back().count = e.offset - segments_.back().off;
     if (!segments_.empty() && segments_.back().group == e.group) {
-      segments_.back().count = end - segments_.back().off;  // alignment gaps have zero gradients
+      segments_.back().count = end - segments_.back().off;
     } else {
       segments_.push_back({e.offset, e.count, e.group});
     }
@@ -27,7 +30,7 @@ Adam::Adam(Runtime& rt, ParameterStore& store, const AdamOptions& options) : sto
   v_.fill(rt, 0.f);
 }
 
-void Adam::step(Runtime& rt) {
+void Adam::step(Runtime& rt, bool zero_grads) {
   ++t_;
   const double bc1 = 1.0 - std::pow(static_cast<double>(opt_.beta1), static_cast<double>(t_));
   const double bc2 = 1.0 - std::pow(static_cast<double>(opt_.beta2), static_cast<double>(t_));
@@ -36,11 +39,14 @@ void Adam::step(Runtime& rt) {
     auto it = opt_.lr.find(s.group);
     require(it != opt_.lr.end(), ErrorCode::kInvalidArgument,
             "Adam: no learning rate for parameter group " + std::to_string(s.group));
-    if (it->second == 0.f) continue;  // a frozen group (fitting codes only): no update, its moments unused
+    if (it->second == 0.f) {  // a frozen group (fitting codes only): no update, its moments unused
+      if (zero_grads) store_->zero_grad(rt, s.off, s.count);
+      continue;
+    }
     const float step_size = static_cast<float>(it->second / bc1);
     const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bc2));
     set_args(k, store_->params(), store_->grads(), m_, v_, u32(s.off), u32(s.count), opt_.beta1, opt_.beta2, opt_.eps,
-             step_size, inv_sqrt_bc2);
+             step_size, inv_sqrt_bc2, cl_int{zero_grads});
     launch1d(rt, k, (s.count + 15) / 16, 64);  // 16 parameters per work-item
   }
 }

@@ -19,8 +19,9 @@ struct AdamOptions {
 class Adam {
  public:
   Adam(Runtime& rt, ParameterStore& store, const AdamOptions& options = {});
-  // One update from the store's gradients (the caller zeroes them between steps).
-  void step(Runtime& rt);
+  // One update from the store's gradients; with zero_grads they are zeroed in the same pass (as
+  // store.zero_grad() would after it), else the caller zeroes them between steps.
+  void step(Runtime& rt, bool zero_grads = false);
   long steps() const { return t_; }
   // Moment buffers (checkpointing).
   std::vector<float> get_state(Runtime& rt) const;

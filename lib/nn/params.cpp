@@ -69,4 +69,9 @@ void ParameterStore::set_state(Runtime& rt, const std::vector<float>& v) {
 
 void ParameterStore::zero_grad(Runtime& rt) { grads_.fill(rt, 0.f); }
 
+void ParameterStore::zero_grad(Runtime& rt, size_t off, size_t count) {
+  require(off + count <= n_params(), ErrorCode::kInvalidArgument, "ParameterStore::zero_grad: range outside the store");
+  if (count) grads_.fill(rt, 0.f, count * sizeof(float), off * sizeof(float));
+}
+
 }  // namespace skirt::nn

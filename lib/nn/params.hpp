@@ -57,6 +57,8 @@ class ParameterStore {
   std::vector<float> get_state(Runtime& rt) const { return state_.to_vector(rt); }
   void set_state(Runtime& rt, const std::vector<float>& values);
   void zero_grad(Runtime& rt);
+  // Zeroes the gradients of params [off, off + count).
+  void zero_grad(Runtime& rt, size_t off, size_t count);
 
  private:
   Rng rng_;  // portable (PCG32): the same initial weights from every standard library

@@ -1,6 +1,8 @@
 // buffer.cpp: Buffer allocation, copies and fills.
 #include "runtime/buffer.hpp"
 
+#include <algorithm>
+#include <string>
 #include <utility>
 
 #include "runtime/launch.hpp"
@@ -67,6 +69,33 @@ void Buffer::fill(Runtime& rt, float value, size_t bytes, size_t offset) {
   const cl_uint n = static_cast<cl_uint>(bytes / 4), off = static_cast<cl_uint>(offset / 4);
   set_args(k, *this, off, n, value);
   launch1d(rt, k, (n + 15) / 16, 64);  // 16 floats per work-item
+}
+
+void gather_blocks(Runtime& rt, const Buffer& src, cl_mem dst, const BlockGather& g, const std::vector<int>& idx,
+                   const Buffer& idx_dev) {
+  if (idx.empty() || g.len == 0) return;
+  require(dst != nullptr, ErrorCode::kInvalidArgument, "gather_blocks: destination is NULL");
+  size_t dst_bytes = 0;
+  cl_check(clGetMemObjectInfo(dst, CL_MEM_SIZE, sizeof(dst_bytes), &dst_bytes, nullptr), "clGetMemObjectInfo");
+  const size_t dst_floats = dst_bytes / sizeof(float);
+  require(idx_dev.bytes() >= idx.size() * sizeof(int), ErrorCode::kInvalidSize, "gather_blocks: idx_dev too small");
+  for (int i : idx)
+    require(i >= 0 && g.src_off + size_t(i) * g.src_stride + g.len <= src.floats(), ErrorCode::kInvalidSize,
+            "gather_blocks: source block " + std::to_string(i) + " outside the buffer");
+  const size_t dst_end = g.dst_off + (idx.size() - 1) * g.dst_stride + g.len;
+  require(dst_end <= dst_floats, ErrorCode::kInvalidSize, "gather_blocks: destination blocks outside the buffer");
+  const size_t u32max = size_t(1) << 32;
+  require(g.src_off < u32max && g.src_stride < u32max && dst_end < u32max, ErrorCode::kInvalidSize,
+          "gather_blocks: offsets beyond 2^32 floats");
+  cl_kernel k = rt.kernel("util", "skirt_util_gather_blocks");
+  set_args(k, src, cl_uint(g.src_off), cl_uint(g.src_stride), dst, cl_uint(g.dst_off), cl_uint(g.dst_stride),
+           cl_uint(g.len), idx_dev);
+  launch2d(rt, k, (g.len + 15) / 16, idx.size(), std::min<size_t>(16, (g.len + 15) / 16), 1);
+}
+
+void gather_blocks(Runtime& rt, const Buffer& src, const Buffer& dst, const BlockGather& g, const std::vector<int>& idx,
+                   const Buffer& idx_dev) {
+  gather_blocks(rt, src, dst.mem(), g, idx, idx_dev);
 }
 
 Buffer Buffer::from(Runtime& rt, const std::vector<float>& v) {

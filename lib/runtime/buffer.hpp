@@ -43,4 +43,17 @@ class Buffer {
   size_t bytes_ = 0;
 };
 
+// A block gather, in floats: block f of dst (dst_off + f * dst_stride, len floats) = block idx[f] of src
+// (src_off + idx[f] * src_stride), for every f < idx.size(), in one launch (a training step's batch
+// assembled from the stored frames: one clEnqueueCopyBuffer per block ran as one serial memcpy each).
+// idx_dev: the device copy of idx (int32[idx.size()]), written by the caller, which may share it
+// between gathers; idx itself bounds-checks the source.
+struct BlockGather {
+  size_t src_off = 0, src_stride = 0, dst_off = 0, dst_stride = 0, len = 0;
+};
+void gather_blocks(Runtime& rt, const Buffer& src, const Buffer& dst, const BlockGather& g, const std::vector<int>& idx,
+                   const Buffer& idx_dev);
+void gather_blocks(Runtime& rt, const Buffer& src, cl_mem dst, const BlockGather& g, const std::vector<int>& idx,
+                   const Buffer& idx_dev);
+
 }  // namespace skirt
