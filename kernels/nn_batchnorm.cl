@@ -80,25 +80,31 @@ __kernel void skirt_nn_bn_eval_stats(__global const float* running, uint rm_off,
   stats[C + c] = 1.f / sqrt(running[rv_off + c] + eps);
 }
 
-// y = act(gamma * (x + bias - mean) * rstd + beta); 3-D launch (ceil(L/16), C, B): 16 consecutive
-// elements per work-item as float16 (PoCL leaves the per-element form scalar), a scalar tail. y may
-// alias x.
+// Elements per work-item of the apply passes: BN_RUN float16 groups. One group per work-item paid
+// PoCL's per-work-item cost (the channel's scale and shift, the bounds) on every 16 elements: the
+// forward apply with softplus ran at half the speed of the backward pass that evaluates the same
+// activation derivative inside a loop.
+#define BN_RUN 8
+
+// y = act(gamma * (x + bias - mean) * rstd + beta); 3-D launch (ceil(L / (16 BN_RUN)), C, B): runs of
+// 16 BN_RUN consecutive elements per work-item as float16 groups (PoCL leaves the per-element form
+// scalar), a scalar tail. y may alias x.
 __kernel void skirt_nn_bn_apply(__global const float* x, uint x_off, uint x_bs, uint x_cs, __global float* y,
                                 uint y_off, uint y_bs, uint y_cs, uint L, uint C, uint B, __global const float* bias,
                                 uint b_off, int has_bias, __global const float* stats, __global const float* params,
                                 uint g_off, uint be_off, int affine, int act, float p0, float p1) {
-  uint i0 = get_global_id(0) * 16, c = get_global_id(1), b = get_global_id(2);
+  uint i0 = get_global_id(0) * 16 * BN_RUN, c = get_global_id(1), b = get_global_id(2);
   if (i0 >= L || c >= C || b >= B) return;
   const float rstd = stats[C + c], gam = affine ? params[g_off + c] : 1.f;
   const float scale = gam * rstd;
   const float shift = (affine ? params[be_off + c] : 0.f) + ((has_bias ? bias[b_off + c] : 0.f) - stats[c]) * scale;
-  __global const float* xp = x + x_off + (size_t)b * x_bs + (size_t)c * x_cs + i0;
-  __global float* yp = y + y_off + (size_t)b * y_bs + (size_t)c * y_cs + i0;
-  if (i0 + 16 <= L) {
-    vstore16(nn_act(act, mad(vload16(0, xp), (float16)(scale), (float16)(shift)), p0, p1), 0, yp);
-  } else {
-    for (uint i = 0; i < L - i0; ++i) yp[i] = nn_act(act, mad(xp[i], scale, shift), p0, p1);
-  }
+  __global const float* xp = x + x_off + (size_t)b * x_bs + (size_t)c * x_cs;
+  __global float* yp = y + y_off + (size_t)b * y_bs + (size_t)c * y_cs;
+  const uint i1 = min(L, i0 + 16 * BN_RUN);
+  uint i = i0;
+  for (; i + 16 <= i1; i += 16)
+    vstore16(nn_act(act, mad(vload16(0, xp + i), (float16)(scale), (float16)(shift)), p0, p1), 0, yp + i);
+  for (; i < i1; ++i) yp[i] = nn_act(act, mad(xp[i], scale, shift), p0, p1);
 }
 
 // Backward partial sums per (chunk p, channel c): part[(c*P + p)*2] = sum dz, [+1] = sum dz * xhat,

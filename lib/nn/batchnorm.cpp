@@ -11,6 +11,7 @@ namespace skirt::nn {
 
 namespace {
 constexpr const char* kProg = "nn_batchnorm";
+constexpr size_t kApplyRun = 8;  // float16 groups per work-item of skirt_nn_bn_apply (BN_RUN)
 // Chunks per channel of the two-pass reductions (the kernels split the batch x L elements into P ranges).
 size_t partial_count(size_t count) { return reduction_chunks(count).count; }
 }  // namespace
@@ -83,7 +84,8 @@ void BatchNorm::forward_impl(Runtime& rt, const Layout& x, const Layout& y, size
   set_args(k, x.mem, u32(x.off), u32(x.bs), u32(x.cs), y.mem, u32(y.off), u32(y.bs), u32(y.cs), u32(L), u32(c_), u32(B),
            store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_), cl_int{affine_},
            static_cast<cl_int>(act.kind), act.p0, act.p1);
-  launch3d(rt, k, {div_up(L, 16), c_, B}, {std::min<size_t>(16, round_up(div_up(L, 16), 4)), 1, 1});
+  launch3d(rt, k, {div_up(L, 16 * kApplyRun), c_, B},
+           {std::min<size_t>(16, round_up(div_up(L, 16 * kApplyRun), 4)), 1, 1});
 }
 
 void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, const Layout& dx, size_t L, size_t B,
