@@ -276,7 +276,7 @@ SKIRT_API skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pp
       PointGrid g;
       skirt::Buffer radius;
       g.build(rt, pred);
-      g.knn_radius(rt, pred, radius, 5);
+      g.knn_radius(rt, pred, radius);
       const auto r = radius.to_vector(rt);
       double s = 0, q = 0;
       for (size_t i = 0; i < np; ++i) s += r[i], q += double(r[i]) * r[i];

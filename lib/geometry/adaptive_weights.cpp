@@ -44,7 +44,7 @@ void point_adaptive_weights(Runtime& rt, LossWorkspace& ws, PointGrid& grid, con
                             Buffer& radius, Buffer& weights, Buffer& frame_stats, int mean_slot, int var_slot,
                             const GridOptions& options) {
   grid.build(rt, pred, options);
-  grid.knn_radius_self(rt, radius, 5);
+  grid.knn_radius_self(rt, radius);
   adaptive_weights_from_radii(rt, ws, pred, radius, mode, weights, frame_stats, mean_slot, var_slot);
 }
 

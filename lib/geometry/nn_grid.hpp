@@ -47,14 +47,18 @@ class PointGrid {
   // indexed by the queries' original point order, as nearest() gives them.
   void nearest(Runtime& rt, const PointGrid& queries, Buffer& idx, Buffer& d2) const;
 
+  // SkiRT's kNN radius (the reference's knn_points with K = 5, self included: the mean distance to the 4
+  // nearest other points), for the adaptive weights, the upsampling and the avatar's radius statistics.
+  static constexpr int kRadiusK = 5;
+
   // Mean Euclidean distance from each query to its neighbours 1..k-1 among its k nearest grid points
   // (self included when the queries are the grid's own points: pytorch3d knn_points with K = k).
   // radius is [frames][queries.pad]; 2 <= k <= 8. Throws kInvalidSize when a frame has fewer than k points.
-  void knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radius, int k = 5) const;
+  void knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radius, int k = kRadiusK) const;
 
   // knn_radius of the grid's own points (the adaptive weights' case), visited in cell order;
   // radius is [frames][pad] in the built batch's point order.
-  void knn_radius_self(Runtime& rt, Buffer& radius, int k = 5) const;
+  void knn_radius_self(Runtime& rt, Buffer& radius, int k = kRadiusK) const;
 
   int frames() const { return frames_; }
   int pad() const { return pad_; }

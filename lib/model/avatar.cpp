@@ -319,7 +319,7 @@ void Animator::upsample_frame(const float* pose, const float* trans, const Upsam
   std::vector<int> faces = avatar_.query_face;
   const int first = first_loop_samples(static_cast<int>(faces.size()), o);
   for (int l = 0; l < o.loops; ++l) {
-    const auto w = upsample_point_weights(knn_radii(rt_, P, 5), o);
+    const auto w = upsample_point_weights(knn_radii(rt_, P, geometry::PointGrid::kRadiusK), o);
     const SurfaceSamples s = sample_weighted_faces(subject_->body(), faces, w, first / (l + 1),
                                                    mix_seed(o.seed, seed, static_cast<uint32_t>(l)));
     if (s.face.empty()) break;  // a perfectly even cloud: nothing to add
@@ -431,7 +431,7 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
     const Buffer& pred_n = up ? up_normals : stage_->pred_normals();
     const auto m = geometry::evaluate_metrics(rt_, pred, pred_n, stage_->scan(), stage_->scan_normals());
     grid.build(rt_, pred);
-    grid.knn_radius(rt_, pred, radius, 5);
+    grid.knn_radius(rt_, pred, radius);
     const auto rv = radius.to_vector(rt_);
     for (int f = 0; f < count; ++f)
       for (int i = 0; i < pred.counts[f]; ++i) {

@@ -21,14 +21,6 @@ void latent_l2_grad(Runtime& rt, nn::ParameterStore& store, size_t off, size_t n
   launch1d(rt, k, n, 256);
 }
 
-double latent_l2_value(Runtime& rt, const nn::ParameterStore& store, size_t off, size_t n) {
-  std::vector<float> z(n);
-  clEnqueueReadBuffer(rt.queue(), store.params(), CL_TRUE, off * 4, n * 4, z.data(), 0, nullptr, nullptr);
-  double s = 0;
-  for (float v : z) s += double(v) * v;
-  return n ? s / double(n) : 0.0;
-}
-
 void zero_rows(Runtime& rt, const PointView& v) {
   cl_kernel k = rt.kernel("util", "skirt_util_fill");
   const size_t count = v.c * v.ld;

@@ -25,8 +25,6 @@ namespace skirt::model {
 // Adds scale * z to the gradient of the code range [off, off + n) of a store (latent L2 of weight
 // w: scale = 2 w / n for w * mean(z^2)).
 void latent_l2_grad(Runtime& rt, nn::ParameterStore& store, size_t off, size_t n, float scale);
-// mean(z^2) of a parameter range, read back (for reports; not inside a step).
-double latent_l2_value(Runtime& rt, const nn::ParameterStore& store, size_t off, size_t n);
 // Zero-fills rows of a network-layout view (all ld columns).
 void zero_rows(Runtime& rt, const nn::PointView& v);
 
