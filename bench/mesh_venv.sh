@@ -18,17 +18,9 @@ if [ -x "$py" ] && "$py" -c "import open3d, numpy" 2>/dev/null; then
     echo "mesh_venv: $venv already has open3d; nothing to do"
     exit 0
 fi
-python=${PYTHON:-python3}
-if ! "$python" -c "import venv, ensurepip" 2>/dev/null; then
-    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-        apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv >/dev/null
-    else
-        echo "mesh_venv: $python lacks venv/ensurepip (Debian: apt-get install python3-venv)" >&2
-        exit 1
-    fi
-fi
-"$python" -m venv "$venv"
-"$py" -m pip install --quiet --upgrade pip
+# shellcheck source=bench/venv_common.sh
+source "$(dirname "$0")/venv_common.sh"
+make_venv mesh_venv "$venv" "${PYTHON:-python3}"
 if ! "$py" -m pip install --quiet "$pkg" numpy; then
     echo "mesh_venv: no $pkg wheel for $("$py" --version) on PyPI; try PYTHON=<another python> $0 $venv" >&2
     exit 1

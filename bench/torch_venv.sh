@@ -57,8 +57,9 @@ for tool in gcc readelf nm; do
 done
 
 start=$(date +%s)
-python3 -m venv "$venv"
-"$py" -m pip install --quiet --upgrade pip
+# shellcheck source=bench/venv_common.sh
+source "$(dirname "$0")/venv_common.sh"
+make_venv torch_venv "$venv"
 pip_in=("$py" -m pip install --quiet --no-cache-dir)
 
 torch_spec=torch
