@@ -148,6 +148,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
   fn.store().set(rt, with_code(a.params, off, random_code(n, o.seed * 2 + 2)));
   fn.store().set_state(rt, a.state);
   fn.bind(rt, qf, 1);
+  fn.set_codes_only(true);  // frozen networks: the UNet's backward would only feed rate-0 weights
   const Buffer* w_fixed = cfg.lbs_weights == LbsWeights::kBody    ? &qf.d_w_body
                           : cfg.lbs_weights == LbsWeights::kField ? &w_field
                                                                   : nullptr;

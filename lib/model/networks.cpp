@@ -178,6 +178,7 @@ void FineNet::backward(Runtime& rt, const PointView& dr, const PointView& dn, co
     // gather into z_fine (all frames on one map) runs once.
     if (lbs_ && dw) nn::copy_rows(rt, lbs_->code_grad(), gin.rows(pf_, gf_), /*accumulate=*/true);
     geom_sampler_->backward(rt, dz, gin.rows(pf_, gf_));
+    if (codes_only_) return;
     d_unet_.buf.fill(rt, 0.f);
     pose_sampler_->backward(rt, d_unet_.view(), gin.rows(0, pf_));
   }

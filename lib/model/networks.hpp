@@ -66,6 +66,9 @@ class FineNet {
   nn::PointView weights() const { return cache_ ? w_cache_.view() : lbs_->weights(); }  // [J][ld]
   // dw may be null (weights not predicted or not trained).
   void backward(Runtime& rt, const nn::PointView& dr, const nn::PointView& dn, const nn::PointView* dw);
+  // Fitting a code with the networks frozen: backward stops at the geometry code (no pose-feature
+  // gradient and no UNet backward, whose gradients reach only frozen weights).
+  void set_codes_only(bool on) { codes_only_ = on; }
   // Warm-up of the LBS network towards target weights [J][Q] (the pre-diffused field at the base
   // points): `steps` Adam steps on the mean squared error, LBS layers only. Returns the final RMSE.
   double warmup_lbs(Runtime& rt, const Buffer& target, int steps, float lr);
@@ -91,7 +94,7 @@ class FineNet {
   std::unique_ptr<nn::GridSampler> pose_sampler_, geom_sampler_;
   size_t pf_, gf_, G_, z_off_, z_count_;
   int frames_ = 0, Q_ = 0;
-  bool cache_ = false;
+  bool cache_ = false, codes_only_ = false;
   nn::MapTensor d_unet_;
   nn::PointTensor w_cache_;
 };
