@@ -7,7 +7,8 @@
 // - FineStep/1 ("quick"): the quick preset.
 // - CoarseStep/0, CoarseStep/1: the coarse stage's step at the same two presets.
 // The data is a synthetic long dress (our cloth synthesiser), one batch of frames.
-// Counters: step_ms (the step as training runs it, no extra syncs; the iteration time), and per phase
+// Counters: step_ms (the step as training runs it, no extra syncs; the iteration time), step_cpu_ms (the
+// process's CPU time over that step, all threads: on a shared machine it follows the work, not the load), and per phase
 // <phase>_ms (a second, logged step per iteration: rt.finish() around each phase), its share of the
 // logged step and, for the network phases, GFLOP/s; sizes (queries, scan_points, joints, ...) so
 // that the PyTorch peer (bench/torch_train_step.py, scripts/bench_vs_torch.sh) runs the same shapes.
@@ -19,6 +20,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 #include <memory>
 #include <string>
@@ -45,6 +47,12 @@ using skirt::bench::seconds_since;
 namespace {
 
 double ms_since(Clock::time_point t0) { return 1e3 * seconds_since(t0); }
+
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
+}
 
 const char* preset_name(int64_t i) { return i == 0 ? "paper" : "quick"; }
 
@@ -84,13 +92,14 @@ struct PhaseFlops {
   double unet = 0, decoder = 0, lbs = 0;
 };
 
-void report(benchmark::State& state, const std::vector<double>& step_ms, const std::vector<PhaseLog>& logs,
-            const PhaseFlops& fl) {
+void report(benchmark::State& state, const std::vector<double>& step_ms, const std::vector<double>& cpu_ms,
+            const std::vector<PhaseLog>& logs, const PhaseFlops& fl) {
   auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.empty() ? 0.0 : v[v.size() / 2];
   };
   state.counters["step_ms"] = median(step_ms);
+  state.counters["step_cpu_ms"] = median(cpu_ms);
   std::map<std::string, std::vector<double>> per;
   std::vector<double> sums;
   for (const auto& l : logs) {
@@ -120,14 +129,16 @@ template <class StepFn>
 void run_steps(benchmark::State& state, StepFn step, const PhaseFlops& fl) {
   for (int i = 0; i < 2; ++i) step();  // kernel builds, scratch growth, allocator warm-up
   rt().finish();
-  std::vector<double> step_ms;
+  std::vector<double> step_ms, cpu_ms;
   std::vector<PhaseLog> logs;
   for (auto _ : state) {
     auto t0 = Clock::now();
+    const double c0 = process_cpu_ms();
     step();
     rt().finish();
     const double ms = ms_since(t0);
     step_ms.push_back(ms);
+    cpu_ms.push_back(process_cpu_ms() - c0);
     state.SetIterationTime(ms * 1e-3);
     PhaseLog log;
     rt().set_phase_log(&log);
@@ -135,7 +146,7 @@ void run_steps(benchmark::State& state, StepFn step, const PhaseFlops& fl) {
     rt().set_phase_log(nullptr);
     logs.push_back(log);
   }
-  report(state, step_ms, logs, fl);
+  report(state, step_ms, cpu_ms, logs, fl);
   // SKIRT_BENCH_KERNELS=1: one more step with every launch timed alone, as a table on stderr.
   if (std::getenv("SKIRT_BENCH_KERNELS")) {
     KernelLog klog;
