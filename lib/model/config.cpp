@@ -209,20 +209,22 @@ json preset_json(const std::string& preset) {
   }
   if (preset != "quick")
     fail(ErrorCode::kInvalidArgument, "unknown config preset '" + preset + "' (valid: quick, paper)");
-  // Sized for 2 CPU cores: the demo (synthesis, SkiRT, POP, animation, report) runs in minutes.
+  // Sized for 2 CPU cores: `bash scripts/run.sh` (the demo at 64 + 16 frames, SkiRT and POP) within 20
+  // minutes. Re-sized after the step got ~3x faster (issue 14 item 7): a step's process CPU time relative
+  // to the old preset's (nf 4, 64^2, 16 features; 0.49 s on 2 quiet cores) in bench_train_step.
   c.preset = "quick";
   c.batch = 4;
   c.scan_points = 8000;
-  c.coarse = {64, 20, 64, 128, 6};
-  c.fine.query_res = 64;
+  c.coarse = {64, 20, 64, 128, 6};  // the coarse shape is smooth; a coarse step is ~0.34 s quiet already
+  c.fine.query_res = 80;            // ~3,760 points (64^2: ~2,390); this step, all told, 1.8x the old one
   c.fine.posmap_res = 128;
-  c.fine.epochs = 30;
-  c.fine.width = 128;
-  c.fine.unet_nf = 4;  // the UNet dominates a step on a CPU (~1.7 GFLOP/s direct convs on PoCL)
-  c.fine.pose_feat = 16;
-  c.fine.geom_feat = 16;
-  c.fine.geom_map_res = 32;
-  c.fine.lbs_width = 128;
+  c.fine.epochs = 30;     // kept, and lr 1e-3 with it: the budget went to the networks
+  c.fine.width = 128;     // 256 (with the LBS net's) alone cost 2.1x the old step: the decoder dominates
+  c.fine.unet_nf = 16;    // nf 32 alone cost 1.8x the old step; nf 16 with 64-channel features 1.34x
+  c.fine.pose_feat = 64;  // the paper's
+  c.fine.geom_feat = 64;
+  c.fine.geom_map_res = 64;  // half the paper's 128, as the queries are a third of its resolution
+  c.fine.lbs_width = 128;    // kept: the LBS net is already ~18% of the old step (bench phases)
   c.fine.lbs_warmup_steps = 200;
   c.loss.normal_start_epoch = 12;
   c.loss.adaptive_start_epoch = 3;
