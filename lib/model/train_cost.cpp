@@ -1,8 +1,6 @@
 // train_cost.cpp: prior costs of the training phases (train_cost.hpp), in seconds-like units.
 #include "model/train_cost.hpp"
 
-#include <cmath>
-
 namespace skirt::model {
 
 namespace {
@@ -10,9 +8,11 @@ namespace {
 double decoder_flops(double in, double w) { return 2 * (in * w + 4 * w * w + (in + w) * w + 4 * w * w + 2 * w * 3); }
 // Coefficients fitted to a quick-preset run on PoCL's CPU device (README, "Training progress"): per
 // MLP FLOP (forward + backward), per query and scan point (nearest neighbours, losses), per step
-// (launches), per UNet pixel x channels^1.5 (small convolutions are bound by memory more than FLOPs;
-// checked against the paper preset's step time), per field cell (the diffusion solve), per warm-up step.
-constexpr double kMlp = 1e-10, kPoint = 1e-6, kStep = 2e-2, kUnet = 2.0e-6, kField = 1.3e-4, kWarmupStep = 5e-3;
+// (launches), per field cell (the diffusion solve), per warm-up step. The UNet per posmap pixel: per
+// unit of nf and per output channel, fitted to the UNet's share of bench_train_step's step (its phases
+// times the step's CPU time) at nf 4/8/16/32 and 16/32/64 output channels (within ~15 %).
+constexpr double kMlp = 1e-10, kPoint = 1e-6, kStep = 2e-2, kField = 1.3e-4, kWarmupStep = 5e-3;
+constexpr double kUnetNf = 2.0e-7, kUnetOut = 3.4e-8;
 }  // namespace
 
 std::vector<JobEstimate::Phase> training_phases(const ModelConfig& cfg, int frames, int Qc, int Qf, int J) {
@@ -37,9 +37,10 @@ std::vector<JobEstimate::Phase> training_phases(const ModelConfig& cfg, int fram
     phases.push_back({"field", 1, cells * kField + warmup});
   }
   const double in = cfg.fine.pose_feat + cfg.fine.geom_feat + 2 + 3;
-  const double unet = B * double(cfg.fine.posmap_res) * cfg.fine.posmap_res * std::pow(cfg.fine.unet_nf, 1.5);
+  const double unet = B * double(cfg.fine.posmap_res) * cfg.fine.posmap_res *
+                      (kUnetNf * cfg.fine.unet_nf + kUnetOut * cfg.fine.pose_feat);
   const double step =
-      kStep + B * Qf * (decoder_flops(in, cfg.fine.width) + lbs_flops) * kMlp + unet * kUnet + B * (Qf + S) * kPoint;
+      kStep + B * Qf * (decoder_flops(in, cfg.fine.width) + lbs_flops) * kMlp + unet + B * (Qf + S) * kPoint;
   phases.push_back({"fine", nb * cfg.fine.epochs, step});
   return phases;
 }
