@@ -210,20 +210,22 @@ json preset_json(const std::string& preset) {
   if (preset != "quick")
     fail(ErrorCode::kInvalidArgument, "unknown config preset '" + preset + "' (valid: quick, paper)");
   // Sized for 2 CPU cores: `bash scripts/run.sh` (the demo at 64 + 16 frames, SkiRT and POP) within 20
-  // minutes. Re-sized after the step got ~3x faster (issue 14 item 7): a step's process CPU time relative
-  // to the old preset's (nf 4, 64^2, 16 features; 0.49 s on 2 quiet cores) in bench_train_step.
+  // minutes. Re-sized after the step got ~3x faster (issue 14 item 7), by bench_train_step's CPU time per
+  // step against the old preset's (nf 4, 16 features; 0.49 s on 2 quiet cores) and by demo runs.
   c.preset = "quick";
   c.batch = 4;
   c.scan_points = 8000;
-  c.coarse = {64, 20, 64, 128, 6};  // the coarse shape is smooth; a coarse step is ~0.34 s quiet already
-  c.fine.query_res = 80;            // ~3,760 points (64^2: ~2,390); this step, all told, 1.8x the old one
+  c.coarse = {64, 20, 64, 128, 6};  // the coarse shape is smooth; a coarse step is ~0.3 s quiet already
+  // 64^2 (~2,390 points) kept: decoder, LBS net and nearest neighbours grow with the queries; 80^2 with
+  // the UNet below made a demo's fine steps 2.4x the old ones and run.sh ~21 min.
+  c.fine.query_res = 64;
   c.fine.posmap_res = 128;
-  c.fine.epochs = 30;     // kept, and lr 1e-3 with it: the budget went to the networks
+  c.fine.epochs = 30;     // kept, and lr 1e-3 with it: no measurement here says networks beat epochs
   c.fine.width = 128;     // 256 (with the LBS net's) alone cost 2.1x the old step: the decoder dominates
   c.fine.unet_nf = 16;    // nf 32 alone cost 1.8x the old step; nf 16 with 64-channel features 1.34x
   c.fine.pose_feat = 64;  // the paper's
   c.fine.geom_feat = 64;
-  c.fine.geom_map_res = 64;  // half the paper's 128, as the queries are a third of its resolution
+  c.fine.geom_map_res = 64;  // half the paper's 128 (the geometry features' map; cheap)
   c.fine.lbs_width = 128;    // kept: the LBS net is already ~18% of the old step (bench phases)
   c.fine.lbs_warmup_steps = 200;
   c.loss.normal_start_epoch = 12;
