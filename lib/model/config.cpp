@@ -222,7 +222,7 @@ json preset_json(const std::string& preset) {
   c.fine.posmap_res = 128;
   c.fine.epochs = 30;     // kept, and lr 1e-3 with it: no measurement here says networks beat epochs
   c.fine.width = 128;     // 256 (with the LBS net's) alone cost 2.1x the old step: the decoder dominates
-  c.fine.unet_nf = 16;    // nf 32 alone cost 1.8x the old step; nf 16 with 64-channel features 1.34x
+  c.fine.unet_nf = 16;    // nf 32 alone cost 1.8x the old step; nf 16 with 64-channel features 1.3-1.9x
   c.fine.pose_feat = 64;  // the paper's
   c.fine.geom_feat = 64;
   c.fine.geom_map_res = 64;  // half the paper's 128 (the geometry features' map; cheap)
