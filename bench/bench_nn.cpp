@@ -14,6 +14,7 @@
 // Times are wall clock around rt.finish() (manual time), medians over repetitions.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -110,6 +111,7 @@ void run_decoder(benchmark::State& state, bool backward) {
   b.gemm_only(backward);
   rt().finish();
   double full = 0, gemm_only = 0, fwd_gemm_only = 0;
+  std::vector<double> fwd_runs;
   for (auto _ : state) {
     auto t0 = Clock::now();
     b.dec.forward(rt(), true);
@@ -125,18 +127,24 @@ void run_decoder(benchmark::State& state, bool backward) {
     b.gemm_only(backward);
     rt().finish();
     gemm_only += seconds_since(t1);
-    auto t2 = Clock::now();
-    b.gemm_only(false);
-    rt().finish();
-    fwd_gemm_only += seconds_since(t2);
+    // The bound's forward GEMM-only time varies +-15 % run to run on a shared host: its median over
+    // three runs per iteration (a single run made the fwd+bwd ratio swing 1.06-1.64).
+    for (int r = 0; r < 3; ++r) {
+      auto t2 = Clock::now();
+      b.gemm_only(false);
+      rt().finish();
+      fwd_runs.push_back(seconds_since(t2));
+    }
   }
+  std::sort(fwd_runs.begin(), fwd_runs.end());
+  fwd_gemm_only = fwd_runs[fwd_runs.size() / 2] * double(state.iterations());
   const double it = double(state.iterations());
   state.counters["points_per_s"] = double(b.n) * it / full;
   state.counters["GFLOP_per_s"] = flops * it / full * 1e-9;
   state.counters["gemm_only_ms"] = gemm_only / it * 1e3;
   state.counters["gemm_GFLOP_per_s"] = flops * it / gemm_only * 1e-9;
   state.counters["ratio_full_to_gemm"] = full / gemm_only;
-  // The bound: 1x (forward) or 3x (forward + backward) the forward GEMM-only time.
+  // The bound: 1x (forward) or 3x (forward + backward) the forward GEMM-only time (median run).
   state.counters["ratio_to_fwd_gemm_bound"] = full / ((backward ? 3.0 : 1.0) * fwd_gemm_only);
   kernel_table(backward ? "decoder forward+backward" : "decoder forward", [&] {
     b.dec.forward(rt(), true);
