@@ -252,5 +252,9 @@ TEST(NnIm2col, ImplicitConvGemmMatchesTheHostIm2col) {
     // The frame-stride gaps of C are left alone.
     for (size_t b = 0; b < cs.B; ++b)
       for (size_t g = m * cs.n; g < c_zs; ++g) ASSERT_EQ(got[c_off + b * c_zs + g], c0[c_off + b * c_zs + g]);
+    // Operands that do not fit their buffers are errors (as gemm() checks them), not out-of-bounds access.
+    Buffer small(rt, (m * cs.n - 1) * sizeof(float));
+    EXPECT_THROW(gemm_implicit_conv(rt, cv, cs.n, wb.mem(), 0, 0.f, small.mem(), 0, 0), Error);
+    EXPECT_THROW(gemm_implicit_conv(rt, cv, cs.n, wb.mem(), 1, 0.f, cb.mem(), c_off, c_zs), Error);
   }
 }

@@ -71,13 +71,17 @@ void Buffer::fill(Runtime& rt, float value, size_t bytes, size_t offset) {
   launch1d(rt, k, (n + 15) / 16, 64);  // 16 floats per work-item
 }
 
+size_t mem_bytes(cl_mem m) {
+  size_t s = 0;
+  cl_check(clGetMemObjectInfo(m, CL_MEM_SIZE, sizeof(s), &s, nullptr), "clGetMemObjectInfo(CL_MEM_SIZE)");
+  return s;
+}
+
 void gather_blocks(Runtime& rt, const Buffer& src, cl_mem dst, const BlockGather& g, const std::vector<int>& idx,
                    const Buffer& idx_dev) {
   if (idx.empty() || g.len == 0) return;
   require(dst != nullptr, ErrorCode::kInvalidArgument, "gather_blocks: destination is NULL");
-  size_t dst_bytes = 0;
-  cl_check(clGetMemObjectInfo(dst, CL_MEM_SIZE, sizeof(dst_bytes), &dst_bytes, nullptr), "clGetMemObjectInfo");
-  const size_t dst_floats = dst_bytes / sizeof(float);
+  const size_t dst_floats = mem_bytes(dst) / sizeof(float);
   require(idx_dev.bytes() >= idx.size() * sizeof(int), ErrorCode::kInvalidSize, "gather_blocks: idx_dev too small");
   for (int i : idx)
     require(i >= 0 && g.src_off + size_t(i) * g.src_stride + g.len <= src.floats(), ErrorCode::kInvalidSize,

@@ -43,6 +43,9 @@ class Buffer {
   size_t bytes_ = 0;
 };
 
+// The size in bytes of an OpenCL buffer (CL_MEM_SIZE).
+size_t mem_bytes(cl_mem m);
+
 // A block gather, in floats: block f of dst (dst_off + f * dst_stride, len floats) = block idx[f] of src
 // (src_off + idx[f] * src_stride), for every f < idx.size(), in one launch (a training step's batch
 // assembled from the stored frames: one clEnqueueCopyBuffer per block ran as one serial memcpy each).

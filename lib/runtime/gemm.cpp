@@ -46,8 +46,32 @@ CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t 
 bool cpu_plan_fits(const CpuPlan& p, size_t local) { return p.kouter || p.kc * p.mr() <= local; }
 
 size_t local_floats(const DeviceInfo& d) { return d.local_mem_bytes / sizeof(float); }
+
+void check_matrix(const char* name, cl_mem m, size_t rows, size_t cols, size_t off, size_t ld, size_t stride,
+                  size_t batch) {
+  require(m != nullptr, ErrorCode::kInvalidArgument, std::string("gemm: matrix ") + name + " is NULL");
+  require(ld >= rows && ld > 0, ErrorCode::kInvalidSize,
+          std::string("gemm: leading dimension of ") + name + " (" + std::to_string(ld) + ") < rows (" +
+              std::to_string(rows) + ")");
+  const size_t last = off + (batch - 1) * stride + (cols - 1) * ld + rows;  // one past the last element
+  require(last * sizeof(float) <= mem_bytes(m), ErrorCode::kInvalidSize,
+          std::string("gemm: matrix ") + name + " (" + std::to_string(rows) + "x" + std::to_string(cols) + ", ld " +
+              std::to_string(ld) + ", offset " + std::to_string(off) + ") does not fit its buffer");
+}
+
+cl_mem pack_b_cpu(Runtime& rt, const CpuPlan& p, const std::string& defines, size_t n, size_t k, cl_mem b, size_t b_off,
+                  size_t ldb, size_t b_zs, size_t batch) {
+  using u32 = cl_uint;
+  const size_t ntn = div_up(n, p.nr);
+  Buffer& packed = rt.scratch(kScratchGemmPackedB, ntn * p.nr * k * batch * sizeof(float));
+  cl_kernel kp = rt.kernel("gemm_cpu", "skirt_gemm_cpu_pack_b", defines);
+  set_args(kp, u32(n), u32(k), b, u32(b_off), u32(ldb), u32(b_zs), packed);
+  launch3d(rt, kp, {ntn, div_up(k, p.kc), batch}, {1, 1, 1});
+  return packed.mem();
+}
 }  // namespace detail
 
+using detail::check_matrix;
 using detail::cpu_plan;
 using detail::cpu_plan_fits;
 using detail::CpuPlan;
@@ -98,25 +122,6 @@ size_t k_split(Runtime& rt, size_t m, size_t n, size_t k) {
   return std::min<size_t>({div_up(want, tiles), k / 1024, 64});
 }
 
-size_t mem_size(cl_mem m) {
-  size_t s = 0;
-  cl_check(clGetMemObjectInfo(m, CL_MEM_SIZE, sizeof(s), &s, nullptr), "clGetMemObjectInfo(CL_MEM_SIZE)");
-  return s;
-}
-
-// Checks that a column-major rows x cols matrix (ld, offset, batch stride) lies inside its buffer.
-void check_matrix(const char* name, cl_mem m, size_t rows, size_t cols, size_t off, size_t ld, size_t stride,
-                  size_t batch) {
-  require(m != nullptr, ErrorCode::kInvalidArgument, std::string("gemm: matrix ") + name + " is NULL");
-  require(ld >= rows && ld > 0, ErrorCode::kInvalidSize,
-          std::string("gemm: leading dimension of ") + name + " (" + std::to_string(ld) + ") < rows (" +
-              std::to_string(rows) + ")");
-  const size_t last = off + (batch - 1) * stride + (cols - 1) * ld + rows;  // one past the last element
-  require(last * sizeof(float) <= mem_size(m), ErrorCode::kInvalidSize,
-          std::string("gemm: matrix ") + name + " (" + std::to_string(rows) + "x" + std::to_string(cols) + ", ld " +
-              std::to_string(ld) + ", offset " + std::to_string(off) + ") does not fit its buffer");
-}
-
 const char* clblast_status_text(clblast::StatusCode s) {
   switch (s) {
     case clblast::StatusCode::kOpenCLOutOfResources:
@@ -161,10 +166,7 @@ bool gemm_cpu(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, flo
   using u32 = cl_uint;
   if (!p.kouter) {
     // Pack op(B) once into NR-column panels, then every work-item streams its rows of A against them.
-    Buffer& packed = rt.scratch(kScratchGemmPackedB, ntn * p.nr * k * batch.count * sizeof(float));
-    cl_kernel kp = rt.kernel("gemm_cpu", "skirt_gemm_cpu_pack_b", defines);
-    set_args(kp, u32(n), u32(k), b, u32(b_off), u32(ldb), u32(batch.b_stride), packed);
-    launch3d(rt, kp, {ntn, div_up(k, p.kc), batch.count}, {1, 1, 1});
+    const cl_mem packed = detail::pack_b_cpu(rt, p, defines, n, k, b, b_off, ldb, batch.b_stride, batch.count);
     cl_kernel km = rt.kernel("gemm_cpu", "skirt_gemm_cpu", defines);
     set_args(km, u32(m), u32(n), u32(k), u32(p.rows), alpha, a, u32(a_off), u32(lda), u32(batch.a_stride), packed, beta,
              c, u32(c_off), u32(ldc), u32(batch.c_stride), LocalMem{p.kc * p.mr() * sizeof(float)});

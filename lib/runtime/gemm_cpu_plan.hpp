@@ -5,9 +5,11 @@
 #include <cstddef>
 #include <string>
 
+#include "runtime/cl.hpp"
 #include "runtime/gemm.hpp"
 
 namespace skirt {
+class Runtime;
 struct DeviceInfo;
 namespace detail {
 
@@ -29,6 +31,13 @@ CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t 
 // Whether a plan's local-memory packs fit (the streaming driver packs kc x mr of A per work-item).
 bool cpu_plan_fits(const CpuPlan& p, size_t local);
 size_t local_floats(const DeviceInfo& d);
+// Checks that a column-major rows x cols matrix (ld, offset, batch stride) lies inside its buffer.
+void check_matrix(const char* name, cl_mem m, size_t rows, size_t cols, size_t off, size_t ld, size_t stride,
+                  size_t batch);
+// Packs op(B) (k x n, not transposed for the callers here unless `defines` say TRANS_B) of `batch`
+// matrices into the plan's NR-column panels (skirt_gemm_cpu_pack_b, scratch slot kScratchGemmPackedB).
+cl_mem pack_b_cpu(Runtime& rt, const CpuPlan& p, const std::string& defines, size_t n, size_t k, cl_mem b, size_t b_off,
+                  size_t ldb, size_t b_zs, size_t batch);
 
 }  // namespace detail
 }  // namespace skirt
