@@ -244,3 +244,119 @@ TEST_F(GemmCpu, AgreesWithClblast) {
   for (size_t i = 0; i < v1.size(); ++i) err = std::max(err, double(std::abs(v1[i] - v2[i])));
   EXPECT_LE(err, tol(k, 1.f, 0.f));
 }
+
+namespace {
+// C = A * B^T (A m x k, B n x k, both column-major) in double.
+std::vector<double> product(const std::vector<float>& a, const std::vector<float>& b, size_t m, size_t n, size_t k) {
+  std::vector<double> c(m * n, 0.0);
+  for (size_t j = 0; j < n; ++j)
+    for (size_t l = 0; l < k; ++l)
+      for (size_t i = 0; i < m; ++i) c[i + j * m] += double(a[i + l * m]) * double(b[j + l * n]);
+  return c;
+}
+}  // namespace
+
+TEST_F(GemmCpu, EpilogueColumnStatisticsOfTheValidRows) {
+  // Columns with |mean| >> std (a constant column of A times row 1000 of B): the chunks' shifted sums and
+  // Chan's merge must keep the variance; rows past `valid` (the point layout's padding) must not count.
+  Runtime& rt = test::runtime();
+  const size_t m = 1536, n = 40, k = 150, valid = 1401;
+  auto ha = test::random_floats(m * k, 31), hb = test::random_floats(n * k, 32);
+  for (size_t i = 0; i < m; ++i) ha[i] = 1.f;
+  for (size_t j = 0; j < n; ++j) hb[j] = 1000.f + float(j);
+  Buffer da = Buffer::from(rt, ha), db = Buffer::from(rt, hb), dc(rt, m * n * sizeof(float)), part(rt, 4);
+  GemmEpilogue e;
+  e.valid = valid;
+  e.part = &part;
+  ASSERT_TRUE(gemm_epilogue(rt, Trans::kYes, m, n, k, da.mem(), 0, m, db.mem(), 0, n, 0.f, dc.mem(), 0, m, e));
+  ASSERT_GT(e.chunks, 1u) << "the case must span several work-items";
+  const auto ref = product(ha, hb, m, n, k);
+  const auto c = dc.to_vector(rt);
+  for (size_t i = 0; i < m * n; ++i) ASSERT_NEAR(c[i], ref[i], 1e-3 * std::abs(ref[i]) + 1e-3) << i;
+  const auto p = part.to_vector(rt);
+  for (size_t j = 0; j < n; ++j) {
+    double mean = 0, var = 0, cnt = 0, pm = 0, pm2 = 0;
+    for (size_t i = 0; i < valid; ++i) mean += ref[i + j * m];
+    mean /= valid;
+    for (size_t i = 0; i < valid; ++i) var += std::pow(ref[i + j * m] - mean, 2);
+    var /= valid;
+    for (size_t q = 0; q < e.chunks; ++q) {  // Chan's merge in double
+      const double nb = p[(j * e.chunks + q) * 3], mb = p[(j * e.chunks + q) * 3 + 1],
+                   m2 = p[(j * e.chunks + q) * 3 + 2];
+      if (nb == 0) continue;
+      const double d = mb - pm, nab = cnt + nb;
+      pm += d * nb / nab;
+      pm2 += m2 + d * d * cnt * nb / nab;
+      cnt = nab;
+    }
+    EXPECT_EQ(cnt, double(valid)) << j;
+    EXPECT_NEAR(pm, mean, 1e-6 * std::abs(mean)) << j;
+    EXPECT_NEAR(pm2 / cnt, var, 2e-3 * var) << j;
+  }
+}
+
+TEST_F(GemmCpu, EpilogueBatchNormGradientOnTheValidRows) {
+  // C = beta C + dY W^T (a layer's input gradient) becomes dz = C * softplus'(gamma xhat + beta) below
+  // `valid`, with the sums of dz and dz xhat per column; rows past it keep the product.
+  Runtime& rt = test::runtime();
+  const size_t m = 1024, n = 44, k = 130, valid = 1000;
+  const float p0 = 4.f, p1 = 20.f;
+  for (float beta : {0.f, 1.f}) {
+    auto ha = test::random_floats(m * k, 41), hb = test::random_floats(n * k, 42), hc = test::random_floats(m * n, 43);
+    auto hx = test::random_floats(n * m, 44, -2.f, 3.f), hs = test::random_floats(2 * n, 45, 0.5f, 1.5f);
+    auto hp = test::random_floats(3 * n + 5, 46);  // [pad 5 | gamma | beta | bias]
+    Buffer da = Buffer::from(rt, ha), db = Buffer::from(rt, hb), dc = Buffer::from(rt, hc), dx = Buffer::from(rt, hx);
+    Buffer ds = Buffer::from(rt, hs), dp = Buffer::from(rt, hp), part(rt, 4);
+    GemmEpilogue e;
+    e.kind = GemmEpilogue::Kind::kBnGrad;
+    e.valid = valid;
+    e.part = &part;
+    e.x = dx.mem();
+    e.x_ld = m;
+    e.stats = ds.mem();
+    e.params = dp.mem();
+    e.g_off = 5, e.be_off = 5 + n, e.bias_off = 5 + 2 * n;
+    e.act = 1;  // softplus
+    e.p0 = p0, e.p1 = p1;
+    ASSERT_TRUE(gemm_epilogue(rt, Trans::kYes, m, n, k, da.mem(), 0, m, db.mem(), 0, n, beta, dc.mem(), 0, m, e));
+    auto ref = product(ha, hb, m, n, k);
+    const auto c = dc.to_vector(rt);
+    const auto p = part.to_vector(rt);
+    for (size_t j = 0; j < n; ++j) {
+      const double rstd = hs[n + j], xsh = (double(hp[5 + 2 * n + j]) - hs[j]) * rstd;
+      double s1 = 0, s2 = 0, g1 = 0, g2 = 0;
+      for (size_t q = 0; q < e.chunks; ++q) g1 += p[(j * e.chunks + q) * 2], g2 += p[(j * e.chunks + q) * 2 + 1];
+      for (size_t i = 0; i < m; ++i) {
+        double dy = ref[i + j * m] + beta * hc[i + j * m];
+        if (i < valid) {
+          const double xh = hx[i + j * m] * rstd + xsh, t = p0 * (hp[5 + j] * xh + hp[5 + n + j]);
+          const double d = t > p1 ? 1.0 : 1.0 / (1.0 + std::exp(-t));
+          dy *= d;
+          s1 += dy;
+          s2 += dy * xh;
+        }
+        ASSERT_NEAR(c[i + j * m], dy, 1e-4 * (std::abs(dy) + 1)) << "beta " << beta << " row " << i << " col " << j;
+      }
+      EXPECT_NEAR(g1, s1, 1e-3 * (std::abs(s1) + 1)) << j;
+      EXPECT_NEAR(g2, s2, 1e-3 * (std::abs(s2) + 1)) << j;
+    }
+  }
+}
+
+TEST_F(GemmCpu, EpilogueDeclinesOffTheCpuKernelAndEnqueuesNothing) {
+  Runtime& rt = test::runtime();
+  gemm_set_cpu_kernel(GemmCpuKernel::kNever);
+  const size_t m = 128, n = 32, k = 32;
+  auto ha = test::random_floats(m * k, 51), hb = test::random_floats(n * k, 52), hc = test::random_floats(m * n, 53);
+  Buffer da = Buffer::from(rt, ha), db = Buffer::from(rt, hb), dc = Buffer::from(rt, hc), part(rt, 4);
+  GemmEpilogue e;
+  e.valid = m;
+  e.part = &part;
+  EXPECT_FALSE(gemm_epilogue(rt, Trans::kYes, m, n, k, da.mem(), 0, m, db.mem(), 0, n, 0.f, dc.mem(), 0, m, e));
+  EXPECT_EQ(dc.to_vector(rt), hc);
+  EXPECT_EQ(e.chunks, 0u);
+  e.valid = m + 1;  // more valid rows than C has
+  test::expect_error(
+      [&] { gemm_epilogue(rt, Trans::kYes, m, n, k, da.mem(), 0, m, db.mem(), 0, n, 0.f, dc.mem(), 0, m, e); },
+      ErrorCode::kInvalidArgument, {"valid rows"});
+}
