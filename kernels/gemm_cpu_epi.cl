@@ -23,18 +23,21 @@
 #define EPI_SLOTS 2
 #endif
 
-void skirt_gemm_epi_begin(const uint n, __local float* est) {
-  for (uint j = 0; j < EPI_SLOTS * n; ++j) est[j] = 0.0f;
+void skirt_gemm_epi_begin(const uint cols, __local float* est) {
+  for (uint j = 0; j < EPI_SLOTS * cols; ++j) est[j] = 0.0f;
 }
 
-// Folds the stored tile at cp (rows i0..i0+mv of C, columns j0..j0+nv) into est.
+// Folds the stored tile at cp (rows i0..i0+mv of C, columns j0..j0+nv) into est: column ecol0 + c is
+// channel c of the BN (n = ecols channels).
 __attribute__((always_inline)) void skirt_gemm_epi_tile(__global float* cp, const uint ldc, const uint i0,
-                                                        const uint mv, const uint j0, const uint nv, const uint r0,
-                                                        const uint n SKIRT_GEMM_EPI_PARAMS) {
+                                                        const uint mv, const uint j0, const uint nv,
+                                                        const uint r0 SKIRT_GEMM_EPI_PARAMS) {
   const uint vr = i0 < valid ? min(mv, valid - i0) : 0;
   if (vr == 0) return;
+  const uint n = ecols;
   for (uint jj = 0; jj < nv; ++jj) {
-    const uint c = j0 + jj;
+    if (j0 + jj < ecol0 || j0 + jj - ecol0 >= ecols) continue;
+    const uint c = j0 + jj - ecol0;  // the BN's channel
     __global float* col = cp + (size_t)jj * ldc;
     float s1 = 0.0f, s2 = 0.0f;
 #if GEMM_EPI == 1
@@ -108,8 +111,9 @@ __attribute__((always_inline)) void skirt_gemm_epi_tile(__global float* cp, cons
 }
 
 // Writes the work-item's sums (rows [r0, r1) of C) to epart.
-void skirt_gemm_epi_end(const uint n, const uint r0, const uint r1 SKIRT_GEMM_EPI_PARAMS) {
+void skirt_gemm_epi_end(const uint r0, const uint r1 SKIRT_GEMM_EPI_PARAMS) {
   const size_t P = get_global_size(0), p = get_global_id(0);
+  const uint n = ecols;
 #if GEMM_EPI == 1
   const uint cnt = r0 < valid ? min(r1, valid) - r0 : 0;
   const float fc = (float)cnt;

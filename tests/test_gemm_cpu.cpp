@@ -297,46 +297,56 @@ TEST_F(GemmCpu, EpilogueColumnStatisticsOfTheValidRows) {
 
 TEST_F(GemmCpu, EpilogueBatchNormGradientOnTheValidRows) {
   // C = beta C + dY W^T (a layer's input gradient) becomes dz = C * softplus'(gamma xhat + beta) below
-  // `valid`, with the sums of dz and dz xhat per column; rows past it keep the product.
+  // `valid`, with the sums of dz and dz xhat per channel; rows past it keep the product. The second case
+  // is a BN over a row block of the gradient (channel c = column col0 + c; the other columns untouched).
   Runtime& rt = test::runtime();
   const size_t m = 1024, n = 44, k = 130, valid = 1000;
   const float p0 = 4.f, p1 = 20.f;
-  for (float beta : {0.f, 1.f}) {
+  struct Block {
+    float beta;
+    size_t col0, cols;
+  };
+  for (const Block blk : {Block{0.f, 0, n}, Block{1.f, 5, 30}}) {
+    const size_t nc = blk.cols;
     auto ha = test::random_floats(m * k, 41), hb = test::random_floats(n * k, 42), hc = test::random_floats(m * n, 43);
-    auto hx = test::random_floats(n * m, 44, -2.f, 3.f), hs = test::random_floats(2 * n, 45, 0.5f, 1.5f);
-    auto hp = test::random_floats(3 * n + 5, 46);  // [pad 5 | gamma | beta | bias]
+    auto hx = test::random_floats(nc * m, 44, -2.f, 3.f), hs = test::random_floats(2 * nc, 45, 0.5f, 1.5f);
+    auto hp = test::random_floats(3 * nc + 5, 46);  // [pad 5 | gamma | beta | bias]
     Buffer da = Buffer::from(rt, ha), db = Buffer::from(rt, hb), dc = Buffer::from(rt, hc), dx = Buffer::from(rt, hx);
     Buffer ds = Buffer::from(rt, hs), dp = Buffer::from(rt, hp), part(rt, 4);
     GemmEpilogue e;
     e.kind = GemmEpilogue::Kind::kBnGrad;
     e.valid = valid;
+    e.col0 = blk.col0, e.cols = blk.col0 ? nc : 0;  // 0: all columns
     e.part = &part;
     e.x = dx.mem();
     e.x_ld = m;
     e.stats = ds.mem();
     e.params = dp.mem();
-    e.g_off = 5, e.be_off = 5 + n, e.bias_off = 5 + 2 * n;
+    e.g_off = 5, e.be_off = long(5 + nc), e.bias_off = long(5 + 2 * nc);
     e.act = 1;  // softplus
     e.p0 = p0, e.p1 = p1;
-    ASSERT_TRUE(gemm_epilogue(rt, Trans::kYes, m, n, k, da.mem(), 0, m, db.mem(), 0, n, beta, dc.mem(), 0, m, e));
+    ASSERT_TRUE(gemm_epilogue(rt, Trans::kYes, m, n, k, da.mem(), 0, m, db.mem(), 0, n, blk.beta, dc.mem(), 0, m, e));
     auto ref = product(ha, hb, m, n, k);
     const auto c = dc.to_vector(rt);
     const auto p = part.to_vector(rt);
     for (size_t j = 0; j < n; ++j) {
-      const double rstd = hs[n + j], xsh = (double(hp[5 + 2 * n + j]) - hs[j]) * rstd;
-      double s1 = 0, s2 = 0, g1 = 0, g2 = 0;
-      for (size_t q = 0; q < e.chunks; ++q) g1 += p[(j * e.chunks + q) * 2], g2 += p[(j * e.chunks + q) * 2 + 1];
+      const bool in = j >= blk.col0 && j < blk.col0 + nc;
+      const size_t ch = j - blk.col0;
+      double s1 = 0, s2 = 0;
       for (size_t i = 0; i < m; ++i) {
-        double dy = ref[i + j * m] + beta * hc[i + j * m];
-        if (i < valid) {
-          const double xh = hx[i + j * m] * rstd + xsh, t = p0 * (hp[5 + j] * xh + hp[5 + n + j]);
-          const double d = t > p1 ? 1.0 : 1.0 / (1.0 + std::exp(-t));
-          dy *= d;
+        double dy = ref[i + j * m] + blk.beta * hc[i + j * m];
+        if (in && i < valid) {
+          const double rstd = hs[nc + ch], xsh = (double(hp[5 + 2 * nc + ch]) - hs[ch]) * rstd;
+          const double xh = hx[i + ch * m] * rstd + xsh, t = p0 * (hp[5 + ch] * xh + hp[5 + nc + ch]);
+          dy *= t > p1 ? 1.0 : 1.0 / (1.0 + std::exp(-t));
           s1 += dy;
           s2 += dy * xh;
         }
-        ASSERT_NEAR(c[i + j * m], dy, 1e-4 * (std::abs(dy) + 1)) << "beta " << beta << " row " << i << " col " << j;
+        ASSERT_NEAR(c[i + j * m], dy, 1e-4 * (std::abs(dy) + 1)) << "col0 " << blk.col0 << " row " << i << " col " << j;
       }
+      if (!in) continue;
+      double g1 = 0, g2 = 0;
+      for (size_t q = 0; q < e.chunks; ++q) g1 += p[(ch * e.chunks + q) * 2], g2 += p[(ch * e.chunks + q) * 2 + 1];
       EXPECT_NEAR(g1, s1, 1e-3 * (std::abs(s1) + 1)) << j;
       EXPECT_NEAR(g2, s2, 1e-3 * (std::abs(s2) + 1)) << j;
     }
@@ -355,6 +365,12 @@ TEST_F(GemmCpu, EpilogueDeclinesOffTheCpuKernelAndEnqueuesNothing) {
   EXPECT_FALSE(gemm_epilogue(rt, Trans::kYes, m, n, k, da.mem(), 0, m, db.mem(), 0, n, 0.f, dc.mem(), 0, m, e));
   EXPECT_EQ(dc.to_vector(rt), hc);
   EXPECT_EQ(e.chunks, 0u);
+  e.valid = m;
+  e.col0 = 8, e.cols = n - 4;  // channels past C's columns
+  test::expect_error(
+      [&] { gemm_epilogue(rt, Trans::kYes, m, n, k, da.mem(), 0, m, db.mem(), 0, n, 0.f, dc.mem(), 0, m, e); },
+      ErrorCode::kInvalidArgument, {"outside C"});
+  e.col0 = 0, e.cols = 0;
   e.valid = m + 1;  // more valid rows than C has
   test::expect_error(
       [&] { gemm_epilogue(rt, Trans::kYes, m, n, k, da.mem(), 0, m, db.mem(), 0, n, 0.f, dc.mem(), 0, m, e); },

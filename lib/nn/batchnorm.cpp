@@ -47,6 +47,7 @@ GemmEpilogue BatchNorm::stats_epilogue(Runtime& rt, size_t n) {
   GemmEpilogue e;
   e.kind = GemmEpilogue::Kind::kColumnStats;
   e.valid = n;
+  e.cols = c_;
   e.part = &part_;
   return e;
 }
@@ -58,6 +59,7 @@ GemmEpilogue BatchNorm::grad_epilogue(Runtime& rt, const PointView& x, const Act
   GemmEpilogue e;
   e.kind = GemmEpilogue::Kind::kBnGrad;
   e.valid = x.n;
+  e.cols = c_;
   e.part = &part_;
   e.x = x.mem;
   e.x_off = x.off;

@@ -35,7 +35,8 @@ class BatchNorm {
   // point features with n valid columns: stats_epilogue for the product that makes the training
   // forward's x; grad_epilogue, after a forward, for the product that makes the backward's dy (x: that
   // forward's input). Hand the epilogue, after the product ran with it (gemm_epilogue returned true),
-  // to forward/backward as `fused`: they skip the pass it replaced.
+  // to forward/backward as `fused`: they skip the pass it replaced. Where the BN's channels are a row
+  // block of the product's output (C's columns from col0 on), set the epilogue's col0.
   GemmEpilogue stats_epilogue(Runtime& rt, size_t n);
   GemmEpilogue grad_epilogue(Runtime& rt, const PointView& x, const Activation& act = {}, long bias_off = -1);
   void forward(Runtime& rt, const PointView& x, const PointView& y, bool training, const Activation& act, long bias_off,

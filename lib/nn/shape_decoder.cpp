@@ -76,10 +76,13 @@ void ShapeDecoder::forward(Runtime& rt, bool training) {
 
 bool ShapeDecoder::hidden_backward(Runtime& rt, Hidden& l, const PointView& x, const PointView& dh, const PointView& dy,
                                    const PointView* dx, bool accumulate_dx, bool training, const GemmEpilogue* dh_fused,
-                                   Hidden* next, GemmEpilogue* next_epi) {
+                                   Hidden* next, GemmEpilogue* next_epi, size_t next_row0) {
   const long boff = static_cast<long>(l.lin->bias_offset());
   l.bn->backward(rt, l.y.view(), dh, dy, training, act_, boff, dh_fused);
-  if (next) *next_epi = next->bn->grad_epilogue(rt, next->y.view(), act_, static_cast<long>(next->lin->bias_offset()));
+  if (next) {
+    *next_epi = next->bn->grad_epilogue(rt, next->y.view(), act_, static_cast<long>(next->lin->bias_offset()));
+    next_epi->col0 = next_row0;
+  }
   // The BN owns the bias.
   return l.lin->backward(rt, x, dy, dx, accumulate_dx, /*with_bias=*/false, next ? next_epi : nullptr);
 }
@@ -99,9 +102,9 @@ void ShapeDecoder::backward(Runtime& rt, const PointView& d_coord, const PointVi
   const PointView a = scratch_a_.view(), b = scratch_b_.view(), dh5 = dh5_.view();
   const PointView h5 = hid_[4].h.view();
   // Where a layer's input-gradient product completes the activation gradient of the layer below, it
-  // runs that BN's gradient pass in its epilogue (e[i] for hid_[i]; f[i]: it did). Not fused: the
-  // products of the 256 -> 3 heads (skinny kernels), the first of dh5's two sums, and dh4, which is
-  // a row block of dcat5.
+  // runs that BN's gradient pass in its epilogue (e[i] for hid_[i]; f[i]: it did); dh4 is a row block
+  // of dcat5. Not fused: the products of the 256 -> 3 heads (skinny kernels) and the first of dh5's
+  // two sums.
   GemmEpilogue e[9];
   bool f[9] = {};
   const auto fused = [&](int i) { return f[i] ? &e[i] : nullptr; };
@@ -115,8 +118,8 @@ void ShapeDecoder::backward(Runtime& rt, const PointView& d_coord, const PointVi
   f[4] = hidden_backward(rt, hid_[7], h5, b, b, &dh5, true, tr, fused(7), &hid_[4], &e[4]);
   // Shared trunk: layer 5 reads cat([input, h4]); its dx fills both row blocks of dcat5.
   const PointView dcat = dcat5_.view();
-  hidden_backward(rt, hid_[4], cat5_.view(), dh5, dh5, &dcat, false, tr, fused(4), nullptr, nullptr);
-  f[2] = hidden_backward(rt, hid_[3], hid_[2].h.view(), dcat5_.rows(in_pad_, w), a, &b, false, tr, nullptr, &hid_[2],
+  f[3] = hidden_backward(rt, hid_[4], cat5_.view(), dh5, dh5, &dcat, false, tr, fused(4), &hid_[3], &e[3], in_pad_);
+  f[2] = hidden_backward(rt, hid_[3], hid_[2].h.view(), dcat5_.rows(in_pad_, w), a, &b, false, tr, fused(3), &hid_[2],
                          &e[2]);
   f[1] = hidden_backward(rt, hid_[2], hid_[1].h.view(), b, b, &a, false, tr, fused(2), &hid_[1], &e[1]);
   f[0] = hidden_backward(rt, hid_[1], hid_[0].h.view(), a, a, &b, false, tr, fused(1), &hid_[0], &e[0]);

@@ -54,7 +54,7 @@ bool gemm_implicit_conv(Runtime& rt, const ImplicitConv& cv, size_t n, cl_mem w,
 // kernels/gemm_cpu_epi.cl), for the BatchNorm next to a point MLP's product: one not-batched
 //   C = A * op(B) + beta C,  op(A) = A (m x k), C m x n (a layer's forward or its input gradient),
 // whose rows [0, valid) count (the padding rows of the point layout do not). Each of `chunks` row
-// chunks writes its sums per column to `part` (resized by the call):
+// chunks writes its sums per channel (column j = col0 + channel) to `part` (resized by the call):
 // - kColumnStats: part[(j*chunks + p)*3 + {0,1,2}] = (count, mean, M2) of column j over the chunk.
 // - kBnGrad: C holds dy, the gradient at y = act(gamma xhat + beta) with xhat = (x + bias - mean) * rstd
 //   (x: the BN's input, [n][x_ld] at x_off; stats: [mean | rstd]; bias, gamma, beta in params at the
@@ -66,6 +66,7 @@ struct GemmEpilogue {
   enum class Kind { kColumnStats = 1, kBnGrad = 2 };
   Kind kind = Kind::kColumnStats;
   size_t valid = 0;
+  size_t col0 = 0, cols = 0;  // the BN's channels are columns [col0, col0 + cols) of C (cols 0: all n)
   Buffer* part = nullptr;
   size_t chunks = 0;  // set by the call
   cl_mem x = nullptr, stats = nullptr, params = nullptr;
