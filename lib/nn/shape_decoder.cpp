@@ -103,18 +103,22 @@ void ShapeDecoder::backward(Runtime& rt, const PointView& d_coord, const PointVi
   const PointView h5 = hid_[4].h.view();
   // Where a layer's input-gradient product completes the activation gradient of the layer below, it
   // runs that BN's gradient pass in its epilogue (e[i] for hid_[i]; f[i]: it did); dh4 is a row block
-  // of dcat5. Not fused: the products of the 256 -> 3 heads (skinny kernels) and the first of dh5's
-  // two sums.
+  // of dcat5, and dh5 the sum of both heads' products (the second carries the epilogue).
   GemmEpilogue e[9];
   bool f[9] = {};
   const auto fused = [&](int i) { return f[i] ? &e[i] : nullptr; };
+  const auto head_epilogue = [&](int i) {
+    return hid_[i].bn->grad_epilogue(rt, hid_[i].y.view(), act_, static_cast<long>(hid_[i].lin->bias_offset()));
+  };
   // Coordinate head: conv8 -> (bn7, conv7) -> (bn6, conv6) -> dh5.
-  out_lin_->backward(rt, hid_[6].h.view(), d_coord, &a);
-  f[5] = hidden_backward(rt, hid_[6], hid_[5].h.view(), a, a, &b, false, tr, nullptr, &hid_[5], &e[5]);
+  e[6] = head_epilogue(6);
+  f[6] = out_lin_->backward(rt, hid_[6].h.view(), d_coord, &a, false, true, &e[6]);
+  f[5] = hidden_backward(rt, hid_[6], hid_[5].h.view(), a, a, &b, false, tr, fused(6), &hid_[5], &e[5]);
   hidden_backward(rt, hid_[5], h5, b, b, &dh5, false, tr, fused(5), nullptr, nullptr);
   // Normal head, accumulating into dh5.
-  out_lin_n_->backward(rt, hid_[8].h.view(), d_normal, &a);
-  f[7] = hidden_backward(rt, hid_[8], hid_[7].h.view(), a, a, &b, false, tr, nullptr, &hid_[7], &e[7]);
+  e[8] = head_epilogue(8);
+  f[8] = out_lin_n_->backward(rt, hid_[8].h.view(), d_normal, &a, false, true, &e[8]);
+  f[7] = hidden_backward(rt, hid_[8], hid_[7].h.view(), a, a, &b, false, tr, fused(8), &hid_[7], &e[7]);
   f[4] = hidden_backward(rt, hid_[7], h5, b, b, &dh5, true, tr, fused(7), &hid_[4], &e[4]);
   // Shared trunk: layer 5 reads cat([input, h4]); its dx fills both row blocks of dcat5.
   const PointView dcat = dcat5_.view();
