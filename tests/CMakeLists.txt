@@ -104,6 +104,12 @@ elseif(TARGET test_model_killsafe)
   set_tests_properties(test_model_killsafe PROPERTIES DISABLED ON)
 endif()
 
+# The CLI's report writers (examples/cli/report.cpp: host-only, no device) tested on their own.
+if(TARGET test_cli_report)
+  target_sources(test_cli_report PRIVATE ${PROJECT_SOURCE_DIR}/examples/cli/report.cpp)
+  target_include_directories(test_cli_report PRIVATE ${PROJECT_SOURCE_DIR}/examples/cli)
+endif()
+
 # The command line: every subcommand on tiny inputs (tests/cli/test_cli.sh).
 if(TARGET skirt_cli)
   add_test(NAME cli_subcommands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:skirt_cli>

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "commands.hpp"
+#include "report.hpp"
 
 namespace cli {
 
@@ -23,80 +24,54 @@ struct MethodResult {
   double train_seconds = 0;
 };
 
+// The report (report.md and report.html from one model): the metrics table, then the renders of the shown
+// frames (ground truth, each method and, where it has one, its mesh; front and side views).
 void write_reports(const std::string& dir, const std::string& outfit, const std::vector<MethodResult>& res,
                    const std::vector<int>& shown, int train_frames, int test_frames, double total_seconds,
                    const std::string& device) {
-  std::ofstream md(dir + "/report.md.tmp"), html(dir + "/report.html.tmp");
-  md << "# skirt demo: " << outfit << "\n\n"
-     << "Synthetic capture: the procedural body in a simulated " << outfit << ", " << train_frames
-     << " training frames, " << test_frames << " held-out test frames (unseen poses). Device: " << device
-     << ". Total time " << int(total_seconds) << " s.\n\n"
-     << "| method | CD (x1e-4 m^2) | NML (x1e-1) | kNN radius mean (mm) | radius std (mm) | training (s) |\n"
-     << "|---|---|---|---|---|---|\n";
-  html << "<!doctype html><html><head><meta charset=\"utf-8\"><title>skirt demo: " << outfit
-       << "</title><style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
-          "td,th{border:1px solid #ccc;padding:4px 8px;text-align:right}img{width:256px}</style></head><body>"
-       << "<h1>skirt demo: " << outfit << "</h1><p>Synthetic capture: the procedural body in a simulated " << outfit
-       << ", " << train_frames << " training frames, " << test_frames
-       << " held-out test frames (unseen poses). Device: " << device << ". Total time " << int(total_seconds)
-       << " s.</p><table><tr><th>method</th><th>CD (x1e-4 m&sup2;)</th><th>NML (x1e-1)</th><th>kNN radius mean "
-          "(mm)</th><th>radius std (mm)</th><th>training (s)</th></tr>";
-  char row[512];
+  report::Report rep("skirt demo: " + outfit);
+  rep.paragraph("Synthetic capture: the procedural body in a simulated " + outfit + ", " +
+                std::to_string(train_frames) + " training frames, " + std::to_string(test_frames) +
+                " held-out test frames (unseen poses). Device: " + device + ". Total time " +
+                std::to_string(int(total_seconds)) + " s.");
+  report::Table metrics(
+      {"method", "CD (x1e-4 m^2)", "NML (x1e-1)", "kNN radius mean (mm)", "radius std (mm)", "training (s)"});
+  for (const auto& r : res)
+    metrics.add_row({r.label, report::fixed(r.m.cd * 1e4, 3), report::fixed(r.m.nml * 10, 3),
+                     report::fixed(r.m.radius_mean * 1e3, 2), report::fixed(r.m.radius_std * 1e3, 2),
+                     report::fixed(r.train_seconds, 0)});
+  rep.table(std::move(metrics));
+  rep.paragraph(
+      "CD is the reference's hybrid Chamfer (s2m + point-to-plane m2s, m^2), NML the normal L1; both averaged over "
+      "the test frames. Lower is better.");
+  rep.heading(2, "Test frames (front and side views)");
+  std::vector<std::string> header = {"frame", "ground truth"};
   for (const auto& r : res) {
-    std::snprintf(row, sizeof row, "| %s | %.3f | %.3f | %.2f | %.2f | %.0f |\n", r.label.c_str(), r.m.cd * 1e4,
-                  r.m.nml * 10, r.m.radius_mean * 1e3, r.m.radius_std * 1e3, r.train_seconds);
-    md << row;
-    std::snprintf(
-        row, sizeof row, "<tr><td>%s</td><td>%.3f</td><td>%.3f</td><td>%.2f</td><td>%.2f</td><td>%.0f</td></tr>",
-        r.label.c_str(), r.m.cd * 1e4, r.m.nml * 10, r.m.radius_mean * 1e3, r.m.radius_std * 1e3, r.train_seconds);
-    html << row;
+    header.push_back(r.label);
+    if (r.mesh) header.push_back(r.label + " mesh");
   }
-  md << "\nCD is the reference's hybrid Chamfer (s2m + point-to-plane m2s, m^2), NML the normal L1; both "
-        "averaged over the test frames. Lower is better.\n\n## Test frames (front and side views)\n\n";
-  html << "</table><p>CD is the reference's hybrid Chamfer (s2m + point-to-plane m2s), NML the normal L1; both "
-          "averaged over the test frames. Lower is better.</p><h2>Test frames (front and side views)</h2><table><tr>"
-          "<th>frame</th><th>ground truth</th>";
-  for (const auto& r : res) {
-    html << "<th>" << r.label << "</th>";
-    if (r.mesh) html << "<th>" << r.label << " mesh</th>";
-  }
-  html << "</tr>";
-  md << "| frame | ground truth |";
-  for (const auto& r : res) md << " " << r.label << " |" << (r.mesh ? " " + r.label + " mesh |" : "");
-  md << "\n|---|---|";
-  for (const auto& r : res) md << (r.mesh ? "---|---|" : "---|");
-  md << "\n";
+  report::Table frames(header);
   for (int f : shown) {
     for (const char* view : {"front", "side"}) {
       char name[64];
       std::snprintf(name, sizeof name, "frame_%04d_%s.png", f, view);
-      md << "| " << f << " " << view << " | ![gt](images/gt_" << name << ") |";
-      html << "<tr><td>" << f << " " << view << "</td><td><img src=\"images/gt_" << name << "\"></td>";
+      std::vector<report::Cell> row = {std::to_string(f) + " " + view,
+                                       report::Cell::img(std::string("images/gt_") + name, "gt")};
       for (const auto& r : res) {
-        md << " ![" << r.name << "](images/" << r.name << "_" << name << ") |";
-        html << "<td><img src=\"images/" << r.name << "_" << name << "\"></td>";
-        if (r.mesh) {
-          md << " ![" << r.name << " mesh](images/" << r.name << "_mesh_" << name << ") |";
-          html << "<td><img src=\"images/" << r.name << "_mesh_" << name << "\"></td>";
-        }
+        row.push_back(report::Cell::img("images/" + r.name + "_" + name, r.name));
+        if (r.mesh) row.push_back(report::Cell::img("images/" + r.name + "_mesh_" + name, r.name + " mesh"));
       }
-      md << "\n";
-      html << "</tr>";
+      frames.add_row(std::move(row));
     }
   }
-  md << "\nPoints are drawn as splats at each point's own spacing (its kNN radius). Meshes: screened Poisson "
-        "reconstruction of the predicted points (5 mm grid), `ply/<method>/frame_XXXX_mesh.ply` for the frames shown."
-        "\n\nPredicted point clouds of every test frame: `ply/<method>/frame_XXXX.ply` (binary, normals, coloured "
-        "by normal).\n";
-  html << "</table><p>Points are drawn as splats at each point's own spacing (its kNN radius). Meshes: screened "
-          "Poisson reconstruction of the predicted points (5 mm grid), <code>ply/&lt;method&gt;/frame_XXXX_mesh.ply"
-          "</code> for the frames shown.</p><p>Predicted point clouds of every test frame: "
-          "<code>ply/&lt;method&gt;/frame_XXXX.ply</code> "
-          "(binary, normals, coloured by normal).</p></body></html>\n";
-  md.close();
-  html.close();
-  std::rename((dir + "/report.md.tmp").c_str(), (dir + "/report.md").c_str());
-  std::rename((dir + "/report.html.tmp").c_str(), (dir + "/report.html").c_str());
+  rep.table(std::move(frames));
+  rep.paragraph(
+      "Points are drawn as splats at each point's own spacing (its kNN radius). Meshes: screened Poisson "
+      "reconstruction of the predicted points (5 mm grid), `ply/<method>/frame_XXXX_mesh.ply` for the frames shown.");
+  rep.paragraph(
+      "Predicted point clouds of every test frame: `ply/<method>/frame_XXXX.ply` (binary, normals, coloured by "
+      "normal).");
+  report::write_files(rep, dir + "/report");
 }
 
 // metrics.json: the table as data, for `scripts/table1.sh` and anyone comparing runs.

@@ -2,8 +2,16 @@
 #include <cstdio>
 
 #include "commands.hpp"
+#include "report.hpp"
 
 namespace cli {
+
+namespace {
+void print(const std::string& s) {
+  std::fputs(s.c_str(), stdout);
+  std::fflush(stdout);
+}
+}  // namespace
 
 void add_eval(CLI::App& root, std::function<int()>& run) {
   auto* app = root.add_subcommand("eval", "metrics (CD, NML, point uniformity) of avatars on a dataset split");
@@ -30,8 +38,16 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
       skirt::Context ctx(flags.options());
       auto ds = skirt::Dataset::open(data);
       const auto sp = split == "train" ? SKIRT_SPLIT_TRAIN : SKIRT_SPLIT_TEST;
-      std::printf("| avatar | frames | CD (x1e-4 m^2) | NML (x1e-1) | kNN radius mean (mm) | radius std (mm) |\n");
-      std::printf("|---|---|---|---|---|---|\n");
+      // Rows are printed as they are measured (a run of several avatars takes minutes).
+      const report::Table table(
+          {"avatar", "frames", "CD (x1e-4 m^2)", "NML (x1e-1)", "kNN radius mean (mm)", "radius std (mm)"});
+      const auto print_row = [&table](const std::string& name, const skirt::Metrics& m, bool radii) {
+        print(report::markdown_row(
+            table,
+            {name, std::to_string(m.frames), report::fixed(m.cd * 1e4, 3), report::fixed(m.nml * 10, 3),
+             radii ? report::fixed(m.radius_mean * 1e3, 2) : "-", radii ? report::fixed(m.radius_std * 1e3, 2) : "-"}));
+      };
+      print(report::markdown_head(table));
       for (const auto& path : avatars) {
         auto av = skirt::Avatar::load(path);
         if (!outfit.empty()) av.select_outfit(outfit);
@@ -41,8 +57,7 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
         eo.user = &bar;
         const auto m = av.evaluate(ctx, ds, sp, eo);
         bar.done(path);
-        std::printf("| %s | %d | %.3f | %.3f | %.2f | %.2f |\n", path.c_str(), m.frames, m.cd * 1e4, m.nml * 10,
-                    m.radius_mean * 1e3, m.radius_std * 1e3);
+        print_row(path, m, true);
         if (up_loops > 0) {
           skirt::UpsampleOptions uo;
           uo.loops = up_loops;
@@ -52,27 +67,27 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
           eo.upsample = &uo;
           const auto u = av.evaluate(ctx, ds, sp, eo);
           ubar.done(path + " + adpt. up.");
-          std::printf("| %s + adpt. up. | %d | %.3f | %.3f | %.2f | %.2f |\n", path.c_str(), u.frames, u.cd * 1e4,
-                      u.nml * 10, u.radius_mean * 1e3, u.radius_std * 1e3);
+          print_row(path + " + adpt. up.", u, true);
         }
       }
       if (naked) {
         const auto m = skirt::evaluate_naked_body(ctx, ds, sp);
-        std::printf("| naked body | %d | %.3f | %.3f | - | - |\n", m.frames, m.cd * 1e4, m.nml * 10);
+        print_row("naked body", m, false);
       }
       if (regions) {
-        std::printf(
-            "\n| avatar | region | scan points | predicted points | s2m (x1e-4) | m2s (x1e-4) | NML (x1e-1) "
-            "| share of CD |\n|---|---|---|---|---|---|---|---|\n");
+        const report::Table by_region({"avatar", "region", "scan points", "predicted points", "s2m (x1e-4)",
+                                       "m2s (x1e-4)", "NML (x1e-1)", "share of CD"});
+        print("\n" + report::markdown_head(by_region));
         for (const auto& path : avatars) {
           auto av = skirt::Avatar::load(path);
           if (!outfit.empty()) av.select_outfit(outfit);
           const auto r = av.evaluate_regions(ctx, ds, sp);
           for (int k = 0; k < SKIRT_REGION_COUNT; ++k)
-            std::printf("| %s | %s | %lld | %lld | %.3f | %.3f | %.3f | %.1f %% |\n", path.c_str(),
-                        skirt_region_name(k), static_cast<long long>(r.scan_points[k]),
-                        static_cast<long long>(r.pred_points[k]), r.s2m[k] * 1e4, r.m2s[k] * 1e4, r.region_nml[k] * 10,
-                        r.cd_share[k] * 100);
+            print(report::markdown_row(
+                by_region, {path, skirt_region_name(k), std::to_string(static_cast<long long>(r.scan_points[k])),
+                            std::to_string(static_cast<long long>(r.pred_points[k])), report::fixed(r.s2m[k] * 1e4, 3),
+                            report::fixed(r.m2s[k] * 1e4, 3), report::fixed(r.region_nml[k] * 10, 3),
+                            report::fixed(r.cd_share[k] * 100, 1) + " %"}));
         }
       }
       return 0;

@@ -97,6 +97,10 @@ grep -q "damaged" "$T/err.txt" || fail "damaged avatar message: $(cat "$T/err.tx
 grep -q "SkiRT" "$T/report/report.md" && grep -q "POP" "$T/report/report.md" || fail "demo table"
 grep -q "POP + adpt. up." "$T/report/report.md" || fail "demo table lacks POP + adpt. up."
 grep -q '"method": "pop_up"' "$T/report/metrics.json" || fail "demo metrics.json"
+# One model, two writers: the HTML has a row for each Markdown table line (header and rows, not the rules).
+md_rows=$(grep -c '^| ' "$T/report/report.md")
+html_rows=$(grep -o '<tr>' "$T/report/report.html" | wc -l)
+[ "$md_rows" = "$html_rows" ] && [ "$md_rows" -gt 8 ] || fail "demo report: $md_rows Markdown rows, $html_rows HTML rows"
 python3 "$(dirname "$0")/../../scripts/table1_join.py" "$T" > "$T/table1.md"
 grep -q "short_skirt | SkiRT (full) |" "$T/table1.md" && grep -q "SkiRT's CD is" "$T/table1.md" ||
   fail "table1_join: $(cat "$T/table1.md")"
