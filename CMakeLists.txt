@@ -29,6 +29,14 @@ if(SKIRT_BUILD_FUZZ AND NOT (SKIRT_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "C
   message(FATAL_ERROR "SKIRT_BUILD_FUZZ needs SKIRT_SANITIZE=ON and clang (CXX=clang++-14)")
 endif()
 
+# Host code does not fuse a*b+c into FMA: gcc (-ffp-contract=fast) and clang (=on) contract differently,
+# which changes RNG-driven results (initial weights, samples) between compilers. Baseline x86-64 has no
+# FMA, so only targets that have it (aarch64, or -march/-mfma flags) need the switch.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND
+   (NOT CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64|i.86" OR CMAKE_CXX_FLAGS MATCHES "-march|-mfma"))
+  add_compile_options(-ffp-contract=off)
+endif()
+
 set(CL_TARGET_OPENCL_VERSION 120)
 find_package(OpenCL REQUIRED)
 find_package(CLBlast REQUIRED)
