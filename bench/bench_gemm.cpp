@@ -4,7 +4,10 @@
 // threads, and Eigen on 1 and 2 threads. Counter GFLOP/s; JSON with --benchmark_format=json; compare
 // medians with --benchmark_repetitions=5 (add --benchmark_enable_random_interleaving=true on a shared
 // machine). Every shape is column-major C = A * B^T, the point-MLP forward; shape 13 (m = 256, k =
-// 191,744) is the weight-gradient form dW = dY^T X with point-major operands.
+// 191,744) is the weight-gradient form dW = dY^T X with point-major operands. Counter GFLOP/cpu-s
+// divides by the whole process's CPU time (driver threads included) and busy_cores is that CPU time
+// over the wall time: where other jobs keep the cores busy, the rate per CPU-second compares paths
+// that got different shares of them (driver threads that spin while waiting count against it).
 //
 // OpenBLAS reads OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE when it loads; this machine sets them to values
 // that halve its speed (stack.md pitfall 6), so main() re-executes the binary with both unset.
@@ -12,7 +15,9 @@
 #include <unistd.h>
 
 #include <Eigen/Dense>
+#include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <memory>
 #include <random>
 
@@ -70,9 +75,25 @@ std::vector<float> rnd(size_t n, uint32_t seed) {
   return v;
 }
 
-void set_flops(benchmark::State& st, const Shape& s) {
-  st.counters["GFLOP/s"] =
-      benchmark::Counter(2.0 * s.m * s.n * s.k * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+double process_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// Process CPU time and wall time over a benchmark's timed loop (all repetitions' iterations).
+struct CpuClock {
+  double cpu0 = process_cpu_s();
+  std::chrono::steady_clock::time_point wall0 = std::chrono::steady_clock::now();
+};
+
+void set_flops(benchmark::State& st, const Shape& s, const CpuClock& clock) {
+  const double gflop = 2.0 * s.m * s.n * s.k * 1e-9;
+  const double cpu = process_cpu_s() - clock.cpu0;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock.wall0).count();
+  st.counters["GFLOP/s"] = benchmark::Counter(gflop, benchmark::Counter::kIsIterationInvariantRate);
+  st.counters["GFLOP/cpu-s"] = cpu > 0 ? gflop * double(st.iterations()) / cpu : 0.0;
+  st.counters["busy_cores"] = wall > 0 ? cpu / wall : 0.0;
   st.counters["M"] = s.m, st.counters["K"] = s.k, st.counters["N"] = s.n;
 }
 
@@ -86,8 +107,9 @@ void run_gemm(benchmark::State& st, bool cpu, bool tuned) {
     rt().finish();
   };
   call();  // compile outside the timing
+  const CpuClock clock;
   for (auto _ : st) call();
-  set_flops(st, s);
+  set_flops(st, s, clock);
   const std::string path = gemm_path(rt(), Trans::kNo, Trans::kYes, s.m, s.n, s.k);
   st.SetLabel(path == "clblast" ? path + (tuned ? " tuned" : " clblast-defaults") : path);
   gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
@@ -107,12 +129,13 @@ void BM_OpenBLAS(benchmark::State& st) {
   openblas_set_num_threads(static_cast<int>(st.range(1)));
   auto x = rnd(s.m * s.k, 1), w = rnd(s.k * s.n, 2);
   std::vector<float> y(s.m * s.n);
+  const CpuClock clock;
   for (auto _ : st) {
     cblas_sgemm(CblasColMajor, CblasNoTrans, CblasTrans, s.m, s.n, s.k, 1.f, x.data(), s.m, w.data(), s.n, 0.f,
                 y.data(), s.m);
     benchmark::DoNotOptimize(y.data());
   }
-  set_flops(st, s);
+  set_flops(st, s, clock);
 }
 #endif
 
@@ -122,11 +145,12 @@ void BM_Eigen(benchmark::State& st) {
   auto xv = rnd(s.m * s.k, 1), wv = rnd(s.k * s.n, 2);
   Eigen::Map<Eigen::MatrixXf> X(xv.data(), s.m, s.k), W(wv.data(), s.n, s.k);
   Eigen::MatrixXf Y(s.m, s.n);
+  const CpuClock clock;
   for (auto _ : st) {
     Y.noalias() = X * W.transpose();
     benchmark::DoNotOptimize(Y.data());
   }
-  set_flops(st, s);
+  set_flops(st, s, clock);
 }
 
 void shapes(benchmark::internal::Benchmark* b) {
