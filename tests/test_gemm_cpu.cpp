@@ -207,12 +207,33 @@ TEST_F(GemmCpu, PathsAndOverrides) {
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 3, 256), "skinny");
   gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
   const bool cpu = (rt.info().type & CL_DEVICE_TYPE_CPU) &&
-                   rt.info().platform_name.find("Portable Computing Language") != std::string::npos;
+                   (rt.info().platform_name.find("Portable Computing Language") != std::string::npos ||
+                    rt.info().platform_name.find("Intel(R) OpenCL") != std::string::npos);
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), cpu ? "cpu" : "clblast");
   gemm_force_clblast(true);
   gemm_set_cpu_kernel(GemmCpuKernel::kAlways);
   EXPECT_STREQ(gemm_path(rt, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");
   gemm_force_clblast(false);
+}
+
+TEST_F(GemmCpu, DefaultRouteOnCpuRuntimes) {
+  // Without an override the CPU kernel runs on PoCL's and Intel's CPU runtimes, not on other CPU
+  // platforms (Mesa's Rusticl runs work-items as SIMD lanes) nor on Intel's GPU platform.
+  gemm_set_cpu_kernel(GemmCpuKernel::kAuto);
+  DeviceInfo d;
+  d.type = CL_DEVICE_TYPE_CPU;
+  d.compute_units = 2;
+  d.local_mem_bytes = 256 * 1024;  // Intel's CPU runtime
+  d.platform_name = "Intel(R) OpenCL";
+  EXPECT_STREQ(gemm_path(d, Trans::kNo, Trans::kYes, 50048, 256, 256), "cpu");
+  EXPECT_STREQ(gemm_path(d, Trans::kNo, Trans::kYes, 50048, 22, 256), "cpu");
+  EXPECT_STREQ(gemm_path(d, Trans::kNo, Trans::kYes, 50048, 3, 256), "cpu");
+  d.platform_name = "rusticl";
+  EXPECT_STREQ(gemm_path(d, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");
+  EXPECT_STREQ(gemm_path(d, Trans::kNo, Trans::kYes, 50048, 3, 256), "skinny");
+  d.platform_name = "Intel(R) OpenCL Graphics";
+  d.type = CL_DEVICE_TYPE_GPU;
+  EXPECT_STREQ(gemm_path(d, Trans::kNo, Trans::kYes, 50048, 256, 256), "clblast");
 }
 
 TEST_F(GemmCpu, LocalMemoryBelowThePacksFallsBackToClblast) {

@@ -210,12 +210,15 @@ const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, si
   // On PoCL the CPU kernel beat tuned CLBlast at every op(A)=A shape measured, from 128 x 32 -> 32 to
   // 50,048 x 256 -> 256 and the weight gradient over 191,744 points, and the skinny kernels 4-15x at
   // the 256 -> 3 heads and the small UNet's 16- and 72-column products (bench/NOTES-gemm.md).
-  // Only PoCL's CPU devices by default: the kernel is shaped for PoCL's one-work-item work-groups.
-  // Mesa's llvmpipe (Rusticl) is a CPU device too, but runs work-items as SIMD lanes: there the
-  // kernel ran 5x slower than CLBlast and gave wrong results (Mesa 22.3.6, max rel. error 0.24).
+  // Only PoCL's and Intel's CPU runtimes by default: the kernel is shaped for one-work-item work-groups,
+  // which Intel's compiles to PoCL's 24-FMA zmm micro-kernel; there it ran 2-4x Intel's best CLBlast
+  // (bench/NOTES-intel.md). Mesa's llvmpipe (Rusticl) is a CPU device too, but runs work-items as SIMD
+  // lanes: there the kernel ran 5x slower than CLBlast and gave wrong results (Mesa 22.3.6, max rel.
+  // error 0.24).
   const GemmCpuKernel mode = cpu_kernel_mode();
-  const bool pocl_cpu = (device.type & CL_DEVICE_TYPE_CPU) && device.pocl;
-  const bool cpu_device = mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || pocl_cpu);
+  const bool one_item_cpu = (device.type & CL_DEVICE_TYPE_CPU) &&
+                            (device.pocl || device.platform_name.find("Intel(R) OpenCL") != std::string::npos);
+  const bool cpu_device = mode != GemmCpuKernel::kNever && (mode == GemmCpuKernel::kAlways || one_item_cpu);
   const bool skinny = ta == Trans::kNo && (n <= kSkinnyMax || k <= kSkinnyMax);
   // Transposed A only where the k-outer driver runs (the smaller of m and n is small: weight gradients).
   const bool swap = swap_operands(ta, tb, m, n, 1);
