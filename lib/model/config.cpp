@@ -1,10 +1,12 @@
 // config.cpp: presets, method switches, JSON round trip and validation of ModelConfig (every value
-// type- and range-checked on load).
+// type- and range-checked on load). Each key is declared once, in the tables below: to_json writes
+// them, config_from_json reads and checks them, and merge_overrides rejects any key they lack.
 #include "model/config.hpp"
 
 #include <algorithm>
 #include <climits>
 #include <cstdint>
+#include <utility>
 
 #include "base/error.hpp"
 #include "io/json_config.hpp"
@@ -15,33 +17,121 @@ using nlohmann::json;
 
 namespace {
 
-const char* base_name(BasePoints b) { return b == BasePoints::kCoarse ? "coarse" : "body"; }
-const char* weights_name(LbsWeights w) {
-  return w == LbsWeights::kPredicted ? "predicted" : w == LbsWeights::kField ? "field" : "body";
-}
-const char* adaptive_name(AdaptiveMode a) {
-  return a == AdaptiveMode::kOff ? "off" : a == AdaptiveMode::kBinary ? "binary" : "smooth";
-}
+template <class E>
+using EnumNames = std::vector<std::pair<std::string, E>>;
+
+const EnumNames<BasePoints> kBasePointsNames = {{"coarse", BasePoints::kCoarse}, {"body", BasePoints::kBody}};
+const EnumNames<LbsWeights> kLbsWeightsNames = {
+    {"predicted", LbsWeights::kPredicted}, {"field", LbsWeights::kField}, {"body", LbsWeights::kBody}};
+const EnumNames<AdaptiveMode> kAdaptiveNames = {
+    {"off", AdaptiveMode::kOff}, {"binary", AdaptiveMode::kBinary}, {"smooth", AdaptiveMode::kSmooth}};
+const std::vector<std::string> kAdaptiveTerms = {"lbs", "reproj", "rgl"};
 
 template <class E>
-E parse_enum(const json& j, const char* key, const std::vector<std::pair<std::string, E>>& values,
-             const std::string& where, ErrorCode code) {
-  if (!j.contains(key)) fail(code, where + ": missing key '" + key + "'");
-  const std::string s = io::json_string(j.at(key), where + ": " + key, code);
-  std::string valid;
-  for (const auto& [name, v] : values) {
-    if (name == s) return v;
-    valid += (valid.empty() ? "" : ", ") + name;
-  }
-  fail(code, where + ": " + key + " = '" + s + "' is not one of: " + valid);
+const std::string& enum_name(const EnumNames<E>& names, E v) {
+  for (const auto& [name, value] : names)
+    if (value == v) return name;
+  fail(ErrorCode::kInternal, "config: enum value without a name");
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+// One numeric key of a section struct S: its name, the member it is stored in (an int or a float) and
+// the range a loaded value must lie in. An optional key may be absent from a stored config (it keeps
+// the struct's default: the behaviour of files written before the key existed).
+template <class S>
+struct NumKey {
+  const char* name;
+  int S::*as_int;
+  float S::*as_float;
+  double lo, hi;
+  bool optional;
+};
+template <class S>
+NumKey<S> int_key(const char* name, int S::*m, long long lo, long long hi) {
+  return {name, m, nullptr, static_cast<double>(lo), static_cast<double>(hi), false};
+}
+template <class S>
+NumKey<S> float_key(const char* name, float S::*m, double lo, double hi, bool optional = false) {
+  return {name, nullptr, m, lo, hi, optional};
+}
+
+constexpr int kMaxScanPoints = 2000000, kMaxEpochs = 1000000, kMaxWidth = 4096, kMaxPeFreqs = 20;
+constexpr int kMaxQueryRes = 512, kMaxLossWeight = 1000000000, kMaxLr = 10;
+constexpr double kMaxActivationBytes = 16.0 * (1u << 30);
+
+using M = ModelConfig;
+const std::vector<NumKey<M>> kTopKeys = {
+    int_key<M>("seed", &M::seed, INT32_MIN, INT32_MAX),
+    int_key<M>("batch", &M::batch, 1, 64),
+    int_key<M>("scan_points", &M::scan_points, 100, kMaxScanPoints),
+    float_key<M>("transf_scaling", &M::transf_scaling, 0.0, 10.0),
+    int_key<M>("checkpoint_every", &M::checkpoint_every, 1, kMaxEpochs),
+};
+const std::vector<NumKey<M>> kOptimKeys = {
+    float_key<M>("lr_network", &M::lr_network, 0.0, kMaxLr),
+    float_key<M>("lr_codes", &M::lr_codes, 0.0, kMaxLr),
+};
+using C = CoarseConfig;
+const std::vector<NumKey<C>> kCoarseKeys = {
+    int_key<C>("query_res", &C::query_res, 16, kMaxQueryRes), int_key<C>("epochs", &C::epochs, 0, kMaxEpochs),
+    int_key<C>("code_dim", &C::code_dim, 1, kMaxWidth),       int_key<C>("width", &C::width, 16, kMaxWidth),
+    int_key<C>("pe_freqs", &C::pe_freqs, 0, kMaxPeFreqs),
+};
+using F = FineConfig;
+const std::vector<NumKey<F>> kFineKeys = {
+    int_key<F>("query_res", &F::query_res, 16, kMaxQueryRes),
+    int_key<F>("posmap_res", &F::posmap_res, kPosmapResMultiple, 1024),
+    int_key<F>("epochs", &F::epochs, 1, kMaxEpochs),
+    int_key<F>("width", &F::width, 16, kMaxWidth),
+    int_key<F>("unet_nf", &F::unet_nf, 1, 256),
+    int_key<F>("pose_feat", &F::pose_feat, 1, kMaxWidth),
+    int_key<F>("geom_feat", &F::geom_feat, 1, kMaxWidth),
+    int_key<F>("geom_map_res", &F::geom_map_res, 4, 1024),
+    int_key<F>("lbs_width", &F::lbs_width, 16, kMaxWidth),
+    int_key<F>("lbs_pe_freqs", &F::lbs_pe_freqs, 0, kMaxPeFreqs),
+    int_key<F>("lbs_warmup_steps", &F::lbs_warmup_steps, 0, 10000000),
+};
+using L = LossConfig;
+const std::vector<NumKey<L>> kLossKeys = {
+    float_key<L>("s2m", &L::s2m, 0.0, kMaxLossWeight),
+    float_key<L>("m2s", &L::m2s, 0.0, kMaxLossWeight),
+    float_key<L>("normal", &L::normal, 0.0, kMaxLossWeight),
+    float_key<L>("rgl", &L::rgl, 0.0, kMaxLossWeight),
+    float_key<L>("lbs", &L::lbs, 0.0, kMaxLossWeight),
+    float_key<L>("reproj", &L::reproj, 0.0, kMaxLossWeight),
+    float_key<L>("latent", &L::latent, 0.0, kMaxLossWeight),
+    int_key<L>("normal_start_epoch", &L::normal_start_epoch, 0, kMaxEpochs),
+    int_key<L>("adaptive_start_epoch", &L::adaptive_start_epoch, 0, kMaxEpochs),
+};
+using G = FieldSettings;
+const std::vector<NumKey<G>> kFieldKeys = {
+    int_key<G>("res_xy", &G::res_xy, 4, 512),
+    int_key<G>("res_z", &G::res_z, 4, 512),
+    float_key<G>("xy_extent", &G::xy_extent, 1e-3, 100.0),
+    float_key<G>("z_extent", &G::z_extent, 1e-3, 100.0),
+    // Absent from avatars and checkpoints written before the key: the old fixed fidelity (blend 0).
+    float_key<G>("blend", &G::blend, 0.0, 1.0, true),
+};
+
+// Calls f(section name, its keys, the struct holding them) for every numeric section ("" = top level).
+template <class Config, class Fn>
+void for_each_section(Config& c, Fn&& f) {
+  f("", kTopKeys, c);
+  f("optim", kOptimKeys, c);
+  f("coarse", kCoarseKeys, c.coarse);
+  f("fine", kFineKeys, c.fine);
+  f("loss", kLossKeys, c.loss);
+  f("field", kFieldKeys, c.field);
 }
 
 void check_range(bool ok, const std::string& where, const std::string& what, ErrorCode code) {
   if (!ok) fail(code, where + ": " + what);
 }
-
-constexpr int kMaxScanPoints = 2000000, kMaxEpochs = 1000000, kMaxWidth = 4096, kMaxPeFreqs = 20;
-constexpr double kMaxActivationBytes = 16.0 * (1u << 30);
 
 }  // namespace
 
@@ -54,48 +144,19 @@ json to_json(const ModelConfig& c) {
   json j;
   j["preset"] = c.preset;
   j["method"] = c.method;
-  j["base_points"] = base_name(c.base_points);
-  j["lbs_weights"] = weights_name(c.lbs_weights);
-  j["adaptive"] = adaptive_name(c.adaptive);
+  j["base_points"] = enum_name(kBasePointsNames, c.base_points);
+  j["lbs_weights"] = enum_name(kLbsWeightsNames, c.lbs_weights);
+  j["adaptive"] = enum_name(kAdaptiveNames, c.adaptive);
   j["adaptive_terms"] = c.adaptive_terms;
-  j["seed"] = c.seed;
-  j["batch"] = c.batch;
-  j["scan_points"] = c.scan_points;
-  j["transf_scaling"] = c.transf_scaling;
-  j["optim"] = {{"lr_network", c.lr_network}, {"lr_codes", c.lr_codes}};
-  j["checkpoint_every"] = c.checkpoint_every;
-  j["coarse"] = {{"query_res", c.coarse.query_res},
-                 {"epochs", c.coarse.epochs},
-                 {"code_dim", c.coarse.code_dim},
-                 {"width", c.coarse.width},
-                 {"pe_freqs", c.coarse.pe_freqs}};
-  const auto& f = c.fine;
-  j["fine"] = {{"query_res", f.query_res},
-               {"posmap_res", f.posmap_res},
-               {"epochs", f.epochs},
-               {"width", f.width},
-               {"unet_nf", f.unet_nf},
-               {"pose_feat", f.pose_feat},
-               {"geom_feat", f.geom_feat},
-               {"geom_map_res", f.geom_map_res},
-               {"lbs_width", f.lbs_width},
-               {"lbs_pe_freqs", f.lbs_pe_freqs},
-               {"lbs_warmup_steps", f.lbs_warmup_steps}};
-  const auto& l = c.loss;
-  j["loss"] = {{"s2m", l.s2m},
-               {"m2s", l.m2s},
-               {"normal", l.normal},
-               {"rgl", l.rgl},
-               {"lbs", l.lbs},
-               {"reproj", l.reproj},
-               {"latent", l.latent},
-               {"normal_start_epoch", l.normal_start_epoch},
-               {"adaptive_start_epoch", l.adaptive_start_epoch}};
-  j["field"] = {{"res_xy", c.field.res_xy},
-                {"res_z", c.field.res_z},
-                {"xy_extent", c.field.xy_extent},
-                {"z_extent", c.field.z_extent},
-                {"blend", c.field.blend}};
+  for_each_section(c, [&](const char* section, const auto& keys, const auto& s) {
+    json& out = *section ? j[section] : j;
+    for (const auto& k : keys) {
+      if (k.as_int)
+        out[k.name] = s.*k.as_int;
+      else
+        out[k.name] = s.*k.as_float;
+    }
+  });
   return j;
 }
 
@@ -109,89 +170,55 @@ ModelConfig config_from_json(const json& j, const std::string& where, ErrorCode 
     if (it == obj.end()) fail(code, where + ": missing key '" + name + "'");
     return *it;
   };
-  auto section = [&](const char* name) -> const json& { return at(j, "", name); };
-  auto i32 = [&](const json& obj, const char* sec, const char* key, long long lo, long long hi) {
-    return static_cast<int>(
-        io::json_int(at(obj, sec, key), lo, hi, where + ": " + sec + (*sec ? "." : "") + key, code));
-  };
-  auto f32 = [&](const json& obj, const char* sec, const char* key, double lo, double hi) {
-    return io::json_float(at(obj, sec, key), lo, hi, where + ": " + sec + (*sec ? "." : "") + key, code);
-  };
-  auto str = [&](const json& obj, const char* key) {
-    return io::json_string(at(obj, "", key), where + ": " + key, code);
+  auto str = [&](const char* key) { return io::json_string(at(j, "", key), where + ": " + key, code); };
+  auto enumerated = [&](const char* key, const auto& names) {
+    const std::string s = str(key);
+    std::vector<std::string> valid;
+    for (const auto& [name, v] : names) {
+      if (name == s) return v;
+      valid.push_back(name);
+    }
+    fail(code, where + ": " + key + " = '" + s + "' is not one of: " + joined(valid));
   };
   if (!j.is_object()) fail(code, where + ": the config must be a JSON object");
   ModelConfig c;
-  c.preset = str(j, "preset");
-  c.method = str(j, "method");
-  c.base_points = parse_enum<BasePoints>(j, "base_points",
-                                         {{"coarse", BasePoints::kCoarse}, {"body", BasePoints::kBody}}, where, code);
-  c.lbs_weights = parse_enum<LbsWeights>(
-      j, "lbs_weights",
-      {{"predicted", LbsWeights::kPredicted}, {"field", LbsWeights::kField}, {"body", LbsWeights::kBody}}, where, code);
-  c.adaptive = parse_enum<AdaptiveMode>(
-      j, "adaptive",
-      {{"off", AdaptiveMode::kOff}, {"binary", AdaptiveMode::kBinary}, {"smooth", AdaptiveMode::kSmooth}}, where, code);
-  const json& terms = section("adaptive_terms");
+  c.preset = str("preset");
+  c.method = str("method");
+  c.base_points = enumerated("base_points", kBasePointsNames);
+  c.lbs_weights = enumerated("lbs_weights", kLbsWeightsNames);
+  c.adaptive = enumerated("adaptive", kAdaptiveNames);
+  const json& terms = at(j, "", "adaptive_terms");
   if (!terms.is_array()) fail(code, where + ": adaptive_terms must be a list of names");
   c.adaptive_terms.clear();  // replaces the struct's default list
   for (const json& t : terms) {
     const std::string name = io::json_string(t, where + ": adaptive_terms entry", code);
-    check_range(name == "lbs" || name == "reproj" || name == "rgl", where,
-                "adaptive_terms: '" + name + "' is not one of: lbs, reproj, rgl", code);
+    check_range(std::find(kAdaptiveTerms.begin(), kAdaptiveTerms.end(), name) != kAdaptiveTerms.end(), where,
+                "adaptive_terms: '" + name + "' is not one of: " + joined(kAdaptiveTerms), code);
     c.adaptive_terms.push_back(name);
   }
-  c.seed = i32(j, "", "seed", INT32_MIN, INT32_MAX);
-  c.batch = i32(j, "", "batch", 1, 64);
-  c.scan_points = i32(j, "", "scan_points", 100, kMaxScanPoints);
-  c.transf_scaling = f32(j, "", "transf_scaling", 0.0, 10.0);
-  const json& jo = section("optim");
-  c.lr_network = f32(jo, "optim", "lr_network", 0.0, 10.0);
-  c.lr_codes = f32(jo, "optim", "lr_codes", 0.0, 10.0);
-  c.checkpoint_every = i32(j, "", "checkpoint_every", 1, kMaxEpochs);
-  const json& jc = section("coarse");
-  c.coarse.query_res = i32(jc, "coarse", "query_res", 16, 512);
-  c.coarse.epochs = i32(jc, "coarse", "epochs", 0, kMaxEpochs);
-  c.coarse.code_dim = i32(jc, "coarse", "code_dim", 1, kMaxWidth);
-  c.coarse.width = i32(jc, "coarse", "width", 16, kMaxWidth);
-  c.coarse.pe_freqs = i32(jc, "coarse", "pe_freqs", 0, kMaxPeFreqs);
-  const json& jf = section("fine");
-  c.fine.query_res = i32(jf, "fine", "query_res", 16, 512);
-  c.fine.posmap_res = i32(jf, "fine", "posmap_res", 128, 1024);
-  c.fine.epochs = i32(jf, "fine", "epochs", 1, kMaxEpochs);
-  c.fine.width = i32(jf, "fine", "width", 16, kMaxWidth);
-  c.fine.unet_nf = i32(jf, "fine", "unet_nf", 1, 256);
-  c.fine.pose_feat = i32(jf, "fine", "pose_feat", 1, kMaxWidth);
-  c.fine.geom_feat = i32(jf, "fine", "geom_feat", 1, kMaxWidth);
-  c.fine.geom_map_res = i32(jf, "fine", "geom_map_res", 4, 1024);
-  c.fine.lbs_width = i32(jf, "fine", "lbs_width", 16, kMaxWidth);
-  c.fine.lbs_pe_freqs = i32(jf, "fine", "lbs_pe_freqs", 0, kMaxPeFreqs);
-  c.fine.lbs_warmup_steps = i32(jf, "fine", "lbs_warmup_steps", 0, 10000000);
-  const json& jl = section("loss");
-  c.loss.s2m = f32(jl, "loss", "s2m", 0.0, 1e9);
-  c.loss.m2s = f32(jl, "loss", "m2s", 0.0, 1e9);
-  c.loss.normal = f32(jl, "loss", "normal", 0.0, 1e9);
-  c.loss.rgl = f32(jl, "loss", "rgl", 0.0, 1e9);
-  c.loss.lbs = f32(jl, "loss", "lbs", 0.0, 1e9);
-  c.loss.reproj = f32(jl, "loss", "reproj", 0.0, 1e9);
-  c.loss.latent = f32(jl, "loss", "latent", 0.0, 1e9);
-  c.loss.normal_start_epoch = i32(jl, "loss", "normal_start_epoch", 0, kMaxEpochs);
-  c.loss.adaptive_start_epoch = i32(jl, "loss", "adaptive_start_epoch", 0, kMaxEpochs);
-  const json& jfl = section("field");
-  c.field.res_xy = i32(jfl, "field", "res_xy", 4, 512);
-  c.field.res_z = i32(jfl, "field", "res_z", 4, 512);
-  c.field.xy_extent = f32(jfl, "field", "xy_extent", 1e-3, 100.0);
-  c.field.z_extent = f32(jfl, "field", "z_extent", 1e-3, 100.0);
-  // Absent from avatars and checkpoints written before the key: the old fixed fidelity (blend 0).
-  c.field.blend = jfl.is_object() && !jfl.contains("blend") ? 0.f : f32(jfl, "field", "blend", 0.0, 1.0);
+  for_each_section(c, [&](const char* section, const auto& keys, auto& s) {
+    const json& obj = *section ? at(j, "", section) : j;
+    for (const auto& k : keys) {
+      if (k.optional && obj.is_object() && !obj.contains(k.name)) continue;  // keeps the default
+      const json& v = at(obj, section, k.name);
+      const std::string what = where + ": " + section + (*section ? "." : "") + k.name;
+      if (k.as_int)
+        s.*k.as_int =
+            static_cast<int>(io::json_int(v, static_cast<long long>(k.lo), static_cast<long long>(k.hi), what, code));
+      else
+        s.*k.as_float = io::json_float(v, k.lo, k.hi, what, code);
+    }
+  });
 
-  check_range(c.fine.posmap_res % 128 == 0, where,
-              "fine.posmap_res must be a multiple of 128 (the UNet halves it 7 times)", code);
+  check_range(
+      c.fine.posmap_res % kPosmapResMultiple == 0, where,
+      "fine.posmap_res must be a multiple of " + std::to_string(kPosmapResMultiple) + " (the UNet halves it 7 times)",
+      code);
   check_range(c.lr_network > 0 && c.lr_codes > 0, where, "learning rates must be > 0", code);
   // Per-value bounds still multiply: bound the largest activation (batch x queries x width floats).
   const double fine_act =
-      4.0 * c.batch * c.fine.query_res * c.fine.query_res * std::max(c.fine.width, c.fine.lbs_width);
-  const double coarse_act = 4.0 * c.batch * c.coarse.query_res * c.coarse.query_res * c.coarse.width;
+      double(sizeof(float)) * c.batch * c.fine.query_res * c.fine.query_res * std::max(c.fine.width, c.fine.lbs_width);
+  const double coarse_act = double(sizeof(float)) * c.batch * c.coarse.query_res * c.coarse.query_res * c.coarse.width;
   check_range(std::max(fine_act, coarse_act) <= kMaxActivationBytes, where,
               "batch x query_res^2 x width needs " +
                   std::to_string(static_cast<long long>(std::max(fine_act, coarse_act) / (1 << 20))) +
@@ -211,29 +238,33 @@ json preset_json(const std::string& preset) {
     fail(ErrorCode::kInvalidArgument, "unknown config preset '" + preset + "' (valid: quick, paper)");
   // Sized for 2 CPU cores: `bash scripts/run.sh` (the demo at 64 + 16 frames, SkiRT and POP) within 20
   // minutes. Re-sized after the step got ~3x faster (issue 14 item 7), by bench_train_step's CPU time per
-  // step against the old preset's (nf 4, 16 features; 0.49 s on 2 quiet cores) and by demo runs.
+  // step against the old preset's (nf 4, 16 features; 0.49 s on 2 quiet cores) and by demo runs. Kept
+  // at the paper's values: batch 4, fine.posmap_res 128, pose and geometry features 64, PE frequencies.
   c.preset = "quick";
-  c.batch = 4;
   c.scan_points = 8000;
-  c.coarse = {64, 20, 64, 128, 6};  // the coarse shape is smooth; a coarse step is ~0.3 s quiet already
+  // The coarse shape is smooth; a coarse step is ~0.3 s quiet already.
+  c.coarse.query_res = 64;
+  c.coarse.epochs = 20;
+  c.coarse.code_dim = 64;
+  c.coarse.width = 128;
   // 64^2 (~2,390 points) kept: decoder, LBS net and nearest neighbours grow with the queries; 80^2 with
   // the UNet below made a demo's fine steps 2.4x the old ones and run.sh ~21 min.
   c.fine.query_res = 64;
-  c.fine.posmap_res = 128;
-  c.fine.epochs = 30;     // kept, and lr 1e-3 with it: no measurement here says networks beat epochs
-  c.fine.width = 128;     // 256 (with the LBS net's) alone cost 2.1x the old step: the decoder dominates
-  c.fine.unet_nf = 16;    // nf 32 alone cost 1.8x the old step; nf 16 with 64-channel features 1.3-1.9x
-  c.fine.pose_feat = 64;  // the paper's
-  c.fine.geom_feat = 64;
-  c.fine.geom_map_res = 64;  // half the paper's 128 (the geometry features' map; cheap)
-  c.fine.lbs_width = 128;    // kept: the LBS net is already ~18% of the old step (bench phases)
-  c.fine.lbs_warmup_steps = 200;
-  c.loss.normal_start_epoch = 12;
-  c.loss.adaptive_start_epoch = 3;
-  c.lr_network = 1e-3f;  // fewer epochs: a larger step (the reference's 3e-4 needs 251 epochs)
+  c.fine.epochs = 30;               // kept, and lr 1e-3 with it: no measurement here says networks beat epochs
+  c.fine.width = 128;               // 256 (with the LBS net's) alone cost 2.1x the old step: the decoder dominates
+  c.fine.unet_nf = 16;              // nf 32 alone cost 1.8x the old step; nf 16 with 64-channel features 1.3-1.9x
+  c.fine.geom_map_res = 64;         // half the paper's 128 (the geometry features' map; cheap)
+  c.fine.lbs_width = 128;           // kept: the LBS net is already ~18% of the old step (bench phases)
+  c.fine.lbs_warmup_steps = 200;    // cut from 300 with the epochs (1864a50); no measurement of its own
+  c.loss.normal_start_epoch = 12;   // 2/5 of the fine epochs, as the paper's 100 of 251
+  c.loss.adaptive_start_epoch = 3;  // a tenth of the fine epochs (the paper's 10 of 251); not measured
+  c.lr_network = 1e-3f;             // fewer epochs: a larger step (the reference's 3e-4 needs 251 epochs)
   c.lr_codes = 1e-3f;
-  c.checkpoint_every = 10;
-  c.field = {64, 26, 1.f, 0.4f};
+  c.checkpoint_every = 10;  // three checkpoints per fine stage
+  // The field grid at about half the reference's cells per axis over the same extent (x, y in [-1, 1],
+  // z in [-0.4, 0.4]), since the first quick preset (2be0a45); the diffusion's cost grows with the cells.
+  c.field.res_xy = 64;
+  c.field.res_z = 26;
   return to_json(c);
 }
 
@@ -251,9 +282,7 @@ json method_json(const std::string& m) {
   if (m == "ablation_b")
     return {{"method", "ablation_b"}, {"base_points", "body"}, {"lbs_weights", "field"}, {"adaptive", "off"}};
   if (m == "ablation_c") return {{"method", "ablation_c"}, {"base_points", "body"}, {"lbs_weights", "predicted"}};
-  std::string valid;
-  for (const auto& n : method_names()) valid += (valid.empty() ? "" : ", ") + n;
-  fail(ErrorCode::kInvalidArgument, "unknown method '" + m + "' (valid: " + valid + ")");
+  fail(ErrorCode::kInvalidArgument, "unknown method '" + m + "' (valid: " + joined(method_names()) + ")");
 }
 
 ModelConfig make_config(const std::string& preset, const std::string& method, const json& overrides,

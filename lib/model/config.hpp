@@ -1,7 +1,9 @@
 // config.hpp: ModelConfig, the whole training and model configuration as data (JSON). Two presets:
 // "paper" (the reference's sizes: 256^2 queries, coarse at 128^2, widths, epochs) and "quick" (sized
 // for 2 CPU cores); every field can be overridden from JSON, and an unknown key is rejected with the
-// list of valid ones. The method and the paper's ablations are switches of the same code:
+// list of valid ones. A key is declared here, in its struct, and once in config.cpp's key tables
+// (name, member, range), which to_json, config_from_json and the override check all read. The method
+// and the paper's ablations are switches of the same code:
 //   SkiRT:          base_points "coarse", lbs_weights "predicted"
 //   POP:            base_points "body",   lbs_weights "body"
 //   ablation (a):   POP + point-adaptive weights on the displacement regulariser (adaptive_terms ["rgl"])
@@ -18,6 +20,9 @@
 #include "base/error.hpp"
 
 namespace skirt::model {
+
+// The fine stage's posmap size must be a multiple of this: the UNet halves its input 7 times.
+constexpr int kPosmapResMultiple = 128;
 
 enum class BasePoints { kCoarse, kBody };
 enum class LbsWeights { kPredicted, kField, kBody };
