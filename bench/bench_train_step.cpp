@@ -221,7 +221,8 @@ void BM_FineStep(benchmark::State& state) {
   FineNet fn(cfg, J);
   fn.allocate(rt());
   fn.bind(rt(), qf, cfg.batch);
-  Stage stage(rt(), cfg, *s.subject, qf, cfg.batch, fine_stage_net(rt(), fn), base, nullptr, &w_field, false);
+  Stage stage(rt(), cfg, *s.subject, std::make_unique<FineStageNetwork>(rt(), fn),
+              fine_stage_inputs(cfg, qf, cfg.batch, base, &w_field));
   nn::Adam adam(rt(), fn.store(), adam_options(cfg));
   // An epoch past every warm-up, so the normal term, the adaptive weights and all losses run.
   const int epoch = cfg.fine.epochs - 1;
@@ -247,7 +248,8 @@ void BM_CoarseStep(benchmark::State& state) {
   CoarseNet cn(cfg);
   cn.allocate(rt());
   cn.bind(rt(), qc, cfg.batch);
-  Stage stage(rt(), cfg, *s.subject, qc, cfg.batch, coarse_stage_net(rt(), cn), qc.d_bhat, &qc.d_w_body, nullptr, true);
+  Stage stage(rt(), cfg, *s.subject, std::make_unique<CoarseStageNetwork>(rt(), cn),
+              coarse_stage_inputs(qc, cfg.batch));
   nn::Adam adam(rt(), cn.store(), adam_options(cfg));
   PhaseFlops fl;
   fl.decoder = cn.decoder_flops_per_point() * double(qc.Q) * cfg.batch;

@@ -324,14 +324,26 @@ TEST(Reproj, StageLossIsZeroAtBodyWeights) {
     for (int f = 0; f < B; ++f)
       for (int i = 0; i < Q; ++i) w[k * ld + f * Q + i] = q.w_body[static_cast<size_t>(k) * Q + i];
   Buffer r = Buffer::from(rt, std::vector<float>(3 * ld, 0.f)), nhb = Buffer::from(rt, nh), wb = Buffer::from(rt, w);
-  StageNet net;
-  net.forward = [](bool) {};
-  net.backward = [](const nn::PointView&, const nn::PointView&, const nn::PointView*) {};
-  net.coord = [&] { return nn::PointView{r.mem(), 0, 3, ld, ld}; };
-  net.normal = [&] { return nn::PointView{nhb.mem(), 0, 3, ld, ld}; };
-  net.weights = [&] { return nn::PointView{wb.mem(), 0, static_cast<size_t>(J), ld, ld}; };
-  net.ld = ld;
-  Stage stage(rt, cfg, s, q, B, net, q.d_bhat, nullptr, nullptr, false);
+  // A fixed network: its outputs are the buffers above, backward does nothing.
+  struct FixedOutputs final : StageNetwork {
+    nn::PointView r, nh, w;
+    void forward(bool) override {}
+    void backward(const nn::PointView&, const nn::PointView&, const nn::PointView*) override {}
+    nn::PointView coord() const override { return r; }
+    nn::PointView normal() const override { return nh; }
+    bool predicts_weights() const override { return true; }
+    nn::PointView weights() const override { return w; }
+    size_t ld() const override { return r.ld; }
+  };
+  auto net = std::make_unique<FixedOutputs>();
+  net->r = {r.mem(), 0, 3, ld, ld};
+  net->nh = {nhb.mem(), 0, 3, ld, ld};
+  net->w = {wb.mem(), 0, static_cast<size_t>(J), ld, ld};
+  StageInputs in;
+  in.queries = &q;
+  in.frames = B;
+  in.base = &q.d_bhat;
+  Stage stage(rt, cfg, s, std::move(net), in);
   const FrameStore st = make_frame_store(rt, s, frames, cfg.scan_points, 1, false, true);
   for (const std::vector<int>& idx : {std::vector<int>{2, 0}, std::vector<int>{1, 2}}) {
     stage.load(rt, st, idx);

@@ -39,6 +39,15 @@ const nlohmann::json* field(const nlohmann::json& o, const char* key) {
   const auto it = o.find(key);
   return it == o.end() ? nullptr : &*it;
 }
+
+// The fine network for inference: an Animator never trains.
+class InferenceNetwork final : public FineStageNetwork {
+ public:
+  using FineStageNetwork::FineStageNetwork;
+  void backward(const nn::PointView&, const nn::PointView&, const nn::PointView*) override {
+    fail(ErrorCode::kInternal, "Animator has no backward pass");
+  }
+};
 }  // namespace
 
 void check_body_spec(const nlohmann::json& spec, const std::string& where) {
@@ -224,20 +233,12 @@ void Animator::bind_queries(bool own) {
   } else if (cfg.lbs_weights == LbsWeights::kBody) {
     bufs_->w_fixed = Buffer::from(rt_, q.w_body);
   }
-  StageNet sn;
-  FineNet* net = net_.get();
-  Runtime& rt = rt_;
-  sn.forward = [net, &rt](bool training) { net->forward(rt, training); };
-  sn.backward = [](const nn::PointView&, const nn::PointView&, const nn::PointView*) {
-    fail(ErrorCode::kInternal, "Animator has no backward pass");
-  };
-  sn.coord = [net] { return net->coord(); };
-  sn.normal = [net] { return net->normal(); };
-  if (net->has_lbs()) sn.weights = [net] { return net->weights(); };
-  sn.unet_input = [net] { return net->unet_input(); };
-  sn.ld = net->ld();
-  stage_ = std::make_unique<Stage>(rt_, cfg, *subject_, q, batch_, sn, bufs_->base,
-                                   bufs_->w_fixed ? &bufs_->w_fixed : nullptr, nullptr, false);
+  StageInputs in;
+  in.queries = &q;
+  in.frames = batch_;
+  in.base = &bufs_->base;
+  in.w_fixed = bufs_->w_fixed ? &bufs_->w_fixed : nullptr;
+  stage_ = std::make_unique<Stage>(rt_, cfg, *subject_, std::make_unique<InferenceNetwork>(rt_, *net_), in);
 }
 
 Animator::~Animator() = default;

@@ -119,7 +119,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
     cn.store().set(rt, with_code(a.coarse_params, off, random_code(n, o.seed * 2 + 1)));
     cn.store().set_state(rt, a.coarse_state);
     cn.bind(rt, qc, 1);
-    Stage stage(rt, cfg, subject, qc, 1, coarse_stage_net(rt, cn), qc.d_bhat, &qc.d_w_body, nullptr, true);
+    Stage stage(rt, cfg, subject, std::make_unique<CoarseStageNetwork>(rt, cn), coarse_stage_inputs(qc, 1));
     std::tie(res.coarse_first, res.coarse_last) =
         optimise_code(rt, stage, st, cn.store(), off, n, cfg.coarse.epochs - 1, cfg, o, "coarse", o.coarse_steps);
     const auto p = cn.store().get(rt);
@@ -149,10 +149,8 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
   fn.store().set_state(rt, a.state);
   fn.bind(rt, qf, 1);
   fn.set_codes_only(true);  // frozen networks: the UNet's backward would only feed rate-0 weights
-  const Buffer* w_fixed = cfg.lbs_weights == LbsWeights::kBody    ? &qf.d_w_body
-                          : cfg.lbs_weights == LbsWeights::kField ? &w_field
-                                                                  : nullptr;
-  Stage stage(rt, cfg, subject, qf, 1, fine_stage_net(rt, fn), base, w_fixed, need_field ? &w_field : nullptr, false);
+  Stage stage(rt, cfg, subject, std::make_unique<FineStageNetwork>(rt, fn),
+              fine_stage_inputs(cfg, qf, 1, base, need_field ? &w_field : nullptr));
   std::tie(res.fine_first, res.fine_last) =
       optimise_code(rt, stage, st, fn.store(), off, n, cfg.fine.epochs - 1, cfg, o, "fine", o.fine_steps);
   const auto p = fn.store().get(rt);

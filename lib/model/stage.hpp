@@ -5,7 +5,6 @@
 // stage, POP and the ablations; which parts run is decided by the config.
 #pragma once
 
-#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -16,6 +15,7 @@
 #include "model/compose.hpp"
 #include "model/config.hpp"
 #include "model/networks.hpp"
+#include "model/stage_network.hpp"
 #include "model/subject.hpp"
 #include "nn/adam.hpp"
 
@@ -29,23 +29,28 @@ struct StepLosses {
   std::map<std::string, double> terms;  // unweighted terms
 };
 
-// Which network the stage drives.
-struct StageNet {
-  std::function<void(bool training)> forward;
-  std::function<void(const nn::PointView& dr, const nn::PointView& dn, const nn::PointView* dw)> backward;
-  std::function<nn::PointView()> coord, normal;
-  std::function<nn::PointView()> weights;   // predicted weights [J][ld], or empty
-  std::function<nn::MapView()> unet_input;  // posmap input, or empty
-  size_t ld = 0;
+// What a Stage runs on besides its network; the buffers must outlive it.
+struct StageInputs {
+  const QueryData* queries = nullptr;  // the query set the network is bound to
+  int frames = 1;                      // frames per batch
+  // The base points [3][Q] (coarse points or canonical body), shared by the frames.
+  const Buffer* base = nullptr;
+  const Buffer* w_fixed = nullptr;   // the fixed weights [J][Q] where the network does not predict them
+  const Buffer* w_target = nullptr;  // the field's weights [J][Q] (the L_LBS target), or null
+  bool is_coarse = false;            // the batch's posed bodies at the coarse queries, else the fine ones
 };
+
+// The coarse stage's inputs: the canonical body's points and weights at the coarse queries.
+StageInputs coarse_stage_inputs(const QueryData& coarse_queries, int frames);
+// The fine stage's inputs for the config's weights: the body's (POP), the field's (ablation b) or none
+// (predicted). w_field: the field's weights at the base points (also the L_LBS target), or null.
+StageInputs fine_stage_inputs(const ModelConfig& cfg, const QueryData& fine_queries, int frames, const Buffer& base,
+                              const Buffer* w_field);
 
 class Stage {
  public:
-  // base: the base points (coarse points or canonical body) as a shared [3][Q] field; w_fixed: the
-  // fixed weights [J][Q] when the net does not predict them; w_target: the field's weights [J][Q]
-  // (the L_LBS target) or null.
-  Stage(Runtime& rt, const ModelConfig& cfg, const Subject& s, const QueryData& q, int frames, StageNet net,
-        const Buffer& base, const Buffer* w_fixed, const Buffer* w_target, bool is_coarse);
+  Stage(Runtime& rt, const ModelConfig& cfg, const Subject& s, std::unique_ptr<StageNetwork> net,
+        const StageInputs& in);
 
   // Copies frames idx[0..frames) of the store into the batch buffers (A, posed body, its per-frame
   // b-hat when the store has one and the stage uses L_reproj, posmaps, scans).
@@ -61,40 +66,41 @@ class Stage {
   StepLosses losses_and_backward(Runtime& rt, int epoch);
 
   const geometry::PointBatch& pred() const { return pred_; }
-  const Buffer& pred_normals() const { return n_; }
+  const Buffer& pred_normals() const { return pred_normals_; }
   const geometry::PointBatch& scan() const { return scan_; }
-  const Buffer& scan_normals() const { return scan_n_; }
+  const Buffer& scan_normals() const { return scan_normals_; }
   int frames() const { return frames_; }
-  int Q() const { return q_.Q; }
+  int Q() const { return queries_.Q; }
 
  private:
   ComposeArgs compose_args() const;
   const ModelConfig& cfg_;
-  const Subject& s_;
-  const QueryData& q_;
+  const Subject& subject_;
+  const QueryData& queries_;
   int frames_;
-  StageNet net_;
+  std::unique_ptr<StageNetwork> net_;
   const Buffer& base_;
   const Buffer* w_fixed_;
   const Buffer* w_target_;
-  bool coarse_;
+  bool is_coarse_;
   bool reproj_, lbs_loss_;
-  bool frame_bhat_ = false;  // bhat_ holds the batch's per-frame b-hat (else q_.d_bhat is shared)
-  int J_;
-  Buffer A_, b_, bhat_, w_target_geo_;
-  Buffer idx_dev_;  // the frame indices of the loaded batch (load's gathers)
+  bool per_frame_bhat_ = false;  // frame_bhat_ holds the batch's per-frame b-hat (else queries_.d_bhat is shared)
+  int joints_;
+  // The loaded batch: joint transforms [F][J][12], posed bodies and per-frame b-hat [F][3][Q], the
+  // L_LBS target in geometry layout, the frame indices (load's gathers).
+  Buffer transforms_, posed_body_, frame_bhat_, w_target_geo_, batch_idx_dev_;
   geometry::PointBatch pred_, scan_;
-  Buffer n_, disp_, e_, w_geo_, scan_n_;
-  Buffer dx_, dn_, ddisp_, de_, dw_geo_;
-  nn::PointTensor dr_, dnh_, dw_;
+  // Composition outputs in geometry layout: normals, displacement, L_reproj residual, blended weights.
+  Buffer pred_normals_, displacement_, residual_, w_geo_, scan_normals_;
+  // Their gradients, and the network-layout gradients of r, n-hat and the weights.
+  Buffer grad_points_, grad_normals_, grad_displacement_, grad_residual_, grad_w_geo_;
+  nn::PointTensor grad_coord_, grad_normal_, grad_weights_;
   geometry::PointGrid grid_pred_, grid_scan_, grid_adapt_;
-  Buffer idx_s2p_, d2_s2p_, idx_p2s_, d2_p2s_, radius_, lambda_, adapt_frame_stats_;
-  std::unique_ptr<geometry::LossWorkspace> ws_;
+  // Nearest neighbours (index, squared distance): of each scan point among the predictions, and back.
+  Buffer scan_nn_idx_, scan_nn_d2_, pred_nn_idx_, pred_nn_d2_;
+  Buffer radius_, lambda_, adapt_frame_stats_;
+  std::unique_ptr<geometry::LossWorkspace> loss_ws_;
 };
-
-// The StageNet of each network (the callbacks capture rt and the network by reference).
-StageNet coarse_stage_net(Runtime& rt, CoarseNet& n);
-StageNet fine_stage_net(Runtime& rt, FineNet& n);
 
 // Adam's options of the config: the network and code learning rates as its two groups.
 nn::AdamOptions adam_options(const ModelConfig& cfg);

@@ -109,8 +109,9 @@ PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>&
   const auto jt = poser.pose(batch, verts, normals, frame_bhat ? &rest : nullptr);  // validates sizes and NaN/Inf
   PosedFrames out;
   out.frames = F;
-  std::vector<float> a34(static_cast<size_t>(F) * J * 12);
-  for (size_t i = 0; i < static_cast<size_t>(F) * J; ++i) std::copy_n(&jt.A[i * 16], 12, &a34[i * 12]);
+  std::vector<float> a34(static_cast<size_t>(F) * J * kAffineFloats);  // the 4x4 matrices' top rows
+  for (size_t i = 0; i < static_cast<size_t>(F) * J; ++i)
+    std::copy_n(&jt.A[i * 16], kAffineFloats, &a34[i * kAffineFloats]);
   out.A = Buffer::from(rt, a34);
   const size_t vstride = static_cast<size_t>(V) * 3;
   auto at_queries = [&](const QueryData& q, Buffer& dst, Buffer* dst_bhat) {

@@ -54,6 +54,9 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
 // True when the body carries pose blend shapes, so L_reproj's b-hat differs from frame to frame.
 bool has_pose_blend_shapes(const body::BodyModel& body);
 
+// Floats per joint transform: the rows of its 3x4 affine matrix (canonical -> posed).
+constexpr int kAffineFloats = 12;
+
 // Posed-body data of frames on device, laid out per frame.
 struct PosedFrames {
   int frames = 0;

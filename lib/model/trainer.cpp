@@ -393,7 +393,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
     layout.coarse_off = cn.code_offset(), layout.coarse_n = cn.code_size();
     CodeBank bank(rt, cn.store(), cn.code_offset(), cn.code_size(),
                   initial_codes(rt, cn.store(), cn.code_offset(), cn.code_size(), n_out, cfg.seed));
-    Stage stage(rt, cfg, subject, qc, B, coarse_stage_net(rt, cn), qc.d_bhat, &qc.d_w_body, nullptr, true);
+    Stage stage(rt, cfg, subject, std::make_unique<CoarseStageNetwork>(rt, cn), coarse_stage_inputs(qc, B));
     StageRun run{"coarse",       cfg.coarse.epochs,  &stage,  &cn.store(), cn.code_offset(),
                  cn.code_size(), phase_of("coarse"), nullptr, {}};
     if (n_out > 1) run.bank = &bank;
@@ -437,15 +437,13 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   layout.fine_off = fn.code_offset(), layout.fine_n = fn.code_size();
   CodeBank bank(rt, fn.store(), fn.code_offset(), fn.code_size(),
                 initial_codes(rt, fn.store(), fn.code_offset(), fn.code_size(), n_out, cfg.seed + 1));
-  const Buffer* w_fixed = cfg.lbs_weights == LbsWeights::kBody    ? &qf.d_w_body
-                          : cfg.lbs_weights == LbsWeights::kField ? &w_field
-                                                                  : nullptr;
   if (cfg.predicts_weights() && need_field && cfg.fine.lbs_warmup_steps > 0) {  // on outfit 0's code
     const double rmse = fn.warmup_lbs(rt, w_field, cfg.fine.lbs_warmup_steps, 1e-3f);
     result.history["lbs_warmup_rmse"] = rmse;
   }
   if (field_phase >= 0) loop.report_phase("field", field_phase, 1);
-  Stage stage(rt, cfg, subject, qf, B, fine_stage_net(rt, fn), base, w_fixed, need_field ? &w_field : nullptr, false);
+  Stage stage(rt, cfg, subject, std::make_unique<FineStageNetwork>(rt, fn),
+              fine_stage_inputs(cfg, qf, B, base, need_field ? &w_field : nullptr));
   StageRun run{"fine",         cfg.fine.epochs,  &stage,  &fn.store(), fn.code_offset(),
                fn.code_size(), phase_of("fine"), nullptr, {}};
   // Every outfit's base points and field weights stay on the device; an outfit change copies them there.
