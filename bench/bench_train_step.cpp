@@ -216,7 +216,7 @@ void BM_FineStep(benchmark::State& state) {
   Buffer base = Buffer::from(rt(), qf.bhat);
   const int J = s.subject->joints();
   const field::LbsField fld = build_field(rt(), s.cap->body, cfg);
-  Buffer w_field(rt(), static_cast<size_t>(J) * qf.Q * 4);
+  Buffer w_field(rt(), static_cast<size_t>(J) * qf.Q * sizeof(float));
   fld.query(rt(), base.mem(), qf.Q, qf.Q, w_field.mem());
   FineNet fn(cfg, J);
   fn.allocate(rt());

@@ -356,3 +356,31 @@ TEST(Reproj, StageLossIsZeroAtBodyWeights) {
   stage.forward(rt, true);
   test::expect_error([&] { stage.losses_and_backward(rt, 0); }, ErrorCode::kInvalidArgument, {"with_bhat"});
 }
+
+// The stages' inputs per method: the body's weights (POP), the field's (ablation b) or the network's
+// (SkiRT); a Stage without its queries, base points or network is refused.
+TEST(StageInputs, FixedWeightsFollowTheMethodAndMissingInputsAreRefused) {
+  Runtime& rt = test::runtime();
+  const body::BodyModel m = reproj_body(false);
+  const ModelConfig cfg = reproj_config();
+  Subject s(rt, m, {}, cfg);
+  s.set_fine_queries(rt, vertex_queries(m));
+  const QueryData& q = s.fine();
+  const Buffer base = Buffer::from(rt, q.bhat), w_field = Buffer::from(rt, q.w_body);
+  const StageInputs pop = fine_stage_inputs(make_config("quick", "pop"), q, 2, base, nullptr);
+  EXPECT_EQ(pop.w_fixed, &q.d_w_body);
+  EXPECT_EQ(pop.w_target, nullptr);
+  EXPECT_EQ(fine_stage_inputs(make_config("quick", "ablation_b"), q, 2, base, &w_field).w_fixed, &w_field);
+  const StageInputs skirt = fine_stage_inputs(make_config("quick", "skirt"), q, 2, base, &w_field);
+  EXPECT_EQ(skirt.w_fixed, nullptr);
+  EXPECT_EQ(skirt.w_target, &w_field);
+  EXPECT_EQ(skirt.base, &base);
+  EXPECT_FALSE(skirt.is_coarse);
+  const StageInputs coarse = coarse_stage_inputs(q, 2);
+  EXPECT_TRUE(coarse.is_coarse);
+  EXPECT_EQ(coarse.base, &q.d_bhat);
+  EXPECT_EQ(coarse.w_fixed, &q.d_w_body);
+  test::expect_error([&] { Stage(rt, cfg, s, nullptr, skirt); }, ErrorCode::kInvalidArgument, {"network missing"});
+  test::expect_error([&] { Stage(rt, cfg, s, nullptr, StageInputs{}); }, ErrorCode::kInvalidArgument,
+                     {"queries, base points or network missing"});
+}

@@ -272,7 +272,7 @@ SKIRT_API skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pp
     const Metrics m = evaluate_metrics(rt, pred, pnb, scan, snb);
     out->cd = m.cd, out->s2m = m.s2m, out->m2s = m.m2s, out->nml = m.nml, out->frames = 1;
     out->radius_mean = out->radius_std = 0;
-    if (np >= 5) {
+    if (np >= static_cast<size_t>(PointGrid::kRadiusK)) {  // knn_radius needs k points
       PointGrid g;
       skirt::Buffer radius;
       g.build(rt, pred);

@@ -7,6 +7,7 @@
 #include "base/rng.hpp"
 #include "body/mesh_normals.hpp"
 #include "body/posing.hpp"
+#include "geometry/point_batch.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 
@@ -145,7 +146,7 @@ FrameStore make_frame_store(Runtime& rt, const Subject& s, const std::vector<Cap
   st.posed = pose_frames(rt, s, poses, trans, F, with_coarse, with_bhat);
   int maxn = 0;
   for (const auto& f : frames) maxn = std::max(maxn, std::min(scan_points, static_cast<int>(f.scan_points.size() / 3)));
-  st.spad = static_cast<int>(round_up(static_cast<size_t>(maxn), 128));
+  st.spad = static_cast<int>(round_up(static_cast<size_t>(maxn), geometry::kPointPad));
   std::vector<float> sp(static_cast<size_t>(F) * 3 * st.spad, 0.f), sn(sp.size(), 0.f);
   for (int fi = 0; fi < F; ++fi) {
     const auto& f = frames[fi];

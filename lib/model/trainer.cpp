@@ -26,6 +26,10 @@ namespace skirt::model {
 
 namespace {
 
+// The LBS warm-up's Adam learning rate. Not a config key: a new key would change every stored
+// config's JSON (and so the checkpoint hash of runs in progress).
+constexpr float kLbsWarmupLr = 1e-3f;
+
 constexpr char kCkptMagic[8] = {'S', 'K', 'I', 'R', 'T', 'C', 'K', 'P'};
 constexpr uint32_t kCkptVersion = 1;
 
@@ -294,13 +298,13 @@ std::string training_hash(const ModelConfig& cfg, const std::vector<Capture>& ca
                           const std::vector<std::string>& names) {
   Sha256 h;
   h.update(to_json(cfg).dump());
-  h.update(caps[0].body.vertices.data(), caps[0].body.vertices.size() * 4);
-  h.update(caps[0].body.weights.data(), caps[0].body.weights.size() * 4);
+  h.update(caps[0].body.vertices.data(), caps[0].body.vertices.size() * sizeof(float));
+  h.update(caps[0].body.weights.data(), caps[0].body.weights.size() * sizeof(float));
   for (size_t k = 0; k < caps.size(); ++k) {
     if (caps.size() > 1) h.update(names[k]);
     for (const auto& f : caps[k].frames) {
-      h.update(f.pose.data(), f.pose.size() * 4);
-      h.update(f.scan_points.data(), f.scan_points.size() * 4);
+      h.update(f.pose.data(), f.pose.size() * sizeof(float));
+      h.update(f.scan_points.data(), f.scan_points.size() * sizeof(float));
     }
   }
   return h.hex();
@@ -422,7 +426,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   if (field_phase >= 0) loop.report_phase("field", field_phase, 0);
   if (need_field) {
     const field::LbsField fld = build_field(rt, cap.body, cfg);
-    w_field = Buffer(rt, static_cast<size_t>(J) * qf.Q * 4);
+    w_field = Buffer(rt, static_cast<size_t>(J) * qf.Q * sizeof(float));
     for (int k = n_out - 1; k >= 0; --k) {  // ends with outfit 0's weights in w_field
       if (!outfits[k].coarse_points.empty()) base.write(rt, outfits[k].coarse_points.data(), base.bytes());
       fld.query(rt, base.mem(), qf.Q, qf.Q, w_field.mem());
@@ -438,7 +442,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   CodeBank bank(rt, fn.store(), fn.code_offset(), fn.code_size(),
                 initial_codes(rt, fn.store(), fn.code_offset(), fn.code_size(), n_out, cfg.seed + 1));
   if (cfg.predicts_weights() && need_field && cfg.fine.lbs_warmup_steps > 0) {  // on outfit 0's code
-    const double rmse = fn.warmup_lbs(rt, w_field, cfg.fine.lbs_warmup_steps, 1e-3f);
+    const double rmse = fn.warmup_lbs(rt, w_field, cfg.fine.lbs_warmup_steps, kLbsWarmupLr);
     result.history["lbs_warmup_rmse"] = rmse;
   }
   if (field_phase >= 0) loop.report_phase("field", field_phase, 1);
