@@ -8,10 +8,15 @@
 
 namespace skirt::field {
 
+// The reference's grid: x, y in [-1, 1] at 128 voxels, z in [-0.4, 0.4] at 51 (metres).
+constexpr int kReferenceResXY = 128, kReferenceResZ = 51;
+constexpr float kReferenceXYExtent = 1.f, kReferenceZExtent = 0.4f;
+
 struct GridSpec {
-  std::array<float, 3> lo{-1.f, -1.f, -0.4f};  // physical bounds (metres), x y z
-  std::array<float, 3> hi{1.f, 1.f, 0.4f};
-  std::array<int, 3> n{128, 128, 51};  // voxels per axis (each >= 2)
+  // Physical bounds (metres), x y z.
+  std::array<float, 3> lo{-kReferenceXYExtent, -kReferenceXYExtent, -kReferenceZExtent};
+  std::array<float, 3> hi{kReferenceXYExtent, kReferenceXYExtent, kReferenceZExtent};
+  std::array<int, 3> n{kReferenceResXY, kReferenceResXY, kReferenceResZ};  // voxels per axis (each >= 2)
 
   size_t voxels() const { return static_cast<size_t>(n[0]) * n[1] * n[2]; }
   float spacing(int axis) const { return (hi[axis] - lo[axis]) / static_cast<float>(n[axis] - 1); }

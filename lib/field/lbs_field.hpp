@@ -21,7 +21,7 @@ class Buffer;
 namespace skirt::field {
 
 struct FieldConfig {
-  GridSpec grid;            // default: x, y in [-1, 1] at 128, z in [-0.4, 0.4] at 51 (the reference grid)
+  GridSpec grid;            // default: the reference grid (field_grid.hpp)
   bool smooth = true;       // false: the nearest-surface field only
   SmootherConfig smoother;  // see smoother.hpp
   int threads = 0;          // diffusion threads (0: all OpenMP threads)

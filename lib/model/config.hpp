@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "field/field_grid.hpp"
 
 namespace skirt::model {
 
@@ -47,9 +48,9 @@ struct LossConfig {
   int adaptive_start_epoch = 10;  // point-adaptive weights are used for epochs > this
 };
 
-struct FieldSettings {
-  int res_xy = 128, res_z = 51;
-  float xy_extent = 1.f, z_extent = 0.4f;
+struct FieldSettings {  // the grid: x, y in [-xy_extent, xy_extent] at res_xy voxels, z likewise
+  int res_xy = field::kReferenceResXY, res_z = field::kReferenceResZ;
+  float xy_extent = field::kReferenceXYExtent, z_extent = field::kReferenceZExtent;
   // The smoother's blending length across the nearest-surface field's jumps (between the legs, under the
   // arms), in metres, so one value means the same on every grid (field/smoother.hpp gives the relation
   // to its fidelity). 0: the fixed fidelity 0.1 of avatars written before this key (4.7 cm on the

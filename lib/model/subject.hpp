@@ -77,7 +77,7 @@ PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>&
 // All frames of a capture split on device: posed data plus scans subsampled to a fixed count.
 struct FrameStore {
   PosedFrames posed;
-  int spad = 0;                // scan points per frame slot (multiple of 128)
+  int spad = 0;                // scan points per frame slot (multiple of geometry::kPointPad)
   std::vector<int> counts;     // scan points per frame
   Buffer scans, scan_normals;  // [F][3][spad]
   std::vector<std::string> names;
