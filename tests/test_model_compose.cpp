@@ -324,14 +324,26 @@ TEST(Reproj, StageLossIsZeroAtBodyWeights) {
     for (int f = 0; f < B; ++f)
       for (int i = 0; i < Q; ++i) w[k * ld + f * Q + i] = q.w_body[static_cast<size_t>(k) * Q + i];
   Buffer r = Buffer::from(rt, std::vector<float>(3 * ld, 0.f)), nhb = Buffer::from(rt, nh), wb = Buffer::from(rt, w);
-  StageNet net;
-  net.forward = [](bool) {};
-  net.backward = [](const nn::PointView&, const nn::PointView&, const nn::PointView*) {};
-  net.coord = [&] { return nn::PointView{r.mem(), 0, 3, ld, ld}; };
-  net.normal = [&] { return nn::PointView{nhb.mem(), 0, 3, ld, ld}; };
-  net.weights = [&] { return nn::PointView{wb.mem(), 0, static_cast<size_t>(J), ld, ld}; };
-  net.ld = ld;
-  Stage stage(rt, cfg, s, q, B, net, q.d_bhat, nullptr, nullptr, false);
+  // A fixed network: its outputs are the buffers above, backward does nothing.
+  struct FixedOutputs final : StageNetwork {
+    nn::PointView r, nh, w;
+    void forward(bool) override {}
+    void backward(const nn::PointView&, const nn::PointView&, const nn::PointView*) override {}
+    nn::PointView coord() const override { return r; }
+    nn::PointView normal() const override { return nh; }
+    bool predicts_weights() const override { return true; }
+    nn::PointView weights() const override { return w; }
+    size_t ld() const override { return r.ld; }
+  };
+  auto net = std::make_unique<FixedOutputs>();
+  net->r = {r.mem(), 0, 3, ld, ld};
+  net->nh = {nhb.mem(), 0, 3, ld, ld};
+  net->w = {wb.mem(), 0, static_cast<size_t>(J), ld, ld};
+  StageInputs in;
+  in.queries = &q;
+  in.frames = B;
+  in.base = &q.d_bhat;
+  Stage stage(rt, cfg, s, std::move(net), in);
   const FrameStore st = make_frame_store(rt, s, frames, cfg.scan_points, 1, false, true);
   for (const std::vector<int>& idx : {std::vector<int>{2, 0}, std::vector<int>{1, 2}}) {
     stage.load(rt, st, idx);
@@ -343,4 +355,32 @@ TEST(Reproj, StageLossIsZeroAtBodyWeights) {
   stage.load(rt, no_bhat, {0, 1});
   stage.forward(rt, true);
   test::expect_error([&] { stage.losses_and_backward(rt, 0); }, ErrorCode::kInvalidArgument, {"with_bhat"});
+}
+
+// The stages' inputs per method: the body's weights (POP), the field's (ablation b) or the network's
+// (SkiRT); a Stage without its queries, base points or network is refused.
+TEST(StageInputs, FixedWeightsFollowTheMethodAndMissingInputsAreRefused) {
+  Runtime& rt = test::runtime();
+  const body::BodyModel m = reproj_body(false);
+  const ModelConfig cfg = reproj_config();
+  Subject s(rt, m, {}, cfg);
+  s.set_fine_queries(rt, vertex_queries(m));
+  const QueryData& q = s.fine();
+  const Buffer base = Buffer::from(rt, q.bhat), w_field = Buffer::from(rt, q.w_body);
+  const StageInputs pop = fine_stage_inputs(make_config("quick", "pop"), q, 2, base, nullptr);
+  EXPECT_EQ(pop.w_fixed, &q.d_w_body);
+  EXPECT_EQ(pop.w_target, nullptr);
+  EXPECT_EQ(fine_stage_inputs(make_config("quick", "ablation_b"), q, 2, base, &w_field).w_fixed, &w_field);
+  const StageInputs skirt = fine_stage_inputs(make_config("quick", "skirt"), q, 2, base, &w_field);
+  EXPECT_EQ(skirt.w_fixed, nullptr);
+  EXPECT_EQ(skirt.w_target, &w_field);
+  EXPECT_EQ(skirt.base, &base);
+  EXPECT_FALSE(skirt.is_coarse);
+  const StageInputs coarse = coarse_stage_inputs(q, 2);
+  EXPECT_TRUE(coarse.is_coarse);
+  EXPECT_EQ(coarse.base, &q.d_bhat);
+  EXPECT_EQ(coarse.w_fixed, &q.d_w_body);
+  test::expect_error([&] { Stage(rt, cfg, s, nullptr, skirt); }, ErrorCode::kInvalidArgument, {"network missing"});
+  test::expect_error([&] { Stage(rt, cfg, s, nullptr, StageInputs{}); }, ErrorCode::kInvalidArgument,
+                     {"queries, base points or network missing"});
 }

@@ -1,7 +1,9 @@
 // config.hpp: ModelConfig, the whole training and model configuration as data (JSON). Two presets:
 // "paper" (the reference's sizes: 256^2 queries, coarse at 128^2, widths, epochs) and "quick" (sized
 // for 2 CPU cores); every field can be overridden from JSON, and an unknown key is rejected with the
-// list of valid ones. The method and the paper's ablations are switches of the same code:
+// list of valid ones. A key is declared here, in its struct, and once in config.cpp's key tables
+// (name, member, range), which to_json, config_from_json and the override check all read. The method
+// and the paper's ablations are switches of the same code:
 //   SkiRT:          base_points "coarse", lbs_weights "predicted"
 //   POP:            base_points "body",   lbs_weights "body"
 //   ablation (a):   POP + point-adaptive weights on the displacement regulariser (adaptive_terms ["rgl"])
@@ -16,8 +18,12 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "field/field_grid.hpp"
 
 namespace skirt::model {
+
+// The fine stage's posmap size must be a multiple of this: the UNet halves its input 7 times.
+constexpr int kPosmapResMultiple = 128;
 
 enum class BasePoints { kCoarse, kBody };
 enum class LbsWeights { kPredicted, kField, kBody };
@@ -42,9 +48,9 @@ struct LossConfig {
   int adaptive_start_epoch = 10;  // point-adaptive weights are used for epochs > this
 };
 
-struct FieldSettings {
-  int res_xy = 128, res_z = 51;
-  float xy_extent = 1.f, z_extent = 0.4f;
+struct FieldSettings {  // the grid: x, y in [-xy_extent, xy_extent] at res_xy voxels, z likewise
+  int res_xy = field::kReferenceResXY, res_z = field::kReferenceResZ;
+  float xy_extent = field::kReferenceXYExtent, z_extent = field::kReferenceZExtent;
   // The smoother's blending length across the nearest-surface field's jumps (between the legs, under the
   // arms), in metres, so one value means the same on every grid (field/smoother.hpp gives the relation
   // to its fidelity). 0: the fixed fidelity 0.1 of avatars written before this key (4.7 cm on the

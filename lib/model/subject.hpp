@@ -54,6 +54,9 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
 // True when the body carries pose blend shapes, so L_reproj's b-hat differs from frame to frame.
 bool has_pose_blend_shapes(const body::BodyModel& body);
 
+// Floats per joint transform: the rows of its 3x4 affine matrix (canonical -> posed).
+constexpr int kAffineFloats = 12;
+
 // Posed-body data of frames on device, laid out per frame.
 struct PosedFrames {
   int frames = 0;
@@ -74,7 +77,7 @@ PosedFrames pose_frames(Runtime& rt, const Subject& s, const std::vector<float>&
 // All frames of a capture split on device: posed data plus scans subsampled to a fixed count.
 struct FrameStore {
   PosedFrames posed;
-  int spad = 0;                // scan points per frame slot (multiple of 128)
+  int spad = 0;                // scan points per frame slot (multiple of geometry::kPointPad)
   std::vector<int> counts;     // scan points per frame
   Buffer scans, scan_normals;  // [F][3][spad]
   std::vector<std::string> names;
