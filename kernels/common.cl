@@ -17,11 +17,4 @@ inline void skirt_atomic_add_f(volatile __global float* p, float v) {
     upd.f = old.f + v;
   } while (atomic_cmpxchg((volatile __global unsigned int*)p, old.u, upd.u) != old.u);
 }
-
-// Sum of the 16 lanes of v (pairwise).
-inline float skirt_hsum16(float16 v) {
-  float8 h = v.lo + v.hi;
-  float4 q = h.lo + h.hi;
-  return (q.x + q.y) + (q.z + q.w);
-}
 #endif

@@ -228,33 +228,12 @@ __kernel void skirt_gemm_cpu_pack_b(const uint n, const uint k, __global const f
                           bp + ((size_t)z * ntn + jt) * k * NR + (size_t)kb * NR);
 }
 
-// A per-column epilogue of skirt_gemm_cpu (kernels/gemm_cpu_epi.cl defines it and builds this file with
-// GEMM_EPI set): after a tile's last k block the work-item folds the stored tile, still in cache, into
-// per-column sums in local memory (est), and writes them to epart when its rows are done. Columns
-// [ecol0, ecol0 + ecols) of C are the BN's channels (the others are left alone).
-#ifdef GEMM_EPI
-#define SKIRT_GEMM_EPI_PARAMS                                                                                    \
-  , const uint valid, const uint ecol0, const uint ecols, __local float* est, __global float* epart,           \
-      __global const float* ex, const uint ex_off, const uint ex_ld, __global const float* estats,              \
-      __global const float* eparams, const uint eg_off, const uint ebe_off, const int eaffine, const uint eb_off, \
-      const int ehas_bias, const int eact, const float ep0, const float ep1
-#define SKIRT_GEMM_EPI_ARGS                                                                                      \
-  valid, ecol0, ecols, est, epart, ex, ex_off, ex_ld, estats, eparams, eg_off, ebe_off, eaffine, eb_off, ehas_bias, \
-      eact, ep0, ep1
-void skirt_gemm_epi_begin(const uint cols, __local float* est);
-void skirt_gemm_epi_tile(__global float* cp, const uint ldc, const uint i0, const uint mv, const uint j0,
-                         const uint nv, const uint r0 SKIRT_GEMM_EPI_PARAMS);
-void skirt_gemm_epi_end(const uint r0, const uint r1 SKIRT_GEMM_EPI_PARAMS);
-#else
-#define SKIRT_GEMM_EPI_PARAMS
-#endif
-
 // C[z] (rows [t*rows, (t+1)*rows) of it) from A[z] and bp[z] = skirt_gemm_cpu_pack_b's op(B[z]).
 // Launch (tasks, batch), local (1, 1); apack: KC * MR floats. rows: a multiple of MR.
 __kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uint rows, const float alpha,
                              __global const float* a, const uint a_off, const uint lda, const uint a_zs,
                              __global const float* bp, const float beta, __global float* c, const uint c_off,
-                             const uint ldc, const uint c_zs, __local float* apack SKIRT_GEMM_EPI_PARAMS) {
+                             const uint ldc, const uint c_zs, __local float* apack) {
   const uint t = get_global_id(0), z = get_global_id(1);
   const uint r0 = t * rows;
   if (r0 >= m) return;
@@ -263,9 +242,6 @@ __kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uin
   a += a_off + (size_t)z * a_zs;
   bp += (size_t)z * ntn * k * NR;
   c += c_off + (size_t)z * c_zs;
-#ifdef GEMM_EPI
-  skirt_gemm_epi_begin(ecols, est);
-#endif
   skirt_gemm_cpu_pack_a(a + r0, lda, min((uint)KC, k), min((uint)MR, r1 - r0), apack);
   for (uint i0 = r0; i0 < r1; i0 += MR) {
     const uint mv = min((uint)MR, r1 - i0);
@@ -287,16 +263,10 @@ __kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uin
                                   pf + jt * 16, lda, 0);
         else
           skirt_gemm_cpu_tile_g(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0), pf, 0, 0);
-#ifdef GEMM_EPI
-        if (kb + kc >= k) skirt_gemm_epi_tile(cp, ldc, i0, mv, j0, min((uint)NR, n - j0), r0, SKIRT_GEMM_EPI_ARGS);
-#endif
       }
       if (ni < r1) skirt_gemm_cpu_pack_a(a + ni + (size_t)nk * lda, lda, nkc, min((uint)MR, r1 - ni), apack);
     }
   }
-#ifdef GEMM_EPI
-  skirt_gemm_epi_end(r0, r1, SKIRT_GEMM_EPI_ARGS);
-#endif
 }
 
 // Prefetch jobs of the k-outer driver for the block at k = nkb (kc steps each, stride *pf_ld): the A block

@@ -7,6 +7,13 @@
 
 //@requires nn_activation
 
+// Sum of the 16 lanes of v (pairwise).
+inline float skirt_nn_hsum16(float16 v) {
+  float8 h = v.lo + v.hi;
+  float4 q = h.lo + h.hi;
+  return (q.x + q.y) + (q.z + q.w);
+}
+
 // Batch statistics in two barrier-free passes (PoCL runs reductions with local barriers slowly):
 // skirt_nn_bn_partial: work-item (p, c) sums chunk p of channel c (contiguous, as float16 with a
 // scalar tail); launch (P, C), local (1, 1); part[(c*P + p)*2 + {0,1}] = sums of d and d^2 with
@@ -34,25 +41,12 @@ __kernel void skirt_nn_bn_partial(__global const float* x, uint x_off, uint bstr
       s2 = mad(d, d, s2);
     }
   }
-  part[((size_t)c * P + p) * 2] = s1 + skirt_hsum16(v1);
-  part[((size_t)c * P + p) * 2 + 1] = s2 + skirt_hsum16(v2);
+  part[((size_t)c * P + p) * 2] = s1 + skirt_nn_hsum16(v1);
+  part[((size_t)c * P + p) * 2 + 1] = s2 + skirt_nn_hsum16(v2);
 }
 
-// stats[c] = mean (bias included), stats[C + c] = 1/sqrt(biased var + eps) for a channel of cnt
-// elements; with update != 0, running[rm + c] and running[rv + c] move by `momentum` (unbiased variance).
-inline void skirt_nn_bn_finish(uint c, uint C, float cnt, float mean, float var, __global float* stats,
-                               __global float* running, uint rm_off, uint rv_off, int update, float momentum,
-                               float eps) {
-  stats[c] = mean;
-  stats[C + c] = 1.f / sqrt(var + eps);
-  if (update) {
-    float unbiased = cnt > 1.f ? var * cnt / (cnt - 1.f) : var;
-    running[rm_off + c] = (1.f - momentum) * running[rm_off + c] + momentum * mean;
-    running[rv_off + c] = (1.f - momentum) * running[rv_off + c] + momentum * unbiased;
-  }
-}
-
-// The statistics from skirt_nn_bn_partial's shifted sums.
+// stats[c] = mean (bias included), stats[C + c] = 1/sqrt(biased var + eps) from the partial sums.
+// With update != 0, running[rm + c] and running[rv + c] move by `momentum` (unbiased variance).
 __kernel void skirt_nn_bn_stats(__global const float* x, uint x_off, uint cstride, uint L, uint B, uint C, uint P,
                                 __global const float* part, __global const float* bias, uint b_off, int has_bias,
                                 __global float* stats, __global float* running, uint rm_off, uint rv_off, int update,
@@ -68,29 +62,13 @@ __kernel void skirt_nn_bn_stats(__global const float* x, uint x_off, uint cstrid
   float dm = s1 / cnt;
   float var = fmax(s2 / cnt - dm * dm, 0.f);
   float mean = x[x_off + (size_t)c * cstride] + dm + (has_bias ? bias[b_off + c] : 0.f);
-  skirt_nn_bn_finish(c, C, cnt, mean, var, stats, running, rm_off, rv_off, update, momentum, eps);
-}
-
-// The statistics from P chunks of (count, mean, M2) per channel (kernels/gemm_cpu_epi.cl's column
-// statistics, part[(c*P + p)*3 + {0,1,2}]), merged pairwise in Chan's way (no cancellation).
-__kernel void skirt_nn_bn_stats_merge(uint C, uint P, __global const float* part, __global const float* bias,
-                                      uint b_off, int has_bias, __global float* stats, __global float* running,
-                                      uint rm_off, uint rv_off, int update, float momentum, float eps) {
-  uint c = get_global_id(0);
-  if (c >= C) return;
-  float n = 0.f, mean = 0.f, m2 = 0.f;
-  for (uint p = 0; p < P; ++p) {
-    __global const float* q = part + ((size_t)c * P + p) * 3;
-    const float nb = q[0];
-    if (nb <= 0.f) continue;
-    const float nab = n + nb, d = q[1] - mean;
-    mean += d * (nb / nab);
-    m2 += q[2] + d * d * (n * nb / nab);
-    n = nab;
+  stats[c] = mean;
+  stats[C + c] = 1.f / sqrt(var + eps);
+  if (update) {
+    float unbiased = cnt > 1.f ? var * cnt / (cnt - 1.f) : var;
+    running[rm_off + c] = (1.f - momentum) * running[rm_off + c] + momentum * mean;
+    running[rv_off + c] = (1.f - momentum) * running[rv_off + c] + momentum * unbiased;
   }
-  const float var = n > 0.f ? m2 / n : 0.f;
-  skirt_nn_bn_finish(c, C, n, mean + (has_bias ? bias[b_off + c] : 0.f), var, stats, running, rm_off, rv_off, update,
-                     momentum, eps);
 }
 
 // Eval mode: stats from the running statistics.
@@ -166,8 +144,8 @@ __kernel void skirt_nn_bn_grad_partial(__global const float* x, uint x_off, uint
       s2 = mad(dz, xh, s2);
     }
   }
-  part[((size_t)c * P + p) * 2] = s1 + skirt_hsum16(v1);
-  part[((size_t)c * P + p) * 2 + 1] = s2 + skirt_hsum16(v2);
+  part[((size_t)c * P + p) * 2] = s1 + skirt_nn_hsum16(v1);
+  part[((size_t)c * P + p) * 2 + 1] = s2 + skirt_nn_hsum16(v2);
 }
 
 // red[c] = sum dz, red[C + c] = sum dz * xhat; with affine, grads[gamma] += sum dz*xhat, grads[beta] += sum dz.

@@ -17,8 +17,7 @@ TEST(KernelsCompile, EveryEmbeddedProgramBuilds) {
   for (const auto& n : built) RecordProperty(n, "built");
 }
 
-// The define-selected variants of gemm_cpu.cl (the implicit-im2col conv driver, the transposed operands,
-// the epilogues)
+// The define-selected variants of gemm_cpu.cl (the implicit-im2col conv driver, the transposed operands)
 // compile too: the default build above leaves their #ifdef blocks out.
 TEST(KernelsCompile, GemmCpuVariantsBuild) {
   Runtime& rt = test::runtime();
@@ -29,12 +28,6 @@ TEST(KernelsCompile, GemmCpuVariantsBuild) {
                                                                                    : "skirt_gemm_cpu_kouter",
                                   d))
         << d;
-    EXPECT_NE(k, nullptr) << d;
-  }
-  // Its driver with the BatchNorm epilogues (gemm_cpu_epi.cl), both op(B) forms.
-  for (const char* d : {"-DGEMM_EPI=1 -DTRANS_B", "-DGEMM_EPI=2", "-DGEMM_EPI=2 -DMV=3 -DNR=8 -DTRANS_B"}) {
-    cl_kernel k = nullptr;
-    EXPECT_NO_THROW(k = rt.kernel("gemm_cpu_epi", "skirt_gemm_cpu", d)) << d;
     EXPECT_NE(k, nullptr) << d;
   }
 }

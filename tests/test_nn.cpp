@@ -8,7 +8,6 @@
 #include <cmath>
 #include <functional>
 #include <random>
-#include <string>
 #include <vector>
 
 #include "fd_check.hpp"
@@ -21,7 +20,6 @@
 #include "nn/params.hpp"
 #include "nn/tensor.hpp"
 #include "nn/wgrad.hpp"
-#include "runtime/gemm.hpp"
 #include "runtime/runtime.hpp"
 #include "test_support.hpp"
 
@@ -363,61 +361,6 @@ TEST(NnLayers, BatchNorm1dTrainEvalAndGradients) {
         check_fd(fb, bias, to_d(rvv), bg, 1e-4);
       }
     }
-  }
-}
-
-TEST(NnLayers, BatchNorm1dFusedIntoTheProductsMatchesTheSeparatePasses) {
-  // Linear -> BN + softplus -> Linear, as in the shape decoder: the BN's statistics computed in the first
-  // product's epilogue, its gradient pass in the second product's input-gradient epilogue (also
-  // accumulating into a gradient that holds a first sum, as dh5 does), against the same layers run
-  // with the separate BN passes. Runs where gemm() takes the CPU kernel (PoCL); skipped elsewhere.
-  Runtime& rt = runtime();
-  const size_t cin = 24, C = 48, cout = 32, n = 1000;
-  if (std::string(gemm_path(rt, Trans::kNo, Trans::kYes, kGemmPointPad * 8, C, cin)) != "cpu")
-    GTEST_SKIP() << "no CPU GEMM kernel on this device";
-  const Activation act = Activation::softplus(100.f, 20.f);
-  struct Net {
-    ParameterStore store{2};
-    Linear l1{store, "l1", 24, 48}, l2{store, "l2", 48, 32};
-    BatchNorm bn{store, "bn", 48, true};
-  };
-  const std::vector<float> xv = random_floats(cin * n, 71, -1.f, 1.f), gv = random_floats(cout * n, 72);
-  const std::vector<float> first = random_floats(C * n, 73);
-  std::vector<float> out[2][2], grads[2][2], state[2][2];
-  for (int fuse = 0; fuse < 2; ++fuse)
-    for (int training = 0; training < 2; ++training) {
-      Net net;
-      net.store.allocate(rt);
-      PointTensor x = make_points(rt, cin, n, xv), z(rt, C, n), h(rt, C, n), y(rt, cout, n);
-      PointTensor dy = make_points(rt, cout, n, gv), dh = make_points(rt, C, n, first), dx(rt, cin, n);
-      const long boff = long(net.l1.bias_offset());
-      // A training forward first, so eval mode runs on running statistics that are not the defaults.
-      for (bool tr : {true, bool(training)}) {
-        GemmEpilogue se = net.bn.stats_epilogue(rt, n);
-        const bool f1 = net.l1.forward(rt, x.view(), z.view(), false, fuse && tr ? &se : nullptr);
-        EXPECT_EQ(f1, fuse && tr);
-        net.bn.forward(rt, z.view(), h.view(), tr, act, boff, f1 ? &se : nullptr);
-      }
-      net.l2.forward(rt, h.view(), y.view());
-      GemmEpilogue ge = net.bn.grad_epilogue(rt, z.view(), act, boff);
-      const PointView dhv = dh.view();
-      const bool f2 =
-          net.l2.backward(rt, h.view(), dy.view(), &dhv, /*accumulate_dx=*/true, true, fuse ? &ge : nullptr);
-      EXPECT_EQ(f2, bool(fuse));
-      net.bn.backward(rt, z.view(), dhv, dhv, bool(training), act, boff, f2 ? &ge : nullptr);
-      const PointView dxv = dx.view();
-      net.l1.backward(rt, x.view(), dhv, &dxv, false, false);
-      out[fuse][training] = y.download(rt);
-      auto d = dx.download(rt);
-      out[fuse][training].insert(out[fuse][training].end(), d.begin(), d.end());
-      grads[fuse][training] = net.store.get_grads(rt);
-      state[fuse][training] = net.store.get_state(rt);
-    }
-  for (int training = 0; training < 2; ++training) {
-    const char* mode = training ? "training" : "eval";
-    expect_close(out[1][training], to_d(out[0][training]), 2e-5, mode);
-    expect_close(grads[1][training], to_d(grads[0][training]), 2e-5, mode);
-    expect_close(state[1][training], to_d(state[0][training]), 2e-6, mode);
   }
 }
 

@@ -42,59 +42,6 @@ void BatchNorm::backward(Runtime& rt, const PointView& x, const PointView& dy, c
                 act, bias_off);
 }
 
-GemmEpilogue BatchNorm::stats_epilogue(Runtime& rt, size_t n) {
-  if (!part_) part_ = Buffer(rt, 2 * c_ * sizeof(float));
-  GemmEpilogue e;
-  e.kind = GemmEpilogue::Kind::kColumnStats;
-  e.valid = n;
-  e.cols = c_;
-  e.part = &part_;
-  return e;
-}
-
-GemmEpilogue BatchNorm::grad_epilogue(Runtime& rt, const PointView& x, const Activation& act, long bias_off) {
-  require(static_cast<bool>(stats_) && x.c == c_, ErrorCode::kInvalidArgument,
-          "BatchNorm::grad_epilogue: needs a forward over this channel count first");
-  if (!part_) part_ = Buffer(rt, 2 * c_ * sizeof(float));
-  GemmEpilogue e;
-  e.kind = GemmEpilogue::Kind::kBnGrad;
-  e.valid = x.n;
-  e.cols = c_;
-  e.part = &part_;
-  e.x = x.mem;
-  e.x_off = x.off;
-  e.x_ld = x.ld;
-  e.stats = stats_.mem();
-  e.params = store_->params();
-  e.g_off = affine_ ? static_cast<long>(g_off_) : -1;
-  e.be_off = affine_ ? static_cast<long>(b_off_) : -1;
-  e.bias_off = bias_off;
-  e.act = static_cast<int>(act.kind);
-  e.p0 = act.p0;
-  e.p1 = act.p1;
-  return e;
-}
-
-void BatchNorm::forward(Runtime& rt, const PointView& x, const PointView& y, bool training, const Activation& act,
-                        long bias_off, const GemmEpilogue* fused) {
-  require(x.c == c_ && y.c == c_ && x.n == y.n, ErrorCode::kInvalidSize, "BatchNorm::forward: channel count");
-  require(!fused || (fused->kind == GemmEpilogue::Kind::kColumnStats && fused->part == &part_ && fused->valid == x.n &&
-                     fused->chunks > 0),
-          ErrorCode::kInvalidArgument, "BatchNorm::forward: `fused` is not this BN's stats epilogue for x");
-  forward_impl(rt, {x.mem, x.off, 0, x.ld}, {y.mem, y.off, 0, y.ld}, x.n, 1, training, act, bias_off, fused);
-}
-
-void BatchNorm::backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView& dx, bool training,
-                         const Activation& act, long bias_off, const GemmEpilogue* fused) {
-  require(x.c == c_ && dy.c == c_ && dx.c == c_ && x.n == dy.n && x.n == dx.n, ErrorCode::kInvalidSize,
-          "BatchNorm::backward: shapes");
-  require(!fused || (fused->kind == GemmEpilogue::Kind::kBnGrad && fused->part == &part_ && fused->valid == x.n &&
-                     fused->x == x.mem && fused->x_off == x.off && fused->bias_off == bias_off && fused->chunks > 0),
-          ErrorCode::kInvalidArgument, "BatchNorm::backward: `fused` is not this BN's gradient epilogue for x");
-  backward_impl(rt, {x.mem, x.off, 0, x.ld}, {dy.mem, dy.off, 0, dy.ld}, {dx.mem, dx.off, 0, dx.ld}, x.n, 1, training,
-                act, bias_off, fused);
-}
-
 void BatchNorm::forward(Runtime& rt, const MapView& x, const MapView& y, bool training, const Activation& act,
                         long bias_off) {
   require(x.c == c_ && y.c == c_ && x.b == y.b && x.hw() == y.hw(), ErrorCode::kInvalidSize,
@@ -111,20 +58,14 @@ void BatchNorm::backward(Runtime& rt, const MapView& x, const MapView& dy, const
 }
 
 void BatchNorm::forward_impl(Runtime& rt, const Layout& x, const Layout& y, size_t L, size_t B, bool training,
-                             const Activation& act, long bias_off, const GemmEpilogue* fused) {
+                             const Activation& act, long bias_off) {
   require(!training || L * B > 0, ErrorCode::kInvalidSize, "BatchNorm: no elements to normalise");
   if (!stats_) stats_ = Buffer(rt, 2 * c_ * sizeof(float));
   if (!red_) red_ = Buffer(rt, 2 * c_ * sizeof(float));
   if (L * B == 0) return;
   const cl_int has_bias = bias_off >= 0;
   const cl_uint boff = has_bias ? u32(bias_off) : 0;
-  if (training && fused) {
-    // The product's epilogue left (count, mean, M2) per row chunk in part_.
-    cl_kernel k = rt.kernel(kProg, "skirt_nn_bn_stats_merge");
-    set_args(k, u32(c_), u32(fused->chunks), part_, store_->params(), boff, has_bias, stats_, store_->state(),
-             u32(rm_off_), u32(rv_off_), cl_int{1}, momentum_, eps_);
-    launch1d(rt, k, c_, 64);
-  } else if (training) {
+  if (training) {
     const size_t P = partial_count(L * B);
     if (part_.floats() < 2 * P * c_) part_ = Buffer(rt, 2 * P * c_ * sizeof(float));
     cl_kernel kp = rt.kernel(kProg, "skirt_nn_bn_partial");
@@ -148,28 +89,25 @@ void BatchNorm::forward_impl(Runtime& rt, const Layout& x, const Layout& y, size
 }
 
 void BatchNorm::backward_impl(Runtime& rt, const Layout& x, const Layout& dy, const Layout& dx, size_t L, size_t B,
-                              bool training, const Activation& act, long bias_off, const GemmEpilogue* fused) {
+                              bool training, const Activation& act, long bias_off) {
   require(static_cast<bool>(stats_), ErrorCode::kInvalidArgument, "BatchNorm::backward before forward");
   if (L * B == 0) return;
   const cl_int has_bias = bias_off >= 0;
   const cl_uint boff = has_bias ? u32(bias_off) : 0;
   // The channel sums are needed for the training-mode correction and for gamma/beta gradients.
+  const size_t P = partial_count(L * B);
+  if (part_.floats() < 2 * P * c_) part_ = Buffer(rt, 2 * P * c_ * sizeof(float));
   // With an activation, the partial pass stores dz = dy * act'(z) into dx and the apply pass reads it
   // back as an activation-free gradient: act' (an exp and a division per element) is evaluated once.
-  // Fused, the product's epilogue already turned dy into dz and left the partial sums in part_.
-  const bool write_dz = !fused && act.kind != ActKind::kNone;
-  size_t P = fused ? fused->chunks : partial_count(L * B);
-  if (!fused) {
-    if (part_.floats() < 2 * P * c_) part_ = Buffer(rt, 2 * P * c_ * sizeof(float));
-    cl_kernel kp = rt.kernel(kProg, "skirt_nn_bn_grad_partial");
-    set_args(kp, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), u32(L), u32(B),
-             u32(c_), u32(P), store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_),
-             cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, part_, dx.mem, u32(dx.off), u32(dx.bs),
-             u32(dx.cs), cl_int{write_dz});
-    launch2d(rt, kp, P, c_, 1, 1);
-  }
+  const bool write_dz = act.kind != ActKind::kNone;
+  cl_kernel kp = rt.kernel(kProg, "skirt_nn_bn_grad_partial");
+  set_args(kp, x.mem, u32(x.off), u32(x.bs), u32(x.cs), dy.mem, u32(dy.off), u32(dy.bs), u32(dy.cs), u32(L), u32(B),
+           u32(c_), u32(P), store_->params(), boff, has_bias, stats_, store_->params(), u32(g_off_), u32(b_off_),
+           cl_int{affine_}, static_cast<cl_int>(act.kind), act.p0, act.p1, part_, dx.mem, u32(dx.off), u32(dx.bs),
+           u32(dx.cs), cl_int{write_dz});
+  launch2d(rt, kp, P, c_, 1, 1);
   const Layout& g = write_dz ? dx : dy;
-  const Activation apply_act = write_dz || fused ? Activation::none() : act;
+  const Activation apply_act = write_dz ? Activation::none() : act;
   cl_kernel ks = rt.kernel(kProg, "skirt_nn_bn_grad_stats");
   set_args(ks, u32(c_), u32(P), part_, red_, cl_int{affine_}, store_->grads(), u32(g_off_), u32(b_off_),
            store_->params(), stats_, boff, cl_int{has_bias && !training});

@@ -11,7 +11,6 @@
 #include "nn/ops.hpp"
 #include "nn/params.hpp"
 #include "nn/tensor.hpp"
-#include "runtime/gemm.hpp"
 
 namespace skirt::nn {
 
@@ -31,19 +30,6 @@ class BatchNorm {
   void backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView& dx, bool training,
                 const Activation& act = {}, long bias_off = -1);
 
-  // A pass of this BN fused into the product next to it (runtime/gemm.hpp, CPU GEMM kernel only), for
-  // point features with n valid columns: stats_epilogue for the product that makes the training
-  // forward's x; grad_epilogue, after a forward, for the product that makes the backward's dy (x: that
-  // forward's input). Hand the epilogue, after the product ran with it (gemm_epilogue returned true),
-  // to forward/backward as `fused`: they skip the pass it replaced. Where the BN's channels are a row
-  // block of the product's output (C's columns from col0 on), set the epilogue's col0.
-  GemmEpilogue stats_epilogue(Runtime& rt, size_t n);
-  GemmEpilogue grad_epilogue(Runtime& rt, const PointView& x, const Activation& act = {}, long bias_off = -1);
-  void forward(Runtime& rt, const PointView& x, const PointView& y, bool training, const Activation& act, long bias_off,
-               const GemmEpilogue* fused);
-  void backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView& dx, bool training,
-                const Activation& act, long bias_off, const GemmEpilogue* fused);
-
   // BatchNorm2d on maps.
   void forward(Runtime& rt, const MapView& x, const MapView& y, bool training, const Activation& act = {},
                long bias_off = -1);
@@ -62,9 +48,9 @@ class BatchNorm {
 
  private:
   void forward_impl(Runtime& rt, const Layout& x, const Layout& y, size_t L, size_t B, bool training,
-                    const Activation& act, long bias_off, const GemmEpilogue* fused = nullptr);
+                    const Activation& act, long bias_off);
   void backward_impl(Runtime& rt, const Layout& x, const Layout& dy, const Layout& dx, size_t L, size_t B,
-                     bool training, const Activation& act, long bias_off, const GemmEpilogue* fused = nullptr);
+                     bool training, const Activation& act, long bias_off);
 
   ParameterStore* store_;
   size_t c_;

@@ -34,40 +34,30 @@ Linear::Linear(ParameterStore& store, const std::string& name, size_t in_rows, s
   if (!init.normal) store.init_uniform(b_off_, out, bound);
 }
 
-bool Linear::forward(Runtime& rt, const PointView& x, const PointView& y, bool add_bias, GemmEpilogue* epi) const {
+void Linear::forward(Runtime& rt, const PointView& x, const PointView& y, bool add_bias) const {
   require(x.c == in_ && y.c == out_ && x.n == y.n && x.ld == y.ld, ErrorCode::kInvalidSize,
           "Linear::forward: x " + std::to_string(x.c) + "x" + std::to_string(x.n) + ", y " + std::to_string(y.c) + "x" +
               std::to_string(y.n) + " for a " + std::to_string(in_) + "->" + std::to_string(out_) + " layer");
-  require(!epi || !add_bias, ErrorCode::kInvalidArgument, "Linear::forward: an epilogue comes without the bias");
-  if (!x.n) return false;
-  if (epi && gemm_epilogue(rt, Trans::kYes, x.ld, out_, in_, x.mem, x.off, x.ld, store_->params(), w_off_, out_, 0.f,
-                           y.mem, y.off, y.ld, *epi))
-    return true;
+  if (!x.n) return;
   gemm(rt, Trans::kNo, Trans::kYes, x.ld, out_, in_, 1.f, x.mem, x.off, x.ld, store_->params(), w_off_, out_, 0.f,
        y.mem, y.off, y.ld);
   if (add_bias) bias_add(rt, y, store_->params(), b_off_);
-  return false;
 }
 
-bool Linear::backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView* dx, bool accumulate_dx,
-                      bool with_bias, GemmEpilogue* dx_epi) const {
+void Linear::backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView* dx, bool accumulate_dx,
+                      bool with_bias) const {
   require(x.c == in_ && dy.c == out_ && x.n == dy.n && x.ld == dy.ld, ErrorCode::kInvalidSize,
           "Linear::backward: shapes do not match the layer");
-  if (!x.n) return false;
+  if (!x.n) return;
   // dW[in][out] += sum over points of x[in][m] dy[out][m].
   outer_accumulate(rt, x, dy, store_->grads(), w_off_);
   if (with_bias) bias_grad(rt, dy, store_->grads(), b_off_);
   if (dx) {
     require(dx->c == in_ && dx->n == x.n && dx->ld == x.ld, ErrorCode::kInvalidSize, "Linear::backward: dx shape");
     // dX (m x in_rows) = dY (m x out) * W^T, W viewed as column-major out x in_rows.
-    const float beta = accumulate_dx ? 1.f : 0.f;
-    if (dx_epi && gemm_epilogue(rt, Trans::kNo, x.ld, in_, out_, dy.mem, dy.off, dy.ld, store_->params(), w_off_, out_,
-                                beta, dx->mem, dx->off, dx->ld, *dx_epi))
-      return true;
-    gemm(rt, Trans::kNo, Trans::kNo, x.ld, in_, out_, 1.f, dy.mem, dy.off, dy.ld, store_->params(), w_off_, out_, beta,
-         dx->mem, dx->off, dx->ld);
+    gemm(rt, Trans::kNo, Trans::kNo, x.ld, in_, out_, 1.f, dy.mem, dy.off, dy.ld, store_->params(), w_off_, out_,
+         accumulate_dx ? 1.f : 0.f, dx->mem, dx->off, dx->ld);
   }
-  return false;
 }
 
 }  // namespace skirt::nn

@@ -10,7 +10,6 @@
 
 #include "nn/params.hpp"
 #include "nn/tensor.hpp"
-#include "runtime/gemm.hpp"
 
 namespace skirt::nn {
 
@@ -29,14 +28,12 @@ class Linear {
   Linear(ParameterStore& store, const std::string& name, size_t in_rows, size_t out,
          LinearInit init = LinearInit::pytorch_default(), const std::vector<std::pair<size_t, size_t>>& pad_rows = {});
 
-  // y = W^T x (+ b). x: [in_rows][ld], y: [out][ld], same n and ld. With epi (no bias then), the product
-  // runs with that epilogue where the device allows (runtime/gemm.hpp); returns whether it did.
-  bool forward(Runtime& rt, const PointView& x, const PointView& y, bool add_bias = true,
-               GemmEpilogue* epi = nullptr) const;
+  // y = W^T x (+ b). x: [in_rows][ld], y: [out][ld], same n and ld.
+  void forward(Runtime& rt, const PointView& x, const PointView& y, bool add_bias = true) const;
   // grads: dW += x dy^T (through outer_accumulate), db += rowsum(dy) (when with_bias); dx (+)= W dy
-  // when dx is given, with dx_epi as its product's epilogue where the device allows (returns whether).
-  bool backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView* dx, bool accumulate_dx = false,
-                bool with_bias = true, GemmEpilogue* dx_epi = nullptr) const;
+  // when dx is given.
+  void backward(Runtime& rt, const PointView& x, const PointView& dy, const PointView* dx, bool accumulate_dx = false,
+                bool with_bias = true) const;
 
   size_t in_rows() const { return in_; }
   size_t out() const { return out_; }

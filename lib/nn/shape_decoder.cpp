@@ -47,11 +47,8 @@ void ShapeDecoder::resize(Runtime& rt, size_t n) {
 }
 
 void ShapeDecoder::hidden_forward(Runtime& rt, Hidden& l, const PointView& x, const PointView& h, bool training) {
-  // In training the product computes the BN's batch statistics in its epilogue where it can.
-  GemmEpilogue e;
-  if (training) e = l.bn->stats_epilogue(rt, x.n);
-  const bool fused = l.lin->forward(rt, x, l.y.view(), /*add_bias=*/false, training ? &e : nullptr);
-  l.bn->forward(rt, l.y.view(), h, training, act_, static_cast<long>(l.lin->bias_offset()), fused ? &e : nullptr);
+  l.lin->forward(rt, x, l.y.view(), /*add_bias=*/false);
+  l.bn->forward(rt, l.y.view(), h, training, act_, static_cast<long>(l.lin->bias_offset()));
 }
 
 void ShapeDecoder::forward(Runtime& rt, bool training) {
@@ -74,17 +71,11 @@ void ShapeDecoder::forward(Runtime& rt, bool training) {
   out_lin_n_->forward(rt, hid_[8].h.view(), out_n_.view());
 }
 
-bool ShapeDecoder::hidden_backward(Runtime& rt, Hidden& l, const PointView& x, const PointView& dh, const PointView& dy,
-                                   const PointView* dx, bool accumulate_dx, bool training, const GemmEpilogue* dh_fused,
-                                   Hidden* next, GemmEpilogue* next_epi, size_t next_row0) {
+void ShapeDecoder::hidden_backward(Runtime& rt, Hidden& l, const PointView& x, const PointView& dh, const PointView& dy,
+                                   const PointView* dx, bool accumulate_dx, bool training) {
   const long boff = static_cast<long>(l.lin->bias_offset());
-  l.bn->backward(rt, l.y.view(), dh, dy, training, act_, boff, dh_fused);
-  if (next) {
-    *next_epi = next->bn->grad_epilogue(rt, next->y.view(), act_, static_cast<long>(next->lin->bias_offset()));
-    next_epi->col0 = next_row0;
-  }
-  // The BN owns the bias.
-  return l.lin->backward(rt, x, dy, dx, accumulate_dx, /*with_bias=*/false, next ? next_epi : nullptr);
+  l.bn->backward(rt, l.y.view(), dh, dy, training, act_, boff);
+  l.lin->backward(rt, x, dy, dx, accumulate_dx, /*with_bias=*/false);  // the BN owns the bias
 }
 
 void ShapeDecoder::backward(Runtime& rt, const PointView& d_coord, const PointView& d_normal, bool want_input_grad) {
@@ -101,34 +92,22 @@ void ShapeDecoder::backward(Runtime& rt, const PointView& d_coord, const PointVi
   const bool tr = training_;
   const PointView a = scratch_a_.view(), b = scratch_b_.view(), dh5 = dh5_.view();
   const PointView h5 = hid_[4].h.view();
-  // Where a layer's input-gradient product completes the activation gradient of the layer below, it
-  // runs that BN's gradient pass in its epilogue (e[i] for hid_[i]; f[i]: it did); dh4 is a row block
-  // of dcat5, and dh5 the sum of both heads' products (the second carries the epilogue).
-  GemmEpilogue e[9];
-  bool f[9] = {};
-  const auto fused = [&](int i) { return f[i] ? &e[i] : nullptr; };
-  const auto head_epilogue = [&](int i) {
-    return hid_[i].bn->grad_epilogue(rt, hid_[i].y.view(), act_, static_cast<long>(hid_[i].lin->bias_offset()));
-  };
   // Coordinate head: conv8 -> (bn7, conv7) -> (bn6, conv6) -> dh5.
-  e[6] = head_epilogue(6);
-  f[6] = out_lin_->backward(rt, hid_[6].h.view(), d_coord, &a, false, true, &e[6]);
-  f[5] = hidden_backward(rt, hid_[6], hid_[5].h.view(), a, a, &b, false, tr, fused(6), &hid_[5], &e[5]);
-  hidden_backward(rt, hid_[5], h5, b, b, &dh5, false, tr, fused(5), nullptr, nullptr);
+  out_lin_->backward(rt, hid_[6].h.view(), d_coord, &a);
+  hidden_backward(rt, hid_[6], hid_[5].h.view(), a, a, &b, false, tr);
+  hidden_backward(rt, hid_[5], h5, b, b, &dh5, false, tr);
   // Normal head, accumulating into dh5.
-  e[8] = head_epilogue(8);
-  f[8] = out_lin_n_->backward(rt, hid_[8].h.view(), d_normal, &a, false, true, &e[8]);
-  f[7] = hidden_backward(rt, hid_[8], hid_[7].h.view(), a, a, &b, false, tr, fused(8), &hid_[7], &e[7]);
-  f[4] = hidden_backward(rt, hid_[7], h5, b, b, &dh5, true, tr, fused(7), &hid_[4], &e[4]);
+  out_lin_n_->backward(rt, hid_[8].h.view(), d_normal, &a);
+  hidden_backward(rt, hid_[8], hid_[7].h.view(), a, a, &b, false, tr);
+  hidden_backward(rt, hid_[7], h5, b, b, &dh5, true, tr);
   // Shared trunk: layer 5 reads cat([input, h4]); its dx fills both row blocks of dcat5.
   const PointView dcat = dcat5_.view();
-  f[3] = hidden_backward(rt, hid_[4], cat5_.view(), dh5, dh5, &dcat, false, tr, fused(4), &hid_[3], &e[3], in_pad_);
-  f[2] = hidden_backward(rt, hid_[3], hid_[2].h.view(), dcat5_.rows(in_pad_, w), a, &b, false, tr, fused(3), &hid_[2],
-                         &e[2]);
-  f[1] = hidden_backward(rt, hid_[2], hid_[1].h.view(), b, b, &a, false, tr, fused(2), &hid_[1], &e[1]);
-  f[0] = hidden_backward(rt, hid_[1], hid_[0].h.view(), a, a, &b, false, tr, fused(1), &hid_[0], &e[0]);
+  hidden_backward(rt, hid_[4], cat5_.view(), dh5, dh5, &dcat, false, tr);
+  hidden_backward(rt, hid_[3], hid_[2].h.view(), dcat5_.rows(in_pad_, w), a, &b, false, tr);
+  hidden_backward(rt, hid_[2], hid_[1].h.view(), b, b, &a, false, tr);
+  hidden_backward(rt, hid_[1], hid_[0].h.view(), a, a, &b, false, tr);
   const PointView din = input_grad();
-  hidden_backward(rt, hid_[0], input(), b, b, want_input_grad ? &din : nullptr, true, tr, fused(0), nullptr, nullptr);
+  hidden_backward(rt, hid_[0], input(), b, b, want_input_grad ? &din : nullptr, true, tr);
 }
 
 size_t ShapeDecoder::gemm_flops_per_point() const {

@@ -55,13 +55,9 @@ class ShapeDecoder {
   };
   void hidden_forward(Runtime& rt, Hidden& l, const PointView& x, const PointView& h, bool training);
   // dh (gradient at the activation) -> dy (gradient at the GEMM output; may be dh), then parameter
-  // grads and dx. dh_fused: the epilogue the product that completed dh ran with (dh holds dz then), or
-  // null. next: the layer whose activation gradient dx completes, or null; then dx's product runs with
-  // that layer's BN gradient epilogue, kept in *next_epi, and the call returns whether it did
-  // (next_row0: the first row of dx that is the next layer's gradient).
-  bool hidden_backward(Runtime& rt, Hidden& l, const PointView& x, const PointView& dh, const PointView& dy,
-                       const PointView* dx, bool accumulate_dx, bool training, const GemmEpilogue* dh_fused,
-                       Hidden* next, GemmEpilogue* next_epi, size_t next_row0 = 0);
+  // grads and dx.
+  void hidden_backward(Runtime& rt, Hidden& l, const PointView& x, const PointView& dh, const PointView& dy,
+                       const PointView* dx, bool accumulate_dx, bool training);
 
   ShapeDecoderConfig cfg_;
   size_t in_pad_;

@@ -20,7 +20,6 @@
 namespace skirt {
 
 class Runtime;
-class Buffer;
 struct DeviceInfo;
 
 enum class Trans { kNo, kYes };
@@ -49,34 +48,6 @@ struct ImplicitConv {
 };
 bool gemm_implicit_conv(Runtime& rt, const ImplicitConv& cv, size_t n, cl_mem w, size_t w_off, float beta, cl_mem c,
                         size_t c_off, size_t c_zs, cl_mem bias = nullptr, size_t b_off = 0);
-
-// The CPU GEMM kernel with a per-column epilogue in its tile store (gemm_epilogue.cpp,
-// kernels/gemm_cpu_epi.cl), for the BatchNorm next to a point MLP's product: one not-batched
-//   C = A * op(B) + beta C,  op(A) = A (m x k), C m x n (a layer's forward or its input gradient),
-// whose rows [0, valid) count (the padding rows of the point layout do not). Each of `chunks` row
-// chunks writes its sums per channel (column j = col0 + channel) to `part` (resized by the call):
-// - kColumnStats: part[(j*chunks + p)*3 + {0,1,2}] = (count, mean, M2) of column j over the chunk.
-// - kBnGrad: C holds dy, the gradient at y = act(gamma xhat + beta) with xhat = (x + bias - mean) * rstd
-//   (x: the BN's input, [n][x_ld] at x_off; stats: [mean | rstd]; bias, gamma, beta in params at the
-//   given offsets, -1 for none); on rows below valid, C becomes dz = dy * act'(gamma xhat + beta) and
-//   part[(j*chunks + p)*2 + {0,1}] = (sum dz, sum dz xhat).
-// Only where gemm() would take the CPU kernel with its streaming driver; returns false, having enqueued
-// nothing, elsewhere (the caller then runs gemm() and its own passes).
-struct GemmEpilogue {
-  enum class Kind { kColumnStats = 1, kBnGrad = 2 };
-  Kind kind = Kind::kColumnStats;
-  size_t valid = 0;
-  size_t col0 = 0, cols = 0;  // the BN's channels are columns [col0, col0 + cols) of C (cols 0: all n)
-  Buffer* part = nullptr;
-  size_t chunks = 0;  // set by the call
-  cl_mem x = nullptr, stats = nullptr, params = nullptr;
-  size_t x_off = 0, x_ld = 0;
-  long g_off = -1, be_off = -1, bias_off = -1;
-  int act = 0;  // nn/ops.hpp ActKind
-  float p0 = 0.f, p1 = 0.f;
-};
-bool gemm_epilogue(Runtime& rt, Trans tb, size_t m, size_t n, size_t k, cl_mem a, size_t a_off, size_t lda, cl_mem b,
-                   size_t b_off, size_t ldb, float beta, cl_mem c, size_t c_off, size_t ldc, GemmEpilogue& epi);
 
 // Which path gemm() takes for a shape on rt's device: "skinny", "cpu" or "clblast" (exposed for tests
 // and benchmarks). The "cpu" path falls back to CLBlast where an offset or stride is >= 2^32 elements or
