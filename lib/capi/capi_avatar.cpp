@@ -275,13 +275,11 @@ SKIRT_API skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pp
     if (np >= static_cast<size_t>(PointGrid::kRadiusK)) {  // knn_radius needs k points
       PointGrid g;
       skirt::Buffer radius;
+      RadiusStats radii;
       g.build(rt, pred);
-      g.knn_radius(rt, pred, radius);
-      const auto r = radius.to_vector(rt);
-      double s = 0, q = 0;
-      for (size_t i = 0; i < np; ++i) s += r[i], q += double(r[i]) * r[i];
-      out->radius_mean = s / np;
-      out->radius_std = np > 1 ? std::sqrt(std::max(0.0, (q - s * s / np) / (np - 1))) : 0;
+      g.add_radius_stats(rt, pred, 1, radius, radii);
+      out->radius_mean = radii.mean();
+      out->radius_std = radii.std();
     }
   });
 }

@@ -2,6 +2,7 @@
 // nearest neighbour (kernels/knn_brute.cl).
 #include "geometry/nn_grid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -128,6 +129,21 @@ void PointGrid::check_k(int k, const char* what) const {
     require(counts_[f] >= k, ErrorCode::kInvalidSize,
             std::string(what) + ": frame " + std::to_string(f) + " has " + std::to_string(counts_[f]) +
                 " points, fewer than k = " + std::to_string(k));
+}
+
+double RadiusStats::std() const {
+  return n > 1 ? std::sqrt(std::max(0.0, (sq - sum * sum / double(n)) / double(n - 1))) : 0.0;
+}
+
+void PointGrid::add_radius_stats(Runtime& rt, const PointBatch& points, int frames, Buffer& radius,
+                                 RadiusStats& stats) const {
+  knn_radius(rt, points, radius);
+  const auto rv = radius.to_vector(rt);
+  for (int f = 0; f < frames; ++f)
+    for (int i = 0; i < points.counts[f]; ++i) {
+      const double r = rv[static_cast<size_t>(f) * points.pad + i];
+      stats.sum += r, stats.sq += r * r, ++stats.n;
+    }
 }
 
 void PointGrid::knn_radius(Runtime& rt, const PointBatch& queries, Buffer& radius, int k) const {

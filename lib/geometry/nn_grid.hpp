@@ -30,6 +30,14 @@ struct GridOptions {
   float cells_per_point = 0.5f;
 };
 
+// Running sums of kNN radii: their mean and sample standard deviation.
+struct RadiusStats {
+  double sum = 0, sq = 0;
+  size_t n = 0;
+  double mean() const { return n ? sum / double(n) : 0.0; }
+  double std() const;
+};
+
 class PointGrid {
  public:
   PointGrid() = default;
@@ -59,6 +67,10 @@ class PointGrid {
   // knn_radius of the grid's own points (the adaptive weights' case), visited in cell order;
   // radius is [frames][pad] in the built batch's point order.
   void knn_radius_self(Runtime& rt, Buffer& radius, int k = kRadiusK) const;
+
+  // Adds the kNN radius of every point of frames [0, frames) of the batch the grid was built over
+  // (`points`) to `stats`: the avatar's point-uniformity figures. Recomputes `radius` (scratch).
+  void add_radius_stats(Runtime& rt, const PointBatch& points, int frames, Buffer& radius, RadiusStats& stats) const;
 
   int frames() const { return frames_; }
   int pad() const { return pad_; }

@@ -397,8 +397,7 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
   geometry::Metrics total;
   geometry::PointGrid grid;
   Buffer radius;
-  double r_sum = 0, r_sq = 0;
-  size_t r_n = 0;
+  geometry::RadiusStats radii;
   if (points) points->assign(F, {});
   if (normals) normals->assign(F, {});
   for (int first = 0; first < F; first += batch_) {
@@ -432,13 +431,7 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
     const Buffer& pred_n = up ? up_normals : stage_->pred_normals();
     const auto m = geometry::evaluate_metrics(rt_, pred, pred_n, stage_->scan(), stage_->scan_normals());
     grid.build(rt_, pred);
-    grid.knn_radius(rt_, pred, radius);
-    const auto rv = radius.to_vector(rt_);
-    for (int f = 0; f < count; ++f)
-      for (int i = 0; i < pred.counts[f]; ++i) {
-        const double r = rv[static_cast<size_t>(f) * pred.pad + i];
-        r_sum += r, r_sq += r * r, ++r_n;
-      }
+    grid.add_radius_stats(rt_, pred, count, radius, radii);
     for (int f = 0; f < count; ++f) {
       total.cd_frames.push_back(m.cd_frames[f]);
       total.s2m_frames.push_back(m.s2m_frames[f]);
@@ -474,8 +467,8 @@ EvalResult Animator::evaluate(const std::vector<CaptureFrame>& frames, int scan_
   total.m2s = mean(total.m2s_frames), total.nml = mean(total.nml_frames);
   EvalResult out;
   out.metrics = total;
-  out.radius_mean = r_n ? r_sum / r_n : 0;
-  out.radius_std = r_n > 1 ? std::sqrt(std::max(0.0, (r_sq - r_sum * r_sum / r_n) / (r_n - 1))) : 0;
+  out.radius_mean = radii.mean();
+  out.radius_std = radii.std();
   return out;
 }
 
