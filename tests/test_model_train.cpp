@@ -435,6 +435,33 @@ TEST(ModelTrain, SkirtBlendsBothLegsWherePopIsHardAssigned) {
   EXPECT_GT(skirt, 0.10);  // the field-regularised, learned weights blend them
 }
 
+// fine.lbs_prior: the LBS network corrects the field's weights instead of predicting them from uniform
+// ones. With every rate 0 the networks stay at their initialisation, so the weights an Animator reads
+// (from the stored field, and from the rebuilt field at other points) are the field's, up to the last
+// layer's N(0, 0.02) logits; without the prior they are near uniform.
+TEST(ModelTrain, LbsPriorStartsTheWeightsAtTheField) {
+  Runtime& rt = test::runtime();
+  const Capture cap = tiny_capture(2);
+  auto worst_gap = [&](float prior) {
+    ModelConfig cfg = tiny_config("skirt", 1);
+    cfg.fine.lbs_prior = prior;
+    cfg.fine.lbs_warmup_steps = 0;
+    cfg.lr_network = 0.f;
+    cfg.lr_codes = 0.f;
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    EXPECT_TRUE(r.finished);
+    if (prior > 0) expect_subset_matches(rt, r.avatar, pose_of(5, test_body().num_joints), "lbs prior");
+    Animator an(rt, r.avatar, test_body(), 1);
+    const auto w = an.skinning_weights();
+    EXPECT_EQ(w.size(), r.avatar.w_field.size());
+    double worst = 0;
+    for (size_t i = 0; i < w.size(); ++i) worst = std::max(worst, double(std::abs(w[i] - r.avatar.w_field[i])));
+    return worst;
+  };
+  EXPECT_LT(worst_gap(1e-4f), 0.05);
+  EXPECT_GT(worst_gap(0.f), 0.5);
+}
+
 TEST(AvatarFile, DamagedAndNewerFilesAreRefused) {
   Avatar a;
   a.config = make_config("quick");

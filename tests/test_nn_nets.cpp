@@ -185,12 +185,15 @@ TEST(NnNets, SmallDecoderWithBatchNormSoftplusFitsA3dFunction) {
   EXPECT_LT(loss_and_grad(false), 5e-2);
 }
 
-TEST(NnNets, LbsNetMatchesReference) {
+// The LBS network against a double reference, forward and finite-difference gradients; with `prior`, a
+// fixed row of log-weights added to the logits (its gradient is not taken: it is a constant).
+void check_lbs_net(bool prior) {
   Runtime& rt = runtime();
   LbsNetConfig cfg;
   cfg.code_channels = 8;
   cfg.width = 32;
   cfg.joints = 5;
+  cfg.prior = prior;
   const size_t n = 80;
   ParameterStore store(7);
   LbsNet net(store, cfg, "lbs");
@@ -199,6 +202,13 @@ TEST(NnNets, LbsNetMatchesReference) {
   std::vector<float> uv = random_floats(2 * n, 43, -1.f, 1.f), code = random_floats(cfg.code_channels * n, 44);
   upload(rt, net.uv(), uv);
   upload(rt, net.code(), code);
+  std::vector<float> logw(cfg.joints * n, 0.f);
+  if (prior) {
+    logw = random_floats(cfg.joints * n, 47, -6.f, 0.f);
+    upload(rt, net.prior(), logw);
+  } else {
+    EXPECT_THROW(net.prior(), Error);
+  }
   net.forward(rt);
   Ref ref{store, n};
   const size_t pe = 26, in = pe + cfg.code_channels, in_pad = net.input_rows(), w = cfg.width;
@@ -222,6 +232,7 @@ TEST(NnNets, LbsNetMatchesReference) {
     Vec h2 = lrelu(ref.linear(p, "lbs.fc1", h1, w, w));
     Vec h3 = lrelu(ref.linear(p, "lbs.fc2", Ref::cat(h2, x), w + in_pad, w));
     Vec lg = ref.linear(p, "lbs.fc3", h3, w, cfg.joints), y(lg.size());
+    for (size_t i = 0; i < lg.size(); ++i) lg[i] += logw[i];
     for (size_t j = 0; j < n; ++j) {
       double mx = -1e300, s = 0;
       for (size_t r = 0; r < cfg.joints; ++r) mx = std::max(mx, lg[r * n + j]);
@@ -251,6 +262,9 @@ TEST(NnNets, LbsNetMatchesReference) {
   check_fd([&](const Vec& c) { return f(c, pd); }, cd, to_d(r), download(rt, net.code_grad()), 1e-5, 40, 3);
   check_fd([&](const Vec& pp) { return f(cd, pp); }, pd, to_d(r), store.get_grads(rt), 1e-5, 60, 4);
 }
+
+TEST(NnNets, LbsNetMatchesReference) { check_lbs_net(false); }
+TEST(NnNets, LbsNetWithPriorMatchesReference) { check_lbs_net(true); }
 
 TEST(NnNets, UNetShapesAndGradientsReachEveryParameter) {
   Runtime& rt = runtime();

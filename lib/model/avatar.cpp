@@ -160,7 +160,7 @@ body::BodyModel body_from_spec(const nlohmann::json& spec) {
 }
 
 struct AnimatorBuffers {
-  Buffer base, w_fixed;
+  Buffer base, w_field;
 };
 
 struct AnimatorField {
@@ -196,7 +196,6 @@ void Animator::bind_queries(bool own) {
   const ModelConfig& cfg = avatar_.config;
   const Avatar& av = avatar_;
   const QueryData& q = subject_->fine();
-  net_->bind(rt_, q, batch_, /*cache_geometry=*/true);  // z_fine features and LBS weights, once
   if (av.coarse_points.empty()) {
     bufs_->base = Buffer::from(rt_, q.bhat);
   } else if (own) {
@@ -220,24 +219,21 @@ void Animator::bind_queries(bool own) {
     for (size_t i = 0; i < base.size(); ++i) base[i] = q.bhat[i] + cfg.transf_scaling * r[i];
     bufs_->base = Buffer::from(rt_, base);
   }
-  bufs_->w_fixed = Buffer();
-  if (cfg.lbs_weights == LbsWeights::kField) {
-    if (own) {
-      require(!av.w_field.empty(), ErrorCode::kFormat, "the avatar lacks its field weights: the file is damaged");
-      bufs_->w_fixed = Buffer::from(rt_, av.w_field);
-    } else {  // the field is a function of the body and config: rebuilt once, queried at the base points
-      if (!field_) field_ = std::make_unique<AnimatorField>(AnimatorField{build_field(rt_, subject_->body(), cfg)});
-      bufs_->w_fixed = Buffer(rt_, static_cast<size_t>(subject_->joints()) * q.Q * sizeof(float));
-      field_->field.query(rt_, bufs_->base.mem(), q.Q, q.Q, bufs_->w_fixed.mem());
-    }
-  } else if (cfg.lbs_weights == LbsWeights::kBody) {
-    bufs_->w_fixed = Buffer::from(rt_, q.w_body);
+  // The field at the base points, where the weights are the field's or the LBS network's prior.
+  const bool need_field = cfg.lbs_weights == LbsWeights::kField || net_->needs_lbs_prior();
+  bufs_->w_field = Buffer();
+  if (need_field && own) {
+    require(!av.w_field.empty(), ErrorCode::kFormat, "the avatar lacks its field weights: the file is damaged");
+    bufs_->w_field = Buffer::from(rt_, av.w_field);
+  } else if (need_field) {  // the field is a function of the body and config: rebuilt once, queried here
+    if (!field_) field_ = std::make_unique<AnimatorField>(AnimatorField{build_field(rt_, subject_->body(), cfg)});
+    bufs_->w_field = Buffer(rt_, static_cast<size_t>(subject_->joints()) * q.Q * sizeof(float));
+    field_->field.query(rt_, bufs_->base.mem(), q.Q, q.Q, bufs_->w_field.mem());
   }
-  StageInputs in;
-  in.queries = &q;
-  in.frames = batch_;
-  in.base = &bufs_->base;
-  in.w_fixed = bufs_->w_fixed ? &bufs_->w_fixed : nullptr;
+  const Buffer* w_field = need_field ? &bufs_->w_field : nullptr;
+  net_->bind(rt_, q, batch_, /*cache_geometry=*/true, w_field);  // z_fine features and LBS weights, once
+  StageInputs in = fine_stage_inputs(cfg, q, batch_, bufs_->base, w_field);
+  in.w_target = nullptr;  // no L_LBS: an Animator never trains
   stage_ = std::make_unique<Stage>(rt_, cfg, *subject_, std::make_unique<InferenceNetwork>(rt_, *net_), in);
 }
 

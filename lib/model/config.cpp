@@ -95,6 +95,8 @@ const std::vector<NumKey<F>> kFineKeys = {
     int_key<F>("lbs_width", &F::lbs_width, 16, kMaxWidth),
     int_key<F>("lbs_pe_freqs", &F::lbs_pe_freqs, 0, kMaxPeFreqs),
     int_key<F>("lbs_warmup_steps", &F::lbs_warmup_steps, 0, 10000000),
+    // Absent from avatars written before the key: no prior.
+    float_key<F>("lbs_prior", &F::lbs_prior, 0.0, 1.0, true),
 };
 using L = LossConfig;
 const std::vector<NumKey<L>> kLossKeys = {

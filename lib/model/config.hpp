@@ -40,6 +40,10 @@ struct FineConfig {
   // Adam steps that fit the LBS network to the pre-diffused field before the fine stage (0 = none,
   // as the released code; the SkiRT README calls the field an initialisation, which this realises).
   int lbs_warmup_steps = 0;
+  // > 0: the LBS network predicts a correction of the pre-diffused field's weights, softmax(logits +
+  // log(max(w_field, lbs_prior))), instead of the weights themselves (a departure from the reference,
+  // which starts from uniform weights); 0: the reference's network.
+  float lbs_prior = 0.f;
 };
 
 struct LossConfig {
@@ -78,6 +82,11 @@ struct ModelConfig {
 
   bool needs_coarse() const { return base_points == BasePoints::kCoarse; }
   bool predicts_weights() const { return lbs_weights == LbsWeights::kPredicted; }
+  // Whether training needs the pre-diffused field at the base points: as the fixed weights, the L_LBS
+  // target or the LBS network's prior.
+  bool needs_field() const {
+    return lbs_weights == LbsWeights::kField || (predicts_weights() && (loss.lbs > 0 || fine.lbs_prior > 0));
+  }
   bool adaptive_on(const std::string& term) const;
 };
 

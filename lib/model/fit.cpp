@@ -131,7 +131,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
     for (size_t i = 0; i < out.coarse_points.size(); ++i) out.coarse_points[i] = qf.bhat[i] + cfg.transf_scaling * r[i];
   }
   Buffer base = out.coarse_points.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, out.coarse_points);
-  const bool need_field = cfg.lbs_weights == LbsWeights::kField || (cfg.predicts_weights() && cfg.loss.lbs > 0);
+  const bool need_field = cfg.needs_field();
   Buffer w_field;
   if (need_field) {
     const field::LbsField fld = build_field(rt, body, cfg);
@@ -147,7 +147,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
   const size_t off = fn.code_offset(), n = fn.code_size();
   fn.store().set(rt, with_code(a.params, off, random_code(n, o.seed * 2 + 2)));
   fn.store().set_state(rt, a.state);
-  fn.bind(rt, qf, 1);
+  fn.bind(rt, qf, 1, /*cache_geometry=*/false, need_field ? &w_field : nullptr);
   fn.set_codes_only(true);  // frozen networks: the UNet's backward would only feed rate-0 weights
   Stage stage(rt, cfg, subject, std::make_unique<FineStageNetwork>(rt, fn),
               fine_stage_inputs(cfg, qf, 1, base, need_field ? &w_field : nullptr));

@@ -92,6 +92,7 @@ FineNet::FineNet(const ModelConfig& cfg, int joints)
     lc.width = cfg.fine.lbs_width;
     lc.joints = joints;
     lc.pe_freqs = cfg.fine.lbs_pe_freqs;
+    lc.prior = cfg.fine.lbs_prior > 0.f;
     lbs_ = std::make_unique<nn::LbsNet>(store_, lc, "lbs_net");
   }
   z_count_ = gf_ * G_ * G_;
@@ -101,7 +102,7 @@ FineNet::FineNet(const ModelConfig& cfg, int joints)
 
 nn::MapView FineNet::z_map(cl_mem base) const { return {base, z_off_, 1, gf_, G_, G_, gf_ * G_ * G_}; }
 
-void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry) {
+void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry, const Buffer* w_prior) {
   frames_ = frames;
   Q_ = q.Q;
   cache_ = cache_geometry;
@@ -124,7 +125,10 @@ void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geome
   if (lbs_) {
     lbs_->resize(rt, n);
     to_network(rt, Qu, frames, 2, {q.d_uv.mem(), 0, Qu}, nn::u32(lbs_->uv().ld), 0, lbs_->uv().mem);
+    if (w_prior) set_lbs_prior(rt, *w_prior);
   }
+  require(!cache_ || !needs_lbs_prior() || w_prior, ErrorCode::kInvalidArgument,
+          "FineNet::bind: this LBS network needs its prior weights");
   if (cache_) {
     sample_geometry(rt);
     if (lbs_) {
@@ -133,6 +137,19 @@ void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geome
       nn::copy_rows(rt, lbs_->weights(), w_cache_.view());
     }
   }
+}
+
+void FineNet::set_lbs_prior(Runtime& rt, const Buffer& w_prior) {
+  if (!needs_lbs_prior()) return;
+  const unsigned J = nn::u32(lbs_->prior().c), Qu = static_cast<unsigned>(Q_);
+  require(w_prior.bytes() >= size_t(J) * Qu * sizeof(float), ErrorCode::kInvalidSize,
+          "FineNet::set_lbs_prior: the prior weights must be [joints][queries]");
+  std::vector<float> w(size_t(J) * Qu);
+  w_prior.read(rt, w.data(), w.size() * sizeof(float));
+  const float floor = cfg_.fine.lbs_prior;  // the floor keeps a joint the prior rules out reachable
+  for (float& v : w) v = std::log(std::max(v, floor));
+  const Buffer logw = Buffer::from(rt, w);
+  to_network(rt, Qu, nn::u32(frames_), J, {logw.mem(), 0, Qu}, nn::u32(lbs_->prior().ld), 0, lbs_->prior().mem);
 }
 
 void FineNet::sample_geometry(Runtime& rt) {

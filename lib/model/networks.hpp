@@ -57,7 +57,7 @@ class FineNet {
   void allocate(Runtime& rt) { store_.allocate(rt); }
   // Binds the query set for `frames` frames per pass. cache_geometry: sample z_fine (and run the LBS
   // network) once here, for inference, instead of in every forward.
-  void bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry = false);
+  void bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry = false, const Buffer* w_prior = nullptr);
   nn::MapView unet_input() const { return unet_->input(); }
   void forward(Runtime& rt, bool training);
   nn::PointView coord() const { return dec_->coord(); }
@@ -72,6 +72,11 @@ class FineNet {
   // Warm-up of the LBS network towards target weights [J][Q] (the pre-diffused field at the base
   // points): `steps` Adam steps on the mean squared error, LBS layers only. Returns the final RMSE.
   double warmup_lbs(Runtime& rt, const Buffer& target, int steps, float lr);
+  // Whether the LBS network adds a prior to its logits (fine.lbs_prior > 0), and the prior's weights
+  // [J][Q] at the bound queries (the field at the base points), repeated for every frame. Call after
+  // bind() and again when the weights change (another outfit); an inference bind must get it in bind().
+  bool needs_lbs_prior() const { return lbs_ && cfg_.fine.lbs_prior > 0.f; }
+  void set_lbs_prior(Runtime& rt, const Buffer& w_prior);
   nn::ParameterStore& store() { return store_; }
   const nn::ParameterStore& store() const { return store_; }
   size_t code_offset() const { return z_off_; }

@@ -24,7 +24,7 @@ std::vector<JobEstimate::Phase> training_phases(const ModelConfig& cfg, int fram
     const double step = kStep + B * Qc * decoder_flops(in, cfg.coarse.width) * kMlp + B * (Qc + S) * kPoint;
     phases.push_back({"coarse", nb * cfg.coarse.epochs, step});
   }
-  const bool need_field = cfg.lbs_weights == LbsWeights::kField || (cfg.predicts_weights() && cfg.loss.lbs > 0);
+  const bool need_field = cfg.needs_field();
   const double lbs_in = 2 * (2 * cfg.fine.lbs_pe_freqs + 1) + cfg.fine.geom_feat;
   const double lbs_flops = cfg.predicts_weights()
                                ? 2 * (lbs_in * cfg.fine.lbs_width + 2.0 * cfg.fine.lbs_width * cfg.fine.lbs_width +

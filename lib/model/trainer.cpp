@@ -420,7 +420,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   Buffer base = base0.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, base0);
 
   // The pre-diffused field: fixed weights (ablation b) or the L_LBS target at each outfit's base points.
-  const bool need_field = cfg.lbs_weights == LbsWeights::kField || (cfg.predicts_weights() && cfg.loss.lbs > 0);
+  const bool need_field = cfg.needs_field();
   Buffer w_field;
   const int field_phase = phase_of("field");
   if (field_phase >= 0) loop.report_phase("field", field_phase, 0);
@@ -437,7 +437,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   // Fine stage: shared UNet, decoder and LBS network, one z_fine per outfit.
   FineNet fn(cfg, J);
   fn.allocate(rt);
-  fn.bind(rt, qf, B);
+  fn.bind(rt, qf, B, /*cache_geometry=*/false, need_field ? &w_field : nullptr);
   layout.fine_off = fn.code_offset(), layout.fine_n = fn.code_size();
   CodeBank bank(rt, fn.store(), fn.code_offset(), fn.code_size(),
                 initial_codes(rt, fn.store(), fn.code_offset(), fn.code_size(), n_out, cfg.seed + 1));
@@ -463,6 +463,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
       if (need_field) {
         copy_device(rt, outfit_field[k].mem(), 0, w_field.mem(), 0, w_field.bytes());
         stage.refresh_lbs_target(rt);
+        fn.set_lbs_prior(rt, w_field);
       }
     };
   }

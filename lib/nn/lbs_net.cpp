@@ -34,10 +34,16 @@ void LbsNet::resize(Runtime& rt, size_t n) {
   y3_ = PointTensor(rt, w, n);
   h3_ = PointTensor(rt, w, n);
   w_ = PointTensor(rt, cfg_.joints, n);
+  if (cfg_.prior) prior_ = PointTensor(rt, cfg_.joints, n);
   dcat_ = PointTensor(rt, w + in_pad_, n);
   da_ = PointTensor(rt, w, n);
   db_ = PointTensor(rt, w, n);
   dlogit_ = PointTensor(rt, cfg_.joints, n);
+}
+
+PointView LbsNet::prior() const {
+  require(cfg_.prior && prior_.buf, ErrorCode::kInvalidArgument, "LbsNet::prior: no prior (cfg.prior, resize first)");
+  return prior_.view();
 }
 
 void LbsNet::forward(Runtime& rt) {
@@ -52,6 +58,7 @@ void LbsNet::forward(Runtime& rt) {
   l3_->forward(rt, cat_.view(), y3_.view());
   act_forward(rt, act_, y3_.view(), h3_.view());
   l4_->forward(rt, h3_.view(), dlogit_.view());  // logits, reused as scratch in backward
+  if (cfg_.prior) copy_rows(rt, prior_.view(), dlogit_.view(), /*accumulate=*/true);
   softmax_forward(rt, dlogit_.view(), w_.view());
 }
 

@@ -1,7 +1,9 @@
 // lbs_net.hpp: SkiRT's LBS network (LBS_Net_Scanimate, method.md §2): input = cat(NeRF-PE of the
 // query UV (include-input, sin/cos(2^k u), k < 6, no pi: 26 rows), z_fine (64)) = 90 rows, then
 // 1x1 convs 90 -> 256 -> 256 -> [cat(h2, input)] -> 256 -> J with LeakyReLU(0.01) after all but the
-// last, softmax over joints; init N(0, 0.02) with zero bias.
+// last, softmax over joints; init N(0, 0.02) with zero bias. With `prior` on, a fixed per-point row of
+// log-weights [J][ld] (filled by the caller, e.g. log of the pre-diffused field) is added to the logits
+// before the softmax, so the network predicts a correction of those weights rather than the weights.
 // Layout: one buffer [W + in_pad][ld]: rows [0, W) receive h2, rows [W, W + in_pad) are the input
 // (PE rows then code rows, then zero padding up to a multiple of 16), so the skip concat is free.
 #pragma once
@@ -21,6 +23,7 @@ struct LbsNetConfig {
   size_t joints = 22;
   float slope = 0.01f;
   float init_sigma = 0.02f;
+  bool prior = false;
 };
 
 class LbsNet {
@@ -30,6 +33,8 @@ class LbsNet {
   // Inputs to fill before forward(): the query UVs [uv_dims][ld] and the codes [code_channels][ld].
   PointView uv() const { return uv_.view(); }
   PointView code() const { return cat_.rows(cfg_.width + pe_rows_, cfg_.code_channels); }
+  // The prior log-weights [J][ld] added to the logits (only with cfg.prior); constant in backward.
+  PointView prior() const;
   void forward(Runtime& rt);
   PointView weights() const { return w_.view(); }  // [J][ld], softmax over rows
   // d_weights [J][ld] -> parameter grads (accumulated) and the gradient at code() (overwritten).
@@ -47,7 +52,7 @@ class LbsNet {
   Activation act_;
   std::unique_ptr<Linear> l1_, l2_, l3_, l4_;
   size_t n_ = 0;
-  PointTensor uv_, cat_, y1_, h1_, y2_, y3_, h3_, w_;
+  PointTensor uv_, cat_, y1_, h1_, y2_, y3_, h3_, w_, prior_;
   PointTensor dcat_, da_, db_, dlogit_;
 };
 
