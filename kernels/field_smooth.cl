@@ -6,14 +6,14 @@
 //   S     = sum of T over the 5 planes z-2 .. z+2     (skirt_field_relax_z; with S the 5x5x5 box sum)
 //   mean  = (S - W) / 124                            (the mean of the other 124 taps)
 //   W'    = keep * mean + anchor                     (keep = 1 - beta per voxel, anchor = beta * W_nn)
-// then skirt_field_halo refreshes the replicated columns; skirt_field_padded_reduce measures |W' - W| on demand. mode 1 writes the paper's Laplacian
-// (W - mean) = (125 W - S) / 124 instead (for the energy), mode 2 the update W' - W (keep times the
-// residual of the linear system, for the Poisson reconstruction's multigrid). Work-item bodies are straight-line code
-// (no loops) so PoCL vectorises them across x.
+// then skirt_field_halo refreshes the replicated columns; skirt_field_padded_reduce measures |W' - W| on demand. mode 1
+// writes the paper's Laplacian (W - mean) = (125 W - S) / 124 instead (for the energy), mode 2 the update W' - W (keep
+// times the residual of the linear system, for the Poisson reconstruction's multigrid). Work-item bodies are
+// straight-line code (no loops) so PoCL vectorises them across x.
 
 // One work-item per voxel: gid = (x, y, z + nz * j). T is unpadded [J][nz][ny][nx].
-__kernel void skirt_field_box_xy(__global const float* w, __global float* t, const int nx, const int ny,
-                                 const int nz, const int num_joints) {
+__kernel void skirt_field_box_xy(__global const float* w, __global float* t, const int nx, const int ny, const int nz,
+                                 const int num_joints) {
   // Local size 1 along dimension 2, so zj is uniform over a group (keeps the index math scalar).
   const int x = get_global_id(0), y = get_global_id(1), zj = get_group_id(2);
   if (x >= nx || y >= ny) return;
@@ -32,8 +32,8 @@ __kernel void skirt_field_box_xy(__global const float* w, __global float* t, con
 
 // One work-item per voxel of joint channel j: gid = (x, y, z).
 __kernel void skirt_field_relax_z(__global const float* t, __global const float* w, __global float* out,
-                                  __global const float* anchor, __global const float* keep, const int nx,
-                                  const int ny, const int nz, const int j, const int mode) {
+                                  __global const float* anchor, __global const float* keep, const int nx, const int ny,
+                                  const int nz, const int j, const int mode) {
   const int x = get_global_id(0), y = get_global_id(1), z = get_global_id(2);
   if (x >= nx || y >= ny) return;
   const int plane = nx * ny;
@@ -51,9 +51,8 @@ __kernel void skirt_field_relax_z(__global const float* t, __global const float*
 // op 0 the largest |a - b| (a relaxation pass's change), op 1 the sum of (a / b)^2 (the Poisson
 // multigrid's residual and right-hand-side norms, b = keep). Explicit float16 loads, because PoCL does
 // not vectorise a work-item that contains a loop; op is uniform, so the branch leaves the loop.
-__kernel void skirt_field_padded_reduce(__global const float* a, __global const float* b, const int nx,
-                                        const int rows, const int rows_per_item, const int op,
-                                        __global float* item_out) {
+__kernel void skirt_field_padded_reduce(__global const float* a, __global const float* b, const int nx, const int rows,
+                                        const int rows_per_item, const int op, __global float* item_out) {
   const int i = get_global_id(0);
   const int r0 = i * rows_per_item;
   SKIRT_GUARD(r0, rows);
@@ -119,9 +118,10 @@ __kernel void skirt_field_project(__global float* w, const int npad, const int n
 
 // Per-group partial sums of the paper's energy: sum over voxels of || Lap(W)_v ||_2 over joints
 // (lap in the padded layout; v counts unpadded voxels).
-__kernel __attribute__((reqd_work_group_size(256, 1, 1))) void skirt_field_energy(
-    __global const float* lap, const int nx, const int nvox, const int npad, const int num_joints,
-    __global float* group_sum) {
+__kernel __attribute__((reqd_work_group_size(256, 1, 1))) void skirt_field_energy(__global const float* lap,
+                                                                                  const int nx, const int nvox,
+                                                                                  const int npad, const int num_joints,
+                                                                                  __global float* group_sum) {
   __local float red[256];
   const int v = get_global_id(0), lid = get_local_id(0);
   float e = 0.f;
@@ -134,11 +134,6 @@ __kernel __attribute__((reqd_work_group_size(256, 1, 1))) void skirt_field_energ
     }
     e = sqrt(e);
   }
-  red[lid] = e;
-  barrier(CLK_LOCAL_MEM_FENCE);
-  for (int s = 128; s > 0; s >>= 1) {
-    if (lid < s) red[lid] += red[lid + s];
-    barrier(CLK_LOCAL_MEM_FENCE);
-  }
-  if (lid == 0) group_sum[get_group_id(0)] = red[0];
+  const float total = skirt_group_sum(red, e);
+  if (lid == 0) group_sum[get_group_id(0)] = total;
 }

@@ -53,9 +53,8 @@ typedef float float4u __attribute__((ext_vector_type(4), aligned(4)));
 // C tile update for the MR x NR tile at cp = &C(i0, j0), of which mv rows and nv columns exist.
 // `first`: the first k block, which applies beta; later blocks add to C. bias (or 0): bias[j] added to
 // column j (pass it with the first block only).
-__attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][NR], __global float* cp,
-                                                                const uint ldc, const float alpha,
-                                                                const float beta, const int first,
+__attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][NR], __global float* cp, const uint ldc,
+                                                                const float alpha, const float beta, const int first,
                                                                 const uint mv, const uint nv,
                                                                 __global const float* bias) {
   if (mv == MR) {
@@ -97,28 +96,26 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_store(float16 acc[MV][
 
 // The micro-kernel: ap = packed A (kc steps of MR floats), bp = packed B (kc steps of NR floats). With
 // PF, step l also prefetches pf[l * pf_ld] (a line of the next A block).
-#define SKIRT_GEMM_CPU_TILE(NAME, BSPACE, PF)                                                                   \
-  __attribute__((always_inline)) inline void NAME(__local const float* restrict ap,                          \
-                                                  BSPACE const float* restrict bp, const uint kc,              \
-                                                  __global float* cp, const uint ldc, const float alpha,     \
-                                                  const float beta, const int first, const uint mv,          \
-                                                  const uint nv, __global const float* pf, const uint pf_ld,   \
-                                                  __global const float* bias) {                                \
-    float16 acc[MV][NR];                                                                                       \
-    _Pragma("unroll") for (int j = 0; j < NR; ++j) _Pragma("unroll") for (int v = 0; v < MV; ++v)              \
-        acc[v][j] = (float16)(0.0f);                                                                           \
-    for (uint l = 0; l < kc; ++l) {                                                                            \
+#define SKIRT_GEMM_CPU_TILE(NAME, BSPACE, PF)                                                                 \
+  __attribute__((always_inline)) inline void NAME(                                                            \
+      __local const float* restrict ap, BSPACE const float* restrict bp, const uint kc, __global float* cp,   \
+      const uint ldc, const float alpha, const float beta, const int first, const uint mv, const uint nv,     \
+      __global const float* pf, const uint pf_ld, __global const float* bias) {                               \
+    float16 acc[MV][NR];                                                                                      \
+    _Pragma("unroll") for (int j = 0; j < NR; ++j) _Pragma("unroll") for (int v = 0; v < MV; ++v) acc[v][j] = \
+        (float16)(0.0f);                                                                                      \
+    for (uint l = 0; l < kc; ++l) {                                                                           \
       if (PF) SKIRT_GEMM_PREFETCH(pf + (size_t)l * pf_ld);                                                    \
-      float16 av[MV];                                                                                          \
-      _Pragma("unroll") for (int v = 0; v < MV; ++v) av[v] = vload16(v, ap);                                   \
-      _Pragma("unroll") for (int j = 0; j < NR; ++j) {                                                         \
-        const float16 bv = (float16)(bp[j]);                                                                   \
-        _Pragma("unroll") for (int v = 0; v < MV; ++v) acc[v][j] = fma(av[v], bv, acc[v][j]);                  \
-      }                                                                                                        \
-      ap += MR;                                                                                                \
-      bp += NR;                                                                                                \
-    }                                                                                                          \
-    skirt_gemm_cpu_store(acc, cp, ldc, alpha, beta, first, mv, nv, bias);                                      \
+      float16 av[MV];                                                                                         \
+      _Pragma("unroll") for (int v = 0; v < MV; ++v) av[v] = vload16(v, ap);                                  \
+      _Pragma("unroll") for (int j = 0; j < NR; ++j) {                                                        \
+        const float16 bv = (float16)(bp[j]);                                                                  \
+        _Pragma("unroll") for (int v = 0; v < MV; ++v) acc[v][j] = fma(av[v], bv, acc[v][j]);                 \
+      }                                                                                                       \
+      ap += MR;                                                                                               \
+      bp += NR;                                                                                               \
+    }                                                                                                         \
+    skirt_gemm_cpu_store(acc, cp, ldc, alpha, beta, first, mv, nv, bias);                                     \
   }
 
 SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_g, __global, 0)
@@ -136,8 +133,7 @@ SKIRT_GEMM_CPU_TILE(skirt_gemm_cpu_tile_lpf, __local, 1)
 
 // Packs A[i0:i0+MR, kb:kb+kc] (as = &A(i0, kb)) into dst as kc x MR; rows from mv on are zeros.
 __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_a(__global const float* as, const uint lda,
-                                                                 const uint kc, const uint mv,
-                                                                 __local float* dst) {
+                                                                 const uint kc, const uint mv, __local float* dst) {
 #ifdef TRANS_A
   // Rows of A^T are contiguous along l: 4 x 4 blocks as four float4 loads transposed in registers into
   // four float4 stores (scalar copies cost the weight gradients a quarter of their time).
@@ -180,22 +176,22 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_a(__global const 
 }
 
 // Packs op(B)[kb:kb+kc, j0:j0+NR] into dst (in address space DSPACE) as kc x NR; columns from n on are zeros.
-#define SKIRT_GEMM_CPU_PACK_B(NAME, DSPACE)                                                                  \
-  __attribute__((always_inline)) inline void NAME(__global const float* restrict b, const uint ldb,           \
-                                                  const uint n, const uint kb, const uint kc, const uint j0, \
-                                                  DSPACE float* restrict dst) {                              \
-    if (j0 + NR <= n) {                                                                                      \
-      SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE)                                                                         \
-    } else {                                                                                                 \
-      for (uint l = 0; l < kc; ++l)                                                                          \
-        for (int j = 0; j < NR; ++j) dst[l * NR + j] = j0 + j < n ? B_AT(kb + l, j0 + j) : 0.0f;            \
-    }                                                                                                        \
+#define SKIRT_GEMM_CPU_PACK_B(NAME, DSPACE)                                                                       \
+  __attribute__((always_inline)) inline void NAME(__global const float* restrict b, const uint ldb, const uint n, \
+                                                  const uint kb, const uint kc, const uint j0,                    \
+                                                  DSPACE float* restrict dst) {                                   \
+    if (j0 + NR <= n) {                                                                                           \
+      SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE)                                                                          \
+    } else {                                                                                                      \
+      for (uint l = 0; l < kc; ++l)                                                                               \
+        for (int j = 0; j < NR; ++j) dst[l * NR + j] = j0 + j < n ? B_AT(kb + l, j0 + j) : 0.0f;                  \
+    }                                                                                                             \
   }
 #if defined(TRANS_B) && NR % 4 == 0
 // Row l of the panel is NR consecutive floats of b: copied as float4s.
-#define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE)                                                                   \
-  for (uint l = 0; l < kc; ++l)                                                                      \
-    _Pragma("unroll") for (int q = 0; q < NR / 4; ++q) *(DSPACE float4u*)(dst + l * NR + 4 * q) =  \
+#define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE)                                                         \
+  for (uint l = 0; l < kc; ++l)                                                                    \
+    _Pragma("unroll") for (int q = 0; q < NR / 4; ++q) * (DSPACE float4u*)(dst + l * NR + 4 * q) = \
         *(__global const float4u*)(b + (size_t)(kb + l) * ldb + j0 + 4 * q);
 #elif defined(TRANS_B)
 #define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE) \
@@ -203,14 +199,14 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_a(__global const 
 #else
 // Columns of B are contiguous along l: float4 loads of four l from each of the NR columns, stored as four
 // rows of the panel (a scalar column-by-column copy cost the k-outer weight gradients about half their rate).
-#define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE)                                                                    \
-  uint l = 0;                                                                                                 \
-  for (; l + 4 <= kc; l += 4) {                                                                               \
-    float4 v[NR];                                                                                             \
+#define SKIRT_GEMM_CPU_PACK_B_FULL(DSPACE)                                                                   \
+  uint l = 0;                                                                                                \
+  for (; l + 4 <= kc; l += 4) {                                                                              \
+    float4 v[NR];                                                                                            \
     _Pragma("unroll") for (int j = 0; j < NR; ++j) v[j] = *(__global const float4u*)(&B_AT(kb + l, j0 + j)); \
-    _Pragma("unroll") for (int u = 0; u < 4; ++u) _Pragma("unroll") for (int j = 0; j < NR; ++j)            \
-        dst[(l + u) * NR + j] = v[j][u];                                                                      \
-  }                                                                                                           \
+    _Pragma("unroll") for (int u = 0; u < 4; ++u) _Pragma("unroll") for (int j = 0; j < NR; ++j)             \
+        dst[(l + u) * NR + j] = v[j][u];                                                                     \
+  }                                                                                                          \
   for (; l < kc; ++l) _Pragma("unroll") for (int j = 0; j < NR; ++j) dst[l * NR + j] = B_AT(kb + l, j0 + j);
 #endif
 SKIRT_GEMM_CPU_PACK_B(skirt_gemm_cpu_pack_b_g, __global)
@@ -228,17 +224,21 @@ __kernel void skirt_gemm_cpu_pack_b(const uint n, const uint k, __global const f
                           bp + ((size_t)z * ntn + jt) * k * NR + (size_t)kb * NR);
 }
 
+// A task's share of C: frame z, rows [r0, r1) (rows per task; none past m), and ntn column tiles of NR.
+#define GEMM_CPU_TASK()                                  \
+  const uint t = get_global_id(0), z = get_global_id(1); \
+  const uint r0 = t * rows;                              \
+  if (r0 >= m) return;                                   \
+  const uint r1 = min(m, r0 + rows);                     \
+  const uint ntn = (n + NR - 1) / NR
+
 // C[z] (rows [t*rows, (t+1)*rows) of it) from A[z] and bp[z] = skirt_gemm_cpu_pack_b's op(B[z]).
 // Launch (tasks, batch), local (1, 1); apack: KC * MR floats. rows: a multiple of MR.
 __kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uint rows, const float alpha,
                              __global const float* a, const uint a_off, const uint lda, const uint a_zs,
                              __global const float* bp, const float beta, __global float* c, const uint c_off,
                              const uint ldc, const uint c_zs, __local float* apack) {
-  const uint t = get_global_id(0), z = get_global_id(1);
-  const uint r0 = t * rows;
-  if (r0 >= m) return;
-  const uint r1 = min(m, r0 + rows);
-  const uint ntn = (n + NR - 1) / NR;
+  GEMM_CPU_TASK();
   a += a_off + (size_t)z * a_zs;
   bp += (size_t)z * ntn * k * NR;
   c += c_off + (size_t)z * c_zs;
@@ -259,8 +259,8 @@ __kernel void skirt_gemm_cpu(const uint m, const uint n, const uint k, const uin
         // The first MV panels each prefetch one line (16 floats) of every row of the next A block
         // (prefetches never fault, so rows past the block are harmless).
         if (ni < r1 && jt < MV)
-          skirt_gemm_cpu_tile_gpf(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0),
-                                  pf + jt * 16, lda, 0);
+          skirt_gemm_cpu_tile_gpf(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0), pf + jt * 16,
+                                  lda, 0);
         else
           skirt_gemm_cpu_tile_g(apack, bq, kc, cp, ldc, alpha, beta, kb == 0, mv, min((uint)NR, n - j0), pf, 0, 0);
       }
@@ -287,8 +287,8 @@ inline uint skirt_gemm_cpu_kouter_jobs(const uint rows, const uint nc, const uin
 }
 inline __global const float* skirt_gemm_cpu_kouter_job(uint u, __global const float* a, const uint lda,
                                                        __global const float* b, const uint ldb, const uint r0,
-                                                       const uint rows, const uint jb, const uint nc,
-                                                       const uint nkb, const uint kc, uint* pf_ld) {
+                                                       const uint rows, const uint jb, const uint nc, const uint nkb,
+                                                       const uint kc, uint* pf_ld) {
   const uint lines = (kc + 15) / 16;
   const uint aj = SKIRT_KO_AJOBS(rows, kc);
   if (u < aj) {
@@ -313,11 +313,11 @@ inline __global const float* skirt_gemm_cpu_kouter_job(uint u, __global const fl
 // multiple of NR) and A[r0:r1, kb:kb+kc] (apack: KC * rows floats), then updates every tile of the block.
 // Launch (tasks, zcount), local (1, 1). The z strides are in elements.
 __kernel void skirt_gemm_cpu_kouter(const uint m, const uint n, const uint klen, const uint klast, const uint rows,
-                                    const uint nc_max, const float alpha, __global const float* a,
-                                    const uint a_off, const uint lda, const uint a_zs, __global const float* b,
-                                    const uint b_off, const uint ldb, const uint b_zs, const float beta,
-                                    __global float* c, const uint c_off, const uint ldc, const uint c_zs,
-                                    __local float* bpack, __local float* apack) {
+                                    const uint nc_max, const float alpha, __global const float* a, const uint a_off,
+                                    const uint lda, const uint a_zs, __global const float* b, const uint b_off,
+                                    const uint ldb, const uint b_zs, const float beta, __global float* c,
+                                    const uint c_off, const uint ldc, const uint c_zs, __local float* bpack,
+                                    __local float* apack) {
   const uint t = get_global_id(0), z = get_global_id(1);
   const uint r0 = t * rows;
   if (r0 >= m) return;
@@ -330,8 +330,7 @@ __kernel void skirt_gemm_cpu_kouter(const uint m, const uint n, const uint klen,
     const uint ntn = (min(nc_max, n - jb) + NR - 1) / NR;
     for (uint kb = 0; kb < k; kb += KC) {
       const uint kc = min((uint)KC, k - kb);
-      for (uint jt = 0; jt < ntn; ++jt)
-        skirt_gemm_cpu_pack_b_l(b, ldb, n, kb, kc, jb + jt * NR, bpack + jt * kc * NR);
+      for (uint jt = 0; jt < ntn; ++jt) skirt_gemm_cpu_pack_b_l(b, ldb, n, kb, kc, jb + jt * NR, bpack + jt * kc * NR);
       for (uint i0 = r0; i0 < r1; i0 += MR)
         skirt_gemm_cpu_pack_a(a + A_OFF(i0, kb), lda, kc, min((uint)MR, r1 - i0), apack + (i0 - r0) * kc);
       // The packs read hundreds of short strided runs (rows of A^T, columns of B), too many streams for the
@@ -349,11 +348,11 @@ __kernel void skirt_gemm_cpu_kouter(const uint m, const uint n, const uint klen,
             uint pf_ld;
             __global const float* pf =
                 skirt_gemm_cpu_kouter_job(tile, a, lda, b, ldb, r0, r1 - r0, jb, min(nc_max, n - jb), nkb, kc, &pf_ld);
-            skirt_gemm_cpu_tile_lpf(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, cp, ldc, alpha, beta, kb == 0,
-                                    mv, min((uint)NR, n - j0), pf, pf_ld, 0);
+            skirt_gemm_cpu_tile_lpf(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, cp, ldc, alpha, beta, kb == 0, mv,
+                                    min((uint)NR, n - j0), pf, pf_ld, 0);
           } else {
-            skirt_gemm_cpu_tile_l(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, cp, ldc, alpha, beta, kb == 0,
-                                  mv, min((uint)NR, n - j0), a, 0, 0);
+            skirt_gemm_cpu_tile_l(apack + (i0 - r0) * kc, bpack + jt * kc * NR, kc, cp, ldc, alpha, beta, kb == 0, mv,
+                                  min((uint)NR, n - j0), a, 0, 0);
           }
         }
       }
@@ -447,11 +446,7 @@ __kernel void skirt_gemm_cpu_conv(const uint m, const uint n, const uint k, cons
                                   const int pd, __global const float* bp, const float beta, __global float* c,
                                   const uint c_off, const uint ldc, const uint c_zs, __global const float* bias,
                                   const uint b_off, const int has_bias, __local float* apack) {
-  const uint t = get_global_id(0), z = get_global_id(1);
-  const uint r0 = t * rows;
-  if (r0 >= m) return;
-  const uint r1 = min(m, r0 + rows);
-  const uint ntn = (n + NR - 1) / NR;
+  GEMM_CPU_TASK();
   x += x_off + (size_t)z * x_bs;
   c += c_off + (size_t)z * c_zs;
   for (uint i0 = r0; i0 < r1; i0 += MR) {

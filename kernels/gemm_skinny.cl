@@ -12,18 +12,25 @@
 #define B_AT(l, j) b[b_off + (l) + (j)*ldb]
 #endif
 
+// The arguments of every kernel here: m rows of C, the free dimension `dim` (k or n), then A, B and C,
+// each with an offset, leading dimension and batch stride (dimension 1 of the launch is the batch).
+#define SK_ARGS(dim)                                                                                                   \
+  const uint m, const uint dim, const float alpha, __global const float *a, uint a_off, const uint lda,                \
+      const uint a_stride, __global const float *b, uint b_off, const uint ldb, const uint b_stride, const float beta, \
+      __global float *c, uint c_off, const uint ldc, const uint c_stride
+// Moves the offsets to this work-item's batch.
+#define SK_BATCH_OFFSETS()             \
+  const uint batch = get_global_id(1); \
+  a_off += batch * a_stride;           \
+  b_off += batch * b_stride;           \
+  c_off += batch * c_stride
+
 #ifdef SK_N
 // n == SK_N output columns, any k. Dimension 1 is the batch index.
-__kernel void skirt_gemm_small_n(const uint m, const uint k, const float alpha, __global const float* a,
-                                 uint a_off, const uint lda, const uint a_stride, __global const float* b,
-                                 uint b_off, const uint ldb, const uint b_stride, const float beta,
-                                 __global float* c, uint c_off, const uint ldc, const uint c_stride) {
+__kernel void skirt_gemm_small_n(SK_ARGS(k)) {
   const uint i = get_global_id(0);
   SKIRT_GUARD(i, m);
-  const uint batch = get_global_id(1);
-  a_off += batch * a_stride;
-  b_off += batch * b_stride;
-  c_off += batch * c_stride;
+  SK_BATCH_OFFSETS();
   float acc[SK_N];
   for (uint j = 0; j < SK_N; ++j) acc[j] = 0.0f;
   for (uint l = 0; l < k; ++l) {
@@ -41,16 +48,10 @@ __kernel void skirt_gemm_small_n(const uint m, const uint k, const float alpha, 
 // The same with 4 consecutive rows per work-item as float4 (requires m, lda, ldc, a_off, c_off and
 // the batch strides to be multiples of 4): explicit vectors, since PoCL does not vectorise the
 // accumulator loop of the scalar version across work-items.
-__kernel void skirt_gemm_small_n4(const uint m, const uint k, const float alpha, __global const float* a,
-                                  uint a_off, const uint lda, const uint a_stride, __global const float* b,
-                                  uint b_off, const uint ldb, const uint b_stride, const float beta,
-                                  __global float* c, uint c_off, const uint ldc, const uint c_stride) {
+__kernel void skirt_gemm_small_n4(SK_ARGS(k)) {
   const uint i4 = get_global_id(0);
   if (4 * i4 >= m) return;
-  const uint batch = get_global_id(1);
-  a_off += batch * a_stride;
-  b_off += batch * b_stride;
-  c_off += batch * c_stride;
+  SK_BATCH_OFFSETS();
   float4 acc[SK_N];
   for (uint j = 0; j < SK_N; ++j) acc[j] = (float4)(0.0f);
   __global const float* ap = a + a_off + 4 * i4;
@@ -68,16 +69,10 @@ __kernel void skirt_gemm_small_n4(const uint m, const uint k, const float alpha,
 
 #ifdef SK_K
 // k == SK_K inner dimension, any n.
-__kernel void skirt_gemm_small_k(const uint m, const uint n, const float alpha, __global const float* a,
-                                 uint a_off, const uint lda, const uint a_stride, __global const float* b,
-                                 uint b_off, const uint ldb, const uint b_stride, const float beta,
-                                 __global float* c, uint c_off, const uint ldc, const uint c_stride) {
+__kernel void skirt_gemm_small_k(SK_ARGS(n)) {
   const uint i = get_global_id(0);
   SKIRT_GUARD(i, m);
-  const uint batch = get_global_id(1);
-  a_off += batch * a_stride;
-  b_off += batch * b_stride;
-  c_off += batch * c_stride;
+  SK_BATCH_OFFSETS();
   float av[SK_K];
   for (uint l = 0; l < SK_K; ++l) av[l] = a[a_off + i + l * lda];
   for (uint j = 0; j < n; ++j) {

@@ -1,6 +1,6 @@
 // geom_loss.cl: the SkiRT point losses with their gradients, pass 1 of a two-pass reduction.
 // Each work-group sums its points' values into partial[f*groups + group] (pass 2: geom_reduce.cl).
-// Launch: 2-D, dim 0 over points (local GEOM_WG), dim 1 over frames (local 1).
+// Launch: 2-D, dim 0 over points (a power-of-two local size), dim 1 over frames (local 1).
 // Fields use strides: element (frame f, channel c, point i) is at f*fs + c*cs + i; per-point arrays
 // (nearest indices, weights) are [f*pad + i]. Gradients are accumulated: grad += gs * dTerm/dx, with
 // gs = gscale, or gscale / counts[f] when gs_per_frame (a mean of per-frame means).
@@ -8,24 +8,8 @@
 // Nearest indices are checked against the other set's counts: the searches give -1 when every distance
 // is NaN (a NaN/Inf point), and such a point makes its term NaN (no gradient, no read out of bounds).
 
-#ifndef GEOM_WG
-#define GEOM_WG 128
-#endif
-
-// Sum of v over the work-group, deterministic tree order; every work-item must call it.
-inline float geom_group_sum(__local float* s, float v) {
-  const uint lid = get_local_id(0);
-  s[lid] = v;
-  barrier(CLK_LOCAL_MEM_FENCE);
-  for (uint o = GEOM_WG / 2; o > 0; o >>= 1) {
-    if (lid < o) s[lid] += s[lid + o];
-    barrier(CLK_LOCAL_MEM_FENCE);
-  }
-  return s[0];
-}
-
 inline void geom_write_partial(__global float* partial, __local float* s, float v) {
-  const float total = geom_group_sum(s, v);
+  const float total = skirt_group_sum(s, v);
   if (get_local_id(0) == 0) partial[get_group_id(1) * get_num_groups(0) + get_group_id(0)] = total;
 }
 
@@ -34,6 +18,22 @@ inline float geom_sign(float x) { return x > 0.f ? 1.f : (x < 0.f ? -1.f : 0.f);
 
 // Whether a nearest index selects one of the frame's `tcounts[f]` points.
 inline bool geom_index_ok(int k, __global const int* tcounts, uint f) { return k >= 0 && k < tcounts[f]; }
+
+// Point i of frame f (its set has counts[f] points, per-point arrays of stride pad) and its nearest point
+// in the other set (tcounts[f] points): the nearest index, kGeomNone past the frame's points (no term),
+// kGeomNan for an index that selects nothing (a NaN/Inf point: the term is NaN).
+#define kGeomNone (-1)
+#define kGeomNan (-2)
+inline int geom_match(uint i, uint f, __global const int* counts, uint pad, __global const int* nn,
+                      __global const int* tcounts) {
+  if (i >= (uint)counts[f]) return kGeomNone;
+  const int k = nn[f * pad + i];
+  return geom_index_ok(k, tcounts, f) ? k : kGeomNan;
+}
+
+inline float geom_weight(__global const float* weight, int has_weight, uint at) {
+  return has_weight ? weight[at] : 1.f;
+}
 
 inline float geom_gs(float gscale, int per_frame, __global const int* counts, uint f) {
   return per_frame ? gscale / (float)counts[f] : gscale;
@@ -47,12 +47,10 @@ __kernel void skirt_geom_s2m(__global const float* scan, const uint sfs, const u
                              const int has_weight, __global float* grad, const int has_grad, const float gscale,
                              const int gs_per_frame, __global float* partial, __local float* scratch) {
   const uint j = get_global_id(0), f = get_global_id(1);
-  float v = 0.f;
-  if (j < (uint)scounts[f] && !geom_index_ok(nn[f * spad + j], pcounts, f)) {
-    v = NAN;
-  } else if (j < (uint)scounts[f]) {
-    const int p = nn[f * spad + j];
-    const float w = has_weight ? weight[f * spad + j] : 1.f;
+  const int p = geom_match(j, f, scounts, spad, nn, pcounts);
+  float v = p == kGeomNan ? NAN : 0.f;
+  if (p >= 0) {
+    const float w = geom_weight(weight, has_weight, f * spad + j);
     float d[3], s = 0.f;
     for (int c = 0; c < 3; ++c) {
       d[c] = pred[f * pfs + c * pcs + p] - scan[f * sfs + c * scs + j];
@@ -75,12 +73,10 @@ __kernel void skirt_geom_m2s_plane(__global const float* pred, const uint pfs, c
                                    const int has_weight, __global float* grad, const int has_grad, const float gscale,
                                    const int gs_per_frame, __global float* partial, __local float* scratch) {
   const uint i = get_global_id(0), f = get_global_id(1);
-  float v = 0.f;
-  if (i < (uint)pcounts[f] && !geom_index_ok(nn[f * ppad + i], scounts, f)) {
-    v = NAN;
-  } else if (i < (uint)pcounts[f]) {
-    const int q = nn[f * ppad + i];
-    const float w = has_weight ? weight[f * ppad + i] : 1.f;
+  const int q = geom_match(i, f, pcounts, ppad, nn, scounts);
+  float v = q == kGeomNan ? NAN : 0.f;
+  if (q >= 0) {
+    const float w = geom_weight(weight, has_weight, f * ppad + i);
     float n[3], r = 0.f;
     for (int c = 0; c < 3; ++c) {
       n[c] = scan_n[f * sfs + c * scs + q];
@@ -103,12 +99,10 @@ __kernel void skirt_geom_normal_l1(__global const float* pn, const uint pfs, con
                                    const int has_grad, const float gscale, const int gs_per_frame,
                                    __global float* partial, __local float* scratch) {
   const uint i = get_global_id(0), f = get_global_id(1);
-  float v = 0.f;
-  if (i < (uint)pcounts[f] && !geom_index_ok(nn[f * ppad + i], scounts, f)) {
-    v = NAN;
-  } else if (i < (uint)pcounts[f]) {
-    const int q = nn[f * ppad + i];
-    const float w = has_weight ? weight[f * ppad + i] : 1.f;
+  const int q = geom_match(i, f, pcounts, ppad, nn, scounts);
+  float v = q == kGeomNan ? NAN : 0.f;
+  if (q >= 0) {
+    const float w = geom_weight(weight, has_weight, f * ppad + i);
     const float g = w * geom_gs(gscale, gs_per_frame, pcounts, f);
     for (int c = 0; c < 3; ++c) {
       const float e = pn[f * pfs + c * pcs + i] - scan_n[f * sfs + c * scs + q];
@@ -128,7 +122,7 @@ __kernel void skirt_geom_sq(__global const float* x, const uint fs, const uint c
   const uint i = get_global_id(0), f = get_global_id(1);
   float v = 0.f;
   if (i < (uint)counts[f]) {
-    const float w = has_weight ? weight[f * pad + i] : 1.f;
+    const float w = geom_weight(weight, has_weight, f * pad + i);
     const float g = 2.f * w * geom_gs(gscale, gs_per_frame, counts, f);
     for (int c = 0; c < channels; ++c) {
       const float e = x[f * fs + c * cs + i];
@@ -149,7 +143,7 @@ __kernel void skirt_geom_l1(__global const float* a, __global const float* b, co
   const uint i = get_global_id(0), f = get_global_id(1);
   float v = 0.f;
   if (i < (uint)counts[f]) {
-    const float w = has_weight ? weight[f * pad + i] : 1.f;
+    const float w = geom_weight(weight, has_weight, f * pad + i);
     const float g = w * geom_gs(gscale, gs_per_frame, counts, f);
     for (int c = 0; c < channels; ++c) {
       const float e = a[f * fs + c * cs + i] - b[f * fs + c * cs + i];

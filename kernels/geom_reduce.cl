@@ -5,20 +5,6 @@
 #define GEOM_RWG 128
 #endif
 
-// Sum of v over the work-group of GEOM_RWG (tree order), returned to every work-item, which must all call it.
-inline float geom_rwg_sum(__local float* s, float v) {
-  const uint lid = get_local_id(0);
-  s[lid] = v;
-  barrier(CLK_LOCAL_MEM_FENCE);
-  for (uint o = GEOM_RWG / 2; o > 0; o >>= 1) {
-    if (lid < o) s[lid] += s[lid + o];
-    barrier(CLK_LOCAL_MEM_FENCE);
-  }
-  const float total = s[0];
-  barrier(CLK_LOCAL_MEM_FENCE);  // s is reused by the next call
-  return total;
-}
-
 // One work-group of GEOM_RWG. partial is [frames][groups]. With flat_count > 0 there is one frame of
 // flat_count elements (counts unused). Frame mean m_f = sum_f / (count_f * comp_div).
 // mode 0: out[slot] = sum_f sum_f / (sum_f count_f * comp_div) (mean over every point of the batch);
@@ -33,7 +19,7 @@ __kernel void skirt_geom_reduce(__global const float* partial, const uint groups
   for (uint f = 0; f < frames; ++f) {
     float s = 0.f;
     for (uint g = lid; g < groups; g += GEOM_RWG) s += partial[f * groups + g];
-    const float sum_f = geom_rwg_sum(scratch, s);
+    const float sum_f = skirt_group_sum(scratch, s);
     const float n_f = flat_count > 0 ? (float)flat_count : (float)counts[f];
     const float m_f = sum_f / (n_f * comp_div);
     total += sum_f;
@@ -53,13 +39,13 @@ __kernel void skirt_geom_frame_moments(__global const float* x, __global const i
   __global const float* xf = x + (size_t)f * pad;
   float s = 0.f;
   for (uint i = lid; i < n; i += GEOM_RWG) s += xf[i];
-  const float mean = geom_rwg_sum(scratch, s) / (float)max(n, 1u);
+  const float mean = skirt_group_sum(scratch, s) / (float)max(n, 1u);
   float q = 0.f;
   for (uint i = lid; i < n; i += GEOM_RWG) {
     const float e = xf[i] - mean;
     q += e * e;
   }
-  const float var = geom_rwg_sum(scratch, q) / (float)max(n, 1u);
+  const float var = skirt_group_sum(scratch, q) / (float)max(n, 1u);
   if (lid == 0) {
     frame_stats[2 * f] = mean;
     frame_stats[2 * f + 1] = var;

@@ -353,6 +353,19 @@ inline float8 knn_search(float3 q, __global const float* p, __global const int* 
 #endif
 }
 
+// The nearest grid point of v for frame f: writes its index within the frame (-1: none) and squared
+// distance to idx/d2[at].
+inline void knn_nearest_to(float3 v, uint f, __global const float* params, __global const int* cell_start,
+                           const uint ccap, __global const float* sorted_xyz, const uint spad,
+                           __global const int* sorted_id, const uint tpad, __global int* idx, __global float* d2,
+                           const uint at) {
+  int slot;
+  const float8 best =
+      knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
+  idx[at] = slot >= 0 ? sorted_id[f * tpad + slot] : -1;
+  d2[at] = best.s0;
+}
+
 // Nearest neighbour (K = 1): for query i of frame f, index (within the frame) and squared distance
 // of the closest grid point -> idx/d2[f*out_pad + i].
 __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uint qcs, __global const int* qcounts,
@@ -362,11 +375,7 @@ __kernel void skirt_knn_query(__global const float* q, const uint qfs, const uin
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= (uint)qcounts[f]) return;
   const float3 v = (float3)(q[f * qfs + i], q[f * qfs + qcs + i], q[f * qfs + 2 * qcs + i]);
-  int slot;
-  const float8 best =
-      knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
-  idx[f * out_pad + i] = slot >= 0 ? sorted_id[f * tpad + slot] : -1;
-  d2[f * out_pad + i] = best.s0;
+  knn_nearest_to(v, f, params, cell_start, ccap, sorted_xyz, spad, sorted_id, tpad, idx, d2, f * out_pad + i);
 }
 
 // Nearest neighbour of another grid's points, visited in that grid's cell order (coherent memory
@@ -380,12 +389,8 @@ __kernel void skirt_knn_query_sorted(__global const float* qxyz, const uint qspa
   if (k >= (uint)qcounts[f]) return;
   __global const float* qx = qxyz + f * 3 * qspad;
   const float3 v = (float3)(qx[k], qx[qspad + k], qx[2 * qspad + k]);
-  int slot;
-  const float8 best =
-      knn_search(v, params + f * 8, cell_start + f * (ccap + 1), sorted_xyz + f * 3 * spad, spad, &slot);
-  const int i = qid[f * qpad + k];
-  idx[f * out_pad + i] = slot >= 0 ? sorted_id[f * tpad + slot] : -1;
-  d2[f * out_pad + i] = best.s0;
+  const uint i = (uint)qid[f * qpad + k];
+  knn_nearest_to(v, f, params, cell_start, ccap, sorted_xyz, spad, sorted_id, tpad, idx, d2, f * out_pad + i);
 }
 
 // kNN radius (compile with KNN_K = 5 for the reference; 2 <= KNN_K <= 8): the mean Euclidean distance

@@ -45,6 +45,17 @@ __kernel void skirt_nn_bn_partial(__global const float* x, uint x_off, uint bstr
   part[((size_t)c * P + p) * 2 + 1] = s2 + skirt_nn_hsum16(v2);
 }
 
+// The two sums of channel c over its P partial pairs part[(c*P + p)*2 + {0, 1}], in a fixed order.
+inline void bn_sum_partials(__global const float* part, uint c, uint P, float* s1, float* s2) {
+  float a = 0.f, b = 0.f;
+  for (uint p = 0; p < P; ++p) {
+    a += part[(c * P + p) * 2];
+    b += part[(c * P + p) * 2 + 1];
+  }
+  *s1 = a;
+  *s2 = b;
+}
+
 // stats[c] = mean (bias included), stats[C + c] = 1/sqrt(biased var + eps) from the partial sums.
 // With update != 0, running[rm + c] and running[rv + c] move by `momentum` (unbiased variance).
 __kernel void skirt_nn_bn_stats(__global const float* x, uint x_off, uint cstride, uint L, uint B, uint C, uint P,
@@ -53,11 +64,8 @@ __kernel void skirt_nn_bn_stats(__global const float* x, uint x_off, uint cstrid
                                 float momentum, float eps) {
   uint c = get_global_id(0);
   if (c >= C) return;
-  float s1 = 0.f, s2 = 0.f;
-  for (uint p = 0; p < P; ++p) {
-    s1 += part[(c * P + p) * 2];
-    s2 += part[(c * P + p) * 2 + 1];
-  }
+  float s1, s2;
+  bn_sum_partials(part, c, P, &s1, &s2);
   float cnt = (float)L * (float)B;
   float dm = s1 / cnt;
   float var = fmax(s2 / cnt - dm * dm, 0.f);
@@ -156,11 +164,8 @@ __kernel void skirt_nn_bn_grad_stats(uint C, uint P, __global const float* part,
                                      __global const float* stats, uint b_off, int bias_grad) {
   uint c = get_global_id(0);
   if (c >= C) return;
-  float s1 = 0.f, s2 = 0.f;
-  for (uint p = 0; p < P; ++p) {
-    s1 += part[(c * P + p) * 2];
-    s2 += part[(c * P + p) * 2 + 1];
-  }
+  float s1, s2;
+  bn_sum_partials(part, c, P, &s1, &s2);
   red[c] = s1;
   red[C + c] = s2;
   if (affine) {

@@ -11,11 +11,6 @@ __kernel void skirt_nn_map_bias_grad(__global const float* dy, uint dy_off, uint
     __global const float* d = dy + dy_off + (size_t)b * dy_bs + (size_t)c * hw;
     for (uint i = i0; i < i1; ++i) s += d[i];
   }
-  scratch[lid] = s;
-  barrier(CLK_LOCAL_MEM_FENCE);
-  for (uint h = ls / 2; h > 0; h >>= 1) {
-    if (lid < h) scratch[lid] += scratch[lid + h];
-    barrier(CLK_LOCAL_MEM_FENCE);
-  }
-  if (lid == 0) grad[g_off + c] += scratch[0];
+  const float total = skirt_group_sum(scratch, s);
+  if (lid == 0) grad[g_off + c] += total;
 }

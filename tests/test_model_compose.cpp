@@ -333,7 +333,6 @@ TEST(Reproj, StageLossIsZeroAtBodyWeights) {
     nn::PointView normal() const override { return nh; }
     bool predicts_weights() const override { return true; }
     nn::PointView weights() const override { return w; }
-    size_t ld() const override { return r.ld; }
   };
   auto net = std::make_unique<FixedOutputs>();
   net->r = {r.mem(), 0, 3, ld, ld};

@@ -32,7 +32,7 @@ namespace detail {
 
 TermLaunch::TermLaunch(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& iterated, float comp_div,
                        Grad grad, const char* what)
-    : rt_(rt), ws_(ws), out_(out), batch_(iterated), comp_div_(comp_div) {
+    : rt_(rt), ws_(ws), out_(out), batch_(iterated), comp_div_(comp_div), grad_(grad.buf) {
   require(out.slot >= 0 && out.slot < ws.slots(), ErrorCode::kInvalidArgument,
           std::string(what) + ": slot " + std::to_string(out.slot) + " outside the workspace's " +
               std::to_string(ws.slots()) + " slots");
@@ -86,13 +86,9 @@ void loss_s2m(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBat
   if (grad_pred.buf) validate_field(pred, *grad_pred.buf, 3, "loss_s2m: grad_pred");
   TermLaunch t(rt, ws, out, scan, 1.f, grad_pred, "loss_s2m");
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_s2m");
-  set_args(k, scan.xyz, scan.frame_stride(), scan.channel_stride(), scan.counts_dev, static_cast<cl_uint>(scan.pad),
-           pred.xyz, pred.frame_stride(), pred.channel_stride(), pred.counts_dev, nn_scan_to_pred,
-           scan_weight ? *scan_weight : ws.dummy(), static_cast<cl_int>(scan_weight != nullptr),
-           grad_pred.buf ? *grad_pred.buf : ws.dummy(), static_cast<cl_int>(grad_pred.buf != nullptr),
-           static_cast<cl_float>(t.gscale()), static_cast<cl_int>(t.gs_per_frame()), t.partial(),
-           LocalMem{kLossWg * sizeof(float)});
-  t.run(k);
+  t.run(k, scan_weight, scan.xyz, scan.frame_stride(), scan.channel_stride(), scan.counts_dev,
+        static_cast<cl_uint>(scan.pad), pred.xyz, pred.frame_stride(), pred.channel_stride(), pred.counts_dev,
+        nn_scan_to_pred);
 }
 
 void loss_m2s_plane(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& pred, const PointBatch& scan,
@@ -107,13 +103,9 @@ void loss_m2s_plane(Runtime& rt, LossWorkspace& ws, const TermOut& out, const Po
   if (grad_pred.buf) validate_field(pred, *grad_pred.buf, 3, "loss_m2s_plane: grad_pred");
   TermLaunch t(rt, ws, out, pred, 1.f, grad_pred, "loss_m2s_plane");
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_m2s_plane");
-  set_args(k, pred.xyz, pred.frame_stride(), pred.channel_stride(), pred.counts_dev, static_cast<cl_uint>(pred.pad),
-           scan.xyz, scan_normals, scan.frame_stride(), scan.channel_stride(), scan.counts_dev, nn_pred_to_scan,
-           pred_weight ? *pred_weight : ws.dummy(), static_cast<cl_int>(pred_weight != nullptr),
-           grad_pred.buf ? *grad_pred.buf : ws.dummy(), static_cast<cl_int>(grad_pred.buf != nullptr),
-           static_cast<cl_float>(t.gscale()), static_cast<cl_int>(t.gs_per_frame()), t.partial(),
-           LocalMem{kLossWg * sizeof(float)});
-  t.run(k);
+  t.run(k, pred_weight, pred.xyz, pred.frame_stride(), pred.channel_stride(), pred.counts_dev,
+        static_cast<cl_uint>(pred.pad), scan.xyz, scan_normals, scan.frame_stride(), scan.channel_stride(),
+        scan.counts_dev, nn_pred_to_scan);
 }
 
 void loss_normal_l1(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& pred,
@@ -129,13 +121,9 @@ void loss_normal_l1(Runtime& rt, LossWorkspace& ws, const TermOut& out, const Po
   if (grad_normals.buf) validate_field(pred, *grad_normals.buf, 3, "loss_normal_l1: grad_normals");
   TermLaunch t(rt, ws, out, pred, 3.f, grad_normals, "loss_normal_l1");
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_normal_l1");
-  set_args(k, pred_normals, pred.frame_stride(), pred.channel_stride(), pred.counts_dev, static_cast<cl_uint>(pred.pad),
-           scan_normals, scan.frame_stride(), scan.channel_stride(), scan.counts_dev, nn_pred_to_scan,
-           pred_weight ? *pred_weight : ws.dummy(), static_cast<cl_int>(pred_weight != nullptr),
-           grad_normals.buf ? *grad_normals.buf : ws.dummy(), static_cast<cl_int>(grad_normals.buf != nullptr),
-           static_cast<cl_float>(t.gscale()), static_cast<cl_int>(t.gs_per_frame()), t.partial(),
-           LocalMem{kLossWg * sizeof(float)});
-  t.run(k);
+  t.run(k, pred_weight, pred_normals, pred.frame_stride(), pred.channel_stride(), pred.counts_dev,
+        static_cast<cl_uint>(pred.pad), scan_normals, scan.frame_stride(), scan.channel_stride(), scan.counts_dev,
+        nn_pred_to_scan);
 }
 
 void loss_mean_square(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& layout, const Buffer& x,
@@ -147,12 +135,8 @@ void loss_mean_square(Runtime& rt, LossWorkspace& ws, const TermOut& out, const 
   if (grad_x.buf) validate_field(layout, *grad_x.buf, channels, "loss_mean_square: grad_x");
   TermLaunch t(rt, ws, out, layout, per_component ? static_cast<float>(channels) : 1.f, grad_x, "loss_mean_square");
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_sq");
-  set_args(k, x, layout.frame_stride(channels), layout.channel_stride(channels), static_cast<cl_int>(channels),
-           layout.counts_dev, static_cast<cl_uint>(layout.pad), weight ? *weight : ws.dummy(),
-           static_cast<cl_int>(weight != nullptr), grad_x.buf ? *grad_x.buf : ws.dummy(),
-           static_cast<cl_int>(grad_x.buf != nullptr), static_cast<cl_float>(t.gscale()),
-           static_cast<cl_int>(t.gs_per_frame()), t.partial(), LocalMem{kLossWg * sizeof(float)});
-  t.run(k);
+  t.run(k, weight, x, layout.frame_stride(channels), layout.channel_stride(channels), static_cast<cl_int>(channels),
+        layout.counts_dev, static_cast<cl_uint>(layout.pad));
 }
 
 void loss_mean_abs(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& layout, const Buffer& a,
@@ -165,12 +149,8 @@ void loss_mean_abs(Runtime& rt, LossWorkspace& ws, const TermOut& out, const Poi
   if (grad_a.buf) validate_field(layout, *grad_a.buf, channels, "loss_mean_abs: grad_a");
   TermLaunch t(rt, ws, out, layout, static_cast<float>(channels), grad_a, "loss_mean_abs");
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_l1");
-  set_args(k, a, b, layout.frame_stride(channels), layout.channel_stride(channels), static_cast<cl_int>(channels),
-           layout.counts_dev, static_cast<cl_uint>(layout.pad), weight ? *weight : ws.dummy(),
-           static_cast<cl_int>(weight != nullptr), grad_a.buf ? *grad_a.buf : ws.dummy(),
-           static_cast<cl_int>(grad_a.buf != nullptr), static_cast<cl_float>(t.gscale()),
-           static_cast<cl_int>(t.gs_per_frame()), t.partial(), LocalMem{kLossWg * sizeof(float)});
-  t.run(k);
+  t.run(k, weight, a, b, layout.frame_stride(channels), layout.channel_stride(channels), static_cast<cl_int>(channels),
+        layout.counts_dev, static_cast<cl_uint>(layout.pad));
 }
 
 void loss_latent_l2(Runtime& rt, LossWorkspace& ws, int slot, const Buffer& z, size_t n, Grad grad_z) {

@@ -213,11 +213,7 @@ void Animator::bind_queries(bool own) {
       coarse_->store().set_state(rt_, av.coarse_state);
     }
     coarse_->bind(rt_, q, 1);
-    coarse_->forward(rt_, false);
-    const auto r = nn::download(rt_, coarse_->coord());  // [3][Q], as the trainer computes them
-    std::vector<float> base(3 * static_cast<size_t>(q.Q));
-    for (size_t i = 0; i < base.size(); ++i) base[i] = q.bhat[i] + cfg.transf_scaling * r[i];
-    bufs_->base = Buffer::from(rt_, base);
+    bufs_->base = Buffer::from(rt_, coarse_->canonical_points(rt_, q, cfg.transf_scaling));  // as the trainer's
   }
   // The field at the base points, where the weights are the field's or the LBS network's prior.
   const bool need_field = cfg.lbs_weights == LbsWeights::kField || net_->needs_lbs_prior();

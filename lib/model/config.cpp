@@ -118,6 +118,7 @@ const std::vector<NumKey<G>> kFieldKeys = {
     float_key<G>("z_extent", &G::z_extent, 1e-3, 100.0),
     // Absent from avatars and checkpoints written before the key: the old fixed fidelity (blend 0).
     float_key<G>("blend", &G::blend, 0.0, 1.0, true),
+    float_key<G>("anchor", &G::anchor, 0.0, 1.0, true),
 };
 
 // Calls f(section name, its keys, the struct holding them) for every numeric section ("" = top level).

@@ -60,6 +60,10 @@ struct FieldSettings {  // the grid: x, y in [-xy_extent, xy_extent] at res_xy v
   // to its fidelity). 0: the fixed fidelity 0.1 of avatars written before this key (4.7 cm on the
   // reference grid, 9.3 cm on the quick preset's, which blends the trouser legs).
   float blend = 0.f;
+  // Voxels outside the body at most this far from its surface (metres) keep the nearest-surface weights
+  // (the body's own), so a tight garment follows its limb while a loose one blends; 0: only the inside
+  // is pinned, as the reference's field.
+  float anchor = 0.f;
 };
 
 struct ModelConfig {

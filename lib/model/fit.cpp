@@ -125,10 +125,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
     const auto p = cn.store().get(rt);
     out.z_coarse.assign(p.begin() + off, p.begin() + off + n);
     cn.bind(rt, qf, 1);
-    cn.forward(rt, false);
-    const auto r = nn::download(rt, cn.coord());  // [3][Qf]
-    out.coarse_points.resize(3 * static_cast<size_t>(qf.Q));
-    for (size_t i = 0; i < out.coarse_points.size(); ++i) out.coarse_points[i] = qf.bhat[i] + cfg.transf_scaling * r[i];
+    out.coarse_points = cn.canonical_points(rt, qf, cfg.transf_scaling);
   }
   Buffer base = out.coarse_points.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, out.coarse_points);
   const bool need_field = cfg.needs_field();

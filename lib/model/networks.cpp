@@ -68,6 +68,15 @@ void CoarseNet::backward(Runtime& rt, const PointView& dr, const PointView& dn) 
   nn::bias_grad(rt, dec_->input_grad().rows(pe_rows_ + 3, code_dim_), store_.grads(), code_off_);
 }
 
+std::vector<float> CoarseNet::canonical_points(Runtime& rt, const QueryData& q, float transf_scaling) {
+  forward(rt, false);
+  const auto r = nn::download(rt, coord());  // [3][Q]
+  require(r.size() == q.bhat.size(), ErrorCode::kInternal, "CoarseNet::canonical_points: bind q for one frame first");
+  std::vector<float> x(r.size());
+  for (size_t i = 0; i < x.size(); ++i) x[i] = q.bhat[i] + transf_scaling * r[i];
+  return x;
+}
+
 // ---- FineNet -----------------------------------------------------------------------------------
 
 FineNet::FineNet(const ModelConfig& cfg, int joints)

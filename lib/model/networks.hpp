@@ -10,6 +10,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "model/config.hpp"
 #include "model/subject.hpp"
@@ -37,11 +38,13 @@ class CoarseNet {
   nn::PointView coord() const { return dec_->coord(); }
   nn::PointView normal() const { return dec_->normal(); }
   void backward(Runtime& rt, const nn::PointView& dr, const nn::PointView& dn);
+  // The canonical coarse points x = b-hat + transf_scaling * r [3][Q] of the code now in the store, at
+  // the query set q this network is bound to for one frame (the base points of the fine stage).
+  std::vector<float> canonical_points(Runtime& rt, const QueryData& q, float transf_scaling);
   nn::ParameterStore& store() { return store_; }
   const nn::ParameterStore& store() const { return store_; }
   size_t code_offset() const { return code_off_; }
   size_t code_size() const { return code_dim_; }
-  size_t ld() const { return dec_->coord().ld; }
   size_t decoder_flops_per_point() const { return dec_->gemm_flops_per_point(); }
 
  private:
@@ -81,7 +84,6 @@ class FineNet {
   const nn::ParameterStore& store() const { return store_; }
   size_t code_offset() const { return z_off_; }
   size_t code_size() const { return z_count_; }
-  size_t ld() const { return dec_->coord().ld; }
   int frames() const { return frames_; }
   // Forward FLOPs of the bound batch (UNet) and per point (decoder, LBS network), for benchmarks.
   size_t unet_flops() const { return unet_->flops(); }

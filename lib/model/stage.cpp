@@ -105,7 +105,7 @@ void Stage::load(Runtime& rt, const FrameStore& st, const std::vector<int>& idx)
   }
   // One gather launch per field for the whole batch (batch_idx_dev_ shared by them).
   if (!batch_idx_dev_) batch_idx_dev_ = Buffer(rt, static_cast<size_t>(frames_) * sizeof(int));
-  batch_idx_dev_.write(rt, idx.data(), idx.size() * sizeof(int));
+  batch_idx_upload_.write(rt, batch_idx_dev_, idx.data(), idx.size() * sizeof(int));
   const size_t J12 = static_cast<size_t>(joints_) * kAffineFloats, Q3 = 3 * Q, S3 = 3 * static_cast<size_t>(st.spad);
   gather_blocks(rt, st.posed.A, transforms_, {0, J12, 0, J12, J12}, idx, batch_idx_dev_);
   gather_blocks(rt, b_all, posed_body_, {0, Q3, 0, Q3, Q3}, idx, batch_idx_dev_);
@@ -117,7 +117,7 @@ void Stage::load(Runtime& rt, const FrameStore& st, const std::vector<int>& idx)
     gather_blocks(rt, st.posed.posmaps, in.mem, {0, 3 * RR, in.off, in.bs, 3 * RR}, idx, batch_idx_dev_);
   }
   for (int f = 0; f < frames_; ++f) scan_.counts[f] = st.counts[static_cast<size_t>(idx[f])];
-  scan_.counts_dev.write(rt, scan_.counts.data(), scan_.counts.size() * sizeof(int));
+  scan_counts_upload_.write(rt, scan_.counts_dev, scan_.counts.data(), scan_.counts.size() * sizeof(int));
 }
 
 void Stage::load_poses(Runtime& rt, const PosedFrames& posed, int first, int count) {

@@ -89,6 +89,7 @@ class Stage {
   // The loaded batch: joint transforms [F][J][12], posed bodies and per-frame b-hat [F][3][Q], the
   // L_LBS target in geometry layout, the frame indices (load's gathers).
   Buffer transforms_, posed_body_, frame_bhat_, w_target_geo_, batch_idx_dev_;
+  StagedWrite batch_idx_upload_, scan_counts_upload_;  // load's two uploads, without a host sync each
   geometry::PointBatch pred_, scan_;
   // Composition outputs in geometry layout: normals, displacement, L_reproj residual, blended weights.
   Buffer pred_normals_, displacement_, residual_, w_geo_, scan_normals_;

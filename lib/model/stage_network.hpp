@@ -27,7 +27,6 @@ class StageNetwork {
   virtual bool has_unet_input() const { return false; }
   // The posmap input; only where has_unet_input().
   virtual nn::MapView unet_input() const { fail(ErrorCode::kInternal, "StageNetwork: no posmap input"); }
-  virtual size_t ld() const = 0;
 };
 
 // The coarse network (no weights, no posmap input).
@@ -40,7 +39,6 @@ class CoarseStageNetwork : public StageNetwork {
   }
   nn::PointView coord() const override { return net_.coord(); }
   nn::PointView normal() const override { return net_.normal(); }
-  size_t ld() const override { return net_.ld(); }
 
  private:
   Runtime& rt_;
@@ -61,7 +59,6 @@ class FineStageNetwork : public StageNetwork {
   nn::PointView weights() const override { return net_.weights(); }
   bool has_unet_input() const override { return true; }
   nn::MapView unet_input() const override { return net_.unet_input(); }
-  size_t ld() const override { return net_.ld(); }
 
  protected:
   Runtime& rt_;

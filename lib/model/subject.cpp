@@ -89,6 +89,7 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
     const float L = cfg.field.blend, a = 1.008f * h * h;
     fc.smoother.fidelity = std::min(0.999f, a / (L * L + a));
   }
+  fc.smoother.anchor_distance = cfg.field.anchor;
   return field::LbsField::build(rt, body, fc);
 }
 

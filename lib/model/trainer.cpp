@@ -405,11 +405,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
     cn.bind(rt, qf, 1);
     for (int k = n_out - 1; k >= 0; --k) {  // ends with outfit 0's code in the store
       if (n_out > 1) bank.load_code(rt, k);
-      cn.forward(rt, false);
-      const auto r = nn::download(rt, cn.coord());  // [3][Qf]
-      auto& cp = outfits[k].coarse_points;
-      cp.resize(3 * static_cast<size_t>(qf.Q));
-      for (size_t i = 0; i < cp.size(); ++i) cp[i] = qf.bhat[i] + cfg.transf_scaling * r[i];
+      outfits[k].coarse_points = cn.canonical_points(rt, qf, cfg.transf_scaling);
       const auto p = cn.store().get(rt);
       outfits[k].z_coarse.assign(p.begin() + cn.code_offset(), p.begin() + cn.code_offset() + cn.code_size());
     }

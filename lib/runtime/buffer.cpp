@@ -114,4 +114,26 @@ std::vector<float> Buffer::to_vector(Runtime& rt) const {
   return v;
 }
 
+StagedWrite::~StagedWrite() {
+  if (done_) {
+    clWaitForEvents(1, &done_);
+    clReleaseEvent(done_);
+  }
+}
+
+void StagedWrite::write(Runtime& rt, Buffer& dst, const void* src, size_t bytes) {
+  require(bytes <= dst.bytes(), ErrorCode::kInvalidSize, "StagedWrite: past the end of the buffer");
+  if (done_) {
+    const cl_int wait = clWaitForEvents(1, &done_);
+    clReleaseEvent(done_);
+    done_ = nullptr;
+    cl_check(wait, "clWaitForEvents (staged write)");
+  }
+  if (bytes == 0) return;
+  const auto* p = static_cast<const unsigned char*>(src);
+  host_.assign(p, p + bytes);
+  cl_check(clEnqueueWriteBuffer(rt.queue(), dst.mem(), CL_FALSE, 0, bytes, host_.data(), 0, nullptr, &done_),
+           "clEnqueueWriteBuffer (staged)");
+}
+
 }  // namespace skirt

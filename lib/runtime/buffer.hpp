@@ -1,4 +1,5 @@
-// buffer.hpp: Buffer, a move-only RAII owner of a cl_mem, with blocking host<->device copies.
+// buffer.hpp: Buffer, a move-only RAII owner of a cl_mem, with blocking host<->device copies, and
+// StagedWrite, small uploads without a host sync.
 #pragma once
 
 #include <cstddef>
@@ -41,6 +42,22 @@ class Buffer {
  private:
   cl_mem mem_ = nullptr;
   size_t bytes_ = 0;
+};
+
+// Small per-step uploads (a batch's frame indices) without a host sync: write() keeps its own copy of
+// the bytes and enqueues a non-blocking write from it, after waiting for its previous write to finish
+// (long done in practice: a step reads its losses back), so the copy is never changed under the queue.
+class StagedWrite {
+ public:
+  StagedWrite() = default;
+  ~StagedWrite();
+  StagedWrite(const StagedWrite&) = delete;
+  StagedWrite& operator=(const StagedWrite&) = delete;
+  void write(Runtime& rt, Buffer& dst, const void* src, size_t bytes);
+
+ private:
+  std::vector<unsigned char> host_;
+  cl_event done_ = nullptr;
 };
 
 // The size in bytes of an OpenCL buffer (CL_MEM_SIZE).
