@@ -9,6 +9,12 @@
 // over the wall time: where other jobs keep the cores busy, the rate per CPU-second compares paths
 // that got different shares of them (driver threads that spin while waiting count against it).
 //
+// The skinny shapes (n = 3 and 22 outputs, shapes 4 and 5) are bound by reading A once, not by FLOPs:
+// counter GB/s is every GEMM's operand traffic 4 (mk + kn + mn) bytes per second, and two yardsticks read
+// the same A: BM_StreamProbe, skirt's sum-of-slices kernel over it (k slices of m floats: the layout of
+// column-major A; reads mk floats and writes m, nothing else), and BM_HostRead, 1 or 2 host threads
+// summing the same floats. Skinny GB/s over theirs is the fraction of the memory-bandwidth bound reached.
+//
 // OpenBLAS reads OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE when it loads; this machine sets them to values
 // that halve its speed (stack.md pitfall 6), so main() re-executes the binary with both unset.
 #include <benchmark/benchmark.h>
@@ -20,6 +26,8 @@
 #include <ctime>
 #include <memory>
 #include <random>
+#include <thread>
+#include <vector>
 
 #ifdef SKIRT_HAVE_OPENBLAS
 #include <cblas.h>
@@ -28,6 +36,7 @@ extern "C" void openblas_set_num_threads(int);
 
 #include "runtime/buffer.hpp"
 #include "runtime/gemm.hpp"
+#include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 #include "runtime/tuning.hpp"
 
@@ -45,8 +54,8 @@ struct Shape {
 const Shape kShapes[] = {
     {50048, 256, 256}, {50048, 133, 256},     {50048, 389, 256}, {50048, 90, 256},  {50048, 256, 3},   {50048, 256, 22},
     {50000, 256, 256}, {4 * 47911, 256, 256}, {50048, 64, 256},  {50048, 144, 256}, {16384, 512, 512}, {4096, 512, 64},
-    {65536, 576, 32},  {256, 191744, 256},    {256, 1152, 128},  {1024, 64, 64},    {128, 32, 32},
-    {65536, 72, 16},   {65536, 16, 72},      {16384, 144, 4}, {16384, 4, 144}, {4096, 288, 8}, {4096, 8, 288}};
+    {65536, 576, 32},  {256, 191744, 256},    {256, 1152, 128},  {1024, 64, 64},    {128, 32, 32},     {65536, 72, 16},
+    {65536, 16, 72},   {16384, 144, 4},       {16384, 4, 144},   {4096, 288, 8},    {4096, 8, 288}};
 
 Runtime& rt() {
   static std::unique_ptr<Runtime> r = [] {
@@ -94,7 +103,56 @@ void set_flops(benchmark::State& st, const Shape& s, const CpuClock& clock) {
   st.counters["GFLOP/s"] = benchmark::Counter(gflop, benchmark::Counter::kIsIterationInvariantRate);
   st.counters["GFLOP/cpu-s"] = cpu > 0 ? gflop * double(st.iterations()) / cpu : 0.0;
   st.counters["busy_cores"] = wall > 0 ? cpu / wall : 0.0;
+  st.counters["GB/s"] = benchmark::Counter(4e-9 * double(s.m * s.k + s.k * s.n + s.m * s.n),
+                                           benchmark::Counter::kIsIterationInvariantRate);
   st.counters["M"] = s.m, st.counters["K"] = s.k, st.counters["N"] = s.n;
+}
+
+// Reading A of shape m x k once (the skinny shapes' bound); counter GB/s counts the bytes read and written.
+void set_bandwidth(benchmark::State& st, const Shape& s, double bytes) {
+  st.counters["GB/s"] = benchmark::Counter(bytes * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  st.counters["M"] = s.m, st.counters["K"] = s.k, st.counters["N"] = s.n;
+}
+
+void BM_StreamProbe(benchmark::State& st) {
+  const Shape s = kShapes[st.range(0)];
+  Buffer a = Buffer::from(rt(), rnd(s.m * s.k, 1)), out(rt(), s.m * 4);
+  cl_kernel k = rt().kernel("util", "skirt_util_sum_slices");
+  set_args(k, a, static_cast<cl_uint>(s.k), static_cast<cl_uint>(s.m), 1u, 1.f, 0.f, out, 0u, static_cast<cl_uint>(s.m),
+           0);
+  auto call = [&] {
+    launch2d(rt(), k, s.m, 1, 64, 1);
+    rt().finish();
+  };
+  call();
+  for (auto _ : st) call();
+  set_bandwidth(st, s, 4.0 * double(s.m * s.k + s.m));
+}
+
+void BM_HostRead(benchmark::State& st) {
+  const Shape s = kShapes[st.range(0)];
+  const int threads = static_cast<int>(st.range(1));
+  const std::vector<float> a = rnd(s.m * s.k, 1);
+  std::vector<double> part(threads);
+  for (auto _ : st) {
+    std::vector<std::thread> pool;
+    const size_t n = a.size(), chunk = (n + threads - 1) / threads;
+    for (int t = 0; t < threads; ++t)
+      pool.emplace_back([&, t] {
+        float acc[16] = {};
+        const size_t lo = std::min(n, t * chunk), hi = std::min(n, lo + chunk);
+        size_t i = lo;
+        for (; i + 16 <= hi; i += 16)
+          for (int l = 0; l < 16; ++l) acc[l] += a[i + l];
+        for (; i < hi; ++i) acc[0] += a[i];
+        double sum = 0;
+        for (float v : acc) sum += v;
+        part[t] = sum;
+      });
+    for (auto& th : pool) th.join();
+    benchmark::DoNotOptimize(part.data());
+  }
+  set_bandwidth(st, s, 4.0 * double(s.m * s.k));
 }
 
 // skirt::gemm with the CPU kernel forced on (cpu = true) or off (CLBlast, defaults or tuned).
@@ -170,6 +228,9 @@ BENCHMARK_CAPTURE(BM_CLBlast, tuned, true)->Apply(shapes)->UseRealTime()->Unit(b
 BENCHMARK(BM_OpenBLAS)->Apply(shapes_threads)->UseRealTime()->Unit(benchmark::kMillisecond);
 #endif
 BENCHMARK(BM_Eigen)->Apply(shapes_threads)->UseRealTime()->Unit(benchmark::kMillisecond);
+// The skinny shapes' memory-bandwidth yardsticks (shapes 4 and 5: 50,048 x 256 -> 3 and -> 22).
+BENCHMARK(BM_StreamProbe)->Arg(4)->Arg(5)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HostRead)->Args({4, 1})->Args({4, 2})->UseRealTime()->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {
   if (std::getenv("OPENBLAS_CORETYPE") || std::getenv("OPENBLAS_L2_SIZE")) {
