@@ -35,10 +35,9 @@ skirt::model::ModelConfig config_from(const skirt_train_options* o) {
 void copy_poses(const skirt_avatar* a, const skirt_body* body, const float* poses, const float* trans, int32_t frames,
                 std::vector<float>& p, std::vector<float>& t) {
   const size_t J = body ? body->model.num_joints : a->own_body->num_joints;
-  need_finite(poses, size_t(frames) * J * 3, "poses", J * 3);
-  if (trans) need_finite(trans, size_t(frames) * 3, "trans", 3);
-  p.assign(poses, poses + size_t(frames) * J * 3);
-  if (trans) t.assign(trans, trans + size_t(frames) * 3);
+  skirt::body::PoseBatch pb = checked_pose_batch(poses, trans, frames, J);
+  p = std::move(pb.poses);
+  t = std::move(pb.trans);
 }
 
 // An evaluation's figures into the caller's skirt_metrics.
@@ -141,9 +140,7 @@ void evaluate_split(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,
 extern "C" {
 
 SKIRT_API void skirt_train_options_init(skirt_train_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
   o->resume = 1;
 }
 
@@ -241,9 +238,7 @@ SKIRT_API skirt_status skirt_avatar_animate_cl(skirt_context* ctx, skirt_avatar*
 }
 
 SKIRT_API void skirt_metrics_init(skirt_metrics* m) {
-  if (!m) return;
-  std::memset(m, 0, sizeof(*m));
-  m->struct_size = sizeof(*m);
+  if (!zero_init(m)) return;
 }
 
 SKIRT_API skirt_status skirt_metrics_compute(skirt_context* ctx, const float* pp, const float* pn, size_t np,
@@ -290,9 +285,7 @@ SKIRT_API skirt_status skirt_avatar_evaluate(skirt_context* ctx, skirt_avatar* a
 }
 
 SKIRT_API void skirt_upsample_options_init(skirt_upsample_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
   const skirt::model::UpsampleOptions d;
   o->loops = d.loops;
   o->samples = d.samples;
@@ -336,9 +329,7 @@ SKIRT_API skirt_status skirt_avatar_animate_upsampled(skirt_context* ctx, skirt_
 }
 
 SKIRT_API void skirt_evaluate_options_init(skirt_evaluate_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
 }
 
 SKIRT_API skirt_status skirt_avatar_evaluate_ex(skirt_context* ctx, skirt_avatar* a, const skirt_body* body,

@@ -16,9 +16,7 @@ using skirt::ErrorCode;
 extern "C" {
 
 SKIRT_API void skirt_procedural_options_init(skirt_procedural_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
   o->height = 1.70f, o->girth = 1.f, o->hips = 1.f, o->target_vertices = 7000;
 }
 
@@ -78,12 +76,7 @@ SKIRT_API skirt_status skirt_body_pose(skirt_context* ctx, const skirt_body* bod
     if (frames <= 0) skirt::fail(ErrorCode::kInvalidSize, "frames must be > 0");
     const auto& m = body->model;
     need_capacity(capacity, size_t(frames) * m.num_vertices * 3, "skirt_body_pose: vertices buffer holds");
-    need_finite(poses, size_t(frames) * m.num_joints * 3, "poses", size_t(m.num_joints) * 3);
-    if (trans) need_finite(trans, size_t(frames) * 3, "trans", 3);
-    skirt::body::PoseBatch pb;
-    pb.frames = frames;
-    pb.poses.assign(poses, poses + size_t(frames) * m.num_joints * 3);
-    if (trans) pb.trans.assign(trans, trans + size_t(frames) * 3);
+    const skirt::body::PoseBatch pb = checked_pose_batch(poses, trans, frames, m.num_joints);
     skirt::body::BodyPoser poser(*ctx->rt, m);
     const auto out = poser.pose_to_host(pb);
     std::memcpy(vertices, out.vertices.data(), out.vertices.size() * sizeof(float));
@@ -101,12 +94,7 @@ SKIRT_API skirt_status skirt_body_posmap(skirt_context* ctx, const skirt_body* b
       skirt::fail(ErrorCode::kInvalidArgument, "resolution must be in [8, 2048]");
     need_capacity(capacity, size_t(resolution) * resolution * 3, "skirt_body_posmap: out buffer holds");
     const auto& m = body->model;
-    need_finite(pose, size_t(m.num_joints) * 3, "pose");
-    if (trans) need_finite(trans, 3, "trans");
-    skirt::body::PoseBatch pb;
-    pb.frames = 1;
-    pb.poses.assign(pose, pose + size_t(m.num_joints) * 3);
-    if (trans) pb.trans.assign(trans, trans + 3);
+    const skirt::body::PoseBatch pb = checked_pose_batch(pose, trans, 1, m.num_joints, "pose");
     const auto posed = skirt::body::pose_cpu(m, pb);
     const auto raster = skirt::body::rasterize_uv_cpu(m, resolution);
     const auto pm = skirt::body::posmap_cpu(m, raster, posed.vertices.data());

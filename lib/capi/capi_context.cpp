@@ -71,9 +71,7 @@ void check_gemm_shape(const skirt::Runtime& rt, uint64_t m, uint64_t n, uint64_t
 extern "C" {
 
 SKIRT_API void skirt_context_options_init(skirt_context_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
   o->platform_index = -1;
   o->device_index = -1;
   o->device_type = SKIRT_DEVICE_ANY;
@@ -184,9 +182,7 @@ SKIRT_API skirt_status skirt_context_warmup(skirt_context* ctx) {
 }
 
 SKIRT_API void skirt_gemm_report_init(skirt_gemm_report* r) {
-  if (!r) return;
-  std::memset(r, 0, sizeof(*r));
-  r->struct_size = sizeof(*r);
+  if (!zero_init(r)) return;
 }
 
 SKIRT_API skirt_status skirt_context_gemm_selftest(skirt_context* ctx, uint64_t m, uint64_t n, uint64_t k, int repeats,
@@ -210,9 +206,7 @@ SKIRT_API skirt_status skirt_context_gemm_selftest(skirt_context* ctx, uint64_t 
 }
 
 SKIRT_API void skirt_tune_options_init(skirt_tune_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
   o->fraction = 0.02;
   o->m = 4096, o->n = 256, o->k = 256;
 }

@@ -98,9 +98,7 @@ SKIRT_API const char* skirt_status_string(skirt_status s) {
 SKIRT_API const char* skirt_last_error(void) { return t_last_error.c_str(); }
 
 SKIRT_API void skirt_device_info_init(skirt_device_info* info) {
-  if (!info) return;
-  std::memset(info, 0, sizeof(*info));
-  info->struct_size = sizeof(*info);
+  if (!zero_init(info)) return;
   info->platform_index = info->device_index = -1;
 }
 

@@ -63,14 +63,8 @@ std::unique_ptr<skirt_dataset> load(const std::string& folder) {
     const int n = ds.num_frames(split);
     for (int i = 0; i < n; ++i) {
       auto f = skirt::synth::load_frame(ds, split, i);
-      skirt::model::CaptureFrame c;
-      c.name = f.name;
-      c.scan_points = std::move(f.points);
-      c.scan_normals = std::move(f.normals);
-      c.pose = std::move(f.poses);
-      c.trans = std::move(f.trans);
       if (cap.betas.empty()) cap.betas = f.betas;
-      cap.frames.push_back(std::move(c));
+      cap.frames.push_back(training_frame(std::move(f)));
     }
   }
   if (out->train.frames.empty()) skirt::fail(ErrorCode::kFormat, folder + ": the dataset has no train frames");
@@ -93,9 +87,7 @@ const skirt::model::CaptureFrame& frame_of(const skirt_dataset* d, const skirt_s
 extern "C" {
 
 SKIRT_API void skirt_synth_options_init(skirt_synth_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
   o->outfit = "long_dress";
   o->train_frames = 120;
   o->test_frames = 40;

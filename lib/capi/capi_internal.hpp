@@ -12,11 +12,13 @@
 
 #include "base/error.hpp"
 #include "body/body_model.hpp"
+#include "body/posing.hpp"
 #include "model/avatar.hpp"
 #include "model/capture.hpp"
 #include "model/trainer.hpp"
 #include "runtime/runtime.hpp"
 #include "skirt.h"
+#include "synth/dataset.hpp"
 
 namespace skirt::capi {
 // A process-wide serial number for handles, so caches never mistake a new handle at a reused address
@@ -90,6 +92,26 @@ skirt::model::Animator& animator_for(skirt_context* ctx, skirt_avatar* a, const 
 
 // Throws kInvalidSize when a caller's buffer of `capacity` elements is smaller than the `need` the call
 // writes; `what` names the call and the buffer with its verb ("skirt_dataset_scan: buffers hold").
+// A stored frame (scan and fitted body) as the trainer's and the fitter's input.
+inline skirt::model::CaptureFrame training_frame(skirt::synth::CaptureFrame&& f) {
+  skirt::model::CaptureFrame c;
+  c.name = std::move(f.name);
+  c.scan_points = std::move(f.points);
+  c.scan_normals = std::move(f.normals);
+  c.pose = std::move(f.poses);
+  c.trans = std::move(f.trans);
+  return c;
+}
+
+// The body of every skirt_*_init: zero the struct and set its size field; false for NULL (a no-op).
+template <class T>
+bool zero_init(T* o) {
+  if (!o) return false;
+  std::memset(o, 0, sizeof(*o));
+  o->struct_size = sizeof(*o);
+  return true;
+}
+
 inline void need_capacity(size_t capacity, size_t need, const char* what, const char* unit = "floats") {
   if (capacity < need)
     skirt::fail(skirt::ErrorCode::kInvalidSize, std::string(what) + " " + std::to_string(capacity) + " " + unit +
@@ -109,6 +131,20 @@ inline void need_finite(const float* p, size_t n, const char* what, size_t per =
       skirt::fail(skirt::ErrorCode::kInvalidValue, per ? std::string(what) + ": frame " + std::to_string(i / per) +
                                                              ", value " + std::to_string(i % per) + " is NaN/Inf"
                                                        : std::string(what) + "[" + std::to_string(i) + "] is NaN/Inf");
+}
+
+// A caller's poses (frames x joints x 3 axis-angles) and optional translations (frames x 3), checked
+// finite (the message names the first bad frame) and copied into a batch.
+inline skirt::body::PoseBatch checked_pose_batch(const float* poses, const float* trans, int32_t frames, size_t joints,
+                                                 const char* what = "poses") {
+  const size_t per = joints * 3, n = size_t(frames) * per;
+  need_finite(poses, n, what, per);
+  if (trans) need_finite(trans, size_t(frames) * 3, "trans", 3);
+  skirt::body::PoseBatch pb;
+  pb.frames = frames;
+  pb.poses.assign(poses, poses + n);
+  if (trans) pb.trans.assign(trans, trans + size_t(frames) * 3);
+  return pb;
 }
 
 // Throws kInvalidSize when a caller's point count is beyond any real cloud (so that 3 * n cannot wrap and

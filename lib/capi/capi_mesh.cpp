@@ -30,9 +30,7 @@ const skirt_mesh& live(const skirt_mesh* m) {
 extern "C" {
 
 SKIRT_API void skirt_mesh_options_init(skirt_mesh_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
   const skirt::mesh::PoissonConfig d;
   o->cell = d.cell;
   o->resolution = d.resolution;

@@ -132,9 +132,7 @@ SKIRT_API skirt_status skirt_avatar_select_outfit(skirt_avatar* a, const char* n
 }
 
 SKIRT_API void skirt_fit_options_init(skirt_fit_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
   const skirt::model::FitOptions d;
   o->coarse_steps = d.coarse_steps;
   o->fine_steps = d.fine_steps;
@@ -191,13 +189,8 @@ SKIRT_API skirt_status skirt_avatar_fit_files(skirt_context* ctx, skirt_avatar* 
     ff.name = scan_ply;
     ff.ply = scan_ply;
     ff.npz = pose_npz;
-    auto s = skirt::synth::read_frame_files(ff, info);
-    skirt::model::CaptureFrame f;
+    auto f = training_frame(skirt::synth::read_frame_files(ff, info));
     f.name = ff.name;
-    f.scan_points = std::move(s.points);
-    f.scan_normals = std::move(s.normals);
-    f.pose = std::move(s.poses);
-    f.trans = std::move(s.trans);
     fit_into(ctx, a, nullptr, f, o);
   });
 }

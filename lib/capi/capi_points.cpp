@@ -40,9 +40,7 @@ skirt::render::Image render(const float* pts, const float* nrm, size_t n, const 
 extern "C" {
 
 SKIRT_API void skirt_render_options_init(skirt_render_options* o) {
-  if (!o) return;
-  std::memset(o, 0, sizeof(*o));
-  o->struct_size = sizeof(*o);
+  if (!zero_init(o)) return;
   o->width = o->height = 512;
 }
 

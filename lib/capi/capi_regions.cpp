@@ -10,9 +10,7 @@ using skirt::ErrorCode;
 extern "C" {
 
 SKIRT_API void skirt_region_metrics_init(skirt_region_metrics* m) {
-  if (!m) return;
-  std::memset(m, 0, sizeof(*m));
-  m->struct_size = sizeof(*m);
+  if (!zero_init(m)) return;
 }
 
 SKIRT_API const char* skirt_region_name(int32_t region) {

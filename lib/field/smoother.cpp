@@ -197,22 +197,33 @@ inline float box_sum_dense(const GridSpec& g, const float* f, int x, int y, int 
 }
 }  // namespace
 
-float relax_pass_host(const GridSpec& g, int J, const std::vector<float>& w, const std::vector<float>& anchor,
-                      const std::vector<float>& keep, std::vector<float>& out) {
+namespace {
+// Calls fn(i, mean) for every element i = j * voxels + v of w (joint j, voxel v), mean being the mean of
+// the other 124 taps of v's 5x5x5 neighbourhood in joint j's field (replicate padding).
+template <class Fn>
+void for_each_mean124(const GridSpec& g, int J, const std::vector<float>& w, Fn&& fn) {
   const size_t nvox = g.voxels();
-  out.resize(w.size());
-  float maxd = 0.f;
   for (int j = 0; j < J; ++j) {
     const float* f = w.data() + j * nvox;
     for (int z = 0; z < g.n[2]; ++z)
       for (int y = 0; y < g.n[1]; ++y)
         for (int x = 0; x < g.n[0]; ++x) {
           const size_t v = g.index(x, y, z);
-          const float nw = keep[v] * ((box_sum_dense(g, f, x, y, z) - f[v]) * (1.f / 124.f)) + anchor[j * nvox + v];
-          out[j * nvox + v] = nw;
-          maxd = std::max(maxd, std::fabs(nw - f[v]));
+          fn(j * nvox + v, (box_sum_dense(g, f, x, y, z) - f[v]) * (1.f / 124.f));
         }
   }
+}
+}  // namespace
+
+float relax_pass_host(const GridSpec& g, int J, const std::vector<float>& w, const std::vector<float>& anchor,
+                      const std::vector<float>& keep, std::vector<float>& out) {
+  const size_t nvox = g.voxels();
+  out.resize(w.size());
+  float maxd = 0.f;
+  for_each_mean124(g, J, w, [&](size_t i, float mean) {
+    out[i] = keep[i % nvox] * mean + anchor[i];
+    maxd = std::max(maxd, std::fabs(out[i] - w[i]));
+  });
   return maxd;
 }
 
@@ -229,17 +240,8 @@ void project_host(const GridSpec& g, int J, std::vector<float>& w) {
 }
 
 std::vector<float> laplacian_host(const GridSpec& g, int J, const std::vector<float>& w) {
-  const size_t nvox = g.voxels();
   std::vector<float> lap(w.size());
-  for (int j = 0; j < J; ++j) {
-    const float* f = w.data() + j * nvox;
-    for (int z = 0; z < g.n[2]; ++z)
-      for (int y = 0; y < g.n[1]; ++y)
-        for (int x = 0; x < g.n[0]; ++x) {
-          const size_t v = g.index(x, y, z);
-          lap[j * nvox + v] = f[v] - (box_sum_dense(g, f, x, y, z) - f[v]) * (1.f / 124.f);
-        }
-  }
+  for_each_mean124(g, J, w, [&](size_t i, float mean) { lap[i] = w[i] - mean; });
   return lap;
 }
 

@@ -263,18 +263,23 @@ std::vector<unsigned char> write_zip(const std::vector<ZipEntry>& entries, bool 
     const bool utf8 = std::any_of(e.name.begin(), e.name.end(), [](char ch) { return (ch & 0x80) != 0; });
     const uint16_t flags = utf8 ? 0x0800 : 0;
     const uint16_t method = compress ? 8 : 0;
+    // The fields the local header and the central record share, from "version needed" to the extra
+    // field's length (zip64_extra: that length when the zip64 field is present).
+    auto put_common = [&](Builder& b, uint16_t zip64_extra) {
+      b.u16(needed);
+      b.u16(flags);
+      b.u16(method);
+      b.u16(0);
+      b.u16(kDosDate1980);
+      b.u32(crc);
+      b.u32(z64 ? k32 : static_cast<uint32_t>(csize));
+      b.u32(z64 ? k32 : static_cast<uint32_t>(usize));
+      b.u16(static_cast<uint16_t>(e.name.size()));
+      b.u16(z64 ? zip64_extra : 0);
+    };
     // Local header; with zip64 both sizes move to the extra field.
     out.u32(kLocalSig);
-    out.u16(needed);
-    out.u16(flags);
-    out.u16(method);
-    out.u16(0);
-    out.u16(kDosDate1980);
-    out.u32(crc);
-    out.u32(z64 ? k32 : static_cast<uint32_t>(csize));
-    out.u32(z64 ? k32 : static_cast<uint32_t>(usize));
-    out.u16(static_cast<uint16_t>(e.name.size()));
-    out.u16(z64 ? 20 : 0);
+    put_common(out, 20);
     out.bytes(e.name.data(), e.name.size());
     if (z64) {
       out.u16(1);
@@ -286,16 +291,7 @@ std::vector<unsigned char> write_zip(const std::vector<ZipEntry>& entries, bool 
     // Central directory record.
     cd.u32(kCentralSig);
     cd.u16(static_cast<uint16_t>((3 << 8) | needed));  // made by: Unix
-    cd.u16(needed);
-    cd.u16(flags);
-    cd.u16(method);
-    cd.u16(0);
-    cd.u16(kDosDate1980);
-    cd.u32(crc);
-    cd.u32(z64 ? k32 : static_cast<uint32_t>(csize));
-    cd.u32(z64 ? k32 : static_cast<uint32_t>(usize));
-    cd.u16(static_cast<uint16_t>(e.name.size()));
-    cd.u16(z64 ? 28 : 0);
+    put_common(cd, 28);
     cd.u16(0);
     cd.u16(0);
     cd.u16(0);

@@ -155,14 +155,18 @@ void init_conv(ParameterStore& s, size_t w_off, size_t w_count, size_t b_off, si
 }
 }  // namespace
 
-Conv2d::Conv2d(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks, int stride, int pad,
-               bool bias)
+ConvLayer::ConvLayer(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks, int stride,
+                     int pad, bool bias, size_t fan_in)
     : store_(&store), cin_(cin), cout_(cout), ks_(ks), stride_(stride), pad_(pad), bias_(bias) {
   const size_t wc = cout * cin * ks * ks;
   w_off_ = store.add(name + ".weight", wc);
   if (bias) b_off_ = store.add(name + ".bias", cout);
-  init_conv(store, w_off_, wc, b_off_, bias ? cout : 0, cin * ks * ks);
+  init_conv(store, w_off_, wc, b_off_, bias ? cout : 0, fan_in);
 }
+
+Conv2d::Conv2d(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks, int stride, int pad,
+               bool bias)
+    : ConvLayer(store, name, cin, cout, ks, stride, pad, bias, cin * ks * ks) {}
 
 ConvShape Conv2d::shape(const MapView& x) const {
   return {x.b, cin_, x.h, x.w, cout_, out_size(x.h), out_size(x.w), ks_, stride_, pad_};
@@ -200,15 +204,10 @@ void Conv2d::backward(Runtime& rt, const MapView& x, const MapView& dy, const Ma
   if (dx) col2im(rt, s, conv_adjoint_product(rt, s, r, store_->params(), w_off_), *dx, accumulate_dx, nullptr, 0);
 }
 
+// torch takes fan_in from weight dim 1, which for a transposed conv is the output channel count.
 ConvTranspose2d::ConvTranspose2d(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks,
                                  int stride, int pad, bool bias)
-    : store_(&store), cin_(cin), cout_(cout), ks_(ks), stride_(stride), pad_(pad), bias_(bias) {
-  const size_t wc = cin * cout * ks * ks;
-  w_off_ = store.add(name + ".weight", wc);
-  if (bias) b_off_ = store.add(name + ".bias", cout);
-  // torch takes fan_in from weight dim 1, which for a transposed conv is the output channel count.
-  init_conv(store, w_off_, wc, b_off_, bias ? cout : 0, cout * ks * ks);
-}
+    : ConvLayer(store, name, cin, cout, ks, stride, pad, bias, cout * ks * ks) {}
 
 ConvShape ConvTranspose2d::shape(const MapView& x) const {
   // Conv semantics: the conv reads y (cout channels, the larger map) and writes x (cin channels).

@@ -25,7 +25,25 @@ struct ConvShape {
   size_t ld() const { return P() < kGemmPointPad ? round_up(P(), 16) : round_up(P(), kGemmPointPad); }
 };
 
-class Conv2d {
+// What Conv2d and ConvTranspose2d share: their sizes and their parameters in the store (a weight of
+// cin * cout * ks^2 floats, an optional bias of cout), initialised as torch does from `fan_in`.
+class ConvLayer {
+ public:
+  // Multiply-add FLOPs at the smaller map's size (a Conv2d's output, a ConvTranspose2d's input).
+  size_t flops(size_t batch, size_t h, size_t w) const { return 2 * batch * h * w * cout_ * cin_ * ks_ * ks_; }
+  size_t weight_offset() const { return w_off_; }
+
+ protected:
+  ConvLayer(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks, int stride, int pad,
+            bool bias, size_t fan_in);
+  ParameterStore* store_;
+  size_t cin_, cout_;
+  int ks_, stride_, pad_;
+  bool bias_;
+  size_t w_off_ = 0, b_off_ = 0;
+};
+
+class Conv2d : public ConvLayer {
  public:
   Conv2d(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks, int stride, int pad,
          bool bias);
@@ -35,36 +53,18 @@ class Conv2d {
   // Weight (and, with with_bias, bias) gradients accumulate into the store; dx (+)= when given.
   void backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx = false,
                 bool with_bias = true) const;
-  size_t flops(size_t batch, size_t ho, size_t wo) const { return 2 * batch * ho * wo * cout_ * cin_ * ks_ * ks_; }
-  size_t weight_offset() const { return w_off_; }
   long bias_offset() const { return bias_ ? long(b_off_) : -1; }  // -1: no bias
   ConvShape shape(const MapView& x) const;
-
- private:
-  ParameterStore* store_;
-  size_t cin_, cout_;
-  int ks_, stride_, pad_;
-  bool bias_;
-  size_t w_off_ = 0, b_off_ = 0;
 };
 
-class ConvTranspose2d {
+class ConvTranspose2d : public ConvLayer {
  public:
   ConvTranspose2d(ParameterStore& store, const std::string& name, size_t cin, size_t cout, int ks, int stride, int pad,
                   bool bias);
   size_t out_size(size_t in) const { return (in - 1) * stride_ - 2 * pad_ + ks_; }
   void forward(Runtime& rt, const MapView& x, const MapView& y) const;
   void backward(Runtime& rt, const MapView& x, const MapView& dy, const MapView* dx, bool accumulate_dx = false) const;
-  size_t flops(size_t batch, size_t hi, size_t wi) const { return 2 * batch * hi * wi * cout_ * cin_ * ks_ * ks_; }
-  size_t weight_offset() const { return w_off_; }
   ConvShape shape(const MapView& x) const;
-
- private:
-  ParameterStore* store_;
-  size_t cin_, cout_;
-  int ks_, stride_, pad_;
-  bool bias_;
-  size_t w_off_ = 0, b_off_ = 0;
 };
 
 // y (2H x 2W) = bilinear x2 upsampling of x; backward: dx (+)= adjoint of it applied to dy.

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <random>
 #include <vector>
 
+#include "base/rng.hpp"
 #include "runtime/buffer.hpp"
 #include "runtime/gemm.hpp"
 #include "runtime/runtime.hpp"
@@ -15,11 +15,10 @@ namespace skirt {
 
 GemmMeasurement measure_gemm(Runtime& rt, size_t m, size_t n, size_t k, int repeats) {
   require(m > 0 && n > 0 && k > 0 && repeats > 0, ErrorCode::kInvalidArgument, "measure_gemm: empty shape");
-  std::mt19937 gen(7);
-  std::uniform_real_distribution<float> d(-1.f, 1.f);
+  Rng gen(7);
   std::vector<float> x(k * m), w(k * n);
-  for (auto& v : x) v = d(gen);
-  for (auto& v : w) v = d(gen);
+  for (auto& v : x) v = 2.f * gen.uniform() - 1.f;
+  for (auto& v : w) v = 2.f * gen.uniform() - 1.f;
   Buffer bx = Buffer::from(rt, x), bw = Buffer::from(rt, w), by(rt, n * m * sizeof(float));
   auto run = [&] {
     gemm(rt, Trans::kNo, Trans::kYes, m, n, k, 1.f, bx.mem(), 0, m, bw.mem(), 0, n, 0.f, by.mem(), 0, m);
@@ -42,7 +41,7 @@ GemmMeasurement measure_gemm(Runtime& rt, size_t m, size_t n, size_t k, int repe
   // Check ~2000 sampled entries: Y[j][i] = sum_l X[l][i] * W[l][j].
   const auto y = by.to_vector(rt);
   for (int s = 0; s < 2000; ++s) {
-    const size_t i = gen() % m, j = gen() % n;
+    const size_t i = gen.below(static_cast<uint32_t>(m)), j = gen.below(static_cast<uint32_t>(n));
     double ref = 0, mag = 0;
     for (size_t l = 0; l < k; ++l) {
       ref += double(x[l * m + i]) * w[l * n + j];

@@ -1,6 +1,8 @@
-"""_handle.py: the base of the owned C handles (Body, Dataset, Avatar): freed on close(), at the end of
-a with-block, or by the garbage collector."""
-from ._errors import SkirtError, Status
+"""_handle.py: the base of the owned C handles (Context, Body, Dataset, Avatar): freed on close(), at the
+end of a with-block, or by the garbage collector; and created(), the call pattern of their C constructors."""
+import ctypes
+
+from ._errors import SkirtError, Status, check
 
 
 class Handle:
@@ -29,3 +31,10 @@ class Handle:
 
     def __del__(self):
         self.close()
+
+
+def created(fn, *args):
+    """Calls a C constructor fn(*args, &handle), raises SkirtError on its status, returns the new handle."""
+    h = ctypes.c_void_p()
+    check(fn(*args, ctypes.byref(h)))
+    return h

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._errors import SkirtError, Status, check
-from ._handle import Handle
+from ._handle import Handle, created
 from ._lib import REGION_COUNT
 from ._lib import Metrics as _CMetrics
 from ._lib import RegionMetrics as _CRegionMetrics
@@ -210,18 +210,14 @@ class Avatar(Handle):
 
     @classmethod
     def load(cls, path):
-        h = ctypes.c_void_p()
-        check(lib.skirt_avatar_load(cstr(str(path)), ctypes.byref(h)))
-        return cls(h)
+        return cls(created(lib.skirt_avatar_load, cstr(str(path))))
 
     def save(self, path):
         check(lib.skirt_avatar_save(self.handle, cstr(str(path))))
 
     def body(self):
         """The body the avatar was trained on, rebuilt from its description."""
-        h = ctypes.c_void_p()
-        check(lib.skirt_avatar_body(self.handle, ctypes.byref(h)))
-        return Body(h)
+        return Body(created(lib.skirt_avatar_body, self.handle))
 
     @property
     def num_points(self):

@@ -5,7 +5,7 @@ import ctypes
 import numpy as np
 
 from ._errors import SkirtError, Status, check
-from ._handle import Handle
+from ._handle import Handle, created
 from ._lib import ProceduralOptions, lib
 from ._util import cstr, poses_array, ptr, trans_array
 
@@ -27,16 +27,12 @@ class Body(Handle):
         o = ProceduralOptions()
         lib.skirt_procedural_options_init(ctypes.byref(o))
         o.height, o.girth, o.hips, o.target_vertices = height, girth, hips, target_vertices
-        h = ctypes.c_void_p()
-        check(lib.skirt_body_create_procedural(ctypes.byref(o), ctypes.byref(h)))
-        return cls(h)
+        return cls(created(lib.skirt_body_create_procedural, ctypes.byref(o)))
 
     @classmethod
     def load_npz(cls, path):
         """A user's SMPL / SMPL+H / SMPL-X .npz."""
-        h = ctypes.c_void_p()
-        check(lib.skirt_body_load_npz(cstr(str(path)), ctypes.byref(h)))
-        return cls(h)
+        return cls(created(lib.skirt_body_load_npz, cstr(str(path))))
 
     def pose(self, ctx, poses, trans=None):
         """Posed vertices (frames, V, 3) from axis-angle poses ((F,) J*3 or (F,) J x 3) and optional (F, 3) trans."""

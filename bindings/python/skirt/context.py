@@ -4,6 +4,7 @@ import json
 from dataclasses import dataclass
 
 from ._errors import SkirtError, Status, check
+from ._handle import Handle, created
 from ._lib import ContextOptions, DeviceInfo, GemmReport, TuneOptions, lib
 from ._util import Progress, cstr, read_string
 
@@ -72,10 +73,12 @@ def _options(platform_index, device_index, device_name, device_type, use_environ
     return o
 
 
-class Context:
+class Context(Handle):
     """A skirt context on one OpenCL device (default: the first GPU, else the first device; the
     SKIRT_PLATFORM / SKIRT_DEVICE environment variables override unless use_environment=False).
     Use from one thread at a time; free early with close() or a with-block."""
+    _destroy = staticmethod(lib.skirt_context_destroy)
+    _what = "context"
 
     def __init__(self, device_name=None, device_type="any", platform_index=-1, device_index=-1, use_environment=True,
                  cache_dir=None, profiling=False, _handle=None):
@@ -84,9 +87,7 @@ class Context:
             self._h = _handle
             return
         o = _options(platform_index, device_index, device_name, device_type, use_environment, cache_dir, profiling)
-        h = ctypes.c_void_p()
-        check(lib.skirt_context_create(ctypes.byref(o), ctypes.byref(h)))
-        self._h = h
+        self._h = created(lib.skirt_context_create, ctypes.byref(o))
 
     @classmethod
     def from_cl(cls, cl_context, cl_queue, cache_dir=None):
@@ -97,26 +98,6 @@ class Context:
         check(lib.skirt_context_create_from_cl(ctypes.c_void_p(cl_context), ctypes.c_void_p(cl_queue),
                                                ctypes.byref(o), ctypes.byref(h)))
         return cls(_handle=h)
-
-    @property
-    def handle(self):
-        if not self._h:
-            raise SkirtError(Status.INVALID_ARGUMENT, "context is closed")
-        return self._h
-
-    def close(self):
-        if self._h:
-            lib.skirt_context_destroy(self._h)
-            self._h = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        self.close()
 
     def check(self, status):
         check(status, self.handle)

@@ -6,7 +6,7 @@ import enum
 import numpy as np
 
 from ._errors import SkirtError, Status, check
-from ._handle import Handle
+from ._handle import Handle, created
 from ._lib import SynthOptions, lib
 from ._util import FLOAT_P, Progress, cstr, ptr, split_value
 
@@ -42,9 +42,7 @@ class Dataset(Handle):
     @classmethod
     def open(cls, folder):
         """Opens and validates a dataset folder (SkirtError FORMAT/IO naming the bad file otherwise)."""
-        h = ctypes.c_void_p()
-        check(lib.skirt_dataset_open(cstr(str(folder)), ctypes.byref(h)))
-        return cls(h)
+        return cls(created(lib.skirt_dataset_open, cstr(str(folder))))
 
     def frame_count(self, split="train"):
         n = ctypes.c_int32()
