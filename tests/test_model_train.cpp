@@ -10,8 +10,8 @@
 #include <cmath>
 #include <fstream>
 #include <numeric>
-#include <random>
 
+#include "base/rng.hpp"
 #include "body/mesh_normals.hpp"
 #include "body/posing.hpp"
 #include "body/posmap.hpp"
@@ -70,8 +70,8 @@ CaptureFrame make_frame(int i, int n) {
     acc += 0.5 * std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
     cdf[k] = acc;
   }
-  std::mt19937 g(100 + i);
-  std::uniform_real_distribution<double> u(0, 1);
+  Rng g(100 + i);  // portable: the same capture from every compiler and standard library
+  auto u = [](Rng& r) { return double(r.uniform()); };
   CaptureFrame fr;
   fr.name = "frame_" + std::to_string(i);
   fr.pose = pb.poses;

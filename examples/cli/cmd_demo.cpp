@@ -98,174 +98,229 @@ void write_metrics_json(const std::string& dir, const std::string& outfit, const
   std::rename(tmp.c_str(), (dir + "/metrics.json").c_str());
 }
 
+// What one demo run was asked for (the subcommand's options).
+struct DemoArgs {
+  std::string out = "report", outfit = "long_dress", preset = "quick", config;
+  int train_frames = 64, test_frames = 16, scan_points = 40000;
+  std::vector<std::string> methods = {"skirt", "pop"};
+};
+
+const char* method_label(const std::string& m) { return m == "skirt" ? "SkiRT" : m == "pop" ? "POP" : m.c_str(); }
+
+std::string frame_name(int f) {
+  char name[64];
+  std::snprintf(name, sizeof name, "frame_%04d", f);
+  return name;
+}
+
+// Trains each method on the dataset, saves <out>/<method>.avatar and evaluates it on the test split
+// (POP also with adaptive upsampling, the paper's "POP + Adpt. up.", Fig. 5).
+void train_and_evaluate(skirt::Context& ctx, const skirt::Dataset& ds, const DemoArgs& a,
+                        std::vector<skirt::Avatar>& avatars, std::vector<MethodResult>& results) {
+  for (const auto& m : a.methods) {
+    skirt::TrainOptions o;
+    o.preset = a.preset.c_str();
+    o.method = m.c_str();
+    if (!a.config.empty()) o.overrides_json = a.config.c_str();
+    const std::string ck = a.out + "/checkpoints/" + m;
+    make_folder(ck);
+    o.checkpoint_dir = ck.c_str();
+    ProgressBar bar("train " + m);
+    o.progress = progress_to_bar;
+    o.user = &bar;
+    const double ts = now();
+    avatars.push_back(skirt::Avatar::train(ctx, ds, o));
+    MethodResult r;
+    r.name = m;
+    r.label = method_label(m);
+    r.train_seconds = now() - ts;
+    bar.done("");
+    avatars.back().save(a.out + "/" + m + ".avatar");
+    skirt::EvaluateOptions eo;
+    eo.progress = progress_to_bar;
+    ProgressBar ebar("eval " + m);
+    eo.user = &ebar;
+    r.m = avatars.back().evaluate(ctx, ds, SKIRT_SPLIT_TEST, eo);
+    ebar.done("");
+    std::printf("%-10s CD %.3f x1e-4 m^2, NML %.3f x1e-1 on %d test frames\n", r.label.c_str(), r.m.cd * 1e4,
+                r.m.nml * 10, r.m.frames);
+    results.push_back(r);
+    if (m != "pop") continue;
+    MethodResult u = r;
+    u.name = "pop_up";
+    u.label = "POP + adpt. up.";
+    const skirt::UpsampleOptions uo;
+    ProgressBar ubar("eval pop_up");
+    eo.user = &ubar;
+    eo.upsample = &uo;
+    u.m = avatars.back().evaluate(ctx, ds, SKIRT_SPLIT_TEST, eo);
+    ubar.done("");
+    std::printf("%-10s CD %.3f x1e-4 m^2, NML %.3f x1e-1, kNN radius std %.2f -> %.2f mm\n", u.label.c_str(),
+                u.m.cd * 1e4, u.m.nml * 10, r.m.radius_std * 1e3, u.m.radius_std * 1e3);
+    results.push_back(u);
+  }
+}
+
+// The test split's poses and translations, frame after frame.
+struct TestPoses {
+  int frames = 0;
+  size_t J3 = 0;
+  std::vector<float> poses, trans;
+  std::vector<float> pose_slice(int f, int count) const {
+    return {poses.begin() + f * J3, poses.begin() + (f + count) * J3};
+  }
+  std::vector<float> trans_slice(int f, int count) const {
+    return {trans.begin() + size_t(f) * 3, trans.begin() + size_t(f + count) * 3};
+  }
+};
+
+TestPoses test_poses(const skirt::Dataset& ds, int joints) {
+  TestPoses tp;
+  tp.frames = ds.frames(SKIRT_SPLIT_TEST);
+  tp.J3 = size_t(joints) * 3;
+  for (int f = 0; f < tp.frames; ++f) {
+    std::vector<float> p, t;
+    ds.pose(SKIRT_SPLIT_TEST, f, joints, p, t);
+    tp.poses.insert(tp.poses.end(), p.begin(), p.end());
+    tp.trans.insert(tp.trans.end(), t.begin(), t.end());
+  }
+  return tp;
+}
+
+struct Views {
+  skirt::RenderOptions front, side;
+  Views() {
+    side.yaw_degrees = 90;
+    front.local_spacing = side.local_spacing = 1;
+  }
+  // <out>/images/<prefix><frame>_{front,side}.png of a point cloud.
+  void points(const std::string& out, const std::string& prefix, const std::string& frame, const std::vector<float>& p,
+              const std::vector<float>& n) const {
+    skirt::render_png(out + "/images/" + prefix + frame + "_front.png", p, n, front);
+    skirt::render_png(out + "/images/" + prefix + frame + "_side.png", p, n, side);
+  }
+};
+
+void render_ground_truth(const skirt::Dataset& ds, const std::string& out, const std::vector<int>& shown,
+                         const Views& views) {
+  ProgressBar rbar("render gt");
+  int rendered = 0;
+  for (int f : shown) {
+    std::vector<float> gp, gn;
+    ds.scan(SKIRT_SPLIT_TEST, f, gp, gn);
+    views.points(out, "gt_", frame_name(f), gp, gn);
+    rbar.update(double(++rendered) / shown.size(), "ground-truth frame " + std::to_string(f));
+  }
+  rbar.done("");
+}
+
+// Animates every test frame with each avatar: <out>/ply/<method>/frame_XXXX.ply, and for the shown
+// frames renders of the points and of their Poisson mesh (also written as PLY).
+void animate_test_frames(skirt::Context& ctx, std::vector<skirt::Avatar>& avatars, const DemoArgs& a,
+                         const TestPoses& tp, const skirt::Body& body, const std::vector<int>& shown,
+                         const Views& views) {
+  ProgressBar abar("animate");
+  const int T = tp.frames;
+  for (size_t i = 0; i < a.methods.size(); ++i) {
+    const std::string& m = a.methods[i];
+    const std::string dir = a.out + "/ply/" + m;
+    make_folder(dir);
+    std::vector<float> pts, nrm;
+    const int N = avatars[i].num_points();
+    for (int f = 0; f < T; ++f) {
+      const int chunk = 8, k = f % chunk;  // animated 8 frames per call, for progress
+      if (k == 0) {
+        const int c = std::min(chunk, T - f);
+        avatars[i].animate(ctx, tp.pose_slice(f, c), tp.trans_slice(f, c), c, pts, nrm, &body);
+      }
+      std::vector<float> fp(pts.begin() + size_t(k) * N * 3, pts.begin() + size_t(k + 1) * N * 3);
+      std::vector<float> fn(nrm.begin() + size_t(k) * N * 3, nrm.begin() + size_t(k + 1) * N * 3);
+      const std::string name = frame_name(f);
+      skirt::write_ply(dir + "/" + name + ".ply", fp, fn);
+      if (std::find(shown.begin(), shown.end(), f) != shown.end()) {
+        views.points(a.out, m + "_", name, fp, fn);
+        const auto mesh = skirt::Mesh::from_points(ctx, fp, fn);
+        mesh.write(dir + "/" + name + "_mesh.ply");
+        mesh.render_png(a.out + "/images/" + m + "_mesh_" + name + "_front.png", views.front);
+        mesh.render_png(a.out + "/images/" + m + "_mesh_" + name + "_side.png", views.side);
+      }
+      abar.update(double(i * T + f + 1) / (a.methods.size() * T),
+                  m + " frame " + std::to_string(f + 1) + "/" + std::to_string(T));
+    }
+  }
+  abar.done(a.out + "/ply");
+}
+
+// POP with adaptive upsampling on the shown frames: <out>/images/pop_up_frame_XXXX_*.png.
+void render_pop_upsampled(skirt::Context& ctx, skirt::Avatar& pop, const std::string& out, const TestPoses& tp,
+                          const skirt::Body& body, const std::vector<int>& shown, const Views& views) {
+  ProgressBar ubar("upsample");
+  int grown = 0;
+  for (int f : shown) {
+    std::vector<std::vector<float>> up, un;
+    pop.animate_upsampled(ctx, tp.pose_slice(f, 1), tp.trans_slice(f, 1), 1, skirt::UpsampleOptions(), up, un, &body);
+    views.points(out, "pop_up_", frame_name(f), up[0], un[0]);
+    ubar.update(double(++grown) / shown.size(), "pop_up frame " + std::to_string(f));
+  }
+  ubar.done("");
+}
+
+int run_demo(const DemoArgs& a, const DeviceFlags& flags) {
+  const double t0 = now();
+  skirt::Context ctx(flags.options());
+  const std::string device = ctx.device().device_name;
+  make_folder(a.out);
+  make_folder(a.out + "/images");
+  std::printf("skirt demo: %s, %d train + %d test frames, report in %s/\n", a.outfit.c_str(), a.train_frames,
+              a.test_frames, a.out.c_str());
+
+  skirt::SynthOptions so;
+  so.outfit = a.outfit.c_str();
+  so.train_frames = a.train_frames;
+  so.test_frames = a.test_frames;
+  so.scan_points = a.scan_points;
+  ProgressBar sbar("synth");
+  so.progress = progress_to_bar;
+  so.user = &sbar;
+  auto ds = skirt::Dataset::synthesize(ctx, a.out + "/data", so);
+  sbar.done(a.out + "/data");
+
+  std::vector<MethodResult> results;
+  std::vector<skirt::Avatar> avatars;
+  train_and_evaluate(ctx, ds, a, avatars, results);
+
+  auto body = avatars.front().body();
+  const TestPoses tp = test_poses(ds, body.num_joints());
+  const int T = tp.frames;
+  const std::vector<int> shown = {0, T / 2, T - 1};
+  const Views views;
+  render_ground_truth(ds, a.out, shown, views);
+  animate_test_frames(ctx, avatars, a, tp, body, shown, views);
+  for (size_t i = 0; i < a.methods.size(); ++i)
+    if (a.methods[i] == "pop") render_pop_upsampled(ctx, avatars[i], a.out, tp, body, shown, views);
+  for (auto& r : results) r.mesh = r.name != "pop_up";
+  write_metrics_json(a.out, a.outfit, results, ds.frames(SKIRT_SPLIT_TRAIN), T, device);
+  write_reports(a.out, a.outfit, results, shown, ds.frames(SKIRT_SPLIT_TRAIN), T, now() - t0, device);
+  std::printf("\nreport: %s/report.html (and report.md), %.0f s in all\n", a.out.c_str(), now() - t0);
+  return 0;
+}
+
 }  // namespace
 
 void add_demo(CLI::App& root, std::function<int()>& run) {
   auto* app = root.add_subcommand("demo", "the main job: synthesise, train SkiRT and POP, animate, evaluate, report");
   static DeviceFlags flags;
-  static std::string out = "report", outfit = "long_dress", preset = "quick", config;
-  static int train_frames = 64, test_frames = 16, scan_points = 40000;
-  static std::vector<std::string> methods = {"skirt", "pop"};
+  static DemoArgs a;
   flags.add(*app);
-  app->add_option("--out", out, "report folder (created)");
-  app->add_option("--outfit", outfit, "short_skirt, long_skirt, long_dress, tshirt_trousers or jacket_trousers");
-  app->add_option("--train-frames", train_frames, "synthetic training frames");
-  app->add_option("--test-frames", test_frames, "synthetic test frames (unseen poses)");
-  app->add_option("--scan-points", scan_points, "points per synthetic scan");
-  app->add_option("--preset", preset, "quick or paper");
-  app->add_option("--methods", methods, "methods to compare (skirt, pop, ablation_a, ablation_b, ablation_c)");
-  app->add_option("--config", config, "JSON string of config overrides applied to every method");
-  app->callback([&run] {
-    run = [] {
-      const double t0 = now();
-      skirt::Context ctx(flags.options());
-      const std::string device = ctx.device().device_name;
-      make_folder(out);
-      make_folder(out + "/images");
-      std::printf("skirt demo: %s, %d train + %d test frames, report in %s/\n", outfit.c_str(), train_frames,
-                  test_frames, out.c_str());
-
-      skirt::SynthOptions so;
-      so.outfit = outfit.c_str();
-      so.train_frames = train_frames;
-      so.test_frames = test_frames;
-      so.scan_points = scan_points;
-      ProgressBar sbar("synth");
-      so.progress = progress_to_bar;
-      so.user = &sbar;
-      auto ds = skirt::Dataset::synthesize(ctx, out + "/data", so);
-      sbar.done(out + "/data");
-
-      std::vector<MethodResult> results;
-      std::vector<skirt::Avatar> avatars;
-      for (const auto& m : methods) {
-        skirt::TrainOptions o;
-        o.preset = preset.c_str();
-        o.method = m.c_str();
-        if (!config.empty()) o.overrides_json = config.c_str();
-        const std::string ck = out + "/checkpoints/" + m;
-        make_folder(ck);
-        o.checkpoint_dir = ck.c_str();
-        ProgressBar bar("train " + m);
-        o.progress = progress_to_bar;
-        o.user = &bar;
-        const double ts = now();
-        avatars.push_back(skirt::Avatar::train(ctx, ds, o));
-        MethodResult r;
-        r.name = m;
-        r.label = m == "skirt" ? "SkiRT" : m == "pop" ? "POP" : m;
-        r.train_seconds = now() - ts;
-        bar.done("");
-        avatars.back().save(out + "/" + m + ".avatar");
-        skirt::EvaluateOptions eo;
-        eo.progress = progress_to_bar;
-        ProgressBar ebar("eval " + m);
-        eo.user = &ebar;
-        r.m = avatars.back().evaluate(ctx, ds, SKIRT_SPLIT_TEST, eo);
-        ebar.done("");
-        std::printf("%-10s CD %.3f x1e-4 m^2, NML %.3f x1e-1 on %d test frames\n", r.label.c_str(), r.m.cd * 1e4,
-                    r.m.nml * 10, r.m.frames);
-        results.push_back(r);
-        if (m == "pop") {  // the paper's "POP + Adpt. up." (Fig. 5): adaptive upsampling as a post-process
-          MethodResult u = r;
-          u.name = "pop_up";
-          u.label = "POP + adpt. up.";
-          const skirt::UpsampleOptions uo;
-          ProgressBar ubar("eval pop_up");
-          eo.user = &ubar;
-          eo.upsample = &uo;
-          u.m = avatars.back().evaluate(ctx, ds, SKIRT_SPLIT_TEST, eo);
-          ubar.done("");
-          std::printf("%-10s CD %.3f x1e-4 m^2, NML %.3f x1e-1, kNN radius std %.2f -> %.2f mm\n", u.label.c_str(),
-                      u.m.cd * 1e4, u.m.nml * 10, r.m.radius_std * 1e3, u.m.radius_std * 1e3);
-          results.push_back(u);
-        }
-      }
-
-      // Animate the held-out poses: a PLY per frame and method; renders of a few frames.
-      const int T = ds.frames(SKIRT_SPLIT_TEST);
-      auto body = avatars.front().body();
-      std::vector<float> poses, trans;
-      for (int f = 0; f < T; ++f) {
-        std::vector<float> p, t;
-        ds.pose(SKIRT_SPLIT_TEST, f, body.num_joints(), p, t);
-        poses.insert(poses.end(), p.begin(), p.end());
-        trans.insert(trans.end(), t.begin(), t.end());
-      }
-      const std::vector<int> shown = {0, T / 2, T - 1};
-      skirt::RenderOptions front, side;
-      side.yaw_degrees = 90;
-      front.local_spacing = side.local_spacing = 1;
-      ProgressBar rbar("render gt");
-      int rendered = 0;
-      for (int f : shown) {
-        std::vector<float> gp, gn;
-        ds.scan(SKIRT_SPLIT_TEST, f, gp, gn);
-        char name[64];
-        std::snprintf(name, sizeof name, "frame_%04d", f);
-        skirt::render_png(out + "/images/gt_" + name + "_front.png", gp, gn, front);
-        skirt::render_png(out + "/images/gt_" + name + "_side.png", gp, gn, side);
-        rbar.update(double(++rendered) / shown.size(), "ground-truth frame " + std::to_string(f));
-      }
-      rbar.done("");
-      ProgressBar abar("animate");
-      const size_t J3 = size_t(body.num_joints()) * 3;
-      for (size_t i = 0; i < methods.size(); ++i) {
-        const std::string dir = out + "/ply/" + methods[i];
-        make_folder(dir);
-        std::vector<float> pts, nrm;
-        const int N = avatars[i].num_points();
-        for (int f = 0; f < T; ++f) {
-          const int chunk = 8, k = f % chunk;  // animated 8 frames per call, for progress
-          if (k == 0) {
-            const int c = std::min(chunk, T - f);
-            const std::vector<float> p(poses.begin() + f * J3, poses.begin() + (f + c) * J3);
-            const std::vector<float> t(trans.begin() + size_t(f) * 3, trans.begin() + size_t(f + c) * 3);
-            avatars[i].animate(ctx, p, t, c, pts, nrm, &body);
-          }
-          std::vector<float> fp(pts.begin() + size_t(k) * N * 3, pts.begin() + size_t(k + 1) * N * 3);
-          std::vector<float> fn(nrm.begin() + size_t(k) * N * 3, nrm.begin() + size_t(k + 1) * N * 3);
-          char name[64];
-          std::snprintf(name, sizeof name, "frame_%04d", f);
-          skirt::write_ply(dir + "/" + name + ".ply", fp, fn);
-          if (f == shown[0] || f == shown[1] || f == shown[2]) {
-            skirt::render_png(out + "/images/" + methods[i] + "_" + name + "_front.png", fp, fn, front);
-            skirt::render_png(out + "/images/" + methods[i] + "_" + name + "_side.png", fp, fn, side);
-            const auto mesh = skirt::Mesh::from_points(ctx, fp, fn);
-            mesh.write(dir + "/" + name + "_mesh.ply");
-            mesh.render_png(out + "/images/" + methods[i] + "_mesh_" + name + "_front.png", front);
-            mesh.render_png(out + "/images/" + methods[i] + "_mesh_" + name + "_side.png", side);
-          }
-          abar.update(double(i * T + f + 1) / (methods.size() * T),
-                      methods[i] + " frame " + std::to_string(f + 1) + "/" + std::to_string(T));
-        }
-      }
-      abar.done(out + "/ply");
-      for (size_t i = 0; i < methods.size(); ++i) {
-        if (methods[i] != "pop") continue;
-        ProgressBar ubar("upsample");
-        int grown = 0;
-        for (int f : shown) {
-          std::vector<float> p(poses.begin() + size_t(f) * body.num_joints() * 3,
-                               poses.begin() + size_t(f + 1) * body.num_joints() * 3);
-          std::vector<float> t(trans.begin() + size_t(f) * 3, trans.begin() + size_t(f + 1) * 3);
-          std::vector<std::vector<float>> up, un;
-          avatars[i].animate_upsampled(ctx, p, t, 1, skirt::UpsampleOptions(), up, un, &body);
-          char name[64];
-          std::snprintf(name, sizeof name, "frame_%04d", f);
-          skirt::render_png(out + "/images/pop_up_" + name + "_front.png", up[0], un[0], front);
-          skirt::render_png(out + "/images/pop_up_" + name + "_side.png", up[0], un[0], side);
-          ubar.update(double(++grown) / shown.size(), "pop_up frame " + std::to_string(f));
-        }
-        ubar.done("");
-      }
-      for (auto& r : results) r.mesh = r.name != "pop_up";
-      write_metrics_json(out, outfit, results, ds.frames(SKIRT_SPLIT_TRAIN), T, device);
-      write_reports(out, outfit, results, shown, ds.frames(SKIRT_SPLIT_TRAIN), T, now() - t0, device);
-      std::printf("\nreport: %s/report.html (and report.md), %.0f s in all\n", out.c_str(), now() - t0);
-      return 0;
-    };
-  });
+  app->add_option("--out", a.out, "report folder (created)");
+  app->add_option("--outfit", a.outfit, "short_skirt, long_skirt, long_dress, tshirt_trousers or jacket_trousers");
+  app->add_option("--train-frames", a.train_frames, "synthetic training frames");
+  app->add_option("--test-frames", a.test_frames, "synthetic test frames (unseen poses)");
+  app->add_option("--scan-points", a.scan_points, "points per synthetic scan");
+  app->add_option("--preset", a.preset, "quick or paper");
+  app->add_option("--methods", a.methods, "methods to compare (skirt, pop, ablation_a, ablation_b, ablation_c)");
+  app->add_option("--config", a.config, "JSON string of config overrides applied to every method");
+  app->callback([&run] { run = [] { return run_demo(a, flags); }; });
 }
 
 }  // namespace cli
