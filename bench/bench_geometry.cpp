@@ -157,25 +157,36 @@ void BM_GridBothDirections(benchmark::State& state) {
   state.counters["cells_per_point"] = opt.cells_per_point;
   set_counters(state, kFrames * (kPred + kScan));
 }
-// The same, queries visited in their own grid's cell order (PointGrid::nearest(grid)).
-void BM_GridBothDirectionsSorted(benchmark::State& state) {
+// Device grids over both sets: with `build` they are rebuilt in the timed loop (else once before it);
+// with `query` the loop runs the nearest-neighbour queries both ways, visited in their own grid's cell
+// order (PointGrid::nearest(grid)).
+void grid_both(benchmark::State& state, bool build, bool query) {
   Runtime& rt = runtime();
   const Data& d = data();
   const GridOptions opt{static_cast<float>(state.range(0)) / 4.f};
   PointGrid gp, gs;
   Buffer i1, d1, i2, d2;
-  const CpuClock cpu;
-  for (auto _ : state) {
+  auto build_both = [&] {
     gp.build(rt, d.pred_dev, opt);
     gs.build(rt, d.scan_dev, opt);
-    gp.nearest(rt, gs, i1, d1);
-    gs.nearest(rt, gp, i2, d2);
+  };
+  if (!build) build_both();
+  rt.finish();
+  const CpuClock cpu;
+  for (auto _ : state) {
+    if (build) build_both();
+    if (query) {
+      gp.nearest(rt, gs, i1, d1);
+      gs.nearest(rt, gp, i2, d2);
+    }
     rt.finish();
   }
   cpu.report(state);
   state.counters["cells_per_point"] = opt.cells_per_point;
-  set_counters(state, kFrames * (kPred + kScan));
+  if (query) set_counters(state, kFrames * (kPred + kScan));
 }
+
+void BM_GridBothDirectionsSorted(benchmark::State& state) { grid_both(state, true, true); }
 BENCHMARK(BM_GridBothDirectionsSorted)
     ->Arg(1)
     ->Arg(2)
@@ -188,21 +199,8 @@ BENCHMARK(BM_GridBothDirectionsSorted)
 
 BENCHMARK(BM_GridBothDirections)->Arg(2)->Arg(4)->MinWarmUpTime(0.2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Device grid, build only (both sets).
-void BM_GridBuildBoth(benchmark::State& state) {
-  Runtime& rt = runtime();
-  const Data& d = data();
-  const GridOptions opt{static_cast<float>(state.range(0)) / 4.f};
-  PointGrid gp, gs;
-  const CpuClock cpu;
-  for (auto _ : state) {
-    gp.build(rt, d.pred_dev, opt);
-    gs.build(rt, d.scan_dev, opt);
-    rt.finish();
-  }
-  cpu.report(state);
-  state.counters["cells_per_point"] = opt.cells_per_point;
-}
+// Device grids, build only (both sets).
+void BM_GridBuildBoth(benchmark::State& state) { grid_both(state, true, false); }
 BENCHMARK(BM_GridBuildBoth)
     ->Arg(1)
     ->Arg(2)
@@ -212,26 +210,8 @@ BENCHMARK(BM_GridBuildBoth)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// Device grid, queries only (both directions, grids prebuilt, cell order).
-void BM_GridQueryBothSorted(benchmark::State& state) {
-  Runtime& rt = runtime();
-  const Data& d = data();
-  const GridOptions opt{static_cast<float>(state.range(0)) / 4.f};
-  PointGrid gp, gs;
-  gp.build(rt, d.pred_dev, opt);
-  gs.build(rt, d.scan_dev, opt);
-  Buffer i1, d1, i2, d2;
-  rt.finish();
-  const CpuClock cpu;
-  for (auto _ : state) {
-    gp.nearest(rt, gs, i1, d1);
-    gs.nearest(rt, gp, i2, d2);
-    rt.finish();
-  }
-  cpu.report(state);
-  state.counters["cells_per_point"] = opt.cells_per_point;
-  set_counters(state, kFrames * (kPred + kScan));
-}
+// Device grids, queries only (both directions, grids prebuilt, cell order).
+void BM_GridQueryBothSorted(benchmark::State& state) { grid_both(state, false, true); }
 BENCHMARK(BM_GridQueryBothSorted)
     ->Arg(1)
     ->Arg(2)

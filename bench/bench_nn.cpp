@@ -38,6 +38,7 @@ using namespace skirt;
 using skirt::bench::Clock;
 using skirt::bench::rt;
 using skirt::bench::seconds_since;
+using skirt::bench::timed;
 using namespace skirt::nn;
 
 namespace {
@@ -235,14 +236,10 @@ void run_unet(benchmark::State& state, bool backward) {
   ref_gemm();
   double total = 0, gemm_t = 0;
   for (auto _ : state) {
-    auto t0 = Clock::now();
-    pass();
-    const double t = seconds_since(t0);
+    const double t = timed(pass);
     state.SetIterationTime(t);
     total += t;
-    auto t1 = Clock::now();
-    ref_gemm();
-    gemm_t += seconds_since(t1);
+    gemm_t += timed(ref_gemm);
   }
   const double flops = double(unet.flops()) * (backward ? 3.0 : 1.0);
   const double it = double(state.iterations());
@@ -293,14 +290,14 @@ void BM_ConvLayer(benchmark::State& state) {
   rt().finish();
   double tf = 0, tb = 0;
   for (auto _ : state) {
-    auto t0 = Clock::now();
-    fwd();
-    rt().finish();
-    const double a = seconds_since(t0);
-    auto t1 = Clock::now();
-    bwd();
-    rt().finish();
-    const double b = seconds_since(t1);
+    const double a = timed([&] {
+      fwd();
+      rt().finish();
+    });
+    const double b = timed([&] {
+      bwd();
+      rt().finish();
+    });
     tf += a;
     tb += b;
     state.SetIterationTime(a + b);
@@ -333,12 +330,7 @@ void BM_ConvGemms(benchmark::State& state) {
   wgrad();
   double tf = 0, tw = 0;
   for (auto _ : state) {
-    auto t0 = Clock::now();
-    fwd();
-    const double a = seconds_since(t0);
-    auto t1 = Clock::now();
-    wgrad();
-    const double b = seconds_since(t1);
+    const double a = timed(fwd), b = timed(wgrad);
     tf += a;
     tw += b;
     state.SetIterationTime(a + b);

@@ -16,5 +16,12 @@ inline Runtime& rt() {
 
 using Clock = std::chrono::steady_clock;
 inline double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+// Seconds one call of f takes (f waits for the device itself where it must).
+template <class F>
+double timed(F&& f) {
+  const auto t0 = Clock::now();
+  f();
+  return seconds_since(t0);
+}
 
 }  // namespace skirt::bench
