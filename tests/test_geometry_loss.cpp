@@ -150,6 +150,15 @@ TEST(GeometryLoss, TermsMatchCpuReference) {
           expect_grad(download_field(rt, pred, g, 3), ref, 1e-5, "mean square grad");
         }
 
+        for (float pw_exp : {1.f, 1.5f}) {
+          g = zeros(rt, pred, 3);
+          loss_mean_norm_pow(rt, ws, TermOut{3, red}, pred, pred.xyz, 3, pw_exp, weighted ? &pw : nullptr,
+                             Grad{&g, 1.f});
+          ref = mean_norm_pow_ref(s.pred, 3, pw_exp, hpw, red);
+          expect_term(ws.read(rt)[3], ref, 2e-5, "mean norm pow");
+          expect_grad(download_field(rt, pred, g, 3), ref, 1e-5, "mean norm pow grad");
+        }
+
         // L_LBS on J = 22 channels.
         const Frames wa = random_frames(s.pc, 22, 70, 0.f, 1.f), wb = random_frames(s.pc, 22, 80, 0.f, 1.f);
         const Buffer a = upload_field(rt, pred, wa, 22), b = upload_field(rt, pred, wb, 22);
@@ -295,6 +304,14 @@ TEST(GeometryLoss, GradientsMatchFiniteDifferences) {
             return ws.read(r)[3];
           },
           layout);
+    check_fd(
+        "mean norm", s.pred, 3,
+        [&](Runtime& r, const Frames& x, Buffer* g) {
+          const Buffer xb = upload_field(r, layout, x, 3);
+          loss_mean_norm_pow(r, ws, TermOut{3, red}, layout, xb, 3, 1.f, &w, Grad{g, 1.f});
+          return ws.read(r)[3];
+        },
+        layout);
     // a = ref +- (0.05..0.5): away from the kink of |a - ref|.
     const Frames ref = random_frames({50, 50}, 4, 11, 0.f, 1.f);
     Frames a0 = random_frames({50, 50}, 4, 12, -0.5f, 0.5f);

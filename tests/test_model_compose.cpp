@@ -354,6 +354,17 @@ TEST(Reproj, StageLossIsZeroAtBodyWeights) {
   stage.load(rt, no_bhat, {0, 1});
   stage.forward(rt, true);
   test::expect_error([&] { stage.losses_and_backward(rt, 0); }, ErrorCode::kInvalidArgument, {"with_bhat"});
+  // The paper's unsquared norm (loss.reproj_power 1) vanishes there too.
+  ModelConfig c1 = cfg;
+  c1.loss.reproj_power = 1.f;
+  auto net1 = std::make_unique<FixedOutputs>();
+  net1->r = {r.mem(), 0, 3, ld, ld};
+  net1->nh = {nhb.mem(), 0, 3, ld, ld};
+  net1->w = {wb.mem(), 0, static_cast<size_t>(J), ld, ld};
+  Stage stage1(rt, c1, s, std::move(net1), in);
+  stage1.load(rt, st, {2, 0});
+  stage1.forward(rt, true);
+  EXPECT_LT(stage1.losses_and_backward(rt, 0).terms.at("reproj"), 1e-5);  // mean |e|, m
 }
 
 // The stages' inputs per method: the body's weights (POP), the field's (ablation b) or the network's

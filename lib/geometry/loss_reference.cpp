@@ -147,6 +147,25 @@ RefTerm mean_square_ref(const HostFrames& x, int channels, bool per_component, c
   return t;
 }
 
+RefTerm mean_norm_pow_ref(const HostFrames& x, int channels, double p, const HostFrames* w, Reduction red) {
+  RefTerm t;
+  zero_grad(t, x);
+  Reducer r(counts_of(x, channels), 1.0, red);
+  for (size_t f = 0; f < x.size(); ++f)
+    for (size_t i = 0; i < r.n[f]; ++i) {
+      const double wi = weight_at(w, f, i);
+      double s = 0;
+      for (int c = 0; c < channels; ++c) s += double(x[f][i * channels + c]) * x[f][i * channels + c];
+      const double n = std::sqrt(s);
+      r.sums[f] += wi * std::pow(n, p);
+      if (n > 0)
+        for (int c = 0; c < channels; ++c)
+          t.grad[f][i * channels + c] = wi * p * std::pow(n, p - 2) * x[f][i * channels + c] * r.factor(f);
+    }
+  r.finish(t);
+  return t;
+}
+
 RefTerm mean_abs_ref(const HostFrames& a, const HostFrames& b, int channels, const HostFrames* w, Reduction red) {
   RefTerm t;
   zero_grad(t, a);

@@ -29,6 +29,7 @@ RefTerm normal_l1_ref(const HostFrames& pred_normals, const HostFrames& scan_nor
                       const HostFrames* pred_weight, Reduction reduction);
 RefTerm mean_square_ref(const HostFrames& x, int channels, bool per_component, const HostFrames* weight,
                         Reduction reduction);
+RefTerm mean_norm_pow_ref(const HostFrames& x, int channels, double p, const HostFrames* weight, Reduction red);
 RefTerm mean_abs_ref(const HostFrames& a, const HostFrames& b, int channels, const HostFrames* weight,
                      Reduction reduction);
 RefTerm latent_l2_ref(const std::vector<float>& z);

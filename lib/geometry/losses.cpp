@@ -1,6 +1,7 @@
 // losses.cpp: host side of the device loss terms (kernels/geom_loss.cl, kernels/geom_reduce.cl).
 #include "geometry/losses.hpp"
 
+#include <cmath>
 #include <string>
 
 #include "base/error.hpp"
@@ -137,6 +138,20 @@ void loss_mean_square(Runtime& rt, LossWorkspace& ws, const TermOut& out, const 
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_sq");
   t.run(k, weight, x, layout.frame_stride(channels), layout.channel_stride(channels), static_cast<cl_int>(channels),
         layout.counts_dev, static_cast<cl_uint>(layout.pad));
+}
+
+void loss_mean_norm_pow(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& layout, const Buffer& x,
+                        int channels, float p, const Buffer* weight, Grad grad_x) {
+  validate(layout, "loss_mean_norm_pow: layout");
+  require(channels > 0, ErrorCode::kInvalidArgument, "loss_mean_norm_pow: channels must be positive");
+  require(p > 0.f && std::isfinite(p), ErrorCode::kInvalidArgument, "loss_mean_norm_pow: p must be positive");
+  validate_field(layout, x, channels, "loss_mean_norm_pow: x");
+  check_per_point(layout, weight, sizeof(float), "loss_mean_norm_pow: weight");
+  if (grad_x.buf) validate_field(layout, *grad_x.buf, channels, "loss_mean_norm_pow: grad_x");
+  TermLaunch t(rt, ws, out, layout, 1.f, grad_x, "loss_mean_norm_pow");
+  cl_kernel k = rt.kernel("geom_loss", "skirt_geom_pnorm");
+  t.run(k, weight, x, layout.frame_stride(channels), layout.channel_stride(channels), static_cast<cl_int>(channels),
+        layout.counts_dev, static_cast<cl_uint>(layout.pad), static_cast<cl_float>(p));
 }
 
 void loss_mean_abs(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& layout, const Buffer& a,

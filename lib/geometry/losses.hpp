@@ -81,6 +81,11 @@ void loss_normal_l1(Runtime& rt, LossWorkspace& ws, const TermOut& out, const Po
 void loss_mean_square(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& layout, const Buffer& x,
                       int channels, bool per_component, const Buffer* weight, Grad grad_x);
 
+// Mean over points of w_i |x_i|^p, the p-th power (p > 0) of each point's Euclidean norm over C channels
+// (L_reproj: p = 2 is loss_mean_square's, the released code; p = 1 the paper's Eq. 10).
+void loss_mean_norm_pow(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& layout, const Buffer& x,
+                        int channels, float p, const Buffer* weight, Grad grad_x);
+
 // Mean over points and channels of w_i |a - b| (L_LBS: a = predicted skinning weights, b = the field's).
 void loss_mean_abs(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& layout, const Buffer& a,
                    const Buffer& b, int channels, const Buffer* weight, Grad grad_a);
