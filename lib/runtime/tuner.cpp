@@ -41,12 +41,27 @@ TuneResult tune_device(Runtime& rt, const TuneOptions& o) {
   e.name = rt.info().device_name;
   std::unordered_map<std::string, size_t> p;
   step(o, "Xgemm", 0.05, "CLBlast Xgemm tuner (the long step)");
-  if (clblast::TuneXgemm<float>(rt.queue_ptr(), o.m, o.n, o.k, o.fraction, p) == clblast::StatusCode::kSuccess)
-    e.kernels["Xgemm"] = TuningParams(p.begin(), p.end());
+  // Xgemm is the kernel that matters: without its result there is nothing worth saving, so its failure is
+  // an error (on Intel's CPU runtime it once failed and the run saved an entry without it, silently).
+  const clblast::StatusCode xs = clblast::TuneXgemm<float>(rt.queue_ptr(), o.m, o.n, o.k, o.fraction, p);
+  require(xs == clblast::StatusCode::kSuccess && !p.empty(), ErrorCode::kDevice,
+          "tune: CLBlast's Xgemm tuner failed on " + rt.info().device_name + " (CLBlast status " +
+              std::to_string(static_cast<int>(xs)) + "); nothing was saved (try a larger --fraction)");
+  e.kernels["Xgemm"] = TuningParams(p.begin(), p.end());
+  // The others only refine: a failure keeps the entry's parameters for that kernel and is reported.
+  auto tuned = [&](const char* name, double frac, clblast::StatusCode st) {
+    if (st == clblast::StatusCode::kSuccess && !p.empty()) {
+      e.kernels[name] = TuningParams(p.begin(), p.end());
+    } else {
+      res.failed.push_back(name);
+      step(o, name, frac,
+           std::string("CLBlast's ") + name + " tuner failed (status " + std::to_string(static_cast<int>(st)) +
+               "): its parameters stay as they were");
+    }
+  };
   step(o, "XgemmDirect", 0.7, "CLBlast XgemmDirect tuner");
   p.clear();
-  if (clblast::TuneXgemmDirect<float>(rt.queue_ptr(), 256, 256, 256, o.fraction, p) == clblast::StatusCode::kSuccess)
-    e.kernels["XgemmDirect"] = TuningParams(p.begin(), p.end());
+  tuned("XgemmDirect", 0.7, clblast::TuneXgemmDirect<float>(rt.queue_ptr(), 256, 256, 256, o.fraction, p));
   const std::pair<const char*, Tuner> small[] = {{"Copy", &clblast::TuneCopy<float>},
                                                  {"Pad", &clblast::TunePad<float>},
                                                  {"Transpose", &clblast::TuneTranspose<float>},
@@ -57,9 +72,7 @@ TuneResult tune_device(Runtime& rt, const TuneOptions& o) {
     f += 0.04;
     p.clear();
     // Their search spaces are small (tens to hundreds of kernels): a larger share of each.
-    if (fn(rt.queue_ptr(), 1024, 1024, std::min(1.0, std::max(0.1, 10 * o.fraction)), p) ==
-        clblast::StatusCode::kSuccess)
-      e.kernels[name] = TuningParams(p.begin(), p.end());
+    tuned(name, f - 0.04, fn(rt.queue_ptr(), 1024, 1024, std::min(1.0, std::max(0.1, 10 * o.fraction)), p));
   }
   step(o, "verify", 0.97, "measuring the tuned parameters");
   const TuningEntry old = rt.tuning();

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "runtime/tuning.hpp"
 
@@ -23,6 +24,7 @@ struct TuneResult {
   double before_gflops = 0, after_gflops = 0;
   bool improved = false;
   std::string saved_path;
+  std::vector<std::string> failed;  // the tuners (other than Xgemm, whose failure throws) that failed
 };
 
 TuneResult tune_device(Runtime& rt, const TuneOptions& options);
