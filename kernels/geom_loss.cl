@@ -114,47 +114,31 @@ __kernel void skirt_geom_normal_l1(__global const float* pn, const uint pfs, con
   geom_write_partial(partial, scratch, v);
 }
 
-// Squares of a C-channel field: w_i * sum_c x_ic^2 (the displacement regulariser, L_reproj).
+// Squares of a C-channel field: w_i * sum_c x_ic^2 (the displacement regulariser, L_reproj) for p == 2;
+// otherwise the p-th power of the Euclidean norm, w_i * |x_i|^p (L_reproj as the paper's Eq. 10 with
+// p = 1), with gradient w p |x|^(p-2) x, taken as 0 at x = 0.
 __kernel void skirt_geom_sq(__global const float* x, const uint fs, const uint cs, const int channels,
-                            __global const int* counts, const uint pad, __global const float* weight,
+                            __global const int* counts, const uint pad, const float p, __global const float* weight,
                             const int has_weight, __global float* grad, const int has_grad, const float gscale,
                             const int gs_per_frame, __global float* partial, __local float* scratch) {
   const uint i = get_global_id(0), f = get_global_id(1);
   float v = 0.f;
   if (i < (uint)counts[f]) {
     const float w = geom_weight(weight, has_weight, f * pad + i);
-    const float g = 2.f * w * geom_gs(gscale, gs_per_frame, counts, f);
+    const float gs = geom_gs(gscale, gs_per_frame, counts, f);
     for (int c = 0; c < channels; ++c) {
       const float e = x[f * fs + c * cs + i];
       v += e * e;
-      if (has_grad) grad[f * fs + c * cs + i] += g * e;
+      if (has_grad && p == 2.f) grad[f * fs + c * cs + i] += 2.f * w * gs * e;
+    }
+    if (p != 2.f) {
+      const float n = sqrt(v);
+      v = pow(n, p);
+      if (has_grad && n > 0.f)
+        for (int c = 0; c < channels; ++c)
+          grad[f * fs + c * cs + i] += w * p * pow(n, p - 2.f) * gs * x[f * fs + c * cs + i];
     }
     v *= w;
-  }
-  geom_write_partial(partial, scratch, v);
-}
-
-// p-th power of the Euclidean norm of a C-channel field: w_i * |x_i|^p (L_reproj as the paper's Eq. 10
-// with p = 1); gradient w p |x|^(p-2) x, taken as 0 at x = 0.
-__kernel void skirt_geom_pnorm(__global const float* x, const uint fs, const uint cs, const int channels,
-                               __global const int* counts, const uint pad, const float p, __global const float* weight,
-                               const int has_weight, __global float* grad, const int has_grad, const float gscale,
-                               const int gs_per_frame, __global float* partial, __local float* scratch) {
-  const uint i = get_global_id(0), f = get_global_id(1);
-  float v = 0.f;
-  if (i < (uint)counts[f]) {
-    const float w = geom_weight(weight, has_weight, f * pad + i);
-    float s = 0.f;
-    for (int c = 0; c < channels; ++c) {
-      const float e = x[f * fs + c * cs + i];
-      s += e * e;
-    }
-    const float n = sqrt(s);
-    v = w * pow(n, p);
-    if (has_grad && n > 0.f) {
-      const float g = w * p * pow(n, p - 2.f) * geom_gs(gscale, gs_per_frame, counts, f);
-      for (int c = 0; c < channels; ++c) grad[f * fs + c * cs + i] += g * x[f * fs + c * cs + i];
-    }
   }
   geom_write_partial(partial, scratch, v);
 }

@@ -137,7 +137,7 @@ void loss_mean_square(Runtime& rt, LossWorkspace& ws, const TermOut& out, const 
   TermLaunch t(rt, ws, out, layout, per_component ? static_cast<float>(channels) : 1.f, grad_x, "loss_mean_square");
   cl_kernel k = rt.kernel("geom_loss", "skirt_geom_sq");
   t.run(k, weight, x, layout.frame_stride(channels), layout.channel_stride(channels), static_cast<cl_int>(channels),
-        layout.counts_dev, static_cast<cl_uint>(layout.pad));
+        layout.counts_dev, static_cast<cl_uint>(layout.pad), 2.f);
 }
 
 void loss_mean_norm_pow(Runtime& rt, LossWorkspace& ws, const TermOut& out, const PointBatch& layout, const Buffer& x,
@@ -149,7 +149,7 @@ void loss_mean_norm_pow(Runtime& rt, LossWorkspace& ws, const TermOut& out, cons
   check_per_point(layout, weight, sizeof(float), "loss_mean_norm_pow: weight");
   if (grad_x.buf) validate_field(layout, *grad_x.buf, channels, "loss_mean_norm_pow: grad_x");
   TermLaunch t(rt, ws, out, layout, 1.f, grad_x, "loss_mean_norm_pow");
-  cl_kernel k = rt.kernel("geom_loss", "skirt_geom_pnorm");
+  cl_kernel k = rt.kernel("geom_loss", "skirt_geom_sq");
   t.run(k, weight, x, layout.frame_stride(channels), layout.channel_stride(channels), static_cast<cl_int>(channels),
         layout.counts_dev, static_cast<cl_uint>(layout.pad), static_cast<cl_float>(p));
 }
