@@ -235,6 +235,10 @@ ModelConfig config_from_json(const json& j, const std::string& where, ErrorCode 
 
 json preset_json(const std::string& preset) {
   ModelConfig c;  // the struct defaults are the paper's sizes
+  // L_reproj as the paper's Eq. 10 (the norm; the struct keeps the released code's square, which files
+  // written before the key used). Measured (issue 15, quick preset): T-shirt + trousers CD 5.64 -> 4.27
+  // and NML 1.74 -> 1.51, the trouser legs no longer blended; long dress CD 18.3 -> 19.1, NML 2.11 -> 2.03.
+  c.loss.reproj_power = 1.f;
   if (preset == "paper") {
     c.preset = "paper";
     return to_json(c);

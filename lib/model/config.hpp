@@ -48,8 +48,8 @@ struct FineConfig {
 
 struct LossConfig {
   float s2m = 1e4f, m2s = 1e4f, normal = 1.f, rgl = 2e3f, lbs = 50.f, reproj = 500.f, latent = 1.f;
-  // L_reproj = mean |T' b-hat - b|^reproj_power: 2 as the released code (its squared norm), 1 as the
-  // paper's Eq. 10.
+  // L_reproj = mean |T' b-hat - b|^reproj_power: 1 as the paper's Eq. 10 (both presets), 2 as the
+  // released code's squared norm (this default: what files written before the key trained with).
   float reproj_power = 2.f;
   int normal_start_epoch = 100;   // the normal term is scaled by 1e-6 before this epoch
   int adaptive_start_epoch = 10;  // point-adaptive weights are used for epochs > this
