@@ -133,10 +133,11 @@ __kernel void skirt_geom_sq(__global const float* x, const uint fs, const uint c
     }
     if (p != 2.f) {
       const float n = sqrt(v);
-      v = pow(n, p);
-      if (has_grad && n > 0.f)
-        for (int c = 0; c < channels; ++c)
-          grad[f * fs + c * cs + i] += w * p * pow(n, p - 2.f) * gs * x[f * fs + c * cs + i];
+      v = p == 1.f ? n : pow(n, p);  // pow is slow on CPU runtimes: the paper's p = 1 skips it
+      if (has_grad && n > 0.f) {
+        const float g = w * (p == 1.f ? 1.f / n : p * pow(n, p - 2.f)) * gs;
+        for (int c = 0; c < channels; ++c) grad[f * fs + c * cs + i] += g * x[f * fs + c * cs + i];
+      }
     }
     v *= w;
   }
