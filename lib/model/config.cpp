@@ -236,8 +236,9 @@ ModelConfig config_from_json(const json& j, const std::string& where, ErrorCode 
 json preset_json(const std::string& preset) {
   ModelConfig c;  // the struct defaults are the paper's sizes
   // L_reproj as the paper's Eq. 10 (the norm; the struct keeps the released code's square, which files
-  // written before the key used). Measured (issue 15, quick preset): T-shirt + trousers CD 5.64 -> 4.27
-  // and NML 1.74 -> 1.51, the trouser legs no longer blended; long dress CD 18.3 -> 19.1, NML 2.11 -> 2.03.
+  // written before the key used). Measured (issue 15, quick preset, seeds 1 / 2): T-shirt + trousers CD
+  // 5.64 -> 4.27 / 4.21, NML 1.74 -> 1.51 / 1.47, the trouser legs no longer blended; long dress CD
+  // 18.3 / 20.0 -> 19.1 / 21.7, NML 2.11 / 2.05 -> 2.03 / 2.21 (the worst outfit's gap to POP: 36 % -> 7 %).
   c.loss.reproj_power = 1.f;
   if (preset == "paper") {
     c.preset = "paper";
