@@ -1,7 +1,8 @@
 // test_gemm_cpu.cpp: the CPU GEMM kernel (kernels/gemm_cpu.cl, gemm()'s "cpu" path) against a plain
 // C++ reference: both op(B) forms, m/n/k tails of the 32x12 and 48x8 tiles and of the k block,
 // offsets, leading dimensions, alpha/beta (beta = 0 must not read C), strided batches, and the k-split
-// driver of long inner dimensions. The path is forced on, so the tests also run on a GPU device.
+// driver of long inner dimensions, for each micro-tile family (16 x 6 / 16 x 3 for 8- and 4-float
+// registers too). The path is forced on, so the tests also run on a GPU device.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -101,9 +102,23 @@ class GemmCpu : public ::testing::Test {
   void TearDown() override { gemm_set_cpu_kernel(GemmCpuKernel::kAuto); }
 };
 
+// The numeric cases once per micro-tile family, whatever the device's registers: 16 (32 x 12 and 48 x 8),
+// 8 (16 x 6, AVX2), 4 (16 x 3, SSE).
+class GemmCpuTiles : public GemmCpu, public ::testing::WithParamInterface<size_t> {
+ protected:
+  void SetUp() override {
+    GemmCpu::SetUp();
+    gemm_set_cpu_tile_width(GetParam());
+  }
+  void TearDown() override {
+    gemm_set_cpu_tile_width(0);
+    GemmCpu::TearDown();
+  }
+};
+
 }  // namespace
 
-TEST_F(GemmCpu, TailsOfTilesAndKBlocksInBothForms) {
+TEST_P(GemmCpuTiles, TailsOfTilesAndKBlocksInBothForms) {
   // m: one tile, tile tails (32- and 48-row tiles), several work-items; n: 12/8-column tiles and tails
   // (n = 40, 64 pick the 48 x 8 tile); k: below, at and past the 128 k block.
   const size_t shapes[][3] = {{32, 17, 17},   {33, 24, 31},    {47, 40, 128}, {100, 41, 129}, {333, 64, 300},
@@ -115,7 +130,7 @@ TEST_F(GemmCpu, TailsOfTilesAndKBlocksInBothForms) {
     }
 }
 
-TEST_F(GemmCpu, SkinnyShapes) {
+TEST_P(GemmCpuTiles, SkinnyShapes) {
   // Few output columns (the 256 -> 3 and -> 22 heads, a small UNet's 4..16 channels) and short inner
   // dimensions (their backward, k = 1..16), with tails, offsets, padding, alpha/beta and batches.
   for (Trans tb : {Trans::kNo, Trans::kYes})
@@ -127,7 +142,7 @@ TEST_F(GemmCpu, SkinnyShapes) {
     }
 }
 
-TEST_F(GemmCpu, AlphaBetaOffsetsAndLeadingDimensions) {
+TEST_P(GemmCpuTiles, AlphaBetaOffsetsAndLeadingDimensions) {
   for (Trans tb : {Trans::kNo, Trans::kYes})
     for (auto [alpha, beta] : {std::pair{0.5f, -1.5f}, std::pair{2.f, 0.f}, std::pair{1.f, 1.f}}) {
       Case c{tb, 333, 40, 77, alpha, beta, 5, 7, 9, 3};
@@ -137,7 +152,7 @@ TEST_F(GemmCpu, AlphaBetaOffsetsAndLeadingDimensions) {
     }
 }
 
-TEST_F(GemmCpu, BetaZeroDoesNotReadC) {
+TEST_P(GemmCpuTiles, BetaZeroDoesNotReadC) {
   for (Trans tb : {Trans::kNo, Trans::kYes}) {
     Case c{tb, 97, 30, 150, 1.5f, 0.f, 0, 0, 4, 2};
     EXPECT_LE(run_case(c, 3, /*nan_c=*/true), tol(c.k, 1.5f, 0.f)) << "tb=" << int(tb);
@@ -146,7 +161,7 @@ TEST_F(GemmCpu, BetaZeroDoesNotReadC) {
   }
 }
 
-TEST_F(GemmCpu, StridedBatches) {
+TEST_P(GemmCpuTiles, StridedBatches) {
   for (Trans tb : {Trans::kNo, Trans::kYes}) {
     Case c{tb, 300, 64, 32, 1.f, 0.f};
     c.batch = 3;
@@ -157,7 +172,7 @@ TEST_F(GemmCpu, StridedBatches) {
   }
 }
 
-TEST_F(GemmCpu, LongInnerDimensionIsSplitAndSummed) {
+TEST_P(GemmCpuTiles, LongInnerDimensionIsSplitAndSummed) {
   // Weight-gradient shapes: small C, long k, with a remainder slice, partial m tiles and beta.
   for (Trans tb : {Trans::kNo, Trans::kYes}) {
     Case c{tb, 128, 144, 9360 + 37, 1.f, 1.f};
@@ -167,7 +182,7 @@ TEST_F(GemmCpu, LongInnerDimensionIsSplitAndSummed) {
   }
 }
 
-TEST_F(GemmCpu, TransposedAInTheKOuterDriver) {
+TEST_P(GemmCpuTiles, TransposedAInTheKOuterDriver) {
   // dW = dY^T X on channel-first operands: A^T with rows contiguous along the long k.
   for (Trans tb : {Trans::kNo, Trans::kYes}) {
     Case c{tb, 128, 144, 9360 + 37, 1.f, 1.f};
@@ -251,7 +266,7 @@ TEST_F(GemmCpu, LocalMemoryBelowThePacksFallsBackToClblast) {
   EXPECT_STREQ(gemm_path(mid, Trans::kYes, Trans::kNo, 256, 256, 50048), "cpu");
 }
 
-TEST_F(GemmCpu, AgreesWithClblast) {
+TEST_P(GemmCpuTiles, AgreesWithClblast) {
   Runtime& rt = test::runtime();
   const size_t m = 640, n = 96, k = 200;
   auto ha = test::random_floats(m * k, 1), hb = test::random_floats(n * k, 2);
@@ -265,3 +280,6 @@ TEST_F(GemmCpu, AgreesWithClblast) {
   for (size_t i = 0; i < v1.size(); ++i) err = std::max(err, double(std::abs(v1[i] - v2[i])));
   EXPECT_LE(err, tol(k, 1.f, 0.f));
 }
+
+INSTANTIATE_TEST_SUITE_P(TileWidths, GemmCpuTiles, ::testing::Values(size_t(16), size_t(8), size_t(4)),
+                         [](const ::testing::TestParamInfo<size_t>& i) { return "vw" + std::to_string(i.param); });

@@ -219,42 +219,47 @@ TEST(NnIm2col, ImplicitConvGemmMatchesTheHostIm2col) {
     bool bias;
     float beta;
   };
-  for (Case cs : {Case{3, 20, 7, 70, 3, 1, 13, true, 0.f}, Case{2, 20, 9, 70, 5, 0, 13, false, 1.f},
-                  Case{2, 4, 19, 17, 3, 1, 8, true, 1.f}, Case{1, 20, 30, 16, 5, 2, 40, false, 0.f},
-                  Case{2, 6, 10, 32, 3, 1, 12, true, 1.f}}) {
-    const ConvShape s{
-        cs.B,       cs.c_in, cs.hi,     cs.wi, cs.n, cs.hi + 2 * cs.pd - cs.ks + 1, cs.wi + 2 * cs.pd - cs.ks + 1,
-        int(cs.ks), 1,       int(cs.pd)};
-    const size_t hw = s.hi * s.wi, m = s.ho * s.wo, K = s.K(), cpad = 3;  // x: channels [1, 1 + c_in) of c_in + 3
-    const size_t x_bs = (cs.c_in + cpad) * hw, c_zs = m * cs.n + 7, c_off = 5;
-    std::vector<float> xall = random_floats(cs.B * x_bs, 31), w = random_floats(K * cs.n, 32),
-                       bias = random_floats(cs.n + 2, 33), c0 = random_floats(c_off + cs.B * c_zs, 34);
-    std::vector<float> x(cs.B * cs.c_in * hw);  // the frames' channel range, packed, for the reference
-    for (size_t b = 0; b < cs.B; ++b)
-      std::copy_n(xall.begin() + b * x_bs + hw, cs.c_in * hw, x.begin() + b * cs.c_in * hw);
-    Buffer xb = Buffer::from(rt, xall), wb = Buffer::from(rt, w), bb = Buffer::from(rt, bias),
-           cb = Buffer::from(rt, c0);
-    const ImplicitConv cv{xb.mem(), hw, x_bs, cs.B, cs.c_in, cs.hi, cs.wi, cs.ks, cs.pd};
-    ASSERT_TRUE(
-        gemm_implicit_conv(rt, cv, cs.n, wb.mem(), 0, cs.beta, cb.mem(), c_off, c_zs, cs.bias ? bb.mem() : nullptr, 2))
-        << "the CPU kernel's device must take the implicit path";
-    const std::vector<float> got = cb.to_vector(rt), col = ref_im2col(x, s);
-    for (size_t b = 0; b < cs.B; ++b)
-      for (size_t j = 0; j < cs.n; ++j)
-        for (size_t i = 0; i < m; ++i) {
-          double want = cs.bias ? bias[2 + j] : 0.0;
-          for (size_t l = 0; l < K; ++l) want += double(col[l * s.ld() + b * m + i]) * w[l + j * K];
-          const size_t at = c_off + b * c_zs + i + j * m;
-          want += cs.beta * double(c0[at]);
-          ASSERT_NEAR(got[at], want, 1e-4 * (1 + std::fabs(want)))
-              << "case hi " << cs.hi << " b " << b << " j " << j << " i " << i;
-        }
-    // The frame-stride gaps of C are left alone.
-    for (size_t b = 0; b < cs.B; ++b)
-      for (size_t g = m * cs.n; g < c_zs; ++g) ASSERT_EQ(got[c_off + b * c_zs + g], c0[c_off + b * c_zs + g]);
-    // Operands that do not fit their buffers are errors (as gemm() checks them), not out-of-bounds access.
-    Buffer small(rt, (m * cs.n - 1) * sizeof(float));
-    EXPECT_THROW(gemm_implicit_conv(rt, cv, cs.n, wb.mem(), 0, 0.f, small.mem(), 0, 0), Error);
-    EXPECT_THROW(gemm_implicit_conv(rt, cv, cs.n, wb.mem(), 1, 0.f, cb.mem(), c_off, c_zs), Error);
-  }
+  // Each micro-tile family (32 x 12 / 48 x 8, 16 x 6, 16 x 3), whatever the device's registers.
+  for (size_t vw : {16, 8, 4})
+    for (Case cs : {Case{3, 20, 7, 70, 3, 1, 13, true, 0.f}, Case{2, 20, 9, 70, 5, 0, 13, false, 1.f},
+                    Case{2, 4, 19, 17, 3, 1, 8, true, 1.f}, Case{1, 20, 30, 16, 5, 2, 40, false, 0.f},
+                    Case{2, 6, 10, 32, 3, 1, 12, true, 1.f}}) {
+      gemm_set_cpu_tile_width(vw);
+      SCOPED_TRACE("tile width " + std::to_string(vw));
+      const ConvShape s{
+          cs.B,       cs.c_in, cs.hi,     cs.wi, cs.n, cs.hi + 2 * cs.pd - cs.ks + 1, cs.wi + 2 * cs.pd - cs.ks + 1,
+          int(cs.ks), 1,       int(cs.pd)};
+      const size_t hw = s.hi * s.wi, m = s.ho * s.wo, K = s.K(), cpad = 3;  // x: channels [1, 1 + c_in) of c_in + 3
+      const size_t x_bs = (cs.c_in + cpad) * hw, c_zs = m * cs.n + 7, c_off = 5;
+      std::vector<float> xall = random_floats(cs.B * x_bs, 31), w = random_floats(K * cs.n, 32),
+                         bias = random_floats(cs.n + 2, 33), c0 = random_floats(c_off + cs.B * c_zs, 34);
+      std::vector<float> x(cs.B * cs.c_in * hw);  // the frames' channel range, packed, for the reference
+      for (size_t b = 0; b < cs.B; ++b)
+        std::copy_n(xall.begin() + b * x_bs + hw, cs.c_in * hw, x.begin() + b * cs.c_in * hw);
+      Buffer xb = Buffer::from(rt, xall), wb = Buffer::from(rt, w), bb = Buffer::from(rt, bias),
+             cb = Buffer::from(rt, c0);
+      const ImplicitConv cv{xb.mem(), hw, x_bs, cs.B, cs.c_in, cs.hi, cs.wi, cs.ks, cs.pd};
+      ASSERT_TRUE(gemm_implicit_conv(rt, cv, cs.n, wb.mem(), 0, cs.beta, cb.mem(), c_off, c_zs,
+                                     cs.bias ? bb.mem() : nullptr, 2))
+          << "the CPU kernel's device must take the implicit path";
+      const std::vector<float> got = cb.to_vector(rt), col = ref_im2col(x, s);
+      for (size_t b = 0; b < cs.B; ++b)
+        for (size_t j = 0; j < cs.n; ++j)
+          for (size_t i = 0; i < m; ++i) {
+            double want = cs.bias ? bias[2 + j] : 0.0;
+            for (size_t l = 0; l < K; ++l) want += double(col[l * s.ld() + b * m + i]) * w[l + j * K];
+            const size_t at = c_off + b * c_zs + i + j * m;
+            want += cs.beta * double(c0[at]);
+            ASSERT_NEAR(got[at], want, 1e-4 * (1 + std::fabs(want)))
+                << "case hi " << cs.hi << " b " << b << " j " << j << " i " << i;
+          }
+      // The frame-stride gaps of C are left alone.
+      for (size_t b = 0; b < cs.B; ++b)
+        for (size_t g = m * cs.n; g < c_zs; ++g) ASSERT_EQ(got[c_off + b * c_zs + g], c0[c_off + b * c_zs + g]);
+      // Operands that do not fit their buffers are errors (as gemm() checks them), not out-of-bounds access.
+      Buffer small(rt, (m * cs.n - 1) * sizeof(float));
+      EXPECT_THROW(gemm_implicit_conv(rt, cv, cs.n, wb.mem(), 0, 0.f, small.mem(), 0, 0), Error);
+      EXPECT_THROW(gemm_implicit_conv(rt, cv, cs.n, wb.mem(), 1, 0.f, cb.mem(), c_off, c_zs), Error);
+    }
+  gemm_set_cpu_tile_width(0);
 }

@@ -216,7 +216,7 @@ void Animator::bind_queries(bool own) {
     bufs_->base = Buffer::from(rt_, coarse_->canonical_points(rt_, q, cfg.transf_scaling));  // as the trainer's
   }
   // The field at the base points, where the weights are the field's or the LBS network's prior.
-  const bool need_field = cfg.lbs_weights == LbsWeights::kField || net_->needs_lbs_prior();
+  const bool need_field = cfg.animation_needs_field();
   bufs_->w_field = Buffer();
   if (need_field && own) {
     require(!av.w_field.empty(), ErrorCode::kFormat, "the avatar lacks its field weights: the file is damaged");

@@ -91,8 +91,10 @@ struct ModelConfig {
   bool predicts_weights() const { return lbs_weights == LbsWeights::kPredicted; }
   // Whether training needs the pre-diffused field at the base points: as the fixed weights, the L_LBS
   // target or the LBS network's prior.
-  bool needs_field() const {
-    return lbs_weights == LbsWeights::kField || (predicts_weights() && (loss.lbs > 0 || fine.lbs_prior > 0));
+  bool needs_field() const { return animation_needs_field() || (predicts_weights() && loss.lbs > 0); }
+  // Whether animating needs it: as the fixed weights or the LBS network's prior (L_LBS is training only).
+  bool animation_needs_field() const {
+    return lbs_weights == LbsWeights::kField || (predicts_weights() && fine.lbs_prior > 0);
   }
   bool adaptive_on(const std::string& term) const;
 };

@@ -199,9 +199,7 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
   loss_mean_square(rt, *loss_ws_, {kRgl}, pred_, displacement_, 3, true, lam("rgl"), {&grad_displacement_, L.rgl});
   if (lbs_loss_)
     loss_mean_abs(rt, *loss_ws_, {kLbs}, pred_, w_geo_, w_target_geo_, joints_, lam("lbs"), {&grad_w_geo_, L.lbs});
-  if (reproj_ && L.reproj_power == 2.f)
-    loss_mean_square(rt, *loss_ws_, {kReproj}, pred_, residual_, 3, false, lam("reproj"), {&grad_residual_, L.reproj});
-  else if (reproj_)
+  if (reproj_)  // p = 2 is the released code's squared norm (the same kernel path as loss_mean_square's)
     loss_mean_norm_pow(rt, *loss_ws_, {kReproj}, pred_, residual_, 3, L.reproj_power, lam("reproj"),
                        {&grad_residual_, L.reproj});
 

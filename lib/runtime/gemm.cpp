@@ -18,11 +18,39 @@
 namespace skirt {
 
 namespace detail {
-CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t k, size_t batch, bool trans_a) {
+namespace {
+// The vector width the micro-tile is shaped for; 0 until first read (SKIRT_GEMM_CPU_VW, else the device's).
+std::atomic<int> g_tile_width{-1};
+}  // namespace
+
+size_t cpu_tile_width(const DeviceInfo& d) {
+  int v = g_tile_width.load();
+  if (v < 0) {
+    const char* e = std::getenv("SKIRT_GEMM_CPU_VW");
+    v = e ? std::atoi(e) : 0;
+    int expected = -1;
+    g_tile_width.compare_exchange_strong(expected, v == 4 || v == 8 || v == 16 ? v : 0);
+    v = g_tile_width.load();
+  }
+  if (v > 0) return size_t(v);
+  const size_t w = d.preferred_vector_width_float;
+  return w >= 16 || w == 0 ? 16 : w >= 8 ? 8 : 4;
+}
+
+CpuPlan cpu_plan(const DeviceInfo& device, size_t local, size_t m, size_t n, size_t k, size_t batch, bool trans_a) {
+  const size_t compute_units = device.compute_units;
   CpuPlan p;
-  // 32 x 12 tiles (24 zmm accumulators) unless 48 x 8 pads the m x n product less (n = 64, 32, 128 over
-  // many rows; not the 256 x 256 weight gradients, where 48 rows would pad m by 12 %).
-  if (round_up(m, 48) * round_up(n, 8) < round_up(m, 32) * round_up(n, 12)) p.mv = 3, p.nr = 8;
+  const size_t vw = cpu_tile_width(device);
+  if (vw >= 16) {
+    // 32 x 12 tiles (24 zmm accumulators) unless 48 x 8 pads the m x n product less (n = 64, 32, 128 over
+    // many rows; not the 256 x 256 weight gradients, where 48 rows would pad m by 12 %).
+    if (round_up(m, 48) * round_up(n, 8) < round_up(m, 32) * round_up(n, 12)) p.mv = 3, p.nr = 8;
+  } else {
+    // 16 x 6 with 8-float registers (AVX2: 12 ymm accumulators, 2 for A, 1 broadcast of the 16), 16 x 3
+    // with 4-float ones (SSE). The 32 x 12 tile needs 48 ymm: spilled, it ran at half the rate.
+    p.mv = 1;
+    p.nr = vw >= 8 ? 6 : 3;
+  }
   const size_t cu = std::max<size_t>(1, compute_units);
   const size_t fit_rows = local / p.kc > p.nr ? (local / p.kc - p.nr) / p.mr() * p.mr() : 0;
   // Transposed A (weight gradients of any pixel count) only has the k-outer driver.
@@ -155,7 +183,7 @@ bool gemm_cpu(Runtime& rt, Trans ta, Trans tb, size_t m, size_t n, size_t k, flo
     std::swap(lda, ldb);
   }
   const size_t local = local_floats(rt.info());
-  const CpuPlan p = cpu_plan(rt.info().compute_units, local, m, n, k, batch.count, ta == Trans::kYes);
+  const CpuPlan p = cpu_plan(rt.info(), local, m, n, k, batch.count, ta == Trans::kYes);
   const size_t ntn = div_up(n, p.nr);
   for (size_t v : {a_off, b_off, c_off, lda, ldb, ldc, batch.a_stride, batch.b_stride, batch.c_stride, m * n,
                    ntn * p.nr * k * batch.count})
@@ -202,6 +230,8 @@ void gemm_force_clblast(bool on) { g_force_clblast = on; }
 
 void gemm_set_cpu_kernel(GemmCpuKernel mode) { g_cpu_kernel = int(mode); }
 
+void gemm_set_cpu_tile_width(size_t vw) { detail::g_tile_width = vw == 4 || vw == 8 || vw == 16 ? int(vw) : 0; }
+
 GemmCpuKernel gemm_cpu_kernel() { return cpu_kernel_mode(); }
 
 const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, size_t n, size_t k) {
@@ -223,7 +253,7 @@ const char* gemm_path(const DeviceInfo& device, Trans ta, Trans tb, size_t m, si
   // Transposed A only where the k-outer driver runs (the smaller of m and n is small: weight gradients).
   const bool swap = swap_operands(ta, tb, m, n, 1);
   const size_t pm = swap ? n : m, pn = swap ? m : n, local = local_floats(device);
-  const CpuPlan p = cpu_plan(device.compute_units, local, pm, pn, k, 1, ta == Trans::kYes);
+  const CpuPlan p = cpu_plan(device, local, pm, pn, k, 1, ta == Trans::kYes);
   const bool a_ok = (ta == Trans::kNo || p.kouter) && cpu_plan_fits(p, local);
   if (a_ok && cpu_device) return "cpu";
   if (skinny) return "skinny";

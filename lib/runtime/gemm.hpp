@@ -67,5 +67,9 @@ void gemm_force_clblast(bool on);
 enum class GemmCpuKernel { kAuto, kNever, kAlways };
 void gemm_set_cpu_kernel(GemmCpuKernel mode);
 GemmCpuKernel gemm_cpu_kernel();
+// The register width in floats the CPU kernel's micro-tile is shaped for: 16 (AVX-512: 32 x 12 or 48 x 8
+// tiles), 8 (AVX2: 16 x 6), 4 (SSE: 16 x 3); 0 (default) takes the device's preferred float vector width.
+// The SKIRT_GEMM_CPU_VW environment variable sets the initial value (tests and benchmarks pick a shape).
+void gemm_set_cpu_tile_width(size_t floats);
 
 }  // namespace skirt

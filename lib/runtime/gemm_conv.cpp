@@ -20,7 +20,7 @@ bool gemm_implicit_conv(Runtime& rt, const ImplicitConv& cv, size_t n, cl_mem w,
   const size_t k = cv.c_in * cv.ks * cv.ks;
   if (std::strcmp(gemm_path(rt, Trans::kNo, Trans::kNo, m, n, k), "cpu") != 0) return false;
   const size_t local = detail::local_floats(rt.info());
-  const detail::CpuPlan p = detail::cpu_plan(rt.info().compute_units, local, m, n, k, cv.batch);
+  const detail::CpuPlan p = detail::cpu_plan(rt.info(), local, m, n, k, cv.batch);
   if (p.kouter || !detail::cpu_plan_fits(p, local)) return false;
   const size_t ntn = div_up(n, p.nr);
   // The operands as gemm() checks them: x's frames as a (c_in*hi*wi) x 1 matrix per frame, W, C.

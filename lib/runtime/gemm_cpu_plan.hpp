@@ -14,10 +14,13 @@ struct DeviceInfo;
 namespace detail {
 
 struct CpuPlan {
-  size_t mv = 2, nr = 12, kc = 128;  // micro-tile 16*mv x nr, k block (a -D define: one program each)
-  bool kouter = false;               // small m, long k: k slices of skirt_gemm_cpu_kouter
-  size_t rows = 0;                   // rows of C per work-item
-  size_t slices = 1;                 // k slices (kouter only)
+  size_t
+      mv = 2,
+      nr = 12,
+      kc = 128;  // micro-tile 16*mv x nr (cpu_plan shapes it to the registers), k block (a -D define: one program each)
+  bool kouter = false;  // small m, long k: k slices of skirt_gemm_cpu_kouter
+  size_t rows = 0;      // rows of C per work-item
+  size_t slices = 1;    // k slices (kouter only)
   size_t mr() const { return 16 * mv; }
   std::string defines(Trans ta, Trans tb) const {
     return "-DMV=" + std::to_string(mv) + " -DNR=" + std::to_string(nr) + " -DKC=" + std::to_string(kc) +
@@ -25,9 +28,13 @@ struct CpuPlan {
   }
 };
 
+// The register width (floats) the micro-tile is shaped for: gemm_set_cpu_tile_width's, else the device's
+// preferred float vector width (16 where it reports none).
+size_t cpu_tile_width(const DeviceInfo& d);
 // local: floats of local memory. The k-outer driver packs kc x (rows + nr) there: rows shrink to fit,
 // and where not even one micro-tile fits the plan is not k-outer (the caller then falls back).
-CpuPlan cpu_plan(size_t compute_units, size_t local, size_t m, size_t n, size_t k, size_t batch, bool trans_a = false);
+CpuPlan cpu_plan(const DeviceInfo& device, size_t local, size_t m, size_t n, size_t k, size_t batch,
+                 bool trans_a = false);
 // Whether a plan's local-memory packs fit (the streaming driver packs kc x mr of A per work-item).
 bool cpu_plan_fits(const CpuPlan& p, size_t local);
 size_t local_floats(const DeviceInfo& d);
