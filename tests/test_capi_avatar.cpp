@@ -9,6 +9,7 @@
 #include <CL/cl.h>
 
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -518,8 +519,23 @@ TEST_F(CapiAvatar, EvaluateRegionsSplitsTheMetrics) {
     EXPECT_GE(r.s2m[k], 0.0);
     EXPECT_GE(r.m2s[k], 0.0);
     EXPECT_GE(r.cd_share[k], 0.0);
+    EXPECT_GE(r.weight_distance[k], 0.0);
+    EXPECT_LE(r.weight_distance[k], 1.0 + 1e-6);
+    EXPECT_GE(r.leg_blend[k], 0.0);
+    EXPECT_LE(r.leg_blend[k], 1.0);
     ASSERT_NE(skirt_region_name(k), nullptr);
   }
+  // A trained avatar's weights are not the body's everywhere (this tiny one's are near uniform: every
+  // point reaches the leg-blend floor, 4 leg joints of 22 at ~0.045 each).
+  EXPECT_GT(r.weight_distance[SKIRT_REGION_LOWER_LEGS] + r.weight_distance[SKIRT_REGION_UPPER_LEGS], 0.0);
+  // A struct from a build before the weight columns still gets the metrics, and nothing past its size.
+  skirt_region_metrics old;
+  skirt_region_metrics_init(&old);
+  old.struct_size = static_cast<uint32_t>(offsetof(skirt_region_metrics, weight_distance));
+  old.weight_distance[0] = -7.0;
+  ASSERT_EQ(skirt_avatar_evaluate_regions(ctx_, avatar_, body_, ds_, SKIRT_SPLIT_TEST, &old), SKIRT_OK);
+  EXPECT_EQ(old.cd, r.cd);
+  EXPECT_EQ(old.weight_distance[0], -7.0);
   EXPECT_NEAR(share, 1.0, 1e-9);
   EXPECT_EQ(pred, int64_t(N_) * r.frames);
   int32_t frames = 0;

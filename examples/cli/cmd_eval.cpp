@@ -76,7 +76,7 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
       }
       if (regions) {
         const report::Table by_region({"avatar", "region", "scan points", "predicted points", "s2m (x1e-4)",
-                                       "m2s (x1e-4)", "NML (x1e-1)", "share of CD"});
+                                       "m2s (x1e-4)", "NML (x1e-1)", "share of CD", "weights vs body", "both legs"});
         print("\n" + report::markdown_head(by_region));
         for (const auto& path : avatars) {
           auto av = skirt::Avatar::load(path);
@@ -87,7 +87,8 @@ void add_eval(CLI::App& root, std::function<int()>& run) {
                 by_region, {path, skirt_region_name(k), std::to_string(static_cast<long long>(r.scan_points[k])),
                             std::to_string(static_cast<long long>(r.pred_points[k])), report::fixed(r.s2m[k] * 1e4, 3),
                             report::fixed(r.m2s[k] * 1e4, 3), report::fixed(r.region_nml[k] * 10, 3),
-                            report::fixed(r.cd_share[k] * 100, 1) + " %"}));
+                            report::fixed(r.cd_share[k] * 100, 1) + " %", report::fixed(r.weight_distance[k], 3),
+                            report::fixed(r.leg_blend[k] * 100, 1) + " %"}));
         }
       }
       return 0;

@@ -1,4 +1,5 @@
 // capi_regions.cpp: the metrics by body region through the C API (skirt_avatar_evaluate_regions).
+#include <cstddef>
 #include <cstring>
 
 #include "capi_internal.hpp"
@@ -26,7 +27,8 @@ SKIRT_API skirt_status skirt_avatar_evaluate_regions(skirt_context* ctx, skirt_a
     need_avatar(a);
     need(ds, "dataset");
     need(out, "out");
-    check_struct(out->struct_size, sizeof(skirt_region_metrics), "skirt_region_metrics");
+    check_struct(out->struct_size, offsetof(skirt_region_metrics, weight_distance), "skirt_region_metrics");
+    const bool weights = out->struct_size >= sizeof(skirt_region_metrics);
     const auto& cap = ds->split(checked_split(split));
     if (cap.frames.empty()) skirt::fail(ErrorCode::kInvalidSize, "the dataset split has no frames");
     auto& an = animator_for(ctx, a, body);
@@ -38,6 +40,7 @@ SKIRT_API skirt_status skirt_avatar_evaluate_regions(skirt_context* ctx, skirt_a
       const auto& row = r.rows[k];
       out->scan_points[k] = row.scan_points, out->pred_points[k] = row.pred_points;
       out->s2m[k] = row.s2m, out->m2s[k] = row.m2s, out->region_nml[k] = row.nml, out->cd_share[k] = row.cd_share;
+      if (weights) out->weight_distance[k] = row.weight_distance, out->leg_blend[k] = row.leg_blend;
     }
   });
 }

@@ -472,6 +472,12 @@ typedef struct skirt_region_metrics {
   int64_t scan_points[SKIRT_REGION_COUNT], pred_points[SKIRT_REGION_COUNT];
   double s2m[SKIRT_REGION_COUNT], m2s[SKIRT_REGION_COUNT], region_nml[SKIRT_REGION_COUNT];
   double cd_share[SKIRT_REGION_COUNT];
+  /* The avatar's skinning weights at its predicted points against the body's at the nearest posed body
+     vertex: weight_distance, half their L1 distance (0: the body's, 1: disjoint); leg_blend, the share of
+     points whose left-leg and right-leg weights (hip, knee, ankle, foot) are both at least 0.15, i.e. move
+     with both legs (a skirt's hem should, a trouser leg should not). Means over the region's predicted
+     points. (Added in 0.1; a struct_size without them gets the fields above only.) */
+  double weight_distance[SKIRT_REGION_COUNT], leg_blend[SKIRT_REGION_COUNT];
 } skirt_region_metrics;
 
 SKIRT_API void skirt_region_metrics_init(skirt_region_metrics* metrics);

@@ -96,6 +96,13 @@ RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& cap
   std::vector<float> pts, nrm;
   animator.animate(pb.poses, pb.trans, F, pts, nrm);
   const size_t Q = static_cast<size_t>(animator.num_points());
+  const std::vector<float> w = animator.skinning_weights();  // [J][Q]: predicted point i of a frame is query i
+  std::vector<int> leg(J, 0);                                // +1 left leg, -1 right leg, 0 neither
+  for (int j = 0; j < J; ++j) {
+    const std::string& n = m.joint_names[j];
+    const Region r = region_of_joint(n);
+    if (r == Region::kUpperLegs || r == Region::kLowerLegs) leg[j] = has(n, "left") ? 1 : has(n, "right") ? -1 : 0;
+  }
 
   std::vector<std::vector<float>> bodyv(F), pred(F), pred_n(F), scan(F), scan_n(F);
   for (int f = 0; f < F; ++f) {
@@ -111,7 +118,7 @@ RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& cap
 
   RegionMetrics out;
   out.frames = F;
-  std::array<double, kRegionCount> s2m{}, m2s{}, nml{}, share{};
+  std::array<double, kRegionCount> s2m{}, m2s{}, nml{}, share{}, wdist{}, blend{};
   for (int f = 0; f < F; ++f) {
     const auto &s = scan[f], &sn = scan_n[f], &p = pred[f], &pn = pred_n[f];
     const size_t ns = s.size() / 3, np = p.size() / 3;
@@ -125,8 +132,17 @@ RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& cap
       ++out.rows[r].scan_points;
     }
     for (size_t i = 0; i < np; ++i) {
-      const int r = vertex_region[pred_to_body[f][i]];
+      const int v = pred_to_body[f][i], r = vertex_region[v];
       const size_t q = static_cast<size_t>(pred_to_scan[f][i]);
+      double dw = 0, left = 0, right = 0;
+      for (int j = 0; j < J; ++j) {
+        const double wj = w[size_t(j) * Q + i % Q];
+        dw += std::fabs(wj - m.weights[static_cast<size_t>(v) * J + j]);
+        if (leg[j] > 0) left += wj;
+        if (leg[j] < 0) right += wj;
+      }
+      wdist[r] += dw / 2;
+      blend[r] += std::min(left, right) >= kLegBlendFloor;
       double res = 0, l1 = 0;
       for (int c = 0; c < 3; ++c) {
         res += (double(s[3 * q + c]) - p[3 * i + c]) * sn[3 * q + c];
@@ -146,6 +162,8 @@ RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& cap
     row.m2s = row.pred_points ? m2s[r] / row.pred_points : 0;
     row.nml = row.pred_points ? nml[r] / row.pred_points : 0;
     row.cd_share = out.cd > 0 ? share[r] / out.cd : 0;
+    row.weight_distance = row.pred_points ? wdist[r] / row.pred_points : 0;
+    row.leg_blend = row.pred_points ? blend[r] / row.pred_points : 0;
   }
   return out;
 }

@@ -70,7 +70,8 @@ class RegionMetrics(Structure):
     _fields_ = [("struct_size", c_uint32), ("frames", c_int32), ("cd", c_double), ("nml", c_double),
                 ("scan_points", c_int64 * REGION_COUNT), ("pred_points", c_int64 * REGION_COUNT),
                 ("s2m", c_double * REGION_COUNT), ("m2s", c_double * REGION_COUNT),
-                ("region_nml", c_double * REGION_COUNT), ("cd_share", c_double * REGION_COUNT)]
+                ("region_nml", c_double * REGION_COUNT), ("cd_share", c_double * REGION_COUNT),
+                ("weight_distance", c_double * REGION_COUNT), ("leg_blend", c_double * REGION_COUNT)]
 
 
 class UpsampleOptions(Structure):

@@ -37,13 +37,17 @@ class Metrics:
 @dataclass
 class Region:
     """One body region's share of the metrics: s2m over its scan points, m2s and nml over its predicted
-    points, cd_share its part of the split's CD."""
+    points, cd_share its part of the split's CD; weight_distance (half the L1 distance of the avatar's
+    skinning weights to the nearest body vertex's) and leg_blend (the share of points moving with both
+    legs) over its predicted points."""
     scan_points: int
     pred_points: int
     s2m: float
     m2s: float
     nml: float
     cd_share: float
+    weight_distance: float
+    leg_blend: float
 
 
 @dataclass
@@ -57,7 +61,8 @@ class RegionMetrics:
     @staticmethod
     def _from(m):
         regions = {lib.skirt_region_name(k).decode(): Region(m.scan_points[k], m.pred_points[k], m.s2m[k], m.m2s[k],
-                                                               m.region_nml[k], m.cd_share[k])
+                                                               m.region_nml[k], m.cd_share[k], m.weight_distance[k],
+                                                               m.leg_blend[k])
                    for k in range(REGION_COUNT)}
         return RegionMetrics(m.cd, m.nml, m.frames, regions)
 

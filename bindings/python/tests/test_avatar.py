@@ -121,6 +121,7 @@ def test_evaluate_regions(ctx, avatar, dataset, body):
     assert sum(x.cd_share for x in r.regions.values()) == pytest.approx(1.0, abs=1e-9)
     assert sum(x.scan_points for x in r.regions.values()) == len(dataset.scan("test", 0)[0])
     assert sum(x.pred_points for x in r.regions.values()) == avatar.num_points
+    assert all(0 <= x.weight_distance <= 1 + 1e-6 and 0 <= x.leg_blend <= 1 for x in r.regions.values())
     with pytest.raises(skirt.SkirtError) as e:
         avatar.evaluate_regions(ctx, dataset, "validation")
     assert e.value.status == skirt.Status.INVALID_ARGUMENT
