@@ -158,6 +158,24 @@ __kernel void skirt_model_to_network(const uint Q, const uint frames, const uint
   for (uint c = 0; c < C; ++c) dst[(row0 + c) * ld + f * Q + i] = src[IDX(src_fs, src_cs, f, c, i)];
 }
 
+// w[f*gpad + i] (i < Q) = lambda(f, i) (1 without has_lambda) where the base point lies within
+// sqrt(max_d2) of its canonical body point, else 0: L_reproj's weights only where the clothing is close
+// to the body (loss.reproj_offset), the adaptive lambda kept there.
+__kernel void skirt_model_offset_gate(const uint Q, const uint frames, __global const float* base, const uint base_fs,
+                                      const uint base_cs, __global const float* bhat, const uint bhat_fs,
+                                      const uint bhat_cs, const float max_d2, __global const float* lambda,
+                                      const int has_lambda, const uint gpad, __global float* w) {
+  const uint i = get_global_id(0), f = get_global_id(1);
+  if (i >= Q || f >= frames) return;
+  float d2 = 0.0f;
+  for (uint c = 0; c < 3; ++c) {
+    const float d = base[IDX(base_fs, base_cs, f, c, i)] - bhat[IDX(bhat_fs, bhat_cs, f, c, i)];
+    d2 += d * d;
+  }
+  const float l = has_lambda ? lambda[f * gpad + i] : 1.0f;
+  w[f * gpad + i] = d2 <= max_d2 ? l : 0.0f;
+}
+
 // grads[off + i] += scale * params[off + i] for i < n: the gradient of scale/2 * sum z^2 (latent L2).
 __kernel void skirt_model_l2_grad(__global const float* params, __global float* grads, const uint off, const uint n,
                                   const float scale) {

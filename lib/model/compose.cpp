@@ -39,6 +39,30 @@ void to_geometry(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided s
   launch2d(rt, k, Q, frames, 64, 1);
 }
 
+void offset_gate(Runtime& rt, unsigned Q, unsigned frames, Strided base, Strided bhat, float max_offset,
+                 const cl_mem lambda, unsigned gpad, cl_mem w) {
+  cl_kernel k = rt.kernel("model_compose", "skirt_model_offset_gate");
+  set_args(k, Q, frames, base.mem, base.fs, base.cs, bhat.mem, bhat.fs, bhat.cs, max_offset * max_offset,
+           lambda ? lambda : w, cl_int{lambda != nullptr}, gpad, w);
+  launch2d(rt, k, Q, frames, 64, 1);
+}
+
+std::vector<float> offset_gate_cpu(unsigned Q, unsigned frames, const float* base, unsigned base_fs, unsigned base_cs,
+                                   const float* bhat, unsigned bhat_fs, unsigned bhat_cs, float max_offset,
+                                   const float* lambda, unsigned gpad) {
+  std::vector<float> w(static_cast<size_t>(frames) * gpad, 0.f);
+  for (unsigned f = 0; f < frames; ++f)
+    for (unsigned i = 0; i < Q; ++i) {
+      double d2 = 0;
+      for (unsigned c = 0; c < 3; ++c) {
+        const double d = double(base[f * base_fs + c * base_cs + i]) - bhat[f * bhat_fs + c * bhat_cs + i];
+        d2 += d * d;
+      }
+      w[f * gpad + i] = d2 <= double(max_offset) * max_offset ? (lambda ? lambda[f * gpad + i] : 1.f) : 0.f;
+    }
+  return w;
+}
+
 void to_interleaved(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned dst_off, cl_mem dst) {
   cl_kernel k = rt.kernel("model_compose", "skirt_model_to_interleaved");
   set_args(k, Q, frames, C, src.mem, src.fs, src.cs, dst_off, dst);

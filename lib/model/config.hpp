@@ -51,6 +51,9 @@ struct LossConfig {
   // L_reproj = mean |T' b-hat - b|^reproj_power: 1 as the paper's Eq. 10 (both presets), 2 as the
   // released code's squared norm (this default: what files written before the key trained with).
   float reproj_power = 2.f;
+  // L_reproj only at points whose base point lies within this distance (metres) of its canonical body
+  // point, i.e. where the coarse shape says the clothing is close to the body; 0: everywhere (the paper).
+  float reproj_offset = 0.f;
   int normal_start_epoch = 100;   // the normal term is scaled by 1e-6 before this epoch
   int adaptive_start_epoch = 10;  // point-adaptive weights are used for epochs > this
 };

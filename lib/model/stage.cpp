@@ -199,9 +199,19 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
   loss_mean_square(rt, *loss_ws_, {kRgl}, pred_, displacement_, 3, true, lam("rgl"), {&grad_displacement_, L.rgl});
   if (lbs_loss_)
     loss_mean_abs(rt, *loss_ws_, {kLbs}, pred_, w_geo_, w_target_geo_, joints_, lam("lbs"), {&grad_w_geo_, L.lbs});
-  if (reproj_)  // p = 2 is the released code's squared norm (the same kernel path as loss_mean_square's)
-    loss_mean_norm_pow(rt, *loss_ws_, {kReproj}, pred_, residual_, 3, L.reproj_power, lam("reproj"),
+  if (reproj_) {
+    const Buffer* w_reproj = lam("reproj");
+    if (L.reproj_offset > 0.f) {  // only where the coarse shape lies close to the body
+      const ComposeArgs a = compose_args();
+      ensure_bytes(rt, reproj_gate_, static_cast<size_t>(frames_) * pred_.pad * sizeof(float));
+      offset_gate(rt, a.Q, a.frames, a.base, a.bhat, L.reproj_offset, w_reproj ? w_reproj->mem() : nullptr, a.gpad,
+                  reproj_gate_.mem());
+      w_reproj = &reproj_gate_;
+    }
+    // p = 2 is the released code's squared norm (the same kernel path as loss_mean_square's)
+    loss_mean_norm_pow(rt, *loss_ws_, {kReproj}, pred_, residual_, 3, L.reproj_power, w_reproj,
                        {&grad_residual_, L.reproj});
+  }
 
   const bool want_dw = net_->predicts_weights();
   ph.reset();
