@@ -203,6 +203,26 @@ TEST(Compose, OffsetGateMatchesCpu) {
   }
 }
 
+// field.body_near: the body's weights within d of the body point, the field's beyond 2 d, linear between.
+TEST(FieldAtBase, BodyNearBlend) {
+  const int J = 3, Q = 4;
+  const float d = 0.03f;
+  // Base points offset along x by 0, d, 1.5 d and 3 d from their body points.
+  const std::vector<float> bhat = {0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2};
+  std::vector<float> base = bhat;
+  const float off[Q] = {0.f, d * 0.999f, 1.5f * d, 3.f * d};
+  for (int i = 0; i < Q; ++i) base[i] += off[i];
+  const std::vector<float> w_body = {1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0};  // [J][Q]: joint 0 everywhere
+  std::vector<float> w = {0, 0, 0, 0, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f};
+  body_near_blend(d, J, Q, base.data(), bhat.data(), w_body.data(), w.data());
+  const float want0[Q] = {1.f, 1.f, 0.5f, 0.f};  // joint 0's weight per point
+  for (int i = 0; i < Q; ++i) {
+    EXPECT_NEAR(w[i], want0[i], 1e-5) << "point " << i;
+    EXPECT_NEAR(w[Q + i], 0.5f * (1 - want0[i]), 1e-5) << "point " << i;
+    EXPECT_NEAR(w[i] + w[Q + i] + w[2 * Q + i], 1.f, 1e-6) << "the weights stay a partition of unity";
+  }
+}
+
 TEST(Compose, InterleavedOutputMatchesCpu) {
   Runtime& rt = test::runtime();
   const unsigned Q = 70, frames = 2, C = 3, gpad = 128, off = 9;

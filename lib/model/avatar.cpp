@@ -223,8 +223,7 @@ void Animator::bind_queries(bool own) {
     bufs_->w_field = Buffer::from(rt_, av.w_field);
   } else if (need_field) {  // the field is a function of the body and config: rebuilt once, queried here
     if (!field_) field_ = std::make_unique<AnimatorField>(AnimatorField{build_field(rt_, subject_->body(), cfg)});
-    bufs_->w_field = Buffer(rt_, static_cast<size_t>(subject_->joints()) * q.Q * sizeof(float));
-    field_->field.query(rt_, bufs_->base.mem(), q.Q, q.Q, bufs_->w_field.mem());
+    query_field(rt_, field_->field, cfg, q, bufs_->base, bufs_->w_field);
   }
   const Buffer* w_field = need_field ? &bufs_->w_field : nullptr;
   net_->bind(rt_, q, batch_, /*cache_geometry=*/true, w_field);  // z_fine features and LBS weights, once

@@ -70,6 +70,11 @@ struct FieldSettings {  // the grid: x, y in [-xy_extent, xy_extent] at res_xy v
   // (the body's own), so a tight garment follows its limb while a loose one blends; 0: only the inside
   // is pinned, as the reference's field.
   float anchor = 0.f;
+  // With coarse base points: the weights at a base point within this distance (metres) of its body point
+  // are the body's own at the query (exact, no grid between), the field's beyond twice the distance,
+  // linearly blended between; 0: the field's everywhere (the reference). The coarse shape says where
+  // the clothing is tight (trouser legs, sleeves: the body's weights) and where loose (a skirt's hem).
+  float body_near = 0.f;
 };
 
 struct ModelConfig {

@@ -132,8 +132,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
   Buffer w_field;
   if (need_field) {
     const field::LbsField fld = build_field(rt, body, cfg);
-    w_field = Buffer(rt, static_cast<size_t>(J) * qf.Q * sizeof(float));
-    fld.query(rt, base.mem(), qf.Q, qf.Q, w_field.mem());
+    query_field(rt, fld, cfg, qf, base, w_field);
     out.w_field = w_field.to_vector(rt);
   }
 

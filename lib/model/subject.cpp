@@ -2,6 +2,7 @@
 #include "model/subject.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "base/rng.hpp"
@@ -91,6 +92,34 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
   }
   fc.smoother.anchor_distance = cfg.field.anchor;
   return field::LbsField::build(rt, body, fc);
+}
+
+void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w) {
+  for (int i = 0; i < Q; ++i) {
+    double o2 = 0;
+    for (int c = 0; c < 3; ++c) o2 += std::pow(double(base[c * Q + i]) - bhat[c * Q + i], 2);
+    const double g = std::clamp(2.0 - std::sqrt(o2) / d, 0.0, 1.0);
+    if (g == 0) continue;
+    for (int j = 0; j < J; ++j) {
+      float& v = w[static_cast<size_t>(j) * Q + i];
+      v = static_cast<float>(g * w_body[static_cast<size_t>(j) * Q + i] + (1 - g) * v);
+    }
+  }
+}
+
+void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
+                 const Buffer& base, Buffer& w) {
+  const int J = fld.num_joints();
+  if (w.bytes() != static_cast<size_t>(J) * q.Q * sizeof(float))
+    w = Buffer(rt, static_cast<size_t>(J) * q.Q * sizeof(float));
+  fld.query(rt, base.mem(), q.Q, q.Q, w.mem());
+  if (cfg.field.body_near <= 0.f || !cfg.needs_coarse()) return;
+  // Once per outfit and query set, so on the host: one read of the base points and the weights.
+  std::vector<float> hb(3 * static_cast<size_t>(q.Q)), hw(static_cast<size_t>(J) * q.Q);
+  base.read(rt, hb.data(), hb.size() * sizeof(float));
+  w.read(rt, hw.data(), hw.size() * sizeof(float));
+  body_near_blend(cfg.field.body_near, J, q.Q, hb.data(), q.bhat.data(), q.w_body.data(), hw.data());
+  w.write(rt, hw.data(), hw.size() * sizeof(float));
 }
 
 bool has_pose_blend_shapes(const body::BodyModel& body) { return body.num_pose_basis > 0 && !body.posedirs.empty(); }

@@ -51,6 +51,15 @@ class Subject {
 // The pre-diffused LBS field of a body at the config's grid (the L_LBS target, ablation (b)'s weights).
 field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const ModelConfig& cfg);
 
+// The field's weights at base points ([3][Q] on device) into w ([J][Q], allocated here): with coarse base
+// points and field.body_near > 0, blended towards the body's weights at the queries where the base lies
+// near its body point (body_near_blend). Every user of the field at base points goes through here.
+void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
+                 const Buffer& base, Buffer& w);
+// The blend on host arrays: w = g w_body + (1 - g) w, g = 1 for |base - bhat| <= d, 0 beyond 2 d, linear
+// between ([J][Q] weights, [3][Q] points).
+void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w);
+
 // True when the body carries pose blend shapes, so L_reproj's b-hat differs from frame to frame.
 bool has_pose_blend_shapes(const body::BodyModel& body);
 

@@ -422,10 +422,9 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   if (field_phase >= 0) loop.report_phase("field", field_phase, 0);
   if (need_field) {
     const field::LbsField fld = build_field(rt, cap.body, cfg);
-    w_field = Buffer(rt, static_cast<size_t>(J) * qf.Q * sizeof(float));
     for (int k = n_out - 1; k >= 0; --k) {  // ends with outfit 0's weights in w_field
       if (!outfits[k].coarse_points.empty()) base.write(rt, outfits[k].coarse_points.data(), base.bytes());
-      fld.query(rt, base.mem(), qf.Q, qf.Q, w_field.mem());
+      query_field(rt, fld, cfg, qf, base, w_field);
       outfits[k].w_field = w_field.to_vector(rt);
     }
   }
