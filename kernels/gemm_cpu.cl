@@ -403,22 +403,37 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_conv_runs(__globa
 
 // The same for a whole tile (mv == MR) of a map whose output rows are multiples of 16 pixels: each
 // 16-pixel chunk lies in one row, so a tap of a chunk is one unaligned float16 load (scalar only where
-// the chunk overhangs the map's left or right edge).
+// the chunk overhangs the map's left or right edge). The tap (ci, ky, kx) advances by counting, not by
+// dividing l; chunks clear of every edge (most of a large map) load without bounds tests.
 __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_conv_16(__global const float* x, const uint hi,
                                                                        const uint wi, const uint wo, const int pd,
                                                                        const uint i0, const uint kb, const uint kc,
                                                                        __local float* dst) {
   int cy[MV], cx[MV];
+  int interior = 1;
 #pragma unroll
   for (int q = 0; q < MV; ++q) {
     const uint p = i0 + 16 * q;
     cy[q] = (int)(p / wo) - pd;
     cx[q] = (int)(p - (p / wo) * wo) - pd;
+    interior &= cy[q] >= 0 && cy[q] + CONV_KS <= (int)hi && cx[q] >= 0 && cx[q] + CONV_KS - 1 + 16 <= (int)wi;
+  }
+  const uint ci0 = kb / CONV_T, r0 = kb - ci0 * CONV_T;
+  int ky = (int)(r0 / CONV_KS), kx = (int)(r0 - (r0 / CONV_KS) * CONV_KS);
+  __global const float* xc = x + (size_t)ci0 * hi * wi;
+  if (interior) {
+    for (uint l = 0; l < kc; ++l) {
+      __global const float* t = xc + (size_t)ky * wi + kx;
+#pragma unroll
+      for (int q = 0; q < MV; ++q) LSTORE16(dst + l * MR + 16 * q, LOAD16(t + (size_t)cy[q] * wi + cx[q]));
+      if (++kx == CONV_KS) {
+        kx = 0;
+        if (++ky == CONV_KS) ky = 0, xc += (size_t)hi * wi;
+      }
+    }
+    return;
   }
   for (uint l = 0; l < kc; ++l) {
-    const uint t = kb + l, ci = t / CONV_T, r = t - ci * CONV_T;
-    const int ky = (int)(r / CONV_KS), kx = (int)(r - (r / CONV_KS) * CONV_KS);
-    __global const float* xc = x + (size_t)ci * hi * wi;
 #pragma unroll
     for (int q = 0; q < MV; ++q) {
       const int iy = cy[q] + ky, sx = cx[q] + kx;
@@ -434,6 +449,10 @@ __attribute__((always_inline)) inline void skirt_gemm_cpu_pack_conv_16(__global 
         }
       }
       LSTORE16(dst + l * MR + 16 * q, v);
+    }
+    if (++kx == CONV_KS) {
+      kx = 0;
+      if (++ky == CONV_KS) ky = 0, xc += (size_t)hi * wi;
     }
   }
 }

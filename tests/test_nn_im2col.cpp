@@ -209,7 +209,8 @@ TEST(NnIm2col, OuterAccumulateMatchesTheReference) {
 
 // The implicit-im2col product (gemm_implicit_conv): on PoCL it must run (the CPU GEMM kernel's device)
 // and match the conv computed from the host im2col: rows of output pixels longer and shorter than a
-// micro-tile, rows of 16 and 32 pixels (the whole-tile float16 pack) and others, several k blocks (K = 180,
+// micro-tile, rows of 16, 32, 48 and 64 pixels (the whole-tile float16 pack, whose chunks clear of the edges
+// load without bounds tests: 64 and 48 have such chunks) and others, several k blocks (K = 180,
 // 500), column tails (n = 13), frames in a channel range of a bigger buffer, C at an offset with a frame
 // stride, beta = 1 accumulation and a bias.
 TEST(NnIm2col, ImplicitConvGemmMatchesTheHostIm2col) {
@@ -223,7 +224,8 @@ TEST(NnIm2col, ImplicitConvGemmMatchesTheHostIm2col) {
   for (size_t vw : {16, 8, 4})
     for (Case cs : {Case{3, 20, 7, 70, 3, 1, 13, true, 0.f}, Case{2, 20, 9, 70, 5, 0, 13, false, 1.f},
                     Case{2, 4, 19, 17, 3, 1, 8, true, 1.f}, Case{1, 20, 30, 16, 5, 2, 40, false, 0.f},
-                    Case{2, 6, 10, 32, 3, 1, 12, true, 1.f}}) {
+                    Case{2, 6, 10, 32, 3, 1, 12, true, 1.f}, Case{2, 5, 9, 64, 3, 1, 12, true, 0.f},
+                  Case{1, 3, 12, 48, 5, 2, 7, false, 1.f}}) {
       gemm_set_cpu_tile_width(vw);
       SCOPED_TRACE("tile width " + std::to_string(vw));
       const ConvShape s{
