@@ -137,6 +137,12 @@ void backward_stride1(Runtime& rt, const ConvShape& s, const MapView& x, const M
   if (!dx) return;
   Buffer& wf = rt.scratch(kScratchConvWeight, wn * sizeof(float));
   flip_weights(rt, s.ks, store.params(), w_off, s.c_out, s.c_in, wf.mem(), 0, false);
+  // dx as the forward computes y: packed straight from dy's map where the CPU GEMM kernel runs (the
+  // im2col matrix, 9x dy's size, is then read once, by the weight gradient, instead of twice).
+  if (f.ho * f.wo >= kDirectMinHw &&
+      gemm_implicit_conv(rt, ImplicitConv{dy.mem, dy.off, dy.bs, dy.b, s.c_out, s.ho, s.wo, size_t(s.ks), size_t(f.pd)},
+                         s.c_in, wf.mem(), 0, acc ? 1.f : 0.f, dx->mem, dx->off, dx->bs))
+    return;
   product_to_map(rt, f, col, wf.mem(), 0, *dx, acc, nullptr, 0);
 }
 
