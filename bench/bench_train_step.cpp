@@ -238,6 +238,11 @@ void BM_FineStep(benchmark::State& state) {
                    cfg.loss.latent);
       },
       fl);
+  // Adam is memory-bound: per parameter it reads p, g, m, v and writes p, m, v and the zeroed g.
+  const double params = double(fn.store().n_params());
+  state.counters["params"] = params;
+  if (state.counters.count("adam_ms") && state.counters["adam_ms"] > 0)
+    state.counters["adam_GB_per_s"] = params * 32.0 / (state.counters["adam_ms"] * 1e6);
 }
 
 void BM_CoarseStep(benchmark::State& state) {

@@ -10,6 +10,7 @@
 #include "body/procedural_body.hpp"
 #include "geometry/point_batch.hpp"
 #include "model/compose.hpp"
+#include "model/regions.hpp"
 #include "model/stage.hpp"
 #include "model/subject.hpp"
 #include "runtime/buffer.hpp"
@@ -456,4 +457,66 @@ TEST(StageInputs, FixedWeightsFollowTheMethodAndMissingInputsAreRefused) {
   test::expect_error([&] { Stage(rt, cfg, s, nullptr, skirt); }, ErrorCode::kInvalidArgument, {"network missing"});
   test::expect_error([&] { Stage(rt, cfg, s, nullptr, StageInputs{}); }, ErrorCode::kInvalidArgument,
                      {"queries, base points or network missing"});
+}
+
+// The mechanism field.body_near is for: base points close to the body (a trouser leg) take the body's own
+// weights, which never blend the two legs, while base points far from it between the legs (a skirt's hem)
+// keep the field's, which do.
+TEST(FieldAtBase, BodyNearKeepsTightLegsApartAndLetsAHemBlend) {
+  Runtime& rt = test::runtime();
+  const body::BodyModel m = reproj_body(false);
+  ModelConfig cfg = reproj_config();
+  cfg.field.res_xy = 48, cfg.field.res_z = 20;
+  cfg.field.body_near = 0.02f;
+  ASSERT_TRUE(cfg.needs_coarse());
+  Subject s(rt, m, {}, cfg);
+  const QueryData& q = s.fine();
+  const int J = m.num_joints, Q = q.Q;
+  const field::LbsField fld = build_field(rt, m, cfg);
+  std::vector<int> side(J, 0);  // +1 left leg, -1 right leg
+  for (int j = 0; j < J; ++j) {
+    const Region r = region_of_joint(m.joint_names[j]);
+    if (r == Region::kUpperLegs || r == Region::kLowerLegs)
+      side[j] = m.joint_names[j].find("left") != std::string::npos ? 1 : -1;
+  }
+  auto both_legs = [&](const std::vector<float>& w, int i) {
+    double l = 0, r = 0;
+    for (int j = 0; j < J; ++j) (side[j] > 0 ? l : r) += side[j] ? w[size_t(j) * Q + i] : 0.0;
+    return std::min(l, r) >= kLegBlendFloor;
+  };
+  // Tight: every base point 1 cm out along the body's normal.
+  std::vector<float> tight(q.bhat);
+  for (size_t k = 0; k < tight.size(); ++k) tight[k] += 0.01f * q.tnrm[k];
+  Buffer w;
+  query_field(rt, fld, cfg, q, Buffer::from(rt, tight), w);
+  const std::vector<float> wt = w.to_vector(rt);
+  for (size_t k = 0; k < wt.size(); ++k) ASSERT_NEAR(wt[k], q.w_body[k], 1e-6) << "entry " << k;
+  // A hem: the lower-leg queries moved onto the plane between the legs (x = 0), at least 2 d away.
+  std::vector<float> hem(q.bhat);
+  std::vector<int> moved;
+  for (int i = 0; i < Q; ++i) {
+    int dom = 0;
+    for (int j = 1; j < J; ++j)
+      if (q.w_body[size_t(j) * Q + i] > q.w_body[size_t(dom) * Q + i]) dom = j;
+    if (region_of_joint(m.joint_names[dom]) != Region::kLowerLegs || std::fabs(q.bhat[i]) < 2 * cfg.field.body_near)
+      continue;
+    hem[i] = 0.f;
+    moved.push_back(i);
+  }
+  ASSERT_GE(moved.size(), 20u);
+  query_field(rt, fld, cfg, q, Buffer::from(rt, hem), w);
+  const std::vector<float> wh = w.to_vector(rt);
+  ModelConfig plain = cfg;
+  plain.field.body_near = 0.f;
+  query_field(rt, fld, plain, q, Buffer::from(rt, hem), w);
+  const std::vector<float> wf = w.to_vector(rt);
+  int blended = 0, body_blended = 0;
+  for (int i : moved) {
+    for (int j = 0; j < J; ++j) ASSERT_EQ(wh[size_t(j) * Q + i], wf[size_t(j) * Q + i]) << "the field's at the hem";
+    blended += both_legs(wh, i);
+    body_blended += both_legs(q.w_body, i);
+  }
+  EXPECT_EQ(body_blended, 0);
+  EXPECT_GT(blended, static_cast<int>(moved.size()) / 2) << blended << " of " << moved.size();
+  for (int i = 0; i < Q; ++i) EXPECT_FALSE(both_legs(wt, i)) << "a tight point moves with both legs: " << i;
 }
