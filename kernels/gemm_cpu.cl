@@ -1,7 +1,8 @@
 // gemm_cpu.cl: column-major SGEMM for CPU OpenCL devices (PoCL), C = alpha * A * op(B) + beta * C with
 // A = m x k not transposed, in the BLIS way: op(B) and A are packed into NR-column and MR-row panels,
 // and a micro-kernel computes one MR x NR tile of C: MR = 16*MV rows as float16 vectors times NR
-// columns as broadcast scalars, MV*NR accumulators held in registers (zmm with AVX-512) while k streams.
+// columns as broadcast scalars, MV*NR accumulators held in registers while k streams (the host shapes the
+// tile to the registers: 32 x 12 or 48 x 8 in zmm with AVX-512, 16 x 6 in pairs of ymm with AVX2).
 // Every work-group is one work-item (local size 1), so PoCL neither loops nor vectorises across
 // work-items. Packing matters: unpacked, the power-of-two strides of A and B (lda, ldb) map the panels
 // onto a few L1 sets and the micro-kernel ran at a third of its speed.
