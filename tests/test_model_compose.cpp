@@ -473,12 +473,8 @@ TEST(FieldAtBase, BodyNearKeepsTightLegsApartAndLetsAHemBlend) {
   const QueryData& q = s.fine();
   const int J = m.num_joints, Q = q.Q;
   const field::LbsField fld = build_field(rt, m, cfg);
-  std::vector<int> side(J, 0);  // +1 left leg, -1 right leg
-  for (int j = 0; j < J; ++j) {
-    const Region r = region_of_joint(m.joint_names[j]);
-    if (r == Region::kUpperLegs || r == Region::kLowerLegs)
-      side[j] = m.joint_names[j].find("left") != std::string::npos ? 1 : -1;
-  }
+  std::vector<int> side(J);
+  for (int j = 0; j < J; ++j) side[j] = leg_side(m.joint_names[j]);
   auto both_legs = [&](const std::vector<float>& w, int i) {
     double l = 0, r = 0;
     for (int j = 0; j < J; ++j) (side[j] > 0 ? l : r) += side[j] ? w[size_t(j) * Q + i] : 0.0;

@@ -7,6 +7,7 @@
 
 #include "model/regions.hpp"
 
+using skirt::model::leg_side;
 using skirt::model::Region;
 using skirt::model::region_name;
 using skirt::model::region_of_joint;
@@ -29,4 +30,11 @@ TEST(Regions, NamesAreDistinct) {
   for (int r = 0; r < skirt::model::kRegionCount; ++r) names.insert(region_name(static_cast<Region>(r)));
   EXPECT_EQ(names.size(), static_cast<size_t>(skirt::model::kRegionCount));
   EXPECT_EQ(names.count("?"), 0u);
+}
+
+TEST(Regions, LegSides) {
+  for (const char* j : {"left_hip", "left_knee", "left_ankle", "left_foot"}) EXPECT_EQ(leg_side(j), 1) << j;
+  for (const char* j : {"right_hip", "right_knee", "right_ankle", "right_foot"}) EXPECT_EQ(leg_side(j), -1) << j;
+  for (const char* j : {"pelvis", "left_shoulder", "right_wrist", "head", "left_collar"})
+    EXPECT_EQ(leg_side(j), 0) << j;
 }

@@ -66,6 +66,12 @@ Region region_of_joint(const std::string& j) {
   return Region::kTorso;  // pelvis, spine, neck, collars
 }
 
+int leg_side(const std::string& j) {
+  const Region r = region_of_joint(j);
+  if (r != Region::kUpperLegs && r != Region::kLowerLegs) return 0;
+  return has(j, "left") ? 1 : has(j, "right") ? -1 : 0;
+}
+
 RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& cap) {
   const int F = static_cast<int>(cap.frames.size());
   require(F > 0, ErrorCode::kInvalidSize, "region metrics: no frames");
@@ -97,12 +103,8 @@ RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& cap
   animator.animate(pb.poses, pb.trans, F, pts, nrm);
   const size_t Q = static_cast<size_t>(animator.num_points());
   const std::vector<float> w = animator.skinning_weights();  // [J][Q]: predicted point i of a frame is query i
-  std::vector<int> leg(J, 0);                                // +1 left leg, -1 right leg, 0 neither
-  for (int j = 0; j < J; ++j) {
-    const std::string& n = m.joint_names[j];
-    const Region r = region_of_joint(n);
-    if (r == Region::kUpperLegs || r == Region::kLowerLegs) leg[j] = has(n, "left") ? 1 : has(n, "right") ? -1 : 0;
-  }
+  std::vector<int> leg(J);
+  for (int j = 0; j < J; ++j) leg[j] = leg_side(m.joint_names[j]);
 
   std::vector<std::vector<float>> bodyv(F), pred(F), pred_n(F), scan(F), scan_n(F);
   for (int f = 0; f < F; ++f) {
@@ -136,7 +138,7 @@ RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& cap
       const size_t q = static_cast<size_t>(pred_to_scan[f][i]);
       double dw = 0, left = 0, right = 0;
       for (int j = 0; j < J; ++j) {
-        const double wj = w[size_t(j) * Q + i % Q];
+        const double wj = w[size_t(j) * Q + i];
         dw += std::fabs(wj - m.weights[static_cast<size_t>(v) * J + j]);
         if (leg[j] > 0) left += wj;
         if (leg[j] < 0) right += wj;

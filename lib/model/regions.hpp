@@ -27,6 +27,8 @@ const char* region_name(Region r);  // "torso", "arms", "upper_legs", "lower_leg
 // The region of an SMPL-family joint name (hips: upper legs; knees, ankles, feet: lower legs; shoulders
 // to fingers: arms; head, jaw, eyes: head; the rest: torso).
 Region region_of_joint(const std::string& joint_name);
+// +1 for a joint of the left leg (hip to toes), -1 for the right leg's, 0 for any other joint.
+int leg_side(const std::string& joint_name);
 
 struct RegionRow {
   long scan_points = 0, pred_points = 0;  // over all frames

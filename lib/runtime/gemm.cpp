@@ -19,19 +19,25 @@ namespace skirt {
 
 namespace detail {
 namespace {
-// The vector width the micro-tile is shaped for; 0 until first read (SKIRT_GEMM_CPU_VW, else the device's).
+// A process-wide setting as an int: -1 until first read, then the environment variable's value through
+// `parse` (the setter functions below overwrite it).
+int setting_from_env(std::atomic<int>& slot, const char* var, int (*parse)(const std::string&)) {
+  int v = slot.load();
+  if (v >= 0) return v;
+  const char* e = std::getenv(var);
+  int expected = -1;
+  slot.compare_exchange_strong(expected, parse(e ? e : ""));
+  return slot.load();
+}
+// The register widths with a micro-tile family; anything else means "the device's" (0).
+int tile_width_or_zero(long v) { return v == 4 || v == 8 || v == 16 ? int(v) : 0; }
+// The width the micro-tile is shaped for (SKIRT_GEMM_CPU_VW; 0: the device's).
 std::atomic<int> g_tile_width{-1};
 }  // namespace
 
 size_t cpu_tile_width(const DeviceInfo& d) {
-  int v = g_tile_width.load();
-  if (v < 0) {
-    const char* e = std::getenv("SKIRT_GEMM_CPU_VW");
-    v = e ? std::atoi(e) : 0;
-    int expected = -1;
-    g_tile_width.compare_exchange_strong(expected, v == 4 || v == 8 || v == 16 ? v : 0);
-    v = g_tile_width.load();
-  }
+  const int v = setting_from_env(g_tile_width, "SKIRT_GEMM_CPU_VW",
+                                 [](const std::string& s) { return tile_width_or_zero(std::atol(s.c_str())); });
   if (v > 0) return size_t(v);
   const size_t w = d.preferred_vector_width_float;
   return w >= 16 || w == 0 ? 16 : w >= 8 ? 8 : 4;
@@ -114,18 +120,11 @@ std::atomic<bool> g_force_clblast{false};
 std::atomic<int> g_cpu_kernel{-1};
 
 GemmCpuKernel cpu_kernel_mode() {
-  int v = g_cpu_kernel.load();
-  if (v < 0) {
-    const char* e = std::getenv("SKIRT_GEMM_CPU");
-    const std::string s = e ? e : "";
-    v = int(s == "0" || s == "off"                   ? GemmCpuKernel::kNever
-            : s == "1" || s == "on" || s == "always" ? GemmCpuKernel::kAlways
-                                                     : GemmCpuKernel::kAuto);
-    int expected = -1;
-    g_cpu_kernel.compare_exchange_strong(expected, v);
-    v = g_cpu_kernel.load();
-  }
-  return GemmCpuKernel(v);
+  return GemmCpuKernel(detail::setting_from_env(g_cpu_kernel, "SKIRT_GEMM_CPU", [](const std::string& s) {
+    return int(s == "0" || s == "off"                   ? GemmCpuKernel::kNever
+               : s == "1" || s == "on" || s == "always" ? GemmCpuKernel::kAlways
+                                                        : GemmCpuKernel::kAuto);
+  }));
 }
 
 bool fits_u32(size_t v) { return v < (size_t(1) << 32); }
@@ -230,7 +229,7 @@ void gemm_force_clblast(bool on) { g_force_clblast = on; }
 
 void gemm_set_cpu_kernel(GemmCpuKernel mode) { g_cpu_kernel = int(mode); }
 
-void gemm_set_cpu_tile_width(size_t vw) { detail::g_tile_width = vw == 4 || vw == 8 || vw == 16 ? int(vw) : 0; }
+void gemm_set_cpu_tile_width(size_t vw) { detail::g_tile_width = detail::tile_width_or_zero(long(vw)); }
 
 GemmCpuKernel gemm_cpu_kernel() { return cpu_kernel_mode(); }
 

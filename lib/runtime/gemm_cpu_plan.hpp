@@ -14,10 +14,8 @@ struct DeviceInfo;
 namespace detail {
 
 struct CpuPlan {
-  size_t
-      mv = 2,
-      nr = 12,
-      kc = 128;  // micro-tile 16*mv x nr (cpu_plan shapes it to the registers), k block (a -D define: one program each)
+  // Micro-tile 16*mv x nr (cpu_plan shapes it to the registers) and k block: -D defines, one program each.
+  size_t mv = 2, nr = 12, kc = 128;
   bool kouter = false;  // small m, long k: k slices of skirt_gemm_cpu_kouter
   size_t rows = 0;      // rows of C per work-item
   size_t slices = 1;    // k slices (kouter only)
