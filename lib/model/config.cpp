@@ -246,22 +246,25 @@ json preset_json(const std::string& preset) {
   if (preset != "quick")
     fail(ErrorCode::kInvalidArgument, "unknown config preset '" + preset + "' (valid: quick, paper)");
   // Sized for 2 CPU cores: `bash scripts/run.sh` (the demo at 64 + 16 frames, SkiRT and POP) within 20
-  // minutes. Re-sized after the step got ~3x faster (issue 14 item 7), by bench_train_step's CPU time per
-  // step against the old preset's (nf 4, 16 features; 0.49 s on 2 quiet cores) and by demo runs. Kept
-  // at the paper's values: batch 4, fine.posmap_res 128, pose and geometry features 64, PE frequencies.
+  // minutes. Re-sized twice as the step got faster (issue 14 item 7): UNet and features first (an AVX-512
+  // Xeon, bench/NOTES-quicksize.md), then the fine queries (an AVX2 EPYC, where the step had become 0.27 s
+  // and run.sh 6.4 min), by bench_train_step per step and by demo runs. Kept at the paper's values: batch
+  // 4, fine.posmap_res 128, pose and geometry features 64, PE frequencies.
   c.preset = "quick";
-  c.scan_points = 8000;
+  c.scan_points = 8000;  // 16,000 at 128^2 queries: +15 % per step, CD / NML level (3.12 / 1.48)
   // The coarse shape is smooth; a coarse step is ~0.3 s quiet already.
   c.coarse.query_res = 64;
   c.coarse.epochs = 20;
   c.coarse.code_dim = 64;
   c.coarse.width = 128;
-  // 64^2 (~2,390 points) kept: decoder, LBS net and nearest neighbours grow with the queries; 80^2 with
-  // the UNet below made a demo's fine steps 2.4x the old ones and run.sh ~21 min.
-  c.fine.query_res = 64;
+  // 128^2 (~9,500 points; the paper's 256^2 has ~47,900): the query density is what the Chamfer distance
+  // measures first (at 64^2 the points lie ~2.7 cm apart). Issue 14 item 7, T-shirt + trousers, seed 1:
+  // 64^2 -> 128^2 took SkiRT's CD 4.22 -> 3.10 and POP's 4.16 -> 2.87, where decoders and LBS net 256
+  // wide with UNet nf 32 at 64^2 (the same step cost) gave 4.15 / 4.20; run.sh 6.4 -> ~12 min here.
+  c.fine.query_res = 128;
   c.fine.epochs = 30;               // kept, and lr 1e-3 with it: no measurement here says networks beat epochs
   c.fine.width = 128;               // 256 (with the LBS net's) alone cost 2.1x the old step: the decoder dominates
-  c.fine.unet_nf = 16;              // nf 32 alone cost 1.8x the old step; nf 16 with 64-channel features 1.3-1.9x
+  c.fine.unet_nf = 16;              // nf 32 at 128^2: +13 % per step, CD/NML level (3.06 / 1.47 vs 3.10 / 1.47)
   c.fine.geom_map_res = 64;         // half the paper's 128 (the geometry features' map; cheap)
   c.fine.lbs_width = 128;           // kept: the LBS net is already ~18% of the old step (bench phases)
   c.fine.lbs_warmup_steps = 200;    // cut from 300 with the epochs (1864a50); no measurement of its own
