@@ -249,11 +249,14 @@ json preset_json(const std::string& preset) {
   // minutes. Re-sized twice as the step got faster (issue 14 item 7): UNet and features first (an AVX-512
   // Xeon, bench/NOTES-quicksize.md), then the fine queries (an AVX2 EPYC, where the step had become 0.27 s
   // and run.sh 6.4 min), by bench_train_step per step and by demo runs. Kept at the paper's values: batch
-  // 4, fine.posmap_res 128, pose and geometry features 64, PE frequencies.
+  // 4, coarse.query_res and fine.posmap_res 128, pose and geometry features 64, PE frequencies.
   c.preset = "quick";
   c.scan_points = 8000;  // 16,000 at 128^2 queries: +15 % per step, CD / NML level (3.12 / 1.48)
-  // The coarse shape is smooth; a coarse step is ~0.3 s quiet already.
-  c.coarse.query_res = 64;
+  // The coarse shape at the fine queries' 128^2 (the paper's coarse resolution): it is SkiRT's base, and
+  // at 64^2 that base trailed the body as POP's on tight clothing (T-shirt + trousers, seeds 1 / 2: CD
+  // 3.10 / 3.11 -> 2.84 / 2.96, NML 1.469 / 1.499 -> 1.445 / 1.480; POP 2.87 / 2.88). A coarse step
+  // 0.105 -> 0.45 s: run.sh ~+2 min.
+  c.coarse.query_res = 128;
   c.coarse.epochs = 20;
   c.coarse.code_dim = 64;
   c.coarse.width = 128;
