@@ -12,6 +12,7 @@
 #include "runtime/buffer.hpp"
 #include "runtime/device.hpp"
 #include "runtime/gemm.hpp"
+#include "runtime/gemm_cpu_plan.hpp"
 #include "runtime/runtime.hpp"
 #include "test_support.hpp"
 
@@ -264,6 +265,20 @@ TEST_F(GemmCpu, LocalMemoryBelowThePacksFallsBackToClblast) {
   mid.local_mem_bytes = 48 * 1024;
   EXPECT_STREQ(gemm_path(mid, Trans::kNo, Trans::kYes, 50048, 256, 256), "cpu");
   EXPECT_STREQ(gemm_path(mid, Trans::kYes, Trans::kNo, 256, 256, 50048), "cpu");
+}
+
+TEST_F(GemmCpu, TileWidthIsTheWiderOfPreferredAndNative) {
+  // Intel's CPU runtime reports preferred 1 / native 8 on an AVX2 machine; PoCL 8 / 8 there, 16 / 16 with
+  // AVX-512; a device that reports neither keeps the 16-float family.
+  DeviceInfo d;
+  d.type = CL_DEVICE_TYPE_CPU;
+  const std::array<std::array<cl_uint, 3>, 6> cases{
+      {{1, 8, 8}, {8, 8, 8}, {16, 16, 16}, {0, 0, 16}, {4, 4, 4}, {1, 1, 4}}};
+  for (const auto& c : cases) {
+    d.preferred_vector_width_float = c[0];
+    d.native_vector_width_float = c[1];
+    EXPECT_EQ(skirt::detail::cpu_tile_width(d), size_t(c[2])) << "preferred " << c[0] << " native " << c[1];
+  }
 }
 
 TEST_P(GemmCpuTiles, AgreesWithClblast) {

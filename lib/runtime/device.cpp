@@ -96,6 +96,7 @@ DeviceInfo query_device(cl_platform_id platform, cl_device_id device) {
   i.local_mem_bytes = device_val<cl_ulong>(device, CL_DEVICE_LOCAL_MEM_SIZE);
   i.max_alloc_bytes = device_val<cl_ulong>(device, CL_DEVICE_MAX_MEM_ALLOC_SIZE);
   i.preferred_vector_width_float = device_val<cl_uint>(device, CL_DEVICE_PREFERRED_VECTOR_WIDTH_FLOAT);
+  i.native_vector_width_float = device_val<cl_uint>(device, CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT);
   i.fp64 = device_str(device, CL_DEVICE_EXTENSIONS).find("cl_khr_fp64") != std::string::npos;
   return i;
 }

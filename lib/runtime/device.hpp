@@ -21,6 +21,7 @@ struct DeviceInfo {
   size_t max_work_group_size = 0;
   cl_ulong global_mem_bytes = 0, local_mem_bytes = 0, max_alloc_bytes = 0;
   cl_uint preferred_vector_width_float = 0;
+  cl_uint native_vector_width_float = 0;  // the ISA's register width (Intel's CPU runtime prefers 1, native 8)
   bool fp64 = false;
   bool pocl = false;              // the platform is PoCL (its name, read once at enumeration; hot paths test this)
   std::string type_name() const;  // "GPU", "CPU", "accelerator", "other"

@@ -39,7 +39,9 @@ size_t cpu_tile_width(const DeviceInfo& d) {
   const int v = setting_from_env(g_tile_width, "SKIRT_GEMM_CPU_VW",
                                  [](const std::string& s) { return tile_width_or_zero(std::atol(s.c_str())); });
   if (v > 0) return size_t(v);
-  const size_t w = d.preferred_vector_width_float;
+  // The wider of preferred and native: Intel's CPU runtime prefers 1 (it vectorises across work-items)
+  // on an AVX2 machine whose native width is 8; its 16 x 3 tile ran at 0.76x the 16 x 6 one there.
+  const size_t w = std::max(d.preferred_vector_width_float, d.native_vector_width_float);
   return w >= 16 || w == 0 ? 16 : w >= 8 ? 8 : 4;
 }
 
