@@ -254,8 +254,8 @@ json preset_json(const std::string& preset) {
   c.scan_points = 8000;  // 16,000 at 128^2 queries: +15 % per step, CD / NML level (3.12 / 1.48)
   // The coarse shape at the fine queries' 128^2 (the paper's coarse resolution): it is SkiRT's base, and
   // at 64^2 that base trailed the body as POP's on tight clothing (T-shirt + trousers, seeds 1 / 2: CD
-  // 3.10 / 3.11 -> 2.84 / 2.96, NML 1.469 / 1.499 -> 1.445 / 1.480; POP 2.87 / 2.88). A coarse step
-  // 0.105 -> 0.45 s: run.sh ~+2 min.
+  // 3.10 / 3.11 -> 2.84 / 2.96, NML 1.469 / 1.499 -> 1.445 / 1.480; POP 2.87 / 2.88; long dress CD 14.6 ->
+  // 12.0). A coarse step 0.105 -> 0.45 s: run.sh's demo 13.3 -> 16.0 min quiet here.
   c.coarse.query_res = 128;
   c.coarse.epochs = 20;
   c.coarse.code_dim = 64;
@@ -263,7 +263,7 @@ json preset_json(const std::string& preset) {
   // 128^2 (~9,500 points; the paper's 256^2 has ~47,900): the query density is what the Chamfer distance
   // measures first (at 64^2 the points lie ~2.7 cm apart). Issue 14 item 7, T-shirt + trousers, seed 1:
   // 64^2 -> 128^2 took SkiRT's CD 4.22 -> 3.10 and POP's 4.16 -> 2.87, where decoders and LBS net 256
-  // wide with UNet nf 32 at 64^2 (the same step cost) gave 4.15 / 4.20; run.sh 6.4 -> ~12 min here.
+  // wide with UNet nf 32 at 64^2 (the same step cost) gave 4.15 / 4.20; run.sh's demo 6.4 -> 13.3 min.
   c.fine.query_res = 128;
   c.fine.epochs = 30;               // kept, and lr 1e-3 with it: no measurement here says networks beat epochs
   c.fine.width = 128;               // 256 (with the LBS net's) alone cost 2.1x the old step: the decoder dominates
