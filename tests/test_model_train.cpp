@@ -3,7 +3,8 @@
 // its file bit-exactly, resumed training ends where an uninterrupted one does, damaged or newer files
 // are refused, animation at other surface points and adaptive upsampling behave. On synthetic short
 // skirts: SkiRT's weights blend both legs where POP's do not, and the quick config learns the skirt
-// (held-out CD well below the naked body's).
+// (held-out CD well below the naked body's); on synthetic trousers its weights keep to each leg under
+// the norm L_reproj of both presets (issue 15's fix), where the released code's square blends them.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -401,9 +402,41 @@ TEST(ModelTrain, PopAndAblationsRun) {
   }
 }
 
+// How an avatar's canonical base points in a band between the legs (|x| <= 0.12 m, y in [y_lo, y_hi])
+// move with both legs, by their left- and right-leg weights (hip + knee): the share of points where
+// both are >= 0.15, and the mean of the smaller of the two, for the learned weights and for the
+// field's at the same points. Fails the calling test when the band holds too few points to mean anything.
+struct LegBlend {
+  double share = 0, mean_min = 0, field_mean_min = 0;
+};
+LegBlend leg_blend(Runtime& rt, const Avatar& av, float y_lo, float y_hi, const std::string& what) {
+  Animator an(rt, av, test_body(), 1);
+  const auto w = an.skinning_weights();
+  const auto x = an.base_points();
+  const auto& wf = av.w_field;  // empty for POP (body weights)
+  const int Q = an.num_points();
+  auto smaller_leg = [Q](const std::vector<float>& v, int i) {
+    return std::min(v[1 * Q + i] + v[4 * Q + i], v[2 * Q + i] + v[5 * Q + i]);
+  };
+  LegBlend r;
+  int band = 0;
+  for (int i = 0; i < Q; ++i) {
+    const float px = x[i], py = x[Q + i];
+    if (std::abs(px) > 0.12f || py > y_hi || py < y_lo) continue;
+    ++band;
+    const float m = smaller_leg(w, i);
+    r.share += m >= 0.15f;
+    r.mean_min += m;
+    if (!wf.empty()) r.field_mean_min += smaller_leg(wf, i);
+  }
+  EXPECT_GT(band, 10) << what;
+  if (band) r.share /= band, r.mean_min /= band, r.field_mean_min /= band;
+  return r;
+}
+
 // The reason SkiRT exists (paper §4.1): on a skirt, points between the legs should blend both legs'
 // skinning instead of following one leg. Measured on the canonical base points in the band below
-// the crotch: the share of points whose left- and right-leg weights (hip + knee) are both >= 0.15.
+// the crotch.
 TEST(ModelTrain, SkirtBlendsBothLegsWherePopIsHardAssigned) {
   Runtime& rt = test::runtime();
   const Capture cap = synth_short_skirt(6, 3000);
@@ -411,20 +444,7 @@ TEST(ModelTrain, SkirtBlendsBothLegsWherePopIsHardAssigned) {
     ModelConfig cfg = tiny_config(method, 3);
     cfg.coarse.epochs = 8;
     const TrainResult r = train(rt, cfg, cap, kSpec, {});
-    Animator an(rt, r.avatar, test_body(), 1);
-    const auto w = an.skinning_weights();
-    const auto x = an.base_points();
-    const int Q = an.num_points();
-    int band = 0, blended = 0;
-    for (int i = 0; i < Q; ++i) {
-      const float px = x[i], py = x[Q + i];
-      if (std::abs(px) > 0.12f || py > -0.12f || py < -0.40f) continue;  // inner thighs, below the crotch
-      ++band;
-      const float left = w[1 * Q + i] + w[4 * Q + i], right = w[2 * Q + i] + w[5 * Q + i];
-      blended += std::min(left, right) >= 0.15f;
-    }
-    EXPECT_GT(band, 10) << method;
-    return band ? double(blended) / band : 0.0;
+    return leg_blend(rt, r.avatar, -0.40f, -0.12f, method).share;  // inner thighs, below the crotch
   };
   const double skirt = blended_share("skirt"), pop = blended_share("pop");
   RecordProperty("skirt_blended_share", std::to_string(skirt));
@@ -433,6 +453,38 @@ TEST(ModelTrain, SkirtBlendsBothLegsWherePopIsHardAssigned) {
               100 * pop);
   EXPECT_LT(pop, 0.02);    // the body's own weights: each point follows one leg (or the pelvis)
   EXPECT_GT(skirt, 0.10);  // the field-regularised, learned weights blend them
+}
+
+// Issue 15's trousers fix: L_reproj as the paper's norm (loss.reproj_power 1, both presets) pulls the
+// learned weights of a trouser leg back to its own leg, where the field (diffused across the gap between
+// the legs) blends them; the released code's squared norm is ~100x weaker at centimetre residuals and
+// leaves the inner legs moving with both (quick preset, T-shirt + trousers: 47 % -> 2 % of the inner-knee
+// points). SkiRT with each power, on synthetic trousers, from the inner thighs to below the knees. The
+// tiny networks need more steps than the other tests' to show it (at 10 fine epochs the two powers
+// differ by 15-40 %, at 30 by 2x over four seeds: norm 0.027-0.046, squared 0.050-0.089).
+TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
+  Runtime& rt = test::runtime();
+  const Capture cap = test::synth_capture(test_body(), synth::OutfitKind::kTshirtTrousers, 6, 3000, false).train;
+  auto blend = [&](float power) {
+    ModelConfig cfg = tiny_config("skirt", 30);
+    cfg.coarse.epochs = 8;
+    cfg.fine.lbs_width = 128;
+    cfg.fine.lbs_warmup_steps = 300;  // the field fitted first, as in the presets
+    cfg.field.res_xy = 32, cfg.field.res_z = 13;
+    cfg.loss.reproj_power = power;
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    return leg_blend(rt, r.avatar, -0.70f, -0.12f, "reproj_power " + std::to_string(power));
+  };
+  const LegBlend norm = blend(1.f), squared = blend(2.f);
+  RecordProperty("norm_mean_min", std::to_string(norm.mean_min));
+  RecordProperty("squared_mean_min", std::to_string(squared.mean_min));
+  std::printf(
+      "inner trouser legs, the smaller leg's weight: %.3f with the norm, %.3f squared, %.3f in the field "
+      "(both legs >= 0.15 at %.1f %% / %.1f %% of points)\n",
+      norm.mean_min, squared.mean_min, norm.field_mean_min, 100 * norm.share, 100 * squared.share);
+  EXPECT_GT(norm.field_mean_min, 0.1);               // the field does blend the legs there
+  EXPECT_LT(norm.mean_min, 0.7 * squared.mean_min);  // the norm pulls them apart, the square much less
+  EXPECT_LT(norm.mean_min, 0.4 * norm.field_mean_min);
 }
 
 // fine.lbs_prior: the LBS network corrects the field's weights instead of predicting them from uniform
