@@ -97,6 +97,7 @@ const std::vector<NumKey<F>> kFineKeys = {
     int_key<F>("lbs_warmup_steps", &F::lbs_warmup_steps, 0, 10000000),
     // Absent from avatars written before the key: no prior.
     float_key<F>("lbs_prior", &F::lbs_prior, 0.0, 1.0, true),
+    {"lbs_code_grad", &F::lbs_code_grad, nullptr, 0, 1, true},  // absent before the key: 1 (the reference)
 };
 using L = LossConfig;
 const std::vector<NumKey<L>> kLossKeys = {

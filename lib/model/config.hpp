@@ -44,6 +44,9 @@ struct FineConfig {
   // log(max(w_field, lbs_prior))), instead of the weights themselves (a departure from the reference,
   // which starts from uniform weights); 0: the reference's network.
   float lbs_prior = 0.f;
+  // 1: the LBS network's losses (L_LBS, L_reproj) also train the geometry codes z_fine it reads, as in
+  // the reference, where they share the feature map with the shape decoder; 0: only the LBS network.
+  int lbs_code_grad = 1;
 };
 
 struct LossConfig {

@@ -202,7 +202,8 @@ void FineNet::backward(Runtime& rt, const PointView& dr, const PointView& dn, co
     const PointView gin = dec_->input_grad();
     // Both consumers of the geometry feature (decoder, LBS network) add their gradients first, so the
     // gather into z_fine (all frames on one map) runs once.
-    if (lbs_ && dw) nn::copy_rows(rt, lbs_->code_grad(), gin.rows(pf_, gf_), /*accumulate=*/true);
+    if (lbs_ && dw && cfg_.fine.lbs_code_grad)
+      nn::copy_rows(rt, lbs_->code_grad(), gin.rows(pf_, gf_), /*accumulate=*/true);
     geom_sampler_->backward(rt, dz, gin.rows(pf_, gf_));
     if (codes_only_) return;
     d_unet_.buf.fill(rt, 0.f);
