@@ -222,6 +222,32 @@ TEST(FieldAtBase, BodyNearBlend) {
     EXPECT_NEAR(w[Q + i], 0.5f * (1 - want0[i]), 1e-5) << "point " << i;
     EXPECT_NEAR(w[i] + w[Q + i] + w[2 * Q + i], 1.f, 1e-6) << "the weights stay a partition of unity";
   }
+  // field.body_near_legs 0: the skipped queries (on the legs) keep the field's weights.
+  std::vector<float> w2 = {0, 0, 0, 0, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f};
+  const unsigned char skip[Q] = {1, 0, 1, 0};
+  body_near_blend(d, J, Q, base.data(), bhat.data(), w_body.data(), w2.data(), skip);
+  for (int i = 0; i < Q; ++i) EXPECT_NEAR(w2[i], skip[i] ? 0.f : want0[i], 1e-5) << "point " << i;
+}
+
+// QueryData::on_leg, which body_near_legs reads: the queries whose body weights' dominant joint is a leg's.
+TEST(FieldAtBase, OnLegFollowsTheDominantJoint) {
+  Runtime& rt = test::runtime();
+  const body::BodyModel body = body::make_procedural_body();
+  const ModelConfig cfg =
+      make_config("quick", "skirt", {{"fine", {{"query_res", 32}}}, {"coarse", {{"query_res", 32}}}});
+  const Subject s(rt, body, {}, cfg);
+  const QueryData& q = s.fine();
+  ASSERT_EQ(q.on_leg.size(), static_cast<size_t>(q.Q));
+  int legs = 0;
+  for (int i = 0; i < q.Q; ++i) {
+    int jm = 0;
+    for (int j = 1; j < body.num_joints; ++j)
+      if (q.w_body[size_t(j) * q.Q + i] > q.w_body[size_t(jm) * q.Q + i]) jm = j;
+    ASSERT_EQ(q.on_leg[i] != 0, leg_side(body.joint_names[jm]) != 0) << "query " << i;
+    legs += q.on_leg[i];
+  }
+  EXPECT_GT(legs, q.Q / 10);  // the legs are a good part of the body's surface
+  EXPECT_LT(legs, q.Q / 2);
 }
 
 TEST(Compose, InterleavedOutputMatchesCpu) {

@@ -116,11 +116,15 @@ const std::vector<NumKey<L>> kLossKeys = {
 };
 using G = FieldSettings;
 const std::vector<NumKey<G>> kFieldKeys = {
-    int_key<G>("res_xy", &G::res_xy, 4, 512), int_key<G>("res_z", &G::res_z, 4, 512),
-    float_key<G>("xy_extent", &G::xy_extent, 1e-3, 100.0), float_key<G>("z_extent", &G::z_extent, 1e-3, 100.0),
+    int_key<G>("res_xy", &G::res_xy, 4, 512),
+    int_key<G>("res_z", &G::res_z, 4, 512),
+    float_key<G>("xy_extent", &G::xy_extent, 1e-3, 100.0),
+    float_key<G>("z_extent", &G::z_extent, 1e-3, 100.0),
     // Absent from avatars and checkpoints written before the key: the old fixed fidelity (blend 0).
-    float_key<G>("blend", &G::blend, 0.0, 1.0, true), float_key<G>("anchor", &G::anchor, 0.0, 1.0, true),
-    float_key<G>("body_near", &G::body_near, 0.0, 1.0, true),  // absent before the key: 0 (off)
+    float_key<G>("blend", &G::blend, 0.0, 1.0, true),
+    float_key<G>("anchor", &G::anchor, 0.0, 1.0, true),
+    float_key<G>("body_near", &G::body_near, 0.0, 1.0, true),     // absent before the key: 0 (off)
+    {"body_near_legs", &G::body_near_legs, nullptr, 0, 1, true},  // absent before the key: 1
 };
 
 // Calls f(section name, its keys, the struct holding them) for every numeric section ("" = top level).

@@ -9,6 +9,7 @@
 #include "body/mesh_normals.hpp"
 #include "body/posing.hpp"
 #include "geometry/point_batch.hpp"
+#include "model/regions.hpp"
 #include "runtime/launch.hpp"
 #include "runtime/runtime.hpp"
 
@@ -41,7 +42,7 @@ Subject::Subject(Runtime& rt, const body::BodyModel& body, const std::vector<flo
     fine_.set = coarse_.set;
     fine_.Q = coarse_.Q;
     fine_.tpos = coarse_.tpos, fine_.tnrm = coarse_.tnrm, fine_.bhat = coarse_.bhat;
-    fine_.w_body = coarse_.w_body, fine_.uv = coarse_.uv;
+    fine_.w_body = coarse_.w_body, fine_.uv = coarse_.uv, fine_.on_leg = coarse_.on_leg;
     fine_.d_tpos = Buffer::from(rt, fine_.tpos), fine_.d_tnrm = Buffer::from(rt, fine_.tnrm);
     fine_.d_bhat = Buffer::from(rt, fine_.bhat), fine_.d_w_body = Buffer::from(rt, fine_.w_body);
     fine_.d_uv = Buffer::from(rt, fine_.uv);
@@ -74,6 +75,14 @@ void Subject::build_query_data(Runtime& rt, const body::QuerySet& set, QueryData
   q.w_body = channel_first(
       body::interpolate_cpu(body_.faces, body_.weights.data(), V, J, 1, q.set.face, q.set.bary, false), q.Q, J);
   q.uv = channel_first(q.set.uv_grid, q.Q, 2);
+  q.on_leg.assign(q.Q, 0);
+  const bool named = body_.joint_names.size() == static_cast<size_t>(J);
+  for (int i = 0; named && i < q.Q; ++i) {
+    int jm = 0;
+    for (int j = 1; j < J; ++j)
+      if (q.w_body[static_cast<size_t>(j) * q.Q + i] > q.w_body[static_cast<size_t>(jm) * q.Q + i]) jm = j;
+    q.on_leg[i] = leg_side(body_.joint_names[jm]) != 0;
+  }
   q.d_tpos = Buffer::from(rt, q.tpos), q.d_tnrm = Buffer::from(rt, q.tnrm), q.d_bhat = Buffer::from(rt, q.bhat);
   q.d_w_body = Buffer::from(rt, q.w_body), q.d_uv = Buffer::from(rt, q.uv);
 }
@@ -94,8 +103,10 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
   return field::LbsField::build(rt, body, fc);
 }
 
-void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w) {
+void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w,
+                     const unsigned char* skip) {
   for (int i = 0; i < Q; ++i) {
+    if (skip && skip[i]) continue;
     double o2 = 0;
     for (int c = 0; c < 3; ++c) o2 += std::pow(double(base[c * Q + i]) - bhat[c * Q + i], 2);
     const double g = std::clamp(2.0 - std::sqrt(o2) / d, 0.0, 1.0);
@@ -118,7 +129,8 @@ void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg
   std::vector<float> hb(3 * static_cast<size_t>(q.Q)), hw(static_cast<size_t>(J) * q.Q);
   base.read(rt, hb.data(), hb.size() * sizeof(float));
   w.read(rt, hw.data(), hw.size() * sizeof(float));
-  body_near_blend(cfg.field.body_near, J, q.Q, hb.data(), q.bhat.data(), q.w_body.data(), hw.data());
+  body_near_blend(cfg.field.body_near, J, q.Q, hb.data(), q.bhat.data(), q.w_body.data(), hw.data(),
+                  cfg.field.body_near_legs ? nullptr : q.on_leg.data());
   w.write(rt, hw.data(), hw.size() * sizeof(float));
 }
 

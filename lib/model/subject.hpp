@@ -24,6 +24,7 @@ struct QueryData {
   // bhat: the shaped body without pose blend shapes (L_reproj's b-hat only for bodies without them).
   std::vector<float> tpos, tnrm, bhat, w_body, uv;  // [3][Q], [3][Q], [3][Q], [J][Q], [2][Q]
   Buffer d_tpos, d_tnrm, d_bhat, d_w_body, d_uv;
+  std::vector<unsigned char> on_leg;  // [Q]: the body weights' dominant joint is a leg joint (regions.hpp)
 };
 
 class Subject {
@@ -58,7 +59,9 @@ void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg
                  const Buffer& base, Buffer& w);
 // The blend on host arrays: w = g w_body + (1 - g) w, g = 1 for |base - bhat| <= d, 0 beyond 2 d, linear
 // between ([J][Q] weights, [3][Q] points).
-void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w);
+// skip (null: none): [Q] queries left at w.
+void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w,
+                     const unsigned char* skip = nullptr);
 
 // True when the body carries pose blend shapes, so L_reproj's b-hat differs from frame to frame.
 bool has_pose_blend_shapes(const body::BodyModel& body);
