@@ -79,7 +79,8 @@ struct FieldSettings {  // the grid: x, y in [-xy_extent, xy_extent] at res_xy v
   // the clothing is tight (trouser legs, sleeves: the body's weights) and where loose (a skirt's hem).
   float body_near = 0.f;
   // 0: body_near leaves the legs (queries whose body point's dominant joint is a hip, knee, ankle or
-  // foot) to the field, where a skirt's blending lives, and applies to the upper body only; 1: everywhere.
+  // foot) to the field, where a skirt's blending lives, and applies to the upper body only; 1: everywhere
+  // (also for a body without joint names, where no query counts as a leg's).
   int body_near_legs = 1;
 };
 
