@@ -472,6 +472,7 @@ TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
     cfg.fine.lbs_warmup_steps = 300;  // the field fitted first, as in the presets
     cfg.field.res_xy = 32, cfg.field.res_z = 13;
     cfg.loss.reproj_power = power;
+    cfg.field.body_near = 0.f, cfg.fine.lbs_prior = 0.f;  // L_reproj alone moves the weights off the field
     const TrainResult r = train(rt, cfg, cap, kSpec, {});
     return leg_blend(rt, r.avatar, -0.70f, -0.12f, "reproj_power " + std::to_string(power));
   };
