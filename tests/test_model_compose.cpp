@@ -240,12 +240,18 @@ TEST(FieldAtBase, OnLegFollowsTheDominantJoint) {
   ASSERT_EQ(q.on_leg.size(), static_cast<size_t>(q.Q));
   int legs = 0;
   for (int i = 0; i < q.Q; ++i) {
-    int jm = 0;
-    for (int j = 1; j < body.num_joints; ++j)
-      if (q.w_body[size_t(j) * q.Q + i] > q.w_body[size_t(jm) * q.Q + i]) jm = j;
+    const int jm = dominant_joint(&q.w_body[i], body.num_joints, q.Q);  // Regions.DominantJoint tests it
     ASSERT_EQ(q.on_leg[i] != 0, leg_side(body.joint_names[jm]) != 0) << "query " << i;
     legs += q.on_leg[i];
   }
+  // Independently of the weights: the lowest query (a sole; y is up) is on a leg, the highest (the crown) not.
+  int lo = 0, hi = 0;
+  for (int i = 1; i < q.Q; ++i) {
+    if (q.tpos[size_t(q.Q) + i] < q.tpos[size_t(q.Q) + lo]) lo = i;
+    if (q.tpos[size_t(q.Q) + i] > q.tpos[size_t(q.Q) + hi]) hi = i;
+  }
+  EXPECT_EQ(q.on_leg[lo], 1);
+  EXPECT_EQ(q.on_leg[hi], 0);
   EXPECT_GT(legs, q.Q / 10);  // the legs are a good part of the body's surface
   EXPECT_LT(legs, q.Q / 2);
 }

@@ -124,6 +124,32 @@ TEST(ConfigKeys, FieldBlendIsOptionalInStoredConfigsAndRangeChecked) {
       ErrorCode::kInvalidArgument, {"o.json", "field.blend"});
 }
 
+// The optional integer switches (int_key(..., optional)): absent from an older stored config they keep the
+// reference's behaviour (1); they are range-checked like any integer key.
+TEST(ConfigKeys, OptionalIntegerSwitchesDefaultToTheReferenceAndAreRangeChecked) {
+  const ModelConfig c =
+      make_config("quick", "skirt", {{"field", {{"body_near_legs", 0}}}, {"fine", {{"lbs_code_grad", 0}}}}, "o.json");
+  EXPECT_EQ(c.field.body_near_legs, 0);
+  EXPECT_EQ(c.fine.lbs_code_grad, 0);
+  nlohmann::json j = to_json(c);
+  ASSERT_TRUE(j["field"].contains("body_near_legs") && j["fine"].contains("lbs_code_grad"));
+  j["field"].erase("body_near_legs");
+  j["fine"].erase("lbs_code_grad");
+  const ModelConfig old = config_from_json(j, "old.avatar", ErrorCode::kFormat);
+  EXPECT_EQ(old.field.body_near_legs, 1);
+  EXPECT_EQ(old.fine.lbs_code_grad, 1);
+  expect_error(
+      [] {
+        make_config("quick", "skirt", {{"fine", {{"lbs_code_grad", 2}}}}, "o.json");
+      },
+      ErrorCode::kInvalidArgument, {"o.json", "fine.lbs_code_grad"});
+  expect_error(
+      [] {
+        make_config("quick", "skirt", {{"field", {{"body_near_legs", 0.5}}}}, "o.json");
+      },
+      ErrorCode::kInvalidArgument, {"field.body_near_legs", "must be an integer"});
+}
+
 TEST(JsonNumbers, OutOfRangeNumbersAreFormatOrArgumentErrors) {
   // nlohmann throws out_of_range for 1e999, which escaped as SKIRT_ERROR_INTERNAL.
   expect_error([] { io::parse_json(R"({"a": {"b": [1, 1e999]}})", "t.json"); }, ErrorCode::kFormat,

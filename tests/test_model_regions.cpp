@@ -38,3 +38,16 @@ TEST(Regions, LegSides) {
   for (const char* j : {"pelvis", "left_shoulder", "right_wrist", "head", "left_collar"})
     EXPECT_EQ(leg_side(j), 0) << j;
 }
+
+TEST(Regions, DominantJoint) {
+  using skirt::model::dominant_joint;
+  const float row[] = {0.1f, 0.6f, 0.3f};
+  EXPECT_EQ(dominant_joint(row, 3), 1);
+  const float tie[] = {0.2f, 0.4f, 0.4f};
+  EXPECT_EQ(dominant_joint(tie, 3), 1);  // the first of equal maxima
+  // Channel-first [J=3][Q=2]: query 0's weights are 0.7 0.2 0.1, query 1's 0.1 0.2 0.7.
+  const float cols[] = {0.7f, 0.1f, 0.2f, 0.2f, 0.1f, 0.7f};
+  EXPECT_EQ(dominant_joint(&cols[0], 3, 2), 0);
+  EXPECT_EQ(dominant_joint(&cols[1], 3, 2), 2);
+  EXPECT_EQ(dominant_joint(row, 1), 0);
+}

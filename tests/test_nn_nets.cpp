@@ -260,7 +260,13 @@ void check_lbs_net(bool prior) {
   dw.upload(rt, r);
   net.backward(rt, dw.view());
   check_fd([&](const Vec& c) { return f(c, pd); }, cd, to_d(r), download(rt, net.code_grad()), 1e-5, 40, 3);
-  check_fd([&](const Vec& pp) { return f(cd, pp); }, pd, to_d(r), store.get_grads(rt), 1e-5, 60, 4);
+  const std::vector<float> grads = store.get_grads(rt);
+  check_fd([&](const Vec& pp) { return f(cd, pp); }, pd, to_d(r), grads, 1e-5, 60, 4);
+  // Without the input gradient (fine.lbs_code_grad 0, the warm-up) the parameter gradients are the same.
+  store.zero_grad(rt);
+  net.backward(rt, dw.view(), /*input_grad=*/false);
+  const std::vector<float> grads2 = store.get_grads(rt);
+  for (size_t i = 0; i < grads.size(); ++i) ASSERT_FLOAT_EQ(grads2[i], grads[i]) << i;
 }
 
 TEST(NnNets, LbsNetMatchesReference) { check_lbs_net(false); }

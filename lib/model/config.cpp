@@ -52,8 +52,8 @@ struct NumKey {
   bool optional;
 };
 template <class S>
-NumKey<S> int_key(const char* name, int S::*m, long long lo, long long hi) {
-  return {name, m, nullptr, static_cast<double>(lo), static_cast<double>(hi), false};
+NumKey<S> int_key(const char* name, int S::*m, long long lo, long long hi, bool optional = false) {
+  return {name, m, nullptr, static_cast<double>(lo), static_cast<double>(hi), optional};
 }
 template <class S>
 NumKey<S> float_key(const char* name, float S::*m, double lo, double hi, bool optional = false) {
@@ -64,6 +64,8 @@ constexpr int kMaxScanPoints = 2000000, kMaxEpochs = 1000000, kMaxWidth = 4096, 
 constexpr int kMaxQueryRes = 512, kMaxLossWeight = 1000000000, kMaxLr = 10;
 constexpr double kMaxActivationBytes = 16.0 * (1u << 30);
 
+// One key per line (clang-format would pack them).
+// clang-format off
 using M = ModelConfig;
 const std::vector<NumKey<M>> kTopKeys = {
     int_key<M>("seed", &M::seed, INT32_MIN, INT32_MAX),
@@ -97,7 +99,7 @@ const std::vector<NumKey<F>> kFineKeys = {
     int_key<F>("lbs_warmup_steps", &F::lbs_warmup_steps, 0, 10000000),
     // Absent from avatars written before the key: no prior.
     float_key<F>("lbs_prior", &F::lbs_prior, 0.0, 1.0, true),
-    {"lbs_code_grad", &F::lbs_code_grad, nullptr, 0, 1, true},  // absent before the key: 1 (the reference)
+    int_key<F>("lbs_code_grad", &F::lbs_code_grad, 0, 1, true),  // absent before the key: 1 (the reference)
 };
 using L = LossConfig;
 const std::vector<NumKey<L>> kLossKeys = {
@@ -124,8 +126,10 @@ const std::vector<NumKey<G>> kFieldKeys = {
     float_key<G>("blend", &G::blend, 0.0, 1.0, true),
     float_key<G>("anchor", &G::anchor, 0.0, 1.0, true),
     float_key<G>("body_near", &G::body_near, 0.0, 1.0, true),     // absent before the key: 0 (off)
-    {"body_near_legs", &G::body_near_legs, nullptr, 0, 1, true},  // absent before the key: 1
+    int_key<G>("body_near_legs", &G::body_near_legs, 0, 1, true),  // absent before the key: 1
 };
+
+// clang-format on
 
 // Calls f(section name, its keys, the struct holding them) for every numeric section ("" = top level).
 template <class Config, class Fn>

@@ -191,7 +191,7 @@ void FineNet::backward(Runtime& rt, const PointView& dr, const PointView& dn, co
   const nn::MapView dz = z_map(store_.grads());
   if (lbs_ && dw) {
     PhaseScope ph(rt, "lbs_bwd");
-    lbs_->backward(rt, *dw);
+    lbs_->backward(rt, *dw, /*input_grad=*/cfg_.fine.lbs_code_grad != 0);
   }
   {
     PhaseScope ph(rt, "decoder_bwd");
@@ -229,7 +229,7 @@ double FineNet::warmup_lbs(Runtime& rt, const Buffer& target, int steps, float l
     set_args(k, lbs_->weights().mem, t.buf.mem(), dw.buf.mem(), nn::u32(n), nn::u32(t.ld), nn::u32(J),
              2.f / float(n * J));
     launch1d(rt, k, n, 64);
-    lbs_->backward(rt, dw.view());
+    lbs_->backward(rt, dw.view(), /*input_grad=*/false);  // the codes are not trained here
     adam.step(rt, /*zero_grads=*/true);
     // CLBlast allocates temporaries per transposed GEMM, freed only when the call completes: without a
     // sync the host runs hundreds of steps ahead and holds all of them (gigabytes).

@@ -72,6 +72,13 @@ int leg_side(const std::string& j) {
   return has(j, "left") ? 1 : has(j, "right") ? -1 : 0;
 }
 
+int dominant_joint(const float* w, int J, size_t stride) {
+  int best = 0;
+  for (int j = 1; j < J; ++j)
+    if (w[static_cast<size_t>(j) * stride] > w[static_cast<size_t>(best) * stride]) best = j;
+  return best;
+}
+
 RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& cap) {
   const int F = static_cast<int>(cap.frames.size());
   require(F > 0, ErrorCode::kInvalidSize, "region metrics: no frames");
@@ -83,10 +90,8 @@ RegionMetrics region_metrics(Runtime& rt, Animator& animator, const Capture& cap
   // Region of each body vertex: that of its dominant joint.
   std::vector<int> joint_region(J), vertex_region(V);
   for (int j = 0; j < J; ++j) joint_region[j] = static_cast<int>(region_of_joint(m.joint_names[j]));
-  for (int v = 0; v < V; ++v) {
-    const float* w = &m.weights[static_cast<size_t>(v) * J];
-    vertex_region[v] = joint_region[std::max_element(w, w + J) - w];
-  }
+  for (int v = 0; v < V; ++v)
+    vertex_region[v] = joint_region[dominant_joint(&m.weights[static_cast<size_t>(v) * J], J)];
   body::PoseBatch pb;
   pb.frames = F;
   pb.betas = cap.betas;

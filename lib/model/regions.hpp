@@ -29,6 +29,9 @@ const char* region_name(Region r);  // "torso", "arms", "upper_legs", "lower_leg
 Region region_of_joint(const std::string& joint_name);
 // +1 for a joint of the left leg (hip to toes), -1 for the right leg's, 0 for any other joint.
 int leg_side(const std::string& joint_name);
+// The joint with the largest of J weights spaced `stride` floats apart (1: a vertex's row of a
+// vertex-major table; Q: a query's column of a channel-first one); the first of equal maxima.
+int dominant_joint(const float* weights, int J, size_t stride = 1);
 
 struct RegionRow {
   long scan_points = 0, pred_points = 0;  // over all frames

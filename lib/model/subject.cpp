@@ -77,12 +77,8 @@ void Subject::build_query_data(Runtime& rt, const body::QuerySet& set, QueryData
   q.uv = channel_first(q.set.uv_grid, q.Q, 2);
   q.on_leg.assign(q.Q, 0);
   const bool named = body_.joint_names.size() == static_cast<size_t>(J);
-  for (int i = 0; named && i < q.Q; ++i) {
-    int jm = 0;
-    for (int j = 1; j < J; ++j)
-      if (q.w_body[static_cast<size_t>(j) * q.Q + i] > q.w_body[static_cast<size_t>(jm) * q.Q + i]) jm = j;
-    q.on_leg[i] = leg_side(body_.joint_names[jm]) != 0;
-  }
+  for (int i = 0; named && i < q.Q; ++i)
+    q.on_leg[i] = leg_side(body_.joint_names[dominant_joint(&q.w_body[i], J, q.Q)]) != 0;
   q.d_tpos = Buffer::from(rt, q.tpos), q.d_tnrm = Buffer::from(rt, q.tnrm), q.d_bhat = Buffer::from(rt, q.bhat);
   q.d_w_body = Buffer::from(rt, q.w_body), q.d_uv = Buffer::from(rt, q.uv);
 }

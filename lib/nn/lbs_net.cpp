@@ -62,7 +62,7 @@ void LbsNet::forward(Runtime& rt) {
   softmax_forward(rt, dlogit_.view(), w_.view());
 }
 
-void LbsNet::backward(Runtime& rt, const PointView& d_weights) {
+void LbsNet::backward(Runtime& rt, const PointView& d_weights, bool input_grad) {
   require(d_weights.c == cfg_.joints && d_weights.n == n_ && d_weights.ld == cat_.ld, ErrorCode::kInvalidSize,
           "LbsNet::backward: d_weights must be [joints][ld]");
   const size_t w = cfg_.width;
@@ -75,7 +75,7 @@ void LbsNet::backward(Runtime& rt, const PointView& d_weights) {
   l2_->backward(rt, h1_.view(), b, &a);
   act_backward(rt, act_, y1_.view(), a, a);
   const PointView din = dcat_.rows(w, in_pad_);
-  l1_->backward(rt, cat_.rows(w, in_pad_), a, &din, /*accumulate_dx=*/true);
+  l1_->backward(rt, cat_.rows(w, in_pad_), a, input_grad ? &din : nullptr, /*accumulate_dx=*/true);
 }
 
 }  // namespace skirt::nn

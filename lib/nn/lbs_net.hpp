@@ -37,8 +37,9 @@ class LbsNet {
   PointView prior() const;
   void forward(Runtime& rt);
   PointView weights() const { return w_.view(); }  // [J][ld], softmax over rows
-  // d_weights [J][ld] -> parameter grads (accumulated) and the gradient at code() (overwritten).
-  void backward(Runtime& rt, const PointView& d_weights);
+  // d_weights [J][ld] -> parameter grads (accumulated) and, with input_grad, the gradient at code()
+  // (overwritten; without it code_grad() holds only part of it: skip the first layer's dx GEMM).
+  void backward(Runtime& rt, const PointView& d_weights, bool input_grad = true);
   PointView code_grad() const { return dcat_.rows(cfg_.width + pe_rows_, cfg_.code_channels); }
   size_t input_rows() const { return in_pad_; }
   // Forward multiply-add FLOPs per point of all GEMMs.
