@@ -515,6 +515,31 @@ TEST(ModelTrain, LbsPriorStartsTheWeightsAtTheField) {
   EXPECT_GT(worst_gap(0.f), 0.5);
 }
 
+// fine.lbs_body_point: the LBS network reads the canonical body point b-hat (3-D, the paper) instead of
+// the query's UV. It trains, the key survives save -> load, animating at a subset of the points (queries
+// built anew) reproduces them, and the weights differ from the UV network's at the same seed.
+TEST(ModelTrain, LbsNetworkOnTheBodyPoint) {
+  Runtime& rt = test::runtime();
+  const Capture cap = tiny_capture(2);
+  auto weights = [&](int body_point) {
+    ModelConfig cfg = tiny_config("skirt", 2);
+    cfg.fine.lbs_body_point = body_point;
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    EXPECT_TRUE(r.finished);
+    const std::string path = test::temp_dir() + "/body_point" + std::to_string(body_point) + ".skirt";
+    r.avatar.save(path);
+    const Avatar back = Avatar::load(path);
+    EXPECT_EQ(back.config.fine.lbs_body_point, body_point);
+    expect_subset_matches(rt, back, pose_of(5, test_body().num_joints), "lbs_body_point");
+    return Animator(rt, back, test_body(), 1).skinning_weights();
+  };
+  const auto uv = weights(0), bp = weights(1);
+  ASSERT_EQ(uv.size(), bp.size());
+  double diff = 0;
+  for (size_t i = 0; i < uv.size(); ++i) diff = std::max(diff, double(std::abs(uv[i] - bp[i])));
+  EXPECT_GT(diff, 1e-3);
+}
+
 TEST(AvatarFile, DamagedAndNewerFilesAreRefused) {
   Avatar a;
   a.config = make_config("quick");

@@ -186,20 +186,22 @@ TEST(NnNets, SmallDecoderWithBatchNormSoftplusFitsA3dFunction) {
 }
 
 // The LBS network against a double reference, forward and finite-difference gradients; with `prior`, a
-// fixed row of log-weights added to the logits (its gradient is not taken: it is a constant).
-void check_lbs_net(bool prior) {
+// fixed row of log-weights added to the logits (its gradient is not taken: it is a constant). `dims`: 2
+// for the query UV (the released code), 3 for a 3-D body point (fine.lbs_body_point, the paper).
+void check_lbs_net(bool prior, size_t dims = 2) {
   Runtime& rt = runtime();
   LbsNetConfig cfg;
   cfg.code_channels = 8;
   cfg.width = 32;
   cfg.joints = 5;
   cfg.prior = prior;
+  cfg.uv_dims = dims;
   const size_t n = 80;
   ParameterStore store(7);
   LbsNet net(store, cfg, "lbs");
   store.allocate(rt);
   net.resize(rt, n);
-  std::vector<float> uv = random_floats(2 * n, 43, -1.f, 1.f), code = random_floats(cfg.code_channels * n, 44);
+  std::vector<float> uv = random_floats(dims * n, 43, -1.f, 1.f), code = random_floats(cfg.code_channels * n, 44);
   upload(rt, net.uv(), uv);
   upload(rt, net.code(), code);
   std::vector<float> logw(cfg.joints * n, 0.f);
@@ -211,16 +213,16 @@ void check_lbs_net(bool prior) {
   }
   net.forward(rt);
   Ref ref{store, n};
-  const size_t pe = 26, in = pe + cfg.code_channels, in_pad = net.input_rows(), w = cfg.width;
+  const size_t pe = dims * 13, in = pe + cfg.code_channels, in_pad = net.input_rows(), w = cfg.width;
   auto f = [&](const Vec& cd, const Vec& p) {
     Vec x(in_pad * n, 0.0);
-    for (size_t i = 0; i < 2; ++i)
+    for (size_t i = 0; i < dims; ++i)
       for (size_t j = 0; j < n; ++j) {
         double v = uv[i * n + j];
         x[i * n + j] = v;
         for (size_t k = 0; k < 6; ++k) {
-          x[((1 + 2 * k) * 2 + i) * n + j] = std::sin(std::pow(2.0, double(k)) * v);
-          x[((2 + 2 * k) * 2 + i) * n + j] = std::cos(std::pow(2.0, double(k)) * v);
+          x[((1 + 2 * k) * dims + i) * n + j] = std::sin(std::pow(2.0, double(k)) * v);
+          x[((2 + 2 * k) * dims + i) * n + j] = std::cos(std::pow(2.0, double(k)) * v);
         }
       }
     std::copy(cd.begin(), cd.end(), x.begin() + pe * n);
@@ -271,6 +273,7 @@ void check_lbs_net(bool prior) {
 
 TEST(NnNets, LbsNetMatchesReference) { check_lbs_net(false); }
 TEST(NnNets, LbsNetWithPriorMatchesReference) { check_lbs_net(true); }
+TEST(NnNets, LbsNetOnA3dPointMatchesReference) { check_lbs_net(true, 3); }
 
 TEST(NnNets, UNetShapesAndGradientsReachEveryParameter) {
   Runtime& rt = runtime();

@@ -47,6 +47,10 @@ struct FineConfig {
   // 1: the LBS network's losses (L_LBS, L_reproj) also train the geometry codes z_fine it reads, as in
   // the reference, where they share the feature map with the shape decoder; 0: only the LBS network.
   int lbs_code_grad = 1;
+  // 1: the LBS network reads the query's canonical body point b-hat (3-D, shaped, no pose; the paper's
+  // Eq. 7) instead of its UV (2-D, the released code: 0).
+  int lbs_body_point = 0;
+  int lbs_input_dims() const { return lbs_body_point ? 3 : 2; }
 };
 
 struct LossConfig {

@@ -101,6 +101,7 @@ FineNet::FineNet(const ModelConfig& cfg, int joints)
     lc.width = cfg.fine.lbs_width;
     lc.joints = joints;
     lc.pe_freqs = cfg.fine.lbs_pe_freqs;
+    lc.uv_dims = static_cast<size_t>(cfg.fine.lbs_input_dims());
     lc.prior = cfg.fine.lbs_prior > 0.f;
     lbs_ = std::make_unique<nn::LbsNet>(store_, lc, "lbs_net");
   }
@@ -133,7 +134,9 @@ void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geome
   d_unet_ = nn::MapTensor(rt, frames, pf_, cfg_.fine.posmap_res, cfg_.fine.posmap_res);
   if (lbs_) {
     lbs_->resize(rt, n);
-    to_network(rt, Qu, frames, 2, {q.d_uv.mem(), 0, Qu}, nn::u32(lbs_->uv().ld), 0, lbs_->uv().mem);
+    const Buffer& src = cfg_.fine.lbs_body_point ? q.d_bhat : q.d_uv;  // [dims][Q], the same for every frame
+    to_network(rt, Qu, frames, nn::u32(cfg_.fine.lbs_input_dims()), {src.mem(), 0, Qu}, nn::u32(lbs_->uv().ld), 0,
+               lbs_->uv().mem);
     if (w_prior) set_lbs_prior(rt, *w_prior);
   }
   require(!cache_ || !needs_lbs_prior() || w_prior, ErrorCode::kInvalidArgument,

@@ -25,7 +25,7 @@ std::vector<JobEstimate::Phase> training_phases(const ModelConfig& cfg, int fram
     phases.push_back({"coarse", nb * cfg.coarse.epochs, step});
   }
   const bool need_field = cfg.needs_field();
-  const double lbs_in = 2 * (2 * cfg.fine.lbs_pe_freqs + 1) + cfg.fine.geom_feat;
+  const double lbs_in = cfg.fine.lbs_input_dims() * (2 * cfg.fine.lbs_pe_freqs + 1) + cfg.fine.geom_feat;
   const double lbs_flops = cfg.predicts_weights()
                                ? 2 * (lbs_in * cfg.fine.lbs_width + 2.0 * cfg.fine.lbs_width * cfg.fine.lbs_width +
                                       double(cfg.fine.lbs_width) * J)
