@@ -222,11 +222,42 @@ TEST(FieldAtBase, BodyNearBlend) {
     EXPECT_NEAR(w[Q + i], 0.5f * (1 - want0[i]), 1e-5) << "point " << i;
     EXPECT_NEAR(w[i] + w[Q + i] + w[2 * Q + i], 1.f, 1e-6) << "the weights stay a partition of unity";
   }
-  // field.body_near_legs 0: the skipped queries (on the legs) keep the field's weights.
+  // keep scales the blend (field.body_near_legs 0: 0 on the legs; 2: leg_clarity): 0 keeps the field's.
   std::vector<float> w2 = {0, 0, 0, 0, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f};
-  const unsigned char skip[Q] = {1, 0, 1, 0};
-  body_near_blend(d, J, Q, base.data(), bhat.data(), w_body.data(), w2.data(), skip);
-  for (int i = 0; i < Q; ++i) EXPECT_NEAR(w2[i], skip[i] ? 0.f : want0[i], 1e-5) << "point " << i;
+  const float keep[Q] = {0.f, 1.f, 0.5f, 1.f};
+  body_near_blend(d, J, Q, base.data(), bhat.data(), w_body.data(), w2.data(), keep);
+  for (int i = 0; i < Q; ++i) EXPECT_NEAR(w2[i], keep[i] * want0[i], 1e-5) << "point " << i;
+}
+
+// field.body_near_legs 2: how clearly a base point belongs to one leg, from its distances to the two
+// legs' vertices (here two vertical lines at x = +-0.1).
+TEST(FieldAtBase, LegClarity) {
+  std::vector<float> legs[2];
+  for (int k = 0; k < 50; ++k)
+    for (int s = 0; s < 2; ++s) legs[s].insert(legs[s].end(), {s == 0 ? 0.1f : -0.1f, -0.02f * k, 0.f});
+  // x of each base point (y -0.5, z 0): on the left line, 4 cm inside it, the middle, near the right;
+  // the last is the same spot off the legs.
+  const std::vector<float> x = {0.1f, 0.06f, 0.f, -0.09f, 0.f};
+  const int Q = static_cast<int>(x.size());
+  std::vector<float> base(3 * Q, 0.f);
+  for (int i = 0; i < Q; ++i) base[i] = x[i], base[Q + i] = -0.5f;
+  const unsigned char on_leg[] = {1, 1, 1, 1, 0};
+  const std::vector<float> keep = leg_clarity(Q, base.data(), on_leg, legs);
+  ASSERT_EQ(keep.size(), x.size());
+  EXPECT_FLOAT_EQ(keep[0], 1.f);  // r = 0
+  // 4 cm and 16 cm from the lines: r = 0.25 -> clear.
+  EXPECT_FLOAT_EQ(keep[1], 1.f);
+  EXPECT_FLOAT_EQ(keep[2], 0.f);  // equidistant: the field's
+  EXPECT_FLOAT_EQ(keep[3], 1.f);
+  EXPECT_FLOAT_EQ(keep[4], 1.f);  // off the legs
+  // Half-way between kLegClear and kLegAmbiguous, r = (0.1 - x) / (0.1 + x) = 0.625 at x = 0.0230769.
+  std::vector<float> mid(3, 0.f);
+  mid[0] = 0.0230769f, mid[1] = -0.5f;
+  const unsigned char one[] = {1};
+  EXPECT_NEAR(leg_clarity(1, mid.data(), one, legs)[0], 0.5f, 1e-4);
+  // Without the legs' vertices (a body without joint names) nothing is gated.
+  const std::vector<float> none[2];
+  EXPECT_FLOAT_EQ(leg_clarity(Q, base.data(), on_leg, none)[2], 1.f);
 }
 
 // QueryData::on_leg, which body_near_legs reads: the queries whose body weights' dominant joint is a leg's.
@@ -252,6 +283,14 @@ TEST(FieldAtBase, OnLegFollowsTheDominantJoint) {
   }
   EXPECT_EQ(q.on_leg[lo], 1);
   EXPECT_EQ(q.on_leg[hi], 0);
+  // The two legs' vertices: both present, on opposite sides of the body's midplane x = 0, below the hips.
+  double mean_x[2] = {0, 0};
+  for (int s = 0; s < 2; ++s) {
+    const auto& v = q.leg_vertices[s];
+    ASSERT_GT(v.size(), 300u) << "leg " << s;
+    for (size_t k = 0; k < v.size(); k += 3) mean_x[s] += v[k] / double(v.size() / 3);
+  }
+  EXPECT_LT(mean_x[0] * mean_x[1], 0.0);
   EXPECT_GT(legs, q.Q / 10);  // the legs are a good part of the body's surface
   EXPECT_LT(legs, q.Q / 2);
 }

@@ -127,7 +127,7 @@ const std::vector<NumKey<G>> kFieldKeys = {
     float_key<G>("blend", &G::blend, 0.0, 1.0, true),
     float_key<G>("anchor", &G::anchor, 0.0, 1.0, true),
     float_key<G>("body_near", &G::body_near, 0.0, 1.0, true),     // absent before the key: 0 (off)
-    int_key<G>("body_near_legs", &G::body_near_legs, 0, 1, true),  // absent before the key: 1
+    int_key<G>("body_near_legs", &G::body_near_legs, 0, 2, true),  // absent before the key: 1
 };
 
 // clang-format on

@@ -84,7 +84,9 @@ struct FieldSettings {  // the grid: x, y in [-xy_extent, xy_extent] at res_xy v
   float body_near = 0.f;
   // 0: body_near leaves the legs (queries whose body point's dominant joint is a hip, knee, ankle or
   // foot) to the field, where a skirt's blending lives, and applies to the upper body only; 1: everywhere
-  // (also for a body without joint names, where no query counts as a leg's).
+  // (also for a body without joint names, where no query counts as a leg's); 2: on the legs only where
+  // the base point is clearly nearer one leg than the other (leg_clarity: a trouser leg, not the part of
+  // a skirt that hangs between the legs).
   int body_near_legs = 1;
 };
 

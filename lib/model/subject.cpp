@@ -43,6 +43,7 @@ Subject::Subject(Runtime& rt, const body::BodyModel& body, const std::vector<flo
     fine_.Q = coarse_.Q;
     fine_.tpos = coarse_.tpos, fine_.tnrm = coarse_.tnrm, fine_.bhat = coarse_.bhat;
     fine_.w_body = coarse_.w_body, fine_.uv = coarse_.uv, fine_.on_leg = coarse_.on_leg;
+    fine_.leg_vertices[0] = coarse_.leg_vertices[0], fine_.leg_vertices[1] = coarse_.leg_vertices[1];
     fine_.d_tpos = Buffer::from(rt, fine_.tpos), fine_.d_tnrm = Buffer::from(rt, fine_.tnrm);
     fine_.d_bhat = Buffer::from(rt, fine_.bhat), fine_.d_w_body = Buffer::from(rt, fine_.w_body);
     fine_.d_uv = Buffer::from(rt, fine_.uv);
@@ -79,6 +80,13 @@ void Subject::build_query_data(Runtime& rt, const body::QuerySet& set, QueryData
   const bool named = body_.joint_names.size() == static_cast<size_t>(J);
   for (int i = 0; named && i < q.Q; ++i)
     q.on_leg[i] = leg_side(body_.joint_names[dominant_joint(&q.w_body[i], J, q.Q)]) != 0;
+  for (auto& l : q.leg_vertices) l.clear();
+  for (int v = 0; named && v < V; ++v) {
+    const int side = leg_side(body_.joint_names[dominant_joint(&body_.weights[static_cast<size_t>(v) * J], J)]);
+    if (side != 0)
+      q.leg_vertices[side > 0 ? 0 : 1].insert(q.leg_vertices[side > 0 ? 0 : 1].end(), &shaped[3 * size_t(v)],
+                                              &shaped[3 * size_t(v)] + 3);
+  }
   q.d_tpos = Buffer::from(rt, q.tpos), q.d_tnrm = Buffer::from(rt, q.tnrm), q.d_bhat = Buffer::from(rt, q.bhat);
   q.d_w_body = Buffer::from(rt, q.w_body), q.d_uv = Buffer::from(rt, q.uv);
 }
@@ -100,18 +108,38 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
 }
 
 void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w,
-                     const unsigned char* skip) {
+                     const float* keep) {
   for (int i = 0; i < Q; ++i) {
-    if (skip && skip[i]) continue;
     double o2 = 0;
     for (int c = 0; c < 3; ++c) o2 += std::pow(double(base[c * Q + i]) - bhat[c * Q + i], 2);
-    const double g = std::clamp(2.0 - std::sqrt(o2) / d, 0.0, 1.0);
+    const double g = std::clamp(2.0 - std::sqrt(o2) / d, 0.0, 1.0) * (keep ? keep[i] : 1.0);
     if (g == 0) continue;
     for (int j = 0; j < J; ++j) {
       float& v = w[static_cast<size_t>(j) * Q + i];
       v = static_cast<float>(g * w_body[static_cast<size_t>(j) * Q + i] + (1 - g) * v);
     }
   }
+}
+
+std::vector<float> leg_clarity(int Q, const float* base, const unsigned char* on_leg,
+                               const std::vector<float> (&leg_vertices)[2]) {
+  std::vector<float> keep(static_cast<size_t>(Q), 1.f);
+  if (leg_vertices[0].empty() || leg_vertices[1].empty()) return keep;
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < Q; ++i) {
+    if (!on_leg[i]) continue;
+    double d2[2] = {1e300, 1e300};
+    for (int s = 0; s < 2; ++s) {
+      const std::vector<float>& v = leg_vertices[s];
+      for (size_t k = 0; k < v.size(); k += 3) {
+        const double dx = base[i] - v[k], dy = base[Q + i] - v[k + 1], dz = base[2 * Q + i] - v[k + 2];
+        d2[s] = std::min(d2[s], dx * dx + dy * dy + dz * dz);
+      }
+    }
+    const double r = std::sqrt(std::min(d2[0], d2[1]) / std::max(std::max(d2[0], d2[1]), 1e-30));
+    keep[i] = static_cast<float>(std::clamp((kLegAmbiguous - r) / (kLegAmbiguous - kLegClear), 0.0, 1.0));
+  }
+  return keep;
 }
 
 void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
@@ -125,8 +153,15 @@ void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg
   std::vector<float> hb(3 * static_cast<size_t>(q.Q)), hw(static_cast<size_t>(J) * q.Q);
   base.read(rt, hb.data(), hb.size() * sizeof(float));
   w.read(rt, hw.data(), hw.size() * sizeof(float));
+  std::vector<float> keep;
+  if (cfg.field.body_near_legs == 0) {  // the legs keep the field's weights
+    keep.assign(static_cast<size_t>(q.Q), 1.f);
+    for (int i = 0; i < q.Q; ++i) keep[i] = q.on_leg[i] ? 0.f : 1.f;
+  } else if (cfg.field.body_near_legs == 2) {  // only where the point is clearly one leg's
+    keep = leg_clarity(q.Q, hb.data(), q.on_leg.data(), q.leg_vertices);
+  }
   body_near_blend(cfg.field.body_near, J, q.Q, hb.data(), q.bhat.data(), q.w_body.data(), hw.data(),
-                  cfg.field.body_near_legs ? nullptr : q.on_leg.data());
+                  keep.empty() ? nullptr : keep.data());
   w.write(rt, hw.data(), hw.size() * sizeof(float));
 }
 

@@ -25,6 +25,9 @@ struct QueryData {
   std::vector<float> tpos, tnrm, bhat, w_body, uv;  // [3][Q], [3][Q], [3][Q], [J][Q], [2][Q]
   Buffer d_tpos, d_tnrm, d_bhat, d_w_body, d_uv;
   std::vector<unsigned char> on_leg;  // [Q]: the body weights' dominant joint is a leg joint (regions.hpp)
+  // The shaped body's vertices whose dominant joint is the left ([0]) or right ([1]) leg's, xyz
+  // interleaved: a property of the body, not of the query set (field.body_near_legs 2 reads them).
+  std::vector<float> leg_vertices[2];
 };
 
 class Subject {
@@ -58,10 +61,16 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
 void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
                  const Buffer& base, Buffer& w);
 // The blend on host arrays: w = g w_body + (1 - g) w, g = 1 for |base - bhat| <= d, 0 beyond 2 d, linear
-// between ([J][Q] weights, [3][Q] points).
-// skip (null: none): [Q] queries left at w.
+// between ([J][Q] weights, [3][Q] points), times keep[i] (null: 1).
 void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w,
-                     const unsigned char* skip = nullptr);
+                     const float* keep = nullptr);
+// How clearly each on-leg query's base point ([3][Q]) belongs to one leg: with d_near <= d_far its
+// distances to the nearest vertex of either leg (QueryData::leg_vertices), r = d_near / d_far; keep = 1
+// for r <= kLegClear, 0 for r >= kLegAmbiguous (between the legs, as a skirt's hem), linear between;
+// 1 at the queries off the legs.
+constexpr float kLegClear = 0.5f, kLegAmbiguous = 0.75f;
+std::vector<float> leg_clarity(int Q, const float* base, const unsigned char* on_leg,
+                               const std::vector<float> (&leg_vertices)[2]);
 
 // True when the body carries pose blend shapes, so L_reproj's b-hat differs from frame to frame.
 bool has_pose_blend_shapes(const body::BodyModel& body);
