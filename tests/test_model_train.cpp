@@ -515,6 +515,33 @@ TEST(ModelTrain, LbsPriorStartsTheWeightsAtTheField) {
   EXPECT_GT(worst_gap(0.f), 0.5);
 }
 
+// fine.lbs_warmup_steps: before the fine stage the LBS network is fitted to the field's weights (bound to
+// one frame: every frame's inputs are the same). With the fine stage's rates at 0 the Animator's weights
+// are the warm-up's: near the field with it, far without.
+TEST(ModelTrain, LbsWarmUpFitsTheNetworkToTheField) {
+  Runtime& rt = test::runtime();
+  const Capture cap = tiny_capture(4);
+  auto mean_gap = [&](int steps, double* rmse) {
+    ModelConfig cfg = tiny_config("skirt", 1);
+    cfg.fine.lbs_warmup_steps = steps;
+    cfg.lr_network = 0.f;
+    cfg.lr_codes = 0.f;
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    EXPECT_TRUE(r.finished);
+    if (rmse) *rmse = r.history.value("lbs_warmup_rmse", -1.0);
+    const auto w = Animator(rt, r.avatar, test_body(), 1).skinning_weights();
+    EXPECT_EQ(w.size(), r.avatar.w_field.size());
+    double sum = 0;
+    for (size_t i = 0; i < w.size(); ++i) sum += std::abs(w[i] - r.avatar.w_field[i]);
+    return sum / double(w.size());
+  };
+  double rmse = -1;
+  const double fitted = mean_gap(300, &rmse), cold = mean_gap(0, nullptr);
+  std::printf("mean |w - w_field|: %.4f after the warm-up (RMSE %.4f), %.4f without\n", fitted, rmse, cold);
+  EXPECT_GT(rmse, 0.0);
+  EXPECT_LT(fitted, 0.5 * cold);  // 0.33 when written
+}
+
 // fine.lbs_body_point: the LBS network reads the canonical body point b-hat (3-D, the paper) instead of
 // the query's UV. It trains, the key survives save -> load, animating at a subset of the points (queries
 // built anew) reproduces them, and the weights differ from the UV network's at the same seed.

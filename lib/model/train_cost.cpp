@@ -32,9 +32,9 @@ std::vector<JobEstimate::Phase> training_phases(const ModelConfig& cfg, int fram
                                : 0;
   if (need_field) {
     const double cells = double(cfg.field.res_xy) * cfg.field.res_xy * cfg.field.res_z;
-    // The warm-up fits the LBS network on a whole batch of frames per step, as a fine step does.
+    // The warm-up fits the LBS network on one frame's queries per step (trainer.cpp).
     const double warmup =
-        cfg.predicts_weights() ? cfg.fine.lbs_warmup_steps * (kWarmupStep + B * Qf * lbs_flops * kMlp) : 0;
+        cfg.predicts_weights() ? cfg.fine.lbs_warmup_steps * (kWarmupStep + Qf * lbs_flops * kMlp) : 0;
     phases.push_back({"field", 1, cells * kField + warmup});
   }
   const double in = cfg.fine.pose_feat + cfg.fine.geom_feat + 2 + 3;

@@ -432,13 +432,17 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   // Fine stage: shared UNet, decoder and LBS network, one z_fine per outfit.
   FineNet fn(cfg, J);
   fn.allocate(rt);
-  fn.bind(rt, qf, B, /*cache_geometry=*/false, need_field ? &w_field : nullptr);
+  // The warm-up's inputs and target are the same in every frame, so it runs bound to one frame (the
+  // same mean-squared gradient as on B copies, at 1/B the cost); then the fine stage's bind.
+  const bool warm_up = cfg.predicts_weights() && need_field && cfg.fine.lbs_warmup_steps > 0;
+  fn.bind(rt, qf, warm_up ? 1 : B, /*cache_geometry=*/false, need_field ? &w_field : nullptr);
   layout.fine_off = fn.code_offset(), layout.fine_n = fn.code_size();
   CodeBank bank(rt, fn.store(), fn.code_offset(), fn.code_size(),
                 initial_codes(rt, fn.store(), fn.code_offset(), fn.code_size(), n_out, cfg.seed + 1));
-  if (cfg.predicts_weights() && need_field && cfg.fine.lbs_warmup_steps > 0) {  // on outfit 0's code
+  if (warm_up) {  // on outfit 0's code
     const double rmse = fn.warmup_lbs(rt, w_field, cfg.fine.lbs_warmup_steps, kLbsWarmupLr);
     result.history["lbs_warmup_rmse"] = rmse;
+    fn.bind(rt, qf, B, /*cache_geometry=*/false, &w_field);
   }
   if (field_phase >= 0) loop.report_phase("field", field_phase, 1);
   Stage stage(rt, cfg, subject, std::make_unique<FineStageNetwork>(rt, fn),
