@@ -443,6 +443,11 @@ TEST(ModelTrain, SkirtBlendsBothLegsWherePopIsHardAssigned) {
   auto blended_share = [&](const std::string& method) {
     ModelConfig cfg = tiny_config(method, 3);
     cfg.coarse.epochs = 8;
+    // The tiny coarse shape stays within a few cm of the thighs here, which field.body_near (on in the
+    // presets) reads as tight clothing and gives the body's weights; at the quick preset the long skirt
+    // keeps blending its lower legs with it (issue 15: 5.0 % of points, POP 0 %). This test is about the
+    // learned weights and the field, so it measures them alone.
+    cfg.field.body_near = 0.f;
     const TrainResult r = train(rt, cfg, cap, kSpec, {});
     return leg_blend(rt, r.avatar, -0.40f, -0.12f, method).share;  // inner thighs, below the crotch
   };
@@ -488,6 +493,30 @@ TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
   EXPECT_LT(norm.mean_min, 0.4 * norm.field_mean_min);
 }
 
+// Issue 15's default for tight clothing (both presets): field.body_near gives the base points that lie
+// near the body the body's own weights (on the legs only where a point is clearly one leg's) and
+// fine.lbs_prior starts the network there, so trouser legs move with their own leg from the start;
+// without body_near the prior is the field, which blends the legs across the gap between them.
+TEST(ModelTrain, TrouserLegsTakeTheBodysWeightsUnderTheDefaults) {
+  Runtime& rt = test::runtime();
+  const Capture cap = test::synth_capture(test_body(), synth::OutfitKind::kTshirtTrousers, 6, 3000, false).train;
+  auto blend = [&](bool body_near) {
+    ModelConfig cfg = tiny_config("skirt", 3);
+    cfg.coarse.epochs = 8;
+    EXPECT_GT(cfg.field.body_near, 0.f);  // the preset's
+    EXPECT_EQ(cfg.field.body_near_legs, 2);
+    EXPECT_GT(cfg.fine.lbs_prior, 0.f);
+    if (!body_near) cfg.field.body_near = 0.f;
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    return leg_blend(rt, r.avatar, -0.70f, -0.12f, body_near ? "defaults" : "body_near 0");
+  };
+  const LegBlend def = blend(true), field = blend(false);
+  std::printf("inner trouser legs, the smaller leg's weight: %.3f at the defaults, %.3f without body_near\n",
+              def.mean_min, field.mean_min);
+  EXPECT_GT(field.mean_min, 0.1);
+  EXPECT_LT(def.mean_min, 0.3 * field.mean_min);
+}
+
 // fine.lbs_prior: the LBS network corrects the field's weights instead of predicting them from uniform
 // ones. With every rate 0 the networks stay at their initialisation, so the weights an Animator reads
 // (from the stored field, and from the rebuilt field at other points) are the field's, up to the last
@@ -524,6 +553,7 @@ TEST(ModelTrain, LbsWarmUpFitsTheNetworkToTheField) {
   auto mean_gap = [&](int steps, double* rmse) {
     ModelConfig cfg = tiny_config("skirt", 1);
     cfg.fine.lbs_warmup_steps = steps;
+    cfg.fine.lbs_prior = 0.f;  // the reference's network (with the prior it starts at the field)
     cfg.lr_network = 0.f;
     cfg.lr_codes = 0.f;
     const TrainResult r = train(rt, cfg, cap, kSpec, {});

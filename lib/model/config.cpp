@@ -249,6 +249,13 @@ json preset_json(const std::string& preset) {
   // 5.64 -> 4.27 / 4.21, NML 1.74 -> 1.51 / 1.47, the trouser legs no longer blended; long dress CD
   // 18.3 / 20.0 -> 19.1 / 21.7, NML 2.11 / 2.05 -> 2.03 / 2.21 (the worst outfit's gap to POP: 36 % -> 7 %).
   c.loss.reproj_power = 1.f;
+  // The LBS weights where the coarse shape says the clothing is tight: the body's own (body_near, 4 cm,
+  // fading out by 8 cm), except on the legs where the base point lies between them (body_near_legs 2),
+  // and the network a correction of those (lbs_prior). Issue 15, quick preset, seeds 1 / 2: NML better
+  // on all four outfits; see the README's method notes for the figures.
+  c.field.body_near = 0.04f;
+  c.field.body_near_legs = 2;
+  c.fine.lbs_prior = 1e-4f;
   if (preset == "paper") {
     c.preset = "paper";
     return to_json(c);
