@@ -137,6 +137,11 @@ Capture synth_short_skirt(int frames, int points, std::vector<CaptureFrame>* hel
   return std::move(d.train);
 }
 
+// A synthetic T-shirt + trousers capture of `frames` training frames.
+Capture synth_trousers(int frames, int points) {
+  return test::synth_capture(test_body(), synth::OutfitKind::kTshirtTrousers, frames, points, false).train;
+}
+
 // Animating at a subset of the avatar's own queries (the path adaptive upsampling takes: coarse
 // network, field and LBS network re-evaluated at given surface points) reproduces those points.
 void expect_subset_matches(Runtime& rt, const Avatar& av, const std::vector<float>& pose, const std::string& what) {
@@ -469,7 +474,7 @@ TEST(ModelTrain, SkirtBlendsBothLegsWherePopIsHardAssigned) {
 // differ by 15-40 %, at 30 by 2x over four seeds: norm 0.027-0.046, squared 0.050-0.089).
 TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
   Runtime& rt = test::runtime();
-  const Capture cap = test::synth_capture(test_body(), synth::OutfitKind::kTshirtTrousers, 6, 3000, false).train;
+  const Capture cap = synth_trousers(6, 3000);
   auto blend = [&](float power) {
     ModelConfig cfg = tiny_config("skirt", 30);
     cfg.coarse.epochs = 8;
@@ -499,7 +504,7 @@ TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
 // without body_near the prior is the field, which blends the legs across the gap between them.
 TEST(ModelTrain, TrouserLegsTakeTheBodysWeightsUnderTheDefaults) {
   Runtime& rt = test::runtime();
-  const Capture cap = test::synth_capture(test_body(), synth::OutfitKind::kTshirtTrousers, 6, 3000, false).train;
+  const Capture cap = synth_trousers(6, 3000);
   auto blend = [&](bool body_near) {
     ModelConfig cfg = tiny_config("skirt", 3);
     cfg.coarse.epochs = 8;
