@@ -4,6 +4,12 @@ find_package(GTest REQUIRED)
 file(GLOB SKIRT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 set(SKIRT_TEST_ENV "SKIRT_CACHE_DIR=${PROJECT_BINARY_DIR}/skirt-cache"
   "SKIRT_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
+# Tests that compare two training runs get a ctest entry of their own on a deterministic runtime: PoCL
+# with one worker thread runs work-groups in index order, so float atomics sum the same way every run
+# and a resume must match bit for bit (test::expect_resume_matches). Not slower on a 2-core machine.
+set(SKIRT_EXACT_test_model_train "ModelTrain.ResumedEqualsUninterrupted")
+set(SKIRT_EXACT_test_model_outfits "Outfits.ResumedMultiOutfitRunEqualsUninterrupted")
+set(SKIRT_EXACT_test_model_killsafe "KillSafe.SigkillAnywhereThenResumeEqualsUninterrupted")
 set(SKIRT_TEST_FILTER "" CACHE STRING "developer option: regex of test names to build (empty: all)")
 foreach(src ${SKIRT_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -21,7 +27,14 @@ foreach(src ${SKIRT_TEST_SOURCES})
     target_compile_definitions(${name} PRIVATE SKIRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     target_link_libraries(${name} PRIVATE skirt_core GTest::gtest GTest::gtest_main)
   endif()
-  add_test(NAME ${name} COMMAND ${name} --gtest_brief=1)
+  set(exact "${SKIRT_EXACT_${name}}")
+  if(exact)
+    add_test(NAME ${name} COMMAND ${name} --gtest_brief=1 --gtest_filter=-${exact})
+    add_test(NAME ${name}_exact COMMAND ${name} --gtest_brief=1 --gtest_filter=${exact})
+    set_tests_properties(${name}_exact PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV};POCL_MAX_PTHREAD_COUNT=1" TIMEOUT 900)
+  else()
+    add_test(NAME ${name} COMMAND ${name} --gtest_brief=1)
+  endif()
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${SKIRT_TEST_ENV}" TIMEOUT 900)
 endforeach()
 

@@ -286,8 +286,9 @@ TEST(KillSafe, SigkillAnywhereThenResumeEqualsUninterrupted) {
   RecordProperty("noise", std::to_string(noise));
   RecordProperty("resumed", std::to_string(resumed));
   RecordProperty("uninterrupted_seconds", std::to_string(T));
-  // As ModelTrain.ResumedEqualsUninterrupted: a resume that lost state differs by O(0.1).
-  EXPECT_LE(resumed, std::max(2e-2, 10 * noise)) << "noise floor " << noise;
+  // As ModelTrain.ResumedEqualsUninterrupted: a resume that lost state differs by O(0.1); bit for bit
+  // on a deterministic runtime (ctest's test_model_killsafe_exact; the CLI children inherit its env).
+  test::expect_resume_matches(resumed, noise, 2e-2, "parameters");
 }
 
 // The checkpoint folder replaced by a regular file (how to make it unwritable as root, where

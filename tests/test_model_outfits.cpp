@@ -244,7 +244,8 @@ TEST(Outfits, MalformedFitsAreRefused) {
 }
 
 // A multi-outfit run interrupted in the fine stage resumes with every outfit's code and Adam moments
-// (the checkpoint's outfit bank) and ends where an uninterrupted run does, up to float-atomics noise.
+// (the checkpoint's outfit bank) and ends where an uninterrupted run does: bit for bit on a deterministic
+// runtime (ctest's test_model_outfits_exact), up to float-atomics noise elsewhere.
 TEST(Outfits, ResumedMultiOutfitRunEqualsUninterrupted) {
   Runtime& rt = test::runtime();
   std::vector<Capture> caps;
@@ -289,11 +290,12 @@ TEST(Outfits, ResumedMultiOutfitRunEqualsUninterrupted) {
     const double noise = max_diff(u.avatar.outfits[k].z_fine, u2.avatar.outfits[k].z_fine);
     const double resumed = max_diff(u.avatar.outfits[k].z_fine, r.avatar.outfits[k].z_fine);
     // Codes that restarted from their initial values or lost their moments differ by far more.
-    EXPECT_LE(resumed, std::max(5e-4, 10 * noise)) << "outfit " << k << ", noise floor " << noise;
+    test::expect_resume_matches(resumed, noise, 5e-4, "outfit " + std::to_string(k) + " z_fine");
     std::printf("outfit %d: z_fine resumed vs uninterrupted %.3g (two uninterrupted runs %.3g)\n", k, resumed, noise);
-    EXPECT_LE(max_diff(u.avatar.outfits[k].z_coarse, r.avatar.outfits[k].z_coarse),
-              std::max(5e-4, 10 * max_diff(u.avatar.outfits[k].z_coarse, u2.avatar.outfits[k].z_coarse)));
+    test::expect_resume_matches(max_diff(u.avatar.outfits[k].z_coarse, r.avatar.outfits[k].z_coarse),
+                                max_diff(u.avatar.outfits[k].z_coarse, u2.avatar.outfits[k].z_coarse), 5e-4,
+                                "outfit " + std::to_string(k) + " z_coarse");
   }
-  EXPECT_LE(max_diff(u.avatar.params, r.avatar.params),
-            std::max(2e-2, 10 * max_diff(u.avatar.params, u2.avatar.params)));
+  test::expect_resume_matches(max_diff(u.avatar.params, r.avatar.params), max_diff(u.avatar.params, u2.avatar.params),
+                              2e-2, "parameters");
 }

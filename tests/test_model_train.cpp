@@ -384,7 +384,8 @@ TEST(ModelTrain, ResumedEqualsUninterrupted) {
   RecordProperty("resumed", std::to_string(resumed));
   // A resume that lost its state (restarting the fine stage, dropping Adam moments or BN statistics)
   // differs by O(0.1); chaotic amplification of the atomics' last bits stays well below this bound.
-  EXPECT_LE(resumed, std::max(2e-2, 10 * noise)) << "noise floor " << noise;
+  // Bit for bit on a deterministic runtime (ctest's test_model_train_exact).
+  test::expect_resume_matches(resumed, noise, 2e-2, "parameters");
   // The history is carried by the checkpoint: the epochs before the interruption are the first run's.
   ASSERT_EQ(first.history["fine"].size(), 1u);
   EXPECT_EQ(r.history["fine"][0]["loss"], first.history["fine"][0]["loss"]);

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -20,6 +21,21 @@ Runtime& runtime() {
   static std::once_flag once;
   std::call_once(once, [] { rt = Runtime::create(DeviceSelector{}).release(); });
   return *rt;
+}
+
+bool deterministic_runtime() {
+  const char* n = std::getenv("POCL_MAX_PTHREAD_COUNT");
+  const DeviceInfo& d = runtime().info();
+  return d.pocl && (d.type & CL_DEVICE_TYPE_CPU) && n && std::string(n) == "1";
+}
+
+void expect_resume_matches(double resumed, double noise, double tol, const std::string& what) {
+  if (deterministic_runtime()) {
+    EXPECT_EQ(noise, 0.0) << what << ": two uninterrupted runs differ on a deterministic runtime";
+    EXPECT_EQ(resumed, 0.0) << what << ": the resumed run differs from the uninterrupted one";
+  } else {
+    EXPECT_LE(resumed, std::max(tol, 10 * noise)) << what << ", noise floor " << noise;
+  }
 }
 
 namespace {

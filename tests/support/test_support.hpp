@@ -40,6 +40,17 @@ void expect_error(F f, ErrorCode code, std::initializer_list<std::string> parts)
   ADD_FAILURE() << "no skirt::Error thrown";
 }
 
+// True when the runtime sums float atomics in a fixed order, so two training runs agree bit for bit:
+// PoCL on the CPU with one worker thread (POCL_MAX_PTHREAD_COUNT=1, as ctest's *_exact entries run),
+// whose work-groups then run one after another in index order.
+bool deterministic_runtime();
+
+// A resumed training run against an uninterrupted one (`resumed`: their largest difference; `noise`:
+// the same between two uninterrupted runs). On a deterministic runtime both must be exactly 0; elsewhere
+// float-atomics noise grows chaotically over the steps (2e-6 in one pair of runs, 2e-3 in the next), so
+// only a loose bound holds: max(tol, 10 * noise), which still fails a resume that lost its state.
+void expect_resume_matches(double resumed, double noise, double tol, const std::string& what);
+
 // Folder of checked-in test data (tests/data), from SKIRT_TEST_DATA or the source tree.
 std::string data_dir();
 
