@@ -150,12 +150,16 @@ __kernel void skirt_model_to_interleaved(const uint Q, const uint frames, const 
 
 // dst[c][f*Q + i] = src[f*src_fs + c*src_cs + i]: per-query constants replicated into a merged
 // network-layout tensor (rows [row0, row0 + C) of a [*][ld] buffer).
+// With log_floor > 0 each value is stored as log(max(v, log_floor)) (the LBS network's prior logits).
 __kernel void skirt_model_to_network(const uint Q, const uint frames, const uint C, __global const float* src,
                                      const uint src_fs, const uint src_cs, const uint ld, const uint row0,
-                                     __global float* dst) {
+                                     __global float* dst, const float log_floor) {
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= Q || f >= frames) return;
-  for (uint c = 0; c < C; ++c) dst[(row0 + c) * ld + f * Q + i] = src[IDX(src_fs, src_cs, f, c, i)];
+  for (uint c = 0; c < C; ++c) {
+    const float v = src[IDX(src_fs, src_cs, f, c, i)];
+    dst[(row0 + c) * ld + f * Q + i] = log_floor > 0.f ? log(fmax(v, log_floor)) : v;
+  }
 }
 
 // w[f*gpad + i] (i < Q) = lambda(f, i) (1 without has_lambda) where the base point lies within

@@ -159,6 +159,14 @@ TEST(Compose, LayoutBridgesRoundTrip) {
         if (i < Q) ASSERT_EQ(n[(2 + c) * ld + f * Q + i], src[c * Q + i]);
       }
   EXPECT_EQ(n[0], -1.f);  // rows before row0 untouched
+  // The LBS prior's logits: log(max(v, floor)) against the host's, the floor taking the negative values.
+  const float floor = 1e-4f;
+  to_network(rt, Q, frames, C, {s.mem(), 0, Q}, ld, 2, net.mem(), floor);
+  const auto l = net.to_vector(rt);
+  for (unsigned f = 0; f < frames; ++f)
+    for (unsigned c = 0; c < C; ++c)
+      for (unsigned i = 0; i < Q; ++i)
+        ASSERT_NEAR(l[(2 + c) * ld + f * Q + i], std::log(std::max(src[c * Q + i], floor)), 3e-6f) << c << " " << i;
 }
 
 // L_reproj's offset gate (loss.reproj_offset): lambda kept where the base point is within the distance of

@@ -70,9 +70,9 @@ void to_interleaved(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Stride
 }
 
 void to_network(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned ld, unsigned row0,
-                cl_mem dst) {
+                cl_mem dst, float log_floor) {
   cl_kernel k = rt.kernel("model_compose", "skirt_model_to_network");
-  set_args(k, Q, frames, C, src.mem, src.fs, src.cs, ld, row0, dst);
+  set_args(k, Q, frames, C, src.mem, src.fs, src.cs, ld, row0, dst, log_floor);
   launch2d(rt, k, Q, frames, 64, 1);
 }
 

@@ -49,9 +49,10 @@ void compose_backward(Runtime& rt, const ComposeArgs& a, cl_mem dx, cl_mem dn, c
 void to_geometry(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned gpad, cl_mem dst);
 // dst[dst_off + (f*Q + i)*C + c] = src(f, c, i): interleaved per point, as vertex buffers are.
 void to_interleaved(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned dst_off, cl_mem dst);
-// dst[(row0 + c)*ld + f*Q + i] = src(f, c, i): per-query data replicated into network-layout rows.
+// dst[(row0 + c)*ld + f*Q + i] = src(f, c, i): per-query data replicated into network-layout rows; with
+// log_floor > 0, log(max(src, log_floor)) instead.
 void to_network(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided src, unsigned ld, unsigned row0,
-                cl_mem dst);
+                cl_mem dst, float log_floor = 0.f);
 
 // L_reproj's per-point weights [frames][gpad]: lambda(f, i) (null: 1) where |base_i - bhat_i| <= max_offset
 // (metres), 0 elsewhere (loss.reproj_offset: the term only where the clothing is close to the body).

@@ -156,12 +156,9 @@ void FineNet::set_lbs_prior(Runtime& rt, const Buffer& w_prior) {
   const unsigned J = nn::u32(lbs_->prior().c), Qu = static_cast<unsigned>(Q_);
   require(w_prior.bytes() >= size_t(J) * Qu * sizeof(float), ErrorCode::kInvalidSize,
           "FineNet::set_lbs_prior: the prior weights must be [joints][queries]");
-  std::vector<float> w(size_t(J) * Qu);
-  w_prior.read(rt, w.data(), w.size() * sizeof(float));
-  const float floor = cfg_.fine.lbs_prior;  // the floor keeps a joint the prior rules out reachable
-  for (float& v : w) v = std::log(std::max(v, floor));
-  const Buffer logw = Buffer::from(rt, w);
-  to_network(rt, Qu, nn::u32(frames_), J, {logw.mem(), 0, Qu}, nn::u32(lbs_->prior().ld), 0, lbs_->prior().mem);
+  // The floor keeps a joint the prior rules out reachable.
+  to_network(rt, Qu, nn::u32(frames_), J, {w_prior.mem(), 0, Qu}, nn::u32(lbs_->prior().ld), 0, lbs_->prior().mem,
+             cfg_.fine.lbs_prior);
 }
 
 void FineNet::sample_geometry(Runtime& rt) {
