@@ -160,7 +160,7 @@ body::BodyModel body_from_spec(const nlohmann::json& spec) {
 }
 
 struct AnimatorBuffers {
-  Buffer base, w_field;
+  Buffer base, w_field, normals;
 };
 
 struct AnimatorField {
@@ -196,11 +196,8 @@ void Animator::bind_queries(bool own) {
   const ModelConfig& cfg = avatar_.config;
   const Avatar& av = avatar_;
   const QueryData& q = subject_->fine();
-  if (av.coarse_points.empty()) {
-    bufs_->base = Buffer::from(rt_, q.bhat);
-  } else if (own) {
-    bufs_->base = Buffer::from(rt_, av.coarse_points);
-  } else {  // the coarse shape at other points: run the avatar's coarse network there
+  // The avatar's coarse network (its selected outfit's code), bound to the queries.
+  auto coarse_net = [&]() -> CoarseNet& {
     require(!av.coarse_params.empty(), ErrorCode::kUnsupported,
             "this avatar file predates the stored coarse network: re-train it to animate other surface points");
     if (!coarse_) {
@@ -213,8 +210,17 @@ void Animator::bind_queries(bool own) {
       coarse_->store().set_state(rt_, av.coarse_state);
     }
     coarse_->bind(rt_, q, 1);
-    bufs_->base = Buffer::from(rt_, coarse_->canonical_points(rt_, q, cfg.transf_scaling));  // as the trainer's
+    return *coarse_;
+  };
+  if (av.coarse_points.empty()) {
+    bufs_->base = Buffer::from(rt_, q.bhat);
+  } else if (own) {
+    bufs_->base = Buffer::from(rt_, av.coarse_points);
+  } else {  // the coarse shape at other points: run the avatar's coarse network there
+    bufs_->base = Buffer::from(rt_, coarse_net().canonical_points(rt_, q, cfg.transf_scaling));  // as the trainer's
   }
+  // fine.coarse_normal: the decoder's normal input is the coarse shape's normal, from the same network.
+  bufs_->normals = cfg.coarse_normal_input() ? Buffer::from(rt_, coarse_net().canonical_normals(rt_, q)) : Buffer();
   // The field at the base points, where the weights are the field's or the LBS network's prior.
   const bool need_field = cfg.animation_needs_field();
   bufs_->w_field = Buffer();
@@ -227,6 +233,7 @@ void Animator::bind_queries(bool own) {
   }
   const Buffer* w_field = need_field ? &bufs_->w_field : nullptr;
   net_->bind(rt_, q, batch_, /*cache_geometry=*/true, w_field);  // z_fine features and LBS weights, once
+  if (bufs_->normals) net_->set_query_normals(rt_, bufs_->normals);
   StageInputs in = fine_stage_inputs(cfg, q, batch_, bufs_->base, w_field);
   in.w_target = nullptr;  // no L_LBS: an Animator never trains
   stage_ = std::make_unique<Stage>(rt_, cfg, *subject_, std::make_unique<InferenceNetwork>(rt_, *net_), in);

@@ -51,6 +51,10 @@ struct FineConfig {
   // Eq. 7) instead of its UV (2-D, the released code: 0).
   int lbs_body_point = 0;
   int lbs_input_dims() const { return lbs_body_point ? 3 : 2; }
+  // 1: with coarse base points, the decoder's normal input is the coarse shape's canonical normal at
+  // the query instead of the template body's (the released code: 0), so it knows the orientation of
+  // the garment surface its base point lies on (ModelConfig::coarse_normal_input()).
+  int coarse_normal = 0;
 };
 
 struct LossConfig {
@@ -109,6 +113,8 @@ struct ModelConfig {
   FieldSettings field;
 
   bool needs_coarse() const { return base_points == BasePoints::kCoarse; }
+  // The fine decoder reads the coarse shape's normals (fine.coarse_normal with coarse base points).
+  bool coarse_normal_input() const { return needs_coarse() && fine.coarse_normal != 0; }
   bool predicts_weights() const { return lbs_weights == LbsWeights::kPredicted; }
   // Whether training needs the pre-diffused field at the base points: as the fixed weights, the L_LBS
   // target or the LBS network's prior.

@@ -107,6 +107,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
   FitResult res;
   Outfit out;
   out.name = o.name;
+  Buffer normals;  // fine.coarse_normal: the decoder's normal input, the new outfit's coarse normals
 
   if (cfg.needs_coarse()) {
     require(!a.coarse_params.empty(), ErrorCode::kUnsupported,
@@ -126,6 +127,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
     out.z_coarse.assign(p.begin() + off, p.begin() + off + n);
     cn.bind(rt, qf, 1);
     out.coarse_points = cn.canonical_points(rt, qf, cfg.transf_scaling);
+    if (cfg.coarse_normal_input()) normals = Buffer::from(rt, cn.canonical_normals(rt, qf));
   }
   Buffer base = out.coarse_points.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, out.coarse_points);
   const bool need_field = cfg.needs_field();
@@ -144,6 +146,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
   fn.store().set(rt, with_code(a.params, off, random_code(n, o.seed * 2 + 2)));
   fn.store().set_state(rt, a.state);
   fn.bind(rt, qf, 1, /*cache_geometry=*/false, need_field ? &w_field : nullptr);
+  if (normals) fn.set_query_normals(rt, normals);
   fn.set_codes_only(true);  // frozen networks: the UNet's backward would only feed rate-0 weights
   Stage stage(rt, cfg, subject, std::make_unique<FineStageNetwork>(rt, fn),
               fine_stage_inputs(cfg, qf, 1, base, need_field ? &w_field : nullptr));

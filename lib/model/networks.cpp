@@ -77,6 +77,23 @@ std::vector<float> CoarseNet::canonical_points(Runtime& rt, const QueryData& q, 
   return x;
 }
 
+std::vector<float> CoarseNet::canonical_normals(Runtime& rt, const QueryData& q) {
+  forward(rt, false);
+  auto n = nn::download(rt, normal());  // [3][Q]
+  require(n.size() == 3 * static_cast<size_t>(q.Q), ErrorCode::kInternal,
+          "CoarseNet::canonical_normals: bind q for one frame first");
+  const size_t Q = static_cast<size_t>(q.Q);
+  for (size_t i = 0; i < Q; ++i) {
+    const double len =
+        std::sqrt(double(n[i]) * n[i] + double(n[Q + i]) * n[Q + i] + double(n[2 * Q + i]) * n[2 * Q + i]);
+    for (int c = 0; c < 3; ++c) {  // a degenerate head output falls back on the template normal
+      float& v = n[c * Q + i];
+      v = len > 1e-12 ? static_cast<float>(v / len) : q.tnrm[c * Q + i];
+    }
+  }
+  return n;
+}
+
 // ---- FineNet -----------------------------------------------------------------------------------
 
 FineNet::FineNet(const ModelConfig& cfg, int joints)
@@ -149,6 +166,15 @@ void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geome
       nn::copy_rows(rt, lbs_->weights(), w_cache_.view());
     }
   }
+}
+
+void FineNet::set_query_normals(Runtime& rt, const Buffer& normals) {
+  const unsigned Qu = static_cast<unsigned>(Q_);
+  require(Q_ > 0 && normals.bytes() >= 3 * size_t(Qu) * sizeof(float), ErrorCode::kInvalidSize,
+          "FineNet::set_query_normals: the normals must be [3][queries] of the bound query set");
+  const PointView in = dec_->input();
+  to_network(rt, Qu, nn::u32(frames_), 3, {normals.mem(), 0, Qu}, nn::u32(in.ld),
+             nn::u32(in.off / in.ld) + nn::u32(pf_ + gf_ + 2), in.mem);
 }
 
 void FineNet::set_lbs_prior(Runtime& rt, const Buffer& w_prior) {

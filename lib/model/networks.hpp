@@ -41,6 +41,9 @@ class CoarseNet {
   // The canonical coarse points x = b-hat + transf_scaling * r [3][Q] of the code now in the store, at
   // the query set q this network is bound to for one frame (the base points of the fine stage).
   std::vector<float> canonical_points(Runtime& rt, const QueryData& q, float transf_scaling);
+  // The coarse shape's unit normals [3][Q] in the canonical pose at the same queries (the normal head's
+  // output, before any posing): the fine decoder's normal input under fine.coarse_normal.
+  std::vector<float> canonical_normals(Runtime& rt, const QueryData& q);
   nn::ParameterStore& store() { return store_; }
   const nn::ParameterStore& store() const { return store_; }
   size_t code_offset() const { return code_off_; }
@@ -62,6 +65,9 @@ class FineNet {
   // network) once here, for inference, instead of in every forward.
   void bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry = false, const Buffer* w_prior = nullptr);
   nn::MapView unet_input() const { return unet_->input(); }
+  // Replaces the decoder's normal input ([3][Q], the template normals bind() writes) by other unit
+  // normals for every bound frame: the coarse shape's (fine.coarse_normal). Call after each bind().
+  void set_query_normals(Runtime& rt, const Buffer& normals);
   void forward(Runtime& rt, bool training);
   nn::PointView coord() const { return dec_->coord(); }
   nn::PointView normal() const { return dec_->normal(); }

@@ -390,6 +390,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   // Coarse stage: x = b + s R_body r over the coarse queries, then canonical points at the fine queries.
   // One coarse network for all outfits, one z_coarse per outfit; each outfit's coarse points from its code.
   std::vector<float> coarse_params, coarse_state;
+  std::vector<std::vector<float>> coarse_normals(n_out);  // fine.coarse_normal: each outfit's [3][Q]
   if (cfg.needs_coarse()) {
     CoarseNet cn(cfg);
     cn.allocate(rt);
@@ -406,6 +407,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
     for (int k = n_out - 1; k >= 0; --k) {  // ends with outfit 0's code in the store
       if (n_out > 1) bank.load_code(rt, k);
       outfits[k].coarse_points = cn.canonical_points(rt, qf, cfg.transf_scaling);
+      if (cfg.coarse_normal_input()) coarse_normals[k] = cn.canonical_normals(rt, qf);
       const auto p = cn.store().get(rt);
       outfits[k].z_coarse.assign(p.begin() + cn.code_offset(), p.begin() + cn.code_offset() + cn.code_size());
     }
@@ -444,21 +446,29 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
     result.history["lbs_warmup_rmse"] = rmse;
     fn.bind(rt, qf, B, /*cache_geometry=*/false, &w_field);
   }
+  Buffer normals;  // the decoder's normal input under fine.coarse_normal (the active outfit's)
+  if (cfg.coarse_normal_input()) {
+    normals = Buffer::from(rt, coarse_normals[0]);
+    fn.set_query_normals(rt, normals);
+  }
   if (field_phase >= 0) loop.report_phase("field", field_phase, 1);
   Stage stage(rt, cfg, subject, std::make_unique<FineStageNetwork>(rt, fn),
               fine_stage_inputs(cfg, qf, B, base, need_field ? &w_field : nullptr));
   StageRun run{"fine",         cfg.fine.epochs,  &stage,  &fn.store(), fn.code_offset(),
                fn.code_size(), phase_of("fine"), nullptr, {}};
   // Every outfit's base points and field weights stay on the device; an outfit change copies them there.
-  std::vector<Buffer> outfit_base, outfit_field;
+  std::vector<Buffer> outfit_base, outfit_field, outfit_normals;
   if (n_out > 1) {
-    for (const Outfit& o : outfits) {
+    for (int k = 0; k < n_out; ++k) {
+      const Outfit& o = outfits[k];
       outfit_base.push_back(o.coarse_points.empty() ? Buffer() : Buffer::from(rt, o.coarse_points));
       outfit_field.push_back(need_field ? Buffer::from(rt, o.w_field) : Buffer());
+      outfit_normals.push_back(normals ? Buffer::from(rt, coarse_normals[k]) : Buffer());
     }
     run.bank = &bank;
     run.outfit_data = [&](int k) {
       if (outfit_base[k]) copy_device(rt, outfit_base[k].mem(), 0, base.mem(), 0, base.bytes());
+      if (outfit_normals[k]) fn.set_query_normals(rt, outfit_normals[k]);
       if (need_field) {
         copy_device(rt, outfit_field[k].mem(), 0, w_field.mem(), 0, w_field.bytes());
         stage.refresh_lbs_target(rt);
