@@ -607,35 +607,38 @@ TEST(ModelTrain, LbsNetworkOnTheBodyPoint) {
   EXPECT_GT(diff, 1e-3);
 }
 
-// fine.coarse_normal: the decoder reads the coarse shape's normals, in training, in the Animator on
-// its own queries and on other surface points (from the coarse network, the same normals).
+// fine.coarse_normal: the decoder reads the coarse shape's normals (1: instead of the template's, 2:
+// besides them), in training, in the Animator on its own queries and on other surface points (from the
+// coarse network, the same normals).
 TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
   Runtime& rt = test::runtime();
   const Capture cap = tiny_capture(2);
   ModelConfig cfg = tiny_config("skirt", 2);
-  cfg.fine.coarse_normal = 1;
-  ASSERT_TRUE(cfg.coarse_normal_input());
-  const TrainResult r = train(rt, cfg, cap, kSpec, {});
-  ASSERT_TRUE(r.finished);
-  const std::string path = test::temp_dir() + "/coarse_normal.skirt";
-  r.avatar.save(path);
-  const Avatar back = Avatar::load(path);
-  EXPECT_EQ(back.config.fine.coarse_normal, 1);
-  const auto pose = pose_of(5, test_body().num_joints);
-  expect_subset_matches(rt, back, pose, "coarse_normal");
-  // The same networks fed the template normals predict other normals: the input is read.
-  Avatar tmpl = back;
-  tmpl.config.fine.coarse_normal = 0;
-  std::vector<float> p1, n1, p0, n0;
-  Animator(rt, back, test_body(), 1).animate(pose, {}, 1, p1, n1);
-  Animator(rt, tmpl, test_body(), 1).animate(pose, {}, 1, p0, n0);
-  double diff = 0;
-  for (size_t i = 0; i < n1.size(); ++i) diff = std::max(diff, double(std::abs(n1[i] - n0[i])));
-  EXPECT_GT(diff, 1e-3);
-  // And training with the coarse normals learns other networks than training without them.
-  cfg.fine.coarse_normal = 0;
   const TrainResult r0 = train(rt, cfg, cap, kSpec, {});
-  EXPECT_NE(r0.avatar.params, r.avatar.params);
+  const auto pose = pose_of(5, test_body().num_joints);
+  for (int mode : {1, 2}) {
+    cfg.fine.coarse_normal = mode;
+    ASSERT_TRUE(cfg.coarse_normal_input());
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    ASSERT_TRUE(r.finished);
+    const std::string path = test::temp_dir() + "/coarse_normal" + std::to_string(mode) + ".skirt";
+    r.avatar.save(path);
+    const Avatar back = Avatar::load(path);
+    EXPECT_EQ(back.config.fine.coarse_normal, mode);
+    expect_subset_matches(rt, back, pose, "coarse_normal " + std::to_string(mode));
+    // Training with the coarse normals learns other networks than training without them.
+    EXPECT_NE(r0.avatar.params, r.avatar.params);
+    if (mode == 2) continue;  // 3 more input channels: the template-only config does not fit its networks
+    // The same networks fed the template normals predict other normals: the input is read.
+    Avatar tmpl = back;
+    tmpl.config.fine.coarse_normal = 0;
+    std::vector<float> p1, n1, p0, n0;
+    Animator(rt, back, test_body(), 1).animate(pose, {}, 1, p1, n1);
+    Animator(rt, tmpl, test_body(), 1).animate(pose, {}, 1, p0, n0);
+    double diff = 0;
+    for (size_t i = 0; i < n1.size(); ++i) diff = std::max(diff, double(std::abs(n1[i] - n0[i])));
+    EXPECT_GT(diff, 1e-3);
+  }
   // POP has no coarse shape: the key is inert there.
   ModelConfig pop = tiny_config("pop", 2);
   pop.fine.coarse_normal = 1;

@@ -51,9 +51,9 @@ struct FineConfig {
   // Eq. 7) instead of its UV (2-D, the released code: 0).
   int lbs_body_point = 0;
   int lbs_input_dims() const { return lbs_body_point ? 3 : 2; }
-  // 1: with coarse base points, the decoder's normal input is the coarse shape's canonical normal at
-  // the query instead of the template body's (the released code: 0), so it knows the orientation of
-  // the garment surface its base point lies on (ModelConfig::coarse_normal_input()).
+  // With coarse base points, the decoder's normal input: 0 the template body's normal at the query (the
+  // released code), 1 the coarse shape's canonical normal instead, 2 both (3 more input channels), so
+  // it knows the orientation of the garment surface its base point lies on (coarse_normal_input()).
   int coarse_normal = 0;
 };
 

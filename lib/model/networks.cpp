@@ -109,7 +109,8 @@ FineNet::FineNet(const ModelConfig& cfg, int joints)
   uc.size = cfg.fine.posmap_res;
   unet_ = std::make_unique<nn::UNet>(store_, uc, "unet");
   nn::ShapeDecoderConfig dc;
-  dc.in_channels = pf_ + gf_ + 2 + 3;
+  // fine.coarse_normal 2: the coarse normals after the template's (3 more input channels).
+  dc.in_channels = pf_ + gf_ + 2 + 3 + (cfg.coarse_normal_input() && cfg.fine.coarse_normal == 2 ? 3 : 0);
   dc.width = cfg.fine.width;
   dec_ = std::make_unique<nn::ShapeDecoder>(store_, dc, "fine_decoder");
   if (cfg.predicts_weights()) {
@@ -173,8 +174,9 @@ void FineNet::set_query_normals(Runtime& rt, const Buffer& normals) {
   require(Q_ > 0 && normals.bytes() >= 3 * size_t(Qu) * sizeof(float), ErrorCode::kInvalidSize,
           "FineNet::set_query_normals: the normals must be [3][queries] of the bound query set");
   const PointView in = dec_->input();
-  to_network(rt, Qu, nn::u32(frames_), 3, {normals.mem(), 0, Qu}, nn::u32(in.ld),
-             nn::u32(in.off / in.ld) + nn::u32(pf_ + gf_ + 2), in.mem);
+  const unsigned row = nn::u32(pf_ + gf_ + 2) + (cfg_.fine.coarse_normal == 2 ? 3u : 0u);  // 1: replaces the template's
+  to_network(rt, Qu, nn::u32(frames_), 3, {normals.mem(), 0, Qu}, nn::u32(in.ld), nn::u32(in.off / in.ld) + row,
+             in.mem);
 }
 
 void FineNet::set_lbs_prior(Runtime& rt, const Buffer& w_prior) {
