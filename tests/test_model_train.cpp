@@ -21,6 +21,8 @@
 #include "geometry/nn_reference.hpp"
 #include "geometry/point_batch.hpp"
 #include "model/avatar.hpp"
+#include "model/networks.hpp"
+#include "model/subject.hpp"
 #include "model/trainer.hpp"
 #include "model/upsample.hpp"
 #include "runtime/runtime.hpp"
@@ -608,15 +610,15 @@ TEST(ModelTrain, LbsNetworkOnTheBodyPoint) {
 }
 
 // fine.coarse_normal: the decoder reads the coarse shape's normals (1: instead of the template's, 2:
-// besides them), in training, in the Animator on its own queries and on other surface points (from the
-// coarse network, the same normals).
+// besides them, 3: the template's near the body, the coarse ones far from it), in training, in the Animator on its own
+// queries and on other surface points (from the coarse network, the same normals).
 TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
   Runtime& rt = test::runtime();
   const Capture cap = tiny_capture(2);
   ModelConfig cfg = tiny_config("skirt", 2);
   const TrainResult r0 = train(rt, cfg, cap, kSpec, {});
   const auto pose = pose_of(5, test_body().num_joints);
-  for (int mode : {1, 2}) {
+  for (int mode : {1, 2, 3}) {
     cfg.fine.coarse_normal = mode;
     ASSERT_TRUE(cfg.coarse_normal_input());
     const TrainResult r = train(rt, cfg, cap, kSpec, {});
@@ -628,7 +630,9 @@ TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
     expect_subset_matches(rt, back, pose, "coarse_normal " + std::to_string(mode));
     // Training with the coarse normals learns other networks than training without them.
     EXPECT_NE(r0.avatar.params, r.avatar.params);
-    if (mode == 2) continue;  // 3 more input channels: the template-only config does not fit its networks
+    // Mode 2 has 3 more input channels (the template-only config does not fit its networks); mode 3's
+    // coarse points all lie within kCoarseNormalNear after 2 epochs (its blend is checked below).
+    if (mode != 1) continue;
     // The same networks fed the template normals predict other normals: the input is read.
     Avatar tmpl = back;
     tmpl.config.fine.coarse_normal = 0;
@@ -639,6 +643,27 @@ TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
     for (size_t i = 0; i < n1.size(); ++i) diff = std::max(diff, double(std::abs(n1[i] - n0[i])));
     EXPECT_GT(diff, 1e-3);
   }
+  // Mode 3's blend: unit normals; the template's where every coarse point is "near", the head's where none is.
+  const Subject subject(rt, test_body(), {}, cfg);
+  const QueryData& q = subject.fine();
+  CoarseNet cn(cfg);
+  cn.allocate(rt);
+  cn.bind(rt, q, 1);
+  const auto head = cn.canonical_normals(rt, q, cfg.transf_scaling), tpl = cn.canonical_normals(rt, q, 1.f, 1e6f);
+  const auto mid = cn.canonical_normals(rt, q, cfg.transf_scaling, kCoarseNormalNear);
+  double to_tpl = 0, head_to_tpl = 0;
+  for (int i = 0; i < q.Q; ++i) {
+    double len = 0;
+    for (int c = 0; c < 3; ++c) {
+      const size_t k = size_t(c) * q.Q + i;
+      len += double(mid[k]) * mid[k];
+      to_tpl = std::max(to_tpl, double(std::abs(tpl[k] - q.tnrm[k])));
+      head_to_tpl = std::max(head_to_tpl, double(std::abs(head[k] - q.tnrm[k])));
+    }
+    ASSERT_NEAR(len, 1.0, 1e-5) << i;
+  }
+  EXPECT_LT(to_tpl, 1e-5);       // the template normals are unit already
+  EXPECT_GT(head_to_tpl, 0.05);  // an untrained head is not the template
   // POP has no coarse shape: the key is inert there.
   ModelConfig pop = tiny_config("pop", 2);
   pop.fine.coarse_normal = 1;

@@ -220,7 +220,10 @@ void Animator::bind_queries(bool own) {
     bufs_->base = Buffer::from(rt_, coarse_net().canonical_points(rt_, q, cfg.transf_scaling));  // as the trainer's
   }
   // fine.coarse_normal: the decoder's normal input is the coarse shape's normal, from the same network.
-  bufs_->normals = cfg.coarse_normal_input() ? Buffer::from(rt_, coarse_net().canonical_normals(rt_, q)) : Buffer();
+  bufs_->normals =
+      cfg.coarse_normal_input()
+          ? Buffer::from(rt_, coarse_net().canonical_normals(rt_, q, cfg.transf_scaling, cfg.coarse_normal_near()))
+          : Buffer();
   // The field at the base points, where the weights are the field's or the LBS network's prior.
   const bool need_field = cfg.animation_needs_field();
   bufs_->w_field = Buffer();

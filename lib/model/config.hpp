@@ -33,6 +33,10 @@ struct CoarseConfig {
   int query_res = 128, epochs = 151, code_dim = 256, width = 256, pe_freqs = 6;
 };
 
+// fine.coarse_normal 3: within this distance (m) of its body point a coarse point's normal input is the
+// template's, beyond twice it the coarse shape's (a skirt's hem stands > 4 cm off the legs).
+constexpr float kCoarseNormalNear = 0.02f;
+
 struct FineConfig {
   int query_res = 256, posmap_res = 128, epochs = 251, width = 256;
   int unet_nf = 32, pose_feat = 64, geom_feat = 64, geom_map_res = 128;
@@ -52,8 +56,10 @@ struct FineConfig {
   int lbs_body_point = 0;
   int lbs_input_dims() const { return lbs_body_point ? 3 : 2; }
   // With coarse base points, the decoder's normal input: 0 the template body's normal at the query (the
-  // released code), 1 the coarse shape's canonical normal instead, 2 both (3 more input channels), so
-  // it knows the orientation of the garment surface its base point lies on (coarse_normal_input()).
+  // released code), 1 the coarse shape's canonical normal instead, 2 both (3 more input channels), 3
+  // the template's where the coarse point lies within kCoarseNormalNear of the body, the coarse one
+  // beyond twice that (blended between), so it knows the orientation of the garment surface its base
+  // point lies on where that is not the body's (coarse_normal_input()).
   int coarse_normal = 0;
 };
 
@@ -115,6 +121,8 @@ struct ModelConfig {
   bool needs_coarse() const { return base_points == BasePoints::kCoarse; }
   // The fine decoder reads the coarse shape's normals (fine.coarse_normal with coarse base points).
   bool coarse_normal_input() const { return needs_coarse() && fine.coarse_normal != 0; }
+  // canonical_normals' blending distance: fine.coarse_normal 3's kCoarseNormalNear, else 0 (none).
+  float coarse_normal_near() const { return fine.coarse_normal == 3 ? kCoarseNormalNear : 0.f; }
   bool predicts_weights() const { return lbs_weights == LbsWeights::kPredicted; }
   // Whether training needs the pre-diffused field at the base points: as the fixed weights, the L_LBS
   // target or the LBS network's prior.

@@ -127,7 +127,8 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
     out.z_coarse.assign(p.begin() + off, p.begin() + off + n);
     cn.bind(rt, qf, 1);
     out.coarse_points = cn.canonical_points(rt, qf, cfg.transf_scaling);
-    if (cfg.coarse_normal_input()) normals = Buffer::from(rt, cn.canonical_normals(rt, qf));
+    if (cfg.coarse_normal_input())
+      normals = Buffer::from(rt, cn.canonical_normals(rt, qf, cfg.transf_scaling, cfg.coarse_normal_near()));
   }
   Buffer base = out.coarse_points.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, out.coarse_points);
   const bool need_field = cfg.needs_field();

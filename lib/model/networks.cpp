@@ -77,19 +77,30 @@ std::vector<float> CoarseNet::canonical_points(Runtime& rt, const QueryData& q, 
   return x;
 }
 
-std::vector<float> CoarseNet::canonical_normals(Runtime& rt, const QueryData& q) {
+std::vector<float> CoarseNet::canonical_normals(Runtime& rt, const QueryData& q, float transf_scaling, float near) {
   forward(rt, false);
   auto n = nn::download(rt, normal());  // [3][Q]
-  require(n.size() == 3 * static_cast<size_t>(q.Q), ErrorCode::kInternal,
-          "CoarseNet::canonical_normals: bind q for one frame first");
   const size_t Q = static_cast<size_t>(q.Q);
-  for (size_t i = 0; i < Q; ++i) {
+  require(n.size() == 3 * Q, ErrorCode::kInternal, "CoarseNet::canonical_normals: bind q for one frame first");
+  const auto r = near > 0.f ? nn::download(rt, coord()) : std::vector<float>();
+  auto unit = [&](size_t i) {
     const double len =
         std::sqrt(double(n[i]) * n[i] + double(n[Q + i]) * n[Q + i] + double(n[2 * Q + i]) * n[2 * Q + i]);
-    for (int c = 0; c < 3; ++c) {  // a degenerate head output falls back on the template normal
+    for (int c = 0; c < 3; ++c) {  // a degenerate vector falls back on the template normal
       float& v = n[c * Q + i];
       v = len > 1e-12 ? static_cast<float>(v / len) : q.tnrm[c * Q + i];
     }
+  };
+  for (size_t i = 0; i < Q; ++i) {
+    unit(i);
+    if (near <= 0.f) continue;
+    // The coarse point's offset from its body point is transf_scaling * r.
+    const double off = transf_scaling * std::sqrt(double(r[i]) * r[i] + double(r[Q + i]) * r[Q + i] +
+                                                  double(r[2 * Q + i]) * r[2 * Q + i]);
+    const double g = std::clamp(2.0 - off / near, 0.0, 1.0);
+    if (g == 0) continue;
+    for (int c = 0; c < 3; ++c) n[c * Q + i] = static_cast<float>(g * q.tnrm[c * Q + i] + (1 - g) * n[c * Q + i]);
+    unit(i);
   }
   return n;
 }

@@ -42,8 +42,10 @@ class CoarseNet {
   // the query set q this network is bound to for one frame (the base points of the fine stage).
   std::vector<float> canonical_points(Runtime& rt, const QueryData& q, float transf_scaling);
   // The coarse shape's unit normals [3][Q] in the canonical pose at the same queries (the normal head's
-  // output, before any posing): the fine decoder's normal input under fine.coarse_normal.
-  std::vector<float> canonical_normals(Runtime& rt, const QueryData& q);
+  // output, before any posing): the fine decoder's normal input under fine.coarse_normal. near > 0
+  // blends them towards the template normal where the coarse point is near its body point: all
+  // template within `near`, all coarse beyond 2 near (fine.coarse_normal 3).
+  std::vector<float> canonical_normals(Runtime& rt, const QueryData& q, float transf_scaling, float near = 0.f);
   nn::ParameterStore& store() { return store_; }
   const nn::ParameterStore& store() const { return store_; }
   size_t code_offset() const { return code_off_; }
