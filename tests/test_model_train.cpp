@@ -616,6 +616,10 @@ TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
   Runtime& rt = test::runtime();
   const Capture cap = tiny_capture(2);
   ModelConfig cfg = tiny_config("skirt", 2);
+  // The presets' default since session 15 is 3; 0 is the released code's template normal.
+  EXPECT_EQ(make_config("quick", "skirt").fine.coarse_normal, 3);
+  EXPECT_EQ(make_config("paper", "skirt").fine.coarse_normal, 3);
+  cfg.fine.coarse_normal = 0;
   const TrainResult r0 = train(rt, cfg, cap, kSpec, {});
   const auto pose = pose_of(5, test_body().num_joints);
   for (int mode : {1, 2, 3}) {

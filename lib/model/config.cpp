@@ -257,6 +257,10 @@ json preset_json(const std::string& preset) {
   c.field.body_near = 0.04f;
   c.field.body_near_legs = 2;
   c.fine.lbs_prior = 1e-4f;
+  // The fine decoder's normal input: the coarse shape's normal where the coarse point stands more than
+  // 4 cm off the body (a skirt's hem), the template's within 2 cm (coarse_normal 3). Issue 15, session
+  // 15, quick preset, seeds 1 / 2: NML better on all four outfits; see the README's method notes.
+  c.fine.coarse_normal = 3;
   if (preset == "paper") {
     c.preset = "paper";
     return to_json(c);
