@@ -174,6 +174,20 @@ void expect_subset_matches(Runtime& rt, const Avatar& av, const std::vector<floa
   EXPECT_LT(worst_n, 2e-4) << what << ": normals";
 }
 
+// Trains cfg on cap, saves and reloads the avatar, and checks that animating a subset of its queries
+// gives the points and normals of the full set (expect_subset_matches). Returns the reloaded avatar.
+Avatar train_round_trip(Runtime& rt, const ModelConfig& cfg, const Capture& cap, const std::string& name,
+                        TrainResult* result = nullptr) {
+  TrainResult r = train(rt, cfg, cap, kSpec, {});
+  EXPECT_TRUE(r.finished) << name;
+  const std::string path = test::temp_dir() + "/" + name + ".skirt";
+  r.avatar.save(path);
+  Avatar back = Avatar::load(path);
+  expect_subset_matches(rt, back, pose_of(5, test_body().num_joints), name);
+  if (result) *result = std::move(r);
+  return back;
+}
+
 }  // namespace
 
 TEST(Upsample, PointWeightsFollowTheKnnRadius) {
@@ -593,13 +607,8 @@ TEST(ModelTrain, LbsNetworkOnTheBodyPoint) {
   auto weights = [&](int body_point) {
     ModelConfig cfg = tiny_config("skirt", 2);
     cfg.fine.lbs_body_point = body_point;
-    const TrainResult r = train(rt, cfg, cap, kSpec, {});
-    EXPECT_TRUE(r.finished);
-    const std::string path = test::temp_dir() + "/body_point" + std::to_string(body_point) + ".skirt";
-    r.avatar.save(path);
-    const Avatar back = Avatar::load(path);
+    const Avatar back = train_round_trip(rt, cfg, cap, "body_point" + std::to_string(body_point));
     EXPECT_EQ(back.config.fine.lbs_body_point, body_point);
-    expect_subset_matches(rt, back, pose_of(5, test_body().num_joints), "lbs_body_point");
     return Animator(rt, back, test_body(), 1).skinning_weights();
   };
   const auto uv = weights(0), bp = weights(1);
@@ -625,13 +634,9 @@ TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
   for (int mode : {1, 2, 3}) {
     cfg.fine.coarse_normal = mode;
     ASSERT_TRUE(cfg.coarse_normal_input());
-    const TrainResult r = train(rt, cfg, cap, kSpec, {});
-    ASSERT_TRUE(r.finished);
-    const std::string path = test::temp_dir() + "/coarse_normal" + std::to_string(mode) + ".skirt";
-    r.avatar.save(path);
-    const Avatar back = Avatar::load(path);
+    TrainResult r;
+    const Avatar back = train_round_trip(rt, cfg, cap, "coarse_normal" + std::to_string(mode), &r);
     EXPECT_EQ(back.config.fine.coarse_normal, mode);
-    expect_subset_matches(rt, back, pose, "coarse_normal " + std::to_string(mode));
     // Training with the coarse normals learns other networks than training without them.
     EXPECT_NE(r0.avatar.params, r.avatar.params);
     // Mode 2 has 3 more input channels (the template-only config does not fit its networks); mode 3's
