@@ -182,6 +182,8 @@ void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geome
 
 void FineNet::set_query_normals(Runtime& rt, const Buffer& normals) {
   const unsigned Qu = static_cast<unsigned>(Q_);
+  require(cfg_.coarse_normal_input(), ErrorCode::kInvalidArgument,
+          "FineNet::set_query_normals: this config's decoder reads the template normals (fine.coarse_normal 0)");
   require(Q_ > 0 && normals.bytes() >= 3 * size_t(Qu) * sizeof(float), ErrorCode::kInvalidSize,
           "FineNet::set_query_normals: the normals must be [3][queries] of the bound query set");
   const PointView in = dec_->input();
