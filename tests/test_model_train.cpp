@@ -658,8 +658,9 @@ TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
   CoarseNet cn(cfg);
   cn.allocate(rt);
   cn.bind(rt, q, 1);
-  const auto head = cn.canonical_normals(rt, q, cfg.transf_scaling), tpl = cn.canonical_normals(rt, q, 1.f, 1e6f);
-  const auto mid = cn.canonical_normals(rt, q, cfg.transf_scaling, kCoarseNormalNear);
+  const auto head = cn.canonical_shape(rt, q, cfg.transf_scaling, true).normals;
+  const auto tpl = cn.canonical_shape(rt, q, 1.f, true, 1e6f).normals;
+  const auto mid = cn.canonical_shape(rt, q, cfg.transf_scaling, true, kCoarseNormalNear).normals;
   double to_tpl = 0, head_to_tpl = 0;
   for (int i = 0; i < q.Q; ++i) {
     double len = 0;

@@ -212,18 +212,20 @@ void Animator::bind_queries(bool own) {
     coarse_->bind(rt_, q, 1);
     return *coarse_;
   };
+  // fine.coarse_normal: the decoder's normal input is the coarse shape's normal, from the same network
+  // and the same forward pass as the base points at other queries.
+  const bool normals = cfg.coarse_normal_input();
+  CoarseNet::CanonicalShape shape;
+  if (normals || (!own && !av.coarse_points.empty()))
+    shape = coarse_net().canonical_shape(rt_, q, cfg.transf_scaling, normals, cfg.coarse_normal_near());
   if (av.coarse_points.empty()) {
     bufs_->base = Buffer::from(rt_, q.bhat);
   } else if (own) {
     bufs_->base = Buffer::from(rt_, av.coarse_points);
-  } else {  // the coarse shape at other points: run the avatar's coarse network there
-    bufs_->base = Buffer::from(rt_, coarse_net().canonical_points(rt_, q, cfg.transf_scaling));  // as the trainer's
+  } else {  // the coarse shape at other points: the avatar's coarse network run there, as the trainer's
+    bufs_->base = Buffer::from(rt_, shape.points);
   }
-  // fine.coarse_normal: the decoder's normal input is the coarse shape's normal, from the same network.
-  bufs_->normals =
-      cfg.coarse_normal_input()
-          ? Buffer::from(rt_, coarse_net().canonical_normals(rt_, q, cfg.transf_scaling, cfg.coarse_normal_near()))
-          : Buffer();
+  bufs_->normals = normals ? Buffer::from(rt_, shape.normals) : Buffer();
   // The field at the base points, where the weights are the field's or the LBS network's prior.
   const bool need_field = cfg.animation_needs_field();
   bufs_->w_field = Buffer();

@@ -121,7 +121,7 @@ struct ModelConfig {
   bool needs_coarse() const { return base_points == BasePoints::kCoarse; }
   // The fine decoder reads the coarse shape's normals (fine.coarse_normal with coarse base points).
   bool coarse_normal_input() const { return needs_coarse() && fine.coarse_normal != 0; }
-  // canonical_normals' blending distance: fine.coarse_normal 3's kCoarseNormalNear, else 0 (none).
+  // canonical_shape's normal blending distance: fine.coarse_normal 3's kCoarseNormalNear, else 0 (none).
   float coarse_normal_near() const { return fine.coarse_normal == 3 ? kCoarseNormalNear : 0.f; }
   bool predicts_weights() const { return lbs_weights == LbsWeights::kPredicted; }
   // Whether training needs the pre-diffused field at the base points: as the fixed weights, the L_LBS

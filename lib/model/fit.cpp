@@ -126,9 +126,9 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
     const auto p = cn.store().get(rt);
     out.z_coarse.assign(p.begin() + off, p.begin() + off + n);
     cn.bind(rt, qf, 1);
-    out.coarse_points = cn.canonical_points(rt, qf, cfg.transf_scaling);
-    if (cfg.coarse_normal_input())
-      normals = Buffer::from(rt, cn.canonical_normals(rt, qf, cfg.transf_scaling, cfg.coarse_normal_near()));
+    auto shape = cn.canonical_shape(rt, qf, cfg.transf_scaling, cfg.coarse_normal_input(), cfg.coarse_normal_near());
+    out.coarse_points = std::move(shape.points);
+    if (cfg.coarse_normal_input()) normals = Buffer::from(rt, shape.normals);
   }
   Buffer base = out.coarse_points.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, out.coarse_points);
   const bool need_field = cfg.needs_field();

@@ -68,21 +68,18 @@ void CoarseNet::backward(Runtime& rt, const PointView& dr, const PointView& dn) 
   nn::bias_grad(rt, dec_->input_grad().rows(pe_rows_ + 3, code_dim_), store_.grads(), code_off_);
 }
 
-std::vector<float> CoarseNet::canonical_points(Runtime& rt, const QueryData& q, float transf_scaling) {
+CoarseNet::CanonicalShape CoarseNet::canonical_shape(Runtime& rt, const QueryData& q, float transf_scaling,
+                                                     bool normals, float near) {
   forward(rt, false);
   const auto r = nn::download(rt, coord());  // [3][Q]
-  require(r.size() == q.bhat.size(), ErrorCode::kInternal, "CoarseNet::canonical_points: bind q for one frame first");
-  std::vector<float> x(r.size());
-  for (size_t i = 0; i < x.size(); ++i) x[i] = q.bhat[i] + transf_scaling * r[i];
-  return x;
-}
-
-std::vector<float> CoarseNet::canonical_normals(Runtime& rt, const QueryData& q, float transf_scaling, float near) {
-  forward(rt, false);
-  auto n = nn::download(rt, normal());  // [3][Q]
   const size_t Q = static_cast<size_t>(q.Q);
-  require(n.size() == 3 * Q, ErrorCode::kInternal, "CoarseNet::canonical_normals: bind q for one frame first");
-  const auto r = near > 0.f ? nn::download(rt, coord()) : std::vector<float>();
+  require(r.size() == 3 * Q && q.bhat.size() == 3 * Q, ErrorCode::kInternal,
+          "CoarseNet::canonical_shape: bind q for one frame first");
+  CanonicalShape s;
+  s.points.resize(r.size());
+  for (size_t i = 0; i < r.size(); ++i) s.points[i] = q.bhat[i] + transf_scaling * r[i];
+  if (!normals) return s;
+  auto& n = s.normals = nn::download(rt, normal());
   auto unit = [&](size_t i) {
     const double len =
         std::sqrt(double(n[i]) * n[i] + double(n[Q + i]) * n[Q + i] + double(n[2 * Q + i]) * n[2 * Q + i]);
@@ -97,12 +94,12 @@ std::vector<float> CoarseNet::canonical_normals(Runtime& rt, const QueryData& q,
     // The coarse point's offset from its body point is transf_scaling * r.
     const double off = transf_scaling * std::sqrt(double(r[i]) * r[i] + double(r[Q + i]) * r[Q + i] +
                                                   double(r[2 * Q + i]) * r[2 * Q + i]);
-    const double g = std::clamp(2.0 - off / near, 0.0, 1.0);
+    const double g = near_gate(off, near);
     if (g == 0) continue;
     for (int c = 0; c < 3; ++c) n[c * Q + i] = static_cast<float>(g * q.tnrm[c * Q + i] + (1 - g) * n[c * Q + i]);
     unit(i);
   }
-  return n;
+  return s;
 }
 
 // ---- FineNet -----------------------------------------------------------------------------------

@@ -38,14 +38,16 @@ class CoarseNet {
   nn::PointView coord() const { return dec_->coord(); }
   nn::PointView normal() const { return dec_->normal(); }
   void backward(Runtime& rt, const nn::PointView& dr, const nn::PointView& dn);
-  // The canonical coarse points x = b-hat + transf_scaling * r [3][Q] of the code now in the store, at
-  // the query set q this network is bound to for one frame (the base points of the fine stage).
-  std::vector<float> canonical_points(Runtime& rt, const QueryData& q, float transf_scaling);
-  // The coarse shape's unit normals [3][Q] in the canonical pose at the same queries (the normal head's
-  // output, before any posing): the fine decoder's normal input under fine.coarse_normal. near > 0
-  // blends them towards the template normal where the coarse point is near its body point: all
-  // template within `near`, all coarse beyond 2 near (fine.coarse_normal 3).
-  std::vector<float> canonical_normals(Runtime& rt, const QueryData& q, float transf_scaling, float near = 0.f);
+  // The coarse shape in the canonical pose, of the code now in the store, at the query set q this network
+  // is bound to for one frame: the points x = b-hat + transf_scaling * r [3][Q] (the fine stage's base
+  // points) and, when asked, the unit normals [3][Q] (the normal head's output before any posing: the fine
+  // decoder's normal input under fine.coarse_normal). near > 0 blends the normals towards the template
+  // normal where the coarse point lies near its body point (near_gate of the offset; fine.coarse_normal 3).
+  // One forward pass serves both.
+  struct CanonicalShape {
+    std::vector<float> points, normals;  // normals empty unless asked for
+  };
+  CanonicalShape canonical_shape(Runtime& rt, const QueryData& q, float transf_scaling, bool normals, float near = 0.f);
   nn::ParameterStore& store() { return store_; }
   const nn::ParameterStore& store() const { return store_; }
   size_t code_offset() const { return code_off_; }

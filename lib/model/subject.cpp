@@ -112,7 +112,7 @@ void body_near_blend(float d, int J, int Q, const float* base, const float* bhat
   for (int i = 0; i < Q; ++i) {
     double o2 = 0;
     for (int c = 0; c < 3; ++c) o2 += std::pow(double(base[c * Q + i]) - bhat[c * Q + i], 2);
-    const double g = std::clamp(2.0 - std::sqrt(o2) / d, 0.0, 1.0) * (keep ? keep[i] : 1.0);
+    const double g = near_gate(std::sqrt(o2), d) * (keep ? keep[i] : 1.0);
     if (g == 0) continue;
     for (int j = 0; j < J; ++j) {
       float& v = w[static_cast<size_t>(j) * Q + i];

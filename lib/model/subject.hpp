@@ -5,6 +5,7 @@
 // UNet posmaps, subsampled scans), so a training step only copies device blocks.
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -60,8 +61,11 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
 // near its body point (body_near_blend). Every user of the field at base points goes through here.
 void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
                  const Buffer& base, Buffer& w);
-// The blend on host arrays: w = g w_body + (1 - g) w, g = 1 for |base - bhat| <= d, 0 beyond 2 d, linear
-// between ([J][Q] weights, [3][Q] points), times keep[i] (null: 1).
+// The ramp of every blend by the distance of a base point from its body point: 1 within `near`, 0
+// beyond 2 near, linear between (body_near_blend's weights, CoarseNet::canonical_shape's normals).
+inline double near_gate(double distance, double near) { return std::clamp(2.0 - distance / near, 0.0, 1.0); }
+// The blend on host arrays: w = g w_body + (1 - g) w, g = near_gate(|base - bhat|, d) ([J][Q] weights,
+// [3][Q] points), times keep[i] (null: 1).
 void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w,
                      const float* keep = nullptr);
 // How clearly each on-leg query's base point ([3][Q]) belongs to one leg: with d_near <= d_far its
