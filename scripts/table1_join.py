@@ -6,7 +6,8 @@ SkiRT's CD against POP's.
 
 Given several folders (one per run, e.g. per seed: table1.sh with SEEDS), it prints each run's table and
 then their means with standard errors, SkiRT's gaps to POP as mean (standard error) over the runs, and
-issue 15's two tests on those means: CD below POP's and NML within 2 % of POP's. On two CPU threads
+issue 15's two tests on those means: CD below POP's and NML within 2 % of POP's, each "yes" only when
+the mean plus one standard error passes. On two CPU threads
 every run is a new sample (float atomics), so one run's gap is not a finding; the means are."""
 import json
 import math
@@ -74,6 +75,15 @@ def mean_se(values):
     return m, statistics.stdev(values) / math.sqrt(len(values)) if len(values) > 1 else float("nan")
 
 
+def decide(mean, se, limit):
+    """Whether a mean gap is at most `limit`: "yes" only when one standard error above the mean still is
+    (a single run, with no error estimate, never decides), "no" when the mean is above it, "within noise"
+    between."""
+    if mean > limit:
+        return "no"
+    return "yes" if not math.isnan(se) and mean + se <= limit else "within noise"
+
+
 def summary(folders, all_runs):
     outfits = sorted(set().union(*all_runs))
     print(f"\n## Mean over {len(folders)} runs ({', '.join(str(f) for f in folders)})\n")
@@ -95,8 +105,8 @@ def summary(folders, all_runs):
             dn, dn_se = mean_se([gap(rows, "nml") for rows in pairs])
             verdicts.append(
                 f"{outfit} ({len(pairs)} runs): SkiRT vs POP CD {dcd:+.1f} % (se {dcd_se:.1f}), NML {dn:+.1f} % "
-                f"(se {dn_se:.1f}); CD below POP's: {'yes' if dcd < 0 else 'no'}, NML within "
-                f"{NML_MARGIN:g} %: {'yes' if dn <= NML_MARGIN else 'no'}")
+                f"(se {dn_se:.1f}); CD below POP's: {decide(dcd, dcd_se, 0.0)}, NML within "
+                f"{NML_MARGIN:g} %: {decide(dn, dn_se, NML_MARGIN)}")
     print("\n± is the standard error over runs. On the mean gaps:\n")
     for v in verdicts:
         print(f"- {v}")

@@ -112,6 +112,13 @@ cmp -s "$T/t1/seed1/short_skirt/skirt.avatar" "$T/t1/seed2/short_skirt/skirt.ava
 grep -q "## Mean over 2 runs" "$T/t1/table1.md" && grep -q "short_skirt | SkiRT (full) | 2 | " "$T/t1/table1.md" &&
   grep -q "short_skirt (2 runs): SkiRT vs POP CD .* NML within 2 %: " "$T/t1/table1.md" ||
   fail "table1.sh SEEDS: $(cat "$T/t1/table1.md")"
+# The verdicts decide only past one standard error: a mean gap inside the noise is not a "yes".
+python3 -c "
+import sys; sys.path.insert(0, '$(dirname "$0")/../../scripts'); import table1_join as t
+nan = float('nan')
+assert t.decide(-3.0, 1.0, 0.0) == 'yes' and t.decide(-0.5, 1.0, 0.0) == 'within noise'
+assert t.decide(0.5, 1.0, 0.0) == 'no' and t.decide(1.5, 0.4, 2.0) == 'yes' and t.decide(1.8, 0.4, 2.0) == 'within noise'
+assert t.decide(-3.0, nan, 0.0) == 'within noise'" || fail "table1_join.decide"
 [ -f "$T/report/ply/skirt/frame_0001.ply" ] || fail "demo PLYs"
 ls "$T/report/images" | grep -q "skirt_frame_0000_front.png" || fail "demo renders"
 echo "test_cli: all subcommands passed"
