@@ -124,6 +124,29 @@ TEST(ConfigKeys, FieldBlendIsOptionalInStoredConfigsAndRangeChecked) {
       ErrorCode::kInvalidArgument, {"o.json", "field.blend"});
 }
 
+// The learning-rate anneal: constant rates unless lr_final < 1; a half cosine from lr_anneal_from's epoch
+// to lr_final at the last epoch; absent from older stored configs (constant rates); range-checked.
+TEST(ConfigKeys, LearningRateAnnealIsAHalfCosineToLrFinal) {
+  ModelConfig c = make_config("quick", "skirt", {{"optim", {{"lr_final", 0.1}, {"lr_anneal_from", 0.5}}}}, "o.json");
+  EXPECT_FLOAT_EQ(c.lr_final, 0.1f);
+  for (int e = 0; e <= 15; ++e) EXPECT_EQ(c.lr_scale(e, 31), 1.f) << e;  // epochs 0..15.5: before the anneal
+  EXPECT_NEAR(c.lr_scale(23, 31), 0.1 + 0.9 * 0.5 * (1 + std::cos(M_PI * 7.5 / 14.5)), 1e-6);
+  EXPECT_FLOAT_EQ(c.lr_scale(30, 31), 0.1f);                                               // the last epoch
+  for (int e = 16; e < 31; ++e) EXPECT_LT(c.lr_scale(e, 31), c.lr_scale(e - 1, 31)) << e;  // falls monotonically
+  EXPECT_FLOAT_EQ(c.lr_scale(0, 1), 1.f);  // one epoch: nothing to anneal
+  c.lr_final = 1.f;
+  EXPECT_EQ(c.lr_scale(30, 31), 1.f);
+  nlohmann::json j = to_json(make_config("quick", "skirt", {{"optim", {{"lr_final", 0.1}}}}, "o.json"));
+  ASSERT_TRUE(j["optim"].contains("lr_final") && j["optim"].contains("lr_anneal_from"));
+  j["optim"].erase("lr_final");
+  EXPECT_EQ(config_from_json(j, "old.avatar", ErrorCode::kFormat).lr_final, 1.f);
+  expect_error(
+      [] {
+        make_config("quick", "skirt", {{"optim", {{"lr_final", 1.5}}}}, "o.json");
+      },
+      ErrorCode::kInvalidArgument, {"o.json", "optim.lr_final"});
+}
+
 // The optional integer switches (int_key(..., optional)): absent from an older stored config they keep the
 // reference's behaviour (1); they are range-checked like any integer key.
 TEST(ConfigKeys, OptionalIntegerSwitchesDefaultToTheReferenceAndAreRangeChecked) {

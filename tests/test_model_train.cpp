@@ -378,7 +378,8 @@ TEST(ModelTrain, TrainsSavesLoadsAnimates) {
 TEST(ModelTrain, ResumedEqualsUninterrupted) {
   Runtime& rt = test::runtime();
   const Capture cap = tiny_capture(4);
-  const ModelConfig cfg = tiny_config("skirt", 3);
+  ModelConfig cfg = tiny_config("skirt", 3);
+  cfg.lr_final = 0.3f;  // an annealed rate: the resumed epochs must see the schedule of their own epochs
   TrainOptions full;
   const TrainResult u = train(rt, cfg, cap, kSpec, full);
   TrainOptions part;
@@ -406,6 +407,11 @@ TEST(ModelTrain, ResumedEqualsUninterrupted) {
   // differs by O(0.1); chaotic amplification of the atomics' last bits stays well below this bound.
   // Bit for bit on a deterministic runtime (ctest's test_model_train_exact).
   test::expect_resume_matches(resumed, noise, 2e-2, "parameters");
+  // The anneal reaches Adam: constant rates train other parameters, by far more than the runs' noise.
+  ModelConfig constant = cfg;
+  constant.lr_final = 1.f;
+  const double annealed = max_diff(u.avatar.params, train(rt, constant, cap, kSpec, full).avatar.params);
+  EXPECT_GT(annealed, std::max(10 * noise, 1e-4)) << "noise " << noise;
   // The history is carried by the checkpoint: the epochs before the interruption are the first run's.
   ASSERT_EQ(first.history["fine"].size(), 1u);
   EXPECT_EQ(r.history["fine"][0]["loss"], first.history["fine"][0]["loss"]);

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <climits>
+#include <cmath>
 #include <cstdint>
 #include <utility>
 
@@ -77,6 +78,8 @@ const std::vector<NumKey<M>> kTopKeys = {
 const std::vector<NumKey<M>> kOptimKeys = {
     float_key<M>("lr_network", &M::lr_network, 0.0, kMaxLr),
     float_key<M>("lr_codes", &M::lr_codes, 0.0, kMaxLr),
+    float_key<M>("lr_final", &M::lr_final, 0.0, 1.0, true),              // absent before the key: 1 (constant)
+    float_key<M>("lr_anneal_from", &M::lr_anneal_from, 0.0, 1.0, true),  // absent before the key: 0.5
 };
 using C = CoarseConfig;
 const std::vector<NumKey<C>> kCoarseKeys = {
@@ -149,6 +152,14 @@ void check_range(bool ok, const std::string& where, const std::string& what, Err
 }
 
 }  // namespace
+
+float ModelConfig::lr_scale(int epoch, int epochs) const {
+  const double from = double(lr_anneal_from) * epochs, span = epochs - 1 - from;
+  if (lr_final >= 1.f || epoch <= from) return 1.f;
+  if (span <= 0) return lr_final;
+  const double t = std::min(1.0, (epoch - from) / span);  // 0 at the anneal's start, 1 at the last epoch
+  return static_cast<float>(lr_final + (1.0 - lr_final) * 0.5 * (1.0 + std::cos(std::acos(-1.0) * t)));
+}
 
 bool ModelConfig::adaptive_on(const std::string& term) const {
   return adaptive != AdaptiveMode::kOff &&

@@ -112,6 +112,11 @@ struct ModelConfig {
   int scan_points = 40000;  // scan points per frame used in training (deterministic subsample)
   float transf_scaling = 0.02f;
   float lr_network = 3e-4f, lr_codes = 5e-4f;
+  // Each stage's learning rates fall along a half cosine from lr_anneal_from (a fraction of its epochs)
+  // to lr_final times themselves at its last epoch; lr_final 1: constant rates (the reference).
+  float lr_final = 1.f, lr_anneal_from = 0.5f;
+  // The learning-rate multiplier of a stage's epoch (0-based) out of `epochs` (1 before the anneal).
+  float lr_scale(int epoch, int epochs) const;
   int checkpoint_every = 20;  // epochs
   CoarseConfig coarse;
   FineConfig fine;

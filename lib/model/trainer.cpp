@@ -190,6 +190,7 @@ class Loop {
     est_.begin(s.phase, now_seconds(), double(start) * nb);
     for (int epoch = start; epoch < s.epochs; ++epoch) {
       if (opt_.stop_after_epochs >= 0 && epochs_run_ >= opt_.stop_after_epochs) return false;
+      adam.set_lr_scale(cfg_.lr_scale(epoch, s.epochs));  // a pure function of the epoch: resumes see the same
       // Batches hold frames of one outfit (its code in the store); the outfits' batches are shuffled together.
       std::vector<std::vector<int>> order(outfits);
       std::vector<std::pair<int, int>> batches;  // (outfit, batch)

@@ -43,7 +43,7 @@ void Adam::step(Runtime& rt, bool zero_grads) {
       if (zero_grads) store_->zero_grad(rt, s.off, s.count);
       continue;
     }
-    const float step_size = static_cast<float>(it->second / bc1);
+    const float step_size = static_cast<float>(double(it->second) * scale_ / bc1);
     const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bc2));
     set_args(k, store_->params(), store_->grads(), m_, v_, u32(s.off), u32(s.count), opt_.beta1, opt_.beta2, opt_.eps,
              step_size, inv_sqrt_bc2, cl_int{zero_grads});

@@ -23,6 +23,8 @@ class Adam {
   // store.zero_grad() would after it), else the caller zeroes them between steps.
   void step(Runtime& rt, bool zero_grads = false);
   long steps() const { return t_; }
+  // Multiplies every group's rate from the next step on (a schedule's factor; 1 initially).
+  void set_lr_scale(float scale) { scale_ = scale; }
   // Moment buffers (checkpointing).
   std::vector<float> get_state(Runtime& rt) const;
   // The device moment buffers, laid out like the store's params (for device-side swaps of code moments).
@@ -40,6 +42,7 @@ class Adam {
   std::vector<Segment> segments_;
   Buffer m_, v_;
   long t_ = 0;
+  float scale_ = 1.f;
 };
 
 }  // namespace skirt::nn
