@@ -11,7 +11,8 @@
 # <out>/table1.md adds the means over the runs with standard errors and SkiRT's gaps to POP; with SEEDS,
 # the seed is the `--config` of every run, so give the other overrides as CONFIG, a JSON object). About 15
 # minutes per outfit and seed on 2 CPU cores. On 2 threads the float atomics make every run a new sample,
-# so single-run differences are not findings: use SEEDS.
+# so single-run differences are not findings: use SEEDS. METHODS ("skirt pop ablation_a ablation_b
+# ablation_c") narrows the methods, e.g. to "skirt pop" for issue 15's two tests (about 8 minutes per outfit).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-table1}
@@ -32,7 +33,7 @@ run() {
     fi
     "$SKIRT" demo --out "$dir/$outfit" --outfit "$outfit" --train-frames "${TRAIN_FRAMES:-32}" \
       --test-frames "${TEST_FRAMES:-8}" --scan-points "${SCAN_POINTS:-20000}" \
-      --methods skirt pop ablation_a ablation_b ablation_c "$@"
+      --methods ${METHODS:-skirt pop ablation_a ablation_b ablation_c} "$@"
   done
 }
 dirs=()

@@ -105,13 +105,14 @@ python3 "$(dirname "$0")/../../scripts/table1_join.py" "$T" > "$T/table1.md"
 grep -q "short_skirt | SkiRT (full) |" "$T/table1.md" && grep -q "SkiRT's CD is" "$T/table1.md" ||
   fail "table1_join: $(cat "$T/table1.md")"
 # table1.sh with SEEDS: one run per seed (the seed merged into CONFIG), then the means over the runs.
-SKIRT="$SKIRT" SEEDS="1 2" CONFIG="$TINY" OUTFITS=short_skirt TRAIN_FRAMES=3 TEST_FRAMES=1 SCAN_POINTS=2000 \
+SKIRT="$SKIRT" SEEDS="1 2" CONFIG="$TINY" METHODS="skirt pop" OUTFITS=short_skirt TRAIN_FRAMES=3 TEST_FRAMES=1 SCAN_POINTS=2000 \
   bash "$(dirname "$0")/../../scripts/table1.sh" "$T/t1" > "$T/t1.txt"
 for s in 1 2; do [ -f "$T/t1/seed$s/short_skirt/metrics.json" ] || fail "table1.sh SEEDS: no seed $s run"; done
 cmp -s "$T/t1/seed1/short_skirt/skirt.avatar" "$T/t1/seed2/short_skirt/skirt.avatar" && fail "table1.sh SEEDS: seeds 1 and 2 trained the same avatar"
 grep -q "## Mean over 2 runs" "$T/t1/table1.md" && grep -q "short_skirt | SkiRT (full) | 2 | " "$T/t1/table1.md" &&
   grep -q "short_skirt (2 runs): SkiRT vs POP CD .* NML within 2 %: " "$T/t1/table1.md" ||
   fail "table1.sh SEEDS: $(cat "$T/t1/table1.md")"
+grep -q "(a) POP" "$T/t1/table1.md" && fail "table1.sh METHODS: ablation (a) ran"
 # The verdicts decide only past one standard error: a mean gap inside the noise is not a "yes".
 python3 -c "
 import sys; sys.path.insert(0, '$(dirname "$0")/../../scripts'); import table1_join as t
