@@ -407,11 +407,13 @@ TEST(ModelTrain, ResumedEqualsUninterrupted) {
   // differs by O(0.1); chaotic amplification of the atomics' last bits stays well below this bound.
   // Bit for bit on a deterministic runtime (ctest's test_model_train_exact).
   test::expect_resume_matches(resumed, noise, 2e-2, "parameters");
-  // The anneal reaches Adam: constant rates train other parameters, by far more than the runs' noise.
-  ModelConfig constant = cfg;
-  constant.lr_final = 1.f;
-  const double annealed = max_diff(u.avatar.params, train(rt, constant, cap, kSpec, full).avatar.params);
-  EXPECT_GT(annealed, std::max(10 * noise, 1e-4)) << "noise " << noise;
+  // Each epoch trained at its schedule's rate (the history records the factor where it is not 1).
+  for (const char* stage : {"coarse", "fine"})
+    for (int e = 0; e < 3; ++e) {
+      const auto& h = r.history[stage][e];
+      EXPECT_FLOAT_EQ(h.value("lr_scale", 1.f), cfg.lr_scale(e, 3)) << stage << " epoch " << e;
+    }
+  EXPECT_LT(cfg.lr_scale(2, 3), 1.f);
   // The history is carried by the checkpoint: the epochs before the interruption are the first run's.
   ASSERT_EQ(first.history["fine"].size(), 1u);
   EXPECT_EQ(r.history["fine"][0]["loss"], first.history["fine"][0]["loss"]);
@@ -463,6 +465,38 @@ LegBlend leg_blend(Runtime& rt, const Avatar& av, float y_lo, float y_hi, const 
   }
   EXPECT_GT(band, 10) << what;
   if (band) r.share /= band, r.mean_min /= band, r.field_mean_min /= band;
+  return r;
+}
+
+// The same measure over a skirt's hem: base points below the crotch (y < y_hi) standing more than `off` (m)
+// from their canonical body point (the template's at the query), whichever their x; each leg's weight is
+// its hip, knee and ankle summed.
+LegBlend hem_blend(Runtime& rt, const Avatar& av, float y_hi, float off, const std::string& what) {
+  Animator an(rt, av, test_body(), 1);
+  const auto w = an.skinning_weights();
+  const auto x = an.base_points();
+  const auto& wf = av.w_field;
+  const int Q = an.num_points();
+  const body::BodyModel& bm = test_body();
+  LegBlend r;
+  int n = 0;
+  for (int i = 0; i < Q; ++i) {
+    float b[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c)
+        b[c] += av.query_bary[3 * i + k] * bm.vertices[3 * bm.faces[3 * av.query_face[i] + k] + c];
+    const float d = std::hypot(x[i] - b[0], x[Q + i] - b[1], x[2 * Q + i] - b[2]);
+    if (x[Q + i] > y_hi || d < off) continue;
+    ++n;
+    const float m = std::min(w[1 * Q + i] + w[4 * Q + i] + w[7 * Q + i], w[2 * Q + i] + w[5 * Q + i] + w[8 * Q + i]);
+    r.share += m >= 0.15f;
+    r.mean_min += m;
+    if (!wf.empty())
+      r.field_mean_min +=
+          std::min(wf[1 * Q + i] + wf[4 * Q + i] + wf[7 * Q + i], wf[2 * Q + i] + wf[5 * Q + i] + wf[8 * Q + i]);
+  }
+  EXPECT_GT(n, 10) << what;
+  if (n) r.share /= n, r.mean_min /= n, r.field_mean_min /= n;
   return r;
 }
 
@@ -523,6 +557,41 @@ TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
   EXPECT_GT(norm.field_mean_min, 0.1);               // the field does blend the legs there
   EXPECT_LT(norm.mean_min, 0.7 * squared.mean_min);  // the norm pulls them apart, the square much less
   EXPECT_LT(norm.mean_min, 0.4 * norm.field_mean_min);
+}
+
+// Issue 15's default for skirts (both presets): L_reproj only where the coarse point lies within
+// loss.reproj_offset (4 cm) of its body point. Everywhere, the term pins each hem point to the leg its query
+// lies on (the body's weights there), so in unseen strides the hem tore along the legs; gated, the hem
+// blends both legs as the field does. SkiRT on a synthetic long skirt, gated (the preset) and not, over the
+// base points below the crotch standing more than 4 cm off the body. The coarse stage runs long enough
+// for the tiny skirt to stand off the legs; the point-adaptive weights are off because at this size they
+// already drop L_reproj at most hem points (sparse ones), which would hide the gate.
+TEST(ModelTrain, SkirtHemBlendsTheLegsWhereTheReprojectionIsGated) {
+  Runtime& rt = test::runtime();
+  const Capture cap = test::synth_capture(test_body(), synth::OutfitKind::kLongSkirt, 6, 3000, false).train;
+  auto blend = [&](bool gated) {
+    ModelConfig cfg = tiny_config("skirt", 30);
+    cfg.coarse.epochs = 30;
+    cfg.fine.lbs_width = 128;
+    cfg.fine.lbs_warmup_steps = 300;  // the field fitted first, as in the presets
+    cfg.field.res_xy = 32, cfg.field.res_z = 13;
+    cfg.field.body_near = 0.f;  // the weights learned from the field, not the body's near the thighs
+    cfg.adaptive = AdaptiveMode::kOff;
+    EXPECT_FLOAT_EQ(cfg.loss.reproj_offset, 0.04f);  // the preset's
+    if (!gated) cfg.loss.reproj_offset = 0.f;
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    return hem_blend(rt, r.avatar, -0.12f, 0.04f, gated ? "gated" : "everywhere");
+  };
+  const LegBlend gated = blend(true), everywhere = blend(false);
+  RecordProperty("gated_mean_min", std::to_string(gated.mean_min));
+  RecordProperty("everywhere_mean_min", std::to_string(everywhere.mean_min));
+  std::printf(
+      "long skirt's hem, the smaller leg's weight: %.3f gated, %.3f everywhere, %.3f in the field "
+      "(both legs >= 0.15 at %.1f %% / %.1f %% of points)\n",
+      gated.mean_min, everywhere.mean_min, gated.field_mean_min, 100 * gated.share, 100 * everywhere.share);
+  EXPECT_GT(gated.field_mean_min, 0.1);  // the field blends the legs under the skirt
+  EXPECT_GT(gated.mean_min, 0.5 * gated.field_mean_min);
+  EXPECT_GT(gated.mean_min, 1.5 * everywhere.mean_min);
 }
 
 // Issue 15's default for tight clothing (both presets): field.body_near gives the base points that lie

@@ -653,9 +653,10 @@ TEST(NnOptim, AdamMatchesPyTorchFormulaWithGroups) {
   for (int t = 1; t <= 3; ++t) {
     std::vector<float> g = random_floats(p.size(), 30 + t);
     store.set_grads(rt, g);
+    adam.set_lr_scale(t == 3 ? 0.25f : 1.f);  // a schedule's factor multiplies every group's rate
     adam.step(rt);
     for (const auto& e : store.entries()) {
-      double lr = e.group == kGroupCodes ? 5e-4 : 3e-4;
+      double lr = (e.group == kGroupCodes ? 5e-4 : 3e-4) * (t == 3 ? 0.25 : 1.0);
       for (size_t i = e.offset; i < e.offset + e.count; ++i) {
         m[i] = 0.9 * m[i] + 0.1 * g[i];
         v[i] = 0.999 * v[i] + 0.001 * double(g[i]) * g[i];

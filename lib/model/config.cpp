@@ -272,6 +272,15 @@ json preset_json(const std::string& preset) {
   // 4 cm off the body (a skirt's hem), the template's within 2 cm (coarse_normal 3). Issue 15, session
   // 15, quick preset, seeds 1 / 2: NML better on all four outfits; see the README's method notes.
   c.fine.coarse_normal = 3;
+  // L_reproj only where the coarse point lies within 4 cm of its body point (loss.reproj_offset): on a
+  // skirt's hem the term pinned each point to one leg (the body's weights at its query), so in unseen
+  // strides the hem tore along the legs; freed, it blends them as the field does. Issue 15, session 17,
+  // quick preset: long dress lower legs, both legs blended at 9.7 % of points (5.0 %), m2s 17.3 (20.3).
+  c.loss.reproj_offset = 0.04f;
+  // Each stage's rates fall along a half cosine over its second half to a tenth (a departure: the
+  // reference keeps them constant). Session 17, quick preset, seeds 1 / 2: SkiRT's CD lower on both
+  // outfits measured, POP's NML too; see the README's method notes.
+  c.lr_final = 0.1f;
   if (preset == "paper") {
     c.preset = "paper";
     return to_json(c);

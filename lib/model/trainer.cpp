@@ -190,7 +190,8 @@ class Loop {
     est_.begin(s.phase, now_seconds(), double(start) * nb);
     for (int epoch = start; epoch < s.epochs; ++epoch) {
       if (opt_.stop_after_epochs >= 0 && epochs_run_ >= opt_.stop_after_epochs) return false;
-      adam.set_lr_scale(cfg_.lr_scale(epoch, s.epochs));  // a pure function of the epoch: resumes see the same
+      const float lr_scale = cfg_.lr_scale(epoch, s.epochs);  // of the epoch alone: a resume sees the same
+      adam.set_lr_scale(lr_scale);
       // Batches hold frames of one outfit (its code in the store); the outfits' batches are shuffled together.
       std::vector<std::vector<int>> order(outfits);
       std::vector<std::pair<int, int>> batches;  // (outfit, batch)
@@ -236,6 +237,7 @@ class Loop {
         }
       }
       nlohmann::json e = {{"epoch", epoch}, {"loss", total / nb}};
+      if (lr_scale != 1.f) e["lr_scale"] = lr_scale;
       for (const auto& [k, v] : sums) e[k] = v / nb;
       history[s.name].push_back(e);
       ++epochs_run_;
