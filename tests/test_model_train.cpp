@@ -526,6 +526,27 @@ TEST(ModelTrain, SkirtBlendsBothLegsWherePopIsHardAssigned) {
   EXPECT_GT(skirt, 0.10);  // the field-regularised, learned weights blend them
 }
 
+// The tiny SkiRT config of the tests that compare learned skinning weights: 30 fine epochs (the losses
+// need the steps to move them), a wider LBS network fitted to a finer field first, as in the presets.
+ModelConfig weight_learning_config(int coarse_epochs) {
+  ModelConfig cfg = tiny_config("skirt", 30);
+  cfg.coarse.epochs = coarse_epochs;
+  cfg.fine.lbs_width = 128;
+  cfg.fine.lbs_warmup_steps = 300;
+  cfg.field.res_xy = 32, cfg.field.res_z = 13;
+  return cfg;
+}
+
+// Prints and records two settings' leg blends (as <name>_mean_min test properties).
+void report_blends(const char* where, const char* a_name, const LegBlend& a, const char* b_name, const LegBlend& b) {
+  ::testing::Test::RecordProperty(std::string(a_name) + "_mean_min", std::to_string(a.mean_min));
+  ::testing::Test::RecordProperty(std::string(b_name) + "_mean_min", std::to_string(b.mean_min));
+  std::printf(
+      "%s, the smaller leg's weight: %.3f %s, %.3f %s, %.3f in the field (both legs >= 0.15 at %.1f %% / "
+      "%.1f %% of points)\n",
+      where, a.mean_min, a_name, b.mean_min, b_name, a.field_mean_min, 100 * a.share, 100 * b.share);
+}
+
 // Issue 15's trousers fix: L_reproj as the paper's norm (loss.reproj_power 1, both presets) pulls the
 // learned weights of a trouser leg back to its own leg, where the field (diffused across the gap between
 // the legs) blends them; the released code's squared norm is ~100x weaker at centimetre residuals and
@@ -537,23 +558,14 @@ TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
   Runtime& rt = test::runtime();
   const Capture cap = synth_trousers(6, 3000);
   auto blend = [&](float power) {
-    ModelConfig cfg = tiny_config("skirt", 30);
-    cfg.coarse.epochs = 8;
-    cfg.fine.lbs_width = 128;
-    cfg.fine.lbs_warmup_steps = 300;  // the field fitted first, as in the presets
-    cfg.field.res_xy = 32, cfg.field.res_z = 13;
+    ModelConfig cfg = weight_learning_config(8);
     cfg.loss.reproj_power = power;
     cfg.field.body_near = 0.f, cfg.fine.lbs_prior = 0.f;  // L_reproj alone moves the weights off the field
     const TrainResult r = train(rt, cfg, cap, kSpec, {});
     return leg_blend(rt, r.avatar, -0.70f, -0.12f, "reproj_power " + std::to_string(power));
   };
   const LegBlend norm = blend(1.f), squared = blend(2.f);
-  RecordProperty("norm_mean_min", std::to_string(norm.mean_min));
-  RecordProperty("squared_mean_min", std::to_string(squared.mean_min));
-  std::printf(
-      "inner trouser legs, the smaller leg's weight: %.3f with the norm, %.3f squared, %.3f in the field "
-      "(both legs >= 0.15 at %.1f %% / %.1f %% of points)\n",
-      norm.mean_min, squared.mean_min, norm.field_mean_min, 100 * norm.share, 100 * squared.share);
+  report_blends("inner trouser legs", "norm", norm, "squared", squared);
   EXPECT_GT(norm.field_mean_min, 0.1);               // the field does blend the legs there
   EXPECT_LT(norm.mean_min, 0.7 * squared.mean_min);  // the norm pulls them apart, the square much less
   EXPECT_LT(norm.mean_min, 0.4 * norm.field_mean_min);
@@ -570,11 +582,7 @@ TEST(ModelTrain, SkirtHemBlendsTheLegsWhereTheReprojectionIsGated) {
   Runtime& rt = test::runtime();
   const Capture cap = test::synth_capture(test_body(), synth::OutfitKind::kLongSkirt, 6, 3000, false).train;
   auto blend = [&](bool gated) {
-    ModelConfig cfg = tiny_config("skirt", 30);
-    cfg.coarse.epochs = 30;
-    cfg.fine.lbs_width = 128;
-    cfg.fine.lbs_warmup_steps = 300;  // the field fitted first, as in the presets
-    cfg.field.res_xy = 32, cfg.field.res_z = 13;
+    ModelConfig cfg = weight_learning_config(30);
     cfg.field.body_near = 0.f;  // the weights learned from the field, not the body's near the thighs
     cfg.adaptive = AdaptiveMode::kOff;
     EXPECT_FLOAT_EQ(cfg.loss.reproj_offset, 0.04f);  // the preset's
@@ -583,12 +591,7 @@ TEST(ModelTrain, SkirtHemBlendsTheLegsWhereTheReprojectionIsGated) {
     return hem_blend(rt, r.avatar, -0.12f, 0.04f, gated ? "gated" : "everywhere");
   };
   const LegBlend gated = blend(true), everywhere = blend(false);
-  RecordProperty("gated_mean_min", std::to_string(gated.mean_min));
-  RecordProperty("everywhere_mean_min", std::to_string(everywhere.mean_min));
-  std::printf(
-      "long skirt's hem, the smaller leg's weight: %.3f gated, %.3f everywhere, %.3f in the field "
-      "(both legs >= 0.15 at %.1f %% / %.1f %% of points)\n",
-      gated.mean_min, everywhere.mean_min, gated.field_mean_min, 100 * gated.share, 100 * everywhere.share);
+  report_blends("long skirt's hem", "gated", gated, "everywhere", everywhere);
   EXPECT_GT(gated.field_mean_min, 0.1);  // the field blends the legs under the skirt
   EXPECT_GT(gated.mean_min, 0.5 * gated.field_mean_min);
   EXPECT_GT(gated.mean_min, 1.5 * everywhere.mean_min);
