@@ -436,68 +436,66 @@ TEST(ModelTrain, PopAndAblationsRun) {
   }
 }
 
-// How an avatar's canonical base points in a band between the legs (|x| <= 0.12 m, y in [y_lo, y_hi])
-// move with both legs, by their left- and right-leg weights (hip + knee): the share of points where
-// both are >= 0.15, and the mean of the smaller of the two, for the learned weights and for the
-// field's at the same points. Fails the calling test when the band holds too few points to mean anything.
+// How those of an avatar's canonical base points that `pick(i, x, Q)` selects ([3][Q] points) move with
+// both legs, by their left- and right-leg weights (the first `leg_joints` of hip, knee, ankle summed): the
+// share of points where both are >= 0.15, and the mean of the smaller of the two, for the learned weights
+// and for the field's at the same points. Fails the calling test when it selects too few points to mean
+// anything.
 struct LegBlend {
   double share = 0, mean_min = 0, field_mean_min = 0;
 };
-LegBlend leg_blend(Runtime& rt, const Avatar& av, float y_lo, float y_hi, const std::string& what) {
+template <class Pick>
+LegBlend leg_blend_where(Runtime& rt, const Avatar& av, int leg_joints, Pick pick, const std::string& what) {
   Animator an(rt, av, test_body(), 1);
   const auto w = an.skinning_weights();
   const auto x = an.base_points();
   const auto& wf = av.w_field;  // empty for POP (body weights)
   const int Q = an.num_points();
-  auto smaller_leg = [Q](const std::vector<float>& v, int i) {
-    return std::min(v[1 * Q + i] + v[4 * Q + i], v[2 * Q + i] + v[5 * Q + i]);
+  auto smaller_leg = [Q, leg_joints](const std::vector<float>& v, int i) {
+    float left = 0, right = 0;  // SMPL order: hips 1 / 2, knees 4 / 5, ankles 7 / 8
+    for (int k = 0; k < leg_joints; ++k) left += v[(1 + 3 * k) * Q + i], right += v[(2 + 3 * k) * Q + i];
+    return std::min(left, right);
   };
   LegBlend r;
-  int band = 0;
+  int n = 0;
   for (int i = 0; i < Q; ++i) {
-    const float px = x[i], py = x[Q + i];
-    if (std::abs(px) > 0.12f || py > y_hi || py < y_lo) continue;
-    ++band;
+    if (!pick(i, x, Q)) continue;
+    ++n;
     const float m = smaller_leg(w, i);
     r.share += m >= 0.15f;
     r.mean_min += m;
     if (!wf.empty()) r.field_mean_min += smaller_leg(wf, i);
   }
-  EXPECT_GT(band, 10) << what;
-  if (band) r.share /= band, r.mean_min /= band, r.field_mean_min /= band;
-  return r;
-}
-
-// The same measure over a skirt's hem: base points below the crotch (y < y_hi) standing more than `off` (m)
-// from their canonical body point (the template's at the query), whichever their x; each leg's weight is
-// its hip, knee and ankle summed.
-LegBlend hem_blend(Runtime& rt, const Avatar& av, float y_hi, float off, const std::string& what) {
-  Animator an(rt, av, test_body(), 1);
-  const auto w = an.skinning_weights();
-  const auto x = an.base_points();
-  const auto& wf = av.w_field;
-  const int Q = an.num_points();
-  const body::BodyModel& bm = test_body();
-  LegBlend r;
-  int n = 0;
-  for (int i = 0; i < Q; ++i) {
-    float b[3] = {0, 0, 0};
-    for (int k = 0; k < 3; ++k)
-      for (int c = 0; c < 3; ++c)
-        b[c] += av.query_bary[3 * i + k] * bm.vertices[3 * bm.faces[3 * av.query_face[i] + k] + c];
-    const float d = std::hypot(x[i] - b[0], x[Q + i] - b[1], x[2 * Q + i] - b[2]);
-    if (x[Q + i] > y_hi || d < off) continue;
-    ++n;
-    const float m = std::min(w[1 * Q + i] + w[4 * Q + i] + w[7 * Q + i], w[2 * Q + i] + w[5 * Q + i] + w[8 * Q + i]);
-    r.share += m >= 0.15f;
-    r.mean_min += m;
-    if (!wf.empty())
-      r.field_mean_min +=
-          std::min(wf[1 * Q + i] + wf[4 * Q + i] + wf[7 * Q + i], wf[2 * Q + i] + wf[5 * Q + i] + wf[8 * Q + i]);
-  }
   EXPECT_GT(n, 10) << what;
   if (n) r.share /= n, r.mean_min /= n, r.field_mean_min /= n;
   return r;
+}
+
+// The band between the legs: |x| <= 0.12 m, y in [y_lo, y_hi]; hip + knee.
+LegBlend leg_blend(Runtime& rt, const Avatar& av, float y_lo, float y_hi, const std::string& what) {
+  return leg_blend_where(
+      rt, av, 2,
+      [&](int i, const std::vector<float>& x, int Q) {
+        return std::abs(x[i]) <= 0.12f && x[Q + i] <= y_hi && x[Q + i] >= y_lo;
+      },
+      what);
+}
+
+// A skirt's hem: base points below the crotch (y < y_hi) standing at least `off` (m) from their canonical
+// body point b-hat (the Subject's at the avatar's queries, what loss.reproj_offset measures), whichever
+// their x; hip + knee + ankle.
+LegBlend hem_blend(Runtime& rt, const Avatar& av, const Capture& cap, float y_hi, float off, const std::string& what) {
+  const Subject subject(rt, cap.body, cap.betas, av.config);
+  const std::vector<float>& b = subject.fine().bhat;  // [3][Q]
+  EXPECT_EQ(b.size(), 3 * av.query_face.size()) << what;
+  return leg_blend_where(
+      rt, av, 3,
+      [&](int i, const std::vector<float>& x, int Q) {
+        if (b.size() != 3u * Q) return false;
+        const double d = std::hypot(x[i] - b[i], x[Q + i] - b[Q + i], x[2 * Q + i] - b[2 * Q + i]);
+        return x[Q + i] < y_hi && d >= off;
+      },
+      what);
 }
 
 // The reason SkiRT exists (paper §4.1): on a skirt, points between the legs should blend both legs'
@@ -588,7 +586,7 @@ TEST(ModelTrain, SkirtHemBlendsTheLegsWhereTheReprojectionIsGated) {
     EXPECT_FLOAT_EQ(cfg.loss.reproj_offset, 0.04f);  // the preset's
     if (!gated) cfg.loss.reproj_offset = 0.f;
     const TrainResult r = train(rt, cfg, cap, kSpec, {});
-    return hem_blend(rt, r.avatar, -0.12f, 0.04f, gated ? "gated" : "everywhere");
+    return hem_blend(rt, r.avatar, cap, -0.12f, 0.04f, gated ? "gated" : "everywhere");
   };
   const LegBlend gated = blend(true), everywhere = blend(false);
   report_blends("long skirt's hem", "gated", gated, "everywhere", everywhere);
