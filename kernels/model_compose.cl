@@ -164,11 +164,13 @@ __kernel void skirt_model_to_network(const uint Q, const uint frames, const uint
 
 // w[f*gpad + i] (i < Q) = lambda(f, i) (1 without has_lambda) where the base point lies within
 // sqrt(max_d2) of its canonical body point, else 0: L_reproj's weights only where the clothing is close
-// to the body (loss.reproj_offset), the adaptive lambda kept there.
+// to the body (loss.reproj_offset), the adaptive lambda kept there. With has_gated, only queries with
+// gated[i] != 0 are gated (loss.reproj_offset_legs: the legs'); the others keep lambda.
 __kernel void skirt_model_offset_gate(const uint Q, const uint frames, __global const float* base, const uint base_fs,
                                       const uint base_cs, __global const float* bhat, const uint bhat_fs,
                                       const uint bhat_cs, const float max_d2, __global const float* lambda,
-                                      const int has_lambda, const uint gpad, __global float* w) {
+                                      const int has_lambda, __global const float* gated, const int has_gated,
+                                      const uint gpad, __global float* w) {
   const uint i = get_global_id(0), f = get_global_id(1);
   if (i >= Q || f >= frames) return;
   float d2 = 0.0f;
@@ -177,7 +179,8 @@ __kernel void skirt_model_offset_gate(const uint Q, const uint frames, __global 
     d2 += d * d;
   }
   const float l = has_lambda ? lambda[f * gpad + i] : 1.0f;
-  w[f * gpad + i] = d2 <= max_d2 ? l : 0.0f;
+  const int exempt = has_gated && gated[i] == 0.0f;
+  w[f * gpad + i] = (exempt || d2 <= max_d2) ? l : 0.0f;
 }
 
 // grads[off + i] += scale * params[off + i] for i < n: the gradient of scale/2 * sum z^2 (latent L2).

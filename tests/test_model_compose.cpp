@@ -170,34 +170,38 @@ TEST(Compose, LayoutBridgesRoundTrip) {
 }
 
 // L_reproj's offset gate (loss.reproj_offset): lambda kept where the base point is within the distance of
-// its body point, 0 beyond it, padding untouched; a shared base against per-frame body points.
+// its body point, 0 beyond it, padding untouched; a shared base against per-frame body points; with the
+// per-query mask (loss.reproj_offset_legs) the exempt queries keep lambda wherever their base point is.
 TEST(Compose, OffsetGateMatchesCpu) {
   Runtime& rt = test::runtime();
   const unsigned Q = 90, frames = 3, gpad = 128;
   const float max_offset = 0.05f;
   const auto base = test::random_floats(3 * Q, 41);
   auto dir = test::random_floats(3 * Q * frames, 42), lambda = test::random_floats(frames * gpad, 43);
-  std::vector<float> bhat(3 * Q * frames);
-  int near = 0;
+  std::vector<float> bhat(3 * Q * frames), gated(Q);
+  for (unsigned i = 0; i < Q; ++i) gated[i] = i % 4 ? 1.f : 0.f;  // every fourth query exempt
+  int near = 0, exempt_far = 0;
   for (unsigned f = 0; f < frames; ++f)
     for (unsigned i = 0; i < Q; ++i) {
       // Offsets of 2 or 8 cm (never at the threshold) along a random direction.
       const float len = (i + f) % 3 ? 0.02f : 0.08f;
       near += len < max_offset;
+      exempt_far += len > max_offset && gated[i] == 0.f;
       double n = 0;
       for (unsigned c = 0; c < 3; ++c) n += double(dir[(f * 3 + c) * Q + i]) * dir[(f * 3 + c) * Q + i];
       for (unsigned c = 0; c < 3; ++c)
         bhat[(f * 3 + c) * Q + i] = base[c * Q + i] - float(len * dir[(f * 3 + c) * Q + i] / std::sqrt(n + 1e-12));
     }
   Buffer db = Buffer::from(rt, base), dh = Buffer::from(rt, bhat), dl = Buffer::from(rt, lambda),
-         w(rt, frames * gpad * 4);
-  for (const bool with_lambda : {false, true}) {
+         dg = Buffer::from(rt, gated), w(rt, frames * gpad * 4);
+  for (const int mode : {0, 1, 2, 3}) {
+    const bool with_lambda = mode & 1, with_gated = mode & 2;
     w.fill(rt, -1.f);
     offset_gate(rt, Q, frames, {db.mem(), 0, Q}, {dh.mem(), 3 * Q, Q}, max_offset, with_lambda ? dl.mem() : nullptr,
-                gpad, w.mem());
+                with_gated ? dg.mem() : nullptr, gpad, w.mem());
     const auto got = w.to_vector(rt);
     const auto want = offset_gate_cpu(Q, frames, base.data(), 0, Q, bhat.data(), 3 * Q, Q, max_offset,
-                                      with_lambda ? lambda.data() : nullptr, gpad);
+                                      with_lambda ? lambda.data() : nullptr, with_gated ? gated.data() : nullptr, gpad);
     int ones = 0;
     for (unsigned f = 0; f < frames; ++f)
       for (unsigned i = 0; i < gpad; ++i) {
@@ -208,7 +212,8 @@ TEST(Compose, OffsetGateMatchesCpu) {
         ASSERT_EQ(got[f * gpad + i], want[f * gpad + i]) << "f " << f << " i " << i;
         ones += got[f * gpad + i] != 0.f;
       }
-    if (!with_lambda) EXPECT_EQ(ones, near);
+    // the exempt queries far from the body keep their weight
+    if (!with_lambda) EXPECT_EQ(ones, near + (with_gated ? exempt_far : 0));
   }
 }
 

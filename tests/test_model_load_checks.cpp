@@ -148,7 +148,8 @@ TEST(ConfigKeys, LearningRateAnnealIsAHalfCosineToLrFinal) {
 }
 
 // The optional integer switches (int_key(..., optional)): absent from an older stored config they keep the
-// reference's behaviour (1); they are range-checked like any integer key.
+// behaviour files had before the key (the reference's 1 for these two, the all-query gate's 0 for
+// loss.reproj_offset_legs); they are range-checked like any integer key.
 TEST(ConfigKeys, OptionalIntegerSwitchesDefaultToTheReferenceAndAreRangeChecked) {
   const ModelConfig c =
       make_config("quick", "skirt", {{"field", {{"body_near_legs", 0}}}, {"fine", {{"lbs_code_grad", 0}}}}, "o.json");
@@ -161,6 +162,16 @@ TEST(ConfigKeys, OptionalIntegerSwitchesDefaultToTheReferenceAndAreRangeChecked)
   const ModelConfig old = config_from_json(j, "old.avatar", ErrorCode::kFormat);
   EXPECT_EQ(old.field.body_near_legs, 1);
   EXPECT_EQ(old.fine.lbs_code_grad, 1);
+  // loss.reproj_offset_legs: absent before the key, the gate applied to every query (0)
+  nlohmann::json g = to_json(make_config("quick", "skirt", {{"loss", {{"reproj_offset_legs", 1}}}}, "o.json"));
+  ASSERT_EQ(g["loss"].value("reproj_offset_legs", -1), 1);
+  g["loss"].erase("reproj_offset_legs");
+  EXPECT_EQ(config_from_json(g, "old.avatar", ErrorCode::kFormat).loss.reproj_offset_legs, 0);
+  expect_error(
+      [] {
+        make_config("quick", "skirt", {{"loss", {{"reproj_offset_legs", 2}}}}, "o.json");
+      },
+      ErrorCode::kInvalidArgument, {"o.json", "loss.reproj_offset_legs"});
   expect_error(
       [] {
         make_config("quick", "skirt", {{"fine", {{"lbs_code_grad", 2}}}}, "o.json");

@@ -40,16 +40,17 @@ void to_geometry(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided s
 }
 
 void offset_gate(Runtime& rt, unsigned Q, unsigned frames, Strided base, Strided bhat, float max_offset,
-                 const cl_mem lambda, unsigned gpad, cl_mem w) {
+                 const cl_mem lambda, const cl_mem gated, unsigned gpad, cl_mem w) {
   cl_kernel k = rt.kernel("model_compose", "skirt_model_offset_gate");
+  // absent inputs get w as a placeholder argument (never read)
   set_args(k, Q, frames, base.mem, base.fs, base.cs, bhat.mem, bhat.fs, bhat.cs, max_offset * max_offset,
-           lambda ? lambda : w, cl_int{lambda != nullptr}, gpad, w);
+           lambda ? lambda : w, cl_int{lambda != nullptr}, gated ? gated : w, cl_int{gated != nullptr}, gpad, w);
   launch2d(rt, k, Q, frames, 64, 1);
 }
 
 std::vector<float> offset_gate_cpu(unsigned Q, unsigned frames, const float* base, unsigned base_fs, unsigned base_cs,
                                    const float* bhat, unsigned bhat_fs, unsigned bhat_cs, float max_offset,
-                                   const float* lambda, unsigned gpad) {
+                                   const float* lambda, const float* gated, unsigned gpad) {
   std::vector<float> w(static_cast<size_t>(frames) * gpad, 0.f);
   for (unsigned f = 0; f < frames; ++f)
     for (unsigned i = 0; i < Q; ++i) {
@@ -58,7 +59,8 @@ std::vector<float> offset_gate_cpu(unsigned Q, unsigned frames, const float* bas
         const double d = double(base[f * base_fs + c * base_cs + i]) - bhat[f * bhat_fs + c * bhat_cs + i];
         d2 += d * d;
       }
-      w[f * gpad + i] = d2 <= double(max_offset) * max_offset ? (lambda ? lambda[f * gpad + i] : 1.f) : 0.f;
+      const bool exempt = gated && gated[i] == 0.f;
+      w[f * gpad + i] = exempt || d2 <= double(max_offset) * max_offset ? (lambda ? lambda[f * gpad + i] : 1.f) : 0.f;
     }
   return w;
 }

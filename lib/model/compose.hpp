@@ -56,12 +56,14 @@ void to_network(Runtime& rt, unsigned Q, unsigned frames, unsigned C, Strided sr
 
 // L_reproj's per-point weights [frames][gpad]: lambda(f, i) (null: 1) where |base_i - bhat_i| <= max_offset
 // (metres), 0 elsewhere (loss.reproj_offset: the term only where the clothing is close to the body).
+// gated [Q] (null: all): only queries with gated[i] != 0 are gated, the others keep lambda
+// (loss.reproj_offset_legs).
 void offset_gate(Runtime& rt, unsigned Q, unsigned frames, Strided base, Strided bhat, float max_offset,
-                 const cl_mem lambda, unsigned gpad, cl_mem w);
-// Its CPU reference (host arrays in the device layouts; lambda may be null).
+                 const cl_mem lambda, const cl_mem gated, unsigned gpad, cl_mem w);
+// Its CPU reference (host arrays in the device layouts; lambda and gated may be null).
 std::vector<float> offset_gate_cpu(unsigned Q, unsigned frames, const float* base, unsigned base_fs, unsigned base_cs,
                                    const float* bhat, unsigned bhat_fs, unsigned bhat_cs, float max_offset,
-                                   const float* lambda, unsigned gpad);
+                                   const float* lambda, const float* gated, unsigned gpad);
 
 // CPU reference of compose_forward for tests (host arrays in the same layouts as the device args).
 struct ComposeHost {

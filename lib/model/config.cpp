@@ -118,6 +118,7 @@ const std::vector<NumKey<L>> kLossKeys = {
     // Absent from avatars written before the key: the squared norm.
     float_key<L>("reproj_power", &L::reproj_power, 0.5, 2.0, true),
     float_key<L>("reproj_offset", &L::reproj_offset, 0.0, 1.0, true),  // absent before the key: 0 (off)
+    int_key<L>("reproj_offset_legs", &L::reproj_offset_legs, 0, 1, true),  // absent before the key: 0 (all)
     int_key<L>("normal_start_epoch", &L::normal_start_epoch, 0, kMaxEpochs),
     int_key<L>("adaptive_start_epoch", &L::adaptive_start_epoch, 0, kMaxEpochs),
 };

@@ -71,6 +71,9 @@ struct LossConfig {
   // L_reproj only at points whose base point lies within this distance (metres) of its canonical body
   // point, i.e. where the coarse shape says the clothing is close to the body; 0: everywhere (the paper).
   float reproj_offset = 0.f;
+  // 1: reproj_offset gates only the queries whose body weights are dominated by a leg joint (a skirt's
+  // hem); elsewhere (a loose jacket's torso and arms) L_reproj applies at any offset. 0: all queries.
+  int reproj_offset_legs = 0;
   int normal_start_epoch = 100;   // the normal term is scaled by 1e-6 before this epoch
   int adaptive_start_epoch = 10;  // point-adaptive weights are used for epochs > this
 };
