@@ -86,6 +86,14 @@ __kernel void skirt_nn_copy_rows(__global const float* src, uint s_off, uint s_l
   dst[o] = accumulate ? dst[o] + v : v;
 }
 
+// x[r][j] *= s[j]: every row scaled by a per-point factor (the LBS network's logit freedom).
+__kernel void skirt_nn_scale_cols(__global float* x, uint x_off, uint x_ld, __global const float* s, uint s_off,
+                                  uint n, uint rows) {
+  uint j = get_global_id(0), r = get_global_id(1);
+  if (j >= n || r >= rows) return;
+  x[x_off + r * x_ld + j] *= s[s_off + j];
+}
+
 // NeRF positional encoding of D input rows with L frequencies 2^k * scale (scale = 1 or pi):
 // out rows [x (D), sin(f0 x) (D), cos(f0 x) (D), sin(f1 x), cos(f1 x), ...], D * (1 + 2L) rows.
 __kernel void skirt_nn_pe_forward(__global const float* x, uint x_off, uint x_ld, __global float* y, uint y_off,

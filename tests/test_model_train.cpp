@@ -646,6 +646,60 @@ TEST(ModelTrain, LbsPriorStartsTheWeightsAtTheField) {
   EXPECT_GT(worst_gap(0.f), 0.5);
 }
 
+// fine.lbs_pin: the LBS network's logits scaled by each point's freedom (lbs_freedom), so where
+// field.body_near gives a point the body's own weights (a tight waistband) training leaves them there,
+// while the hem, free, learns its own. A long skirt trained with the pin and without: at the pinned points
+// the Animator's weights stay at the prior (the body's, up to the prior's 1e-4 floor) with the pin and
+// move without it; the free points move in both. Animating at a subset of the points (the field and the
+// freedom rebuilt there) reproduces the pinned avatar's points.
+TEST(ModelTrain, LbsPinKeepsTheBodysWeightsWhereTheClothingIsTight) {
+  Runtime& rt = test::runtime();
+  const Capture cap = test::synth_capture(test_body(), synth::OutfitKind::kLongSkirt, 4, 3000, false).train;
+  struct Gaps {
+    double pinned_max = 0, free_mean = 0;
+    int pinned = 0, free = 0;
+  };
+  auto gaps = [&](bool pin) {
+    ModelConfig cfg = tiny_config("skirt", 4);
+    cfg.coarse.epochs = 30;               // long enough for the tiny skirt to stand off the legs
+    EXPECT_GT(cfg.field.body_near, 0.f);  // the presets'
+    EXPECT_GT(cfg.fine.lbs_prior, 0.f);
+    cfg.fine.lbs_pin = pin;
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    EXPECT_TRUE(r.finished);
+    EXPECT_EQ(r.avatar.config.fine.lbs_pin, int(pin));  // stored with the avatar
+    if (pin) expect_subset_matches(rt, r.avatar, pose_of(5, test_body().num_joints), "lbs pin");
+    const Subject subject(rt, cap.body, cap.betas, r.avatar.config);
+    Buffer m;
+    lbs_freedom(rt, r.avatar.config, subject.fine(), Buffer::from(rt, r.avatar.coarse_points), m);
+    const std::vector<float> freedom = m.to_vector(rt), w = Animator(rt, r.avatar, test_body(), 1).skinning_weights();
+    const size_t Q = freedom.size(), J = w.size() / Q;
+    EXPECT_EQ(w.size(), r.avatar.w_field.size());
+    Gaps g;
+    const float floor = r.avatar.config.fine.lbs_prior;
+    for (size_t i = 0; i < Q; ++i) {
+      double sum = 0, gap = 0;  // the prior's weights are softmax(log max(w_field, floor))
+      for (size_t j = 0; j < J; ++j) sum += std::max(r.avatar.w_field[j * Q + i], floor);
+      for (size_t j = 0; j < J; ++j)  // half the L1 distance to them
+        gap += 0.5 * std::abs(w[j * Q + i] - std::max(r.avatar.w_field[j * Q + i], floor) / sum);
+      if (freedom[i] == 0.f) g.pinned_max = std::max(g.pinned_max, gap), ++g.pinned;
+      if (freedom[i] > 0.5f) g.free_mean += gap, ++g.free;
+    }
+    if (g.free) g.free_mean /= g.free;
+    return g;
+  };
+  const Gaps pinned = gaps(true), loose = gaps(false);
+  std::printf(
+      "pinned points (%d): largest gap to the prior %.5f with the pin, %.4f without; free points (%d): "
+      "mean gap %.4f with the pin, %.4f without\n",
+      pinned.pinned, pinned.pinned_max, loose.pinned_max, pinned.free, pinned.free_mean, loose.free_mean);
+  ASSERT_GT(pinned.pinned, 100);       // the waist and upper body lie on the body
+  ASSERT_GT(pinned.free, 10);          // the hem stands off it (freedom > 0.5)
+  EXPECT_LT(pinned.pinned_max, 1e-4);  // float rounding of the prior's softmax
+  EXPECT_GT(loose.pinned_max, 1e-3);
+  EXPECT_GT(pinned.free_mean, 5e-4);  // the free points' weights are still learned
+}
+
 // fine.lbs_warmup_steps: before the fine stage the LBS network is fitted to the field's weights (bound to
 // one frame: every frame's inputs are the same). With the fine stage's rates at 0 the Animator's weights
 // are the warm-up's: near the field with it, far without.

@@ -187,14 +187,16 @@ TEST(NnNets, SmallDecoderWithBatchNormSoftplusFitsA3dFunction) {
 
 // The LBS network against a double reference, forward and finite-difference gradients; with `prior`, a
 // fixed row of log-weights added to the logits (its gradient is not taken: it is a constant). `dims`: 2
-// for the query UV (the released code), 3 for a 3-D body point (fine.lbs_body_point, the paper).
-void check_lbs_net(bool prior, size_t dims = 2) {
+// for the query UV (the released code), 3 for a 3-D body point (fine.lbs_body_point, the paper). With
+// `pin` the logits are first scaled by a per-point freedom (0: the prior's weights exactly, 1: free).
+void check_lbs_net(bool prior, size_t dims = 2, bool pin = false) {
   Runtime& rt = runtime();
   LbsNetConfig cfg;
   cfg.code_channels = 8;
   cfg.width = 32;
   cfg.joints = 5;
   cfg.prior = prior;
+  cfg.pin = pin;
   cfg.uv_dims = dims;
   const size_t n = 80;
   ParameterStore store(7);
@@ -210,6 +212,14 @@ void check_lbs_net(bool prior, size_t dims = 2) {
     upload(rt, net.prior(), logw);
   } else {
     EXPECT_THROW(net.prior(), Error);
+  }
+  std::vector<float> m(n, 1.f);
+  if (pin) {
+    m = random_floats(n, 48, 0.f, 1.f);
+    for (size_t j = 0; j < n; j += 4) m[j] = j % 8 ? 1.f : 0.f;  // pinned and free points among the ramp
+    upload(rt, net.freedom(), m);
+  } else {
+    EXPECT_THROW(net.freedom(), Error);
   }
   net.forward(rt);
   Ref ref{store, n};
@@ -234,7 +244,7 @@ void check_lbs_net(bool prior, size_t dims = 2) {
     Vec h2 = lrelu(ref.linear(p, "lbs.fc1", h1, w, w));
     Vec h3 = lrelu(ref.linear(p, "lbs.fc2", Ref::cat(h2, x), w + in_pad, w));
     Vec lg = ref.linear(p, "lbs.fc3", h3, w, cfg.joints), y(lg.size());
-    for (size_t i = 0; i < lg.size(); ++i) lg[i] += logw[i];
+    for (size_t i = 0; i < lg.size(); ++i) lg[i] = m[i % n] * lg[i] + logw[i];
     for (size_t j = 0; j < n; ++j) {
       double mx = -1e300, s = 0;
       for (size_t r = 0; r < cfg.joints; ++r) mx = std::max(mx, lg[r * n + j]);
@@ -249,9 +259,11 @@ void check_lbs_net(bool prior, size_t dims = 2) {
   std::vector<float> got = download(rt, net.weights());
   for (size_t i = 0; i < got.size(); ++i) ASSERT_NEAR(got[i], want[i], 1e-5) << i;
   for (size_t j = 0; j < n; ++j) {
-    double s = 0;
-    for (size_t r = 0; r < cfg.joints; ++r) s += got[r * n + j];
+    double s = 0, sp = 0;
+    for (size_t r = 0; r < cfg.joints; ++r) s += got[r * n + j], sp += std::exp(double(logw[r * n + j]));
     ASSERT_NEAR(s, 1.0, 1e-5);
+    if (m[j] == 0.f)  // a pinned point has the prior's weights, whatever the network says
+      for (size_t r = 0; r < cfg.joints; ++r) ASSERT_NEAR(got[r * n + j], std::exp(logw[r * n + j]) / sp, 1e-6);
   }
   // Init N(0, 0.02) with zero bias.
   std::vector<float> p = store.get(rt);
@@ -274,6 +286,13 @@ void check_lbs_net(bool prior, size_t dims = 2) {
 TEST(NnNets, LbsNetMatchesReference) { check_lbs_net(false); }
 TEST(NnNets, LbsNetWithPriorMatchesReference) { check_lbs_net(true); }
 TEST(NnNets, LbsNetOnA3dPointMatchesReference) { check_lbs_net(true, 3); }
+TEST(NnNets, LbsNetPinnedToItsPriorMatchesReference) { check_lbs_net(true, 2, true); }
+TEST(NnNets, LbsNetRefusesAPinWithoutPrior) {
+  ParameterStore store(7);
+  LbsNetConfig cfg;
+  cfg.pin = true;
+  EXPECT_THROW(LbsNet(store, cfg, "lbs"), Error);
+}
 
 TEST(NnNets, UNetShapesAndGradientsReachEveryParameter) {
   Runtime& rt = runtime();

@@ -237,7 +237,10 @@ void Animator::bind_queries(bool own) {
     query_field(rt_, field_->field, cfg, q, bufs_->base, bufs_->w_field);
   }
   const Buffer* w_field = need_field ? &bufs_->w_field : nullptr;
-  net_->bind(rt_, q, batch_, /*cache_geometry=*/true, w_field);  // z_fine features and LBS weights, once
+  Buffer freedom;  // fine.lbs_pin's: a function of the base points, the body and the config
+  if (net_->needs_lbs_freedom()) lbs_freedom(rt_, cfg, q, bufs_->base, freedom);
+  net_->bind(rt_, q, batch_, /*cache_geometry=*/true, w_field,  // z_fine features and LBS weights, once
+             freedom ? &freedom : nullptr);
   if (bufs_->normals) net_->set_query_normals(rt_, bufs_->normals);
   StageInputs in = fine_stage_inputs(cfg, q, batch_, bufs_->base, w_field);
   in.w_target = nullptr;  // no L_LBS: an Animator never trains

@@ -103,6 +103,7 @@ const std::vector<NumKey<F>> kFineKeys = {
     // Absent from avatars written before the key: no prior.
     float_key<F>("lbs_prior", &F::lbs_prior, 0.0, 1.0, true),
     int_key<F>("lbs_code_grad", &F::lbs_code_grad, 0, 1, true),  // absent before the key: 1 (the reference)
+    int_key<F>("lbs_pin", &F::lbs_pin, 0, 1, true),                // absent before the key: 0 (off)
     int_key<F>("lbs_body_point", &F::lbs_body_point, 0, 1, true),  // absent before the key: 0 (UV)
     int_key<F>("coarse_normal", &F::coarse_normal, 0, 3, true),    // absent before the key: 0 (template)
 };

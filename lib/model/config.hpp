@@ -48,6 +48,11 @@ struct FineConfig {
   // log(max(w_field, lbs_prior))), instead of the weights themselves (a departure from the reference,
   // which starts from uniform weights); 0: the reference's network.
   float lbs_prior = 0.f;
+  // 1 (with lbs_prior and field.body_near): the network's logits are scaled by the point's freedom
+  // (lbs_freedom: 0 where field.body_near gives the body's own weights, 1 beyond twice its distance),
+  // so tight clothing keeps the body's weights exactly and only loose clothing's are learned. 0: the
+  // prior alone (the network may move every point's weights).
+  int lbs_pin = 0;
   // 1: the LBS network's losses (L_LBS, L_reproj) also train the geometry codes z_fine it reads, as in
   // the reference, where they share the feature map with the shape decoder; 0: only the LBS network.
   int lbs_code_grad = 1;
@@ -139,6 +144,8 @@ struct ModelConfig {
   bool animation_needs_field() const {
     return lbs_weights == LbsWeights::kField || (predicts_weights() && fine.lbs_prior > 0);
   }
+  // Whether the LBS network is pinned to its prior by the points' freedom (fine.lbs_pin).
+  bool pins_lbs() const { return predicts_weights() && fine.lbs_prior > 0 && fine.lbs_pin; }
   bool adaptive_on(const std::string& term) const;
 };
 

@@ -138,6 +138,8 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
     query_field(rt, fld, cfg, qf, base, w_field);
     out.w_field = w_field.to_vector(rt);
   }
+  Buffer freedom;  // fine.lbs_pin's, at the fitted outfit's base points
+  if (cfg.pins_lbs()) lbs_freedom(rt, cfg, qf, base, freedom);
 
   FineNet fn(cfg, J);
   fn.allocate(rt);
@@ -146,7 +148,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
   const size_t off = fn.code_offset(), n = fn.code_size();
   fn.store().set(rt, with_code(a.params, off, random_code(n, o.seed * 2 + 2)));
   fn.store().set_state(rt, a.state);
-  fn.bind(rt, qf, 1, /*cache_geometry=*/false, need_field ? &w_field : nullptr);
+  fn.bind(rt, qf, 1, /*cache_geometry=*/false, need_field ? &w_field : nullptr, freedom ? &freedom : nullptr);
   if (normals) fn.set_query_normals(rt, normals);
   fn.set_codes_only(true);  // frozen networks: the UNet's backward would only feed rate-0 weights
   Stage stage(rt, cfg, subject, std::make_unique<FineStageNetwork>(rt, fn),

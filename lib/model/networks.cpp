@@ -129,6 +129,7 @@ FineNet::FineNet(const ModelConfig& cfg, int joints)
     lc.pe_freqs = cfg.fine.lbs_pe_freqs;
     lc.uv_dims = static_cast<size_t>(cfg.fine.lbs_input_dims());
     lc.prior = cfg.fine.lbs_prior > 0.f;
+    lc.pin = lc.prior && cfg.fine.lbs_pin;
     lbs_ = std::make_unique<nn::LbsNet>(store_, lc, "lbs_net");
   }
   z_count_ = gf_ * G_ * G_;
@@ -138,7 +139,8 @@ FineNet::FineNet(const ModelConfig& cfg, int joints)
 
 nn::MapView FineNet::z_map(cl_mem base) const { return {base, z_off_, 1, gf_, G_, G_, gf_ * G_ * G_}; }
 
-void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry, const Buffer* w_prior) {
+void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry, const Buffer* w_prior,
+                   const Buffer* freedom) {
   frames_ = frames;
   Q_ = q.Q;
   cache_ = cache_geometry;
@@ -163,7 +165,7 @@ void FineNet::bind(Runtime& rt, const QueryData& q, int frames, bool cache_geome
     const Buffer& src = cfg_.fine.lbs_body_point ? q.d_bhat : q.d_uv;  // [dims][Q], the same for every frame
     to_network(rt, Qu, frames, nn::u32(cfg_.fine.lbs_input_dims()), {src.mem(), 0, Qu}, nn::u32(lbs_->uv().ld), 0,
                lbs_->uv().mem);
-    if (w_prior) set_lbs_prior(rt, *w_prior);
+    if (w_prior) set_lbs_prior(rt, *w_prior, freedom);
   }
   require(!cache_ || !needs_lbs_prior() || w_prior, ErrorCode::kInvalidArgument,
           "FineNet::bind: this LBS network needs its prior weights");
@@ -189,7 +191,7 @@ void FineNet::set_query_normals(Runtime& rt, const Buffer& normals) {
              in.mem);
 }
 
-void FineNet::set_lbs_prior(Runtime& rt, const Buffer& w_prior) {
+void FineNet::set_lbs_prior(Runtime& rt, const Buffer& w_prior, const Buffer* freedom) {
   if (!needs_lbs_prior()) return;
   const unsigned J = nn::u32(lbs_->prior().c), Qu = static_cast<unsigned>(Q_);
   require(w_prior.bytes() >= size_t(J) * Qu * sizeof(float), ErrorCode::kInvalidSize,
@@ -197,6 +199,11 @@ void FineNet::set_lbs_prior(Runtime& rt, const Buffer& w_prior) {
   // The floor keeps a joint the prior rules out reachable.
   to_network(rt, Qu, nn::u32(frames_), J, {w_prior.mem(), 0, Qu}, nn::u32(lbs_->prior().ld), 0, lbs_->prior().mem,
              cfg_.fine.lbs_prior);
+  if (!needs_lbs_freedom()) return;
+  require(freedom && freedom->bytes() >= size_t(Qu) * sizeof(float), ErrorCode::kInvalidArgument,
+          "FineNet::set_lbs_prior: fine.lbs_pin needs the points' freedom [queries]");
+  const nn::PointView m = lbs_->freedom();
+  to_network(rt, Qu, nn::u32(frames_), 1, {freedom->mem(), 0, Qu}, nn::u32(m.ld), nn::u32(m.off / m.ld), m.mem);
 }
 
 void FineNet::sample_geometry(Runtime& rt) {

@@ -67,7 +67,9 @@ class FineNet {
   void allocate(Runtime& rt) { store_.allocate(rt); }
   // Binds the query set for `frames` frames per pass. cache_geometry: sample z_fine (and run the LBS
   // network) once here, for inference, instead of in every forward.
-  void bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry = false, const Buffer* w_prior = nullptr);
+  // w_prior, freedom: as set_lbs_prior's (an inference bind must get them here).
+  void bind(Runtime& rt, const QueryData& q, int frames, bool cache_geometry = false, const Buffer* w_prior = nullptr,
+            const Buffer* freedom = nullptr);
   nn::MapView unet_input() const { return unet_->input(); }
   // Replaces the decoder's normal input ([3][Q], the template normals bind() writes) by other unit
   // normals for every bound frame: the coarse shape's (fine.coarse_normal). Call after each bind().
@@ -88,8 +90,10 @@ class FineNet {
   // Whether the LBS network adds a prior to its logits (fine.lbs_prior > 0), and the prior's weights
   // [J][Q] at the bound queries (the field at the base points), repeated for every frame. Call after
   // bind() and again when the weights change (another outfit); an inference bind must get it in bind().
+  // With fine.lbs_pin (needs_lbs_freedom) also the points' freedom [Q] (lbs_freedom), else ignored.
   bool needs_lbs_prior() const { return lbs_ && cfg_.fine.lbs_prior > 0.f; }
-  void set_lbs_prior(Runtime& rt, const Buffer& w_prior);
+  bool needs_lbs_freedom() const { return lbs_ && cfg_.pins_lbs(); }
+  void set_lbs_prior(Runtime& rt, const Buffer& w_prior, const Buffer* freedom = nullptr);
   nn::ParameterStore& store() { return store_; }
   const nn::ParameterStore& store() const { return store_; }
   size_t code_offset() const { return z_off_; }

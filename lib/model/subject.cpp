@@ -142,17 +142,9 @@ std::vector<float> leg_clarity(int Q, const float* base, const unsigned char* on
   return keep;
 }
 
-void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
-                 const Buffer& base, Buffer& w) {
-  const int J = fld.num_joints();
-  if (w.bytes() != static_cast<size_t>(J) * q.Q * sizeof(float))
-    w = Buffer(rt, static_cast<size_t>(J) * q.Q * sizeof(float));
-  fld.query(rt, base.mem(), q.Q, q.Q, w.mem());
-  if (cfg.field.body_near <= 0.f || !cfg.needs_coarse()) return;
-  // Once per outfit and query set, so on the host: one read of the base points and the weights.
-  std::vector<float> hb(3 * static_cast<size_t>(q.Q)), hw(static_cast<size_t>(J) * q.Q);
-  base.read(rt, hb.data(), hb.size() * sizeof(float));
-  w.read(rt, hw.data(), hw.size() * sizeof(float));
+namespace {
+// body_near_blend's keep under field.body_near_legs at host base points [3][Q] (empty: 1 everywhere).
+std::vector<float> body_near_keep(const ModelConfig& cfg, const QueryData& q, const std::vector<float>& hb) {
   std::vector<float> keep;
   if (cfg.field.body_near_legs == 0) {  // the legs keep the field's weights
     keep.assign(static_cast<size_t>(q.Q), 1.f);
@@ -160,9 +152,43 @@ void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg
   } else if (cfg.field.body_near_legs == 2) {  // only where the point is clearly one leg's
     keep = leg_clarity(q.Q, hb.data(), q.on_leg.data(), q.leg_vertices);
   }
+  return keep;
+}
+
+bool uses_body_near(const ModelConfig& cfg) { return cfg.field.body_near > 0.f && cfg.needs_coarse(); }
+}  // namespace
+
+void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
+                 const Buffer& base, Buffer& w) {
+  const int J = fld.num_joints();
+  if (w.bytes() != static_cast<size_t>(J) * q.Q * sizeof(float))
+    w = Buffer(rt, static_cast<size_t>(J) * q.Q * sizeof(float));
+  fld.query(rt, base.mem(), q.Q, q.Q, w.mem());
+  if (!uses_body_near(cfg)) return;
+  // Once per outfit and query set, so on the host: one read of the base points and the weights.
+  std::vector<float> hb(3 * static_cast<size_t>(q.Q)), hw(static_cast<size_t>(J) * q.Q);
+  base.read(rt, hb.data(), hb.size() * sizeof(float));
+  w.read(rt, hw.data(), hw.size() * sizeof(float));
+  const std::vector<float> keep = body_near_keep(cfg, q, hb);
   body_near_blend(cfg.field.body_near, J, q.Q, hb.data(), q.bhat.data(), q.w_body.data(), hw.data(),
                   keep.empty() ? nullptr : keep.data());
   w.write(rt, hw.data(), hw.size() * sizeof(float));
+}
+
+void lbs_freedom(Runtime& rt, const ModelConfig& cfg, const QueryData& q, const Buffer& base, Buffer& m) {
+  std::vector<float> hm(static_cast<size_t>(q.Q), 1.f);
+  if (uses_body_near(cfg)) {
+    std::vector<float> hb(3 * static_cast<size_t>(q.Q));
+    base.read(rt, hb.data(), hb.size() * sizeof(float));
+    const std::vector<float> keep = body_near_keep(cfg, q, hb);
+    for (int i = 0; i < q.Q; ++i) {
+      double o2 = 0;
+      for (int c = 0; c < 3; ++c) o2 += std::pow(double(hb[c * q.Q + i]) - q.bhat[c * q.Q + i], 2);
+      hm[i] = static_cast<float>(1.0 - near_gate(std::sqrt(o2), cfg.field.body_near) * (keep.empty() ? 1.0 : keep[i]));
+    }
+  }
+  if (m.bytes() != hm.size() * sizeof(float)) m = Buffer(rt, hm.size() * sizeof(float));
+  m.write(rt, hm.data(), hm.size() * sizeof(float));
 }
 
 bool has_pose_blend_shapes(const body::BodyModel& body) { return body.num_pose_basis > 0 && !body.posedirs.empty(); }

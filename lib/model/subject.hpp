@@ -61,6 +61,11 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
 // near its body point (body_near_blend). Every user of the field at base points goes through here.
 void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
                  const Buffer& base, Buffer& w);
+// The LBS network's freedom at base points ([3][Q] on device) into m ([Q], allocated here): 1 - the share
+// of the body's weights query_field gives each point (body_near_blend's g times its keep), so with
+// fine.lbs_pin the weights are the body's where the field's are, the network's beyond. 1 everywhere
+// without field.body_near.
+void lbs_freedom(Runtime& rt, const ModelConfig& cfg, const QueryData& q, const Buffer& base, Buffer& m);
 // The ramp of every blend by the distance of a base point from its body point: 1 within `near`, 0
 // beyond 2 near, linear between (body_near_blend's weights, CoarseNet::canonical_shape's normals).
 inline double near_gate(double distance, double near) { return std::clamp(2.0 - distance / near, 0.0, 1.0); }

@@ -426,14 +426,19 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   Buffer w_field;
   const int field_phase = phase_of("field");
   if (field_phase >= 0) loop.report_phase("field", field_phase, 0);
+  // fine.lbs_pin: each outfit's freedom of the LBS network at its base points
+  const bool pin = cfg.pins_lbs();
+  std::vector<Buffer> freedom(static_cast<size_t>(n_out));
   if (need_field) {
     const field::LbsField fld = build_field(rt, cap.body, cfg);
     for (int k = n_out - 1; k >= 0; --k) {  // ends with outfit 0's weights in w_field
       if (!outfits[k].coarse_points.empty()) base.write(rt, outfits[k].coarse_points.data(), base.bytes());
       query_field(rt, fld, cfg, qf, base, w_field);
       outfits[k].w_field = w_field.to_vector(rt);
+      if (pin) lbs_freedom(rt, cfg, qf, base, freedom[k]);
     }
   }
+  const Buffer* freedom0 = pin ? &freedom[0] : nullptr;
 
   // Fine stage: shared UNet, decoder and LBS network, one z_fine per outfit.
   FineNet fn(cfg, J);
@@ -441,14 +446,14 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
   // The warm-up's inputs and target are the same in every frame, so it runs bound to one frame (the
   // same mean-squared gradient as on B copies, at 1/B the cost); then the fine stage's bind.
   const bool warm_up = cfg.predicts_weights() && need_field && cfg.fine.lbs_warmup_steps > 0;
-  fn.bind(rt, qf, warm_up ? 1 : B, /*cache_geometry=*/false, need_field ? &w_field : nullptr);
+  fn.bind(rt, qf, warm_up ? 1 : B, /*cache_geometry=*/false, need_field ? &w_field : nullptr, freedom0);
   layout.fine_off = fn.code_offset(), layout.fine_n = fn.code_size();
   CodeBank bank(rt, fn.store(), fn.code_offset(), fn.code_size(),
                 initial_codes(rt, fn.store(), fn.code_offset(), fn.code_size(), n_out, cfg.seed + 1));
   if (warm_up) {  // on outfit 0's code
     const double rmse = fn.warmup_lbs(rt, w_field, cfg.fine.lbs_warmup_steps, kLbsWarmupLr);
     result.history["lbs_warmup_rmse"] = rmse;
-    fn.bind(rt, qf, B, /*cache_geometry=*/false, &w_field);
+    fn.bind(rt, qf, B, /*cache_geometry=*/false, &w_field, freedom0);
   }
   Buffer normals;  // the decoder's normal input under fine.coarse_normal (the active outfit's)
   if (cfg.coarse_normal_input()) {
@@ -476,7 +481,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
       if (need_field) {
         copy_device(rt, outfit_field[k].mem(), 0, w_field.mem(), 0, w_field.bytes());
         stage.refresh_lbs_target(rt);
-        fn.set_lbs_prior(rt, w_field);
+        fn.set_lbs_prior(rt, w_field, pin ? &freedom[k] : nullptr);
       }
     };
   }

@@ -12,6 +12,7 @@ LbsNet::LbsNet(ParameterStore& store, const LbsNetConfig& cfg, const std::string
       act_(Activation::leaky_relu(cfg.slope)) {
   require(cfg.width % 16 == 0 && cfg.joints > 0 && cfg.uv_dims > 0, ErrorCode::kInvalidArgument,
           "LbsNetConfig: width must be a multiple of 16 and joints, uv_dims > 0");
+  require(!cfg.pin || cfg.prior, ErrorCode::kInvalidArgument, "LbsNetConfig: pin needs a prior to pin to");
   const size_t w = cfg.width, in = pe_rows_ + cfg.code_channels;
   const LinearInit init = LinearInit::gaussian(cfg.init_sigma);
   l1_ = std::make_unique<Linear>(store, name + ".fc0", in_pad_, w, init,
@@ -35,6 +36,7 @@ void LbsNet::resize(Runtime& rt, size_t n) {
   h3_ = PointTensor(rt, w, n);
   w_ = PointTensor(rt, cfg_.joints, n);
   if (cfg_.prior) prior_ = PointTensor(rt, cfg_.joints, n);
+  if (cfg_.pin) freedom_ = PointTensor(rt, 1, n);
   dcat_ = PointTensor(rt, w + in_pad_, n);
   da_ = PointTensor(rt, w, n);
   db_ = PointTensor(rt, w, n);
@@ -44,6 +46,11 @@ void LbsNet::resize(Runtime& rt, size_t n) {
 PointView LbsNet::prior() const {
   require(cfg_.prior && prior_.buf, ErrorCode::kInvalidArgument, "LbsNet::prior: no prior (cfg.prior, resize first)");
   return prior_.view();
+}
+
+PointView LbsNet::freedom() const {
+  require(cfg_.pin && freedom_.buf, ErrorCode::kInvalidArgument, "LbsNet::freedom: no pin (cfg.pin, resize first)");
+  return freedom_.view();
 }
 
 void LbsNet::forward(Runtime& rt) {
@@ -58,6 +65,7 @@ void LbsNet::forward(Runtime& rt) {
   l3_->forward(rt, cat_.view(), y3_.view());
   act_forward(rt, act_, y3_.view(), h3_.view());
   l4_->forward(rt, h3_.view(), dlogit_.view());  // logits, reused as scratch in backward
+  if (cfg_.pin) scale_cols(rt, dlogit_.view(), freedom_.view());
   if (cfg_.prior) copy_rows(rt, prior_.view(), dlogit_.view(), /*accumulate=*/true);
   softmax_forward(rt, dlogit_.view(), w_.view());
 }
@@ -68,6 +76,7 @@ void LbsNet::backward(Runtime& rt, const PointView& d_weights, bool input_grad) 
   const size_t w = cfg_.width;
   const PointView a = da_.view(), b = db_.view(), dcat = dcat_.view(), dlog = dlogit_.view();
   softmax_backward(rt, w_.view(), d_weights, dlog);
+  if (cfg_.pin) scale_cols(rt, dlog, freedom_.view());
   l4_->backward(rt, h3_.view(), dlog, &a);
   act_backward(rt, act_, y3_.view(), a, a);
   l3_->backward(rt, cat_.view(), a, &dcat);

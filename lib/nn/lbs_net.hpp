@@ -4,6 +4,8 @@
 // last, softmax over joints; init N(0, 0.02) with zero bias. With `prior` on, a fixed per-point row of
 // log-weights [J][ld] (filled by the caller, e.g. log of the pre-diffused field) is added to the logits
 // before the softmax, so the network predicts a correction of those weights rather than the weights.
+// With `pin` as well, the network's logits are scaled per point by a freedom row m in [0, 1] before
+// the prior is added: m = 0 pins a point to the prior's weights, m = 1 leaves the network free.
 // Layout: one buffer [W + in_pad][ld]: rows [0, W) receive h2, rows [W, W + in_pad) are the input
 // (PE rows then code rows, then zero padding up to a multiple of 16), so the skip concat is free.
 #pragma once
@@ -24,6 +26,7 @@ struct LbsNetConfig {
   float slope = 0.01f;
   float init_sigma = 0.02f;
   bool prior = false;
+  bool pin = false;  // needs prior
 };
 
 class LbsNet {
@@ -35,6 +38,8 @@ class LbsNet {
   PointView code() const { return cat_.rows(cfg_.width + pe_rows_, cfg_.code_channels); }
   // The prior log-weights [J][ld] added to the logits (only with cfg.prior); constant in backward.
   PointView prior() const;
+  // The per-point freedom [1][ld] multiplying the network's logits (only with cfg.pin); constant.
+  PointView freedom() const;
   void forward(Runtime& rt);
   PointView weights() const { return w_.view(); }  // [J][ld], softmax over rows
   // d_weights [J][ld] -> parameter grads (accumulated) and, with input_grad, the gradient at code()
@@ -53,7 +58,7 @@ class LbsNet {
   Activation act_;
   std::unique_ptr<Linear> l1_, l2_, l3_, l4_;
   size_t n_ = 0;
-  PointTensor uv_, cat_, y1_, h1_, y2_, y3_, h3_, w_, prior_;
+  PointTensor uv_, cat_, y1_, h1_, y2_, y3_, h3_, w_, prior_, freedom_;
   PointTensor dcat_, da_, db_, dlogit_;
 };
 

@@ -87,6 +87,14 @@ void copy_rows(Runtime& rt, const PointView& src, const PointView& dst, bool acc
   launch2d(rt, k, src.n, src.c, kL0, kL1);
 }
 
+void scale_cols(Runtime& rt, const PointView& x, const PointView& s) {
+  require(s.c >= 1 && s.n == x.n, ErrorCode::kInvalidSize, "scale_cols: the factors must be one row per point");
+  if (!x.n || !x.c) return;
+  cl_kernel k = rt.kernel(kProg, "skirt_nn_scale_cols");
+  set_args(k, x.mem, u32(x.off), u32(x.ld), s.mem, u32(s.off), u32(x.n), u32(x.c));
+  launch2d(rt, k, x.n, x.c, kL0, kL1);
+}
+
 size_t pe_channels(size_t d, size_t nfreq) { return d * (1 + 2 * nfreq); }
 
 void pe_forward(Runtime& rt, const PointView& x, const PointView& y, size_t nfreq, bool with_pi) {

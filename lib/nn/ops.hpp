@@ -50,6 +50,9 @@ void act_backward(Runtime& rt, const Activation& a, const PointView& x, const Po
 // dst (+)= src, same shape: concatenation is writing blocks into row ranges of one tensor.
 void copy_rows(Runtime& rt, const PointView& src, const PointView& dst, bool accumulate = false);
 
+// x[r][j] *= s[0][j]: every row of x scaled by a one-row per-point factor s (s.n == x.n).
+void scale_cols(Runtime& rt, const PointView& x, const PointView& s);
+
 // NeRF positional encoding: rows [x, sin(f0 x), cos(f0 x), ...], f_k = 2^k (times pi when with_pi);
 // y has x.c * (1 + 2 * nfreq) rows.
 size_t pe_channels(size_t d, size_t nfreq);
