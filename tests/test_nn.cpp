@@ -122,6 +122,27 @@ TEST(NnOps, BiasAddRowSumCopyRows) {
   }
 }
 
+// scale_cols: every row of a block scaled by a one-row per-point factor (the LBS pin's freedom), against
+// host products; rows outside the block and padding columns untouched.
+TEST(NnOps, ScaleColsMultipliesEveryRowByThePointsFactor) {
+  Runtime& rt = runtime();
+  const size_t c = 6, n = 333;
+  const std::vector<float> xv = random_floats(c * n, 31), sv = random_floats(n, 32, 0.f, 1.f);
+  PointTensor x = make_points(rt, c, n, xv, 5.f), s = make_points(rt, 1, n, sv, -2.f);
+  scale_cols(rt, x.rows(1, 4), s.view());
+  const std::vector<float> got = x.download(rt);
+  for (size_t r = 0; r < c; ++r)
+    for (size_t j = 0; j < n; ++j) {
+      const float want = r >= 1 && r < 5 ? xv[r * n + j] * sv[j] : xv[r * n + j];
+      ASSERT_EQ(got[r * n + j], want) << r << " " << j;
+    }
+  const std::vector<float> all = x.buf.to_vector(rt);  // padding keeps make_points' fill
+  for (size_t r = 0; r < c; ++r)
+    for (size_t j = n; j < x.ld; ++j) ASSERT_EQ(all[r * x.ld + j], 5.f) << r << " " << j;
+  PointTensor wrong(rt, 1, n + 1);
+  EXPECT_THROW(scale_cols(rt, x.view(), wrong.view()), Error);
+}
+
 // The two-pass reductions (bias gradient, narrow weight gradient) over several chunks with a ragged
 // last one, against double sums; padding columns hold junk that must not enter the sums.
 TEST(NnOps, TwoPassReductionsOverManyChunks) {
