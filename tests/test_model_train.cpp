@@ -570,12 +570,12 @@ TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
 }
 
 // Issue 15's default for skirts (both presets): L_reproj only where the coarse point lies within
-// loss.reproj_offset (4 cm) of its body point. Everywhere, the term pins each hem point to the leg its query
-// lies on (the body's weights there), so in unseen strides the hem tore along the legs; gated, the hem
-// blends both legs as the field does. SkiRT on a synthetic long skirt, gated (the preset) and not, over the
-// base points below the crotch standing more than 4 cm off the body. The coarse stage runs long enough
-// for the tiny skirt to stand off the legs; the point-adaptive weights are off because at this size they
-// already drop L_reproj at most hem points (sparse ones), which would hide the gate.
+// loss.reproj_offset (4 cm) of its body point, on the leg queries (loss.reproj_offset_legs). Everywhere, the term pins
+// each hem point to the leg its query lies on (the body's weights there), so in unseen strides the hem tore along the
+// legs; gated, the hem blends both legs as the field does. SkiRT on a synthetic long skirt, gated (the preset) and not,
+// over the base points below the crotch standing more than 4 cm off the body. The coarse stage runs long enough for the
+// tiny skirt to stand off the legs; the point-adaptive weights are off because at this size they already drop L_reproj
+// at most hem points (sparse ones), which would hide the gate.
 TEST(ModelTrain, SkirtHemBlendsTheLegsWhereTheReprojectionIsGated) {
   Runtime& rt = test::runtime();
   const Capture cap = test::synth_capture(test_body(), synth::OutfitKind::kLongSkirt, 6, 3000, false).train;
@@ -584,6 +584,8 @@ TEST(ModelTrain, SkirtHemBlendsTheLegsWhereTheReprojectionIsGated) {
     cfg.field.body_near = 0.f;  // the weights learned from the field, not the body's near the thighs
     cfg.adaptive = AdaptiveMode::kOff;
     EXPECT_FLOAT_EQ(cfg.loss.reproj_offset, 0.04f);  // the preset's
+    EXPECT_EQ(cfg.loss.reproj_offset_legs, 1);       // on the leg queries, where the hem's are
+    EXPECT_EQ(make_config("paper", "skirt").loss.reproj_offset_legs, 1);
     if (!gated) cfg.loss.reproj_offset = 0.f;
     const TrainResult r = train(rt, cfg, cap, kSpec, {});
     return hem_blend(rt, r.avatar, cap, -0.12f, 0.04f, gated ? "gated" : "everywhere");
@@ -664,6 +666,7 @@ TEST(ModelTrain, LbsPinKeepsTheBodysWeightsWhereTheClothingIsTight) {
     cfg.coarse.epochs = 30;               // long enough for the tiny skirt to stand off the legs
     EXPECT_GT(cfg.field.body_near, 0.f);  // the presets'
     EXPECT_GT(cfg.fine.lbs_prior, 0.f);
+    EXPECT_EQ(cfg.fine.lbs_pin, 1);  // the presets' since session 18
     cfg.fine.lbs_pin = pin;
     const TrainResult r = train(rt, cfg, cap, kSpec, {});
     EXPECT_TRUE(r.finished);
@@ -693,8 +696,9 @@ TEST(ModelTrain, LbsPinKeepsTheBodysWeightsWhereTheClothingIsTight) {
       "pinned points (%d): largest gap to the prior %.5f with the pin, %.4f without; free points (%d): "
       "mean gap %.4f with the pin, %.4f without\n",
       pinned.pinned, pinned.pinned_max, loose.pinned_max, pinned.free, pinned.free_mean, loose.free_mean);
-  ASSERT_GT(pinned.pinned, 100);       // the waist and upper body lie on the body
-  ASSERT_GT(pinned.free, 10);          // the hem stands off it (freedom > 0.5)
+  ASSERT_GT(pinned.pinned, 100);  // the waist and upper body lie on the body
+  ASSERT_GT(pinned.free, 10);     // the hem stands off it (freedom > 0.5)
+  EXPECT_EQ(make_config("paper", "skirt").fine.lbs_pin, 1);
   EXPECT_LT(pinned.pinned_max, 1e-4);  // float rounding of the prior's softmax
   EXPECT_GT(loose.pinned_max, 1e-3);
   EXPECT_GT(pinned.free_mean, 5e-4);  // the free points' weights are still learned

@@ -270,6 +270,11 @@ json preset_json(const std::string& preset) {
   c.field.body_near = 0.04f;
   c.field.body_near_legs = 2;
   c.fine.lbs_prior = 1e-4f;
+  // ... and kept there (fine.lbs_pin): the network's logits scaled by the point's freedom, 0 where the
+  // blend gives the body's weights, so only the looser clothing's weights are learned. Session 18, quick
+  // preset, seeds 1 / 2, SkiRT's CD / NML gaps to POP: long dress -13.1 / +4.5 % -> -22.8 / +4.3 %,
+  // T-shirt + trousers -0.0 / +4.1 % -> -1.0 / +3.0 %; long skirt and jacket within noise (README).
+  c.fine.lbs_pin = 1;
   // The fine decoder's normal input: the coarse shape's normal where the coarse point stands more than
   // 4 cm off the body (a skirt's hem), the template's within 2 cm (coarse_normal 3). Issue 15, session
   // 15, quick preset, seeds 1 / 2: NML better on all four outfits; see the README's method notes.
@@ -279,6 +284,10 @@ json preset_json(const std::string& preset) {
   // strides the hem tore along the legs; freed, it blends them as the field does. Issue 15, session 17,
   // quick preset: long dress lower legs, both legs blended at 9.7 % of points (5.0 %), m2s 17.3 (20.3).
   c.loss.reproj_offset = 0.04f;
+  // ... on the legs' queries only (reproj_offset_legs): a loose jacket's torso and sleeves keep L_reproj,
+  // which holds their weights to the body's. Session 18, quick preset, jacket + trousers, seeds 1 / 2: NML
+  // against POP's +3.9 / +3.2 % -> -0.6 / +2.6 %; a skirt's hem lies on leg queries, gated as before.
+  c.loss.reproj_offset_legs = 1;
   // Each stage's rates fall along a half cosine over its second half to a tenth (a departure: the
   // reference keeps them constant). Session 17, quick preset, seeds 1 / 2: SkiRT's CD lower on both
   // outfits measured, POP's NML too; see the README's method notes.
