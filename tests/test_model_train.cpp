@@ -741,6 +741,7 @@ TEST(ModelTrain, LbsNetworkOnTheBodyPoint) {
   auto weights = [&](int body_point) {
     ModelConfig cfg = tiny_config("skirt", 2);
     cfg.fine.lbs_body_point = body_point;
+    cfg.fine.lbs_pin = 0;  // the capture is tight: pinned, every point's weights would be the prior's
     const Avatar back = train_round_trip(rt, cfg, cap, "body_point" + std::to_string(body_point));
     EXPECT_EQ(back.config.fine.lbs_body_point, body_point);
     return Animator(rt, back, test_body(), 1).skinning_weights();
