@@ -673,8 +673,14 @@ TEST(ModelTrain, LbsPinKeepsTheBodysWeightsWhereTheClothingIsTight) {
     EXPECT_EQ(r.avatar.config.fine.lbs_pin, int(pin));  // stored with the avatar
     if (pin) expect_subset_matches(rt, r.avatar, pose_of(5, test_body().num_joints), "lbs pin");
     const Subject subject(rt, cap.body, cap.betas, r.avatar.config);
-    Buffer m;
-    lbs_freedom(rt, r.avatar.config, subject.fine(), Buffer::from(rt, r.avatar.coarse_points), m);
+    const Buffer base = Buffer::from(rt, r.avatar.coarse_points);
+    Buffer m, m_field, w_field;
+    lbs_freedom(rt, r.avatar.config, subject.fine(), base, m);
+    // query_field's freedom, from the same share as its weights, is lbs_freedom's
+    query_field(rt, build_field(rt, cap.body, r.avatar.config), r.avatar.config, subject.fine(), base, w_field,
+                &m_field);
+    EXPECT_EQ(m_field.to_vector(rt), m.to_vector(rt));
+    EXPECT_EQ(w_field.to_vector(rt), r.avatar.w_field);  // the trainer's weights, rebuilt
     const std::vector<float> freedom = m.to_vector(rt), w = Animator(rt, r.avatar, test_body(), 1).skinning_weights();
     const size_t Q = freedom.size(), J = w.size() / Q;
     EXPECT_EQ(w.size(), r.avatar.w_field.size());

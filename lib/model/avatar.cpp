@@ -227,18 +227,18 @@ void Animator::bind_queries(bool own) {
   }
   bufs_->normals = normals ? Buffer::from(rt_, shape.normals) : Buffer();
   // The field at the base points, where the weights are the field's or the LBS network's prior.
-  const bool need_field = cfg.animation_needs_field();
+  const bool need_field = cfg.animation_needs_field(), pin = net_->needs_lbs_freedom();
   bufs_->w_field = Buffer();
+  Buffer freedom;  // fine.lbs_pin's: a function of the base points, the body and the config
   if (need_field && own) {
     require(!av.w_field.empty(), ErrorCode::kFormat, "the avatar lacks its field weights: the file is damaged");
     bufs_->w_field = Buffer::from(rt_, av.w_field);
+    if (pin) lbs_freedom(rt_, cfg, q, bufs_->base, freedom);
   } else if (need_field) {  // the field is a function of the body and config: rebuilt once, queried here
     if (!field_) field_ = std::make_unique<AnimatorField>(AnimatorField{build_field(rt_, subject_->body(), cfg)});
-    query_field(rt_, field_->field, cfg, q, bufs_->base, bufs_->w_field);
+    query_field(rt_, field_->field, cfg, q, bufs_->base, bufs_->w_field, pin ? &freedom : nullptr);
   }
   const Buffer* w_field = need_field ? &bufs_->w_field : nullptr;
-  Buffer freedom;  // fine.lbs_pin's: a function of the base points, the body and the config
-  if (net_->needs_lbs_freedom()) lbs_freedom(rt_, cfg, q, bufs_->base, freedom);
   net_->bind(rt_, q, batch_, /*cache_geometry=*/true, w_field,  // z_fine features and LBS weights, once
              freedom ? &freedom : nullptr);
   if (bufs_->normals) net_->set_query_normals(rt_, bufs_->normals);

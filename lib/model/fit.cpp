@@ -132,14 +132,12 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
   }
   Buffer base = out.coarse_points.empty() ? Buffer::from(rt, qf.bhat) : Buffer::from(rt, out.coarse_points);
   const bool need_field = cfg.needs_field();
-  Buffer w_field;
+  Buffer w_field, freedom;  // freedom: fine.lbs_pin's, at the fitted outfit's base points
   if (need_field) {
     const field::LbsField fld = build_field(rt, body, cfg);
-    query_field(rt, fld, cfg, qf, base, w_field);
+    query_field(rt, fld, cfg, qf, base, w_field, cfg.pins_lbs() ? &freedom : nullptr);
     out.w_field = w_field.to_vector(rt);
   }
-  Buffer freedom;  // fine.lbs_pin's, at the fitted outfit's base points
-  if (cfg.pins_lbs()) lbs_freedom(rt, cfg, qf, base, freedom);
 
   FineNet fn(cfg, J);
   fn.allocate(rt);

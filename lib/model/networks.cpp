@@ -129,7 +129,7 @@ FineNet::FineNet(const ModelConfig& cfg, int joints)
     lc.pe_freqs = cfg.fine.lbs_pe_freqs;
     lc.uv_dims = static_cast<size_t>(cfg.fine.lbs_input_dims());
     lc.prior = cfg.fine.lbs_prior > 0.f;
-    lc.pin = lc.prior && cfg.fine.lbs_pin;
+    lc.pin = cfg.pins_lbs();
     lbs_ = std::make_unique<nn::LbsNet>(store_, lc, "lbs_net");
   }
   z_count_ = gf_ * G_ * G_;

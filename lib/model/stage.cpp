@@ -204,14 +204,9 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
     if (L.reproj_offset > 0.f) {  // only where the coarse shape lies close to the body
       const ComposeArgs a = compose_args();
       ensure_bytes(rt, reproj_gate_, static_cast<size_t>(frames_) * pred_.pad * sizeof(float));
-      if (L.reproj_offset_legs && !reproj_gated_) {  // once: the leg queries, which alone are gated
-        require(queries_.on_leg.size() == static_cast<size_t>(a.Q), ErrorCode::kInternal,
-                "Stage: the queries have no leg labels for loss.reproj_offset_legs");
-        std::vector<float> on_leg(queries_.on_leg.begin(), queries_.on_leg.end());
-        reproj_gated_ = Buffer::from(rt, on_leg);
-      }
+      // loss.reproj_offset_legs: only the leg queries are gated
       offset_gate(rt, a.Q, a.frames, a.base, a.bhat, L.reproj_offset, w_reproj ? w_reproj->mem() : nullptr,
-                  L.reproj_offset_legs ? reproj_gated_.mem() : nullptr, a.gpad, reproj_gate_.mem());
+                  L.reproj_offset_legs ? queries_.d_on_leg.mem() : nullptr, a.gpad, reproj_gate_.mem());
       w_reproj = &reproj_gate_;
     }
     // p = 2 is the released code's squared norm (the same kernel path as loss_mean_square's)

@@ -100,8 +100,7 @@ class Stage {
   // Nearest neighbours (index, squared distance): of each scan point among the predictions, and back.
   Buffer scan_nn_idx_, scan_nn_d2_, pred_nn_idx_, pred_nn_d2_;
   Buffer radius_, lambda_, adapt_frame_stats_;
-  Buffer reproj_gate_;   // L_reproj's weights with loss.reproj_offset: lambda where the base is close to the body
-  Buffer reproj_gated_;  // [Q] 1 at the leg queries (loss.reproj_offset_legs: the only ones gated)
+  Buffer reproj_gate_;  // L_reproj's weights with loss.reproj_offset: lambda where the base is close to the body
   std::unique_ptr<geometry::LossWorkspace> loss_ws_;
 };
 

@@ -25,6 +25,20 @@ std::vector<float> channel_first(const std::vector<float>& v, int Q, int C) {
   return out;
 }
 
+// w = g w_body + (1 - g) w per query ([J][Q] weights, g [Q]).
+void blend_towards(int J, int Q, const float* g, const float* w_body, float* w) {
+  for (int i = 0; i < Q; ++i) {
+    if (g[i] == 0.f) continue;
+    for (int j = 0; j < J; ++j) {
+      float& v = w[static_cast<size_t>(j) * Q + i];
+      v = static_cast<float>(double(g[i]) * w_body[static_cast<size_t>(j) * Q + i] + (1.0 - g[i]) * v);
+    }
+  }
+}
+
+// QueryData::on_leg as floats, the mask kernels read.
+std::vector<float> leg_mask(const std::vector<unsigned char>& on_leg) { return {on_leg.begin(), on_leg.end()}; }
+
 }  // namespace
 
 void copy_device(Runtime& rt, cl_mem src, size_t src_off, cl_mem dst, size_t dst_off, size_t bytes) {
@@ -46,7 +60,7 @@ Subject::Subject(Runtime& rt, const body::BodyModel& body, const std::vector<flo
     fine_.leg_vertices[0] = coarse_.leg_vertices[0], fine_.leg_vertices[1] = coarse_.leg_vertices[1];
     fine_.d_tpos = Buffer::from(rt, fine_.tpos), fine_.d_tnrm = Buffer::from(rt, fine_.tnrm);
     fine_.d_bhat = Buffer::from(rt, fine_.bhat), fine_.d_w_body = Buffer::from(rt, fine_.w_body);
-    fine_.d_uv = Buffer::from(rt, fine_.uv);
+    fine_.d_uv = Buffer::from(rt, fine_.uv), fine_.d_on_leg = Buffer::from(rt, leg_mask(fine_.on_leg));
   } else {
     build_queries(rt, cfg.fine.query_res, fine_);
   }
@@ -89,6 +103,7 @@ void Subject::build_query_data(Runtime& rt, const body::QuerySet& set, QueryData
   }
   q.d_tpos = Buffer::from(rt, q.tpos), q.d_tnrm = Buffer::from(rt, q.tnrm), q.d_bhat = Buffer::from(rt, q.bhat);
   q.d_w_body = Buffer::from(rt, q.w_body), q.d_uv = Buffer::from(rt, q.uv);
+  q.d_on_leg = Buffer::from(rt, leg_mask(q.on_leg));
 }
 
 field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const ModelConfig& cfg) {
@@ -107,18 +122,19 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
   return field::LbsField::build(rt, body, fc);
 }
 
-void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w,
-                     const float* keep) {
+std::vector<float> body_near_share(float d, int Q, const float* base, const float* bhat, const float* keep) {
+  std::vector<float> g(static_cast<size_t>(Q));
   for (int i = 0; i < Q; ++i) {
     double o2 = 0;
     for (int c = 0; c < 3; ++c) o2 += std::pow(double(base[c * Q + i]) - bhat[c * Q + i], 2);
-    const double g = near_gate(std::sqrt(o2), d) * (keep ? keep[i] : 1.0);
-    if (g == 0) continue;
-    for (int j = 0; j < J; ++j) {
-      float& v = w[static_cast<size_t>(j) * Q + i];
-      v = static_cast<float>(g * w_body[static_cast<size_t>(j) * Q + i] + (1 - g) * v);
-    }
+    g[i] = static_cast<float>(near_gate(std::sqrt(o2), d) * (keep ? keep[i] : 1.0));
   }
+  return g;
+}
+
+void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w,
+                     const float* keep) {
+  blend_towards(J, Q, body_near_share(d, Q, base, bhat, keep).data(), w_body, w);
 }
 
 std::vector<float> leg_clarity(int Q, const float* base, const unsigned char* on_leg,
@@ -143,52 +159,50 @@ std::vector<float> leg_clarity(int Q, const float* base, const unsigned char* on
 }
 
 namespace {
-// body_near_blend's keep under field.body_near_legs at host base points [3][Q] (empty: 1 everywhere).
-std::vector<float> body_near_keep(const ModelConfig& cfg, const QueryData& q, const std::vector<float>& hb) {
-  std::vector<float> keep;
+bool uses_body_near(const ModelConfig& cfg) { return cfg.field.body_near > 0.f && cfg.needs_coarse(); }
+
+// The share of the body's weights field.body_near gives each base point ([3][Q] on device), under
+// field.body_near_legs' keep: one host read, since it runs once per outfit and query set. Empty without
+// body_near. query_field's blend and lbs_freedom's freedom both come from here, so they cannot disagree.
+std::vector<float> body_share(Runtime& rt, const ModelConfig& cfg, const QueryData& q, const Buffer& base) {
+  if (!uses_body_near(cfg)) return {};
+  std::vector<float> hb(3 * static_cast<size_t>(q.Q)), keep;
+  base.read(rt, hb.data(), hb.size() * sizeof(float));
   if (cfg.field.body_near_legs == 0) {  // the legs keep the field's weights
     keep.assign(static_cast<size_t>(q.Q), 1.f);
     for (int i = 0; i < q.Q; ++i) keep[i] = q.on_leg[i] ? 0.f : 1.f;
   } else if (cfg.field.body_near_legs == 2) {  // only where the point is clearly one leg's
     keep = leg_clarity(q.Q, hb.data(), q.on_leg.data(), q.leg_vertices);
   }
-  return keep;
+  return body_near_share(cfg.field.body_near, q.Q, hb.data(), q.bhat.data(), keep.empty() ? nullptr : keep.data());
 }
 
-bool uses_body_near(const ModelConfig& cfg) { return cfg.field.body_near > 0.f && cfg.needs_coarse(); }
+// m = 1 - share ([Q], 1 everywhere where share is empty) into a device buffer.
+void write_freedom(Runtime& rt, int Q, const std::vector<float>& share, Buffer& m) {
+  std::vector<float> hm(static_cast<size_t>(Q), 1.f);
+  for (size_t i = 0; i < share.size(); ++i) hm[i] = 1.f - share[i];
+  if (m.bytes() != hm.size() * sizeof(float)) m = Buffer(rt, hm.size() * sizeof(float));
+  m.write(rt, hm.data(), hm.size() * sizeof(float));
+}
 }  // namespace
 
 void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
-                 const Buffer& base, Buffer& w) {
+                 const Buffer& base, Buffer& w, Buffer* freedom) {
   const int J = fld.num_joints();
   if (w.bytes() != static_cast<size_t>(J) * q.Q * sizeof(float))
     w = Buffer(rt, static_cast<size_t>(J) * q.Q * sizeof(float));
   fld.query(rt, base.mem(), q.Q, q.Q, w.mem());
-  if (!uses_body_near(cfg)) return;
-  // Once per outfit and query set, so on the host: one read of the base points and the weights.
-  std::vector<float> hb(3 * static_cast<size_t>(q.Q)), hw(static_cast<size_t>(J) * q.Q);
-  base.read(rt, hb.data(), hb.size() * sizeof(float));
+  const std::vector<float> share = body_share(rt, cfg, q, base);
+  if (freedom) write_freedom(rt, q.Q, share, *freedom);
+  if (share.empty()) return;
+  std::vector<float> hw(static_cast<size_t>(J) * q.Q);
   w.read(rt, hw.data(), hw.size() * sizeof(float));
-  const std::vector<float> keep = body_near_keep(cfg, q, hb);
-  body_near_blend(cfg.field.body_near, J, q.Q, hb.data(), q.bhat.data(), q.w_body.data(), hw.data(),
-                  keep.empty() ? nullptr : keep.data());
+  blend_towards(J, q.Q, share.data(), q.w_body.data(), hw.data());
   w.write(rt, hw.data(), hw.size() * sizeof(float));
 }
 
 void lbs_freedom(Runtime& rt, const ModelConfig& cfg, const QueryData& q, const Buffer& base, Buffer& m) {
-  std::vector<float> hm(static_cast<size_t>(q.Q), 1.f);
-  if (uses_body_near(cfg)) {
-    std::vector<float> hb(3 * static_cast<size_t>(q.Q));
-    base.read(rt, hb.data(), hb.size() * sizeof(float));
-    const std::vector<float> keep = body_near_keep(cfg, q, hb);
-    for (int i = 0; i < q.Q; ++i) {
-      double o2 = 0;
-      for (int c = 0; c < 3; ++c) o2 += std::pow(double(hb[c * q.Q + i]) - q.bhat[c * q.Q + i], 2);
-      hm[i] = static_cast<float>(1.0 - near_gate(std::sqrt(o2), cfg.field.body_near) * (keep.empty() ? 1.0 : keep[i]));
-    }
-  }
-  if (m.bytes() != hm.size() * sizeof(float)) m = Buffer(rt, hm.size() * sizeof(float));
-  m.write(rt, hm.data(), hm.size() * sizeof(float));
+  write_freedom(rt, q.Q, body_share(rt, cfg, q, base), m);
 }
 
 bool has_pose_blend_shapes(const body::BodyModel& body) { return body.num_pose_basis > 0 && !body.posedirs.empty(); }

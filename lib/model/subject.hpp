@@ -26,6 +26,7 @@ struct QueryData {
   std::vector<float> tpos, tnrm, bhat, w_body, uv;  // [3][Q], [3][Q], [3][Q], [J][Q], [2][Q]
   Buffer d_tpos, d_tnrm, d_bhat, d_w_body, d_uv;
   std::vector<unsigned char> on_leg;  // [Q]: the body weights' dominant joint is a leg joint (regions.hpp)
+  Buffer d_on_leg;                    // [Q] on_leg as floats 0 / 1 (loss.reproj_offset_legs' mask)
   // The shaped body's vertices whose dominant joint is the left ([0]) or right ([1]) leg's, xyz
   // interleaved: a property of the body, not of the query set (field.body_near_legs 2 reads them).
   std::vector<float> leg_vertices[2];
@@ -59,18 +60,21 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
 // The field's weights at base points ([3][Q] on device) into w ([J][Q], allocated here): with coarse base
 // points and field.body_near > 0, blended towards the body's weights at the queries where the base lies
 // near its body point (body_near_blend). Every user of the field at base points goes through here.
+// With `freedom`, also lbs_freedom's m at the same points, from the same share (fine.lbs_pin).
 void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
-                 const Buffer& base, Buffer& w);
+                 const Buffer& base, Buffer& w, Buffer* freedom = nullptr);
 // The LBS network's freedom at base points ([3][Q] on device) into m ([Q], allocated here): 1 - the share
-// of the body's weights query_field gives each point (body_near_blend's g times its keep), so with
-// fine.lbs_pin the weights are the body's where the field's are, the network's beyond. 1 everywhere
-// without field.body_near.
+// of the body's weights query_field gives each point (body_near_share), so with fine.lbs_pin the weights
+// are the body's where the field's are, the network's beyond. 1 everywhere without field.body_near. For
+// callers that hold the field's weights already (an avatar's own queries); else query_field's freedom.
 void lbs_freedom(Runtime& rt, const ModelConfig& cfg, const QueryData& q, const Buffer& base, Buffer& m);
 // The ramp of every blend by the distance of a base point from its body point: 1 within `near`, 0
 // beyond 2 near, linear between (body_near_blend's weights, CoarseNet::canonical_shape's normals).
 inline double near_gate(double distance, double near) { return std::clamp(2.0 - distance / near, 0.0, 1.0); }
-// The blend on host arrays: w = g w_body + (1 - g) w, g = near_gate(|base - bhat|, d) ([J][Q] weights,
-// [3][Q] points), times keep[i] (null: 1).
+// The share of the body's weights at each query on host arrays: g = near_gate(|base - bhat|, d) times
+// keep[i] (null: 1) ([3][Q] points).
+std::vector<float> body_near_share(float d, int Q, const float* base, const float* bhat, const float* keep = nullptr);
+// The blend on host arrays: w = g w_body + (1 - g) w with g body_near_share's ([J][Q] weights).
 void body_near_blend(float d, int J, int Q, const float* base, const float* bhat, const float* w_body, float* w,
                      const float* keep = nullptr);
 // How clearly each on-leg query's base point ([3][Q]) belongs to one leg: with d_near <= d_far its

@@ -433,9 +433,8 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
     const field::LbsField fld = build_field(rt, cap.body, cfg);
     for (int k = n_out - 1; k >= 0; --k) {  // ends with outfit 0's weights in w_field
       if (!outfits[k].coarse_points.empty()) base.write(rt, outfits[k].coarse_points.data(), base.bytes());
-      query_field(rt, fld, cfg, qf, base, w_field);
+      query_field(rt, fld, cfg, qf, base, w_field, pin ? &freedom[k] : nullptr);
       outfits[k].w_field = w_field.to_vector(rt);
-      if (pin) lbs_freedom(rt, cfg, qf, base, freedom[k]);
     }
   }
   const Buffer* freedom0 = pin ? &freedom[0] : nullptr;
