@@ -598,7 +598,7 @@ TEST(ModelTrain, SkirtHemBlendsTheLegsWhereTheReprojectionIsGated) {
 }
 
 // Issue 15's default for tight clothing (both presets): field.body_near gives the base points that lie
-// near the body the body's own weights (on the legs only where a point is clearly one leg's) and
+// near the body the body's own weights (on the legs too since session 19: body_near_legs 1) and
 // fine.lbs_prior starts the network there, so trouser legs move with their own leg from the start;
 // without body_near the prior is the field, which blends the legs across the gap between them.
 TEST(ModelTrain, TrouserLegsTakeTheBodysWeightsUnderTheDefaults) {
@@ -608,7 +608,7 @@ TEST(ModelTrain, TrouserLegsTakeTheBodysWeightsUnderTheDefaults) {
     ModelConfig cfg = tiny_config("skirt", 3);
     cfg.coarse.epochs = 8;
     EXPECT_GT(cfg.field.body_near, 0.f);  // the preset's
-    EXPECT_EQ(cfg.field.body_near_legs, 2);
+    EXPECT_EQ(cfg.field.body_near_legs, 1);
     EXPECT_GT(cfg.fine.lbs_prior, 0.f);
     if (!body_near) cfg.field.body_near = 0.f;
     const TrainResult r = train(rt, cfg, cap, kSpec, {});

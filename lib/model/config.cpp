@@ -264,11 +264,13 @@ json preset_json(const std::string& preset) {
   // 18.3 / 20.0 -> 19.1 / 21.7, NML 2.11 / 2.05 -> 2.03 / 2.21 (the worst outfit's gap to POP: 36 % -> 7 %).
   c.loss.reproj_power = 1.f;
   // The LBS weights where the coarse shape says the clothing is tight: the body's own (body_near, 4 cm,
-  // fading out by 8 cm), except on the legs where the base point lies between them (body_near_legs 2),
-  // and the network a correction of those (lbs_prior). Issue 15, quick preset, seeds 1 / 2: NML better
-  // on all four outfits; see the README's method notes for the figures.
+  // fading out by 8 cm), and the network a correction of those (lbs_prior). Issue 15, quick preset,
+  // seeds 1 / 2: NML better on all four outfits; see the README's method notes for the figures. On the
+  // legs too (body_near_legs 1; session 14's 2 kept the field where a point lies between the legs): with
+  // the pin below, session 19, three seeds, SkiRT's NML gap to POP fell on all four outfits (T-shirt +
+  // trousers +2.3 -> +1.1 %, jacket +2.1 -> +1.0 %, long dress +3.8 -> +2.8 %; README).
   c.field.body_near = 0.04f;
-  c.field.body_near_legs = 2;
+  c.field.body_near_legs = 1;
   c.fine.lbs_prior = 1e-4f;
   // ... and kept there (fine.lbs_pin): the network's logits scaled by the point's freedom, 0 where the
   // blend gives the body's weights, so only the looser clothing's weights are learned. Session 18, quick
