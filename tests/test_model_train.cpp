@@ -263,6 +263,12 @@ TEST(ModelConfig, PresetsOverridesAndUnknownKeys) {
   EXPECT_EQ(pop.lbs_weights, LbsWeights::kBody);
   const auto o = make_config("quick", "skirt", {{"fine", {{"epochs", 7}}}});
   EXPECT_EQ(o.fine.epochs, 7);
+  // SkiRT's L_rgl is five times the reference's in both presets (method_json), the other methods keep it
+  EXPECT_FLOAT_EQ(q.loss.rgl, 1e4f);
+  EXPECT_FLOAT_EQ(p.loss.rgl, 1e4f);
+  for (const char* m : {"pop", "ablation_a", "ablation_b", "ablation_c"})
+    EXPECT_FLOAT_EQ(make_config("quick", m).loss.rgl, 2e3f) << m;
+  EXPECT_FLOAT_EQ(make_config("quick", "skirt", {{"loss", {{"rgl", 2e3}}}}).loss.rgl, 2e3f);  // overrides win
   try {
     make_config("quick", "skirt", {{"fine", {{"epochz", 7}}}}, "my.json");
     FAIL();

@@ -341,7 +341,14 @@ json preset_json(const std::string& preset) {
 std::vector<std::string> method_names() { return {"skirt", "pop", "ablation_a", "ablation_b", "ablation_c"}; }
 
 json method_json(const std::string& m) {
-  if (m == "skirt") return {{"method", "skirt"}, {"base_points", "coarse"}, {"lbs_weights", "predicted"}};
+  // SkiRT's L_rgl five times the reference's 2e3 (both presets; a departure: the reference uses 2e3 for
+  // both methods). The displacement it regularises starts at the coarse shape, which already carries the
+  // clothing, so what it limits is the pose-dependent part, which in unseen strides extrapolates (a
+  // skirt's hem leaving the scan); POP's starts at the body and must reach the clothing (at 1e4 POP was
+  // worse: long dress CD / NML 13.12 / 1.725 -> 14.97 / 1.753, T-shirt + trousers 2.890 / 1.331 -> 3.073
+  // / 1.349, seed 1). Session 19, quick preset, SkiRT over three seeds: see the README's method notes.
+  if (m == "skirt")
+    return {{"method", "skirt"}, {"base_points", "coarse"}, {"lbs_weights", "predicted"}, {"loss", {{"rgl", 1e4}}}};
   if (m == "pop") return {{"method", "pop"}, {"base_points", "body"}, {"lbs_weights", "body"}, {"adaptive", "off"}};
   if (m == "ablation_a")
     return {{"method", "ablation_a"},
