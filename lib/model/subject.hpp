@@ -59,7 +59,7 @@ field::LbsField build_field(Runtime& rt, const body::BodyModel& body, const Mode
 
 // The field's weights at base points ([3][Q] on device) into w ([J][Q], allocated here): with coarse base
 // points and field.body_near > 0, blended towards the body's weights at the queries where the base lies
-// near its body point (body_near_blend). Every user of the field at base points goes through here.
+// near its body point (body_near_share's blend). Every user of the field at base points goes through here.
 // With `freedom`, also lbs_freedom's m at the same points, from the same share (fine.lbs_pin).
 void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg, const QueryData& q,
                  const Buffer& base, Buffer& w, Buffer* freedom = nullptr);
