@@ -7,6 +7,7 @@
 // the norm L_reproj of both presets (issue 15's fix), where the released code's square blends them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -821,6 +822,50 @@ TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
   }
   EXPECT_LT(to_tpl, 1e-5);       // the template normals are unit already
   EXPECT_GT(head_to_tpl, 0.05);  // an untrained head is not the template
+
+  // fine.base_near: each offset from the body point faded to 0 within d, kept beyond 2 d, o (o / d - 1)
+  // between, along the same direction; the normals do not change.
+  const auto full = cn.canonical_shape(rt, q, cfg.transf_scaling, true, kCoarseNormalNear);
+  std::vector<double> offs(static_cast<size_t>(q.Q));
+  auto offset = [&](const std::vector<float>& p, int i, int c) {
+    return double(p[size_t(c) * q.Q + i]) - q.bhat[size_t(c) * q.Q + i];
+  };
+  for (int i = 0; i < q.Q; ++i)
+    offs[i] = std::sqrt(offset(full.points, i, 0) * offset(full.points, i, 0) +
+                        offset(full.points, i, 1) * offset(full.points, i, 1) +
+                        offset(full.points, i, 2) * offset(full.points, i, 2));
+  std::vector<double> sorted = offs;
+  std::sort(sorted.begin(), sorted.end());
+  // an untrained head's offsets lie close together: one d below all, one above all, one inside them
+  int below = 0, between = 0, beyond = 0;
+  for (const double dd : {sorted.front() * 0.45, sorted[sorted.size() / 2] * 0.8, sorted.back() * 1.01}) {
+    const float d = static_cast<float>(dd);
+    ASSERT_GT(d, 0.f);
+    const auto faded = cn.canonical_shape(rt, q, cfg.transf_scaling, true, kCoarseNormalNear, d);
+    EXPECT_EQ(faded.normals, full.normals);
+    for (int i = 0; i < q.Q; ++i) {
+      const double o = offs[i];
+      const double want = o <= d ? 0.0 : o >= 2 * d ? 1.0 : o / d - 1.0;
+      (o <= d ? below : o >= 2 * d ? beyond : between)++;
+      for (int c = 0; c < 3; ++c)
+        ASSERT_NEAR(offset(faded.points, i, c), want * offset(full.points, i, c), 1e-6) << i << " d " << d;
+    }
+  }
+  EXPECT_GT(below, 0);
+  EXPECT_GT(between, 0);
+  EXPECT_GT(beyond, 0);
+  const auto body = cn.canonical_shape(rt, q, cfg.transf_scaling, false, 0.f, 1e3f);  // every point the body's
+  for (size_t k = 0; k < body.points.size(); ++k) ASSERT_FLOAT_EQ(body.points[k], q.bhat[k]) << k;
+  // ... and training stores the faded base (the avatar's coarse points are the fine stage's base)
+  ModelConfig near_all = cfg;
+  near_all.fine.base_near = 1.f;  // the key's largest: every coarse offset is far below 1 m
+  TrainResult rn;
+  const Avatar an = train_round_trip(rt, near_all, cap, "base_near", &rn);
+  EXPECT_FLOAT_EQ(an.config.fine.base_near, 1.f);
+  ASSERT_EQ(rn.avatar.coarse_points.size(), q.bhat.size());
+  for (size_t k = 0; k < q.bhat.size(); ++k) ASSERT_FLOAT_EQ(rn.avatar.coarse_points[k], q.bhat[k]) << k;
+  EXPECT_FLOAT_EQ(make_config("quick", "skirt", {{"fine", {{"base_near", 0.02}}}}).fine.base_near, 0.02f);
+  EXPECT_FLOAT_EQ(make_config("quick").fine.base_near, 0.f);  // off by default
   // POP has no coarse shape: the key is inert there.
   ModelConfig pop = tiny_config("pop", 2);
   pop.fine.coarse_normal = 1;

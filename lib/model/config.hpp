@@ -66,6 +66,11 @@ struct FineConfig {
   // beyond twice that (blended between), so it knows the orientation of the garment surface its base
   // point lies on where that is not the body's (coarse_normal_input()).
   int coarse_normal = 0;
+  // > 0 (m): the base point is the body's own where the coarse shape lies within base_near of it, the
+  // coarse shape's beyond twice that, the offset o faded between (o (o / d - 1), continuous), so tight
+  // clothing starts at the body as POP's points do; 0: the coarse shape everywhere (the paper). Off by
+  // default: measured on the jacket only (README, issue 15 session 22).
+  float base_near = 0.f;
 };
 
 struct LossConfig {

@@ -47,7 +47,10 @@ class CoarseNet {
   struct CanonicalShape {
     std::vector<float> points, normals;  // normals empty unless asked for
   };
-  CanonicalShape canonical_shape(Runtime& rt, const QueryData& q, float transf_scaling, bool normals, float near = 0.f);
+  // base_near > 0 (fine.base_near): each point's offset from its body point faded to 0 within base_near
+  // (base_offset_fade); the normals' near gate reads the unfaded offset.
+  CanonicalShape canonical_shape(Runtime& rt, const QueryData& q, float transf_scaling, bool normals, float near = 0.f,
+                                 float base_near = 0.f);
   nn::ParameterStore& store() { return store_; }
   const nn::ParameterStore& store() const { return store_; }
   size_t code_offset() const { return code_off_; }
