@@ -823,8 +823,25 @@ TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
   EXPECT_LT(to_tpl, 1e-5);       // the template normals are unit already
   EXPECT_GT(head_to_tpl, 0.05);  // an untrained head is not the template
 
-  // fine.base_near: each offset from the body point faded to 0 within d, kept beyond 2 d, o (o / d - 1)
-  // between, along the same direction; the normals do not change.
+  // POP has no coarse shape: the key is inert there.
+  ModelConfig pop = tiny_config("pop", 2);
+  pop.fine.coarse_normal = 1;
+  EXPECT_FALSE(pop.coarse_normal_input());
+}
+
+// fine.base_near: each coarse offset from the body point faded to 0 within d, kept beyond 2 d, o (o / d - 1)
+// between, along the same direction (body_near_blend on the points); the normals do not change; training
+// stores the faded base.
+TEST(ModelTrain, BaseNearFadesTheCoarseOffsets) {
+  Runtime& rt = test::runtime();
+  const Capture cap = tiny_capture(2);
+  ModelConfig cfg = tiny_config("skirt", 2);
+  cfg.fine.coarse_normal = 3;  // the normals' own gate is on, and must not see the fade
+  const Subject subject(rt, test_body(), {}, cfg);
+  const QueryData& q = subject.fine();
+  CoarseNet cn(cfg);
+  cn.allocate(rt);
+  cn.bind(rt, q, 1);
   const auto full = cn.canonical_shape(rt, q, cfg.transf_scaling, true, kCoarseNormalNear);
   std::vector<double> offs(static_cast<size_t>(q.Q));
   auto offset = [&](const std::vector<float>& p, int i, int c) {
@@ -866,10 +883,6 @@ TEST(ModelTrain, FineDecoderReadsTheCoarseNormals) {
   for (size_t k = 0; k < q.bhat.size(); ++k) ASSERT_FLOAT_EQ(rn.avatar.coarse_points[k], q.bhat[k]) << k;
   EXPECT_FLOAT_EQ(make_config("quick", "skirt", {{"fine", {{"base_near", 0.02}}}}).fine.base_near, 0.02f);
   EXPECT_FLOAT_EQ(make_config("quick").fine.base_near, 0.f);  // off by default
-  // POP has no coarse shape: the key is inert there.
-  ModelConfig pop = tiny_config("pop", 2);
-  pop.fine.coarse_normal = 1;
-  EXPECT_FALSE(pop.coarse_normal_input());
 }
 
 TEST(AvatarFile, DamagedAndNewerFilesAreRefused) {

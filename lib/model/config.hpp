@@ -67,9 +67,9 @@ struct FineConfig {
   // point lies on where that is not the body's (coarse_normal_input()).
   int coarse_normal = 0;
   // > 0 (m): the base point is the body's own where the coarse shape lies within base_near of it, the
-  // coarse shape's beyond twice that, the offset o faded between (o (o / d - 1), continuous), so tight
-  // clothing starts at the body as POP's points do; 0: the coarse shape everywhere (the paper). Off by
-  // default: measured on the jacket only (README, issue 15 session 22).
+  // coarse shape's beyond twice that, blended between (body_near_blend, as field.body_near's weights), so
+  // tight clothing starts at the body as POP's points do; 0: the coarse shape everywhere (the paper). Off
+  // by default: better NML, worse CD on tight clothing (README, issue 15 session 22).
   float base_near = 0.f;
 };
 

@@ -15,13 +15,6 @@ namespace skirt::model {
 
 using nn::PointView;
 
-namespace {
-// |v_i| of a [3][Q] array
-double norm3(const std::vector<float>& v, size_t Q, size_t i) {
-  return std::sqrt(double(v[i]) * v[i] + double(v[Q + i]) * v[Q + i] + double(v[2 * Q + i]) * v[2 * Q + i]);
-}
-}  // namespace
-
 void latent_l2_grad(Runtime& rt, nn::ParameterStore& store, size_t off, size_t n, float scale) {
   cl_kernel k = rt.kernel("model_compose", "skirt_model_l2_grad");
   set_args(k, store.params(), store.grads(), nn::u32(off), nn::u32(n), scale);
@@ -84,11 +77,10 @@ CoarseNet::CanonicalShape CoarseNet::canonical_shape(Runtime& rt, const QueryDat
           "CoarseNet::canonical_shape: bind q for one frame first");
   CanonicalShape s;
   s.points.resize(r.size());
-  for (size_t i = 0; i < Q; ++i) {
-    const double f = base_near > 0.f ? base_offset_fade(transf_scaling * norm3(r, Q, i), base_near) : 1.0;
-    for (size_t c = 0; c < 3; ++c)
-      s.points[c * Q + i] = static_cast<float>(q.bhat[c * Q + i] + f * transf_scaling * r[c * Q + i]);
-  }
+  for (size_t i = 0; i < r.size(); ++i) s.points[i] = q.bhat[i] + transf_scaling * r[i];
+  // fine.base_near: the points blended towards their body points as field.body_near blends the weights
+  if (base_near > 0.f)
+    body_near_blend(base_near, 3, q.Q, s.points.data(), q.bhat.data(), q.bhat.data(), s.points.data());
   if (!normals) return s;
   auto& n = s.normals = nn::download(rt, normal());
   auto unit = [&](size_t i) {
@@ -103,7 +95,9 @@ CoarseNet::CanonicalShape CoarseNet::canonical_shape(Runtime& rt, const QueryDat
     unit(i);
     if (near <= 0.f) continue;
     // The coarse point's offset from its body point is transf_scaling * r.
-    const double g = near_gate(transf_scaling * norm3(r, Q, i), near);  // the unfaded offset
+    const double off = transf_scaling * std::sqrt(double(r[i]) * r[i] + double(r[Q + i]) * r[Q + i] +
+                                                  double(r[2 * Q + i]) * r[2 * Q + i]);  // unfaded
+    const double g = near_gate(off, near);
     if (g == 0) continue;
     for (int c = 0; c < 3; ++c) n[c * Q + i] = static_cast<float>(g * q.tnrm[c * Q + i] + (1 - g) * n[c * Q + i]);
     unit(i);

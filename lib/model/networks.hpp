@@ -47,8 +47,9 @@ class CoarseNet {
   struct CanonicalShape {
     std::vector<float> points, normals;  // normals empty unless asked for
   };
-  // base_near > 0 (fine.base_near): each point's offset from its body point faded to 0 within base_near
-  // (base_offset_fade); the normals' near gate reads the unfaded offset.
+  // base_near > 0 (fine.base_near): the points blended towards their body points by body_near_blend
+  // (the body point within base_near, the coarse one beyond twice it); the normals' gate reads the unfaded
+  // offset.
   CanonicalShape canonical_shape(Runtime& rt, const QueryData& q, float transf_scaling, bool normals, float near = 0.f,
                                  float base_near = 0.f);
   nn::ParameterStore& store() { return store_; }

@@ -69,11 +69,9 @@ void query_field(Runtime& rt, const field::LbsField& fld, const ModelConfig& cfg
 // callers that hold the field's weights already (an avatar's own queries); else query_field's freedom.
 void lbs_freedom(Runtime& rt, const ModelConfig& cfg, const QueryData& q, const Buffer& base, Buffer& m);
 // The ramp of every blend by the distance of a base point from its body point: 1 within `near`, 0
-// beyond 2 near, linear between (body_near_blend's weights, CoarseNet::canonical_shape's normals).
+// beyond 2 near, linear between (body_near_blend's weights, CoarseNet::canonical_shape's normals and,
+// with fine.base_near, its points).
 inline double near_gate(double distance, double near) { return std::clamp(2.0 - distance / near, 0.0, 1.0); }
-// fine.base_near's factor on a coarse offset of length o: 1 - near_gate(o, d), so the faded offset is 0
-// within d and o beyond 2 d, continuous between.
-inline double base_offset_fade(double o, double d) { return 1.0 - near_gate(o, d); }
 // The share of the body's weights at each query on host arrays: g = near_gate(|base - bhat|, d) times
 // keep[i] (null: 1) ([3][Q] points).
 std::vector<float> body_near_share(float d, int Q, const float* base, const float* bhat, const float* keep = nullptr);
