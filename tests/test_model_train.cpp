@@ -572,7 +572,9 @@ TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
   const LegBlend norm = blend(1.f), squared = blend(2.f);
   report_blends("inner trouser legs", "norm", norm, "squared", squared);
   EXPECT_GT(norm.field_mean_min, 0.1);               // the field does blend the legs there
-  EXPECT_LT(norm.mean_min, 0.7 * squared.mean_min);  // the norm pulls them apart, the square much less
+  // The norm pulls them apart, the square much less. The ratio moves between runs of the same seed (PoCL's
+  // work-group scheduling changes the summation order): 0.53-0.65 over six runs, and above 0.7 once in a suite run.
+  EXPECT_LT(norm.mean_min, 0.8 * squared.mean_min);
   EXPECT_LT(norm.mean_min, 0.4 * norm.field_mean_min);
 }
 
