@@ -23,6 +23,7 @@
 #include "geometry/point_batch.hpp"
 #include "model/avatar.hpp"
 #include "model/networks.hpp"
+#include "model/regions.hpp"
 #include "model/subject.hpp"
 #include "model/trainer.hpp"
 #include "model/upsample.hpp"
@@ -571,7 +572,7 @@ TEST(ModelTrain, TrouserLegsKeepTheirOwnLegUnderTheNormReprojection) {
   };
   const LegBlend norm = blend(1.f), squared = blend(2.f);
   report_blends("inner trouser legs", "norm", norm, "squared", squared);
-  EXPECT_GT(norm.field_mean_min, 0.1);               // the field does blend the legs there
+  EXPECT_GT(norm.field_mean_min, 0.1);  // the field does blend the legs there
   // The norm pulls them apart, the square much less. The ratio moves between runs of the same seed (PoCL's
   // work-group scheduling changes the summation order): 0.53-0.65 over six runs, and above 0.7 once in a suite run.
   EXPECT_LT(norm.mean_min, 0.8 * squared.mean_min);
@@ -875,6 +876,23 @@ TEST(ModelTrain, BaseNearFadesTheCoarseOffsets) {
   EXPECT_GT(beyond, 0);
   const auto body = cn.canonical_shape(rt, q, cfg.transf_scaling, false, 0.f, 1e3f);  // every point the body's
   for (size_t k = 0; k < body.points.size(); ++k) ASSERT_FLOAT_EQ(body.points[k], q.bhat[k]) << k;
+  // fine.base_near_torso: only the torso's queries (the dominant joint's region) take the body's points
+  const auto torso = cn.canonical_shape(rt, q, cfg.transf_scaling, false, 0.f, 1e3f, true);
+  int on_torso = 0;
+  ASSERT_EQ(q.region.size(), static_cast<size_t>(q.Q));
+  const auto& names = test_body().joint_names;
+  for (int i = 0; i < q.Q; ++i) {
+    const std::string& joint = names[dominant_joint(&q.w_body[i], subject.joints(), q.Q)];
+    const bool is_torso = region_of_joint(joint) == Region::kTorso;
+    ASSERT_EQ(q.region[i], static_cast<unsigned char>(region_of_joint(joint))) << i;
+    on_torso += is_torso;
+    for (int c = 0; c < 3; ++c) {
+      const size_t k = size_t(c) * q.Q + i;
+      ASSERT_FLOAT_EQ(torso.points[k], is_torso ? q.bhat[k] : full.points[k]) << i << " " << joint;
+    }
+  }
+  EXPECT_GT(on_torso, q.Q / 10);
+  EXPECT_LT(on_torso, q.Q / 2);  // the arms, legs and head keep their coarse offsets
   // ... and training stores the faded base (the avatar's coarse points are the fine stage's base)
   ModelConfig near_all = cfg;
   near_all.fine.base_near = 1.f;  // the key's largest: every coarse offset is far below 1 m
@@ -885,6 +903,7 @@ TEST(ModelTrain, BaseNearFadesTheCoarseOffsets) {
   for (size_t k = 0; k < q.bhat.size(); ++k) ASSERT_FLOAT_EQ(rn.avatar.coarse_points[k], q.bhat[k]) << k;
   EXPECT_FLOAT_EQ(make_config("quick", "skirt", {{"fine", {{"base_near", 0.02}}}}).fine.base_near, 0.02f);
   EXPECT_FLOAT_EQ(make_config("quick").fine.base_near, 0.f);  // off by default
+  EXPECT_EQ(make_config("quick", "skirt", {{"fine", {{"base_near_torso", 1}}}}).fine.base_near_torso, 1);
 }
 
 TEST(AvatarFile, DamagedAndNewerFilesAreRefused) {

@@ -217,8 +217,8 @@ void Animator::bind_queries(bool own) {
   const bool normals = cfg.coarse_normal_input();
   CoarseNet::CanonicalShape shape;
   if (normals || (!own && !av.coarse_points.empty()))
-    shape =
-        coarse_net().canonical_shape(rt_, q, cfg.transf_scaling, normals, cfg.coarse_normal_near(), cfg.fine.base_near);
+    shape = coarse_net().canonical_shape(rt_, q, cfg.transf_scaling, normals, cfg.coarse_normal_near(),
+                                         cfg.fine.base_near, cfg.fine.base_near_torso != 0);
   if (av.coarse_points.empty()) {
     bufs_->base = Buffer::from(rt_, q.bhat);
   } else if (own) {

@@ -107,6 +107,7 @@ const std::vector<NumKey<F>> kFineKeys = {
     int_key<F>("lbs_body_point", &F::lbs_body_point, 0, 1, true),  // absent before the key: 0 (UV)
     int_key<F>("coarse_normal", &F::coarse_normal, 0, 3, true),    // absent before the key: 0 (template)
     float_key<F>("base_near", &F::base_near, 0.0, 1.0, true),      // absent before the key: 0 (off)
+    int_key<F>("base_near_torso", &F::base_near_torso, 0, 1, true),  // absent before the key: 0 (every query)
 };
 using L = LossConfig;
 const std::vector<NumKey<L>> kLossKeys = {

@@ -71,6 +71,10 @@ struct FineConfig {
   // tight clothing starts at the body as POP's points do; 0: the coarse shape everywhere (the paper). Off
   // by default: better NML, worse CD on tight clothing (README, issue 15 session 22).
   float base_near = 0.f;
+  // 1: base_near reaches only the torso's queries (their body weights' dominant joint the pelvis, a spine,
+  // neck or collar joint: regions.hpp), where a loose jacket's side meets its sleeve; the arms, legs and
+  // head keep the coarse shape. 0: every query.
+  int base_near_torso = 0;
 };
 
 struct LossConfig {

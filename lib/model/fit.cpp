@@ -127,7 +127,7 @@ FitResult fit_outfit(Runtime& rt, Avatar& av, const body::BodyModel& body, const
     out.z_coarse.assign(p.begin() + off, p.begin() + off + n);
     cn.bind(rt, qf, 1);
     auto shape = cn.canonical_shape(rt, qf, cfg.transf_scaling, cfg.coarse_normal_input(), cfg.coarse_normal_near(),
-                                    cfg.fine.base_near);
+                                    cfg.fine.base_near, cfg.fine.base_near_torso != 0);
     out.coarse_points = std::move(shape.points);
     if (cfg.coarse_normal_input()) normals = Buffer::from(rt, shape.normals);
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "model/compose.hpp"
+#include "model/regions.hpp"
 #include "nn/adam.hpp"
 #include "nn/ops.hpp"
 #include "runtime/launch.hpp"
@@ -69,7 +70,7 @@ void CoarseNet::backward(Runtime& rt, const PointView& dr, const PointView& dn) 
 }
 
 CoarseNet::CanonicalShape CoarseNet::canonical_shape(Runtime& rt, const QueryData& q, float transf_scaling,
-                                                     bool normals, float near, float base_near) {
+                                                     bool normals, float near, float base_near, bool base_near_torso) {
   forward(rt, false);
   const auto r = nn::download(rt, coord());  // [3][Q]
   const size_t Q = static_cast<size_t>(q.Q);
@@ -79,8 +80,16 @@ CoarseNet::CanonicalShape CoarseNet::canonical_shape(Runtime& rt, const QueryDat
   s.points.resize(r.size());
   for (size_t i = 0; i < r.size(); ++i) s.points[i] = q.bhat[i] + transf_scaling * r[i];
   // fine.base_near: the points blended towards their body points as field.body_near blends the weights
-  if (base_near > 0.f)
-    body_near_blend(base_near, 3, q.Q, s.points.data(), q.bhat.data(), q.bhat.data(), s.points.data());
+  if (base_near > 0.f) {
+    std::vector<float> keep;
+    if (base_near_torso) {
+      require(q.region.size() == Q, ErrorCode::kInternal, "CoarseNet::canonical_shape: queries without regions");
+      keep.resize(Q);
+      for (size_t i = 0; i < Q; ++i) keep[i] = q.region[i] == static_cast<unsigned char>(Region::kTorso) ? 1.f : 0.f;
+    }
+    body_near_blend(base_near, 3, q.Q, s.points.data(), q.bhat.data(), q.bhat.data(), s.points.data(),
+                    keep.empty() ? nullptr : keep.data());
+  }
   if (!normals) return s;
   auto& n = s.normals = nn::download(rt, normal());
   auto unit = [&](size_t i) {

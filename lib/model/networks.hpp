@@ -49,9 +49,9 @@ class CoarseNet {
   };
   // base_near > 0 (fine.base_near): the points blended towards their body points by body_near_blend
   // (the body point within base_near, the coarse one beyond twice it); the normals' gate reads the unfaded
-  // offset.
+  // offset. base_near_torso (fine.base_near_torso): only the torso's queries (QueryData::region) are blended.
   CanonicalShape canonical_shape(Runtime& rt, const QueryData& q, float transf_scaling, bool normals, float near = 0.f,
-                                 float base_near = 0.f);
+                                 float base_near = 0.f, bool base_near_torso = false);
   nn::ParameterStore& store() { return store_; }
   const nn::ParameterStore& store() const { return store_; }
   size_t code_offset() const { return code_off_; }

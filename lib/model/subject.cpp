@@ -57,6 +57,7 @@ Subject::Subject(Runtime& rt, const body::BodyModel& body, const std::vector<flo
     fine_.Q = coarse_.Q;
     fine_.tpos = coarse_.tpos, fine_.tnrm = coarse_.tnrm, fine_.bhat = coarse_.bhat;
     fine_.w_body = coarse_.w_body, fine_.uv = coarse_.uv, fine_.on_leg = coarse_.on_leg;
+    fine_.region = coarse_.region;
     fine_.leg_vertices[0] = coarse_.leg_vertices[0], fine_.leg_vertices[1] = coarse_.leg_vertices[1];
     fine_.d_tpos = Buffer::from(rt, fine_.tpos), fine_.d_tnrm = Buffer::from(rt, fine_.tnrm);
     fine_.d_bhat = Buffer::from(rt, fine_.bhat), fine_.d_w_body = Buffer::from(rt, fine_.w_body);
@@ -92,8 +93,12 @@ void Subject::build_query_data(Runtime& rt, const body::QuerySet& set, QueryData
   q.uv = channel_first(q.set.uv_grid, q.Q, 2);
   q.on_leg.assign(q.Q, 0);
   const bool named = body_.joint_names.size() == static_cast<size_t>(J);
-  for (int i = 0; named && i < q.Q; ++i)
-    q.on_leg[i] = leg_side(body_.joint_names[dominant_joint(&q.w_body[i], J, q.Q)]) != 0;
+  q.region.assign(q.Q, static_cast<unsigned char>(Region::kTorso));
+  for (int i = 0; named && i < q.Q; ++i) {
+    const std::string& joint = body_.joint_names[dominant_joint(&q.w_body[i], J, q.Q)];
+    q.on_leg[i] = leg_side(joint) != 0;
+    q.region[i] = static_cast<unsigned char>(region_of_joint(joint));
+  }
   for (auto& l : q.leg_vertices) l.clear();
   for (int v = 0; named && v < V; ++v) {
     const int side = leg_side(body_.joint_names[dominant_joint(&body_.weights[static_cast<size_t>(v) * J], J)]);

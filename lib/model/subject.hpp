@@ -27,6 +27,7 @@ struct QueryData {
   Buffer d_tpos, d_tnrm, d_bhat, d_w_body, d_uv;
   std::vector<unsigned char> on_leg;  // [Q]: the body weights' dominant joint is a leg joint (regions.hpp)
   Buffer d_on_leg;                    // [Q] on_leg as floats 0 / 1 (loss.reproj_offset_legs' mask)
+  std::vector<unsigned char> region;  // [Q]: the Region (regions.hpp) of the body weights' dominant joint
   // The shaped body's vertices whose dominant joint is the left ([0]) or right ([1]) leg's, xyz
   // interleaved: a property of the body, not of the query set (field.body_near_legs 2 reads them).
   std::vector<float> leg_vertices[2];

@@ -410,7 +410,7 @@ TrainResult train_outfits(Runtime& rt, const ModelConfig& cfg, const std::vector
     for (int k = n_out - 1; k >= 0; --k) {  // ends with outfit 0's code in the store
       if (n_out > 1) bank.load_code(rt, k);
       auto shape = cn.canonical_shape(rt, qf, cfg.transf_scaling, cfg.coarse_normal_input(), cfg.coarse_normal_near(),
-                                      cfg.fine.base_near);
+                                      cfg.fine.base_near, cfg.fine.base_near_torso != 0);
       outfits[k].coarse_points = std::move(shape.points);
       coarse_normals[k] = std::move(shape.normals);
       const auto p = cn.store().get(rt);
