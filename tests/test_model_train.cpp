@@ -658,6 +658,32 @@ TEST(ModelTrain, LbsPriorStartsTheWeightsAtTheField) {
   EXPECT_GT(worst_gap(0.f), 0.5);
 }
 
+// loss.rgl_off_legs: L_rgl's weight at the queries off the legs is rgl times the factor, at the leg queries
+// rgl. With every rate 0 the displacements are the same in each run, so the unweighted term is linear in the
+// factor: 0 leaves the leg queries' part, 1 the whole, 0.5 halfway. The factor and point-adaptive weights on
+// rgl are refused together.
+TEST(ModelTrain, RglOffLegsScalesTheRegulariserOffTheLegs) {
+  Runtime& rt = test::runtime();
+  const Capture cap = tiny_capture(2);
+  auto rgl = [&](float factor) {
+    ModelConfig cfg = tiny_config("skirt", 1);
+    cfg.lr_network = 0.f, cfg.lr_codes = 0.f;
+    cfg.loss.rgl_off_legs = factor;
+    const TrainResult r = train(rt, cfg, cap, kSpec, {});
+    return r.history["fine"][0]["rgl"].get<double>();
+  };
+  const double all = rgl(1.f), legs = rgl(0.f), half = rgl(0.5f), twice = rgl(2.f);
+  std::printf("L_rgl, unweighted: %.4g every query, %.4g the leg queries' part\n", all, legs);
+  EXPECT_GT(legs, 0.05 * all);  // both parts carry displacement
+  EXPECT_LT(legs, 0.95 * all);
+  EXPECT_NEAR(half, 0.5 * (all + legs), 1e-4 * all);
+  EXPECT_NEAR(twice, 2 * all - legs, 1e-4 * all);
+  nlohmann::json over = {{"adaptive", "binary"}, {"adaptive_terms", {"rgl"}}, {"loss", {{"rgl_off_legs", 0.2}}}};
+  test::expect_error([&] { make_config("quick", "skirt", over, "o.json"); }, ErrorCode::kInvalidArgument,
+                     {"o.json", "rgl_off_legs"});
+  EXPECT_FLOAT_EQ(make_config("quick", "pop").loss.rgl_off_legs, 1.f);
+}
+
 // fine.lbs_pin: the LBS network's logits scaled by each point's freedom (lbs_freedom), so where
 // field.body_near gives a point the body's own weights (a tight waistband) training leaves them there,
 // while the hem, free, learns its own. A long skirt trained with the pin and without: at the pinned points

@@ -122,6 +122,7 @@ const std::vector<NumKey<L>> kLossKeys = {
     float_key<L>("reproj_power", &L::reproj_power, 0.5, 2.0, true),
     float_key<L>("reproj_offset", &L::reproj_offset, 0.0, 1.0, true),  // absent before the key: 0 (off)
     int_key<L>("reproj_offset_legs", &L::reproj_offset_legs, 0, 1, true),  // absent before the key: 0 (all)
+    float_key<L>("rgl_off_legs", &L::rgl_off_legs, 0.0, 1e3, true),  // absent before the key: 1 (every query)
     int_key<L>("normal_start_epoch", &L::normal_start_epoch, 0, kMaxEpochs),
     int_key<L>("adaptive_start_epoch", &L::adaptive_start_epoch, 0, kMaxEpochs),
 };
@@ -245,6 +246,8 @@ ModelConfig config_from_json(const json& j, const std::string& where, ErrorCode 
       "fine.posmap_res must be a multiple of " + std::to_string(kPosmapResMultiple) + " (the UNet halves it 7 times)",
       code);
   check_range(c.lr_network > 0 && c.lr_codes > 0, where, "learning rates must be > 0", code);
+  check_range(c.loss.rgl_off_legs == 1.f || !c.adaptive_on("rgl"), where,
+              "loss.rgl_off_legs and point-adaptive weights on rgl do not combine (use one)", code);
   // Per-value bounds still multiply: bound the largest activation (batch x queries x width floats).
   const double fine_act =
       double(sizeof(float)) * c.batch * c.fine.query_res * c.fine.query_res * std::max(c.fine.width, c.fine.lbs_width);

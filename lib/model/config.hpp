@@ -88,6 +88,10 @@ struct LossConfig {
   // 1: reproj_offset gates only the queries whose body weights are dominated by a leg joint (a skirt's
   // hem); elsewhere (a loose jacket's torso and arms) L_reproj applies at any offset. 0: all queries.
   int reproj_offset_legs = 0;
+  // L_rgl's weight at the queries off the legs (torso, arms, head), as a factor of rgl: the displacement
+  // a loose jacket's torso needs is penalised less than a skirt hem's. 1: every query alike (the paper).
+  // Not with point-adaptive weights on rgl.
+  float rgl_off_legs = 1.f;
   int normal_start_epoch = 100;   // the normal term is scaled by 1e-6 before this epoch
   int adaptive_start_epoch = 10;  // point-adaptive weights are used for epochs > this
 };

@@ -81,6 +81,12 @@ Stage::Stage(Runtime& rt, const ModelConfig& cfg, const Subject& s, std::unique_
   if (lbs_loss_) w_target_geo_ = zeros(rt, gJ);
   refresh_lbs_target(rt);
   loss_ws_ = std::make_unique<geometry::LossWorkspace>(rt, kNumSlots);
+  if (cfg.loss.rgl_off_legs != 1.f) {  // constant per query: built once
+    std::vector<float> w(static_cast<size_t>(frames) * gpad, 0.f);
+    for (int f = 0; f < frames; ++f)
+      for (int i = 0; i < Q; ++i) w[size_t(f) * gpad + i] = queries_.on_leg[i] ? 1.f : cfg.loss.rgl_off_legs;
+    rgl_weight_ = Buffer::from(rt, w);
+  }
 }
 
 void Stage::refresh_lbs_target(Runtime& rt) {
@@ -196,7 +202,8 @@ StepLosses Stage::losses_and_backward(Runtime& rt, int epoch) {
   loss_m2s_plane(rt, *loss_ws_, {kM2s}, pred_, scan_, scan_normals_, pred_nn_idx_, nullptr, {&grad_points_, L.m2s});
   loss_normal_l1(rt, *loss_ws_, {kNormal}, pred_, pred_normals_, scan_, scan_normals_, pred_nn_idx_, nullptr,
                  {&grad_normals_, w_normal});
-  loss_mean_square(rt, *loss_ws_, {kRgl}, pred_, displacement_, 3, true, lam("rgl"), {&grad_displacement_, L.rgl});
+  const Buffer* w_rgl = rgl_weight_ ? &rgl_weight_ : lam("rgl");  // the config refuses both at once
+  loss_mean_square(rt, *loss_ws_, {kRgl}, pred_, displacement_, 3, true, w_rgl, {&grad_displacement_, L.rgl});
   if (lbs_loss_)
     loss_mean_abs(rt, *loss_ws_, {kLbs}, pred_, w_geo_, w_target_geo_, joints_, lam("lbs"), {&grad_w_geo_, L.lbs});
   if (reproj_) {

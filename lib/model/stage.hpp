@@ -101,6 +101,7 @@ class Stage {
   Buffer scan_nn_idx_, scan_nn_d2_, pred_nn_idx_, pred_nn_d2_;
   Buffer radius_, lambda_, adapt_frame_stats_;
   Buffer reproj_gate_;  // L_reproj's weights with loss.reproj_offset: lambda where the base is close to the body
+  Buffer rgl_weight_;   // L_rgl's per-point weights with loss.rgl_off_legs: 1 on the leg queries, the factor off them
   std::unique_ptr<geometry::LossWorkspace> loss_ws_;
 };
 
