@@ -682,6 +682,15 @@ TEST(ModelTrain, RglOffLegsScalesTheRegulariserOffTheLegs) {
   test::expect_error([&] { make_config("quick", "skirt", over, "o.json"); }, ErrorCode::kInvalidArgument,
                      {"o.json", "rgl_off_legs"});
   EXPECT_FLOAT_EQ(make_config("quick", "pop").loss.rgl_off_legs, 1.f);
+  EXPECT_FLOAT_EQ(make_config("quick", "skirt").loss.rgl_off_legs, 0.2f);  // SkiRT's default, both presets
+  EXPECT_FLOAT_EQ(make_config("paper", "skirt").loss.rgl_off_legs, 0.2f);
+  // SkiRT's default refuses adaptive rgl with a message that says how; with the factor at 1 they combine.
+  const nlohmann::json adaptive_rgl = {{"adaptive_terms", {"lbs", "reproj", "rgl"}}};
+  test::expect_error([&] { make_config("quick", "skirt", adaptive_rgl, "a.json"); }, ErrorCode::kInvalidArgument,
+                     {"a.json", "set rgl_off_legs to 1"});
+  nlohmann::json with_one = adaptive_rgl;
+  with_one["loss"] = {{"rgl_off_legs", 1}};
+  EXPECT_TRUE(make_config("quick", "skirt", with_one).adaptive_on("rgl"));
 }
 
 // fine.lbs_pin: the LBS network's logits scaled by each point's freedom (lbs_freedom), so where
@@ -921,14 +930,16 @@ TEST(ModelTrain, BaseNearFadesTheCoarseOffsets) {
   EXPECT_LT(on_torso, q.Q / 2);  // the arms, legs and head keep their coarse offsets
   // ... and training stores the faded base (the avatar's coarse points are the fine stage's base)
   ModelConfig near_all = cfg;
-  near_all.fine.base_near = 1.f;  // the key's largest: every coarse offset is far below 1 m
+  near_all.fine.base_near = 1.f;      // the key's largest: every coarse offset is far below 1 m
+  near_all.fine.base_near_torso = 0;  // every query (the default is the torso's only)
   TrainResult rn;
   const Avatar an = train_round_trip(rt, near_all, cap, "base_near", &rn);
   EXPECT_FLOAT_EQ(an.config.fine.base_near, 1.f);
   ASSERT_EQ(rn.avatar.coarse_points.size(), q.bhat.size());
   for (size_t k = 0; k < q.bhat.size(); ++k) ASSERT_FLOAT_EQ(rn.avatar.coarse_points[k], q.bhat[k]) << k;
   EXPECT_FLOAT_EQ(make_config("quick", "skirt", {{"fine", {{"base_near", 0.02}}}}).fine.base_near, 0.02f);
-  EXPECT_FLOAT_EQ(make_config("quick").fine.base_near, 0.f);  // off by default
+  EXPECT_FLOAT_EQ(make_config("quick").fine.base_near, 0.02f);  // the defaults, both presets
+  EXPECT_EQ(make_config("paper").fine.base_near_torso, 1);
   EXPECT_EQ(make_config("quick", "skirt", {{"fine", {{"base_near_torso", 1}}}}).fine.base_near_torso, 1);
 }
 

@@ -247,7 +247,9 @@ ModelConfig config_from_json(const json& j, const std::string& where, ErrorCode 
       code);
   check_range(c.lr_network > 0 && c.lr_codes > 0, where, "learning rates must be > 0", code);
   check_range(c.loss.rgl_off_legs == 1.f || !c.adaptive_on("rgl"), where,
-              "loss.rgl_off_legs and point-adaptive weights on rgl do not combine (use one)", code);
+              "loss.rgl_off_legs and point-adaptive weights on rgl do not combine: set rgl_off_legs to 1 (SkiRT's "
+              "default is 0.2) or leave rgl out of adaptive_terms",
+              code);
   // Per-value bounds still multiply: bound the largest activation (batch x queries x width floats).
   const double fine_act =
       double(sizeof(float)) * c.batch * c.fine.query_res * c.fine.query_res * std::max(c.fine.width, c.fine.lbs_width);
@@ -299,6 +301,12 @@ json preset_json(const std::string& preset) {
   // reference keeps them constant). Session 17, quick preset, seeds 1 / 2: SkiRT's CD lower on both
   // outfits measured, POP's NML too; see the README's method notes.
   c.lr_final = 0.1f;
+  // The base point on the torso is the body's own where the coarse shape lies within 2 cm of it, the
+  // coarse shape's beyond 4 cm (fine.base_near, base_near_torso; with the rgl_off_legs of SkiRT's method
+  // block below). Issue 15, sessions 22-24, quick preset, seeds 1 / 2: SkiRT's CD below POP's and its NML
+  // within 2 % of POP's on all four outfits (README's method notes); a jacket's sleeve crease 3.03 -> 2.94.
+  c.fine.base_near = 0.02f;
+  c.fine.base_near_torso = 1;
   if (preset == "paper") {
     c.preset = "paper";
     return to_json(c);
@@ -352,8 +360,13 @@ json method_json(const std::string& m) {
   // skirt's hem leaving the scan); POP's starts at the body and must reach the clothing (at 1e4 POP was
   // worse: long dress CD / NML 13.12 / 1.725 -> 14.97 / 1.753, T-shirt + trousers 2.890 / 1.331 -> 3.073
   // / 1.349, seed 1). Session 19, quick preset, SkiRT over three seeds: see the README's method notes.
+  // Off the legs a fifth of it (rgl_off_legs 0.2, a departure too): a loose jacket's torso needs
+  // displacement a skirt's hem must not have (session 24, with base_near above: README).
   if (m == "skirt")
-    return {{"method", "skirt"}, {"base_points", "coarse"}, {"lbs_weights", "predicted"}, {"loss", {{"rgl", 1e4}}}};
+    return {{"method", "skirt"},
+            {"base_points", "coarse"},
+            {"lbs_weights", "predicted"},
+            {"loss", {{"rgl", 1e4}, {"rgl_off_legs", 0.2}}}};
   if (m == "pop") return {{"method", "pop"}, {"base_points", "body"}, {"lbs_weights", "body"}, {"adaptive", "off"}};
   if (m == "ablation_a")
     return {{"method", "ablation_a"},
