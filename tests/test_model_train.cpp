@@ -665,10 +665,11 @@ TEST(ModelTrain, LbsPriorStartsTheWeightsAtTheField) {
 TEST(ModelTrain, RglOffLegsScalesTheRegulariserOffTheLegs) {
   Runtime& rt = test::runtime();
   const Capture cap = tiny_capture(2);
-  auto rgl = [&](float factor) {
+  auto rgl = [&](float factor, int torso_only = 0) {
     ModelConfig cfg = tiny_config("skirt", 1);
     cfg.lr_network = 0.f, cfg.lr_codes = 0.f;
     cfg.loss.rgl_off_legs = factor;
+    cfg.loss.rgl_off_legs_torso = torso_only;
     const TrainResult r = train(rt, cfg, cap, kSpec, {});
     return r.history["fine"][0]["rgl"].get<double>();
   };
@@ -678,6 +679,12 @@ TEST(ModelTrain, RglOffLegsScalesTheRegulariserOffTheLegs) {
   EXPECT_LT(legs, 0.95 * all);
   EXPECT_NEAR(half, 0.5 * (all + legs), 1e-4 * all);
   EXPECT_NEAR(twice, 2 * all - legs, 1e-4 * all);
+  // rgl_off_legs_torso: the factor on the torso's queries only, so at 0 the arms and head still count
+  const double no_torso = rgl(0.f, 1), half_torso = rgl(0.5f, 1);
+  std::printf("L_rgl, unweighted, without the torso's queries: %.4g\n", no_torso);
+  EXPECT_GT(no_torso, legs * 1.01);
+  EXPECT_LT(no_torso, all * 0.99);
+  EXPECT_NEAR(half_torso, 0.5 * (all + no_torso), 1e-4 * all);
   nlohmann::json over = {{"adaptive", "binary"}, {"adaptive_terms", {"rgl"}}, {"loss", {{"rgl_off_legs", 0.2}}}};
   test::expect_error([&] { make_config("quick", "skirt", over, "o.json"); }, ErrorCode::kInvalidArgument,
                      {"o.json", "rgl_off_legs"});

@@ -123,6 +123,7 @@ const std::vector<NumKey<L>> kLossKeys = {
     float_key<L>("reproj_offset", &L::reproj_offset, 0.0, 1.0, true),  // absent before the key: 0 (off)
     int_key<L>("reproj_offset_legs", &L::reproj_offset_legs, 0, 1, true),  // absent before the key: 0 (all)
     float_key<L>("rgl_off_legs", &L::rgl_off_legs, 0.0, 1e3, true),  // absent before the key: 1 (every query)
+    int_key<L>("rgl_off_legs_torso", &L::rgl_off_legs_torso, 0, 1, true),  // absent before the key: 0
     int_key<L>("normal_start_epoch", &L::normal_start_epoch, 0, kMaxEpochs),
     int_key<L>("adaptive_start_epoch", &L::adaptive_start_epoch, 0, kMaxEpochs),
 };

@@ -92,6 +92,8 @@ struct LossConfig {
   // a loose jacket's torso needs is penalised less than a skirt hem's. 1: every query alike (the paper).
   // Not with point-adaptive weights on rgl.
   float rgl_off_legs = 1.f;
+  // 1: rgl_off_legs reaches only the torso's queries (Region::kTorso); the arms and head keep rgl.
+  int rgl_off_legs_torso = 0;
   int normal_start_epoch = 100;   // the normal term is scaled by 1e-6 before this epoch
   int adaptive_start_epoch = 10;  // point-adaptive weights are used for epochs > this
 };

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "geometry/adaptive_weights.hpp"
+#include "model/regions.hpp"
 #include "nn/adam.hpp"
 #include "runtime/phase_log.hpp"
 #include "runtime/runtime.hpp"
@@ -84,7 +85,11 @@ Stage::Stage(Runtime& rt, const ModelConfig& cfg, const Subject& s, std::unique_
   if (cfg.loss.rgl_off_legs != 1.f) {  // constant per query: built once
     std::vector<float> w(static_cast<size_t>(frames) * gpad, 0.f);
     for (int f = 0; f < frames; ++f)
-      for (int i = 0; i < Q; ++i) w[size_t(f) * gpad + i] = queries_.on_leg[i] ? 1.f : cfg.loss.rgl_off_legs;
+      for (int i = 0; i < Q; ++i) {
+        const bool scaled = !queries_.on_leg[i] && (!cfg.loss.rgl_off_legs_torso ||
+                                                    queries_.region[i] == static_cast<unsigned char>(Region::kTorso));
+        w[size_t(f) * gpad + i] = scaled ? cfg.loss.rgl_off_legs : 1.f;
+      }
     rgl_weight_ = Buffer::from(rt, w);
   }
 }
