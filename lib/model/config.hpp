@@ -68,8 +68,9 @@ struct FineConfig {
   int coarse_normal = 0;
   // > 0 (m): the base point is the body's own where the coarse shape lies within base_near of it, the
   // coarse shape's beyond twice that, blended between (body_near_blend, as field.body_near's weights), so
-  // tight clothing starts at the body as POP's points do; 0: the coarse shape everywhere (the paper). Off
-  // by default: better NML, worse CD on tight clothing (README, issue 15 session 22).
+  // tight clothing starts at the body as POP's points do; 0: the coarse shape everywhere (the paper, and
+  // configs stored before the key). Both presets: 0.02 with base_near_torso 1 (config.cpp; README, issue 15
+  // sessions 22-24: on every query it costs CD on tight clothing).
   float base_near = 0.f;
   // 1: base_near reaches only the torso's queries (their body weights' dominant joint the pelvis, a spine,
   // neck or collar joint: regions.hpp), where a loose jacket's side meets its sleeve; the arms, legs and
@@ -89,8 +90,8 @@ struct LossConfig {
   // hem); elsewhere (a loose jacket's torso and arms) L_reproj applies at any offset. 0: all queries.
   int reproj_offset_legs = 0;
   // L_rgl's weight at the queries off the legs (torso, arms, head), as a factor of rgl: the displacement
-  // a loose jacket's torso needs is penalised less than a skirt hem's. 1: every query alike (the paper).
-  // Not with point-adaptive weights on rgl.
+  // a loose jacket's torso needs is penalised less than a skirt hem's. 1: every query alike (the paper,
+  // POP, the ablations); SkiRT's method block: 0.2. Not with point-adaptive weights on rgl (refused).
   float rgl_off_legs = 1.f;
   // 1: rgl_off_legs reaches only the torso's queries (Region::kTorso); the arms and head keep rgl.
   int rgl_off_legs_torso = 0;

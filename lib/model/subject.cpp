@@ -93,6 +93,8 @@ void Subject::build_query_data(Runtime& rt, const body::QuerySet& set, QueryData
   q.uv = channel_first(q.set.uv_grid, q.Q, 2);
   q.on_leg.assign(q.Q, 0);
   const bool named = body_.joint_names.size() == static_cast<size_t>(J);
+  // A body without joint names has no regions: every query counts as torso and none as a leg, so the
+  // torso-only switches (fine.base_near_torso, loss.rgl_off_legs_torso) then reach every query.
   q.region.assign(q.Q, static_cast<unsigned char>(Region::kTorso));
   for (int i = 0; named && i < q.Q; ++i) {
     const std::string& joint = body_.joint_names[dominant_joint(&q.w_body[i], J, q.Q)];
